@@ -1,0 +1,42 @@
+"""Exceptions of the wire protocol; the tree is drawn in the package docstring."""
+
+
+class ProtocolError(Exception):
+    """Root of every error the protocol raises."""
+
+
+class PacketSizeError(ProtocolError):
+    """decode() was given other than exactly PACKET_SIZE bytes."""
+
+
+class InvalidPacketError(ProtocolError):
+    """A packet whose framing is intact but a field is not acceptable; it may be skipped."""
+
+
+class NonFiniteValueError(InvalidPacketError):
+    """A value is NaN or ±inf; `index` says which (0-based)."""
+
+    def __init__(self, message: str, *, seq: int, index: int) -> None:
+        super().__init__(message)
+        self.seq = seq
+        self.index = index
+
+
+class ValueCountError(InvalidPacketError):
+    """A packet was built with other than exactly 6 values."""
+
+
+class SequenceRangeError(InvalidPacketError):
+    """A packet was built with a seq that does not fit an unsigned 64-bit integer."""
+
+
+class FramingError(ProtocolError):
+    """The byte stream has lost its alignment: the caller must drop the link."""
+
+
+class InvalidModeError(FramingError):
+    """The mode byte is neither 'j' nor 'i'; `mode_byte` is what was found."""
+
+    def __init__(self, message: str, *, mode_byte: int) -> None:
+        super().__init__(message)
+        self.mode_byte = mode_byte

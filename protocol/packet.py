@@ -1,0 +1,114 @@
+"""The packet value, its layout and the single-packet codec (SPEC section 2).
+
+Layout, little-endian, no padding, byte-identical to the LPC's C reader::
+
+    #pragma pack(1)
+    struct { uint64_t seq; double v[6]; char mode; };   /* 57 bytes */
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+import struct
+from dataclasses import dataclass
+
+from protocol.errors import (
+    InvalidModeError,
+    NonFiniteValueError,
+    PacketSizeError,
+    SequenceRangeError,
+    ValueCountError,
+)
+
+PACKET_FORMAT = "<Q6dc"
+PACKET_STRUCT = struct.Struct(PACKET_FORMAT)
+PACKET_SIZE = 57
+VALUE_COUNT = 6
+SEQ_MAX = 2**64 - 1
+# Offset of the mode byte: after the 8-byte seq and the 6 doubles.
+MODE_OFFSET = 8 + 8 * VALUE_COUNT
+
+if PACKET_STRUCT.size != PACKET_SIZE:  # pragma: no cover - a broken edit of the format
+    raise ImportError(f"packet layout {PACKET_FORMAT!r} is {PACKET_STRUCT.size} bytes, not 57")
+
+
+class Mode(enum.StrEnum):
+    """What the six values mean."""
+
+    JOINTS = "j"
+    """Direct joint remapping: joint angles 1..6 in radians (thesis 4.2.3)."""
+    CARTESIAN = "i"
+    """Inverse-kinematics remapping: flange x, y, z in mm, then ZYZ phi, theta, psi in degrees."""
+
+
+_MODE_BY_BYTE = {m.value.encode("ascii"): m for m in Mode}
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Packet:
+    """One target: validated on construction, so a Packet in hand is always sendable."""
+
+    seq: int
+    values: tuple[float, ...]
+    mode: Mode
+
+    def __post_init__(self) -> None:
+        if isinstance(self.seq, bool) or not isinstance(self.seq, int):
+            raise SequenceRangeError(f"seq must be an int, got {type(self.seq).__name__}")
+        if not 0 <= self.seq <= SEQ_MAX:
+            raise SequenceRangeError(f"seq {self.seq} is outside 0 … 2**64-1")
+        values = tuple(float(v) for v in self.values)
+        if len(values) != VALUE_COUNT:
+            raise ValueCountError(f"a packet carries exactly 6 values, got {len(values)}")
+        for index, value in enumerate(values):
+            if not math.isfinite(value):
+                raise NonFiniteValueError(
+                    f"value {index} of packet seq={self.seq} is {value!r}",
+                    seq=self.seq,
+                    index=index,
+                )
+        object.__setattr__(self, "values", values)
+        try:
+            mode = Mode(self.mode)
+        except ValueError as exc:
+            raise InvalidModeError(
+                f"mode must be 'j' or 'i', got {self.mode!r}",
+                mode_byte=ord(self.mode[0]) if isinstance(self.mode, str) and self.mode else -1,
+            ) from exc
+        object.__setattr__(self, "mode", mode)
+
+
+def encode(packet: Packet) -> bytes:
+    """The 57 bytes of `packet`."""
+    return PACKET_STRUCT.pack(packet.seq, *packet.values, packet.mode.value.encode("ascii"))
+
+
+def decode(data: bytes | bytearray | memoryview) -> Packet:
+    """Exactly one packet from exactly 57 bytes; anything wrong raises a ProtocolError."""
+    if len(data) != PACKET_SIZE:
+        raise PacketSizeError(f"a packet is {PACKET_SIZE} bytes, got {len(data)}")
+    return _decode_unchecked(data)
+
+
+def _decode_unchecked(data: bytes | bytearray | memoryview, offset: int = 0) -> Packet:
+    seq, v0, v1, v2, v3, v4, v5, mode_byte = PACKET_STRUCT.unpack_from(data, offset)
+    mode = _MODE_BY_BYTE.get(mode_byte)
+    if mode is None:
+        raise InvalidModeError(
+            f"mode byte 0x{mode_byte[0]:02x} of packet seq={seq} is neither 'j' nor 'i': "
+            "framing lost",
+            mode_byte=mode_byte[0],
+        )
+    values = (v0, v1, v2, v3, v4, v5)
+    for index, value in enumerate(values):
+        if not math.isfinite(value):
+            raise NonFiniteValueError(
+                f"value {index} of packet seq={seq} is {value!r}", seq=seq, index=index
+            )
+    # Validated above: skip __post_init__'s second pass on the hot path.
+    packet = object.__new__(Packet)
+    object.__setattr__(packet, "seq", seq)
+    object.__setattr__(packet, "values", values)
+    object.__setattr__(packet, "mode", mode)
+    return packet

@@ -1,0 +1,108 @@
+"""A tracked skeleton frame: named 3-D points in the camera optical frame (SPEC section 3).
+
+Camera optical frame: x right in the image, y down, z forward away from the camera; metres.
+Names are anatomical (the operator's own left and right).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+
+import numpy as np
+import numpy.typing as npt
+
+Vector3 = npt.NDArray[np.float64]
+"""A point or direction, shape (3,), float64."""
+
+NITE_JOINT_NAMES: tuple[str, ...] = (
+    "head",
+    "neck",
+    "torso",
+    "left_shoulder",
+    "left_elbow",
+    "left_hand",
+    "right_shoulder",
+    "right_elbow",
+    "right_hand",
+    "left_hip",
+    "left_knee",
+    "left_foot",
+    "right_hip",
+    "right_knee",
+    "right_foot",
+)
+"""The 15 points of the NiTE skeleton (thesis figure 3.11)."""
+
+CUSTOM_JOINT_NAMES: tuple[str, ...] = (
+    "left_wrist",
+    "left_fingertip",
+    "right_wrist",
+    "right_fingertip",
+)
+"""The four custom hand points of thesis 4.2.1."""
+
+JOINT_NAMES: tuple[str, ...] = NITE_JOINT_NAMES + CUSTOM_JOINT_NAMES
+SIDES: tuple[str, ...] = ("left", "right")
+
+
+class SkeletonError(ValueError):
+    """A skeleton frame that cannot be built: unknown name, wrong shape, non-finite number."""
+
+
+def _as_point(name: str, value: object) -> Vector3:
+    point = np.asarray(value, dtype=np.float64)
+    if point.shape != (3,):
+        raise SkeletonError(f"point {name!r} must have 3 coordinates, got shape {point.shape}")
+    if not np.all(np.isfinite(point)):
+        raise SkeletonError(f"point {name!r} has a non-finite coordinate: {point.tolist()}")
+    point.setflags(write=False)
+    return point
+
+
+def _as_cloud(side: str, value: object) -> npt.NDArray[np.float64]:
+    cloud = np.asarray(value, dtype=np.float64)
+    if cloud.ndim != 2 or cloud.shape[1] != 3:
+        raise SkeletonError(f"hand_points[{side!r}] must be N x 3, got shape {cloud.shape}")
+    if not np.all(np.isfinite(cloud)):
+        raise SkeletonError(f"hand_points[{side!r}] has a non-finite coordinate")
+    cloud.setflags(write=False)
+    return cloud
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SkeletonFrame:
+    """One tracker frame.
+
+    `t_s` is the frame time in seconds from the start of the recording (pacing uses it);
+    `joints` maps names of JOINT_NAMES to read-only (3,) arrays in metres, camera optical frame;
+    `hand_points` optionally maps "left"/"right" to an N x 3 hand point cloud (camera frame).
+    A point the tracker did not see is simply absent.
+    """
+
+    t_s: float
+    joints: Mapping[str, Vector3]
+    hand_points: Mapping[str, npt.NDArray[np.float64]] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if not math.isfinite(self.t_s):
+            raise SkeletonError(f"frame time t must be finite, got {self.t_s!r}")
+        joints: dict[str, Vector3] = {}
+        for name, value in self.joints.items():
+            if name not in JOINT_NAMES:
+                raise SkeletonError(f"unknown joint name {name!r}")
+            joints[name] = _as_point(name, value)
+        clouds: dict[str, npt.NDArray[np.float64]] = {}
+        for side, value in self.hand_points.items():
+            if side not in SIDES:
+                raise SkeletonError(f"hand_points side must be 'left' or 'right', got {side!r}")
+            clouds[side] = _as_cloud(side, value)
+        object.__setattr__(self, "t_s", float(self.t_s))
+        object.__setattr__(self, "joints", MappingProxyType(joints))
+        object.__setattr__(self, "hand_points", MappingProxyType(clouds))
+
+    def point(self, name: str) -> Vector3 | None:
+        """The named point, or None when the tracker did not see it."""
+        return self.joints.get(name)
