@@ -10,6 +10,7 @@ Error tree::
     ├── InvalidPacketError         a well-framed packet with a bad field (framing intact)
     │   ├── NonFiniteValueError    a value is NaN or ±inf (says which)
     │   ├── ValueCountError        not exactly 6 values (construction only)
+    │   ├── ValueTypeError         a value that is not a real number (construction only)
     │   └── SequenceRangeError     seq outside 0 … 2**64-1 (construction only)
     └── FramingError               the stream can no longer be trusted to be aligned
         └── InvalidModeError       the mode byte is neither 'j' nor 'i'
@@ -25,6 +26,7 @@ from protocol.errors import (
     ProtocolError,
     SequenceRangeError,
     ValueCountError,
+    ValueTypeError,
 )
 from protocol.packet import (
     PACKET_FORMAT,
@@ -57,6 +59,7 @@ __all__ = [
     "ProtocolError",
     "SequenceRangeError",
     "ValueCountError",
+    "ValueTypeError",
     "decode",
     "decode_many",
     "encode",

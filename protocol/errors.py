@@ -26,6 +26,10 @@ class ValueCountError(InvalidPacketError):
     """A packet was built with other than exactly 6 values."""
 
 
+class ValueTypeError(InvalidPacketError):
+    """A packet was built with values that are not real numbers (None, a string, bytes, a bool)."""
+
+
 class SequenceRangeError(InvalidPacketError):
     """A packet was built with a seq that does not fit an unsigned 64-bit integer."""
 

@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import enum
 import math
+import numbers
 import struct
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 from protocol.errors import (
@@ -19,6 +21,7 @@ from protocol.errors import (
     PacketSizeError,
     SequenceRangeError,
     ValueCountError,
+    ValueTypeError,
 )
 
 PACKET_FORMAT = "<Q6dc"
@@ -58,9 +61,7 @@ class Packet:
             raise SequenceRangeError(f"seq must be an int, got {type(self.seq).__name__}")
         if not 0 <= self.seq <= SEQ_MAX:
             raise SequenceRangeError(f"seq {self.seq} is outside 0 … 2**64-1")
-        values = tuple(float(v) for v in self.values)
-        if len(values) != VALUE_COUNT:
-            raise ValueCountError(f"a packet carries exactly 6 values, got {len(values)}")
+        values = _real_values(self.values, self.seq)
         for index, value in enumerate(values):
             if not math.isfinite(value):
                 raise NonFiniteValueError(
@@ -77,6 +78,29 @@ class Packet:
                 mode_byte=ord(self.mode[0]) if isinstance(self.mode, str) and self.mode else -1,
             ) from exc
         object.__setattr__(self, "mode", mode)
+
+
+def _real_values(raw: object, seq: int) -> tuple[float, ...]:
+    """`raw` as 6 floats; a string, bytes, bool or non-number is a ValueTypeError, not a guess."""
+    # str and bytes are iterable (of characters, of ints): "123456" must not become 6 values.
+    if isinstance(raw, str | bytes | bytearray | memoryview) or not isinstance(raw, Iterable):
+        raise ValueTypeError(f"values must be a sequence of 6 numbers, got {type(raw).__name__}")
+    items: tuple[object, ...] = tuple(raw)
+    if len(items) != VALUE_COUNT:
+        raise ValueCountError(f"a packet carries exactly 6 values, got {len(items)}")
+    floats: list[float] = []
+    for index, item in enumerate(items):
+        # numbers.Real admits int, float, Fraction and numpy's numeric scalars; a bool is an int
+        # to Python but never a meaningful joint angle or coordinate.
+        if isinstance(item, bool) or not isinstance(item, numbers.Real):
+            raise ValueTypeError(f"value {index} must be a real number, got {type(item).__name__}")
+        try:
+            floats.append(float(item))
+        except OverflowError as exc:  # an int or Fraction beyond the float range
+            raise NonFiniteValueError(
+                f"value {index} of packet seq={seq} does not fit a double", seq=seq, index=index
+            ) from exc
+    return tuple(floats)
 
 
 def encode(packet: Packet) -> bytes:

@@ -1,0 +1,223 @@
+"""Properties of generated inputs: round trips, the C layout, no stray exception from any bytes."""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import math
+import struct
+
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from protocol import (
+    PACKET_SIZE,
+    SEQ_MAX,
+    FramingError,
+    InvalidModeError,
+    Mode,
+    NonFiniteValueError,
+    Packet,
+    PacketReader,
+    ProtocolError,
+    decode,
+    encode,
+)
+from tests.test_protocol_codec import CPacket, needs_little_endian
+
+# Shared machines are noisy: no per-example deadline, which would only measure the machine.
+relaxed = settings(deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+finite = st.floats(allow_nan=False, allow_infinity=False)  # includes -0.0 and subnormals
+seqs = st.integers(min_value=0, max_value=SEQ_MAX)
+modes = st.sampled_from(list(Mode))
+packets = st.builds(
+    Packet,
+    seq=seqs,
+    values=st.tuples(finite, finite, finite, finite, finite, finite),
+    mode=modes,
+)
+
+
+def bits(value: float) -> int:
+    """The 64 bits of a double: tells -0.0 from 0.0 and compares NaNs."""
+    return int.from_bytes(struct.pack("<d", value), "little")
+
+
+def cut(data: bytes, sizes: list[int]) -> list[bytes]:
+    """`data` cut into pieces of the given sizes (cycled), the last piece whatever is left."""
+    chunks, position, index = [], 0, 0
+    while position < len(data):
+        size = sizes[index % len(sizes)] if sizes else len(data)
+        chunks.append(data[position : position + size])
+        position += size
+        index += 1
+    return chunks
+
+
+chunk_sizes = st.lists(st.integers(min_value=1, max_value=200), min_size=0, max_size=30)
+
+
+@relaxed
+@given(packets)
+def test_every_valid_packet_round_trips_bit_for_bit(packet: Packet) -> None:
+    wire = encode(packet)
+    assert len(wire) == PACKET_SIZE
+    decoded = decode(wire)
+    assert decoded == packet
+    assert [bits(v) for v in decoded.values] == [bits(v) for v in packet.values]
+    assert encode(decoded) == wire
+
+
+@relaxed
+@given(st.lists(packets, max_size=20), chunk_sizes, st.binary(max_size=PACKET_SIZE - 1))
+def test_valid_packets_in_any_chunks_come_out_in_order(
+    sent: list[Packet], sizes: list[int], tail: bytes
+) -> None:
+    reader = PacketReader()
+    received: list[Packet] = []
+    for chunk in cut(b"".join(map(encode, sent)) + tail, sizes):
+        reader.feed(chunk)
+        while (packet := reader.next_packet()) is not None:
+            received.append(packet)
+    assert received == sent
+    assert reader.buffered_bytes == len(tail)
+
+
+@needs_little_endian
+@relaxed
+@given(packets)
+def test_c_struct_and_encode_agree_on_every_packet(packet: Packet) -> None:
+    c_packet = CPacket(
+        seq=packet.seq,
+        v=(ctypes.c_double * 6)(*packet.values),
+        mode=packet.mode.value.encode("ascii"),
+    )
+    assert bytes(c_packet) == encode(packet)
+
+
+@relaxed
+@given(
+    seqs, st.integers(min_value=0, max_value=5), st.sampled_from([math.nan, math.inf, -math.inf])
+)
+def test_non_finite_value_on_the_wire_is_reported_at_its_index(
+    seq: int, index: int, bad: float
+) -> None:
+    values = [1.0] * 6
+    values[index] = bad
+    wire = struct.pack("<Q6dc", seq, *values, b"j")
+    try:
+        decode(wire)
+    except NonFiniteValueError as exc:
+        assert (exc.seq, exc.index) == (seq, index)
+    else:
+        raise AssertionError("a non-finite value was decoded")
+
+
+@relaxed
+@given(st.binary(min_size=PACKET_SIZE, max_size=PACKET_SIZE))
+def test_decode_of_any_57_bytes_is_a_packet_or_a_protocol_error(data: bytes) -> None:
+    _seq, *values, mode_byte = struct.unpack("<Q6dc", data)
+    try:
+        packet = decode(data)
+    except InvalidModeError:
+        assert mode_byte not in (b"j", b"i")
+    except NonFiniteValueError as exc:
+        assert mode_byte in (b"j", b"i")
+        assert not math.isfinite(values[exc.index])
+        assert all(math.isfinite(v) for v in values[: exc.index])
+    else:
+        assert encode(packet) == data
+        assert all(math.isfinite(v) for v in values)
+
+
+@relaxed
+@given(st.binary(max_size=600))
+def test_decode_of_any_bytes_raises_only_protocol_errors(data: bytes) -> None:
+    with contextlib.suppress(ProtocolError):
+        decode(data)
+
+
+@relaxed
+@given(st.lists(st.binary(max_size=150), max_size=25))
+def test_arbitrary_bytes_in_arbitrary_chunks_give_packets_or_protocol_errors(
+    chunks: list[bytes],
+) -> None:
+    """The reader's whole contract on hostile input: packets, None, or a ProtocolError."""
+    reader = PacketReader()
+    fed = 0
+    consumed = 0
+    for chunk in chunks:
+        reader.feed(chunk)
+        fed += len(chunk)
+        while True:
+            try:
+                packet = reader.next_packet()
+            except NonFiniteValueError:
+                consumed += PACKET_SIZE
+                continue
+            except FramingError:
+                assert reader.broken
+                break
+            if packet is None:
+                break
+            consumed += PACKET_SIZE
+        if reader.broken:
+            break
+        assert reader.buffered_bytes == fed - consumed
+        assert reader.buffered_bytes < PACKET_SIZE
+
+
+def classify(block: bytes) -> Packet | int | str:
+    """What the reader must make of one 57-byte block, worked out from struct, not from protocol."""
+    seq, *values, mode_byte = struct.unpack("<Q6dc", block)
+    if mode_byte not in (b"j", b"i"):
+        return "framing"
+    for index, value in enumerate(values):
+        if not math.isfinite(value):
+            return index
+    return Packet(seq=seq, values=tuple(values), mode=Mode(mode_byte.decode("ascii")))
+
+
+def with_mode(mode: bytes) -> st.SearchStrategy[bytes]:
+    """57 random bytes whose mode byte is `mode`: random values, often NaN or inf."""
+    return st.binary(min_size=PACKET_SIZE - 1, max_size=PACKET_SIZE - 1).map(lambda b: b + mode)
+
+
+blocks = st.one_of(
+    packets.map(encode),
+    with_mode(b"j"),
+    with_mode(b"i"),
+    st.binary(min_size=PACKET_SIZE, max_size=PACKET_SIZE),
+)
+
+
+@relaxed
+@given(st.lists(blocks, max_size=30), chunk_sizes)
+def test_mixed_stream_matches_a_model_of_the_reader_policy(
+    stream: list[bytes], sizes: list[int]
+) -> None:
+    """Good packets come out, non-finite ones are skipped by index, a bad mode ends the stream."""
+    expected: list[Packet | int | str] = []
+    for block in stream:
+        expected.append(classify(block))
+        if expected[-1] == "framing":
+            break
+    reader = PacketReader()
+    outcomes: list[Packet | int | str] = []
+    for chunk in cut(b"".join(stream), sizes):
+        reader.feed(chunk)
+        while not reader.broken:
+            try:
+                packet = reader.next_packet()
+            except NonFiniteValueError as exc:
+                outcomes.append(exc.index)
+                continue
+            except InvalidModeError:
+                outcomes.append("framing")
+                break
+            if packet is None:
+                break
+            outcomes.append(packet)
+    assert outcomes == expected
+    assert reader.broken == ("framing" in expected)
