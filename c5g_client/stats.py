@@ -1,0 +1,347 @@
+"""Per-tick timing records and the statistics computed from them after the run.
+
+`TickRecorder` writes one row per tick into preallocated numpy arrays: release, start and end
+times (ns), the time of each part of the tick (`PARTS`), the newest applied ``seq`` and the
+target, command and measured joints. `record` allocates nothing: it stores scalars and copies
+three (6,) rows into existing memory.
+
+Allocation happens only in whole chunks: the first chunk of `capacity_ticks` rows is made (and
+touched, so its pages are resident before `mlockall` and the loop) by the constructor; when a run
+without a fixed duration fills it, the next `record` makes one more chunk of the same size. That
+happens once every `capacity_ticks` ticks, after the tick's end time was taken (outside the timed
+part), and is counted in `chunks`. With `max_ticks` set, rows beyond it are not stored (counted in
+`dropped_ticks`) and only the post-mortem ring keeps the newest of them.
+
+Deadline accounting (SPEC section 6) is computed vectorised after the run: wake latency = start -
+release, execution = end - start, a deadline miss is a tick that ends after its next release
+(release + period). The recorder also keeps the live count of consecutive misses, which the loop
+needs for the C5G timeout fault.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Final
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from c5g_client.errors import ConfigError
+
+__all__ = [
+    "PARTS",
+    "PERCENTILE_KEYS",
+    "PERCENTILE_METHOD",
+    "POST_MORTEM_TICKS",
+    "TickLog",
+    "TickRecorder",
+    "deadline_miss_mask",
+    "deadline_misses",
+    "max_consecutive_misses",
+    "percentiles_us",
+]
+
+PARTS: tuple[str, ...] = ("decode", "ik", "interp", "sim")
+"""The timed parts of a tick, in order: read+decode, inverse kinematics, interpolator, pybullet."""
+PERCENTILE_KEYS: tuple[str, ...] = ("p50", "p90", "p99", "p999", "max")
+_PERCENTILES = [50.0, 90.0, 99.0, 99.9]
+PERCENTILE_METHOD: Final = "linear"
+"""numpy's default (Hyndman & Fan type 7): interpolates between the two nearest samples."""
+POST_MORTEM_TICKS = 50
+"""How many of the newest ticks the post-mortem keeps."""
+JOINTS = 6
+NS_PER_US = 1_000.0
+
+
+def percentiles_us(samples_ns: ArrayLike) -> dict[str, float]:
+    """p50, p90, p99, p999 and max of `samples_ns` (nanoseconds), in microseconds.
+
+    Percentiles by numpy's ``linear`` method (`PERCENTILE_METHOD`). An empty input gives 0.0 for
+    every key (a run without ticks has no latency to report, and JSON has no NaN); the report's
+    tick count says that there was nothing to measure.
+    """
+    values = np.asarray(samples_ns, dtype=np.float64).ravel()
+    if values.size == 0:
+        return dict.fromkeys(PERCENTILE_KEYS, 0.0)
+    points = np.percentile(values, _PERCENTILES, method=PERCENTILE_METHOD)
+    result = {key: float(v) / NS_PER_US for key, v in zip(PERCENTILE_KEYS, points, strict=False)}
+    result["max"] = float(values.max()) / NS_PER_US
+    return result
+
+
+def deadline_miss_mask(
+    release_ns: NDArray[np.int64], end_ns: NDArray[np.int64], period_ns: int
+) -> NDArray[np.bool_]:
+    """True where a tick ended after its next release (release + period)."""
+    return np.asarray(end_ns, dtype=np.int64) > np.asarray(release_ns, dtype=np.int64) + period_ns
+
+
+def deadline_misses(
+    release_ns: NDArray[np.int64], end_ns: NDArray[np.int64], period_ns: int
+) -> int:
+    """How many ticks ended after their next release."""
+    return int(np.count_nonzero(deadline_miss_mask(release_ns, end_ns, period_ns)))
+
+
+def max_consecutive_misses(miss_mask: ArrayLike) -> int:
+    """The longest run of consecutive True values (consecutive recorded ticks that missed)."""
+    mask = np.asarray(miss_mask, dtype=np.bool_).ravel()
+    if not mask.any():
+        return 0
+    padded = np.concatenate(([False], mask, [False])).astype(np.int8)
+    edges = np.diff(padded)
+    starts = np.flatnonzero(edges == 1)
+    ends = np.flatnonzero(edges == -1)
+    return int((ends - starts).max())
+
+
+class TickLog:
+    """The contiguous arrays of a finished run (``TickRecorder.log()``) and their statistics."""
+
+    __slots__ = (
+        "cmd",
+        "end_ns",
+        "meas",
+        "part_ns",
+        "period_ns",
+        "release_ns",
+        "seq",
+        "start_ns",
+        "target",
+    )
+
+    def __init__(
+        self,
+        *,
+        period_ns: int,
+        release_ns: NDArray[np.int64],
+        start_ns: NDArray[np.int64],
+        end_ns: NDArray[np.int64],
+        part_ns: NDArray[np.int64],
+        seq: NDArray[np.uint64],
+        target: NDArray[np.float64],
+        cmd: NDArray[np.float64],
+        meas: NDArray[np.float64],
+    ) -> None:
+        self.period_ns = period_ns
+        self.release_ns = release_ns
+        self.start_ns = start_ns
+        self.end_ns = end_ns
+        self.part_ns = part_ns
+        """(ticks, len(PARTS)) int64: the time of each part of each tick."""
+        self.seq = seq
+        self.target = target
+        self.cmd = cmd
+        self.meas = meas
+
+    def __len__(self) -> int:
+        return int(self.release_ns.shape[0])
+
+    @property
+    def wake_latency_ns(self) -> NDArray[np.int64]:
+        return self.start_ns - self.release_ns
+
+    @property
+    def exec_ns(self) -> NDArray[np.int64]:
+        return self.end_ns - self.start_ns
+
+    @property
+    def miss_mask(self) -> NDArray[np.bool_]:
+        return deadline_miss_mask(self.release_ns, self.end_ns, self.period_ns)
+
+    @property
+    def deadline_misses(self) -> int:
+        return int(np.count_nonzero(self.miss_mask))
+
+    @property
+    def max_consecutive_misses(self) -> int:
+        return max_consecutive_misses(self.miss_mask)
+
+    def part(self, name: str) -> NDArray[np.int64]:
+        """The times (ns) of one part of the tick, by its name in `PARTS`."""
+        return self.part_ns[:, PARTS.index(name)]
+
+    def summary(self) -> dict[str, Any]:
+        """Counts and percentiles (µs) in the report's shape."""
+        return {
+            "ticks": len(self),
+            "deadline_misses": self.deadline_misses,
+            "max_consecutive_misses": self.max_consecutive_misses,
+            "wake_latency_us": percentiles_us(self.wake_latency_ns),
+            "exec_time_us": percentiles_us(self.exec_ns),
+            "parts_us": {name: percentiles_us(self.part(name)) for name in PARTS},
+        }
+
+
+class _Chunk:
+    __slots__ = ("cmd", "end_ns", "meas", "part_ns", "release_ns", "seq", "start_ns", "target")
+
+    def __init__(self, rows: int) -> None:
+        # Filled at once so the pages are resident now (and locked by mlockall) rather than
+        # faulted in on first write inside a tick.
+        self.release_ns = np.empty(rows, dtype=np.int64)
+        self.start_ns = np.empty(rows, dtype=np.int64)
+        self.end_ns = np.empty(rows, dtype=np.int64)
+        self.part_ns = np.empty((rows, len(PARTS)), dtype=np.int64)
+        self.seq = np.empty(rows, dtype=np.uint64)
+        self.target = np.empty((rows, JOINTS), dtype=np.float64)
+        self.cmd = np.empty((rows, JOINTS), dtype=np.float64)
+        self.meas = np.empty((rows, JOINTS), dtype=np.float64)
+        for array in self._arrays():
+            array.fill(0)
+
+    def _arrays(self) -> tuple[NDArray[Any], ...]:
+        return (
+            self.release_ns,
+            self.start_ns,
+            self.end_ns,
+            self.part_ns,
+            self.seq,
+            self.target,
+            self.cmd,
+            self.meas,
+        )
+
+
+class TickRecorder:
+    """Preallocated per-tick records of a run; see the module docstring for when it allocates."""
+
+    __slots__ = (
+        "_capacity",
+        "_chunk",
+        "_chunk_index",
+        "_chunks",
+        "_max_ticks",
+        "_ring",
+        "_ring_index",
+        "_ring_ticks",
+        "consecutive_misses",
+        "dropped_ticks",
+        "period_ns",
+        "ticks",
+    )
+
+    def __init__(
+        self,
+        capacity_ticks: int,
+        *,
+        period_ns: int,
+        max_ticks: int | None = None,
+        ring_ticks: int = POST_MORTEM_TICKS,
+    ) -> None:
+        if capacity_ticks <= 0:
+            raise ConfigError(f"capacity_ticks must be positive, got {capacity_ticks}")
+        if period_ns <= 0:
+            raise ConfigError(f"period_ns must be positive, got {period_ns}")
+        if max_ticks is not None and max_ticks < 0:
+            raise ConfigError(f"max_ticks must not be negative, got {max_ticks}")
+        if ring_ticks <= 0:
+            raise ConfigError(f"ring_ticks must be positive, got {ring_ticks}")
+        self._capacity = capacity_ticks
+        self._max_ticks = max_ticks
+        self.period_ns = period_ns
+        first = capacity_ticks if max_ticks is None else max(1, min(capacity_ticks, max_ticks))
+        self._chunk = _Chunk(first)
+        self._chunks: list[_Chunk] = [self._chunk]
+        self._chunk_index = 0
+        self._ring_ticks = ring_ticks
+        self._ring = _Chunk(ring_ticks)
+        self._ring_index = 0
+        self.ticks = 0
+        """Ticks recorded (stored or dropped)."""
+        self.dropped_ticks = 0
+        """Ticks past `max_ticks`, kept only in the post-mortem ring."""
+        self.consecutive_misses = 0
+        """Deadline misses in a row up to the newest tick (0 after a tick that met its deadline)."""
+
+    @property
+    def chunks(self) -> int:
+        """Chunks allocated so far (1 + the growths)."""
+        return len(self._chunks)
+
+    @property
+    def stored_ticks(self) -> int:
+        return self.ticks - self.dropped_ticks
+
+    def record(
+        self,
+        release_ns: int,
+        start_ns: int,
+        end_ns: int,
+        seq: int,
+        decode_ns: int,
+        ik_ns: int,
+        interp_ns: int,
+        sim_ns: int,
+        target: NDArray[np.float64],
+        cmd: NDArray[np.float64],
+        meas: NDArray[np.float64],
+    ) -> int:
+        """Store one tick; returns the number of consecutive deadline misses up to it."""
+        if end_ns > release_ns + self.period_ns:
+            self.consecutive_misses += 1
+        else:
+            self.consecutive_misses = 0
+        chunk = self._chunk
+        i = self._chunk_index
+        if i == chunk.release_ns.shape[0]:
+            if self._max_ticks is not None and self.stored_ticks >= self._max_ticks:
+                chunk = self._ring
+                i = self._ring_index
+                self._ring_index = (i + 1) % self._ring_ticks
+                self.dropped_ticks += 1
+            else:
+                rows = self._capacity
+                if self._max_ticks is not None:
+                    rows = min(rows, self._max_ticks - self.stored_ticks)
+                chunk = _Chunk(rows)
+                self._chunks.append(chunk)
+                self._chunk = chunk
+                self._chunk_index = i = 0
+        if chunk is not self._ring:
+            self._chunk_index = i + 1
+        chunk.release_ns[i] = release_ns
+        chunk.start_ns[i] = start_ns
+        chunk.end_ns[i] = end_ns
+        parts = chunk.part_ns
+        parts[i, 0] = decode_ns
+        parts[i, 1] = ik_ns
+        parts[i, 2] = interp_ns
+        parts[i, 3] = sim_ns
+        chunk.seq[i] = seq
+        chunk.target[i] = target
+        chunk.cmd[i] = cmd
+        chunk.meas[i] = meas
+        self.ticks += 1
+        return self.consecutive_misses
+
+    def log(self) -> TickLog:
+        """The stored ticks as contiguous arrays (copies; call after the run)."""
+        used = [(c, c.release_ns.shape[0]) for c in self._chunks[:-1]]
+        used.append((self._chunks[-1], self._chunk_index))
+        return TickLog(
+            period_ns=self.period_ns,
+            **{
+                name: np.concatenate([getattr(c, name)[:n] for c, n in used])
+                for name in _Chunk.__slots__
+            },
+        )
+
+    def post_mortem(self, ticks: int | None = None) -> TickLog:
+        """The newest `ticks` ticks (default and at most: the ring size), oldest first."""
+        count = min(self._ring_ticks if ticks is None else ticks, self._ring_ticks, self.ticks)
+        log = self.log()
+        if self.dropped_ticks == 0:
+            tail = slice(len(log) - count, len(log))
+            return TickLog(
+                period_ns=self.period_ns,
+                **{name: getattr(log, name)[tail] for name in _Chunk.__slots__},
+            )
+        # Rows past max_ticks live in the ring; merge the stored tail with them, in time order.
+        ring_rows = min(self.dropped_ticks, self._ring_ticks)
+        order = (np.arange(ring_rows) + (self._ring_index - ring_rows)) % self._ring_ticks
+        merged = {}
+        for name in _Chunk.__slots__:
+            stored = getattr(log, name)
+            ring = getattr(self._ring, name)[order]
+            merged[name] = np.concatenate([stored, ring])[-count:] if count else ring[:0]
+        return TickLog(period_ns=self.period_ns, **merged)
