@@ -1,0 +1,90 @@
+"""The moving-average filter of thesis eq. 4.13 on the six output values.
+
+`xi_bar_k = 1/n sum_{i=0}^{n-1} xi_{i,k}`: each output value is the arithmetic mean of its last `n`
+values; before `n` values have arrived, the mean of those there are (SPEC section 4). `n = 1` is the
+identity. It applies to joint angles and to IK poses alike.
+
+O(1) per value: a running sum over a ring of the last `n` value sets. Adding and removing floats
+leaves rounding in the sum that would otherwise accumulate over a long run, so the sum is recomputed
+exactly (`math.fsum`) from the ring each time the ring wraps (every `n` pushes: O(1) amortised).
+Six values are plain Python floats: per-call numpy overhead would cost more than the arithmetic.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+from teleop_server.errors import RetargetError
+
+DEFAULT_WINDOW = 20
+"""Thesis 4.2.3.2: n = 20, found experimentally as the compromise between smoothing and lag."""
+
+DEFAULT_WIDTH = 6
+"""Six values per packet (SPEC section 2)."""
+
+
+class MovingAverage:
+    """Mean of the last `window` pushes, per value (eq. 4.13)."""
+
+    __slots__ = ("_count", "_index", "_ring", "_sums", "_width", "_window")
+
+    def __init__(self, window: int = DEFAULT_WINDOW, *, width: int = DEFAULT_WIDTH) -> None:
+        if isinstance(window, bool) or not isinstance(window, int) or window < 1:
+            raise RetargetError(f"filter window must be an integer >= 1, got {window!r}")
+        if isinstance(width, bool) or not isinstance(width, int) or width < 1:
+            raise RetargetError(f"filter width must be an integer >= 1, got {width!r}")
+        self._window = window
+        self._width = width
+        zeros = (0.0,) * width
+        self._ring: list[tuple[float, ...]] = [zeros] * window
+        self._sums = [0.0] * width
+        self._count = 0  # values in the ring, up to window
+        self._index = 0  # next slot to write
+
+    @property
+    def window(self) -> int:
+        return self._window
+
+    @property
+    def count(self) -> int:
+        """How many values the current mean is over (min(pushes since reset, window))."""
+        return self._count
+
+    def reset(self) -> None:
+        """Forget every value: the next push starts up again."""
+        self._ring = [(0.0,) * self._width] * self._window
+        self._sums = [0.0] * self._width
+        self._count = 0
+        self._index = 0
+
+    def push(self, values: Sequence[float]) -> tuple[float, ...]:
+        """Add one set of values; return the mean of the last `window` sets (fewer at start-up).
+
+        Raises RetargetError for a wrong number of values or a non-finite one (it would poison the
+        running sum); the filter state is unchanged then.
+        """
+        new = tuple(map(float, values))
+        if len(new) != self._width:
+            raise RetargetError(f"filter expects {self._width} values, got {len(new)}")
+        if not all(map(math.isfinite, new)):
+            raise RetargetError(f"filter input must be finite, got {new}")
+        sums = self._sums
+        index = self._index
+        if self._count == self._window:
+            old = self._ring[index]  # the oldest value leaves the window
+            for k in range(self._width):
+                sums[k] += new[k] - old[k]
+        else:
+            self._count += 1
+            for k in range(self._width):
+                sums[k] += new[k]
+        self._ring[index] = new
+        index += 1
+        if index == self._window:
+            index = 0
+            # The ring holds exactly the window now: re-add it exactly, dropping the rounding.
+            sums[:] = [math.fsum(column) for column in zip(*self._ring, strict=True)]
+        self._index = index
+        count = self._count
+        return tuple([total / count for total in sums])
