@@ -1,0 +1,95 @@
+"""The client's configuration (pydantic): what the `c5g-client` flags set, validated once.
+
+Every value has its unit in its name. The loop reads the derived integer nanoseconds
+(`period_ns`, `stale_timeout_ns`) so that no float arithmetic happens in a tick.
+"""
+
+from __future__ import annotations
+
+import enum
+from pathlib import Path
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator
+
+# The periods the C5G Open (eORL) allows for the external PC callback, in milliseconds.
+ALLOWED_PERIODS_MS = (0.4, 2.0, 4.0, 8.0, 16.0)
+# SPEC section 6: no valid packet for this long and the target becomes a smooth stop.
+DEFAULT_STALE_TIMEOUT_MS = 200.0
+# The server's default port (teleop-server --port).
+DEFAULT_PORT = 5000
+# SCHED_FIFO priority when none is given: the one cyclictest is run with for the reference figures.
+DEFAULT_PRIORITY = 80
+# Longest run a report is kept for in memory when no --duration is given: 10 minutes at 2 ms is
+# 300,000 ticks (~100 MB of records); past it the oldest ticks are dropped from the CSV and
+# statistics cover the newest ones only (the report says so).
+DEFAULT_RECORD_CAPACITY_S = 600.0
+
+
+class ModalityName(enum.StrEnum):
+    """The `--modality` choice: the C5G position modality entered from LISTEN at start."""
+
+    ABSOLUTE = "absolute"
+    RELATIVE = "relative"
+    ADDITIVE = "additive"
+
+
+class InterpolatorName(enum.StrEnum):
+    """The `--interpolator` choice."""
+
+    RUCKIG = "ruckig"
+    PID = "pid"
+    STOP_AND_GO = "stop-and-go"
+
+
+class ClientConfig(BaseModel):
+    """Validated configuration of one client run."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    host: str = Field(default="127.0.0.1", min_length=1)
+    port: int = Field(default=DEFAULT_PORT, ge=1, le=65535)
+    period_ms: float = 2.0
+    duration_s: float | None = Field(default=None, gt=0.0)
+    report_path: Path | None = None
+    trajectory_path: Path | None = None
+    modality: ModalityName = ModalityName.ABSOLUTE
+    interpolator: InterpolatorName = InterpolatorName.RUCKIG
+    stale_timeout_ms: float = Field(default=DEFAULT_STALE_TIMEOUT_MS, gt=0.0)
+    fault_after_misses: int | None = Field(default=None, ge=1)
+    realtime: bool = True
+    priority: int = Field(default=DEFAULT_PRIORITY, ge=1, le=99)
+    cpu: int | None = Field(default=None, ge=0)
+    mlock: bool = True
+    dma_latency: bool = True
+    gui: bool = False
+    profile_path: Path | None = None
+    status: bool | None = None
+    """Live status line: None = on when stderr is a terminal."""
+    record_capacity_s: float = Field(default=DEFAULT_RECORD_CAPACITY_S, gt=0.0)
+
+    @field_validator("period_ms")
+    @classmethod
+    def _period_is_allowed(cls, value: float) -> float:
+        if not any(abs(value - allowed) < 1e-9 for allowed in ALLOWED_PERIODS_MS):
+            allowed = ", ".join(f"{p:g}" for p in ALLOWED_PERIODS_MS)
+            raise ValueError(f"period {value:g} ms is not one the C5G allows ({allowed})")
+        return value
+
+    @property
+    def period_s(self) -> float:
+        return self.period_ms / 1000.0
+
+    @property
+    def period_ns(self) -> int:
+        return round(self.period_ms * 1_000_000)
+
+    @property
+    def stale_timeout_ns(self) -> int:
+        return round(self.stale_timeout_ms * 1_000_000)
+
+    @property
+    def record_capacity_ticks(self) -> int:
+        """Ticks the recorder is allocated for: the whole run when its duration is known."""
+        seconds = self.duration_s if self.duration_s is not None else self.record_capacity_s
+        # One more than the nominal count: the first release is at t0 and the last at t0+duration.
+        return int(seconds * 1000.0 / self.period_ms) + 2

@@ -1,0 +1,243 @@
+"""The client's outputs (SPEC section 7): the JSON report, the per-tick trajectory CSV and the
+post-mortems. Written after the run, never from inside a tick.
+
+The report's keys are a contract (`REPORT_KEYS`, `PACKET_KEYS`, `LINK_KEYS`); extra keys are
+added beside them: ``packets.ik_unreachable`` and ``packets.clamped`` (sub-counts, see below),
+``exec_parts_us`` (per-part execution time), ``post_mortem``, ``interpolator``, ``profile``,
+``tracking_error_rad``, ``notes``.
+
+Packet accounting as the loop keeps it: ``received = applied + superseded + stale + ignored +
+rejected``. A packet whose pose has no inverse-kinematics solution within the limits is counted in
+``rejected`` (it failed validation, its target is not applied: the last target is kept) and also in
+``ik_unreachable``; a target clamped to the joint limits is ``applied`` and also counted in
+``clamped``. A packet that arrives while the modality is LISTEN, or after a timeout fault when no
+target is applied any more, is ``ignored``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from c5g_client.errors import ConfigError
+from c5g_client.stats import PARTS, TickLog, percentiles_us
+
+JOINTS = 6
+# SPEC section 7, in its order.
+REPORT_KEYS = (
+    "period_s",
+    "duration_s",
+    "ticks",
+    "deadline_misses",
+    "max_consecutive_misses",
+    "skipped_releases",
+    "wake_latency_us",
+    "exec_time_us",
+    "packets",
+    "link",
+    "scheduling",
+    "modality",
+    "faults",
+)
+PERCENTILE_KEYS = ("p50", "p90", "p99", "p999", "max")
+PACKET_KEYS = ("received", "applied", "superseded", "stale", "ignored", "rejected", "seq_gaps")
+LINK_KEYS = ("connects", "disconnects", "watchdog_holds")
+SCHEDULING_KEYS = ("policy", "priority", "mlockall", "cpu_affinity")
+CSV_COLUMNS = (
+    "t_s",
+    "seq",
+    *(f"target_{i}" for i in range(1, JOINTS + 1)),
+    *(f"cmd_{i}" for i in range(1, JOINTS + 1)),
+    *(f"meas_{i}" for i in range(1, JOINTS + 1)),
+    "wake_us",
+    "exec_us",
+)
+CSV_HEADER = ",".join(CSV_COLUMNS)
+# The number of ticks before an event that a post-mortem keeps (issue: "the last 50 ticks").
+POST_MORTEM_TICKS = 50
+
+FloatArray = npt.NDArray[np.float64]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Fault:
+    """A fault the loop raised: ``kind`` ("timeout", ...), the tick it was raised at."""
+
+    kind: str
+    tick: int
+    t_s: float
+    detail: str
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"kind": self.kind, "tick": self.tick, "t_s": self.t_s, "detail": self.detail}
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class PostMortem:
+    """The states of the last ticks up to and including the one an event happened at."""
+
+    kind: str
+    """"fault", "link_loss" or "watchdog_hold"."""
+    tick: int
+    t_s: float
+    ticks: TickLog
+    t0_ns: int
+
+    def as_dict(self) -> dict[str, Any]:
+        tr = self.ticks
+        return {
+            "kind": self.kind,
+            "tick": self.tick,
+            "t_s": self.t_s,
+            "columns": list(CSV_COLUMNS),
+            "rows": [list(row) for row in _rows(tr, self.t0_ns)],
+        }
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class RunSummary:
+    """Everything a finished run produced, ready to be written."""
+
+    period_s: float
+    duration_s: float
+    t0_ns: int
+    trace: TickLog
+    ticks_total: int
+    """Ticks run (all of them are in `trace`)."""
+    deadline_misses: int
+    max_consecutive_misses: int
+    skipped_releases: int
+    packets: Mapping[str, int]
+    link: Mapping[str, int]
+    scheduling: Mapping[str, Any]
+    modality: str
+    faults: Sequence[Fault]
+    post_mortems: Sequence[PostMortem]
+    interpolator: str
+    profile: str
+    notes: Sequence[str] = field(default_factory=tuple)
+
+    def __post_init__(self) -> None:
+        for key in PACKET_KEYS:
+            if key not in self.packets:
+                raise ValueError(f"packets misses {key!r}")
+        for key in LINK_KEYS:
+            if key not in self.link:
+                raise ValueError(f"link misses {key!r}")
+
+
+def build_report(summary: RunSummary) -> dict[str, Any]:
+    """The JSON report: SPEC section 7's keys in its order, then the extra keys."""
+    tr = summary.trace
+    wake_ns = tr.start_ns - tr.release_ns
+    exec_ns = tr.end_ns - tr.start_ns
+    scheduling = dict(summary.scheduling)
+    for key in SCHEDULING_KEYS:
+        scheduling.setdefault(key, None)
+    packets = {key: int(summary.packets[key]) for key in PACKET_KEYS}
+    packets.update({k: int(v) for k, v in summary.packets.items() if k not in PACKET_KEYS})
+    link = {key: int(summary.link[key]) for key in LINK_KEYS}
+    link.update({k: int(v) for k, v in summary.link.items() if k not in LINK_KEYS})
+    tracking = np.abs(tr.meas - tr.cmd).max(axis=0) if len(tr) else np.zeros(JOINTS)
+    report: dict[str, Any] = {
+        "period_s": summary.period_s,
+        "duration_s": round(summary.duration_s, 6),
+        "ticks": summary.ticks_total,
+        "deadline_misses": summary.deadline_misses,
+        "max_consecutive_misses": summary.max_consecutive_misses,
+        "skipped_releases": summary.skipped_releases,
+        "wake_latency_us": percentiles_us(wake_ns),
+        "exec_time_us": percentiles_us(exec_ns),
+        "packets": packets,
+        "link": link,
+        "scheduling": scheduling,
+        "modality": summary.modality,
+        "faults": [f.as_dict() for f in summary.faults],
+        "exec_parts_us": {name: percentiles_us(tr.part_ns[:, i]) for i, name in enumerate(PARTS)},
+        "interpolator": summary.interpolator,
+        "profile": summary.profile,
+        "tracking_error_rad": {"max_abs_cmd_minus_meas": [float(x) for x in tracking]},
+        "post_mortem": [pm.as_dict() for pm in summary.post_mortems],
+        "recorded_ticks": len(tr),
+        "notes": list(summary.notes),
+    }
+    return report
+
+
+def check_writable(path: Path, what: str) -> None:
+    """Raise ConfigError now, before a run starts, if `path` could not be written at its end."""
+    parent = path.parent if str(path.parent) else Path(".")
+    if path.is_dir():
+        raise ConfigError(f"{what} {path} is a directory")
+    if not parent.is_dir():
+        raise ConfigError(f"{what} {path}: directory {parent} does not exist")
+    if path.exists():
+        if not os.access(path, os.W_OK):
+            raise ConfigError(f"{what} {path} is not writable")
+    elif not os.access(parent, os.W_OK | os.X_OK):
+        raise ConfigError(f"{what} {path}: directory {parent} is not writable")
+
+
+def write_report(path: Path, report: Mapping[str, Any]) -> None:
+    """Write the JSON report (atomically: a reader never sees half a file)."""
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(_finite(report), indent=2) + "\n", encoding="utf-8")
+    tmp.replace(path)
+
+
+def write_trajectory(path: Path, summary: RunSummary) -> None:
+    """Write the per-tick CSV: header `CSV_HEADER`, one row per recorded tick, radians."""
+    tr = summary.trace
+    t_s = (tr.release_ns - summary.t0_ns).astype(np.float64) / 1e9
+    wake_us = (tr.start_ns - tr.release_ns).astype(np.float64) / 1000.0
+    exec_us = (tr.end_ns - tr.start_ns).astype(np.float64) / 1000.0
+    table = np.column_stack(
+        [t_s, tr.seq.astype(np.float64), tr.target, tr.cmd, tr.meas, wake_us, exec_us]
+    )
+    formats = ["%.6f", "%d"] + ["%.9f"] * (3 * JOINTS) + ["%.3f", "%.3f"]
+    with path.open("w", encoding="ascii", newline="") as out:
+        np.savetxt(out, table, delimiter=",", fmt=formats, header=CSV_HEADER, comments="")
+
+
+def read_trajectory(path: Path) -> dict[str, FloatArray]:
+    """The CSV back as one float array per column (for tests and analysis scripts)."""
+    with path.open(encoding="ascii") as src:
+        header = src.readline().strip().split(",")
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    return {name: data[:, i] for i, name in enumerate(header)}
+
+
+def _rows(tr: TickLog, t0_ns: int) -> list[tuple[float | int, ...]]:
+    rows: list[tuple[float | int, ...]] = []
+    for k in range(len(tr)):
+        rows.append(
+            (
+                round((int(tr.release_ns[k]) - t0_ns) / 1e9, 6),
+                int(tr.seq[k]),
+                *(float(x) for x in tr.target[k]),
+                *(float(x) for x in tr.cmd[k]),
+                *(float(x) for x in tr.meas[k]),
+                round((int(tr.start_ns[k]) - int(tr.release_ns[k])) / 1000.0, 3),
+                round((int(tr.end_ns[k]) - int(tr.start_ns[k])) / 1000.0, 3),
+            )
+        )
+    return rows
+
+
+def _finite(value: Any) -> Any:
+    """JSON has no NaN or infinity: map them to None so the file stays standard JSON."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, Mapping):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_finite(v) for v in value]
+    return value

@@ -1,0 +1,278 @@
+"""The control loop driven by a FakeClock: deadline statistics counted exactly, packet accounting,
+the watchdog, reconnect without a jump, the timeout fault, limits never left.
+
+The interpolator is the real Ruckig one; the robot follows its command exactly and each step
+takes a scripted time on the fake clock, so every late tick and overrun is placed by the test.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import pytest
+
+from c5g_client.clock import FakeClock
+from c5g_client.interpolators import make_interpolator
+from c5g_client.limits import check_limits
+from c5g_client.loop import ControlLoop, LoopSettings
+from c5g_client.modality import Modality
+from c5g_client.profile import RobotProfile, load_profile
+from c5g_client.report import RunSummary
+from c5g_client.target import JointTargetStage
+from c5g_client.timer import PeriodicTimer
+from protocol import Mode, Packet
+from tests.loop_doubles import ScriptedLink, TimedSim
+
+PERIOD_NS = 2_000_000
+PERIOD_S = PERIOD_NS / 1e9
+ON_TIME_NS = 100_000
+
+
+@pytest.fixture(scope="module")
+def profile() -> RobotProfile:
+    return load_profile()
+
+
+def joints(seq: int, values: np.ndarray | list[float]) -> Packet:
+    return Packet(seq=seq, values=tuple(float(v) for v in values), mode=Mode.JOINTS)
+
+
+def make_loop(
+    profile: RobotProfile,
+    *,
+    ticks: int,
+    exec_ns: Callable[[int], int] = lambda tick: ON_TIME_NS,
+    packets: Callable[[int], list[Packet | None]] = lambda tick: [],
+    connected: Callable[[int], bool] = lambda tick: True,
+    fault_after_misses: int | None = None,
+    stale_timeout_ms: float = 200.0,
+    modality: Modality = Modality.CRCOPEN_POS_ABSOLUTE,
+    interpolator: str = "ruckig",
+) -> tuple[ControlLoop, ScriptedLink]:
+    clock = FakeClock(start_ns=1_000_000_000)
+    link = ScriptedLink(packets, connected=connected)
+    loop = ControlLoop(
+        settings=LoopSettings(
+            period_ns=PERIOD_NS,
+            stale_timeout_ns=round(stale_timeout_ms * 1e6),
+            duration_ns=ticks * PERIOD_NS,
+            fault_after_misses=fault_after_misses,
+            capacity_ticks=ticks + 2,
+        ),
+        clock=clock,
+        timer=PeriodicTimer(PERIOD_NS, clock=clock),
+        link=link,
+        stage=JointTargetStage(profile, modality),
+        interpolator=make_interpolator(interpolator, profile, PERIOD_S),
+        sim=TimedSim(clock, exec_ns, profile.home_rad),
+    )
+    return loop, link
+
+
+def run(loop: ControlLoop) -> RunSummary:
+    loop.run()
+    return loop.summary()
+
+
+def identity_holds(summary: RunSummary) -> bool:
+    p = summary.packets
+    return p["received"] == (
+        p["applied"] + p["superseded"] + p["stale"] + p["ignored"] + p["rejected"]
+    )
+
+
+def test_on_time_ticks_have_no_miss_and_exact_wake_latency(profile: RobotProfile) -> None:
+    loop, _ = make_loop(profile, ticks=100)
+    summary = run(loop)
+    assert summary.ticks_total == 100
+    assert summary.deadline_misses == 0
+    assert summary.skipped_releases == 0
+    log = summary.trace
+    assert np.all(log.start_ns - log.release_ns == 0)
+    assert np.all(log.end_ns - log.start_ns == ON_TIME_NS)
+    assert np.all(np.diff(log.release_ns) == PERIOD_NS)
+
+
+def test_late_ticks_and_overruns_are_counted_exactly(profile: RobotProfile) -> None:
+    """Tick 10 overruns by half a period (a late next tick, no skip); tick 20 by more than two
+    periods (two releases skipped, never run in a burst); ticks 30..32 in a row."""
+
+    def exec_ns(tick: int) -> int:
+        if tick == 10:
+            return 2_500_000
+        if tick == 20:
+            return 5_100_000
+        if tick in (30, 31, 32):
+            return 2_100_000
+        return ON_TIME_NS
+
+    loop, _ = make_loop(profile, ticks=100, exec_ns=exec_ns)
+    summary = run(loop)
+    log = summary.trace
+    assert summary.deadline_misses == 5
+    assert summary.max_consecutive_misses == 3
+    assert summary.skipped_releases == 2
+    assert summary.ticks_total == 100 - 2
+    wake_us = (log.start_ns - log.release_ns) // 1000
+    assert wake_us[11] == 500  # released at 22 ms, started when tick 10 ended at 22.5 ms
+    # After tick 20's overrun, releases 21 and 22 are skipped: the next tick runs at release 23.
+    assert log.release_ns[21] - log.release_ns[20] == 3 * PERIOD_NS
+    assert wake_us[21] == 0
+    assert summary.faults == ()
+
+
+def test_consecutive_misses_raise_the_timeout_fault_and_hold(profile: RobotProfile) -> None:
+    target = profile.home_rad + np.radians([20, 10, -10, 30, 20, 40])
+
+    def exec_ns(tick: int) -> int:
+        return 2_100_000 if 50 <= tick < 53 else ON_TIME_NS
+
+    loop, _ = make_loop(
+        profile,
+        ticks=400,
+        exec_ns=exec_ns,
+        packets=lambda tick: [joints(tick + 1, target)],
+        fault_after_misses=3,
+    )
+    summary = run(loop)
+    assert [f.kind for f in summary.faults] == ["timeout"]
+    fault = summary.faults[0]
+    assert fault.tick == 52
+    assert fault.detail == "3 consecutive deadline misses"
+    assert any(pm.kind == "fault" and pm.tick == 52 for pm in summary.post_mortems)
+    pm = next(pm for pm in summary.post_mortems if pm.kind == "fault")
+    assert len(pm.ticks) == 50
+    # After the fault no target is applied: every later packet is ignored, the robot stops.
+    assert summary.packets["applied"] == 53
+    assert summary.packets["ignored"] == summary.ticks_total - 53
+    assert identity_holds(summary)
+    velocity = np.diff(summary.trace.cmd, axis=0) / PERIOD_S
+    assert np.all(np.abs(velocity[-20:]) < 1e-9)
+    assert check_limits(summary.trace.cmd, profile, PERIOD_S).ok
+
+
+def test_accounting_identity_with_stale_rejected_superseded(profile: RobotProfile) -> None:
+    home = profile.home_rad
+
+    def packets(tick: int) -> list[Packet | None]:
+        if tick == 0:
+            return []
+        if tick % 7 == 0:
+            return [joints(3 * tick, home + 0.01), None, joints(3 * tick + 1, home)]
+        if tick % 11 == 0:
+            return [joints(1, home)]  # seq does not increase: stale
+        return [joints(3 * tick, home + 0.001 * (tick % 5))]
+
+    loop, link = make_loop(profile, ticks=200, packets=packets)
+    summary = run(loop)
+    p = summary.packets
+    assert p["received"] == link.received
+    assert p["stale"] > 0 and p["rejected"] > 0 and p["superseded"] > 0
+    assert identity_holds(summary)
+    assert p["ignored"] == 0
+    assert p["seq_gaps"] > 0
+
+
+def test_listen_modality_ignores_every_packet(profile: RobotProfile) -> None:
+    loop, _ = make_loop(
+        profile,
+        ticks=50,
+        packets=lambda tick: [joints(tick + 1, profile.home_rad + 0.1)],
+        modality=Modality.CRCOPEN_LISTEN,
+    )
+    summary = run(loop)
+    assert summary.packets["ignored"] == 50
+    assert summary.packets["applied"] == 0
+    assert identity_holds(summary)
+    assert np.allclose(summary.trace.cmd, profile.home_rad)
+
+
+def test_out_of_limit_target_is_clamped_and_counted(profile: RobotProfile) -> None:
+    beyond = profile.position_max_rad + 0.5
+    loop, _ = make_loop(profile, ticks=1500, packets=lambda tick: [joints(tick + 1, beyond)])
+    summary = run(loop)
+    assert summary.packets["clamped"] == summary.packets["applied"] == 1500
+    assert np.allclose(summary.trace.target[-1], profile.position_max_rad)
+    assert check_limits(summary.trace.cmd, profile, PERIOD_S).ok
+
+
+def test_silent_server_triggers_one_watchdog_hold_and_a_smooth_stop(
+    profile: RobotProfile,
+) -> None:
+    """A moving target stops coming at tick 100: 200 ms later the robot brakes to standstill
+    within its velocity and acceleration limits, counted once."""
+    home = profile.home_rad
+    swing = np.radians([60, 30, -30, 90, 60, 120])
+
+    def packets(tick: int) -> list[Packet | None]:
+        if tick >= 100:
+            return []
+        return [joints(tick + 1, home + swing * np.sin(tick / 40))]
+
+    loop, _ = make_loop(profile, ticks=600, packets=packets)
+    summary = run(loop)
+    assert summary.link["watchdog_holds"] == 1
+    hold = next(pm for pm in summary.post_mortems if pm.kind == "watchdog_hold")
+    assert hold.tick == 99 + 101  # the first tick more than 200 ms after the last packet
+    cmd = summary.trace.cmd
+    velocity = np.diff(cmd, axis=0) / PERIOD_S
+    assert np.abs(velocity[hold.tick - 1]).max() > 0.1  # it was still moving at the hold
+    assert np.abs(velocity[-10:]).max() < 1e-9  # and stands still at the end
+    assert check_limits(cmd, profile, PERIOD_S).ok
+
+
+def test_reconnect_continues_without_a_jump(profile: RobotProfile) -> None:
+    home = profile.home_rad
+    swing = np.radians([40, 20, -20, 60, 40, 80])
+
+    def connected(tick: int) -> bool:
+        return not 150 <= tick < 260
+
+    def packets(tick: int) -> list[Packet | None]:
+        if tick < 150:
+            return [joints(tick + 1, home + swing * np.sin(tick / 50))]
+        # The restarted server's sequence starts again at 1; its operator stands still.
+        return [joints(tick - 259, home - swing / 2)]
+
+    loop, link = make_loop(profile, ticks=1000, packets=packets, connected=connected)
+    summary = run(loop)
+    assert link.connects == 2 and link.disconnects == 1
+    assert summary.link["watchdog_holds"] == 1
+    kinds = [pm.kind for pm in summary.post_mortems]
+    assert "link_loss" in kinds and "watchdog_hold" in kinds
+    assert summary.packets["applied"] == 150 + 740
+    cmd = summary.trace.cmd
+    check = check_limits(cmd, profile, PERIOD_S)
+    assert check.ok, check.violations
+    # Across the reconnect the command moves on from where it was (velocity and acceleration
+    # within the limits above: no jump) and reaches the new target.
+    assert np.abs(cmd[-1] - (home - swing / 2)).max() < 1e-9
+
+
+@pytest.mark.parametrize("name", ["ruckig", "pid", "stop-and-go"])
+def test_every_interpolator_stays_within_the_limits(profile: RobotProfile, name: str) -> None:
+    home = profile.home_rad
+    rng = np.random.default_rng(7)
+    steps = rng.uniform(-1.0, 1.0, size=(40, 6))
+
+    def packets(tick: int) -> list[Packet | None]:
+        return [joints(tick + 1, home + steps[(tick // 25) % 40])]
+
+    loop, _ = make_loop(profile, ticks=1000, packets=packets, interpolator=name)
+    summary = run(loop)
+    check = check_limits(summary.trace.cmd, profile, PERIOD_S)
+    assert check.ok, check.violations
+
+
+def test_additive_modality_adds_each_packet_to_the_target(profile: RobotProfile) -> None:
+    step = np.full(6, 0.001)
+    loop, _ = make_loop(
+        profile,
+        ticks=10,
+        packets=lambda tick: [joints(tick + 1, step)],
+        modality=Modality.CRCOPEN_POS_ADDITIVE,
+    )
+    summary = run(loop)
+    assert np.allclose(summary.trace.target[-1], profile.home_rad + 10 * step)
+    assert summary.trace.seq[-1] == 10
