@@ -1,0 +1,96 @@
+"""The server's configuration: one frozen pydantic model of the `teleop-server` options.
+
+Field names are the CLI flags with dashes turned into underscores (`--filter-window` is
+`filter_window`, `--rate` is `rate_hz`, `--duration` is `duration_s`); `FLAG_BY_FIELD` maps back,
+so a validation error names the flag the user typed.
+"""
+
+from __future__ import annotations
+
+import ipaddress
+from pathlib import Path
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+DEFAULT_HOST = "127.0.0.1"
+"""Loopback by default: the link is plain TCP, exposing it is the user's explicit choice."""
+DEFAULT_PORT = 5000
+DEFAULT_RATE_HZ = 30.0
+"""The Kinect/NiTE skeleton rate of the thesis."""
+DEFAULT_FILTER_WINDOW = 20
+"""Moving-average length of thesis eq. 4.13."""
+DEFAULT_CLIENT_QUEUE_PACKETS = 256
+"""Per-client backlog: ~8.5 s at 30 Hz, 0.25 s at 1 kHz; older unsent targets are dropped."""
+DEFAULT_SNDBUF_BYTES = 8192
+"""Kernel send buffer per client (Linux doubles it: ~290 packets). Small on purpose: a slow client
+should get the newest targets, not minutes of stale ones queued in the kernel. 0 = OS default."""
+MAX_RATE_HZ = 100_000.0
+"""Far above any tracker; guards against a typo that would spin the loop."""
+
+IpNetwork = ipaddress.IPv4Network | ipaddress.IPv6Network
+
+FLAG_BY_FIELD: dict[str, str] = {
+    "rate_hz": "--rate",
+    "duration_s": "--duration",
+    "sndbuf_bytes": "--sndbuf-bytes",
+}
+
+
+def flag_of(field: str) -> str:
+    """The CLI flag that sets `field`."""
+    return FLAG_BY_FIELD.get(field, "--" + field.replace("_", "-"))
+
+
+class ServerConfig(BaseModel):
+    """Everything a server run needs; validated on construction."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    source: str = Field(default="synthetic", min_length=1)
+    """`synthetic`, a `.jsonl` recording or a `.bvh` motion capture file."""
+    mode: Literal["joints", "ik"] = "joints"
+    arm: Literal["left", "right"] = "left"
+    filter_window: int = Field(default=DEFAULT_FILTER_WINDOW, ge=1, le=10_000)
+    host: str = Field(default=DEFAULT_HOST, min_length=1)
+    port: int = Field(default=DEFAULT_PORT, ge=0, le=65535)
+    """0 lets the OS pick a free port (the startup line says which)."""
+    pace: Literal["realtime", "none"] = "realtime"
+    rate_hz: float = Field(default=DEFAULT_RATE_HZ, gt=0.0, le=MAX_RATE_HZ, allow_inf_nan=False)
+    duration_s: float | None = Field(default=None, gt=0.0, allow_inf_nan=False)
+    seed: int = 0
+    bvh_mapping: str | None = None
+    loop_source: bool = False
+    wait_clients: int = Field(default=0, ge=0, le=10_000)
+    once: bool = False
+    send_log: Path | None = None
+    max_clients: int | None = Field(default=None, ge=1, le=100_000)
+    allow: tuple[IpNetwork, ...] = ()
+    """Peers admitted; empty admits every peer (the loopback default host already limits them)."""
+    client_queue: int = Field(default=DEFAULT_CLIENT_QUEUE_PACKETS, ge=1, le=1_000_000)
+    sndbuf_bytes: int = Field(default=DEFAULT_SNDBUF_BYTES, ge=0, le=64 << 20)
+    loop: Literal["auto", "uvloop", "asyncio"] = "auto"
+    log_level: Literal["DEBUG", "INFO", "WARNING", "ERROR"] = "INFO"
+
+    @model_validator(mode="after")
+    def _consistent(self) -> ServerConfig:
+        if self.once and self.loop_source:
+            raise ValueError("--once and --loop-source exclude each other")
+        if self.max_clients is not None and self.wait_clients > self.max_clients:
+            raise ValueError(
+                f"--wait-clients {self.wait_clients} can never be met with "
+                f"--max-clients {self.max_clients}"
+            )
+        return self
+
+    def admits(self, address: str) -> bool:
+        """True when a peer at `address` may connect (`--allow`); unparsable addresses may not."""
+        if not self.allow:
+            return True
+        try:
+            peer = ipaddress.ip_address(address.split("%", 1)[0])
+        except ValueError:
+            return False
+        if isinstance(peer, ipaddress.IPv6Address) and peer.ipv4_mapped is not None:
+            peer = peer.ipv4_mapped
+        return any(peer in network for network in self.allow)

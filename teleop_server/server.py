@@ -1,0 +1,478 @@
+"""The ROS-PC fan-out server: skeleton frames in, one 57-byte packet per frame out to every client.
+
+One asyncio task produces: it takes the next frame from the source, waits for the frame's
+recorded time (``--pace realtime``: absolute deadlines ``start + (t - t0)`` on the monotonic clock,
+so no drift) or only yields to the loop (``--pace none``), runs the retargeting pipeline, packs the
+packet once and offers the same bytes, with the same ``seq``, to every connected client.
+
+Back-pressure policy: only the newest target matters to the robot, and a slow or stuck client must
+never hold up the others or grow memory. So the producer never awaits a client. Each client is an
+``asyncio.Protocol`` whose transport has a small write-buffer limit (and a small kernel send
+buffer); above it, packets go into the client's own bounded backlog (``--client-queue``, default
+256) and, when that is full, the oldest unsent packet is dropped for the newest, counted per
+client and logged at disconnect. Memory per client is bounded by the kernel send buffer, the
+transport limit and the backlog, whatever the client does.
+
+The link is one way: bytes a client sends are read and discarded (counted); a client that sends
+more than ``INBOUND_BYTES_PER_S`` has its reading paused for a second, so it cannot steal the loop.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import collections
+import contextlib
+import errno
+import logging
+import signal
+import socket
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from typing import Protocol, cast
+
+from protocol import PACKET_SIZE, PACKET_STRUCT, Mode
+from teleop_server.config import ServerConfig
+from teleop_server.errors import ServerError
+from teleop_server.send_log import SendLog
+from teleop_server.skeleton import SkeletonFrame
+
+logger = logging.getLogger(__name__)
+
+WRITE_BUFFER_HIGH_BYTES = 8 * PACKET_SIZE
+"""Transport buffer above which a client is 'behind' and its packets go to its own backlog,
+where old ones can still be dropped (bytes handed to the transport cannot be taken back)."""
+WRITE_BUFFER_LOW_BYTES = 2 * PACKET_SIZE
+INBOUND_BYTES_PER_S = 64 * 1024
+"""Bytes a client may send per second (all discarded) before its reading is paused for a second."""
+ONCE_DRAIN_TIMEOUT_S = 5.0
+"""`--once`: how long to wait for clients to take their last packets before closing anyway."""
+CLOSE_TIMEOUT_S = 1.0
+"""How long a closing connection may take to flush before it is aborted."""
+_POLL_S = 0.005
+CLIENT_HISTORY = 64
+"""Disconnected clients the shutdown summary lists: a connection storm keeps it bounded."""
+
+_MODE_BYTES = {mode: mode.value.encode("ascii") for mode in Mode}
+
+
+class FrameSource(Protocol):
+    """What the server needs of a skeleton source."""
+
+    @property
+    def name(self) -> str: ...
+
+    def frames(self) -> Iterator[SkeletonFrame]: ...
+
+
+class FramePipeline(Protocol):
+    """What the server needs of the retargeting pipeline."""
+
+    def process(self, frame: SkeletonFrame) -> tuple[Mode, tuple[float, ...]] | None: ...
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ClientStats:
+    """One client's packets: handed to its transport, dropped from its backlog, left unsent."""
+
+    peer: str
+    sent: int
+    dropped: int
+    unsent: int
+    discarded_bytes: int
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ServerSummary:
+    """What a run did, for the shutdown line and for tests."""
+
+    packets: int
+    frames_without_values: int
+    clients_served: int
+    connections_refused: int
+    clients: tuple[ClientStats, ...]
+    mean_late_us: float
+    max_late_us: float
+
+
+class _Client(asyncio.Protocol):
+    """One connected LPC: non-blocking writes, bounded backlog, inbound bytes discarded."""
+
+    def __init__(self, server: TeleopServer) -> None:
+        self._server = server
+        self._transport: asyncio.Transport | None = None
+        self._backlog: collections.deque[bytes] = collections.deque(
+            maxlen=server.config.client_queue
+        )
+        self._paused = False
+        self._read_paused = False
+        self._window_bytes = 0
+        self.admitted = False
+        self.peer = "?"
+        self.sent = 0
+        self.dropped = 0
+        self.discarded_bytes = 0
+        self.lost = asyncio.get_running_loop().create_future()
+
+    def connection_made(self, transport: asyncio.BaseTransport) -> None:
+        transport = cast(asyncio.Transport, transport)  # a stream server's transports are
+        self._transport = transport
+        peer = transport.get_extra_info("peername")
+        if isinstance(peer, tuple):
+            host = str(peer[0])
+            self.peer = f"[{host}]:{peer[1]}" if ":" in host else f"{host}:{peer[1]}"
+        else:
+            host = str(peer)
+            self.peer = host
+        sock = transport.get_extra_info("socket")
+        if sock is not None:
+            with contextlib.suppress(OSError):
+                sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+                if self._server.config.sndbuf_bytes:
+                    sock.setsockopt(
+                        socket.SOL_SOCKET, socket.SO_SNDBUF, self._server.config.sndbuf_bytes
+                    )
+        transport.set_write_buffer_limits(high=WRITE_BUFFER_HIGH_BYTES, low=WRITE_BUFFER_LOW_BYTES)
+        self.admitted = self._server.admit(self, host)
+        if not self.admitted:
+            transport.abort()
+
+    def offer(self, data: bytes) -> None:
+        """Hand `data` to the transport, or keep it in the backlog (dropping the oldest)."""
+        if self._paused or self._backlog:
+            if len(self._backlog) == self._backlog.maxlen:
+                self.dropped += 1
+            self._backlog.append(data)
+            return
+        transport = self._transport
+        if transport is not None and not transport.is_closing():
+            transport.write(data)
+            self.sent += 1
+
+    @property
+    def pending(self) -> bool:
+        """True while packets are still waiting in the backlog or the transport buffer."""
+        transport = self._transport
+        if transport is None or transport.is_closing():
+            return False
+        return bool(self._backlog) or transport.get_write_buffer_size() > 0
+
+    def pause_writing(self) -> None:
+        self._paused = True
+
+    def resume_writing(self) -> None:
+        self._paused = False
+        transport = self._transport
+        backlog = self._backlog
+        while backlog and not self._paused and transport is not None:
+            if transport.is_closing():
+                return
+            transport.write(backlog.popleft())
+            self.sent += 1
+
+    def data_received(self, data: bytes) -> None:
+        if self.discarded_bytes == 0:
+            logger.warning("client %s sends data on a one-way link: discarding it", self.peer)
+        self.discarded_bytes += len(data)
+        self._window_bytes += len(data)
+        if self._window_bytes > INBOUND_BYTES_PER_S and not self._read_paused:
+            transport = self._transport
+            if transport is not None and not transport.is_closing():
+                self._read_paused = True
+                transport.pause_reading()
+                asyncio.get_running_loop().call_later(1.0, self._resume_reading)
+
+    def _resume_reading(self) -> None:
+        self._read_paused = False
+        self._window_bytes = 0
+        transport = self._transport
+        if transport is not None and not transport.is_closing():
+            transport.resume_reading()
+
+    def eof_received(self) -> bool:
+        return True  # the client closed its sending side: it may still read
+
+    def connection_lost(self, exc: Exception | None) -> None:
+        if self.admitted:
+            self._server.release(self, exc)
+        if not self.lost.done():
+            self.lost.set_result(None)
+
+    def close(self, *, abort: bool = False) -> None:
+        transport = self._transport
+        if transport is not None and not transport.is_closing():
+            if abort:
+                transport.abort()
+            else:
+                transport.close()
+
+    def stats(self) -> ClientStats:
+        return ClientStats(
+            peer=self.peer,
+            sent=self.sent,
+            dropped=self.dropped,
+            unsent=len(self._backlog),
+            discarded_bytes=self.discarded_bytes,
+        )
+
+
+class TeleopServer:
+    """Serves one source to every client; `run()` returns when the run is over."""
+
+    def __init__(
+        self,
+        config: ServerConfig,
+        *,
+        source: FrameSource,
+        pipeline: FramePipeline,
+        reopen: Callable[[], FrameSource] | None = None,
+        send_log: SendLog | None = None,
+        loop_name: str = "asyncio",
+    ) -> None:
+        self.config = config
+        self._source = source
+        self._pipeline = pipeline
+        self._reopen = reopen
+        self._send_log = send_log
+        self._loop_name = loop_name
+        self._clients: list[_Client] = []
+        self._fanout: tuple[_Client, ...] = ()
+        self._history: collections.deque[ClientStats] = collections.deque(maxlen=CLIENT_HISTORY)
+        self._served = 0
+        self._refused = 0
+        self._packets = 0
+        self._without_values = 0
+        self._late_sum_ns = 0
+        self._late_max_ns = 0
+        self._paced_frames = 0
+        self._enough_clients = asyncio.Event()
+        self._stop = asyncio.Event()
+        if config.wait_clients == 0:
+            self._enough_clients.set()
+
+    # --- connections -------------------------------------------------------------------------
+
+    def admit(self, client: _Client, host: str) -> bool:
+        """Called by a new connection: True to keep it, False to close it at once (logged)."""
+        if not self.config.admits(host):
+            self._refused += 1
+            logger.warning("refused %s: not in --allow", client.peer)
+            return False
+        limit = self.config.max_clients
+        if limit is not None and len(self._clients) >= limit:
+            self._refused += 1
+            logger.warning("refused %s: --max-clients %d reached", client.peer, limit)
+            return False
+        self._clients.append(client)
+        self._fanout = tuple(self._clients)
+        self._served += 1
+        logger.info("client %s connected (%d connected)", client.peer, len(self._clients))
+        if len(self._clients) >= self.config.wait_clients:
+            self._enough_clients.set()
+        return True
+
+    def release(self, client: _Client, exc: Exception | None) -> None:
+        """Called when an admitted connection is gone."""
+        with contextlib.suppress(ValueError):
+            self._clients.remove(client)
+        self._fanout = tuple(self._clients)
+        stats = client.stats()
+        self._history.append(stats)
+        reason = f" ({exc})" if exc is not None else ""
+        extra = (
+            f", discarded {stats.discarded_bytes} bytes it sent" if stats.discarded_bytes else ""
+        )
+        logger.info(
+            "client %s disconnected%s: sent %d, dropped %d, unsent %d%s",
+            stats.peer,
+            reason,
+            stats.sent,
+            stats.dropped,
+            stats.unsent,
+            extra,
+        )
+
+    # --- the run -----------------------------------------------------------------------------
+
+    def request_stop(self, signum: int | None = None) -> None:
+        if signum is not None:
+            logger.info("%s received: stopping", signal.Signals(signum).name)
+        self._stop.set()
+
+    async def run(self) -> ServerSummary:
+        loop = asyncio.get_running_loop()
+        server = await self._listen(loop)
+        handled: list[signal.Signals] = []
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            with contextlib.suppress(NotImplementedError, RuntimeError):
+                loop.add_signal_handler(signum, self.request_stop, signum)
+                handled.append(signum)
+        producer = asyncio.create_task(self._produce(), name="producer")
+        stopper = asyncio.create_task(self._stop.wait(), name="stop")
+        try:
+            await asyncio.wait({producer, stopper}, return_when=asyncio.FIRST_COMPLETED)
+            if producer.done():
+                producer.result()  # a SourceError mid-stream ends the run here
+                if self.config.once:
+                    await self._drain(ONCE_DRAIN_TIMEOUT_S)
+                else:
+                    logger.info(
+                        "source exhausted after %d packets; serving until SIGINT or SIGTERM",
+                        self._packets,
+                    )
+                    await stopper
+        finally:
+            for task in (producer, stopper):
+                task.cancel()
+                with contextlib.suppress(asyncio.CancelledError, Exception):
+                    await task
+            server.close()
+            await self._close_clients()
+            for signum in handled:
+                loop.remove_signal_handler(signum)
+        summary = self.summary()
+        _log_summary(summary)
+        return summary
+
+    async def _listen(self, loop: asyncio.AbstractEventLoop) -> asyncio.Server:
+        host, port = self.config.host, self.config.port
+        try:
+            server = await loop.create_server(lambda: _Client(self), host, port)
+        except socket.gaierror as exc:
+            raise ServerError(
+                f"cannot listen on {host}:{port}: unknown host ({exc.strerror})"
+            ) from exc
+        except OSError as exc:
+            if exc.errno == errno.EADDRINUSE:
+                reason = "the port is already in use"
+            elif exc.errno == errno.EADDRNOTAVAIL:
+                reason = "the address is not one of this machine's"
+            elif exc.errno == errno.EACCES:
+                reason = "permission denied (ports below 1024 need privileges)"
+            else:
+                reason = exc.strerror or str(exc)
+            raise ServerError(f"cannot listen on {host}:{port}: {reason}") from exc
+        addresses = ", ".join(_format_address(s.getsockname()) for s in server.sockets)
+        source = self._source.name
+        logger.info(
+            "listening on %s (loop %s); source %s, mode %s, arm %s, filter window %d, pace %s%s",
+            addresses,
+            self._loop_name,
+            source,
+            self.config.mode,
+            self.config.arm,
+            self.config.filter_window,
+            self.config.pace,
+            f", waiting for {self.config.wait_clients} clients" if self.config.wait_clients else "",
+        )
+        return server
+
+    async def _produce(self) -> None:
+        await self._enough_clients.wait()
+        realtime = self.config.pace == "realtime"
+        pack = PACKET_STRUCT.pack
+        process = self._pipeline.process
+        send_log = self._send_log
+        clock = time.monotonic_ns
+        source = self._source
+        start_ns = clock()
+        offset_ns = 0
+        while True:
+            first_t: float | None = None
+            prev_t = last_t = 0.0
+            for frame in source.frames():
+                t = frame.t_s
+                if first_t is None:
+                    first_t = t
+                prev_t, last_t = last_t, t
+                if realtime:
+                    await self._sleep_until(start_ns + offset_ns + round((t - first_t) * 1e9))
+                else:
+                    await asyncio.sleep(0)  # let the transports and the listener run
+                frame_ns = clock()
+                result = process(frame)
+                if result is None:
+                    self._without_values += 1
+                    continue
+                mode, values = result
+                self._packets += 1
+                data = pack(self._packets, *values, _MODE_BYTES[mode])
+                for client in self._fanout:
+                    client.offer(data)
+                if send_log is not None:
+                    send_log.record(self._packets, frame_ns, clock())
+            if not self.config.loop_source or self._reopen is None or first_t is None:
+                return
+            period_s = last_t - prev_t if last_t > prev_t else 1.0 / self.config.rate_hz
+            offset_ns += round((last_t - first_t + period_s) * 1e9)
+            source = self._reopen()
+
+    async def _sleep_until(self, deadline_ns: int) -> None:
+        """Wait for an absolute monotonic deadline; records how late the wake-up was."""
+        while True:
+            remaining_ns = deadline_ns - time.monotonic_ns()
+            if remaining_ns <= 0:
+                late_ns = -remaining_ns
+                self._paced_frames += 1
+                self._late_sum_ns += late_ns
+                self._late_max_ns = max(self._late_max_ns, late_ns)
+                return
+            await asyncio.sleep(remaining_ns / 1e9)
+
+    async def _drain(self, timeout_s: float) -> None:
+        """Wait until every client has taken its packets (bounded: a stuck client gets cut off)."""
+        loop = asyncio.get_running_loop()
+        deadline = loop.time() + timeout_s
+        while any(c.pending for c in self._fanout):
+            if loop.time() >= deadline:
+                logger.warning("clients still behind after %.1f s: closing anyway", timeout_s)
+                return
+            await asyncio.sleep(_POLL_S)
+
+    async def _close_clients(self) -> None:
+        clients = list(self._clients)
+        for client in clients:
+            client.close()
+        if clients:
+            lost = [c.lost for c in clients]
+            _, pending = await asyncio.wait(lost, timeout=CLOSE_TIMEOUT_S)
+            if pending:
+                for client in clients:
+                    client.close(abort=True)
+                await asyncio.wait(lost, timeout=CLOSE_TIMEOUT_S)
+
+    def summary(self) -> ServerSummary:
+        frames = self._paced_frames
+        return ServerSummary(
+            packets=self._packets,
+            frames_without_values=self._without_values,
+            clients_served=self._served,
+            connections_refused=self._refused,
+            clients=tuple(self._history) + tuple(c.stats() for c in self._clients),
+            mean_late_us=self._late_sum_ns / frames / 1e3 if frames else 0.0,
+            max_late_us=self._late_max_ns / 1e3,
+        )
+
+
+def _format_address(address: object) -> str:
+    if isinstance(address, tuple):
+        host = str(address[0])
+        return f"[{host}]:{address[1]}" if ":" in host else f"{host}:{address[1]}"
+    return str(address)
+
+
+def _log_summary(summary: ServerSummary) -> None:
+    clients = "; ".join(
+        f"{c.peer} sent {c.sent} dropped {c.dropped} unsent {c.unsent}" for c in summary.clients
+    )
+    logger.info(
+        "shutdown: %d packets produced (%d frames without values), %d clients served, "
+        "%d connections refused, pacing late mean %.0f us max %.0f us; clients: %s",
+        summary.packets,
+        summary.frames_without_values,
+        summary.clients_served,
+        summary.connections_refused,
+        summary.mean_late_us,
+        summary.max_late_us,
+        clients or "none",
+    )
