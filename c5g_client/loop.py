@@ -37,7 +37,14 @@ from typing import Protocol
 import numpy as np
 import numpy.typing as npt
 
-from c5g_client.report import JOINTS, POST_MORTEM_TICKS, Fault, PostMortem, RunSummary
+from c5g_client.report import (
+    JOINTS,
+    PACKET_KEYS,
+    POST_MORTEM_TICKS,
+    Fault,
+    PostMortem,
+    RunSummary,
+)
 from c5g_client.stats import TickLog, TickRecorder
 from protocol import Packet
 
@@ -63,19 +70,29 @@ class TimerLike(Protocol):
     def wait(self) -> int: ...
 
 
-class LinkLike(Protocol):
-    received: int
-    superseded: int
-    stale: int
-    rejected: int
-    seq_gaps: int
-    connects: int
+class LinkCountersLike(Protocol):
+    applied: int
     disconnects: int
+
+    def as_dict(self) -> dict[str, int]: ...
+
+
+class LinkLike(Protocol):
+    """What the loop needs of `c5g_client.link.Link`."""
+
+    @property
+    def counters(self) -> LinkCountersLike: ...
 
     @property
     def connected(self) -> bool: ...
 
     def poll(self, now_ns: int) -> Packet | None: ...
+
+    def mark_applied(self) -> None: ...
+
+    def mark_ignored(self) -> None: ...
+
+    def mark_rejected(self) -> None: ...
 
 
 class InterpolatorLike(Protocol):
@@ -104,7 +121,7 @@ class SimLike(Protocol):
 
     def step(self) -> None: ...
 
-    def read_positions(self, out: FloatArray) -> None: ...
+    def read_positions(self, out: FloatArray) -> object: ...
 
 
 class TargetStage(Protocol):
@@ -191,8 +208,6 @@ class ControlLoop:
         self.ticks = 0
         self.deadline_misses = 0
         self.max_consecutive_misses = 0
-        self.applied = 0
-        self.ignored = 0
         self.watchdog_holds = 0
         self.holding = True
         self.faulted = False
@@ -209,6 +224,10 @@ class ControlLoop:
     @property
     def link_up(self) -> bool:
         return bool(self._link.connected)
+
+    @property
+    def applied(self) -> int:
+        return int(self._link.counters.applied)
 
     @property
     def modality_name(self) -> str:
@@ -243,7 +262,8 @@ class ControlLoop:
         self.t0_ns = t0
         end_of_run_ns = t0 + settings.duration_ns if settings.duration_ns is not None else None
         last_valid_ns = t0
-        disconnects_seen = link.disconnects
+        counters = link.counters
+        disconnects_seen = counters.disconnects
         k = 0
         while not self._stop:
             release = timer.wait()
@@ -256,22 +276,23 @@ class ControlLoop:
             # 2. target: modality gate, IK, modality, limits.
             if packet is not None:
                 if self.faulted or stage.listening:
-                    self.ignored += 1
+                    link.mark_ignored()
                 elif stage.compute(packet, target, interp.position, candidate):
                     target[:] = candidate
                     interp.set_target(target)
-                    self.applied += 1
+                    link.mark_applied()
                     self.applied_seq = packet.seq
                     last_valid_ns = start
                     self.holding = False
                 else:
-                    # No IK solution: counted by the stage, the last target is kept. The
-                    # operator is still sending, so the watchdog is fed.
+                    # No IK solution: rejected (the stage counts it as ik_unreachable), the
+                    # last target is kept. The operator is still sending: the watchdog is fed.
+                    link.mark_rejected()
                     last_valid_ns = start
             t_ik = clock.now_ns()
             # 3. watchdog: no valid packet for the stale timeout, or no link.
-            if link.disconnects != disconnects_seen:
-                disconnects_seen = link.disconnects
+            if counters.disconnects != disconnects_seen:
+                disconnects_seen = counters.disconnects
                 events.append(("link_loss", k, release))
             if not self.holding and (not link.connected or start - last_valid_ns > stale_ns):
                 interp.hold()
@@ -349,17 +370,13 @@ class ControlLoop:
             all_notes.append(
                 f"{len(self._events) - MAX_POST_MORTEMS} later post-mortem events not stored"
             )
-        packets = {
-            "received": link.received,
-            "applied": self.applied,
-            "superseded": link.superseded,
-            "stale": link.stale,
-            "ignored": self.ignored,
-            "rejected": link.rejected + stage.ik_unreachable,
-            "seq_gaps": link.seq_gaps,
-            "ik_unreachable": stage.ik_unreachable,
-            "clamped": stage.clamped,
-        }
+        counters = link.counters.as_dict()
+        packets = {key: counters[key] for key in PACKET_KEYS}
+        packets["ik_unreachable"] = stage.ik_unreachable
+        packets["clamped"] = stage.clamped
+        for key in ("rejected_non_finite", "rejected_bad_mode", "partial_bytes_dropped"):
+            if key in counters:
+                packets[key] = counters[key]
         return RunSummary(
             period_s=self.settings.period_ns / 1e9,
             duration_s=max(0, duration_ns) / 1e9,
@@ -371,8 +388,8 @@ class ControlLoop:
             skipped_releases=int(self._timer.skipped_releases),
             packets=packets,
             link={
-                "connects": link.connects,
-                "disconnects": link.disconnects,
+                "connects": counters["connects"],
+                "disconnects": counters["disconnects"],
                 "watchdog_holds": self.watchdog_holds,
             },
             scheduling=dict(scheduling or {}),

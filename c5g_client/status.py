@@ -24,11 +24,13 @@ class LoopCounters(Protocol):
 
     ticks: int
     deadline_misses: int
-    applied: int
     watchdog_holds: int
     holding: bool
     wake_ring_ns: npt.NDArray[np.int64]
     """The newest wake latencies (ns), written by the loop at ``tick % len``."""
+
+    @property
+    def applied(self) -> int: ...
 
     @property
     def link_up(self) -> bool: ...

@@ -65,7 +65,9 @@ class JointTargetStage:
                 self.ik_unreachable += 1
                 return False
             position_m, rotation = pose_from_cartesian_values(packet.values)
-            solution = inverse_nearest(position_m, rotation, current_cmd_rad, self._profile)
+            solution = inverse_nearest(
+                position_m, rotation, current_cmd_rad, self._profile, out=self._joint_values
+            )
             if solution is None:
                 self.ik_unreachable += 1
                 return False

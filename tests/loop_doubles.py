@@ -1,9 +1,9 @@
 """Scripted stand-ins for the loop's tests: a link whose packets and connection state a test
 scripts per tick, and a robot that takes a scripted time per step on a `FakeClock`.
 
-The link keeps the same counters as the real one (received, superseded, stale, rejected,
-seq_gaps, connects, disconnects) with the same rules (SPEC section 7), so the loop's accounting
-is checked; the real link is exercised against real sockets in the two-process tests.
+The link keeps the real link's counters (`LinkCounters`) by the same rules (SPEC section 7), so
+the loop's accounting is checked; the real link is exercised against real sockets in the
+two-process tests.
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ import numpy as np
 import numpy.typing as npt
 
 from c5g_client.clock import FakeClock
+from c5g_client.link import LinkCounters
 from protocol import Packet
 
 FloatArray = npt.NDArray[np.float64]
@@ -34,42 +35,46 @@ class ScriptedLink:
         self._last_seq = 0
         self._was_connected = False
         self.connected = False
-        self.received = 0
-        self.superseded = 0
-        self.stale = 0
-        self.rejected = 0
-        self.seq_gaps = 0
-        self.connects = 0
-        self.disconnects = 0
+        self.counters = LinkCounters()
 
     def poll(self, now_ns: int) -> Packet | None:
+        c = self.counters
         tick = self._tick
         self._tick += 1
         self.connected = self._connected_at(tick)
         if self.connected and not self._was_connected:
-            self.connects += 1
+            c.connects += 1
             self._last_seq = 0  # a new connection starts a new sequence
         elif not self.connected and self._was_connected:
-            self.disconnects += 1
+            c.disconnects += 1
         self._was_connected = self.connected
         if not self.connected:
             return None
         newest: Packet | None = None
         for packet in self._script(tick):
-            self.received += 1
+            c.received += 1
             if packet is None:
-                self.rejected += 1
+                c.rejected += 1
                 continue
             if packet.seq <= self._last_seq:
-                self.stale += 1
+                c.stale += 1
                 continue
             if packet.seq > self._last_seq + 1 and self._last_seq:
-                self.seq_gaps += 1
+                c.seq_gaps += 1
             self._last_seq = packet.seq
             if newest is not None:
-                self.superseded += 1
+                c.superseded += 1
             newest = packet
         return newest
+
+    def mark_applied(self) -> None:
+        self.counters.applied += 1
+
+    def mark_ignored(self) -> None:
+        self.counters.ignored += 1
+
+    def mark_rejected(self) -> None:
+        self.counters.rejected += 1
 
     def close(self) -> None:
         self.connected = False
@@ -91,5 +96,6 @@ class TimedSim:
         self._clock.advance(self._exec_ns(self._tick))
         self._tick += 1
 
-    def read_positions(self, out: FloatArray) -> None:
+    def read_positions(self, out: FloatArray) -> FloatArray:
         out[:] = self._position
+        return out

@@ -14,6 +14,7 @@ import pytest
 
 from c5g_client.clock import FakeClock
 from c5g_client.interpolators import make_interpolator
+from c5g_client.kinematics import forward, zyz_deg_to_matrix
 from c5g_client.limits import check_limits
 from c5g_client.loop import ControlLoop, LoopSettings
 from c5g_client.modality import Modality
@@ -167,7 +168,7 @@ def test_accounting_identity_with_stale_rejected_superseded(profile: RobotProfil
     loop, link = make_loop(profile, ticks=200, packets=packets)
     summary = run(loop)
     p = summary.packets
-    assert p["received"] == link.received
+    assert p["received"] == link.counters.received
     assert p["stale"] > 0 and p["rejected"] > 0 and p["superseded"] > 0
     assert identity_holds(summary)
     assert p["ignored"] == 0
@@ -237,7 +238,7 @@ def test_reconnect_continues_without_a_jump(profile: RobotProfile) -> None:
 
     loop, link = make_loop(profile, ticks=1000, packets=packets, connected=connected)
     summary = run(loop)
-    assert link.connects == 2 and link.disconnects == 1
+    assert link.counters.connects == 2 and link.counters.disconnects == 1
     assert summary.link["watchdog_holds"] == 1
     kinds = [pm.kind for pm in summary.post_mortems]
     assert "link_loss" in kinds and "watchdog_hold" in kinds
@@ -276,3 +277,28 @@ def test_additive_modality_adds_each_packet_to_the_target(profile: RobotProfile)
     summary = run(loop)
     assert np.allclose(summary.trace.target[-1], profile.home_rad + 10 * step)
     assert summary.trace.seq[-1] == 10
+
+
+def cartesian(seq: int, values: list[float]) -> Packet:
+    return Packet(seq=seq, values=tuple(values), mode=Mode.CARTESIAN)
+
+
+def test_ik_targets_and_unreachable_poses_are_accounted(profile: RobotProfile) -> None:
+    """An ``i`` packet's pose becomes the nearest joint solution; a pose out of reach is counted
+    rejected (and ik_unreachable) and the last target is kept."""
+    reachable = [700.0, 100.0, 1000.0, 0.0, 180.0, 0.0]
+    out_of_reach = [5000.0, 0.0, 0.0, 0.0, 180.0, 0.0]
+
+    def packets(tick: int) -> list[Packet | None]:
+        return [cartesian(tick + 1, out_of_reach if tick % 4 == 3 else reachable)]
+
+    loop, _ = make_loop(profile, ticks=400, packets=packets)
+    summary = run(loop)
+    p = summary.packets
+    assert p["ik_unreachable"] == 100
+    assert p["rejected"] == 100
+    assert p["applied"] == 300
+    assert identity_holds(summary)
+    position_m, rotation = forward(summary.trace.target[-1], profile.geometry)
+    assert np.allclose(position_m * 1000.0, reachable[:3], atol=1e-6)
+    assert np.allclose(rotation, zyz_deg_to_matrix(0.0, 180.0, 0.0), atol=1e-9)
