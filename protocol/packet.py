@@ -46,6 +46,7 @@ class Mode(enum.StrEnum):
 
 
 _MODE_BY_BYTE = {m.value.encode("ascii"): m for m in Mode}
+_BYTE_BY_MODE = {m: m.value.encode("ascii") for m in Mode}
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -103,9 +104,12 @@ def _real_values(raw: object, seq: int) -> tuple[float, ...]:
     return tuple(floats)
 
 
+_pack = PACKET_STRUCT.pack
+
+
 def encode(packet: Packet) -> bytes:
     """The 57 bytes of `packet`."""
-    return PACKET_STRUCT.pack(packet.seq, *packet.values, packet.mode.value.encode("ascii"))
+    return _pack(packet.seq, *packet.values, _BYTE_BY_MODE[packet.mode])
 
 
 def decode(data: bytes | bytearray | memoryview) -> Packet:
@@ -115,8 +119,19 @@ def decode(data: bytes | bytearray | memoryview) -> Packet:
     return _decode_unchecked(data)
 
 
+# Hot-path bindings, looked up once (decode runs per packet, thousands of times a second).
+_unpack_from = PACKET_STRUCT.unpack_from
+_isfinite = math.isfinite
+_new_object = object.__new__
+# The slot descriptors of the frozen Packet: writing through them is what object.__setattr__
+# does, without its attribute lookup; used only on values validated just before.
+_set_seq = Packet.__dict__["seq"].__set__
+_set_values = Packet.__dict__["values"].__set__
+_set_mode = Packet.__dict__["mode"].__set__
+
+
 def _decode_unchecked(data: bytes | bytearray | memoryview, offset: int = 0) -> Packet:
-    seq, v0, v1, v2, v3, v4, v5, mode_byte = PACKET_STRUCT.unpack_from(data, offset)
+    seq, v0, v1, v2, v3, v4, v5, mode_byte = _unpack_from(data, offset)
     mode = _MODE_BY_BYTE.get(mode_byte)
     if mode is None:
         raise InvalidModeError(
@@ -125,14 +140,18 @@ def _decode_unchecked(data: bytes | bytearray | memoryview, offset: int = 0) -> 
             mode_byte=mode_byte[0],
         )
     values = (v0, v1, v2, v3, v4, v5)
-    for index, value in enumerate(values):
-        if not math.isfinite(value):
-            raise NonFiniteValueError(
-                f"value {index} of packet seq={seq} is {value!r}", seq=seq, index=index
-            )
+    # One test for all six: a NaN or an infinity makes the sum non-finite. The converse does not
+    # hold (finite values near 1e308 can overflow the sum), so a non-finite sum is confirmed value
+    # by value, which also finds the index to report.
+    if not _isfinite(v0 + v1 + v2 + v3 + v4 + v5):
+        for index, value in enumerate(values):
+            if not _isfinite(value):
+                raise NonFiniteValueError(
+                    f"value {index} of packet seq={seq} is {value!r}", seq=seq, index=index
+                )
     # Validated above: skip __post_init__'s second pass on the hot path.
-    packet = object.__new__(Packet)
-    object.__setattr__(packet, "seq", seq)
-    object.__setattr__(packet, "values", values)
-    object.__setattr__(packet, "mode", mode)
+    packet: Packet = _new_object(Packet)
+    _set_seq(packet, seq)
+    _set_values(packet, values)
+    _set_mode(packet, mode)
     return packet

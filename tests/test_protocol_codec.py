@@ -284,3 +284,27 @@ def test_bad_mode_is_reported_before_a_non_finite_value() -> None:
     wire = with_value_bytes(GOLDEN[0].wire, 2, NON_FINITE_WIRE["quiet_nan"])[:56] + b"?"
     with pytest.raises(InvalidModeError):
         decode(wire)
+
+
+@pytest.mark.parametrize(
+    "values",
+    [
+        (1.7e308,) * 6,
+        (-1.7e308,) * 6,
+        (1.7976931348623157e308, 1.7976931348623157e308, -1.0, 0.0, 0.0, 0.0),
+        (1.7976931348623157e308, -1.7976931348623157e308) * 3,
+    ],
+    ids=["large_positive", "large_negative", "max_twice", "max_alternating"],
+)
+def test_finite_values_whose_sum_overflows_still_decode(values: tuple[float, ...]) -> None:
+    """Large finite values are not mistaken for infinities (their sum may overflow)."""
+    packet = Packet(seq=1, values=values, mode=Mode.JOINTS)
+    assert decode(encode(packet)) == packet
+
+
+def test_decode_reports_the_first_non_finite_value_when_there_are_several() -> None:
+    wire = with_value_bytes(GOLDEN[0].wire, 4, NON_FINITE_WIRE["minus_inf"])
+    wire = with_value_bytes(wire, 1, NON_FINITE_WIRE["plus_inf"])
+    with pytest.raises(NonFiniteValueError) as excinfo:
+        decode(wire)
+    assert excinfo.value.index == 1
