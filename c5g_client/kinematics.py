@@ -352,6 +352,8 @@ def inverse_nearest(
     p = _floats(position_m, 3)
     r = _floats(rotation, 9)
     cur = _floats(q_current_rad, 6)
+    if not math.isfinite(math.fsum(p) + math.fsum(r) + math.fsum(cur)):  # any nan or inf
+        return None
     signs, offsets = k.signs, k.offsets
     hint = [s * q + o for s, q, o in zip(signs, cur, offsets, strict=True)]
     cx = p[0] - k.c4 * r[2]
