@@ -169,15 +169,23 @@ def _loop_factory(choice: str) -> tuple[LoopFactory, str, str | None]:
     return asyncio.new_event_loop, "asyncio", None
 
 
+class _StderrHandler(logging.StreamHandler):  # type: ignore[type-arg]
+    """Logs to whatever sys.stderr is at the time (tests call main() repeatedly)."""
+
+    def emit(self, record: logging.LogRecord) -> None:
+        self.stream = sys.stderr
+        super().emit(record)
+
+
 def _setup_logging(level: str) -> None:
-    if not any(getattr(h, "_teleop_cli", False) for h in logger.handlers):
-        handler = logging.StreamHandler(sys.stderr)
+    handler = next((h for h in logger.handlers if isinstance(h, _StderrHandler)), None)
+    if handler is None:
+        handler = _StderrHandler(sys.stderr)
         handler.setFormatter(
             logging.Formatter(
                 "%(asctime)s.%(msecs)03d %(levelname)s %(message)s", datefmt="%H:%M:%S"
             )
         )
-        handler._teleop_cli = True  # type: ignore[attr-defined]
         logger.addHandler(handler)
     logger.setLevel(level)
 

@@ -135,7 +135,7 @@ class _Client(asyncio.Protocol):
         transport.set_write_buffer_limits(high=WRITE_BUFFER_HIGH_BYTES, low=WRITE_BUFFER_LOW_BYTES)
         self.admitted = self._server.admit(self, host)
         if not self.admitted:
-            transport.abort()
+            transport.close()  # a FIN, not a reset: the peer reads a clean end of stream
 
     def offer(self, data: bytes) -> None:
         """Hand `data` to the transport, or keep it in the backlog (dropping the oldest)."""

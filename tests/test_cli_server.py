@@ -1,0 +1,200 @@
+"""`teleop-server` command line: usage errors, startup failures, convert-bvh, in-process runs."""
+
+from __future__ import annotations
+
+import json
+import socket
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from teleop_server.cli import EXIT_FAILURE, EXIT_OK, EXIT_USAGE, main
+from teleop_server.config import ServerConfig
+from teleop_server.sources import DEFAULT_BVH_PATH
+from tests.conftest import ProcessGroup
+from tests.test_server import (
+    IO_TIMEOUT_S,
+    connect,
+    decode_all,
+    finish,
+    read_until_eof,
+    start_server,
+    write_recording,
+)
+
+
+def _one_error_line(capsys: pytest.CaptureFixture[str]) -> str:
+    err = capsys.readouterr().err
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert len(lines) == 1, err
+    assert lines[0].startswith("teleop-server: error: ")
+    assert "Traceback" not in err
+    return lines[0]
+
+
+@pytest.mark.parametrize(
+    ("argv", "names"),
+    [
+        (["--port", "70000"], "--port"),
+        (["--port", "http"], "--port"),
+        (["--mode", "cartesian"], "--mode"),
+        (["--arm", "both"], "--arm"),
+        (["--filter-window", "0"], "--filter-window"),
+        (["--rate", "0"], "--rate"),
+        (["--rate", "nan"], "--rate"),
+        (["--duration", "-1"], "--duration"),
+        (["--pace", "fast"], "--pace"),
+        (["--wait-clients", "-1"], "--wait-clients"),
+        (["--once", "--loop-source"], "--loop-source"),
+        (["--wait-clients", "3", "--max-clients", "2"], "--max-clients"),
+        (["--allow", "not-a-network"], "--allow"),
+        (["--client-queue", "0"], "--client-queue"),
+        (["--loop", "tokio"], "--loop"),
+        (["--no-such-flag"], "--no-such-flag"),
+    ],
+)
+def test_a_bad_flag_value_is_one_line_naming_the_flag_and_exit_2(
+    capsys: pytest.CaptureFixture[str], argv: list[str], names: str
+) -> None:
+    assert main(argv) == EXIT_USAGE
+    assert names in _one_error_line(capsys)
+
+
+def test_help_exits_zero(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["--help"]) == EXIT_OK
+    out = capsys.readouterr().out
+    for flag in ("--source", "--mode", "--pace", "--wait-clients", "--once", "--send-log"):
+        assert flag in out
+    assert "convert-bvh" in out
+
+
+def test_defaults_are_the_documented_ones() -> None:
+    config = ServerConfig()
+    assert (config.host, config.port, config.mode, config.arm) == (
+        "127.0.0.1",
+        5000,
+        "joints",
+        "left",
+    )
+    assert (config.pace, config.rate_hz, config.filter_window) == ("realtime", 30.0, 20)
+    assert (config.wait_clients, config.once, config.send_log) == (0, False, None)
+
+
+def test_allow_admits_only_peers_in_the_networks() -> None:
+    config = ServerConfig(allow=("10.0.0.0/8", "::1/128"))  # type: ignore[arg-type]
+    assert config.admits("10.1.2.3")
+    assert config.admits("::1")
+    assert config.admits("::ffff:10.0.0.7")
+    assert not config.admits("127.0.0.1")
+    assert not config.admits("garbage")
+    assert ServerConfig().admits("192.0.2.1")
+
+
+def test_an_unknown_source_is_one_line_and_exit_1(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, port: int
+) -> None:
+    missing = tmp_path / "missing.jsonl"
+    assert main(["--source", str(missing), "--port", str(port)]) == EXIT_FAILURE
+    assert "missing.jsonl" in _one_error_line(capsys)
+    assert main(["--source", "kinect", "--port", str(port)]) == EXIT_FAILURE
+    assert "kinect" in _one_error_line(capsys)
+
+
+def test_a_malformed_recording_names_its_line(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, port: int
+) -> None:
+    recording = write_recording(tmp_path / "rec.jsonl", 5)
+    recording.write_text(recording.read_text() + '{"t": 1.0, "joints": {"neck": [0, 0]}}\n')
+    argv = ["--source", str(recording), "--pace", "none", "--once", "--port", str(port)]
+    assert main(argv) == EXIT_FAILURE
+    assert "rec.jsonl" in _one_error_line_of(capsys.readouterr().err)
+
+
+def _one_error_line_of(err: str) -> str:
+    errors = [line for line in err.splitlines() if line.startswith("teleop-server: error: ")]
+    assert len(errors) == 1, err
+    assert "Traceback" not in err
+    return errors[0]
+
+
+def test_a_port_in_use_is_one_line_and_exit_1(
+    capsys: pytest.CaptureFixture[str], port: int
+) -> None:
+    with socket.socket() as holder:
+        holder.bind(("127.0.0.1", port))
+        holder.listen()
+        assert main(["--port", str(port), "--duration", "1"]) == EXIT_FAILURE
+    line = _one_error_line_of(capsys.readouterr().err)
+    assert f"127.0.0.1:{port}" in line
+    assert "already in use" in line
+
+
+def test_a_host_that_is_not_this_machine_is_one_line_and_exit_1(
+    capsys: pytest.CaptureFixture[str], port: int
+) -> None:
+    # 203.0.113.0/24 is TEST-NET-3: never a local address, and no name lookup is involved.
+    assert main(["--host", "203.0.113.7", "--port", str(port)]) == EXIT_FAILURE
+    assert "203.0.113.7" in _one_error_line_of(capsys.readouterr().err)
+
+
+def test_once_without_clients_runs_in_process_and_writes_the_send_log(
+    tmp_path: Path, port: int
+) -> None:
+    recording = write_recording(tmp_path / "rec.jsonl", 25, invalid=(3,))
+    send_log = tmp_path / "send.log"
+    argv = ["--source", str(recording), "--pace", "none", "--once", "--port", str(port),
+            "--send-log", str(send_log), "--loop", "asyncio"]  # fmt: skip
+    assert main(argv) == EXIT_OK
+    rows = [[int(x) for x in line.split()] for line in send_log.read_text().splitlines()]
+    assert [row[0] for row in rows] == list(range(1, 25))
+    assert all(len(row) == 3 and 0 < row[1] <= row[2] for row in rows)
+
+
+def test_convert_bvh_end_to_end_then_stream_the_recording(
+    processes: ProcessGroup, port: int, tmp_path: Path
+) -> None:
+    recording = tmp_path / "sample.jsonl"
+    convert = processes.start("teleop-server", "convert-bvh", str(DEFAULT_BVH_PATH), str(recording))
+    _, err = convert.communicate(timeout=IO_TIMEOUT_S)
+    assert convert.returncode == 0, err
+    lines = recording.read_text().splitlines()
+    assert len(lines) > 100
+    first = json.loads(lines[0])
+    assert {"t", "joints"} <= first.keys()
+    assert {"neck", "left_shoulder", "right_shoulder", "left_hand"} <= first["joints"].keys()
+    log_path = tmp_path / "server.log"
+    server = start_server(
+        processes, port, log_path, "--source", str(recording), "--pace", "none", "--once",
+        "--wait-clients", "1", "--mode", "ik",
+    )  # fmt: skip
+    with connect(port) as sock:
+        packets = decode_all(read_until_eof(sock))
+    code, log = finish(server, log_path)
+    assert code == 0, log
+    assert [p.seq for p in packets] == list(range(1, len(packets) + 1))
+    assert len(packets) == len(lines)  # every frame of the sample has the driving hand
+
+
+def test_convert_bvh_of_a_bad_file_is_one_line_and_exit_1(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    bad = tmp_path / "bad.bvh"
+    bad.write_text("HIERARCHY\nROOT Hips\n{\n")
+    assert main(["convert-bvh", str(bad), str(tmp_path / "out.jsonl")]) == EXIT_FAILURE
+    assert "bad.bvh" in _one_error_line(capsys)
+    assert main(["convert-bvh", str(bad)]) == EXIT_USAGE
+    _one_error_line(capsys)
+
+
+def test_python_dash_m_runs_the_same_command() -> None:
+    result = subprocess.run(
+        [sys.executable, "-m", "teleop_server", "--port", "-1"],
+        capture_output=True,
+        text=True,
+        timeout=IO_TIMEOUT_S,
+        check=False,
+    )
+    assert result.returncode == EXIT_USAGE
+    assert "--port" in result.stderr

@@ -1,0 +1,106 @@
+"""The server against clients that misbehave: never reading, sending bytes, one too many."""
+
+from __future__ import annotations
+
+import re
+import signal
+import socket
+import threading
+from pathlib import Path
+
+from tests.conftest import ProcessGroup
+from tests.test_server import (
+    IO_TIMEOUT_S,
+    connect,
+    decode_all,
+    finish,
+    read_packets,
+    read_until_eof,
+    start_server,
+    wait_for_log,
+)
+
+_DISCONNECT = re.compile(
+    r"client (?P<peer>\S+) disconnected[^:]*: sent (?P<sent>\d+), dropped (?P<dropped>\d+), "
+    r"unsent (?P<unsent>\d+)"
+)
+
+
+def _client_figures(log: str) -> dict[str, tuple[int, int, int]]:
+    return {
+        m["peer"]: (int(m["sent"]), int(m["dropped"]), int(m["unsent"]))
+        for m in _DISCONNECT.finditer(log)
+    }
+
+
+def _peer(sock: socket.socket) -> str:
+    host, port = sock.getsockname()[:2]
+    return f"{host}:{port}"
+
+
+def test_a_client_that_never_reads_loses_old_packets_and_holds_up_no_one(
+    processes: ProcessGroup, port: int, tmp_path: Path
+) -> None:
+    """The reader gets every packet in order; the stuck client's backlog stays bounded, drops
+    are counted, and sent + dropped + unsent accounts for every packet produced."""
+    packets = 1500
+    queue = 32
+    log_path = tmp_path / "server.log"
+    server = start_server(
+        processes, port, log_path, "--source", "synthetic", "--rate", "500",
+        "--duration", str(packets / 500), "--once", "--wait-clients", "2",
+        "--client-queue", str(queue),
+    )  # fmt: skip
+    # A tiny receive buffer so that the stuck client fills up after a few hundred packets.
+    stuck = connect(port, rcvbuf_bytes=4096)
+    reader = connect(port)
+    received = read_packets(reader, packets)
+    stuck_peer, reader_peer = _peer(stuck), _peer(reader)
+    stuck.close()  # lets --once finish without waiting for the stuck client
+    rest = read_until_eof(reader)
+    reader.close()
+    code, log = finish(server, log_path)
+    assert code == 0, log
+    assert rest == b""
+    assert [p.seq for p in decode_all(received)] == list(range(1, packets + 1))
+    figures = _client_figures(log)
+    assert figures[reader_peer] == (packets, 0, 0)
+    sent, dropped, unsent = figures[stuck_peer]
+    assert dropped > 0
+    assert unsent <= queue
+    assert sent + dropped + unsent == packets
+
+
+def test_max_clients_refuses_the_next_and_bytes_from_a_client_are_discarded(
+    processes: ProcessGroup, port: int, tmp_path: Path
+) -> None:
+    log_path = tmp_path / "server.log"
+    server = start_server(
+        processes, port, log_path, "--source", "synthetic", "--rate", "200", "--max-clients", "2"
+    )
+    chatty = connect(port)
+    quiet = connect(port)
+    wait_for_log(log_path, "(2 connected)")
+    junk = bytes(range(256)) * 64  # 16 KiB the server must read and throw away
+    sender = threading.Thread(target=chatty.sendall, args=(junk,))
+    sender.start()
+    with connect(port) as refused:
+        assert read_until_eof(refused) == b""  # closed at once, not a byte sent
+    first = decode_all(read_packets(chatty, 30))
+    second = decode_all(read_packets(quiet, 30))
+    sender.join(IO_TIMEOUT_S)
+    wait_for_log(log_path, "sends data on a one-way link")
+    server.send_signal(signal.SIGTERM)
+    first += decode_all(read_until_eof(chatty))
+    second += decode_all(read_until_eof(quiet))
+    chatty_peer = _peer(chatty)
+    chatty.close()
+    quiet.close()
+    code, log = finish(server, log_path)
+    assert code == 0, log
+    for stream in (first, second):
+        seqs = [p.seq for p in stream]
+        assert seqs == list(range(seqs[0], seqs[0] + len(seqs)))
+    assert "--max-clients 2 reached" in log
+    assert "1 connections refused" in log
+    assert re.search(rf"{re.escape(chatty_peer)} disconnected.*discarded {len(junk)} bytes", log)
