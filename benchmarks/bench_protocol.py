@@ -35,10 +35,11 @@ from protocol import (
 RECV_CHUNK_BYTES = 4096
 DECODE_TARGET_RATIO = 2.0  # decode with validation vs raw struct.unpack
 BULK_TARGET_PACKETS_PER_S = 20e6
-DEFAULT_PACKETS = 100_000
-DEFAULT_REPEATS = 7
-QUICK_PACKETS = 10_000
-QUICK_REPEATS = 3
+# Short batches, many of them: a preemption spoils one sample, and the median ignores it.
+DEFAULT_PACKETS = 10_000
+DEFAULT_REPEATS = 31
+QUICK_PACKETS = 2_000
+QUICK_REPEATS = 9
 # Bulk decode is fast: more packets per batch so the timer's resolution does not dominate.
 BULK_SCALE = 10
 
@@ -55,24 +56,44 @@ class Figure:
         return 1e9 / self.ns_per_packet
 
 
-def median_ns_per_packet(run: Callable[[], object], packets: int, repeats: int) -> float:
-    """Median over `repeats` of the time of `run()` (which handles `packets`), per packet.
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Operation:
+    name: str
+    run: Callable[[], object]
+    packets: int
+    baseline: str | None = None
 
-    The garbage collector is off while timing: its pauses belong to the application, not the codec.
+
+def time_interleaved(operations: Sequence[Operation], repeats: int) -> list[Figure]:
+    """Median ns per packet of each operation over `repeats` rounds.
+
+    Each round times every operation once, one after the other, so a slow spell of a shared
+    machine hits an operation and its baseline alike and the ratios stay meaningful. The garbage
+    collector is off while timing: its pauses belong to the application, not to the codec.
     """
-    run()  # warm-up: caches, allocator, lazily built structures
-    samples = []
+    for operation in operations:
+        operation.run()  # warm-up: caches, allocator, lazily built structures
+    samples: dict[str, list[float]] = {operation.name: [] for operation in operations}
     gc_was_enabled = gc.isenabled()
     gc.disable()
     try:
         for _ in range(repeats):
-            start = time.perf_counter_ns()
-            run()
-            samples.append((time.perf_counter_ns() - start) / packets)
+            for operation in operations:
+                start = time.perf_counter_ns()
+                operation.run()
+                elapsed_ns = time.perf_counter_ns() - start
+                samples[operation.name].append(elapsed_ns / operation.packets)
     finally:
         if gc_was_enabled:
             gc.enable()
-    return statistics.median(samples)
+    return [
+        Figure(
+            name=operation.name,
+            ns_per_packet=statistics.median(samples[operation.name]),
+            baseline=operation.baseline,
+        )
+        for operation in operations
+    ]
 
 
 def make_packets(count: int) -> list[Packet]:
@@ -129,39 +150,36 @@ def measure(packet_count: int, repeats: int) -> list[Figure]:
     def run_bulk_validated() -> None:
         valid_mask(decode_many(bulk_stream))
 
-    def timed(run: Callable[[], object], count: int = packet_count) -> float:
-        return median_ns_per_packet(run, count, repeats)
-
-    bulk_count = packet_count * BULK_SCALE
-    return [
-        Figure(name="struct.pack", ns_per_packet=timed(raw_pack)),
-        Figure(name="encode", ns_per_packet=timed(run_encode), baseline="struct.pack"),
-        Figure(name="struct.unpack", ns_per_packet=timed(raw_unpack)),
-        Figure(name="decode", ns_per_packet=timed(run_decode), baseline="struct.unpack"),
-        Figure(name="struct.unpack_from", ns_per_packet=timed(raw_stream_unpack)),
-        Figure(
+    n, bulk_n = packet_count, packet_count * BULK_SCALE
+    operations = [
+        Operation(name="struct.pack", run=raw_pack, packets=n),
+        Operation(name="encode", run=run_encode, packets=n, baseline="struct.pack"),
+        Operation(name="struct.unpack", run=raw_unpack, packets=n),
+        Operation(name="decode", run=run_decode, packets=n, baseline="struct.unpack"),
+        Operation(name="struct.unpack_from", run=raw_stream_unpack, packets=n),
+        Operation(
             name=f"reader, {RECV_CHUNK_BYTES} B feeds",
-            ns_per_packet=timed(run_reader(chunks)),
+            run=run_reader(chunks),
+            packets=n,
             baseline="struct.unpack_from",
         ),
-        Figure(
+        Operation(
             name="reader, one packet per feed",
-            ns_per_packet=timed(run_reader(wires)),
+            run=run_reader(wires),
+            packets=n,
             baseline="struct.unpack_from",
         ),
-        Figure(name="bulk decode_many", ns_per_packet=timed(run_bulk, bulk_count)),
-        Figure(
-            name="bulk decode_many + valid_mask",
-            ns_per_packet=timed(run_bulk_validated, bulk_count),
-        ),
+        Operation(name="bulk decode_many", run=run_bulk, packets=bulk_n),
+        Operation(name="bulk decode_many + valid_mask", run=run_bulk_validated, packets=bulk_n),
     ]
+    return time_interleaved(operations, repeats)
 
 
 def print_figures(figures: Sequence[Figure], packet_count: int, repeats: int) -> None:
     by_name = {f.name: f for f in figures}
     print(
         f"protocol codec: {packet_count} packets per batch (bulk: x{BULK_SCALE}), "
-        f"median of {repeats} repeats, GC off while timed; "
+        f"median of {repeats} interleaved rounds, GC off while timed; "
         f"Python {platform.python_version()} on {platform.machine()}"
     )
     header = f"{'operation':<32} {'ns/packet':>10} {'packets/s':>14} {'vs raw':>8}"
