@@ -60,19 +60,22 @@ def wrist_quaternion(direction: tuple[float, float, float]) -> Quaternion | None
     """The wrist frame orientation of thesis 4.2.1 step 6, camera frame.
 
     The rotation taking the camera z axis `(0, 0, 1)` onto the unit direction `d` (normalised
-    here): axis `z × d = (-d_y, d_x, 0)` normalised, angle `acos(z · d) = acos(d_z)` (argument
-    clipped to [-1, 1]); axis x when `z × d = 0` (d = ±z). Returns (qx, qy, qz, qw), or None when
-    `d` is shorter than `DEGENERATE_NORM_M` (no direction to rotate onto).
+    here): axis `z × d = (-d_y, d_x, 0)` normalised, angle `acos(z · d) = acos(d_z)` (evaluated
+    as `atan2(|z × d|, z · d)`, the same angle, well-conditioned near ±z); axis x when `z × d = 0`
+    (d = ±z). Returns (qx, qy, qz, qw), or None when `d` is shorter than `DEGENERATE_NORM_M` (no
+    direction to rotate onto).
     """
     dx, dy, dz = direction
     norm = math.sqrt(dx * dx + dy * dy + dz * dz)
     if norm < DEGENERATE_NORM_M:
         return None
     dx, dy, dz = dx / norm, dy / norm, dz / norm
-    half_angle = 0.5 * math.acos(min(1.0, max(-1.0, dz)))
+    axis_norm = math.hypot(dx, dy)  # |z × d| = sin(angle)
+    # acos(z · d) computed as atan2(|z × d|, z · d): the same angle, without acos's loss of all
+    # precision near d = ±z (where a 1e-9 tilt would round to no rotation at all).
+    half_angle = 0.5 * math.atan2(axis_norm, dz)
     sin_half = math.sin(half_angle)
     cos_half = math.cos(half_angle)
-    axis_norm = math.hypot(dx, dy)  # |z × d|
     if axis_norm == 0.0:
         return (sin_half, 0.0, 0.0, cos_half)  # d = ±z: axis x (SPEC section 4)
     return (-dy / axis_norm * sin_half, dx / axis_norm * sin_half, 0.0, cos_half)
