@@ -411,11 +411,7 @@ class PidInterpolator(_Base):
                 error = float(target[j]) - p[j]
                 integral = self._integral[j]
                 v_des = kp * error + ki * integral - kd * v_prev
-                # The fastest speed from which braking at the limit (one step per period) still
-                # stops at the target: v²/(2a) + v·dt/2 <= |e|, and never past it within one step.
-                distance = abs(error)
-                v_stop = 0.5 * (-a_dt + math.sqrt(a_dt * a_dt + 8.0 * self._amax[j] * distance))
-                v_cap = min(self._vmax[j], v_stop, distance / dt)
+                v_cap = min(self._vmax[j], _discrete_stopping_speed(abs(error), a_dt * dt, a_dt))
                 if -v_cap < v_des < v_cap:
                     # Anti-windup: integrate only while the output is not saturated.
                     bound = self._integral_max[j]
@@ -434,6 +430,19 @@ class PidInterpolator(_Base):
             s.vel[j] = v_new
         if self._holding:
             s.target[:] = s.pos
+
+
+def _discrete_stopping_speed(distance: float, a_dt2: float, a_dt: float) -> float:
+    """The highest speed v from which braking by a·dt per period lands exactly on ``distance``.
+
+    Braking from v = (m + f)·a·dt (m whole, 0 <= f < 1) moves v, v - a·dt, ..., f·a·dt, 0: a
+    distance of a·dt²·(m + 1)·(f + m/2), inverted here. From that speed the next period's bound is
+    exactly v - a·dt, so the acceleration limit can always follow it and nothing overshoots.
+    """
+    u = distance / a_dt2
+    m = math.floor(0.5 * (math.sqrt(1.0 + 8.0 * u) - 1.0))
+    f = min(max(u / (m + 1) - 0.5 * m, 0.0), 1.0)
+    return (m + f) * a_dt
 
 
 def make_interpolator(name: str, limits: JointLimits, period_s: float) -> Interpolator:
