@@ -1,0 +1,191 @@
+"""The robot stand-in: the profile's URDF in pybullet, position-controlled, one step per period.
+
+Each :class:`RobotSim` owns its own physics client (DIRECT by default, a window with
+``gui=True``), so several can run in one process. ``command`` sets the joint position targets
+(pybullet's POSITION_CONTROL motors), ``step`` advances the world by exactly one control period
+(one ``stepSimulation`` of ``period_s``), ``read_positions`` fills a caller's array with the
+measured joint positions. The robot starts at the profile's home pose (the calibration pose)
+unless ``initial_rad`` says otherwise.
+
+The hot-path methods allocate nothing beyond what pybullet's API forces (the lists it takes and
+the tuples it returns).
+"""
+
+from __future__ import annotations
+
+import math
+from types import TracebackType
+
+import numpy as np
+import numpy.typing as npt
+import pybullet
+
+from c5g_client.errors import ProfileError
+from c5g_client.profile import JOINT_COUNT, RobotProfile
+
+__all__ = ["GRAVITY_M_S2", "POSITION_GAIN", "VELOCITY_GAIN", "RobotSim"]
+
+FloatArray = npt.NDArray[np.float64]
+
+GRAVITY_M_S2 = 9.81
+# pybullet's POSITION_CONTROL motor solves, under the joint's force limit, for the joint velocity
+#   v_next = kp * (q_target - q) / dt + v + kd * (v_target - v)
+# With kp = 1, kd = 1 and v_target = 0 this is v_next = (q_target - q) / dt: the joint reaches the
+# commanded position at the end of the step (a stiff, well-tuned servo, as a real Comau axis is).
+# A velocity feed-forward would add to that and overshoot, so none is given. Measured with
+# benchmarks/bench_kinematics.py: ~1e-6 rad tracking error on a smooth in-limit move.
+POSITION_GAIN = 1.0
+VELOCITY_GAIN = 1.0
+# Motor torque limit as a multiple of the URDF effort: the URDF gives a continuous rating, the
+# servo may use its peak torque to follow an in-limit command.
+PEAK_EFFORT_FACTOR = 3.0
+
+
+class RobotSim:
+    """One pybullet world holding one position-controlled robot."""
+
+    __slots__ = (
+        "_body",
+        "_client",
+        "_forces",
+        "_indices",
+        "_kd",
+        "_kp",
+        "_target",
+        "_velocity",
+        "period_s",
+        "profile",
+    )
+
+    def __init__(
+        self,
+        profile: RobotProfile,
+        period_s: float,
+        *,
+        gui: bool = False,
+        initial_rad: npt.ArrayLike | None = None,
+    ) -> None:
+        if not (math.isfinite(period_s) and period_s > 0.0):
+            raise ValueError(f"period_s must be positive and finite, got {period_s}")
+        self.profile = profile
+        self.period_s = period_s
+        start = np.array(profile.home_rad if initial_rad is None else initial_rad, dtype=np.float64)
+        if start.shape != (JOINT_COUNT,) or not np.all(np.isfinite(start)):
+            raise ValueError(f"initial_rad must be six finite values, got {start}")
+        self._client = -1
+        client = int(pybullet.connect(pybullet.GUI if gui else pybullet.DIRECT))
+        if client < 0:
+            raise RuntimeError("pybullet could not open a physics client")
+        self._client = client
+        try:
+            self._body = self._load(profile)
+        except Exception:
+            self.close()
+            raise
+        self._indices = self._joint_indices(profile)
+        pybullet.setGravity(0.0, 0.0, -GRAVITY_M_S2, physicsClientId=client)
+        pybullet.setTimeStep(period_s, physicsClientId=client)
+        self._forces = self._motor_forces()
+        self._kp = [POSITION_GAIN] * JOINT_COUNT
+        self._kd = [VELOCITY_GAIN] * JOINT_COUNT
+        self._velocity = [0.0] * JOINT_COUNT
+        self._target = start.tolist()
+        for index, value in zip(self._indices, self._target, strict=True):
+            pybullet.resetJointState(self._body, index, value, 0.0, physicsClientId=client)
+        self.command(start)
+
+    def _load(self, profile: RobotProfile) -> int:
+        try:
+            return int(
+                pybullet.loadURDF(
+                    str(profile.urdf_path),
+                    useFixedBase=True,
+                    flags=pybullet.URDF_USE_INERTIA_FROM_FILE,
+                    physicsClientId=self._client,
+                )
+            )
+        except pybullet.error as exc:
+            raise ProfileError(f"{profile.urdf_path}: pybullet cannot load the URDF") from exc
+
+    def _joint_indices(self, profile: RobotProfile) -> list[int]:
+        by_name: dict[str, int] = {}
+        for index in range(pybullet.getNumJoints(self._body, physicsClientId=self._client)):
+            info = pybullet.getJointInfo(self._body, index, physicsClientId=self._client)
+            by_name[info[1].decode()] = index
+        missing = [name for name in profile.joint_names if name not in by_name]
+        if missing:
+            self.close()
+            raise ProfileError(f"{profile.urdf_path}: no joints named {missing}")
+        return [by_name[name] for name in profile.joint_names]
+
+    def _motor_forces(self) -> list[float]:
+        forces = []
+        for index in self._indices:
+            effort = pybullet.getJointInfo(self._body, index, physicsClientId=self._client)[10]
+            forces.append(PEAK_EFFORT_FACTOR * float(effort))
+        return forces
+
+    @property
+    def client_id(self) -> int:
+        """The pybullet physics client of this sim (-1 once closed)."""
+        return self._client
+
+    @property
+    def body_id(self) -> int:
+        return self._body
+
+    @property
+    def joint_indices(self) -> tuple[int, ...]:
+        """pybullet joint indices of joints 1..6."""
+        return tuple(self._indices)
+
+    def command(self, position_rad: FloatArray) -> None:
+        """Set the position targets of the six joints, reached at the end of the next step."""
+        target = position_rad.tolist()
+        self._target = target
+        pybullet.setJointMotorControlArray(
+            self._body,
+            self._indices,
+            pybullet.POSITION_CONTROL,
+            targetPositions=target,
+            targetVelocities=self._velocity,
+            forces=self._forces,
+            positionGains=self._kp,
+            velocityGains=self._kd,
+            physicsClientId=self._client,
+        )
+
+    def step(self) -> None:
+        """Advance the world by one period (one ``stepSimulation``)."""
+        pybullet.stepSimulation(physicsClientId=self._client)
+
+    def read_positions(self, out: FloatArray) -> FloatArray:
+        """Fill ``out`` (shape (6,)) with the measured joint positions and return it."""
+        states = pybullet.getJointStates(self._body, self._indices, physicsClientId=self._client)
+        for axis in range(JOINT_COUNT):
+            out[axis] = states[axis][0]
+        return out
+
+    def read_velocities(self, out: FloatArray) -> FloatArray:
+        """Fill ``out`` (shape (6,)) with the measured joint velocities and return it."""
+        states = pybullet.getJointStates(self._body, self._indices, physicsClientId=self._client)
+        for axis in range(JOINT_COUNT):
+            out[axis] = states[axis][1]
+        return out
+
+    def close(self) -> None:
+        """Disconnect the physics client; calling it again does nothing."""
+        if self._client >= 0:
+            client, self._client = self._client, -1
+            pybullet.disconnect(physicsClientId=client)
+
+    def __enter__(self) -> RobotSim:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        traceback: TracebackType | None,
+    ) -> None:
+        self.close()
