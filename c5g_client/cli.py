@@ -31,7 +31,13 @@ from c5g_client.config import (
     ModalityName,
 )
 from c5g_client.errors import C5GClientError, ConfigError
-from c5g_client.report import build_report, check_writable, write_report, write_trajectory
+from c5g_client.report import (
+    RunSummary,
+    build_report,
+    check_writable,
+    write_report,
+    write_trajectory,
+)
 
 EXIT_OK = 0
 EXIT_FAULT = 1
@@ -229,6 +235,11 @@ def run(config: ClientConfig) -> int:
         sys.stdout.write("\n")
     if config.trajectory_path is not None:
         write_trajectory(config.trajectory_path, summary)
+    return exit_status(summary)
+
+
+def exit_status(summary: RunSummary) -> int:
+    """1 when the run raised a fault (the C5G would need a reset), else 0."""
     return EXIT_FAULT if summary.faults else EXIT_OK
 
 

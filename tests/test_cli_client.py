@@ -1,0 +1,120 @@
+"""`c5g-client` as a user meets it: flags, errors before the run, a run without a server, the
+exit status of a fault, SIGTERM still writing the report."""
+
+from __future__ import annotations
+
+import json
+import signal
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from c5g_client.cli import EXIT_FAULT, EXIT_OK, EXIT_USAGE, build_parser, exit_status, main
+from c5g_client.profile import load_profile
+from c5g_client.report import read_trajectory
+from tests.conftest import ProcessGroup, free_port
+from tests.test_loop import joints, make_loop, run
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--no-such-flag"], "unrecognized arguments"),
+        (["--period-ms", "3"], "invalid choice"),
+        (["--interpolator", "spline"], "invalid choice"),
+        (["--modality", "listen"], "invalid choice"),
+        (["--port", "70000"], "port"),
+        (["--fault-after-misses", "0"], "fault-after-misses"),
+        (["--stale-timeout-ms", "-5"], "stale-timeout-ms"),
+        (["--duration", "0"], "duration"),
+        (["--priority", "100"], "priority"),
+    ],
+)
+def test_bad_flags_give_one_line_and_exit_2(
+    argv: list[str], message: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(argv) == EXIT_USAGE
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert err.startswith("c5g-client: error: ")
+    assert message in err
+
+
+def test_unwritable_report_is_refused_before_the_run(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # A 100 s run: the refusal must come before it starts.
+    report = tmp_path / "no" / "such" / "dir" / "report.json"
+    assert main(["--duration", "100", "--report", str(report)]) == EXIT_USAGE
+    assert "report" in capsys.readouterr().err
+    assert main(["--duration", "100", "--trajectory", str(tmp_path)]) == EXIT_USAGE
+    assert "trajectory" in capsys.readouterr().err
+
+
+def test_parser_has_every_documented_flag() -> None:
+    text = build_parser().format_help()
+    for flag in (
+        "--host", "--port", "--period-ms", "--duration", "--report", "--trajectory",
+        "--modality", "--interpolator", "--stale-timeout-ms", "--fault-after-misses",
+        "--realtime", "--no-realtime", "--priority", "--cpu", "--no-mlock", "--gui",
+        "--profile", "--no-dma-latency",
+    ):  # fmt: skip
+        assert flag in text
+
+
+def test_without_a_server_it_keeps_ticking_holding_the_robot(tmp_path: Path) -> None:
+    report_path = tmp_path / "report.json"
+    csv_path = tmp_path / "trajectory.csv"
+    argv = [
+        "--port", str(free_port()), "--duration", "0.5", "--no-realtime",
+        "--report", str(report_path), "--trajectory", str(csv_path),
+    ]  # fmt: skip
+    assert main(argv) == EXIT_OK
+    report = json.loads(report_path.read_text())
+    assert report["ticks"] + report["skipped_releases"] == 250
+    assert report["link"]["connects"] == 0
+    assert report["packets"]["received"] == 0
+    assert report["scheduling"]["policy"] == "SCHED_OTHER"
+    columns = read_trajectory(csv_path)
+    home = load_profile().home_rad
+    cmd = np.column_stack([columns[f"cmd_{i}"] for i in range(1, 7)])
+    assert np.allclose(cmd, home)
+    assert np.all(columns["seq"] == 0)
+
+
+def test_a_fault_gives_a_non_zero_exit_status() -> None:
+    profile = load_profile()
+
+    def exec_ns(tick: int) -> int:
+        return 2_100_000 if tick in (10, 11) else 100_000
+
+    loop, _ = make_loop(
+        profile,
+        ticks=50,
+        exec_ns=exec_ns,
+        packets=lambda tick: [joints(tick + 1, profile.home_rad)],
+        fault_after_misses=2,
+    )
+    assert exit_status(run(loop)) == EXIT_FAULT
+    loop, _ = make_loop(profile, ticks=50, exec_ns=exec_ns)
+    assert exit_status(run(loop)) == EXIT_OK
+
+
+@pytest.mark.slow
+def test_sigterm_ends_the_run_and_the_report_is_written(
+    processes: ProcessGroup, tmp_path: Path
+) -> None:
+    report_path = tmp_path / "report.json"
+    client = processes.start(
+        "c5g-client", "--port", str(free_port()), "--no-realtime", "--report", str(report_path)
+    )
+    deadline = time.monotonic() + 20.0
+    time.sleep(1.5)
+    client.send_signal(signal.SIGTERM)
+    _, err = client.communicate(timeout=max(1.0, deadline - time.monotonic()))
+    assert client.returncode == EXIT_OK, err.decode()
+    report = json.loads(report_path.read_text())
+    assert report["ticks"] > 0
+    assert report["duration_s"] > 0.0

@@ -1,0 +1,85 @@
+"""The pair as a user runs it: `teleop-server` and `c5g-client` as two real processes on a free
+loopback port, the synthetic operator paced in real time, in both packet modes."""
+
+from __future__ import annotations
+
+import json
+import socket
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from c5g_client.limits import check_limits
+from c5g_client.profile import load_profile
+from c5g_client.report import read_trajectory
+from tests.conftest import ProcessGroup
+
+DURATION_S = 3.0
+PERIOD_S = 0.002
+SERVER_START_TIMEOUT_S = 20.0
+
+
+def wait_for_listener(port: int, timeout_s: float) -> None:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        try:
+            with socket.create_connection(("127.0.0.1", port), timeout=0.5):
+                return
+        except OSError:
+            time.sleep(0.05)
+    raise AssertionError(f"teleop-server did not listen on {port} within {timeout_s} s")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("mode", ["joints", "ik"])
+def test_server_and_client_as_two_processes(
+    processes: ProcessGroup, port: int, tmp_path: Path, mode: str
+) -> None:
+    server = processes.start(
+        "teleop-server", "--source", "synthetic", "--pace", "realtime", "--mode", mode,
+        "--port", str(port),
+    )  # fmt: skip
+    wait_for_listener(port, SERVER_START_TIMEOUT_S)
+    report_path = tmp_path / "report.json"
+    csv_path = tmp_path / "trajectory.csv"
+    client = processes.start(
+        "c5g-client", "--port", str(port), "--duration", str(DURATION_S), "--no-realtime",
+        "--report", str(report_path), "--trajectory", str(csv_path),
+    )  # fmt: skip
+    _, err = client.communicate(timeout=60)
+    assert client.returncode == 0, err.decode()
+    assert server.poll() is None  # the server outlives its client
+
+    report = json.loads(report_path.read_text())
+    nominal = round(DURATION_S / PERIOD_S)
+    assert abs(report["ticks"] - nominal) <= nominal // 100
+    assert report["ticks"] + report["skipped_releases"] == nominal
+    p = report["packets"]
+    assert p["applied"] > 0
+    assert p["received"] == (
+        p["applied"] + p["superseded"] + p["stale"] + p["ignored"] + p["rejected"]
+    )
+    assert p["rejected"] == p["ik_unreachable"]  # nothing malformed on the wire
+    assert report["link"]["connects"] == 1
+    assert report["faults"] == []
+
+    columns = read_trajectory(csv_path)
+    assert len(columns["t_s"]) == report["ticks"]
+    seq = columns["seq"]
+    assert seq[-1] > 0 and np.all(np.diff(seq) >= 0)
+    cmd = np.column_stack([columns[f"cmd_{i}"] for i in range(1, 7)])
+    profile = load_profile()
+    # Finite differences need one sample per period: only where no release was skipped.
+    steps = np.round(np.diff(columns["t_s"]) / PERIOD_S).astype(int)
+    if np.all(steps == 1):
+        check = check_limits(cmd, profile, PERIOD_S)
+        assert check.ok, check.violations
+    else:
+        assert np.all(cmd >= profile.position_min_rad - 1e-9)
+        assert np.all(cmd <= profile.position_max_rad + 1e-9)
+    # The robot moved towards the operator's targets.
+    target = np.column_stack([columns[f"target_{i}"] for i in range(1, 7)])
+    assert np.ptp(target, axis=0).max() > 0.01
+    assert np.ptp(cmd, axis=0).max() > 0.01
