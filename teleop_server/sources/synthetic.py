@@ -17,7 +17,7 @@ origin on the floor under the neck at rest) and turned into the camera optical f
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -54,8 +54,12 @@ HAND_LENGTH_M = 0.18
 
 FOREARM_AZIMUTH_RAD = math.radians(10.0)
 """The forearm points a little more outward than the upper arm (a relaxed elbow)."""
-FOREARM_MAX_ELEVATION_RAD = math.radians(85.0)
-"""Keeps the forearm off the vertical, where the wrist's bend plane would be undefined."""
+FOREARM_MAX_ELEVATION_RAD = math.radians(80.0)
+"""Soft limit keeping the forearm off the vertical, where the wrist's bend plane is undefined."""
+KNEE_FORWARD_M = 0.03
+"""Knees slightly bent forward of the hip-foot line."""
+BLOCK_FRAMES = 64
+"""Frames computed at once (numpy over time); small enough to start streaming at once."""
 
 _UP = np.array([0.0, 0.0, 1.0])
 
@@ -89,10 +93,11 @@ _ARM_MOTION = {
 }
 
 
-def envelope(t_s: float) -> float:
+def envelope(t_s: FloatArray) -> FloatArray:
     """0 at t = 0 rising to 1 at RAMP_S (quintic smootherstep: C2-continuous)."""
-    x = min(max(t_s / RAMP_S, 0.0), 1.0)
-    return x * x * x * (x * (6.0 * x - 15.0) + 10.0)
+    x = np.clip(t_s / RAMP_S, 0.0, 1.0)
+    result: FloatArray = x * x * x * (x * (6.0 * x - 15.0) + 10.0)
+    return result
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -119,12 +124,24 @@ class SyntheticConfig:
         return None if self.duration_s is None else round(self.duration_s * self.rate_hz)
 
 
+def _column(values: FloatArray) -> FloatArray:
+    return values[:, np.newaxis]
+
+
 def _direction(
-    azimuth_rad: float, elevation_rad: float, forward: FloatArray, side: FloatArray
+    azimuth_rad: FloatArray, elevation_rad: FloatArray, forward: FloatArray, side: FloatArray
 ) -> FloatArray:
-    """Unit vector at an azimuth from `forward` towards `side` and an elevation above horizontal."""
-    horizontal = math.cos(azimuth_rad) * forward + math.sin(azimuth_rad) * side
-    result: FloatArray = math.cos(elevation_rad) * horizontal + math.sin(elevation_rad) * _UP
+    """Unit vectors (N, 3): azimuth from `forward` towards `side`, elevation above horizontal."""
+    horizontal = _column(np.cos(azimuth_rad)) * forward + _column(np.sin(azimuth_rad)) * side
+    result: FloatArray = (
+        _column(np.cos(elevation_rad)) * horizontal + _column(np.sin(elevation_rad)) * _UP
+    )
+    return result
+
+
+def _soft_limit(angle_rad: FloatArray, limit_rad: float) -> FloatArray:
+    """`limit * tanh(angle / limit)`: below the limit, and as smooth as its input."""
+    result: FloatArray = limit_rad * np.tanh(angle_rad / limit_rad)
     return result
 
 
@@ -142,21 +159,26 @@ class SyntheticSource:
         }
 
     @staticmethod
-    def _value(params: tuple[float, float, float, float], t_s: float, env: float) -> float:
+    def _value(
+        params: tuple[float, float, float, float], t_s: FloatArray, env: FloatArray
+    ) -> FloatArray:
         centre, amplitude, omega, phase = params
-        return centre + env * amplitude * math.sin(omega * t_s + phase)
+        result: FloatArray = centre + env * amplitude * np.sin(omega * t_s + phase)
+        return result
 
-    def points_at(self, t_s: float) -> dict[str, FloatArray]:
-        """Every joint at time t, operator frame (f, l, u), metres."""
+    def points(self, t_s: FloatArray) -> dict[str, FloatArray]:
+        """Every joint at the times `t_s` (N,): (N, 3) arrays, operator frame (f, l, u), metres."""
         env = envelope(t_s)
         body = {key: self._value(p, t_s, env) for key, p in self._body.items()}
-        yaw = math.radians(body["yaw_deg"])
-        forward = np.array([math.cos(yaw), math.sin(yaw), 0.0])
-        left = np.array([-math.sin(yaw), math.cos(yaw), 0.0])
-        base = np.array([body["step_m"], body["sway_m"], 0.0])
+        yaw = np.radians(body["yaw_deg"])
+        zeros = np.zeros_like(yaw)
+        forward = np.stack([np.cos(yaw), np.sin(yaw), zeros], axis=1)
+        left = np.stack([-np.sin(yaw), np.cos(yaw), zeros], axis=1)
+        base = np.stack([body["step_m"], body["sway_m"], zeros], axis=1)
 
-        def at(f: float, lateral: float, height: float) -> FloatArray:
-            result: FloatArray = base + f * forward + lateral * left + height * _UP
+        def at(f: FloatArray | float, lateral: float, height: float) -> FloatArray:
+            f_column = _column(f) if isinstance(f, np.ndarray) else f
+            result: FloatArray = base + f_column * forward + lateral * left + height * _UP
             return result
 
         points = {
@@ -166,44 +188,41 @@ class SyntheticSource:
         }
         for side, sign in (("left", 1.0), ("right", -1.0)):
             hip = at(0.0, sign * HIP_HALF_WIDTH_M, HIP_HEIGHT_M)
-            # the leading foot (left) is ahead in the direction of the step, the other behind
+            # the left foot leads in the direction of the step, the right one trails
             foot = at(sign * 0.5 * body["step_m"], sign * FOOT_HALF_WIDTH_M, FOOT_HEIGHT_M)
             points[f"{side}_hip"] = hip
-            points[f"{side}_knee"] = 0.5 * (hip + foot) + 0.03 * forward
+            points[f"{side}_knee"] = 0.5 * (hip + foot) + KNEE_FORWARD_M * forward
             points[f"{side}_foot"] = foot
-            points.update(self._arm(side, sign, at, forward, left, t_s, env))
+            shoulder = at(0.0, sign * SHOULDER_HALF_WIDTH_M, SHOULDER_HEIGHT_M)
+            points.update(self._arm(side, shoulder, forward, sign * left, t_s, env))
         return points
 
     def _arm(
         self,
         side: str,
-        sign: float,
-        at: Callable[[float, float, float], FloatArray],
+        shoulder: FloatArray,
         forward: FloatArray,
-        left: FloatArray,
-        t_s: float,
-        env: float,
+        outward: FloatArray,
+        t_s: FloatArray,
+        env: FloatArray,
     ) -> dict[str, FloatArray]:
-        arm = {key: self._value(p, t_s, env) for key, p in self._arms[side].items()}
-        azimuth = math.radians(arm["azimuth_deg"])
-        elevation = math.radians(arm["elevation_deg"])
-        bend, roll = math.radians(arm["wrist_bend_deg"]), math.radians(arm["wrist_roll_deg"])
-        outward = sign * left
-        shoulder = at(0.0, sign * SHOULDER_HALF_WIDTH_M, SHOULDER_HEIGHT_M)
+        arm = {key: np.radians(self._value(p, t_s, env)) for key, p in self._arms[side].items()}
+        azimuth, elevation = arm["azimuth_deg"], arm["elevation_deg"]
         upper = _direction(azimuth, elevation, forward, outward)
         elbow = shoulder + UPPER_ARM_M * upper
         fore = _direction(
             azimuth + FOREARM_AZIMUTH_RAD,
-            min(elevation + math.radians(arm["elbow_deg"]), FOREARM_MAX_ELEVATION_RAD),
+            _soft_limit(elevation + arm["elbow_deg"], FOREARM_MAX_ELEVATION_RAD),
             forward,
             outward,
         )
         wrist = elbow + FOREARM_M * fore
-        normal = _UP - np.dot(_UP, fore) * fore
-        normal /= np.linalg.norm(normal)
+        normal = _UP - _column(fore @ _UP) * fore
+        normal /= np.linalg.norm(normal, axis=1, keepdims=True)
         binormal = np.cross(fore, normal)
-        hand_dir = math.cos(bend) * fore + math.sin(bend) * (
-            math.cos(roll) * normal + math.sin(roll) * binormal
+        bend, roll = arm["wrist_bend_deg"], arm["wrist_roll_deg"]
+        hand_dir = _column(np.cos(bend)) * fore + _column(np.sin(bend)) * (
+            _column(np.cos(roll)) * normal + _column(np.sin(roll)) * binormal
         )
         return {
             f"{side}_shoulder": shoulder,
@@ -213,17 +232,25 @@ class SyntheticSource:
             f"{side}_fingertip": wrist + HAND_LENGTH_M * hand_dir,
         }
 
-    def frame_at(self, t_s: float) -> SkeletonFrame:
+    def camera_points(self, t_s: FloatArray) -> dict[str, FloatArray]:
+        """Every joint at the times `t_s` in the camera optical frame, (N, 3) arrays."""
         distance, height = self.config.distance_m, self.config.camera_height_m
-        joints = {
-            name: np.array([p[1], height - p[2], distance - p[0]])
-            for name, p in self.points_at(t_s).items()
+        return {
+            name: np.stack([p[:, 1], height - p[:, 2], distance - p[:, 0]], axis=1)
+            for name, p in self.points(t_s).items()
         }
-        return SkeletonFrame(t_s=t_s, joints=joints)
+
+    def frame_at(self, t_s: float) -> SkeletonFrame:
+        points = self.camera_points(np.array([float(t_s)]))
+        return SkeletonFrame(t_s=t_s, joints={name: p[0] for name, p in points.items()})
 
     def frames(self) -> Iterator[SkeletonFrame]:
         count = self.config.frame_count
-        k = 0
-        while count is None or k < count:
-            yield self.frame_at(k / self.config.rate_hz)
-            k += 1
+        start = 0
+        while count is None or start < count:
+            stop = start + BLOCK_FRAMES if count is None else min(start + BLOCK_FRAMES, count)
+            times = [k / self.config.rate_hz for k in range(start, stop)]
+            points = self.camera_points(np.array(times))
+            for i, t_s in enumerate(times):
+                yield SkeletonFrame(t_s=t_s, joints={name: p[i] for name, p in points.items()})
+            start = stop
