@@ -3,6 +3,7 @@ exit status of a fault, SIGTERM still writing the report."""
 
 from __future__ import annotations
 
+import io
 import json
 import signal
 import time
@@ -14,6 +15,7 @@ import pytest
 from c5g_client.cli import EXIT_FAULT, EXIT_OK, EXIT_USAGE, build_parser, exit_status, main
 from c5g_client.profile import load_profile
 from c5g_client.report import read_trajectory
+from c5g_client.status import StatusLine, format_status
 from tests.conftest import ProcessGroup, free_port
 from tests.test_loop import joints, make_loop, run
 
@@ -118,3 +120,35 @@ def test_sigterm_ends_the_run_and_the_report_is_written(
     report = json.loads(report_path.read_text())
     assert report["ticks"] > 0
     assert report["duration_s"] > 0.0
+
+
+class _Stream(io.StringIO):
+    def __init__(self, tty: bool) -> None:
+        super().__init__()
+        self._tty = tty
+
+    def isatty(self) -> bool:
+        return self._tty
+
+
+def test_status_line_is_off_unless_a_terminal_and_shows_the_counters() -> None:
+    profile = load_profile()
+    loop, _ = make_loop(
+        profile, ticks=20, packets=lambda tick: [joints(tick + 1, profile.home_rad)]
+    )
+    loop.run()
+    quiet = _Stream(tty=False)
+    with StatusLine(loop, period_s=0.002, stream=quiet):
+        pass
+    assert quiet.getvalue() == ""
+    tty = _Stream(tty=True)
+    with StatusLine(loop, period_s=0.002, stream=tty):
+        pass
+    text = tty.getvalue()
+    assert text.startswith("\r") and text.endswith("\n") and text.count("\n") == 1
+    line = format_status(loop, 0.002)
+    assert "ticks=20 " in line
+    assert "misses=0 " in line
+    assert "applied=20 " in line
+    assert "link=up" in line
+    assert "CRCOPEN_POS_ABSOLUTE" in line
