@@ -193,15 +193,17 @@ def forward(q_rad: npt.ArrayLike, geometry: OpwGeometry) -> tuple[FloatArray, Fl
     arm_z = k.c2 * math.cos(t2) + k.kappa * math.cos(t23 + k.psi3) + k.c1
     wx, wy = arm_x * c1 - k.b * s1, arm_x * s1 + k.b * c1
     # R_0c = Rz(t1) @ Ry(t23); R = R_0c @ Rz(t4) @ Ry(t5) @ Rz(t6)
-    a = (c1 * c23, -s1, c1 * s23, s1 * c23, c1, s1 * s23, -s23, 0.0, c23)
-    e = _zyz(t4, t5, t6)
-    r = [
-        a[3 * i] * e[j] + a[3 * i + 1] * e[3 + j] + a[3 * i + 2] * e[6 + j]
-        for i in range(3)
-        for j in range(3)
-    ]
-    position = np.array((wx + k.c4 * r[2], wy + k.c4 * r[5], arm_z + k.c4 * r[8]))
-    return position, np.array(r, dtype=np.float64).reshape(3, 3)
+    e11, e12, e13, e21, e22, e23, e31, e32, e33 = _zyz(t4, t5, t6)
+    u, v, w = c1 * c23, c1 * s23, s1 * c23
+    x, y = s1 * s23, -s1
+    r = (
+        (u * e11 + y * e21 + v * e31, u * e12 + y * e22 + v * e32, u * e13 + y * e23 + v * e33),
+        (w * e11 + c1 * e21 + x * e31, w * e12 + c1 * e22 + x * e32, w * e13 + c1 * e23 + x * e33),
+        (c23 * e31 - s23 * e11, c23 * e32 - s23 * e12, c23 * e33 - s23 * e13),
+    )
+    c4 = k.c4
+    position = np.array((wx + c4 * r[0][2], wy + c4 * r[1][2], arm_z + c4 * r[2][2]))
+    return position, np.array(r, dtype=np.float64)
 
 
 def _acos(x: float) -> float:
@@ -352,16 +354,17 @@ def inverse_nearest(
     p = _floats(position_m, 3)
     r = _floats(rotation, 9)
     cur = _floats(q_current_rad, 6)
-    if not math.isfinite(math.fsum(p) + math.fsum(r) + math.fsum(cur)):  # any nan or inf
+    if not math.isfinite(sum(p) + sum(r) + sum(cur)):  # a nan or an inf anywhere
         return None
     signs, offsets = k.signs, k.offsets
-    hint = [s * q + o for s, q, o in zip(signs, cur, offsets, strict=True)]
+    t1_hint = signs[0] * cur[0] + offsets[0]
+    t4_hint = signs[3] * cur[3] + offsets[3]
     cx = p[0] - k.c4 * r[2]
     cy = p[1] - k.c4 * r[5]
     cz = p[2] - k.c4 * r[8]
     best: tuple[float, ...] | None = None
     best_cost = math.inf
-    for t1, t2, t3 in _arms(k, cx, cy, cz, hint[0]):
+    for t1, t2, t3 in _arms(k, cx, cy, cz, t1_hint):
         # The arm joints first: a wrist is only solved for an arm inside its limits.
         q1 = _fit((t1 - offsets[0]) * signs[0], cur[0], low[0], high[0])
         q2 = _fit((t2 - offsets[1]) * signs[1], cur[1], low[1], high[1])
@@ -369,7 +372,7 @@ def inverse_nearest(
         arm_cost = (q1 - cur[0]) ** 2 + (q2 - cur[1]) ** 2 + (q3 - cur[2]) ** 2
         if not arm_cost < best_cost:  # also false for nan: outside the limits
             continue
-        for t4, t5, t6 in _wrists(t1, t2 + t3, r, hint[3]):
+        for t4, t5, t6 in _wrists(t1, t2 + t3, r, t4_hint):
             q4 = _fit((t4 - offsets[3]) * signs[3], cur[3], low[3], high[3])
             q5 = _fit((t5 - offsets[4]) * signs[4], cur[4], low[4], high[4])
             q6 = _fit((t6 - offsets[5]) * signs[5], cur[5], low[5], high[5])
