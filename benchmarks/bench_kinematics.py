@@ -23,6 +23,7 @@ import numpy.typing as npt
 from c5g_client.kinematics import (
     forward,
     inverse_nearest,
+    inverse_nearest_values,
     pose_from_cartesian_values,
     pose_to_cartesian_values,
 )
@@ -78,6 +79,9 @@ def bench_kinematics(profile: RobotProfile, count: int, rng: np.random.Generator
         position, rotation = pose_from_cartesian_values(values[i])
         return inverse_nearest(position, rotation, currents[i], profile, out)
 
+    def from_values_scalar(i: int) -> object:
+        return inverse_nearest_values(values[i], currents[i], profile, out)
+
     def from_home(i: int) -> object:
         return inverse_nearest(poses[i][0], poses[i][1], profile.home_rad, profile, out)
 
@@ -89,7 +93,8 @@ def bench_kinematics(profile: RobotProfile, count: int, rng: np.random.Generator
         ("forward", fk),
         ("inverse_nearest (seed +-0.02)", nearest),
         ("inverse_nearest (seed = home)", from_home),
-        ("i-packet values -> joints", from_values),
+        ("pose_from_cartesian + nearest", from_values),
+        ("inverse_nearest_values", from_values_scalar),
     ):
         print(f"  {label:<32}{_percentiles_us(_time_calls(function, count))}")
     for i in range(count):

@@ -30,6 +30,7 @@ __all__ = [
     "forward",
     "inverse_all",
     "inverse_nearest",
+    "inverse_nearest_values",
     "matrix_to_zyz_deg",
     "pose_from_cartesian_values",
     "pose_to_cartesian_values",
@@ -349,11 +350,37 @@ def inverse_nearest(
     "Nearest" is the Euclidean distance in joint space. ``out``, if given, is filled and returned
     (no allocation). Never raises for a finite pose; None means unreachable within the limits.
     """
+    return _nearest(
+        _floats(position_m, 3), _floats(rotation, 9), _floats(q_current_rad, 6), profile, out
+    )
+
+
+def inverse_nearest_values(
+    values: npt.ArrayLike,
+    q_current_rad: npt.ArrayLike,
+    profile: RobotProfile,
+    out: FloatArray | None = None,
+) -> FloatArray | None:
+    """:func:`inverse_nearest` of an ``i`` packet's values (x, y, z mm; ZYZ degrees).
+
+    The same result as ``inverse_nearest(*pose_from_cartesian_values(values), ...)`` without the
+    intermediate arrays: the form for the control loop.
+    """
+    x_mm, y_mm, z_mm, phi, theta, psi = _floats(values, 6)
+    rotation = _zyz(math.radians(phi), math.radians(theta), math.radians(psi))
+    position = [x_mm * 1e-3, y_mm * 1e-3, z_mm * 1e-3]
+    return _nearest(position, rotation, _floats(q_current_rad, 6), profile, out)
+
+
+def _nearest(
+    p: Sequence[float],
+    r: Sequence[float],
+    cur: Sequence[float],
+    profile: RobotProfile,
+    out: FloatArray | None,
+) -> FloatArray | None:
     k = _opw(profile.geometry)
     low, high = _limits(profile)
-    p = _floats(position_m, 3)
-    r = _floats(rotation, 9)
-    cur = _floats(q_current_rad, 6)
     if not math.isfinite(sum(p) + sum(r) + sum(cur)):  # a nan or an inf anywhere
         return None
     signs, offsets = k.signs, k.offsets

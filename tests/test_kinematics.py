@@ -13,6 +13,7 @@ from c5g_client.kinematics import (
     forward,
     inverse_all,
     inverse_nearest,
+    inverse_nearest_values,
     matrix_to_zyz_deg,
     pose_from_cartesian_values,
     pose_to_cartesian_values,
@@ -260,6 +261,32 @@ def test_calibration_packet_values_map_back_to_home() -> None:
     result = inverse_nearest(position, rotation, PROFILE.home_rad, PROFILE)
     assert result is not None
     np.testing.assert_allclose(result, PROFILE.home_rad, atol=1e-9)
+
+
+def test_packet_values_path_equals_the_array_path() -> None:
+    rng = np.random.default_rng(21)
+    out = np.zeros(6)
+    for q in random_joints(rng, 500):
+        values = pose_to_cartesian_values(*forward(q, GEOMETRY))
+        current = q + 0.01
+        expected = inverse_nearest(*pose_from_cartesian_values(values), current, PROFILE)
+        result = inverse_nearest_values(values, current, PROFILE, out)
+        assert expected is not None
+        assert result is out
+        np.testing.assert_allclose(out, expected, atol=1e-12)
+        np.testing.assert_allclose(out, q, atol=1e-6)
+
+
+@pytest.mark.parametrize("index", range(6))
+def test_packet_values_that_are_not_finite_give_none(index: int) -> None:
+    values = np.array([797.07, 0.0, 1075.0, 0.0, 180.0, 0.0])
+    values[index] = math.nan
+    assert inverse_nearest_values(values, PROFILE.home_rad, PROFILE) is None
+
+
+def test_packet_values_out_of_reach_give_none() -> None:
+    values = [5000.0, 0.0, 1000.0, 0.0, 90.0, 0.0]
+    assert inverse_nearest_values(values, PROFILE.home_rad, PROFILE) is None
 
 
 def test_zyz_round_trips_on_random_angles() -> None:
