@@ -258,7 +258,9 @@ class ControlLoop:
         events = self._events
         stale_ns = settings.stale_timeout_ns
         fault_after = settings.fault_after_misses or 0
-        t0 = timer.start()
+        # Release 0 one period from now: the first tick is a release like any other, not one
+        # already late by the set-up.
+        t0 = timer.start(clock.now_ns() + settings.period_ns)
         self.t0_ns = t0
         end_of_run_ns = t0 + settings.duration_ns if settings.duration_ns is not None else None
         last_valid_ns = t0
