@@ -78,6 +78,8 @@ def _floats(values: npt.ArrayLike, count: int) -> list[float]:
     if isinstance(values, np.ndarray) and values.dtype == np.float64 and values.size == count:
         flat: list[float] = values.reshape(count).tolist()
         return flat
+    if isinstance(values, tuple | list) and len(values) == count:
+        return [float(v) for v in values]  # a packet's values, a flat tuple of floats
     flat = np.asarray(values, dtype=np.float64).reshape(count).tolist()
     return flat
 
