@@ -63,7 +63,8 @@ def _rodrigues(axis: int, angle_deg: float) -> np.ndarray:
     k[axis] = 1.0
     skew = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
     theta = math.radians(angle_deg)
-    return np.eye(3) + math.sin(theta) * skew + (1 - math.cos(theta)) * skew @ skew
+    rotation: np.ndarray = np.eye(3) + math.sin(theta) * skew + (1 - math.cos(theta)) * skew @ skew
+    return rotation
 
 
 ORDERS = list(itertools.permutations("XYZ"))

@@ -22,7 +22,7 @@ def _frames() -> list[SkeletonFrame]:
         clouds = {"left": rng.normal(size=(4, 3))} if k % 2 else {}
         frames.append(SkeletonFrame(t_s=k / 30.0, joints=joints, hand_points=clouds))
     # a frame where the tracker saw only part of the body
-    frames.append(SkeletonFrame(t_s=5 / 30.0, joints={"neck": [0.0, -0.35, 2.5]}))
+    frames.append(SkeletonFrame(t_s=5 / 30.0, joints={"neck": np.array([0.0, -0.35, 2.5])}))
     return frames
 
 
