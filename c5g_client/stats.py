@@ -7,9 +7,11 @@ three (6,) rows into existing memory.
 
 Allocation happens only in whole chunks: the first chunk of `capacity_ticks` rows is made (and
 touched, so its pages are resident before `mlockall` and the loop) by the constructor; when a run
-without a fixed duration fills it, the next `record` makes one more chunk of the same size. That
-happens once every `capacity_ticks` ticks, after the tick's end time was taken (outside the timed
-part), and is counted in `chunks`. With `max_ticks` set, rows beyond it are not stored (counted in
+without a fixed duration fills it, `record` makes one more chunk of `chunk_ticks` rows
+(`GROWTH_CHUNK_TICKS` by default: about 100 kB, a few tens of µs to allocate and touch, where a
+30 000-row chunk took milliseconds, a deadline miss). That happens once every `chunk_ticks` ticks,
+after the tick's end time was taken (outside the timed part, but inside the period), and is
+counted in `chunks`. With `max_ticks` set, rows beyond it are not stored (counted in
 `dropped_ticks`) and only the post-mortem ring keeps the newest of them.
 
 Deadline accounting (SPEC section 6) is computed vectorised after the run: wake latency = start -
@@ -47,6 +49,8 @@ _PERCENTILES = [50.0, 90.0, 99.0, 99.9]
 PERCENTILE_METHOD: Final = "linear"
 """numpy's default (Hyndman & Fan type 7): interpolates between the two nearest samples."""
 POST_MORTEM_TICKS = 50
+GROWTH_CHUNK_TICKS = 512
+"""Rows per chunk added when the first one is full: small enough to allocate within a tick."""
 """How many of the newest ticks the post-mortem keeps."""
 JOINTS = 6
 NS_PER_US = 1_000.0
@@ -227,6 +231,7 @@ class TickRecorder:
         period_ns: int,
         max_ticks: int | None = None,
         ring_ticks: int = POST_MORTEM_TICKS,
+        chunk_ticks: int = GROWTH_CHUNK_TICKS,
     ) -> None:
         if capacity_ticks <= 0:
             raise ConfigError(f"capacity_ticks must be positive, got {capacity_ticks}")
@@ -236,7 +241,9 @@ class TickRecorder:
             raise ConfigError(f"max_ticks must not be negative, got {max_ticks}")
         if ring_ticks <= 0:
             raise ConfigError(f"ring_ticks must be positive, got {ring_ticks}")
-        self._capacity = capacity_ticks
+        if chunk_ticks <= 0:
+            raise ConfigError(f"chunk_ticks must be positive, got {chunk_ticks}")
+        self._capacity = chunk_ticks
         self._max_ticks = max_ticks
         self.period_ns = period_ns
         first = capacity_ticks if max_ticks is None else max(1, min(capacity_ticks, max_ticks))

@@ -101,16 +101,16 @@ def test_record_returns_the_live_consecutive_miss_count() -> None:
 
 
 def test_recorder_grows_by_whole_chunks() -> None:
-    recorder = TickRecorder(8, period_ns=PERIOD_NS)
+    recorder = TickRecorder(8, period_ns=PERIOD_NS, chunk_ticks=5)
     fill(recorder, 20)
-    assert recorder.chunks == 3
+    assert recorder.chunks == 4  # 8 + 5 + 5 + 5 rows
     log = recorder.log()
     assert log.seq.tolist() == list(range(20))
     assert recorder.dropped_ticks == 0
 
 
 def test_recorder_capped_keeps_the_newest_in_the_ring() -> None:
-    recorder = TickRecorder(8, period_ns=PERIOD_NS, max_ticks=10, ring_ticks=5)
+    recorder = TickRecorder(8, period_ns=PERIOD_NS, max_ticks=10, ring_ticks=5, chunk_ticks=8)
     fill(recorder, 23)
     assert recorder.ticks == 23
     assert recorder.dropped_ticks == 13
@@ -119,7 +119,7 @@ def test_recorder_capped_keeps_the_newest_in_the_ring() -> None:
 
 
 def test_post_mortem_is_the_newest_ticks_in_order() -> None:
-    recorder = TickRecorder(16, period_ns=PERIOD_NS)
+    recorder = TickRecorder(16, period_ns=PERIOD_NS, chunk_ticks=7)
     fill(recorder, 70)
     tail = recorder.post_mortem()
     assert tail.seq.tolist() == list(range(20, 70))
@@ -139,7 +139,9 @@ def test_empty_recorder() -> None:
     assert log.summary()["wake_latency_us"]["max"] == 0.0
 
 
-@pytest.mark.parametrize("kwargs", [{"capacity_ticks": 0}, {"period_ns": 0}, {"ring_ticks": 0}])
+@pytest.mark.parametrize(
+    "kwargs", [{"capacity_ticks": 0}, {"period_ns": 0}, {"ring_ticks": 0}, {"chunk_ticks": 0}]
+)
 def test_recorder_refuses_bad_sizes(kwargs: dict[str, int]) -> None:
     args = {"capacity_ticks": 4, "period_ns": PERIOD_NS} | kwargs
     with pytest.raises(ConfigError):
