@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import gc
 import logging
 import sys
 from collections.abc import Callable, Sequence
@@ -226,6 +227,10 @@ def _run_server(config: ServerConfig) -> int:
         send_log=send_log,
         loop_name=loop_name,
     )
+    # A loaded recording is hundreds of thousands of long-lived objects: freeze them out of the
+    # collector so that a full collection cannot stall the stream for milliseconds.
+    gc.collect()
+    gc.freeze()
     loop = factory()
     try:
         asyncio.set_event_loop(loop)

@@ -171,6 +171,7 @@ def test_once_streams_every_packet_exactly_and_exits_zero(
     assert {p.mode for p in packets} == {mode_byte}
     assert [data[i : i + PACKET_SIZE] for i in range(0, len(data), PACKET_SIZE)] == expected
     assert "37 packets produced (3 frames without values)" in log
+    assert "(loop uvloop" in log  # uvloop is a dependency: the default loop only without it
     assert "Traceback" not in log
 
 
@@ -222,3 +223,28 @@ def test_late_client_joins_mid_stream_and_a_signal_stops_cleanly(
     assert late_seqs[-1] == early_seqs[-1]
     assert f"{signum.name} received" in log
     assert "Traceback" not in log
+
+
+def test_loop_source_replays_a_finite_recording_with_seq_going_on(
+    processes: ProcessGroup, port: int, tmp_path: Path
+) -> None:
+    recording = write_recording(tmp_path / "rec.jsonl", 6)
+    log_path = tmp_path / "server.log"
+    server = start_server(
+        processes,
+        port,
+        log_path,
+        "--source",
+        str(recording),
+        "--loop-source",
+        "--wait-clients",
+        "1",
+    )
+    with connect(port) as sock:
+        packets = decode_all(read_packets(sock, 20))
+        server.send_signal(signal.SIGINT)
+        packets += decode_all(read_until_eof(sock))
+    code, log = finish(server, log_path)
+    assert code == 0, log
+    assert [p.seq for p in packets] == list(range(1, len(packets) + 1))
+    assert len(packets) >= 20
