@@ -198,6 +198,8 @@ def _scan_vectorised(
     counters.stale += int(seqs.size) - accepted
     # seqs > prior where fresh, so the difference cannot wrap around.
     counters.seq_gaps += int(np.count_nonzero((seqs - prior)[gap_candidates] > 1))
+    if accepted == 0:
+        return -1, last_seq, bad_mode
     counters.superseded += accepted - 1
     newest_valid = int(np.flatnonzero(fresh)[-1])
     newest_seq = int(seqs[newest_valid])
@@ -266,6 +268,35 @@ class Link:
     def last_seq(self) -> int | None:
         """The last accepted seq on this connection (None right after a connect)."""
         return self._last_seq
+
+    # The counters the loop's report reads, also as attributes of the link.
+    @property
+    def received(self) -> int:
+        return self.counters.received
+
+    @property
+    def superseded(self) -> int:
+        return self.counters.superseded
+
+    @property
+    def stale(self) -> int:
+        return self.counters.stale
+
+    @property
+    def rejected(self) -> int:
+        return self.counters.rejected
+
+    @property
+    def seq_gaps(self) -> int:
+        return self.counters.seq_gaps
+
+    @property
+    def connects(self) -> int:
+        return self.counters.connects
+
+    @property
+    def disconnects(self) -> int:
+        return self.counters.disconnects
 
     def mark_applied(self) -> None:
         self.counters.applied += 1

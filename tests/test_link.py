@@ -1,0 +1,380 @@
+"""The LPC link against real loopback sockets: framing, accounting, faults, reconnects.
+
+The link is driven by a synthetic tick clock (2 ms per poll, as the loop would pass it), so the
+backoff schedule is exact; between polls the test yields the CPU briefly so that the kernel can
+move the bytes. Nothing here asserts a time: bounds are counts of polls.
+"""
+
+from __future__ import annotations
+
+import math
+import socket
+import struct
+import threading
+from collections.abc import Callable, Iterator, Sequence
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from c5g_client.errors import ConfigError
+from c5g_client.link import (
+    DEFAULT_MAX_BYTES_PER_TICK,
+    DropReason,
+    Link,
+    LinkCounters,
+    LinkState,
+    scan_packets,
+)
+from protocol import PACKET_SIZE, PACKET_STRUCT, Packet
+from tests.conftest import free_port
+
+TICK_NS = 2_000_000
+# Real time given to the kernel between two polls; only lets bytes move, nothing is timed.
+YIELD_S = 0.0005
+MAX_TICKS = 4000
+
+
+def raw(seq: int, values: Sequence[float] = (0.0,) * 6, mode: bytes = b"j") -> bytes:
+    """57 bytes, without validation: NaN values and bad mode bytes are allowed here."""
+    return PACKET_STRUCT.pack(seq, *values, mode)
+
+
+def good(seq: int) -> bytes:
+    return raw(seq, [0.001 * seq] * 6)
+
+
+class Driver:
+    """Polls a link on a synthetic 2 ms clock and plays the loop: a packet returned is applied."""
+
+    def __init__(self, link: Link) -> None:
+        self.link = link
+        self.now_ns = 0
+        self.packets: list[Packet] = []
+        self.bytes_per_tick: list[int] = []
+        self.ticks = 0
+
+    def tick(self) -> Packet | None:
+        before = self.link.counters.bytes_received
+        packet = self.link.poll(self.now_ns)
+        self.bytes_per_tick.append(self.link.counters.bytes_received - before)
+        if packet is not None:
+            self.link.mark_applied()
+            self.packets.append(packet)
+        self.now_ns += TICK_NS
+        self.ticks += 1
+        return packet
+
+    def until(self, condition: Callable[[], bool], max_ticks: int = MAX_TICKS) -> int:
+        """Poll until `condition` holds; the number of polls it took (fails beyond max_ticks)."""
+        for n in range(max_ticks):
+            if condition():
+                return n
+            self.tick()
+            threading.Event().wait(YIELD_S)
+        raise AssertionError(f"condition not met within {max_ticks} polls: {self.link.counters}")
+
+
+class Peer:
+    """A minimal ROS-PC: a loopback listener whose accepted connection the test writes to."""
+
+    def __init__(self, port: int = 0, backlog: int = 8) -> None:
+        self.listener = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        self.listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        self.listener.bind(("127.0.0.1", port))
+        self.listener.listen(backlog)
+        self.port = int(self.listener.getsockname()[1])
+        self.connections: list[socket.socket] = []
+
+    def accept(self) -> socket.socket:
+        self.listener.settimeout(5.0)
+        conn, _ = self.listener.accept()
+        self.connections.append(conn)
+        return conn
+
+    def close(self) -> None:
+        for conn in self.connections:
+            conn.close()
+        self.listener.close()
+
+
+@pytest.fixture
+def peer() -> Iterator[Peer]:
+    p = Peer()
+    try:
+        yield p
+    finally:
+        p.close()
+
+
+@pytest.fixture
+def link(peer: Peer) -> Iterator[Link]:
+    with Link("127.0.0.1", peer.port) as lk:
+        yield lk
+
+
+def assert_accounted(link: Link) -> None:
+    c = link.counters
+    assert c.received == c.applied + c.superseded + c.stale + c.ignored + c.rejected
+    assert c.outstanding == 0
+
+
+def connect(driver: Driver, peer: Peer) -> socket.socket:
+    driver.until(lambda: driver.link.connected)
+    return peer.accept()
+
+
+def test_connects_and_returns_a_packet(link: Link, peer: Peer) -> None:
+    driver = Driver(link)
+    assert link.state is LinkState.DISCONNECTED
+    conn = connect(driver, peer)
+    assert link.counters.connects == 1
+    conn.sendall(good(1))
+    driver.until(lambda: link.counters.received == 1)
+    assert [p.seq for p in driver.packets] == [1]
+    assert driver.packets[0].values == pytest.approx([0.001] * 6)
+    assert link.last_valid_ns is not None
+    assert_accounted(link)
+
+
+def test_a_packet_one_byte_at_a_time_is_returned_only_once_complete(link: Link, peer: Peer) -> None:
+    driver = Driver(link)
+    conn = connect(driver, peer)
+    data = good(7) + good(8)
+    for index in range(len(data)):
+        conn.sendall(data[index : index + 1])
+        expected = index + 1
+        driver.until(lambda: link.counters.bytes_received == expected)  # noqa: B023
+        complete = (index + 1) // PACKET_SIZE
+        assert len(driver.packets) == complete
+    assert [p.seq for p in driver.packets] == [7, 8]
+    assert link.counters.received == 2
+    assert_accounted(link)
+
+
+def test_a_burst_is_drained_in_bounded_polls_and_the_newest_wins(link: Link, peer: Peer) -> None:
+    count = 5000
+    driver = Driver(link)
+    conn = connect(driver, peer)
+    burst = b"".join(good(seq) for seq in range(1, count + 1))
+    sender = threading.Thread(target=conn.sendall, args=(burst,))
+    sender.start()
+    try:
+        driver.until(lambda: link.counters.received == count)
+    finally:
+        sender.join(timeout=10)
+    assert max(driver.bytes_per_tick) <= DEFAULT_MAX_BYTES_PER_TICK
+    busy_ticks = sum(1 for n in driver.bytes_per_tick if n)
+    assert busy_ticks >= math.ceil(len(burst) / DEFAULT_MAX_BYTES_PER_TICK)
+    assert driver.packets[-1].seq == count
+    seqs = [p.seq for p in driver.packets]
+    assert seqs == sorted(set(seqs))
+    c = link.counters
+    assert c.applied == len(driver.packets)
+    assert c.superseded == count - c.applied
+    assert (c.stale, c.rejected, c.seq_gaps, c.disconnects) == (0, 0, 0, 0)
+    assert_accounted(link)
+
+
+@pytest.mark.parametrize("bad_value", [math.nan, math.inf, -math.inf])
+def test_a_non_finite_packet_is_rejected_and_the_link_stays_up(
+    link: Link, peer: Peer, bad_value: float
+) -> None:
+    driver = Driver(link)
+    conn = connect(driver, peer)
+    conn.sendall(good(1) + raw(2, [0.0, 0.0, bad_value, 0.0, 0.0, 0.0]) + good(3))
+    driver.until(lambda: link.counters.received == 3)
+    assert [p.seq for p in driver.packets] == [3]
+    c = link.counters
+    assert (c.rejected, c.rejected_non_finite, c.superseded, c.applied) == (1, 1, 1, 1)
+    assert link.connected and c.disconnects == 0
+    conn.sendall(good(4))
+    driver.until(lambda: link.counters.received == 4)
+    assert driver.packets[-1].seq == 4
+    assert_accounted(link)
+
+
+def test_a_bad_mode_byte_drops_the_link_which_reconnects_to_a_new_sequence(
+    link: Link, peer: Peer
+) -> None:
+    driver = Driver(link)
+    conn = connect(driver, peer)
+    conn.sendall(good(41) + raw(42, mode=b"x") + good(43))
+    driver.until(lambda: link.counters.disconnects == 1)
+    c = link.counters
+    assert [p.seq for p in driver.packets] == [41]
+    assert (c.received, c.rejected, c.rejected_bad_mode) == (2, 1, 1)
+    assert c.partial_bytes_dropped == PACKET_SIZE  # packet 43: after the framing was lost
+    assert link.last_drop is DropReason.FRAMING_LOST
+    assert not link.connected
+    assert_accounted(link)
+    # It reconnects after the initial backoff (50 ms = 25 polls), and seq 1 is a fresh start.
+    polls = driver.until(lambda: link.counters.connects == 2)
+    assert polls <= 25 + 5
+    conn2 = peer.accept()
+    conn2.sendall(good(1))
+    driver.until(lambda: link.counters.received == 3)
+    assert driver.packets[-1].seq == 1
+    assert link.counters.stale == 0
+    assert_accounted(link)
+
+
+def test_stale_packets_are_not_applied_and_gaps_are_counted(link: Link, peer: Peer) -> None:
+    driver = Driver(link)
+    conn = connect(driver, peer)
+    conn.sendall(good(5) + good(3) + good(5) + good(6) + good(9))
+    driver.until(lambda: link.counters.received == 5)
+    c = link.counters
+    assert [p.seq for p in driver.packets] == [9]
+    assert (c.stale, c.superseded, c.applied, c.seq_gaps) == (2, 2, 1, 1)
+    fed_at = link.last_valid_ns
+    # A duplicate in a later tick is stale too, and does not feed the watchdog.
+    conn.sendall(good(9))
+    driver.until(lambda: link.counters.received == 6)
+    assert [p.seq for p in driver.packets] == [9]
+    assert (c.stale, link.last_valid_ns) == (3, fed_at)
+    conn.sendall(good(12))
+    driver.until(lambda: link.counters.received == 7)
+    assert (driver.packets[-1].seq, c.seq_gaps) == (12, 2)
+    assert_accounted(link)
+
+
+def test_a_partial_packet_at_a_close_is_dropped_bytes_not_a_packet(link: Link, peer: Peer) -> None:
+    driver = Driver(link)
+    conn = connect(driver, peer)
+    conn.sendall(good(1) + good(2)[:20])
+    conn.close()
+    driver.until(lambda: link.counters.disconnects == 1)
+    c = link.counters
+    assert (c.received, c.partial_bytes_dropped) == (1, 20)
+    assert link.last_drop is DropReason.PEER_CLOSED
+    assert [p.seq for p in driver.packets] == [1]
+    assert_accounted(link)
+
+
+def test_a_connection_reset_is_a_counted_disconnect(link: Link, peer: Peer) -> None:
+    driver = Driver(link)
+    conn = connect(driver, peer)
+    conn.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, struct.pack("ii", 1, 0))
+    conn.close()  # linger 0: RST instead of FIN
+    driver.until(lambda: link.counters.disconnects == 1)
+    assert link.last_drop is DropReason.RESET
+    driver.until(lambda: link.counters.connects == 2)
+    assert_accounted(link)
+
+
+def test_server_down_backs_off_exponentially_and_reconnects_when_it_returns() -> None:
+    port = free_port()
+    with Link("127.0.0.1", port, backoff_initial_s=0.05, backoff_max_s=0.4) as link:
+        driver = Driver(link)
+        # 1 s of ticks with nothing listening: attempts at ~0, 50, 150, 350, 750 ms.
+        for _ in range(500):
+            driver.tick()
+            threading.Event().wait(YIELD_S / 5)
+        assert link.counters.connect_failures == 5
+        assert link.last_drop is DropReason.REFUSED
+        assert (link.counters.connects, link.counters.received) == (0, 0)
+        peer = Peer(port)
+        try:
+            # Back within one maximum backoff (0.4 s = 200 polls) and a few polls more.
+            polls = driver.until(lambda: link.connected)
+            assert polls <= 200 + 5
+            conn = peer.accept()
+            conn.sendall(good(1))
+            driver.until(lambda: link.counters.received == 1)
+        finally:
+            peer.close()
+        assert link.counters.connects == 1
+        assert_accounted(link)
+
+
+def test_a_connect_that_hangs_never_blocks_a_poll_and_times_out() -> None:
+    """A listener with a full backlog never completes the handshake: each poll still returns,
+    and the attempt is abandoned after the connect timeout (on the tick clock)."""
+    peer = Peer(backlog=0)
+    fillers = []
+    try:
+        # backlog 0 holds one connection that is never accepted; later SYNs go unanswered.
+        fillers.append(socket.create_connection(("127.0.0.1", peer.port), timeout=5))
+        link = Link("127.0.0.1", peer.port, connect_timeout_s=0.1, backoff_initial_s=0.05)
+        driver = Driver(link)
+        done = threading.Event()
+
+        def spin() -> None:
+            for _ in range(100):  # 200 ms of ticks
+                driver.tick()
+            done.set()
+
+        worker = threading.Thread(target=spin, daemon=True)
+        worker.start()
+        worker.join(timeout=30)
+        assert done.is_set() and driver.ticks == 100
+        assert link.counters.connects == 0
+        assert link.counters.connect_failures >= 1
+        assert link.last_drop is DropReason.CONNECT_TIMEOUT
+        link.close()
+    finally:
+        for filler in fillers:
+            filler.close()
+        peer.close()
+
+
+def test_backoff_is_reset_after_a_successful_connect(link: Link, peer: Peer) -> None:
+    """Three drops in a row, each after a good connect: every reconnect waits the initial 50 ms
+    (25 polls); without the reset the waits would double (50, 100, 200 ms)."""
+    driver = Driver(link)
+    connect(driver, peer).close()
+    for drops in range(1, 4):
+        driver.until(lambda: link.counters.disconnects == drops)  # noqa: B023
+        polls = driver.until(lambda: link.counters.connects == drops + 1)  # noqa: B023
+        assert polls <= 25 + 5
+        peer.accept().close()
+    assert link.counters.connect_failures == 0
+    assert_accounted(link)
+
+
+def test_configuration_errors() -> None:
+    with pytest.raises(ConfigError, match="backoff"):
+        Link("127.0.0.1", 1, backoff_initial_s=2.0, backoff_max_s=1.0)
+    with pytest.raises(ConfigError, match="at least one packet"):
+        Link("127.0.0.1", 1, max_bytes_per_tick=10)
+    with pytest.raises(ConfigError, match="cannot resolve"):
+        Link("no-such-host.invalid", 1)
+
+
+# -- the two decoding paths agree --------------------------------------------------------
+
+KINDS = st.sampled_from(["valid", "valid", "valid", "nan", "bad_mode"])
+STREAMS = st.lists(st.tuples(st.integers(0, 40), KINDS), min_size=1, max_size=60)
+
+
+def build(stream: list[tuple[int, str]]) -> bytearray:
+    data = bytearray()
+    for seq, kind in stream:
+        if kind == "nan":
+            data += raw(seq, [math.nan] * 6)
+        elif kind == "bad_mode":
+            data += raw(seq, mode=b"?")
+        else:
+            data += good(seq)
+    return data
+
+
+@settings(max_examples=300, deadline=None)
+@given(stream=STREAMS, last_seq=st.one_of(st.none(), st.integers(0, 40)))
+def test_scalar_and_vectorised_scans_keep_the_same_counts(
+    stream: list[tuple[int, str]], last_seq: int | None
+) -> None:
+    data = build(stream)
+    results = []
+    for vectorised in (False, True):
+        counters = LinkCounters()
+        result = scan_packets(data, len(stream), last_seq, counters, vectorised=vectorised)
+        results.append((result, counters))
+    (scalar, c_scalar), (vector, c_vector) = results
+    assert scalar == vector
+    assert c_scalar == c_vector
+    # The accounting closes once the newest packet is applied.
+    if scalar[0] >= 0:
+        c_scalar.applied += 1
+    assert c_scalar.outstanding == 0
