@@ -5,9 +5,12 @@ from __future__ import annotations
 
 import io
 import json
+import os
+import select
 import signal
 import time
 from pathlib import Path
+from typing import IO
 
 import numpy as np
 import pytest
@@ -104,19 +107,36 @@ def test_a_fault_gives_a_non_zero_exit_status() -> None:
     assert exit_status(run(loop)) == EXIT_OK
 
 
+def _wait_for_status_line(stream: IO[bytes], timeout_s: float) -> None:
+    """Read the client's stderr until its status line shows it ticking."""
+    seen = b""
+    deadline = time.monotonic() + timeout_s
+    while b"ticks=" not in seen:
+        remaining = deadline - time.monotonic()
+        if remaining <= 0:
+            raise AssertionError(f"no status line within {timeout_s} s: {seen[-500:]!r}")
+        ready, _, _ = select.select([stream], [], [], remaining)
+        if ready:
+            chunk = os.read(stream.fileno(), 4096)
+            if not chunk:
+                raise AssertionError(f"the client ended early: {seen[-500:]!r}")
+            seen += chunk
+
+
 @pytest.mark.slow
 def test_sigterm_ends_the_run_and_the_report_is_written(
     processes: ProcessGroup, tmp_path: Path
 ) -> None:
     report_path = tmp_path / "report.json"
     client = processes.start(
-        "c5g-client", "--port", str(free_port()), "--no-realtime", "--report", str(report_path)
-    )
-    deadline = time.monotonic() + 20.0
-    time.sleep(1.5)
+        "c5g-client", "--port", str(free_port()), "--no-realtime", "--status",
+        "--report", str(report_path),
+    )  # fmt: skip
+    assert client.stderr is not None
+    _wait_for_status_line(client.stderr, timeout_s=30.0)
     client.send_signal(signal.SIGTERM)
-    _, err = client.communicate(timeout=max(1.0, deadline - time.monotonic()))
-    assert client.returncode == EXIT_OK, err.decode()
+    client.communicate(timeout=30)
+    assert client.returncode == EXIT_OK
     report = json.loads(report_path.read_text())
     assert report["ticks"] > 0
     assert report["duration_s"] > 0.0
