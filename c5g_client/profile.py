@@ -43,6 +43,17 @@ BUNDLED_PROFILE = Path(__file__).resolve().parent / "robots" / "smart5_six.json"
 # The URDF stores limits in radians with 9 decimals; the profile in degrees. Anything closer than
 # this is the same limit written twice.
 URDF_LIMIT_TOLERANCE_RAD = 1e-6
+# The OPW geometry and the URDF's chain must put the flange at the same pose to this (m, rad):
+# both are written from the same dimensions, so anything more is a different robot.
+GEOMETRY_TOLERANCE = 1e-6
+# Joint vectors (degrees) at which geometry and URDF are compared: the zero and calibration poses
+# of ROBOT.md and two generic ones that move every axis (a sign error shows in them).
+GEOMETRY_CHECK_POSES_DEG = (
+    (0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+    (0.0, 0.0, -90.0, 0.0, 90.0, 0.0),
+    (10.0, 20.0, -30.0, 40.0, 50.0, 60.0),
+    (-35.0, -15.0, -120.0, -70.0, -25.0, 200.0),
+)
 
 FloatArray = npt.NDArray[np.float64]
 Six = Annotated[tuple[float, float, float, float, float, float], Field()]
@@ -158,7 +169,8 @@ class RobotProfile(BaseModel):
             raise ValueError("give either jerk_factor_per_s or max_jerk_deg_s3, not both")
         if len(set(self.joint_names)) != JOINT_COUNT:
             raise ValueError(f"joint_names must be six different names, got {self.joint_names}")
-        _check_urdf(self)
+        root = _check_urdf(self)
+        _check_geometry(self, root)
         return self
 
     def model_post_init(self, context: Any, /) -> None:
@@ -215,7 +227,7 @@ class RobotProfile(BaseModel):
         return _validate(data, context=None, source=self.urdf.parent)
 
 
-def _check_urdf(profile: RobotProfile) -> None:
+def _check_urdf(profile: RobotProfile) -> ET.Element:
     """The URDF must have the profile's revolute joints, with the profile's limits."""
     try:
         root = ET.parse(profile.urdf).getroot()
@@ -249,6 +261,78 @@ def _check_urdf(profile: RobotProfile) -> None:
                     f"{field}[{axis}] = {value_deg} deg disagrees with the URDF {profile.urdf}: "
                     f"joint {name!r} {attribute} = {text} rad"
                 )
+    return root
+
+
+def _vector(text: str | None, default: str) -> FloatArray:
+    return np.array([float(v) for v in (text or default).split()], dtype=np.float64)
+
+
+def _rotation(axis: FloatArray, angle: float) -> FloatArray:
+    """Rodrigues' rotation about a unit axis."""
+    x, y, z = axis / np.linalg.norm(axis)
+    k = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    result: FloatArray = np.eye(3) + math.sin(angle) * k + (1.0 - math.cos(angle)) * (k @ k)
+    return result
+
+
+def _rpy(rpy: FloatArray) -> FloatArray:
+    roll, pitch, yaw = rpy
+    ez, ey, ex = np.array([0.0, 0, 1]), np.array([0.0, 1, 0]), np.array([1.0, 0, 0])
+    result: FloatArray = _rotation(ez, yaw) @ _rotation(ey, pitch) @ _rotation(ex, roll)
+    return result
+
+
+def _urdf_flange_pose(
+    root: ET.Element, profile: RobotProfile, q_rad: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """The flange pose in the URDF's root frame, by walking the joint chain (no pybullet)."""
+    by_child: dict[str | None, ET.Element] = {}
+    for joint in root.iter("joint"):
+        child = joint.find("child")
+        if child is not None:
+            by_child[child.get("link")] = joint
+    angles = dict(zip(profile.joint_names, q_rad.tolist(), strict=True))
+    chain: list[ET.Element] = []
+    link: str | None = profile.flange_link
+    while link in by_child and len(chain) <= len(by_child):
+        joint = by_child[link]
+        chain.append(joint)
+        parent = joint.find("parent")
+        link = parent.get("link") if parent is not None else None
+    position = np.zeros(3)
+    rotation = np.eye(3)
+    for joint in reversed(chain):
+        origin = joint.find("origin")
+        xyz = _vector(origin.get("xyz") if origin is not None else None, "0 0 0")
+        rpy = _vector(origin.get("rpy") if origin is not None else None, "0 0 0")
+        position = position + rotation @ xyz
+        rotation = rotation @ _rpy(rpy)
+        name = joint.get("name")
+        if name in angles:
+            axis_element = joint.find("axis")
+            axis = _vector(axis_element.get("xyz") if axis_element is not None else None, "1 0 0")
+            rotation = rotation @ _rotation(axis, angles[name])
+    return position, rotation
+
+
+def _check_geometry(profile: RobotProfile, root: ET.Element) -> None:
+    """The OPW geometry and the URDF's chain must describe the same arm."""
+    from c5g_client.kinematics import forward  # kinematics imports this module
+
+    for pose_deg in GEOMETRY_CHECK_POSES_DEG:
+        q = np.radians(pose_deg)
+        urdf_position, urdf_rotation = _urdf_flange_pose(root, profile, q)
+        position, rotation = forward(q, profile.geometry)
+        distance_m = float(np.linalg.norm(position - urdf_position))
+        cos_angle = (float(np.trace(rotation.T @ urdf_rotation)) - 1.0) / 2.0
+        angle_rad = math.acos(min(1.0, max(-1.0, cos_angle)))
+        if distance_m > GEOMETRY_TOLERANCE or angle_rad > GEOMETRY_TOLERANCE:
+            raise ValueError(
+                f"geometry disagrees with the URDF {profile.urdf} at joints {list(pose_deg)} deg: "
+                f"the flange is {distance_m * 1e3:.3f} mm and {math.degrees(angle_rad):.3f} deg "
+                f"away from the URDF's {profile.flange_link!r}"
+            )
 
 
 def _validate(data: Any, *, context: Path | None, source: Path) -> RobotProfile:

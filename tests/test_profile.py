@@ -117,6 +117,10 @@ def test_a_second_model_is_a_new_file_not_new_code(tmp_path: Path) -> None:
                 f'{attribute}="{math.radians(new[axis]):.9f}"',
                 1,
             )
+    urdf = urdf.replace(
+        '<origin xyz="0 0 0.59" rpy="0 0 0"/>', '<origin xyz="0 0 0.5" rpy="0 0 0"/>'
+    )
+    urdf = urdf.replace('<origin xyz="0.64707 0 0"', '<origin xyz="0.55 0 0"')
     profile = load_profile(write_profile(tmp_path, data, urdf))
     assert profile.name == "Comau Smart5 SiX variant"
     assert profile.urdf_path == tmp_path / "robot.urdf"
@@ -124,6 +128,53 @@ def test_a_second_model_is_a_new_file_not_new_code(tmp_path: Path) -> None:
     np.testing.assert_allclose(profile.max_jerk_rad_s3, 5.0 * profile.max_acceleration_rad_s2)
     position, _ = forward(np.zeros(6), profile.geometry)
     np.testing.assert_allclose(position, (0.02, 0.0, 0.45 + 0.5 + 0.55 + 0.095))
+
+
+def test_geometry_that_disagrees_with_the_urdf_is_refused(tmp_path: Path) -> None:
+    data = bundled_data()
+    data["geometry"] = {**data["geometry"], "c2_m": 0.6}
+    path = write_profile(tmp_path, data)
+    with pytest.raises(ProfileError, match=r"geometry disagrees with the URDF .* 10\.\d+ mm"):
+        load_profile(path)
+
+
+@pytest.mark.parametrize(
+    ("old", "new"),
+    [
+        ('<axis xyz="0 -1 0"/>', '<axis xyz="0 1 0"/>'),
+        ('<axis xyz="-1 0 0"/>', '<axis xyz="1 0 0"/>'),
+        ('<origin xyz="0 0 0" rpy="0 1.5707963267948966 0"/>', '<origin xyz="0 0 0" rpy="0 0 0"/>'),
+    ],
+    ids=["joint-3-direction", "joint-4-direction", "flange-frame"],
+)
+def test_urdf_axis_or_frame_that_disagrees_with_the_geometry_is_refused(
+    tmp_path: Path, old: str, new: str
+) -> None:
+    urdf = BUNDLED_URDF.read_text(encoding="utf-8")
+    assert old in urdf
+    path = write_profile(tmp_path, bundled_data(), urdf.replace(old, new, 1))
+    with pytest.raises(ProfileError, match="geometry disagrees with the URDF"):
+        load_profile(path)
+
+
+def test_bundled_urdf_has_the_spec_links_joints_and_axes() -> None:
+    import xml.etree.ElementTree as ET
+
+    root = ET.parse(BUNDLED_URDF).getroot()
+    links = [link.get("name") for link in root.iter("link")]
+    assert links[:8] == ["world", "base_comau", *(f"axes_{i}" for i in range(1, 7))]
+    joints = {joint.get("name"): joint for joint in root.iter("joint")}
+    base = joints["world_to_base"]
+    assert base.get("type") == "fixed"
+    assert base.find("parent").get("link") == "world"  # type: ignore[union-attr]
+    assert base.find("child").get("link") == "base_comau"  # type: ignore[union-attr]
+    axes = {"joint_1": "0 0 -1", "joint_2": "0 1 0", "joint_3": "0 -1 0"}
+    axes |= {"joint_4": "-1 0 0", "joint_5": "0 1 0", "joint_6": "-1 0 0"}
+    for index, (name, axis) in enumerate(axes.items(), start=1):
+        joint = joints[name]
+        assert joint.get("type") == "revolute"
+        assert joint.find("axis").get("xyz") == axis  # type: ignore[union-attr]
+        assert joint.find("child").get("link") == f"axes_{index}"  # type: ignore[union-attr]
 
 
 def test_missing_file_names_the_file(tmp_path: Path) -> None:
