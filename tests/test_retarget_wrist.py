@@ -105,13 +105,15 @@ def test_right_arm_hand_bent_up_gives_the_same_joint5_as_the_left() -> None:
     assert (q4, q5) == pytest.approx((0.0, HALF_PI), abs=1e-12)
 
 
-def test_joint4_boundary_zero_sign_does_not_flip_the_result() -> None:
-    """d = (0.6, ±0.0, 0.8) in the camera frame (hand level, away from the camera): qx is ∓0, and
-    psi_q is +pi (atan2's range) both ways, so q4 = theta_q = -asin(0.6) for both signs of zero."""
-    for zero in (0.0, -0.0):
-        quaternion = wrist_quaternion((0.6, zero, 0.8))
-        assert quaternion is not None
-        assert joint4_rad(quaternion) == pytest.approx(-math.asin(0.6))
+@pytest.mark.parametrize("d_x", [0.6, -0.6])
+@pytest.mark.parametrize("zero", [0.0, -0.0])
+def test_joint4_boundary_zero_sign_does_not_flip_the_result(d_x: float, zero: float) -> None:
+    """d = (±0.6, ±0.0, 0.8) in the camera frame (hand level, pointing away from the camera):
+    qz = 0 and qx = ∓0, so the psi_q numerator is a signed zero; psi_q is taken as +pi (atan2's
+    range) whatever that sign, so q4 = theta_q = -asin(d_x) in all four cases."""
+    quaternion = wrist_quaternion((d_x, zero, 0.8))
+    assert quaternion is not None
+    assert joint4_rad(quaternion) == pytest.approx(-math.asin(d_x))
 
 
 unit_component = st.floats(min_value=-1.0, max_value=1.0, allow_nan=False)
