@@ -298,3 +298,24 @@ def test_camera_distance_and_height_are_configurable(tmp_path: Path) -> None:
     assert near["neck"][2] == pytest.approx(1.5)
     # the foot's End Site touches the floor (95 - 5 - 42 - 42 - 6 = 0 cm); Neck at 140 cm
     assert near["neck"][1] == pytest.approx(-(1.40 - 1.0))
+
+
+def _z_up(node: Node) -> Node:
+    """The same skeleton turned +90 deg about X: Y-up becomes Z-up, +Z facing becomes -Y."""
+    name, (x, y, z), children = node
+    return (name, (x, -z, y), [_z_up(c) for c in children])
+
+
+def test_z_up_file_gives_the_same_points(tmp_path: Path) -> None:
+    reference = BvhSource(_write(tmp_path, _cmu_tree(), [STANDING], "y_up.bvh"))
+    z_up = BvhSource(_write(tmp_path, _z_up(_cmu_tree()), [(0, 0, 95.0, 0, 0, 0)], "z_up.bvh"))
+    np.testing.assert_array_equal(z_up.up_axis, [0.0, 0.0, 1.0])
+    for name, point in _first(reference).items():
+        np.testing.assert_allclose(_first(z_up)[name], point, atol=1e-9)
+
+
+def test_mixamo_names_without_the_prefix_still_map(tmp_path: Path) -> None:
+    source = BvhSource(_write(tmp_path, _mixamo_tree(prefix=""), [STANDING], "bare.bvh"))
+    assert source.mapping.name == "mixamo"
+    j = _first(source)
+    assert np.linalg.norm(j["left_wrist"] - j["left_fingertip"]) == pytest.approx(0.18)

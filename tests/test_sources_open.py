@@ -38,7 +38,7 @@ def test_specs_open_their_sources(tmp_path: Path) -> None:
 
 
 def test_upper_case_extension_is_accepted() -> None:
-    # the same file under an upper-case suffix would be read as BVH; check the dispatch only
+    """`.BVH` goes to the BVH reader (which names the missing file), not "unknown source"."""
     with pytest.raises(SourceError, match="no such file"):
         open_source("/nonexistent/TAKE.BVH")
 

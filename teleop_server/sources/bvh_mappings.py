@@ -47,7 +47,7 @@ class BvhMapping:
     description: str
     points: Mapping[str, Alternatives]
     namespace: str | None = None
-    """When set, the layout only matches files whose joint names carry this prefix."""
+    """A name prefix (regex) typical of the layout: files carrying it try this layout first."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "points", MappingProxyType(dict(self.points)))
@@ -161,7 +161,7 @@ MIXAMO = BvhMapping(
 MAPPINGS: Mapping[str, BvhMapping] = MappingProxyType(
     {mapping.name: mapping for mapping in (MIXAMO, MOCAPBANK, CMU)}
 )
-"""Auto-detection tries them in this order (the namespaced layout first)."""
+"""Auto-detection: a layout whose namespace the file carries, then the others in this order."""
 
 
 def choose_mapping(
@@ -177,11 +177,15 @@ def choose_mapping(
         by_stripped.setdefault(strip_namespace(name), name)
     if forced is not None and forced not in MAPPINGS:
         raise SourceError(f"{where}: unknown BVH mapping {forced!r} (known: {', '.join(MAPPINGS)})")
-    candidates = [MAPPINGS[forced]] if forced is not None else list(MAPPINGS.values())
+    if forced is not None:
+        candidates = [MAPPINGS[forced]]
+    else:  # a layout whose namespace the file carries first; namespaced layouts also match bare
+        namespaced = [m for m in MAPPINGS.values() if m.namespace is not None]
+        candidates = [m for m in namespaced if m.matches_namespace(raw)]
+        candidates += [m for m in MAPPINGS.values() if m.namespace is None]
+        candidates += [m for m in namespaced if m not in candidates]
     reasons: list[str] = []
     for mapping in candidates:
-        if forced is None and not mapping.matches_namespace(raw):
-            continue
         resolved, missing = mapping.resolve(by_stripped)
         if not missing:
             return mapping, {
