@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import xml.etree.ElementTree as ET
 
 import numpy as np
 import pybullet
@@ -137,3 +138,63 @@ def test_context_manager_closes_on_error() -> None:
         client = sim.client_id
         raise RuntimeError("boom")
     assert not pybullet.isConnected(physicsClientId=client)
+
+
+def _primitive_inertia(mass: float, geometry: ET.Element, rpy: str) -> np.ndarray:
+    """Diagonal inertia of a solid box or cylinder about its centre, in the link frame."""
+    box = geometry.find("box")
+    if box is not None:
+        sx, sy, sz = (float(v) for v in box.get("size", "").split())
+        return mass / 12.0 * np.array([sy * sy + sz * sz, sx * sx + sz * sz, sx * sx + sy * sy])
+    cylinder = geometry.find("cylinder")
+    assert cylinder is not None
+    radius, length = float(cylinder.get("radius", "")), float(cylinder.get("length", ""))
+    axial, radial = mass * radius**2 / 2.0, mass * (3 * radius**2 + length**2) / 12.0
+    along = {"0 0 0": 2, "0 1.5707963267948966 0": 0, "1.5707963267948966 0 0": 1}[rpy]
+    inertia = np.full(3, radial)
+    inertia[along] = axial
+    return inertia
+
+
+def test_urdf_masses_and_inertias_are_those_of_its_primitives() -> None:
+    root = ET.parse(PROFILE.urdf_path).getroot()
+    total_kg = 0.0
+    for link in root.iter("link"):
+        inertial = link.find("inertial")
+        if link.get("name") == "world":
+            assert inertial is None  # the fixed world frame carries nothing
+            continue
+        assert inertial is not None, link.get("name")
+        mass = float(inertial.find("mass").get("value", ""))  # type: ignore[union-attr]
+        total_kg += mass
+        tensor = inertial.find("inertia")
+        assert tensor is not None
+        diagonal = np.array([float(tensor.get(k, "")) for k in ("ixx", "iyy", "izz")])
+        assert all(float(tensor.get(k, "")) == 0.0 for k in ("ixy", "ixz", "iyz"))
+        collision = link.find("collision")
+        assert collision is not None
+        origin = collision.find("origin")
+        assert origin is not None
+        geometry = collision.find("geometry")
+        assert geometry is not None
+        expected = _primitive_inertia(mass, geometry, origin.get("rpy", ""))
+        np.testing.assert_allclose(diagonal, expected, rtol=1e-4, atol=1e-6)
+        assert diagonal[0] + diagonal[1] >= diagonal[2]  # a physical inertia tensor
+        centre = inertial.find("origin")
+        assert centre is not None
+        assert centre.get("xyz") == origin.get("xyz")
+    assert total_kg == pytest.approx(160.0)  # the data sheet's weight
+
+
+def test_pybullet_uses_the_urdf_masses() -> None:
+    with RobotSim(PROFILE, PERIOD_S) as sim:
+        links = range(-1, pybullet.getNumJoints(sim.body_id, physicsClientId=sim.client_id))
+        masses = [
+            pybullet.getDynamicsInfo(sim.body_id, link, physicsClientId=sim.client_id)[0]
+            for link in links
+        ]
+        inertia = pybullet.getDynamicsInfo(
+            sim.body_id, sim.joint_indices[1], physicsClientId=sim.client_id
+        )[2]
+    assert sum(masses) == pytest.approx(160.0)
+    assert min(inertia) > 0.0
