@@ -89,6 +89,26 @@ def test_without_a_server_it_keeps_ticking_holding_the_robot(tmp_path: Path) -> 
     assert np.all(columns["seq"] == 0)
 
 
+def test_without_report_flag_the_json_report_goes_to_stdout(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    argv = ["--port", str(free_port()), "--duration", "0.1", "--no-realtime", "--no-status"]
+    assert main(argv) == EXIT_OK
+    report = json.loads(capsys.readouterr().out)
+    assert report["ticks"] + report["skipped_releases"] == 50
+
+
+def test_a_profile_that_does_not_load_is_one_line_and_exit_2(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    bad = tmp_path / "robot.json"
+    bad.write_text("{not json")
+    assert main(["--profile", str(bad), "--duration", "100", "--no-realtime"]) == EXIT_USAGE
+    err = capsys.readouterr().err
+    assert err.startswith("c5g-client: error: ") and err.count("\n") == 1
+    assert str(bad) in err
+
+
 def test_a_fault_gives_a_non_zero_exit_status() -> None:
     profile = load_profile()
 
