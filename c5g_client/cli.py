@@ -212,8 +212,13 @@ def run(config: ClientConfig) -> int:
             )
             # The status thread starts before the real-time set-up: it stays at normal priority.
             with status, _stop_on_signals(loop.request_stop), realtime_session(rt) as sched:
-                for note in sched.notes:
-                    print(f"c5g-client: real-time set-up: {note}; running on", file=sys.stderr)
+                if sched.notes:
+                    # Said once, then the run goes on with what was obtained.
+                    print(
+                        "c5g-client: real-time set-up incomplete, running on: "
+                        + "; ".join(sched.notes),
+                        file=sys.stderr,
+                    )
                 gc_guard = contextlib.nullcontext() if sched.gc_frozen else _gc_off()
                 with gc_guard:
                     loop.run()
