@@ -55,7 +55,8 @@ def discover() -> dict[str, Path]:
 
 
 def run_benchmark(name: str, script: Path, argv: Sequence[str]) -> BenchResult:
-    banner = f"== {name} ({script.relative_to(REPO_ROOT)} {' '.join(argv)})".rstrip() + " "
+    shown = script.relative_to(REPO_ROOT) if script.is_relative_to(REPO_ROOT) else script
+    banner = f"== {name} ({shown} {' '.join(argv)})".rstrip() + " "
     print(banner + "=" * max(0, 100 - len(banner)), flush=True)
     bootstrap = _BOOTSTRAP.format(root=str(REPO_ROOT))
     start = time.perf_counter()

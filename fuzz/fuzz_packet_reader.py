@@ -7,7 +7,8 @@ every input, beyond "nothing but a ``ProtocolError`` escapes":
 - a ``NonFiniteValueError`` consumes exactly its packet and names a value that is not finite;
 - a bad mode byte sets ``broken``, after which every call raises ``FramingError`` until ``reset()``;
 - the bytes buffered always equal the bytes fed minus the bytes consumed;
-- ``decode`` of any 57 bytes agrees with the reader, and ``valid_mask`` agrees with both.
+- ``decode`` of any 57 bytes agrees with the reader, and ``valid_mask`` agrees with both;
+- a decoded packet passes ``Packet`` construction (its own validation) unchanged.
 
 Run it through ``fuzz/run_all.py`` or directly with libFuzzer flags, e.g.
 ``python fuzz/fuzz_packet_reader.py -max_total_time=60 fuzz/corpus/packet_reader``;
@@ -78,6 +79,8 @@ def _drain(reader: PacketReader, stream: bytes, fed: int, consumed: int) -> int:
             _check(len(block) < PACKET_SIZE, "None returned with a whole packet buffered")
             return consumed
         _check(encode(packet) == block, "packet does not re-encode to its bytes")
+        rebuilt = Packet(seq=packet.seq, values=packet.values, mode=packet.mode)
+        _check(rebuilt == packet, "a decoded packet does not pass construction unchanged")
         consumed += PACKET_SIZE
 
 

@@ -9,8 +9,8 @@ that takes libFuzzer flags; a new harness is picked up by its file name alone. F
 - ``fuzz/corpus/crashes/NAME/``: where libFuzzer writes an input that failed;
 - ``fuzz/corpus/logs/NAME.log``: the full libFuzzer output.
 
-Usage: ``python fuzz/run_all.py --seconds 60 [--only NAME ...] [--runs N]``. Exit status 1 when a
-harness found a failure (or could not run), 0 otherwise.
+Usage: ``python fuzz/run_all.py --seconds 60 [--only NAME ...] [--runs N] [--corpus-root DIR]``.
+Exit status 1 when a harness found a failure (or could not run), 0 otherwise.
 """
 
 from __future__ import annotations
@@ -89,10 +89,12 @@ def parse_output(text: str) -> tuple[dict[str, int], tuple[str, ...]]:
     return figures, tuple(artifacts)
 
 
-def run_harness(name: str, script: Path, *, seconds: int, runs: int | None) -> HarnessResult:
-    corpus = CORPUS_ROOT / name
-    crashes = CORPUS_ROOT / "crashes" / name
-    log_path = CORPUS_ROOT / "logs" / f"{name}.log"
+def run_harness(
+    name: str, script: Path, *, seconds: int, runs: int | None, corpus_root: Path = CORPUS_ROOT
+) -> HarnessResult:
+    corpus = corpus_root / name
+    crashes = corpus_root / "crashes" / name
+    log_path = corpus_root / "logs" / f"{name}.log"
     for folder in (corpus, crashes, log_path.parent):
         folder.mkdir(parents=True, exist_ok=True)
     command = [
@@ -161,6 +163,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--only", action="append", metavar="NAME", help="run only this harness (repeatable)"
     )
     parser.add_argument("--runs", type=int, help="stop each harness after this many inputs")
+    parser.add_argument(
+        "--corpus-root",
+        type=Path,
+        default=CORPUS_ROOT,
+        metavar="DIR",
+        help="corpus, crashes and logs under DIR (default fuzz/corpus)",
+    )
     parser.add_argument("--list", action="store_true", help="list the harnesses and exit")
     args = parser.parse_args(argv)
     harnesses = discover()
@@ -182,7 +191,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("atheris is not installed: .venv/bin/pip install -e '.[fuzz]'", file=sys.stderr)
         return 1
     results = [
-        run_harness(name, script, seconds=args.seconds, runs=args.runs)
+        run_harness(
+            name,
+            script,
+            seconds=args.seconds,
+            runs=args.runs,
+            corpus_root=args.corpus_root.resolve(),
+        )
         for name, script in harnesses.items()
     ]
     print_table(results, args.seconds)
