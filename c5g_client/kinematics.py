@@ -221,7 +221,7 @@ def _acos(x: float) -> float:
 def _arms(
     k: _Opw, cx: float, cy: float, cz: float, t1_hint: float
 ) -> list[tuple[float, float, float]]:
-    """The arm angles (theta1, theta2, theta3) for a wrist centre: up to four, none unreachable."""
+    """The arm angles (theta1, theta2, theta3) for a wrist centre: up to four (none: too far)."""
     radial_sq = cx * cx + cy * cy - k.b * k.b
     if radial_sq < 0.0:
         return []

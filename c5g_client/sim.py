@@ -36,6 +36,9 @@ GRAVITY_M_S2 = 9.81
 # benchmarks/bench_kinematics.py: ~1e-6 rad tracking error on a smooth in-limit move.
 POSITION_GAIN = 1.0
 VELOCITY_GAIN = 1.0
+# Where the GUI camera looks: the middle of the work envelope, from the front left.
+GUI_CAMERA = {"cameraDistance": 2.6, "cameraYaw": 45.0, "cameraPitch": -20.0}
+GUI_CAMERA_TARGET_M = (0.3, 0.0, 0.8)
 # Motor torque limit as a multiple of the URDF effort: the URDF gives a continuous rating, the
 # servo may use its peak torque to follow an in-limit command.
 PEAK_EFFORT_FACTOR = 3.0
@@ -83,6 +86,11 @@ class RobotSim:
             self.close()
             raise
         self._indices = self._joint_indices(profile)
+        if gui:
+            pybullet.configureDebugVisualizer(pybullet.COV_ENABLE_GUI, 0, physicsClientId=client)
+            pybullet.resetDebugVisualizerCamera(
+                cameraTargetPosition=GUI_CAMERA_TARGET_M, physicsClientId=client, **GUI_CAMERA
+            )
         pybullet.setGravity(0.0, 0.0, -GRAVITY_M_S2, physicsClientId=client)
         pybullet.setTimeStep(period_s, physicsClientId=client)
         self._forces = self._motor_forces()
