@@ -58,8 +58,10 @@ FOREARM_MAX_ELEVATION_RAD = math.radians(80.0)
 """Soft limit keeping the forearm off the vertical, where the wrist's bend plane is undefined."""
 KNEE_FORWARD_M = 0.03
 """Knees slightly bent forward of the hip-foot line."""
-BLOCK_FRAMES = 64
-"""Frames computed at once (numpy over time); small enough to start streaming at once."""
+BLOCK_FRAMES = 16
+"""Frames computed at once (numpy over time). A block's cost is mostly fixed (0.35-0.4 ms of CPU
+measured on a busy 2-core machine): 16 frames amortise it to about 25 µs a frame, and computing a
+block still fits inside one 1 kHz frame period."""
 
 _UP = np.array([0.0, 0.0, 1.0])
 
@@ -124,17 +126,39 @@ class SyntheticConfig:
         return None if self.duration_s is None else round(self.duration_s * self.rate_hz)
 
 
-def _column(values: FloatArray) -> FloatArray:
-    return values[:, np.newaxis]
+_SIDE_SIGNS = np.array([1.0, -1.0])
+"""Axis 1 of the arm arrays: the left side (+l), then the right side (-l)."""
+_ARM_KEYS = tuple(_ARM_MOTION)
+_TRUNK_NAMES = ("neck", "head", "torso", "left_hip", "right_hip", "left_shoulder", "right_shoulder")
+_TRUNK_TABLE = np.array(
+    [
+        # forward, lateral (towards the left), height: the trunk in the operator's body frame
+        (0.0, 0.0, NECK_HEIGHT_M),
+        (0.02, 0.0, HEAD_HEIGHT_M),
+        (0.0, 0.0, TORSO_HEIGHT_M),
+        (0.0, HIP_HALF_WIDTH_M, HIP_HEIGHT_M),
+        (0.0, -HIP_HALF_WIDTH_M, HIP_HEIGHT_M),
+        (0.0, SHOULDER_HALF_WIDTH_M, SHOULDER_HEIGHT_M),
+        (0.0, -SHOULDER_HALF_WIDTH_M, SHOULDER_HEIGHT_M),
+    ]
+)
+_SIDED_NAMES = ("knee", "foot", "elbow", "wrist", "hand", "fingertip")
+_CAMERA_AXES = [1, 2, 0]
+"""Camera (x, y, z) = (l, height - u, distance - f): the operator-frame columns to take."""
+_CAMERA_SIGNS = np.array([1.0, -1.0, -1.0])
+
+
+def _last(values: FloatArray) -> FloatArray:
+    return values[..., np.newaxis]
 
 
 def _direction(
     azimuth_rad: FloatArray, elevation_rad: FloatArray, forward: FloatArray, side: FloatArray
 ) -> FloatArray:
-    """Unit vectors (N, 3): azimuth from `forward` towards `side`, elevation above horizontal."""
-    horizontal = _column(np.cos(azimuth_rad)) * forward + _column(np.sin(azimuth_rad)) * side
+    """Unit vectors (N, 2, 3): azimuth from `forward` towards `side`, elevation above horizontal."""
+    horizontal = _last(np.cos(azimuth_rad)) * forward + _last(np.sin(azimuth_rad)) * side
     result: FloatArray = (
-        _column(np.cos(elevation_rad)) * horizontal + _column(np.sin(elevation_rad)) * _UP
+        _last(np.cos(elevation_rad)) * horizontal + _last(np.sin(elevation_rad)) * _UP
     )
     return result
 
@@ -152,97 +176,82 @@ class SyntheticSource:
         self.config = config or SyntheticConfig()
         self.name = f"synthetic(seed={self.config.seed}, {self.config.rate_hz:g} Hz)"
         rng = np.random.default_rng(self.config.seed)
-        self._body = {key: sine.draw(rng) for key, sine in _BODY_MOTION.items()}
-        self._arms = {
-            side: {key: sine.draw(rng) for key, sine in _ARM_MOTION.items()}
-            for side in ("left", "right")
-        }
+        draws = [sine.draw(rng) for sine in _BODY_MOTION.values()]
+        for _side in ("left", "right"):
+            draws += [sine.draw(rng) for sine in _ARM_MOTION.values()]
+        # columns: body motions, then the arm motions of the left and of the right side
+        self._centre, self._amplitude, self._omega, self._phase = (
+            np.array(column) for column in zip(*draws, strict=True)
+        )
+        self.joint_names: tuple[str, ...] = _TRUNK_NAMES + tuple(
+            f"{side}_{name}" for name in _SIDED_NAMES for side in ("left", "right")
+        )
 
-    @staticmethod
-    def _value(
-        params: tuple[float, float, float, float], t_s: FloatArray, env: FloatArray
-    ) -> FloatArray:
-        centre, amplitude, omega, phase = params
-        result: FloatArray = centre + env * amplitude * np.sin(omega * t_s + phase)
+    def motions(self, t_s: FloatArray) -> dict[str, FloatArray]:
+        """The motion values (degrees, metres) at the times `t_s` (N,): body (N,), arms (N, 2)."""
+        values = self._centre + _last(envelope(t_s)) * self._amplitude * np.sin(
+            _last(t_s) * self._omega + self._phase
+        )
+        body_count = len(_BODY_MOTION)
+        result = {key: values[:, i] for i, key in enumerate(_BODY_MOTION)}
+        arms = values[:, body_count:].reshape(len(t_s), 2, len(_ARM_KEYS))
+        result.update({key: arms[:, :, i] for i, key in enumerate(_ARM_KEYS)})
         return result
 
-    def points(self, t_s: FloatArray) -> dict[str, FloatArray]:
-        """Every joint at the times `t_s` (N,): (N, 3) arrays, operator frame (f, l, u), metres."""
-        env = envelope(t_s)
-        body = {key: self._value(p, t_s, env) for key, p in self._body.items()}
-        yaw = np.radians(body["yaw_deg"])
+    def points(self, t_s: FloatArray) -> FloatArray:
+        """Every joint (`joint_names` order) at the times `t_s` (N,): (N, J, 3), operator frame."""
+        m = self.motions(t_s)
+        yaw = np.radians(m["yaw_deg"])
         zeros = np.zeros_like(yaw)
-        forward = np.stack([np.cos(yaw), np.sin(yaw), zeros], axis=1)
-        left = np.stack([-np.sin(yaw), np.cos(yaw), zeros], axis=1)
-        base = np.stack([body["step_m"], body["sway_m"], zeros], axis=1)
+        forward = np.stack([np.cos(yaw), np.sin(yaw), zeros], axis=1)[:, np.newaxis]
+        left = np.stack([-np.sin(yaw), np.cos(yaw), zeros], axis=1)[:, np.newaxis]
+        base = np.stack([m["step_m"], m["sway_m"], zeros], axis=1)[:, np.newaxis]
+        trunk = (
+            base
+            + _last(_TRUNK_TABLE[:, 0]) * forward
+            + _last(_TRUNK_TABLE[:, 1]) * left
+            + _last(_TRUNK_TABLE[:, 2]) * _UP
+        )
+        hips, shoulders = trunk[:, 3:5], trunk[:, 5:7]
+        # the left foot leads in the direction of the step, the right one trails
+        foot_forward = _last(_SIDE_SIGNS * 0.5 * _last(m["step_m"]))
+        feet = base + foot_forward * forward + _last(_SIDE_SIGNS * FOOT_HALF_WIDTH_M) * left
+        feet = feet + FOOT_HEIGHT_M * _UP
+        knees = 0.5 * (hips + feet) + KNEE_FORWARD_M * forward
 
-        def at(f: FloatArray | float, lateral: float, height: float) -> FloatArray:
-            f_column = _column(f) if isinstance(f, np.ndarray) else f
-            result: FloatArray = base + f_column * forward + lateral * left + height * _UP
-            return result
-
-        points = {
-            "neck": at(0.0, 0.0, NECK_HEIGHT_M),
-            "head": at(0.02, 0.0, HEAD_HEIGHT_M),
-            "torso": at(0.0, 0.0, TORSO_HEIGHT_M),
-        }
-        for side, sign in (("left", 1.0), ("right", -1.0)):
-            hip = at(0.0, sign * HIP_HALF_WIDTH_M, HIP_HEIGHT_M)
-            # the left foot leads in the direction of the step, the right one trails
-            foot = at(sign * 0.5 * body["step_m"], sign * FOOT_HALF_WIDTH_M, FOOT_HEIGHT_M)
-            points[f"{side}_hip"] = hip
-            points[f"{side}_knee"] = 0.5 * (hip + foot) + KNEE_FORWARD_M * forward
-            points[f"{side}_foot"] = foot
-            shoulder = at(0.0, sign * SHOULDER_HALF_WIDTH_M, SHOULDER_HEIGHT_M)
-            points.update(self._arm(side, shoulder, forward, sign * left, t_s, env))
-        return points
-
-    def _arm(
-        self,
-        side: str,
-        shoulder: FloatArray,
-        forward: FloatArray,
-        outward: FloatArray,
-        t_s: FloatArray,
-        env: FloatArray,
-    ) -> dict[str, FloatArray]:
-        arm = {key: np.radians(self._value(p, t_s, env)) for key, p in self._arms[side].items()}
-        azimuth, elevation = arm["azimuth_deg"], arm["elevation_deg"]
-        upper = _direction(azimuth, elevation, forward, outward)
-        elbow = shoulder + UPPER_ARM_M * upper
+        outward = _last(_SIDE_SIGNS) * left
+        azimuth, elevation = np.radians(m["azimuth_deg"]), np.radians(m["elevation_deg"])
+        elbows = shoulders + UPPER_ARM_M * _direction(azimuth, elevation, forward, outward)
         fore = _direction(
             azimuth + FOREARM_AZIMUTH_RAD,
-            _soft_limit(elevation + arm["elbow_deg"], FOREARM_MAX_ELEVATION_RAD),
+            _soft_limit(elevation + np.radians(m["elbow_deg"]), FOREARM_MAX_ELEVATION_RAD),
             forward,
             outward,
         )
-        wrist = elbow + FOREARM_M * fore
-        normal = _UP - _column(fore @ _UP) * fore
-        normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+        wrists = elbows + FOREARM_M * fore
+        normal = _UP - _last(fore @ _UP) * fore
+        normal /= np.linalg.norm(normal, axis=-1, keepdims=True)
         binormal = np.cross(fore, normal)
-        bend, roll = arm["wrist_bend_deg"], arm["wrist_roll_deg"]
-        hand_dir = _column(np.cos(bend)) * fore + _column(np.sin(bend)) * (
-            _column(np.cos(roll)) * normal + _column(np.sin(roll)) * binormal
+        bend, roll = np.radians(m["wrist_bend_deg"]), np.radians(m["wrist_roll_deg"])
+        hand_dir = _last(np.cos(bend)) * fore + _last(np.sin(bend)) * (
+            _last(np.cos(roll)) * normal + _last(np.sin(roll)) * binormal
         )
-        return {
-            f"{side}_shoulder": shoulder,
-            f"{side}_elbow": elbow,
-            f"{side}_wrist": wrist,
-            f"{side}_hand": wrist + 0.5 * HAND_LENGTH_M * hand_dir,
-            f"{side}_fingertip": wrist + HAND_LENGTH_M * hand_dir,
-        }
+        hands = wrists + 0.5 * HAND_LENGTH_M * hand_dir
+        fingertips = wrists + HAND_LENGTH_M * hand_dir
+        result: FloatArray = np.concatenate(
+            [trunk, knees, feet, elbows, wrists, hands, fingertips], axis=1
+        )
+        return result
 
-    def camera_points(self, t_s: FloatArray) -> dict[str, FloatArray]:
-        """Every joint at the times `t_s` in the camera optical frame, (N, 3) arrays."""
-        distance, height = self.config.distance_m, self.config.camera_height_m
-        return {
-            name: np.stack([p[:, 1], height - p[:, 2], distance - p[:, 0]], axis=1)
-            for name, p in self.points(t_s).items()
-        }
+    def camera_points(self, t_s: FloatArray) -> FloatArray:
+        """Every joint (`joint_names` order) at the times `t_s`, camera optical frame (N, J, 3)."""
+        offset = np.array([0.0, self.config.camera_height_m, self.config.distance_m])
+        result: FloatArray = self.points(t_s)[..., _CAMERA_AXES] * _CAMERA_SIGNS + offset
+        return result
 
     def frame_at(self, t_s: float) -> SkeletonFrame:
-        points = self.camera_points(np.array([float(t_s)]))
-        return SkeletonFrame(t_s=t_s, joints={name: p[0] for name, p in points.items()})
+        points = self.camera_points(np.array([float(t_s)]))[0]
+        return SkeletonFrame(t_s=t_s, joints=dict(zip(self.joint_names, points, strict=True)))
 
     def frames(self) -> Iterator[SkeletonFrame]:
         count = self.config.frame_count
@@ -251,6 +260,8 @@ class SyntheticSource:
             stop = start + BLOCK_FRAMES if count is None else min(start + BLOCK_FRAMES, count)
             times = [k / self.config.rate_hz for k in range(start, stop)]
             points = self.camera_points(np.array(times))
-            for i, t_s in enumerate(times):
-                yield SkeletonFrame(t_s=t_s, joints={name: p[i] for name, p in points.items()})
+            for t_s, frame_points in zip(times, points, strict=True):
+                yield SkeletonFrame(
+                    t_s=t_s, joints=dict(zip(self.joint_names, frame_points, strict=True))
+                )
             start = stop
