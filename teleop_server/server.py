@@ -91,6 +91,7 @@ class ServerSummary:
     clients_served: int
     connections_refused: int
     clients: tuple[ClientStats, ...]
+    paced_frames: int
     mean_late_us: float
     max_late_us: float
 
@@ -200,11 +201,12 @@ class _Client(asyncio.Protocol):
 
     def close(self, *, abort: bool = False) -> None:
         transport = self._transport
-        if transport is not None and not transport.is_closing():
-            if abort:
-                transport.abort()
-            else:
-                transport.close()
+        if transport is None:
+            return
+        if abort:
+            transport.abort()  # also after close(): drops what could not be flushed
+        elif not transport.is_closing():
+            transport.close()
 
     def stats(self) -> ClientStats:
         return ClientStats(
@@ -304,7 +306,7 @@ class TeleopServer:
         server = await self._listen(loop)
         handled: list[signal.Signals] = []
         for signum in (signal.SIGINT, signal.SIGTERM):
-            with contextlib.suppress(NotImplementedError, RuntimeError):
+            with contextlib.suppress(NotImplementedError, RuntimeError, ValueError):
                 loop.add_signal_handler(signum, self.request_stop, signum)
                 handled.append(signum)
         producer = asyncio.create_task(self._produce(), name="producer")
@@ -449,6 +451,7 @@ class TeleopServer:
             clients_served=self._served,
             connections_refused=self._refused,
             clients=tuple(self._history) + tuple(c.stats() for c in self._clients),
+            paced_frames=frames,
             mean_late_us=self._late_sum_ns / frames / 1e3 if frames else 0.0,
             max_late_us=self._late_max_ns / 1e3,
         )
@@ -465,14 +468,18 @@ def _log_summary(summary: ServerSummary) -> None:
     clients = "; ".join(
         f"{c.peer} sent {c.sent} dropped {c.dropped} unsent {c.unsent}" for c in summary.clients
     )
+    pacing = (
+        f", pacing late mean {summary.mean_late_us:.0f} us max {summary.max_late_us:.0f} us"
+        if summary.paced_frames
+        else ""
+    )
     logger.info(
         "shutdown: %d packets produced (%d frames without values), %d clients served, "
-        "%d connections refused, pacing late mean %.0f us max %.0f us; clients: %s",
+        "%d connections refused%s; clients: %s",
         summary.packets,
         summary.frames_without_values,
         summary.clients_served,
         summary.connections_refused,
-        summary.mean_late_us,
-        summary.max_late_us,
+        pacing,
         clients or "none",
     )

@@ -43,12 +43,12 @@ def test_a_client_that_never_reads_loses_old_packets_and_holds_up_no_one(
 ) -> None:
     """The reader gets every packet in order; the stuck client's backlog stays bounded, drops
     are counted, and sent + dropped + unsent accounts for every packet produced."""
-    packets = 1500
+    packets = 1000
     queue = 32
     log_path = tmp_path / "server.log"
     server = start_server(
-        processes, port, log_path, "--source", "synthetic", "--rate", "500",
-        "--duration", str(packets / 500), "--once", "--wait-clients", "2",
+        processes, port, log_path, "--source", "synthetic", "--rate", "1000",
+        "--duration", str(packets / 1000), "--once", "--wait-clients", "2",
         "--client-queue", str(queue),
     )  # fmt: skip
     # A tiny receive buffer so that the stuck client fills up after a few hundred packets.
@@ -104,3 +104,48 @@ def test_max_clients_refuses_the_next_and_bytes_from_a_client_are_discarded(
     assert "--max-clients 2 reached" in log
     assert "1 connections refused" in log
     assert re.search(rf"{re.escape(chatty_peer)} disconnected.*discarded {len(junk)} bytes", log)
+
+
+def test_a_connection_storm_leaves_the_stream_of_a_steady_client_intact(
+    processes: ProcessGroup, port: int, tmp_path: Path
+) -> None:
+    storm = 300
+    log_path = tmp_path / "server.log"
+    server = start_server(processes, port, log_path, "--source", "synthetic", "--rate", "200")
+    with connect(port) as steady:
+        packets = decode_all(read_packets(steady, 10))
+        for index in range(storm):
+            with connect(port) as passing:
+                if index % 2:
+                    passing.sendall(b"hello")
+        packets += decode_all(read_packets(steady, 10))
+        wait_for_log(log_path, "disconnected", count=storm)
+        server.send_signal(signal.SIGTERM)
+        packets += decode_all(read_until_eof(steady))
+    code, log = finish(server, log_path)
+    assert code == 0, log
+    seqs = [p.seq for p in packets]
+    assert seqs == list(range(seqs[0], seqs[0] + len(seqs)))
+    assert f"{storm + 1} clients served" in log
+
+
+def test_a_stuck_client_does_not_keep_the_server_from_stopping(
+    processes: ProcessGroup, port: int, tmp_path: Path
+) -> None:
+    """On SIGTERM a connection that cannot flush is aborted after a bounded wait; exit 0."""
+    log_path = tmp_path / "server.log"
+    server = start_server(
+        processes, port, log_path, "--source", "synthetic", "--rate", "1000", "--pace", "none"
+    )
+    with connect(port, rcvbuf_bytes=4096) as stuck:
+        stuck_peer = _peer(stuck)
+        wait_for_log(log_path, "(1 connected)")
+        with connect(port) as reader:
+            read_packets(reader, 2000)  # by now the stuck client's buffers are full
+        wait_for_log(log_path, "disconnected")
+        server.send_signal(signal.SIGTERM)
+        code, log = finish(server, log_path)
+    assert code == 0, log
+    _, dropped, _ = _client_figures(log)[stuck_peer]
+    assert dropped > 0
+    assert "Traceback" not in log
