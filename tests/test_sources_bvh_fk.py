@@ -133,6 +133,20 @@ def test_position_channels_of_a_child_replace_its_offset(tmp_path: Path) -> None
     np.testing.assert_allclose(world[0, 1], [1, 20, 3], atol=1e-12)
 
 
+def test_blank_lines_and_crlf_line_breaks_are_accepted(tmp_path: Path) -> None:
+    text = TWO_JOINTS.replace("0 0 0 0 90 0 0 0 90\n", "0 0 0 0 90 0 0 0 90\n   \n") + " \t \n"
+    motion = load_bvh_motion(_write(tmp_path, text.replace("\n", "\r\n")))
+    assert motion.frame_count == 3
+    np.testing.assert_allclose(motion.world_positions()[1, 2], [5, 0, 10], atol=1e-12)
+
+
+def test_bad_row_after_a_blank_line_is_named_by_its_line(tmp_path: Path) -> None:
+    text = TWO_JOINTS.replace("0 0 0 0 90 0 0 0 90\n", "\n  \n0 0 0 0 90 0 0 0\n")
+    path = _write(tmp_path, text)
+    with pytest.raises(SourceError, match=r":22: expected 9 channel values, got 8"):
+        load_bvh_motion(path)
+
+
 def test_last_line_without_line_break_is_read(tmp_path: Path) -> None:
     motion = load_bvh_motion(_write(tmp_path, TWO_JOINTS.rstrip("\n")))
     assert motion.frame_count == 3

@@ -228,7 +228,8 @@ def load_bvh_motion(path: str | Path) -> BvhMotion:
         raise SourceError(f"{path}: expected one ROOT joint, found {len(roots)}")
     points = _walk(path, roots[0])
     width = sum(len(point.channels) for point in points)
-    rows: list[list[str]] = parsed.frames
+    # the library keeps a whitespace-only line as a row of one empty token: not a frame
+    rows: list[list[str]] = [row for row in parsed.frames if row != [""]]
     if len(rows) != frame_count:
         raise SourceError(
             f"{path}: the header says {frame_count} frames, the file has {len(rows)} (truncated?)"

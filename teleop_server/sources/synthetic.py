@@ -1,7 +1,7 @@
 """A synthetic operator: deterministic, smooth, human-like motion for demos and tests.
 
 An adult (1.75 m class proportions) stands `distance_m` in front of the camera, facing it, and over
-a `cycle_s` (30 s) cycle: swings the arm around the body (hand around the neck horizontally ->
+a cycle of `CYCLE_S` (30 s): swings the arm around the body (hand around the neck horizontally ->
 q1), steps towards and away from the camera (neck displacement -> q2), raises and lowers the arm
 (elevation -> q3), turns and bends the wrist (wrist -> fingertip direction -> q4, q5), turns the
 torso a little and sways. Each motion is one sine of an integer harmonic of the cycle (so the
@@ -104,6 +104,8 @@ def envelope(t_s: FloatArray) -> FloatArray:
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class SyntheticConfig:
+    """The synthetic operator's parameters: frame rate, length, seed and where the camera is."""
+
     rate_hz: float = 30.0
     duration_s: float | None = None
     """None: run forever."""
@@ -120,6 +122,8 @@ class SyntheticConfig:
             raise ValueError(f"duration_s must be >= 0, got {self.duration_s}")
         if not (math.isfinite(self.distance_m) and self.distance_m > 0.0):
             raise ValueError(f"distance_m must be positive, got {self.distance_m}")
+        if not math.isfinite(self.camera_height_m):
+            raise ValueError(f"camera_height_m must be finite, got {self.camera_height_m}")
 
     @property
     def frame_count(self) -> int | None:
