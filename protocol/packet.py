@@ -10,10 +10,10 @@ from __future__ import annotations
 
 import enum
 import math
-import numbers
 import struct
 from collections.abc import Iterable
 from dataclasses import dataclass
+from numbers import Real
 
 from protocol.errors import (
     InvalidModeError,
@@ -72,7 +72,7 @@ class Packet:
                 )
         object.__setattr__(self, "values", values)
         try:
-            mode = Mode(self.mode)
+            mode = self.mode if type(self.mode) is Mode else Mode(self.mode)
         except ValueError as exc:
             raise InvalidModeError(
                 f"mode must be 'j' or 'i', got {self.mode!r}",
@@ -91,9 +91,12 @@ def _real_values(raw: object, seq: int) -> tuple[float, ...]:
         raise ValueCountError(f"a packet carries exactly 6 values, got {len(items)}")
     floats: list[float] = []
     for index, item in enumerate(items):
+        if type(item) is float:  # what callers pass: skip the costlier abstract-class check
+            floats.append(item)
+            continue
         # numbers.Real admits int, float, Fraction and numpy's numeric scalars; a bool is an int
         # to Python but never a meaningful joint angle or coordinate.
-        if isinstance(item, bool) or not isinstance(item, numbers.Real):
+        if isinstance(item, bool) or not isinstance(item, Real):
             raise ValueTypeError(f"value {index} must be a real number, got {type(item).__name__}")
         try:
             floats.append(float(item))
