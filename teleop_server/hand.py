@@ -98,7 +98,7 @@ def principal_direction(
     count = cloud.shape[0]
     if count < MIN_CLOUD_POINTS or elbow is None:
         return None
-    centroid = cloud.mean(axis=0)
+    centroid = cloud.sum(axis=0) / count  # = mean(axis=0), without its per-call overhead
     centred = cloud - centroid
     covariance = centred.T @ centred  # (3, 3); the 1/(n-1) scale does not move the eigenvectors
     covariance /= count - 1
