@@ -38,6 +38,7 @@ from c5g_client.report import (
     write_report,
     write_trajectory,
 )
+from c5g_client.timer import DEFAULT_SPIN_NS
 
 EXIT_OK = 0
 EXIT_FAULT = 1
@@ -97,6 +98,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--gui", action="store_true", help="open the pybullet window")
     p.add_argument("--profile", type=Path, default=None, metavar="FILE",
                    help="robot profile JSON (default: the bundled Smart5 SiX)")  # fmt: skip
+    p.add_argument("--spin-us", type=float, default=DEFAULT_SPIN_NS / 1000.0, metavar="US",
+                   help="spin this long before each release instead of sleeping "
+                   f"(default {DEFAULT_SPIN_NS / 1000.0:g})")  # fmt: skip
     p.add_argument("--status", action=argparse.BooleanOptionalAction, default=None,
                    help="live status line (default: on when stderr is a terminal)")  # fmt: skip
     return p
@@ -125,6 +129,7 @@ def parse_config(argv: Sequence[str] | None) -> ClientConfig:
             gui=args.gui,
             profile_path=args.profile,
             status=args.status,
+            spin_us=args.spin_us,
         )
     except ValidationError as exc:
         first = exc.errors()[0]
@@ -189,7 +194,7 @@ def run(config: ClientConfig) -> int:
         fault_after_misses=config.fault_after_misses,
         capacity_ticks=config.record_capacity_ticks,
     )
-    timer = PeriodicTimer(config.period_ns)
+    timer = PeriodicTimer(config.period_ns, spin_ns=config.spin_ns)
     with RobotSim(profile, period_s, gui=config.gui) as sim:
         link = Link(config.host, config.port)
         try:

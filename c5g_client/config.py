@@ -9,7 +9,9 @@ from __future__ import annotations
 import enum
 from pathlib import Path
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+from c5g_client.timer import DEFAULT_SPIN_NS
 
 # The periods the C5G Open (eORL) allows for the external PC callback, in milliseconds.
 ALLOWED_PERIODS_MS = (0.4, 2.0, 4.0, 8.0, 16.0)
@@ -66,6 +68,8 @@ class ClientConfig(BaseModel):
     status: bool | None = None
     """Live status line: None = on when stderr is a terminal."""
     record_capacity_s: float = Field(default=DEFAULT_RECORD_CAPACITY_S, gt=0.0)
+    spin_us: float = Field(default=DEFAULT_SPIN_NS / 1000.0, ge=0.0)
+    """The last part of each wait spent spinning instead of sleeping (`PeriodicTimer`)."""
 
     @field_validator("period_ms")
     @classmethod
@@ -74,6 +78,16 @@ class ClientConfig(BaseModel):
             allowed = ", ".join(f"{p:g}" for p in ALLOWED_PERIODS_MS)
             raise ValueError(f"period {value:g} ms is not one the C5G allows ({allowed})")
         return value
+
+    @model_validator(mode="after")
+    def _spin_shorter_than_the_period(self) -> ClientConfig:
+        if self.spin_us * 1000.0 >= self.period_ms * 1_000_000.0:
+            raise ValueError(f"spin {self.spin_us:g} us must be shorter than the period")
+        return self
+
+    @property
+    def spin_ns(self) -> int:
+        return round(self.spin_us * 1000.0)
 
     @property
     def period_s(self) -> float:
