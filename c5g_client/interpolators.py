@@ -126,10 +126,6 @@ def _finite6(values: FloatArray) -> bool:
     return all(math.isfinite(values[j]) for j in range(JOINT_COUNT))
 
 
-def _equal6(a: FloatArray, b: FloatArray) -> bool:
-    return all(a[j] == b[j] for j in range(JOINT_COUNT))
-
-
 class _Base:
     """Shared state handling; subclasses implement the motion."""
 
@@ -141,6 +137,7 @@ class _Base:
         self._lower = [float(x) for x in limits.position_min_rad]
         self._upper = [float(x) for x in limits.position_max_rad]
         self._s = _State()
+        self._target_list: list[float] = [0.0] * JOINT_COUNT
         self.rejected_targets = 0
         """Targets with a NaN/inf value: never used (the link rejects them first)."""
 
@@ -161,15 +158,26 @@ class _Base:
         """The target in force, clamped into the joint limits."""
         return self._s.target_view
 
-    def _take_target(self, position: FloatArray, target: FloatArray) -> bool:
-        """Clamp ``position`` into ``target``; False (nothing written) when not finite."""
-        if not _finite6(position):
+    def _take_target(self, position: FloatArray) -> list[float] | None:
+        """``position`` clamped into the joint limits, as floats; None when not finite."""
+        raw = position.tolist() if isinstance(position, np.ndarray) else position
+        values: list[float] = [float(x) for x in raw]
+        isfinite = math.isfinite
+        if not all(isfinite(v) for v in values):
             self.rejected_targets += 1
-            return False
+            return None
         lower, upper = self._lower, self._upper
         for j in range(JOINT_COUNT):
-            target[j] = min(max(float(position[j]), lower[j]), upper[j])
-        return True
+            v = values[j]
+            if v < lower[j]:
+                values[j] = lower[j]
+            elif v > upper[j]:
+                values[j] = upper[j]
+        return values
+
+    def _set_target_values(self, values: list[float]) -> None:
+        self._target_list = values
+        self._s.target[:] = values
 
     def _seed(
         self, position: FloatArray, velocity: FloatArray | None, acceleration: FloatArray | None
@@ -181,6 +189,7 @@ class _Base:
         if not (_finite6(s.pos) and _finite6(s.vel) and _finite6(s.acc)):
             raise ConfigError("reset() needs finite position, velocity and acceleration")
         np.clip(s.pos, self._limits.position_min_rad, self._limits.position_max_rad, out=s.target)
+        self._target_list = [float(x) for x in s.target.tolist()]
 
 
 class _RuckigCore(_Base):
@@ -230,7 +239,7 @@ class _RuckigCore(_Base):
         inp = self._inp
         inp.control_interface = ControlInterface.Position
         inp.synchronization = Synchronization.Time
-        inp.target_position = self._s.target
+        inp.target_position = self._target_list
         inp.target_velocity = self._zeros
         inp.target_acceleration = self._zeros
         self._moving_to_target = True
@@ -268,19 +277,12 @@ class _RuckigCore(_Base):
 class RuckigInterpolator(_RuckigCore):
     """Ruckig online trajectory generation: a changed target is taken at once, while moving."""
 
-    def __init__(self, limits: JointLimits, period_s: float) -> None:
-        super().__init__(limits, period_s)
-        self._candidate = np.zeros(JOINT_COUNT)
-
     def set_target(self, position: FloatArray) -> None:
         """Hand a new target to Ruckig from the current state; an unchanged one costs nothing."""
-        candidate = self._candidate
-        if not self._take_target(position, candidate):
+        values = self._take_target(position)
+        if values is None or (self._moving_to_target and values == self._target_list):
             return
-        target = self._s.target
-        if self._moving_to_target and _equal6(candidate, target):
-            return
-        target[:] = candidate
+        self._set_target_values(values)
         self._move()
 
     def hold(self) -> None:
@@ -300,19 +302,17 @@ class StopAndGoInterpolator(_RuckigCore):
     def __init__(self, limits: JointLimits, period_s: float) -> None:
         self._pending = False
         super().__init__(limits, period_s)
-        self._candidate = np.zeros(JOINT_COUNT)
         self.aborted_moves = 0
         """Moves aborted by a newer target before they were finished."""
 
     def set_target(self, position: FloatArray) -> None:
         """Abort a move in progress for a different target: brake, then go to the newest target."""
-        candidate = self._candidate
-        if not self._take_target(position, candidate):
+        values = self._take_target(position)
+        if values is None:
             return
-        target = self._s.target
-        if (self._moving_to_target or self._pending) and _equal6(candidate, target):
+        if (self._moving_to_target or self._pending) and values == self._target_list:
             return
-        target[:] = candidate
+        self._set_target_values(values)
         if self._pending:
             return  # still braking: the newest target waits for the standstill
         if self._is_moving():
@@ -324,9 +324,8 @@ class StopAndGoInterpolator(_RuckigCore):
             self._move()
 
     def _is_moving(self) -> bool:
-        s = self._s
-        return any(
-            abs(s.vel[j]) > _STANDSTILL or abs(s.acc[j]) > _STANDSTILL for j in range(JOINT_COUNT)
+        return any(abs(v) > _STANDSTILL for v in self._s.vel.tolist()) or any(
+            abs(a) > _STANDSTILL for a in self._s.acc.tolist()
         )
 
     def reset(
@@ -387,7 +386,9 @@ class PidInterpolator(_Base):
         self._holding = True
 
     def set_target(self, position: FloatArray) -> None:
-        if self._take_target(position, self._s.target):
+        values = self._take_target(position)
+        if values is not None:
+            self._set_target_values(values)
             self._holding = False
 
     def hold(self) -> None:
@@ -396,7 +397,7 @@ class PidInterpolator(_Base):
     def step(self) -> None:
         dt = self._period_s
         s = self._s
-        target = s.target
+        target = self._target_list
         p, v = self._p, self._v
         kp, ki, kd = self.gains.kp_per_s, self.gains.ki_per_s2, self.gains.kd
         for j in range(JOINT_COUNT):
@@ -408,7 +409,7 @@ class PidInterpolator(_Base):
                     v_prev - a_dt if v_prev > a_dt else (v_prev + a_dt if v_prev < -a_dt else 0.0)
                 )
             else:
-                error = float(target[j]) - p[j]
+                error = target[j] - p[j]
                 integral = self._integral[j]
                 v_des = kp * error + ki * integral - kd * v_prev
                 v_cap = min(self._vmax[j], _discrete_stopping_speed(abs(error), a_dt * dt, a_dt))

@@ -40,24 +40,46 @@ class JointLimits(Protocol):
     def max_jerk_rad_s3(self) -> FloatArray: ...
 
 
+class JointClamp:
+    """The clamp for one set of limits, its bounds held as Python floats (cheapest per call)."""
+
+    __slots__ = ("_lower", "_upper", "limits")
+
+    def __init__(self, limits: JointLimits) -> None:
+        self.limits = limits
+        self._lower = [float(x) for x in limits.position_min_rad]
+        self._upper = [float(x) for x in limits.position_max_rad]
+
+    def __call__(self, target: FloatArray, out: FloatArray) -> bool:
+        """Write ``target`` clamped to ``out`` (which may be ``target``); True if clamped."""
+        values = target.tolist()
+        lower, upper = self._lower, self._upper
+        clamped = False
+        for joint in range(len(lower)):
+            value = values[joint]
+            if value < lower[joint]:
+                values[joint] = lower[joint]
+                clamped = True
+            elif value > upper[joint]:
+                values[joint] = upper[joint]
+                clamped = True
+        out[:] = values
+        return clamped
+
+
+# One clamp per limits object, built on first use (a run has one or two profiles).
+_CLAMPS: dict[int, JointClamp] = {}
+
+
 def clamp_to_limits(target: FloatArray, limits: JointLimits, out: FloatArray) -> bool:
     """Write ``target`` clamped into the joint position limits to ``out``; True if it was clamped.
 
-    No allocation: ``out`` is a preallocated (6,) float64 array (it may be ``target`` itself).
+    No array allocation: ``out`` is a preallocated (6,) float64 array (it may be ``target`` itself).
     """
-    clamped = False
-    lower = limits.position_min_rad
-    upper = limits.position_max_rad
-    for joint in range(out.shape[0]):
-        value = float(target[joint])
-        if value < lower[joint]:
-            value = float(lower[joint])
-            clamped = True
-        elif value > upper[joint]:
-            value = float(upper[joint])
-            clamped = True
-        out[joint] = value
-    return clamped
+    clamp = _CLAMPS.get(id(limits))
+    if clamp is None or clamp.limits is not limits:
+        clamp = _CLAMPS[id(limits)] = JointClamp(limits)
+    return clamp(target, out)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

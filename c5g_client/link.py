@@ -161,8 +161,27 @@ def _scan_vectorised(
     data: bytearray, count: int, last_seq: int | None, counters: LinkCounters
 ) -> tuple[int, int | None, int]:
     packets = np.frombuffer(data, dtype=PACKET_DTYPE, count=count)
-    modes = packets["mode"]
-    bad = (modes != b"j") & (modes != b"i")
+    modes = np.frombuffer(data, dtype=np.uint8, count=count * PACKET_SIZE)[
+        _MODE_OFFSET::PACKET_SIZE
+    ]
+    seqs_all = packets["seq"]
+    # Fast path, the usual burst: every mode good, every value finite (x·0 is 0 for finite x and
+    # NaN for NaN/inf, so one sum tells), seqs strictly increasing from the last accepted.
+    if (
+        np.count_nonzero(modes == _MODE_J) + np.count_nonzero(modes == _MODE_I) == count
+        and not math.isnan(float(np.multiply(packets["values"], 0.0).sum()))
+        and (last_seq is None or int(seqs_all[0]) > last_seq)
+        and bool((seqs_all[1:] > seqs_all[:-1]).all())
+    ):
+        counters.received += count
+        counters.superseded += count - 1
+        steps = seqs_all[1:] - seqs_all[:-1]
+        gaps = int(np.count_nonzero(steps > 1))
+        if last_seq is not None and int(seqs_all[0]) - last_seq > 1:
+            gaps += 1
+        counters.seq_gaps += gaps
+        return count - 1, int(seqs_all[count - 1]), -1
+    bad = (modes != _MODE_J) & (modes != _MODE_I)
     bad_mode = int(np.argmax(bad)) if bad.any() else -1
     framed = bad_mode if bad_mode >= 0 else count
     counters.received += framed + (1 if bad_mode >= 0 else 0)

@@ -378,3 +378,22 @@ def test_scalar_and_vectorised_scans_keep_the_same_counts(
     if scalar[0] >= 0:
         c_scalar.applied += 1
     assert c_scalar.outstanding == 0
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    seqs=st.lists(st.integers(0, 2**64 - 1), min_size=1, max_size=60, unique=True).map(sorted),
+    last_seq=st.one_of(st.none(), st.integers(0, 2**64 - 1)),
+)
+def test_increasing_all_valid_batches_agree_on_both_paths(
+    seqs: list[int], last_seq: int | None
+) -> None:
+    """The vectorised fast path (every packet good, seqs increasing), up to the uint64 range."""
+    data = bytearray(b"".join(raw(seq, [1e308, -1e308, 0.0, 1.0, 2.0, 3.0]) for seq in seqs))
+    results = []
+    for vectorised in (False, True):
+        counters = LinkCounters()
+        result = scan_packets(data, len(seqs), last_seq, counters, vectorised=vectorised)
+        results.append((result, counters))
+    assert results[0] == results[1]
+    assert results[0][1].rejected == 0
