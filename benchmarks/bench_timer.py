@@ -1,14 +1,20 @@
 """Wake-up latency of the ways to run a 2 ms loop in Python, against cyclictest in the same run.
 
-For each method (plain relative sleep, plain sleep to an absolute deadline, clock_nanosleep with
+Rows: cyclictest (``-p 80 -i 2000 -m -q -h``, pinned to the real-time CPU, and at SCHED_OTHER);
+then each method (plain relative sleep, plain sleep to an absolute deadline, clock_nanosleep with
 TIMER_ABSTIME, timerfd, clock_nanosleep + spin with a few margins), without and with the real-time
-set-up (SCHED_FIFO 80, mlockall, pinned to the last CPU, GC frozen, /dev/cpu_dma_latency 0), it runs
-N ticks of an empty loop and prints p50/p99/p999/max wake-up latency (µs), the CPU use (process
-time / wall time), the hypervisor's steal time during the row and the ratios of p99 and max against
-cyclictest. Then the GIL experiment: the best method with a second thread in the interpreter
-that is CPU-bound, or I/O-bound (blocked in ``recv_into`` on a loopback UDP stream).
+set-up (SCHED_FIFO 80, mlockall, pinned to the last CPU, GC frozen, /dev/cpu_dma_latency 0); then
+the GIL experiment: nanosleep+spin with a second thread in the interpreter that is CPU-bound (with
+the default and a 0.1 ms switch interval) or I/O-bound (blocked in ``recv_into`` on a loopback
+UDP stream).
 
-Figures, not assertions: ``python benchmarks/bench_timer.py [--quick] [--ticks N]``.
+The rows run interleaved in blocks (default 500 ticks, 1 s): on a shared VM the hypervisor's
+steal time comes and goes over seconds and dominates the tail, so running the rows one after the
+other compares the machine's moods, not the methods. Per row: p50/p99/p999/max wake-up latency
+(µs), CPU use (process time / wall time; cyclictest's from its rusage), releases skipped, the
+steal time during its blocks, and the ratios of p99 and max against ``cyclictest -p 80``.
+
+Figures, not assertions: ``python benchmarks/bench_timer.py [--quick] [--ticks N] [--block N]``.
 """
 
 from __future__ import annotations
@@ -16,12 +22,13 @@ from __future__ import annotations
 import argparse
 import contextlib
 import os
+import resource
 import socket
 import sys
 import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -37,18 +44,36 @@ from measurement.percentiles import cyclictest_command, run_cyclictest
 PERIOD_NS = 2_000_000
 FULL_TICKS = 10_000
 QUICK_TICKS = 1_000
+BLOCK_TICKS = 500  # 1 s per block: rows alternate every second, so drifts in load hit all alike
 SPIN_MARGINS_NS = (50_000, 100_000, 200_000)
 UDP_RATE_HZ = 1_000  # the I/O-bound thread's input: about the server's packet rate, doubled
 
 
-@dataclass(frozen=True, slots=True, kw_only=True)
+@dataclass(slots=True, kw_only=True)
 class Row:
+    """One configuration's figures, accumulated over its interleaved blocks."""
+
     name: str
-    sched: str
-    latency_ns: NDArray[np.int64]
-    cpu_fraction: float
-    skipped: int
-    steal_fraction: float = float("nan")
+    group: str
+    sched: str = "?"
+    blocks: list[NDArray[np.int64]] = field(default_factory=list)
+    cpu_ns: int = 0
+    wall_ns: int = 0
+    skipped: int = 0
+    steal_jiffies: int = 0
+    total_jiffies: int = 0
+
+    @property
+    def latency_ns(self) -> NDArray[np.int64]:
+        return np.concatenate(self.blocks) if self.blocks else np.zeros(0, dtype=np.int64)
+
+    @property
+    def cpu_fraction(self) -> float:
+        return self.cpu_ns / self.wall_ns if self.wall_ns else float("nan")
+
+    @property
+    def steal_fraction(self) -> float:
+        return self.steal_jiffies / self.total_jiffies if self.total_jiffies else float("nan")
 
 
 def cpu_jiffies() -> tuple[int, int]:
@@ -61,17 +86,10 @@ def cpu_jiffies() -> tuple[int, int]:
     return (values[7] if len(values) > 7 else 0), sum(values)
 
 
-@contextlib.contextmanager
-def steal_meter() -> Iterator[list[float]]:
-    """Yields a list that holds the steal fraction of the block once it is done."""
-    result: list[float] = []
-    steal0, total0 = cpu_jiffies()
-    yield result
-    steal1, total1 = cpu_jiffies()
-    result.append((steal1 - steal0) / (total1 - total0) if total1 > total0 else float("nan"))
+BlockResult = tuple[NDArray[np.int64], int, int, int]  # latency, cpu ns, wall ns, skipped
 
 
-def run_timer(timer: PeriodicTimer, ticks: int) -> tuple[NDArray[np.int64], float, int]:
+def run_timer(timer: PeriodicTimer, ticks: int) -> BlockResult:
     latency = np.empty(ticks, dtype=np.int64)
     now = time.monotonic_ns
     cpu0, wall0 = time.process_time_ns(), now()
@@ -79,23 +97,40 @@ def run_timer(timer: PeriodicTimer, ticks: int) -> tuple[NDArray[np.int64], floa
     for i in range(ticks):
         release = timer.wait()
         latency[i] = now() - release
-    cpu, wall = time.process_time_ns() - cpu0, now() - wall0
-    return latency, cpu / wall, timer.skipped_releases
+    return latency, time.process_time_ns() - cpu0, now() - wall0, timer.skipped_releases
 
 
-def run_relative_sleep(period_ns: int, ticks: int) -> tuple[NDArray[np.int64], float, int]:
+def run_relative_sleep(ticks: int) -> BlockResult:
     """``time.sleep(period)`` after each tick: the latency is the overshoot of each sleep (the
-    schedule itself drifts by that much every tick, reported separately)."""
+    schedule itself drifts by that much every tick)."""
     latency = np.empty(ticks, dtype=np.int64)
     now = time.monotonic_ns
-    period_s = period_ns / 1e9
+    period_s = PERIOD_NS / 1e9
     cpu0, wall0 = time.process_time_ns(), now()
     for i in range(ticks):
         before = now()
         time.sleep(period_s)
-        latency[i] = now() - before - period_ns
-    cpu, wall = time.process_time_ns() - cpu0, now() - wall0
-    return latency, cpu / wall, 0
+        latency[i] = now() - before - PERIOD_NS
+    return latency, time.process_time_ns() - cpu0, now() - wall0, 0
+
+
+def children_cpu_ns() -> int:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return round((usage.ru_utime + usage.ru_stime) * 1e9)
+
+
+def run_cyclictest_block(ticks: int, priority: int | None, cpu: int | None) -> BlockResult:
+    command = cyclictest_command(interval_us=PERIOD_NS // 1000, loops=ticks, priority=priority,
+                                 cpu=cpu)  # fmt: skip
+    cpu0, wall0 = children_cpu_ns(), time.monotonic_ns()
+    result = run_cyclictest(command, timeout_s=ticks * PERIOD_NS / 1e9 * 3 + 30)
+    if isinstance(result, str):
+        raise CyclictestMissing(result)
+    return result.latency_ns, children_cpu_ns() - cpu0, time.monotonic_ns() - wall0, 0
+
+
+class CyclictestMissing(Exception):
+    """cyclictest could not be run; the message says why."""
 
 
 def session(rt: bool) -> contextlib.AbstractContextManager[SchedulingReport]:
@@ -108,30 +143,6 @@ def sched_name(report: SchedulingReport) -> str:
     extra = "+mlock" if report.mlockall else ""
     extra += "+dma0" if report.cpu_dma_latency_us == 0 else ""
     return f"fifo{report.priority}{extra}"
-
-
-def measure_methods(ticks: int, rt: bool) -> list[Row]:
-    configs: list[tuple[str, Method | None, int]] = [
-        ("sleep (relative)", None, 0),
-        ("sleep (absolute)", "sleep", 0),
-        ("clock_nanosleep", "nanosleep", 0),
-        ("timerfd", "timerfd", 0),
-    ]
-    configs += [(f"nanosleep+spin {m // 1000}us", "nanosleep+spin", m) for m in SPIN_MARGINS_NS]
-    rows = []
-    for name, method, spin_ns in configs:
-        with steal_meter() as steal, session(rt) as report:
-            if method is None:
-                latency, cpu, skipped = run_relative_sleep(PERIOD_NS, ticks)
-            else:
-                timer = PeriodicTimer(PERIOD_NS, method=method, spin_ns=spin_ns)
-                latency, cpu, skipped = run_timer(timer, ticks)
-                close = getattr(timer.clock, "close", None)
-                if close is not None:
-                    close()
-        rows.append(Row(name=name, sched=sched_name(report), latency_ns=latency,
-                        cpu_fraction=cpu, skipped=skipped, steal_fraction=steal[0]))  # fmt: skip
-    return rows
 
 
 @contextlib.contextmanager
@@ -189,28 +200,92 @@ def io_bound_thread() -> Iterator[None]:
         tx.close()
 
 
-def measure_threads(ticks: int, method: Method, spin_ns: int) -> list[Row]:
-    rows = []
-    cases: list[tuple[str, Callable[[], contextlib.AbstractContextManager[None]], float | None]] = [
-        ("alone", contextlib.nullcontext, None),
-        ("+ CPU-bound thread", cpu_bound_thread, None),
-        ("+ CPU-bound thread, switchinterval 0.1 ms", cpu_bound_thread, 1e-4),
-        ("+ I/O-bound thread", io_bound_thread, None),
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Config:
+    row: Row
+    run: Callable[[int], BlockResult]
+    rt: bool | None = None
+    """Real-time session around each block: True/False; None = none (cyclictest has its own)."""
+    background: Callable[[], contextlib.AbstractContextManager[None]] = contextlib.nullcontext
+    switch_interval_s: float | None = None
+
+
+def timer_runner(
+    method: Method, spin_ns: int
+) -> tuple[Callable[[int], BlockResult], Callable[[], None]]:
+    timer = PeriodicTimer(PERIOD_NS, method=method, spin_ns=spin_ns)
+
+    def run(ticks: int) -> BlockResult:
+        return run_timer(timer, ticks)
+
+    return run, getattr(timer.clock, "close", lambda: None)
+
+
+def build_configs(cpu: int, threads: bool) -> tuple[list[Config], list[Callable[[], None]]]:
+    configs = [
+        Config(row=Row(name="cyclictest -p 80", group="baseline", sched="fifo80+mlock+dma0"),
+               run=lambda n: run_cyclictest_block(n, 80, cpu)),
+        Config(row=Row(name="cyclictest (SCHED_OTHER)", group="baseline", sched="other+mlock+dma0"),
+               run=lambda n: run_cyclictest_block(n, None, None)),
+    ]  # fmt: skip
+    closers: list[Callable[[], None]] = []
+    methods: list[tuple[str, Method | None, int]] = [
+        ("sleep (relative)", None, 0),
+        ("sleep (absolute)", "sleep", 0),
+        ("clock_nanosleep", "nanosleep", 0),
+        ("timerfd", "timerfd", 0),
     ]
-    for name, background, switch_s in cases:
-        previous_switch = sys.getswitchinterval()
-        if switch_s is not None:
-            sys.setswitchinterval(switch_s)
-        try:
-            # The second thread starts before the real-time set-up: it stays SCHED_OTHER.
-            with steal_meter() as steal, background(), session(True) as report:
-                timer = PeriodicTimer(PERIOD_NS, method=method, spin_ns=spin_ns)
-                latency, cpu, skipped = run_timer(timer, ticks)
-        finally:
-            sys.setswitchinterval(previous_switch)
-        rows.append(Row(name=name, sched=sched_name(report), latency_ns=latency,
-                        cpu_fraction=cpu, skipped=skipped, steal_fraction=steal[0]))  # fmt: skip
-    return rows
+    methods += [(f"nanosleep+spin {m // 1000}us", "nanosleep+spin", m) for m in SPIN_MARGINS_NS]
+    for rt in (False, True):
+        group = "methods, with the real-time set-up" if rt else "methods, SCHED_OTHER"
+        for name, method, spin_ns in methods:
+            if method is None:
+                run: Callable[[int], BlockResult] = run_relative_sleep
+            else:
+                run, close = timer_runner(method, spin_ns)
+                closers.append(close)
+            configs.append(Config(row=Row(name=name, group=group), run=run, rt=rt))
+    if threads:
+        group = "a second thread in the interpreter (nanosleep+spin 100us, real-time)"
+        cases: list[tuple[str, Callable[[], contextlib.AbstractContextManager[None]], float | None]]
+        cases = [
+            ("alone", contextlib.nullcontext, None),
+            ("+ CPU-bound thread", cpu_bound_thread, None),
+            ("+ CPU-bound thread, switchinterval 0.1 ms", cpu_bound_thread, 1e-4),
+            ("+ I/O-bound thread", io_bound_thread, None),
+        ]
+        for name, background, switch_s in cases:
+            run, close = timer_runner("nanosleep+spin", 100_000)
+            closers.append(close)
+            configs.append(Config(row=Row(name=name, group=group), run=run, rt=True,
+                                  background=background, switch_interval_s=switch_s))  # fmt: skip
+    return configs, closers
+
+
+def run_block(config: Config, ticks: int) -> None:
+    row = config.row
+    previous_switch = sys.getswitchinterval()
+    steal0, total0 = cpu_jiffies()
+    try:
+        if config.switch_interval_s is not None:
+            sys.setswitchinterval(config.switch_interval_s)
+        # A second thread starts before the real-time set-up: it stays SCHED_OTHER, any CPU.
+        with config.background():
+            if config.rt is None:
+                latency, cpu_ns, wall_ns, skipped = config.run(ticks)
+            else:
+                with session(config.rt) as report:
+                    latency, cpu_ns, wall_ns, skipped = config.run(ticks)
+                row.sched = sched_name(report)
+    finally:
+        sys.setswitchinterval(previous_switch)
+    steal1, total1 = cpu_jiffies()
+    row.blocks.append(latency)
+    row.cpu_ns += cpu_ns
+    row.wall_ns += wall_ns
+    row.skipped += skipped
+    row.steal_jiffies += steal1 - steal0
+    row.total_jiffies += total1 - total0
 
 
 def format_rows(title: str, rows: Sequence[Row], baseline: dict[str, float] | None) -> str:
@@ -235,39 +310,40 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help=f"{QUICK_TICKS} ticks per row")
     parser.add_argument("--ticks", type=int, default=None, help=f"default {FULL_TICKS}")
+    parser.add_argument("--block", type=int, default=BLOCK_TICKS,
+                        help=f"ticks per interleaved block (default {BLOCK_TICKS})")  # fmt: skip
     parser.add_argument("--skip-threads", action="store_true", help="no GIL experiment")
     args = parser.parse_args(argv)
     ticks = args.ticks or (QUICK_TICKS if args.quick else FULL_TICKS)
+    block = max(1, min(args.block, ticks))
     cpu = max(os.sched_getaffinity(0))
     with session(True) as report:
-        obtained = report
-    if obtained.notes:
-        print("# real-time set-up, not obtained: " + "; ".join(obtained.notes))
-    print(f"# {ticks} ticks at {PERIOD_NS / 1e6:g} ms per row, {os.cpu_count()} CPUs, "
-          f"latency in µs (wake-up - release), real-time rows pinned to CPU {cpu}")  # fmt: skip
-
-    command = cyclictest_command(interval_us=PERIOD_NS // 1000, loops=ticks, priority=80, cpu=cpu)
-    with steal_meter() as steal:
-        cyclic = run_cyclictest(command, timeout_s=ticks * PERIOD_NS / 1e9 * 3 + 30)
-    baseline: dict[str, float] | None = None
-    if isinstance(cyclic, str):
-        print(f"# cyclictest: {cyclic}")
-    else:
-        baseline = cyclic.percentiles_us()
-        print(format_rows(f"baseline: {' '.join(command)}",
-                          [Row(name="cyclictest", sched="fifo80+mlock+dma0",
-                               latency_ns=cyclic.latency_ns, cpu_fraction=float("nan"),
-                               skipped=0, steal_fraction=steal[0])], baseline))  # fmt: skip
-
-    for rt in (False, True):
-        rows = measure_methods(ticks, rt)
-        label = "with the real-time set-up" if rt else "SCHED_OTHER, nothing else"
-        print(format_rows(f"methods, {label}", rows, baseline), flush=True)
-
-    if not args.skip_threads:
-        rows = measure_threads(ticks, "nanosleep+spin", 100_000)
-        print(format_rows("a second thread in the interpreter (nanosleep+spin 100us, real-time)",
-                          rows, baseline))  # fmt: skip
+        if report.notes:
+            print("# real-time set-up, not obtained: " + "; ".join(report.notes))
+    print(f"# {ticks} ticks at {PERIOD_NS / 1e6:g} ms per row, in blocks of {block} interleaved "
+          f"across the rows (each row sees the same machine), {os.cpu_count()} CPUs; latency in "
+          f"µs (wake-up - release); real-time rows: SCHED_FIFO 80, mlockall, CPU {cpu}, GC "
+          f"frozen, cpu_dma_latency 0; steal% = hypervisor steal time during the row")  # fmt: skip
+    configs, closers = build_configs(cpu, threads=not args.skip_threads)
+    done = 0
+    try:
+        while done < ticks:
+            n = min(block, ticks - done)
+            for config in list(configs):
+                try:
+                    run_block(config, n)
+                except CyclictestMissing as exc:
+                    print(f"# {config.row.name}: {exc}")
+                    configs.remove(config)
+            done += n
+    finally:
+        for close in closers:
+            close()
+    rows = [config.row for config in configs]
+    reference = next((r for r in rows if r.name == "cyclictest -p 80"), None)
+    baseline = percentiles_us(reference.latency_ns) if reference is not None else None
+    for group in dict.fromkeys(row.group for row in rows):
+        print(format_rows(group, [r for r in rows if r.group == group], baseline))
     return 0
 
 
