@@ -8,6 +8,7 @@ takes a scripted time on the fake clock, so every late tick and overrun is place
 from __future__ import annotations
 
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,7 +20,7 @@ from c5g_client.limits import check_limits
 from c5g_client.loop import ControlLoop, LoopSettings
 from c5g_client.modality import Modality
 from c5g_client.profile import RobotProfile, load_profile
-from c5g_client.report import RunSummary
+from c5g_client.report import RunSummary, read_trajectory, write_trajectory
 from c5g_client.target import JointTargetStage
 from c5g_client.timer import PeriodicTimer
 from protocol import Mode, Packet
@@ -302,3 +303,29 @@ def test_ik_targets_and_unreachable_poses_are_accounted(profile: RobotProfile) -
     position_m, rotation = forward(summary.trace.target[-1], profile.geometry)
     assert np.allclose(position_m * 1000.0, reachable[:3], atol=1e-6)
     assert np.allclose(rotation, zyz_deg_to_matrix(0.0, 180.0, 0.0), atol=1e-9)
+
+
+def test_the_trajectory_csv_never_leaves_the_limits(profile: RobotProfile, tmp_path: Path) -> None:
+    """Finite differences of the CSV's commands: positions inside the joint limits, velocity and
+    acceleration within the profile's, for an operator jumping between far targets and beyond
+    the limits."""
+    rng = np.random.default_rng(11)
+    span = profile.position_max_rad - profile.position_min_rad
+    targets = profile.position_min_rad - 0.1 * span + rng.uniform(0, 1.2, (30, 6)) * span
+
+    def packets(tick: int) -> list[Packet | None]:
+        return [joints(tick + 1, targets[(tick // 60) % 30])]
+
+    loop, _ = make_loop(profile, ticks=1800, packets=packets)
+    summary = run(loop)
+    path = tmp_path / "trajectory.csv"
+    write_trajectory(path, summary)
+    columns = read_trajectory(path)
+    cmd = np.column_stack([columns[f"cmd_{i}"] for i in range(1, 7)])
+    assert cmd.shape == (1800, 6)
+    assert np.allclose(np.diff(columns["t_s"]), PERIOD_S)
+    check = check_limits(cmd, profile, PERIOD_S)
+    assert check.ok, check.violations
+    assert summary.packets["clamped"] > 0
+    # It did move far: a test that stands still would prove nothing.
+    assert np.ptp(cmd, axis=0).min() > 0.1
