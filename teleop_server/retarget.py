@@ -114,7 +114,9 @@ def joint1_rad(v: Vec3) -> float | None:
     """
     if math.hypot(v[0], v[1]) < DEGENERATE_NORM_M:
         return None
-    return math.atan2(v[1], v[0])
+    # + 0.0 turns v_y = -0.0 into +0.0: a hand straight behind the neck gives +pi, as eq. 4.3's
+    # "y_v >= 0" case does, not atan2's -pi.
+    return math.atan2(v[1] + 0.0, v[0])
 
 
 def joint2_rad(shoulder_line: Vec3, neck_shift: Vec3, axis2_length_m: float) -> float | None:

@@ -106,6 +106,12 @@ def test_coincident_shoulders_hold_joints_2_and_5() -> None:
     assert (q[1], q[4]) == (0.0, pytest.approx(HALF_PI))
 
 
+def test_joint1_behind_the_neck_is_plus_pi_for_either_zero() -> None:
+    """Eq. 4.3: v = (-0.5, ±0, 0) has y_v >= 0 either way: alpha = acos(-1) = +pi."""
+    assert joint1_rad((-0.5, 0.0, 0.0)) == math.pi
+    assert joint1_rad((-0.5, -0.0, 0.0)) == math.pi
+
+
 def test_shoulders_one_above_the_other_hold_joint2() -> None:
     """w = (0, 0, 0.4): a^2 + b^2 = 0, Rz^-1 does not exist: None from joint2_rad."""
     assert joint2_rad((0.0, 0.0, 0.4), (0.1, 0.0, 0.0), 0.59) is None
