@@ -51,7 +51,7 @@ class RetargetConfig(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid")
 
     mode: Literal["joints", "ik"]
-    """"joints": direct joint remapping, radians; "ik": flange pose, mm and ZYZ degrees."""
+    """Direct joint remapping ("joints", radians) or the IK flange pose ("ik", mm, ZYZ deg)."""
     arm: Literal["left", "right"] = "left"
     """The operator's arm that drives the robot (anatomical side)."""
     hand_length_m: FiniteFloat = Field(default=0.18, gt=0.0)
