@@ -195,6 +195,7 @@ def run(config: ClientConfig) -> int:
         capacity_ticks=config.record_capacity_ticks,
     )
     timer = PeriodicTimer(config.period_ns, spin_ns=config.spin_ns)
+    crash: Exception | None = None
     with RobotSim(profile, period_s, gui=config.gui) as sim:
         link = Link(config.host, config.port)
         try:
@@ -226,7 +227,11 @@ def run(config: ClientConfig) -> int:
                     )
                 gc_guard = contextlib.nullcontext() if sched.gc_frozen else _gc_off()
                 with gc_guard:
-                    loop.run()
+                    try:
+                        loop.run()
+                    except Exception as exc:  # a bug must not lose the record of the run
+                        crash = exc
+                        loop.add_fault("internal_error", f"{type(exc).__name__}: {exc}")
         finally:
             link.close()
     scheduling = sched.as_dict()
@@ -245,6 +250,8 @@ def run(config: ClientConfig) -> int:
         sys.stdout.write("\n")
     if config.trajectory_path is not None:
         write_trajectory(config.trajectory_path, summary)
+    if crash is not None:
+        raise crash
     return exit_status(summary)
 
 

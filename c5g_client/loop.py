@@ -341,6 +341,17 @@ class ControlLoop:
             )
         )
 
+    def add_fault(self, kind: str, detail: str) -> None:
+        """Record a fault that ended the run outside the deadline accounting (an internal error
+        out of `run`), so that the report still says what happened and when."""
+        tick = max(0, self.ticks - 1)
+        release_ns = self._clock.now_ns()
+        self.faulted = True
+        self._events.append(("fault", tick, release_ns))
+        self._faults.append(
+            Fault(kind=kind, tick=tick, t_s=(release_ns - self.t0_ns) / 1e9, detail=detail)
+        )
+
     def summary(
         self,
         *,

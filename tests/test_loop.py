@@ -329,3 +329,22 @@ def test_the_trajectory_csv_never_leaves_the_limits(profile: RobotProfile, tmp_p
     assert summary.packets["clamped"] > 0
     # It did move far: a test that stands still would prove nothing.
     assert np.ptp(cmd, axis=0).min() > 0.1
+
+
+def test_an_error_out_of_the_run_still_leaves_a_report_with_a_fault(
+    profile: RobotProfile,
+) -> None:
+    def exec_ns(tick: int) -> int:
+        if tick == 30:
+            raise RuntimeError("physics client lost")
+        return ON_TIME_NS
+
+    loop, _ = make_loop(profile, ticks=100, exec_ns=exec_ns)
+    with pytest.raises(RuntimeError):
+        loop.run()
+    loop.add_fault("internal_error", "RuntimeError: physics client lost")
+    summary = loop.summary()
+    assert summary.ticks_total == 30
+    assert [f.kind for f in summary.faults] == ["internal_error"]
+    pm = summary.post_mortems[-1]
+    assert pm.kind == "fault" and len(pm.ticks) == 30
