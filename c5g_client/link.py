@@ -5,7 +5,7 @@
 timeout and ``SO_ERROR``), reconnects follow an exponential backoff on the caller's clock (reset
 by a successful connect), and reads are non-blocking ``recv_into`` a buffer preallocated once.
 
-Bounded work per tick: at most ``max_bytes_per_tick`` bytes are read (default 64 KiB = 1149 whole
+Bounded work per tick: at most ``max_bytes_per_tick`` bytes are read (default 16 KiB = 287 whole
 packets); the rest stays in the kernel buffer for the next tick, so a burst of thousands of packets
 is drained over a few ticks and no tick pays for all of it. Up to ``SCALAR_BATCH_MAX`` packets a
 tick are checked one by one (``protocol.PACKET_STRUCT``); larger batches are checked vectorised
@@ -47,9 +47,11 @@ import numpy as np
 from c5g_client.errors import ConfigError
 from protocol import PACKET_DTYPE, PACKET_SIZE, PACKET_STRUCT, Packet, decode
 
-# 64 KiB a tick: 1149 whole packets, decoded vectorised in tens of µs, well inside a 2 ms tick and
-# 35x the ~33 packets a 60 Hz server sends in the 200 ms watchdog timeout.
-DEFAULT_MAX_BYTES_PER_TICK = 64 * 1024
+# 16 KiB a tick: 287 whole packets, 287x what a server at one packet per tick sends, so a
+# backlog drains ~286 packets a tick (a 5000-packet burst in 18 ticks). The cost of a tick at the
+# bound grows with it (bench_control, a loaded 2-core VM: p50 117 µs at 16 KiB, 186 µs at 64 KiB),
+# so the smaller bound keeps the worst tick far inside the period.
+DEFAULT_MAX_BYTES_PER_TICK = 16 * 1024
 # Up to this many packets a tick, decoding one by one is cheaper than numpy's fixed overhead.
 SCALAR_BATCH_MAX = 8
 DEFAULT_BACKOFF_INITIAL_S = 0.05
