@@ -56,7 +56,7 @@ def discover() -> dict[str, Path]:
 
 def run_benchmark(name: str, script: Path, argv: Sequence[str]) -> BenchResult:
     shown = script.relative_to(REPO_ROOT) if script.is_relative_to(REPO_ROOT) else script
-    banner = f"== {name} ({shown} {' '.join(argv)})".rstrip() + " "
+    banner = f"== {name} ({' '.join([str(shown), *argv])}) "
     print(banner + "=" * max(0, 100 - len(banner)), flush=True)
     bootstrap = _BOOTSTRAP.format(root=str(REPO_ROOT))
     start = time.perf_counter()
