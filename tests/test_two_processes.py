@@ -3,8 +3,11 @@ loopback port, the synthetic operator paced in real time, in both packet modes."
 
 from __future__ import annotations
 
+import contextlib
 import json
 import socket
+import struct
+import threading
 import time
 from pathlib import Path
 
@@ -14,6 +17,7 @@ import pytest
 from c5g_client.limits import check_limits
 from c5g_client.profile import load_profile
 from c5g_client.report import read_trajectory
+from protocol import Mode, Packet, encode
 from tests.conftest import ProcessGroup
 
 DURATION_S = 3.0
@@ -83,3 +87,66 @@ def test_server_and_client_as_two_processes(
     target = np.column_stack([columns[f"target_{i}"] for i in range(1, 7)])
     assert np.ptp(target, axis=0).max() > 0.01
     assert np.ptp(cmd, axis=0).max() > 0.01
+
+
+def _bad_peer(listener: socket.socket, home: np.ndarray, stop: threading.Event) -> None:
+    """First connection: valid packets, a NaN one, then a bad mode byte (framing lost).
+    Second connection: a new sequence of valid packets until told to stop."""
+    conn, _ = listener.accept()
+    with conn:
+        for seq in range(1, 51):
+            conn.sendall(
+                encode(Packet(seq=seq, values=tuple(home + 0.002 * seq), mode=Mode.JOINTS))
+            )
+            time.sleep(0.01)
+        nan = bytearray(encode(Packet(seq=51, values=tuple(home), mode=Mode.JOINTS)))
+        nan[8:16] = struct.pack("<d", float("nan"))
+        conn.sendall(bytes(nan))
+        bad = bytearray(encode(Packet(seq=52, values=tuple(home), mode=Mode.JOINTS)))
+        bad[56] = ord("x")
+        conn.sendall(bytes(bad))
+        time.sleep(0.5)
+    conn, _ = listener.accept()
+    with conn, contextlib.suppress(OSError):  # the client closes when its run ends
+        seq = 0
+        while not stop.is_set():
+            seq += 1
+            conn.sendall(encode(Packet(seq=seq, values=tuple(home - 0.1), mode=Mode.JOINTS)))
+            time.sleep(0.01)
+
+
+@pytest.mark.slow
+def test_nan_and_bad_mode_from_a_peer_are_rejected_and_the_client_reconnects(
+    processes: ProcessGroup, tmp_path: Path
+) -> None:
+    home = load_profile().home_rad
+    stop = threading.Event()
+    with socket.create_server(("127.0.0.1", 0)) as listener:
+        port = listener.getsockname()[1]
+        peer = threading.Thread(target=_bad_peer, args=(listener, home, stop), daemon=True)
+        peer.start()
+        report_path = tmp_path / "report.json"
+        csv_path = tmp_path / "trajectory.csv"
+        client = processes.start(
+            "c5g-client", "--port", str(port), "--duration", "3", "--no-realtime",
+            "--report", str(report_path), "--trajectory", str(csv_path),
+        )  # fmt: skip
+        _, err = client.communicate(timeout=60)
+        stop.set()
+        peer.join(timeout=5)
+    assert client.returncode == 0, err.decode()
+    report = json.loads(report_path.read_text())
+    p = report["packets"]
+    assert p["rejected"] == 2
+    assert p["rejected_non_finite"] == 1 and p["rejected_bad_mode"] == 1
+    assert p["received"] == (
+        p["applied"] + p["superseded"] + p["stale"] + p["ignored"] + p["rejected"]
+    )
+    assert report["link"]["connects"] == 2
+    assert report["link"]["disconnects"] == 1
+    assert any(pm["kind"] == "link_loss" for pm in report["post_mortem"])
+    columns = read_trajectory(csv_path)
+    cmd = np.column_stack([columns[f"cmd_{i}"] for i in range(1, 7)])
+    # The second connection's target is reached; the NaN never reached the command.
+    assert np.all(np.isfinite(cmd))
+    assert np.allclose(cmd[-1], home - 0.1, atol=1e-6)
