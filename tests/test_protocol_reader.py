@@ -243,6 +243,7 @@ def test_buffer_stays_bounded_over_many_packets_read_one_by_one() -> None:
     for seq in range(1, count + 1):
         reader.feed(encode(packet(seq)))
         assert reader.next_packet() == packet(seq)
+        # The memory the reader holds is the behaviour under test; it has no public view.
         peak = max(peak, len(reader._buffer))
     assert peak <= _COMPACT_THRESHOLD_BYTES + PACKET_SIZE
     assert reader.buffered_bytes == 0
