@@ -228,6 +228,22 @@ def test_shoulder_singularity_keeps_joint_1() -> None:
     assert rotation_error_rad(r, rotation) < ANGLE_TOL_RAD
 
 
+def test_fully_stretched_arm_is_solved_and_a_millimetre_further_is_not() -> None:
+    """At the edge of the workspace the elbow's acos argument is 1 up to rounding."""
+    stretch = -math.atan2(GEOMETRY.a2_m, GEOMETRY.c3_m)  # theta3 that aligns forearm and upper arm
+    q = np.array([0.3, math.radians(40.0), -stretch, 0.2, math.radians(30.0), 0.1])
+    position, rotation = forward(q, GEOMETRY)
+    result = inverse_nearest(position, rotation, q, PROFILE)
+    assert result is not None
+    np.testing.assert_allclose(result, q, atol=1e-6)
+    wrist = position - GEOMETRY.c4_m * rotation[:, 2]
+    shoulder = np.array(
+        [GEOMETRY.a1_m * math.cos(q[0]), -GEOMETRY.a1_m * math.sin(q[0]), GEOMETRY.c1_m]
+    )
+    outward = (wrist - shoulder) / np.linalg.norm(wrist - shoulder)
+    assert inverse_nearest(position + 1e-3 * outward, rotation, q, PROFILE) is None
+
+
 @pytest.mark.parametrize(
     "position_m",
     [(3.0, 0.0, 1.0), (0.0, 0.0, -2.0), (0.0, 0.0, 3.5)],
