@@ -18,7 +18,14 @@ One tick, in this order:
    comes back continues from the current state, so there is no jump;
 4. the interpolator's ``step`` gives this cycle's command; the simulation takes it, steps one
    period and gives back the measured positions;
-5. the times of each part and the tick's values go into preallocated arrays.
+5. the times of each part and the tick's values go into the preallocated `TickRecorder`.
+
+The parts timed (the report's ``exec_parts_us``): ``decode`` = step 1, ``ik`` = step 2,
+``interp`` = step 3 (Ruckig's update), ``sim`` = step 4 (pybullet). Execution time is the sum,
+from the tick's start to the end of step 4; recording comes after it.
+
+Post-mortems: a link loss (the link's ``disconnects`` went up), a watchdog hold and a fault mark
+their tick; after the run, the 50 ticks up to each marked one go into the report.
 
 Deadlines: a miss is a tick that ends after the next release; `fault_after_misses` consecutive
 misses raise the C5G timeout fault: hold (a smooth stop) and apply no target any more, for the
@@ -29,7 +36,6 @@ session around the run.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Protocol
@@ -276,12 +282,13 @@ class ControlLoop:
             packet = link.poll(start)
             t_decode = clock.now_ns()
             # 2. target: modality gate, IK, modality, limits.
+            new_target = False
             if packet is not None:
                 if self.faulted or stage.listening:
                     link.mark_ignored()
                 elif stage.compute(packet, target, interp.position, candidate):
                     target[:] = candidate
-                    interp.set_target(target)
+                    new_target = True
                     link.mark_applied()
                     self.applied_seq = packet.seq
                     last_valid_ns = start
@@ -292,7 +299,10 @@ class ControlLoop:
                     link.mark_rejected()
                     last_valid_ns = start
             t_ik = clock.now_ns()
-            # 3. watchdog: no valid packet for the stale timeout, or no link.
+            # 3. the interpolator: a new target from the current state at once; the watchdog
+            # (no valid packet for the stale timeout, or no link) turns it into a smooth stop.
+            if new_target:
+                interp.set_target(target)
             if counters.disconnects != disconnects_seen:
                 disconnects_seen = counters.disconnects
                 events.append(("link_loss", k, release))
@@ -301,9 +311,9 @@ class ControlLoop:
                 self.holding = True
                 self.watchdog_holds += 1
                 events.append(("watchdog_hold", k, release))
-            # 4. interpolate, command, simulate, measure.
             interp.step()
             t_interp = clock.now_ns()
+            # 4. command, simulate one period, measure.
             position = interp.position
             sim.command(position)
             sim.step()
@@ -427,8 +437,3 @@ def _slice_log(log: TickLog, rows: slice) -> TickLog:
         cmd=log.cmd[rows],
         meas=log.meas[rows],
     )
-
-
-def nominal_ticks(duration_s: float, period_s: float) -> int:
-    """Releases in a run of `duration_s` (release 0 at t0, none at or after t0 + duration)."""
-    return math.ceil(round(duration_s / period_s, 9))
