@@ -38,11 +38,18 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Protocol
 
 import numpy as np
 import numpy.typing as npt
 
+from c5g_client.components import (
+    ClockLike,
+    InterpolatorLike,
+    LinkLike,
+    SimLike,
+    TargetStage,
+    TimerLike,
+)
 from c5g_client.report import (
     JOINTS,
     PACKET_KEYS,
@@ -52,7 +59,6 @@ from c5g_client.report import (
     RunSummary,
 )
 from c5g_client.stats import TickLog, TickRecorder
-from protocol import Packet
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -62,98 +68,6 @@ MAX_POST_MORTEMS = 16
 # The live status line's window of wake latencies (a power of two: the index is a mask).
 WAKE_RING_TICKS = 512
 WAKE_RING_MASK = WAKE_RING_TICKS - 1
-
-
-class ClockLike(Protocol):
-    def now_ns(self) -> int: ...
-
-
-class TimerLike(Protocol):
-    skipped_releases: int
-
-    def start(self, t0_ns: int | None = None) -> int: ...
-
-    def wait(self) -> int: ...
-
-
-class LinkCountersLike(Protocol):
-    applied: int
-    disconnects: int
-
-    def as_dict(self) -> dict[str, int]: ...
-
-
-class LinkLike(Protocol):
-    """What the loop needs of `c5g_client.link.Link`."""
-
-    @property
-    def counters(self) -> LinkCountersLike: ...
-
-    @property
-    def connected(self) -> bool: ...
-
-    def poll(self, now_ns: int) -> Packet | None: ...
-
-    def mark_applied(self) -> None: ...
-
-    def mark_ignored(self) -> None: ...
-
-    def mark_rejected(self) -> None: ...
-
-
-class InterpolatorLike(Protocol):
-    @property
-    def position(self) -> FloatArray: ...
-
-    @property
-    def velocity(self) -> FloatArray: ...
-
-    def reset(
-        self,
-        position: FloatArray,
-        velocity: FloatArray | None = None,
-        acceleration: FloatArray | None = None,
-    ) -> None: ...
-
-    def set_target(self, position: FloatArray) -> None: ...
-
-    def hold(self) -> None: ...
-
-    def step(self) -> None: ...
-
-
-class SimLike(Protocol):
-    def command(self, position_rad: FloatArray) -> None: ...
-
-    def step(self) -> None: ...
-
-    def read_positions(self, out: FloatArray) -> object: ...
-
-
-class TargetStage(Protocol):
-    """Turns a valid packet into a joint target (IK, modality, limits); see `target.py`."""
-
-    @property
-    def listening(self) -> bool:
-        """True while the modality is LISTEN: packets are received but not applied."""
-
-    @property
-    def modality_name(self) -> str: ...
-
-    ik_unreachable: int
-    clamped: int
-
-    def enter(self, held_position_rad: FloatArray) -> None:
-        """Enter the configured modality from LISTEN, holding `held_position_rad`."""
-
-    def compute(
-        self,
-        packet: Packet,
-        current_target_rad: FloatArray,
-        current_cmd_rad: FloatArray,
-        out: FloatArray,
-    ) -> bool:
-        """Write the packet's joint target into `out`; False when it has none (unreachable)."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
