@@ -40,7 +40,6 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import numpy.typing as npt
 
 from c5g_client.components import (
     ClockLike,
@@ -59,8 +58,6 @@ from c5g_client.report import (
     RunSummary,
 )
 from c5g_client.stats import TickLog, TickRecorder
-
-FloatArray = npt.NDArray[np.float64]
 
 # Post-mortems stored in full per run; later events are counted in a note only (each copies
 # POST_MORTEM_TICKS rows, and a flapping link must not grow the report without bound).
