@@ -43,17 +43,24 @@ FloatArray = npt.NDArray[np.float64]
 def _percentiles_us(samples_ns: Sequence[int]) -> str:
     values = np.asarray(samples_ns, dtype=np.float64) / 1e3
     p50, p99, p999 = np.percentile(values, [50, 99, 99.9])
-    return f"p50 {p50:7.2f}  p99 {p99:7.2f}  p999 {p999:7.2f}  max {values.max():8.2f} us"
+    return f"p50 {p50:7.2f}  p99 {p99:7.2f}  p999 {p999:8.2f}  max {values.max():8.2f} us"
 
 
-def _time_calls(function: Callable[[int], object], count: int) -> list[int]:
+def _time_calls(function: Callable[[int], object], count: int) -> tuple[list[int], float]:
+    """Wall-clock time of each call, and the mean thread CPU time per call (us).
+
+    On a shared machine the wall-clock tail is mostly time spent descheduled; the CPU time says
+    what the call itself costs.
+    """
     samples = [0] * count
     clock = time.perf_counter_ns
+    cpu_start = time.thread_time_ns()
     for index in range(count):
         start = clock()
         function(index)
         samples[index] = clock() - start
-    return samples
+    cpu_per_call_us = (time.thread_time_ns() - cpu_start) / count / 1e3
+    return samples, cpu_per_call_us
 
 
 def _random_joints(profile: RobotProfile, rng: np.random.Generator, count: int) -> FloatArray:
@@ -96,7 +103,8 @@ def bench_kinematics(profile: RobotProfile, count: int, rng: np.random.Generator
         ("pose_from_cartesian + nearest", from_values),
         ("inverse_nearest_values", from_values_scalar),
     ):
-        print(f"  {label:<32}{_percentiles_us(_time_calls(function, count))}")
+        samples, cpu_us = _time_calls(function, count)
+        print(f"  {label:<32}{_percentiles_us(samples)}  cpu mean {cpu_us:6.2f} us")
     for i in range(count):
         result = inverse_nearest(poses[i][0], poses[i][1], currents[i], profile, out)
         if result is None:
@@ -127,13 +135,17 @@ def bench_sim(profile: RobotProfile, count: int) -> None:
 
         samples = [0] * count
         clock = time.perf_counter_ns
+        cpu_ns = 0
         for k in range(count):
+            cpu_start = time.thread_time_ns()
             start = clock()
             period(k)
             samples[k] = clock() - start
+            cpu_ns += time.thread_time_ns() - cpu_start
             errors[k] = np.abs(measured - commands[k]).max()
     print(f"RobotSim at {PERIOD_S * 1e3:g} ms, {count} periods of command + step + read_positions")
-    print(f"  per period                      {_percentiles_us(samples)}")
+    cpu_us = cpu_ns / count / 1e3
+    print(f"  {'per period':<32}{_percentiles_us(samples)}  cpu mean {cpu_us:6.2f} us")
     print(
         f"  tracking error |meas - cmd|     max {errors.max():.3e} rad  "
         f"p99 {np.percentile(errors, 99):.3e} rad  mean {errors.mean():.3e} rad"

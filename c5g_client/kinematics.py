@@ -393,19 +393,22 @@ def _nearest(
     cz = p[2] - k.c4 * r[8]
     best: tuple[float, ...] | None = None
     best_cost = math.inf
+    c1, c2, c3, c4, c5, c6 = cur
     for t1, t2, t3 in _arms(k, cx, cy, cz, t1_hint):
         # The arm joints first: a wrist is only solved for an arm inside its limits.
-        q1 = _fit((t1 - offsets[0]) * signs[0], cur[0], low[0], high[0])
-        q2 = _fit((t2 - offsets[1]) * signs[1], cur[1], low[1], high[1])
-        q3 = _fit((t3 - offsets[2]) * signs[2], cur[2], low[2], high[2])
-        arm_cost = (q1 - cur[0]) ** 2 + (q2 - cur[1]) ** 2 + (q3 - cur[2]) ** 2
+        q1 = _fit((t1 - offsets[0]) * signs[0], c1, low[0], high[0])
+        q2 = _fit((t2 - offsets[1]) * signs[1], c2, low[1], high[1])
+        q3 = _fit((t3 - offsets[2]) * signs[2], c3, low[2], high[2])
+        d1, d2, d3 = q1 - c1, q2 - c2, q3 - c3
+        arm_cost = d1 * d1 + d2 * d2 + d3 * d3
         if not arm_cost < best_cost:  # also false for nan: outside the limits
             continue
         for t4, t5, t6 in _wrists(t1, t2 + t3, r, t4_hint):
-            q4 = _fit((t4 - offsets[3]) * signs[3], cur[3], low[3], high[3])
-            q5 = _fit((t5 - offsets[4]) * signs[4], cur[4], low[4], high[4])
-            q6 = _fit((t6 - offsets[5]) * signs[5], cur[5], low[5], high[5])
-            cost = arm_cost + (q4 - cur[3]) ** 2 + (q5 - cur[4]) ** 2 + (q6 - cur[5]) ** 2
+            q4 = _fit((t4 - offsets[3]) * signs[3], c4, low[3], high[3])
+            q5 = _fit((t5 - offsets[4]) * signs[4], c5, low[4], high[4])
+            q6 = _fit((t6 - offsets[5]) * signs[5], c6, low[5], high[5])
+            d4, d5, d6 = q4 - c4, q5 - c5, q6 - c6
+            cost = arm_cost + d4 * d4 + d5 * d5 + d6 * d6
             if cost < best_cost:
                 best, best_cost = (q1, q2, q3, q4, q5, q6), cost
     if best is None:
