@@ -7,7 +7,7 @@ import ctypes
 import math
 import struct
 
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from protocol import (
@@ -60,6 +60,13 @@ chunk_sizes = st.lists(st.integers(min_value=1, max_value=200), min_size=0, max_
 
 @relaxed
 @given(packets)
+@example(Packet(seq=0, values=(-0.0,) * 6, mode=Mode.JOINTS))
+@example(
+    Packet(seq=SEQ_MAX, values=(5e-324, -5e-324, 1e-310, -0.0, 0.0, 2.2e-308), mode=Mode.CARTESIAN)
+)
+@example(
+    Packet(seq=1, values=(1.7976931348623157e308, -1.7976931348623157e308) * 3, mode=Mode.JOINTS)
+)
 def test_every_valid_packet_round_trips_bit_for_bit(packet: Packet) -> None:
     wire = encode(packet)
     assert len(wire) == PACKET_SIZE
