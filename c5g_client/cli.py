@@ -67,7 +67,9 @@ def build_parser() -> argparse.ArgumentParser:
         "the targets a teleop-server streams.",
     )
     p.add_argument("--host", default="127.0.0.1", help="server address (default 127.0.0.1)")
-    p.add_argument("--port", type=int, default=DEFAULT_PORT, help=f"default {DEFAULT_PORT}")
+    p.add_argument(
+        "--port", type=int, default=DEFAULT_PORT, help=f"server port (default {DEFAULT_PORT})"
+    )
     p.add_argument(
         "--period-ms",
         type=float,
@@ -82,9 +84,12 @@ def build_parser() -> argparse.ArgumentParser:
                    help="write the JSON report here (default: stdout)")  # fmt: skip
     p.add_argument("--trajectory", type=Path, default=None, metavar="FILE",
                    help="write the per-tick CSV here")  # fmt: skip
-    p.add_argument("--modality", choices=[m.value for m in ModalityName], default="absolute")
-    p.add_argument("--interpolator", choices=[i.value for i in InterpolatorName], default="ruckig")
+    p.add_argument("--modality", choices=[m.value for m in ModalityName], default="absolute",
+                   help="position modality entered from LISTEN at start (absolute)")  # fmt: skip
+    p.add_argument("--interpolator", choices=[i.value for i in InterpolatorName],
+                   default="ruckig", help="online interpolator (ruckig)")  # fmt: skip
     p.add_argument("--stale-timeout-ms", type=float, default=DEFAULT_STALE_TIMEOUT_MS,
+                   metavar="MS",
                    help="hold after this long without a valid packet (default 200)")  # fmt: skip
     p.add_argument("--fault-after-misses", type=int, default=None, metavar="N",
                    help="timeout fault after N consecutive misses (default off)")  # fmt: skip
