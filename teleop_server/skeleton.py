@@ -45,21 +45,12 @@ CUSTOM_JOINT_NAMES: tuple[str, ...] = (
 """The four custom hand points of thesis 4.2.1."""
 
 JOINT_NAMES: tuple[str, ...] = NITE_JOINT_NAMES + CUSTOM_JOINT_NAMES
+_JOINT_NAME_SET = frozenset(JOINT_NAMES)
 SIDES: tuple[str, ...] = ("left", "right")
 
 
 class SkeletonError(ValueError):
     """A skeleton frame that cannot be built: unknown name, wrong shape, non-finite number."""
-
-
-def _as_point(name: str, value: object) -> Vector3:
-    point = np.asarray(value, dtype=np.float64)
-    if point.shape != (3,):
-        raise SkeletonError(f"point {name!r} must have 3 coordinates, got shape {point.shape}")
-    if not np.all(np.isfinite(point)):
-        raise SkeletonError(f"point {name!r} has a non-finite coordinate: {point.tolist()}")
-    point.setflags(write=False)
-    return point
 
 
 def _as_cloud(side: str, value: object) -> npt.NDArray[np.float64]:
@@ -89,11 +80,31 @@ class SkeletonFrame:
     def __post_init__(self) -> None:
         if not math.isfinite(self.t_s):
             raise SkeletonError(f"frame time t must be finite, got {self.t_s!r}")
-        joints: dict[str, Vector3] = {}
-        for name, value in self.joints.items():
-            if name not in JOINT_NAMES:
-                raise SkeletonError(f"unknown joint name {name!r}")
-            joints[name] = _as_point(name, value)
+        names = tuple(self.joints)
+        unknown = [name for name in names if name not in _JOINT_NAME_SET]
+        if unknown:
+            raise SkeletonError(f"unknown joint name {unknown[0]!r}")
+        # One array for all points and one finiteness check: a frame is built up to 1000 times a
+        # second in the server, and per-point numpy calls cost more than the retargeting itself.
+        try:
+            stacked = np.array([self.joints[name] for name in names], dtype=np.float64)
+        except (ValueError, TypeError) as exc:
+            bad = next(
+                (n for n in names if np.shape(self.joints[n]) != (3,)), names[0] if names else "?"
+            )
+            raise SkeletonError(f"point {bad!r} must be 3 finite numbers") from exc
+        if names and stacked.shape != (len(names), 3):
+            bad = next(n for n in names if np.shape(self.joints[n]) != (3,))
+            raise SkeletonError(
+                f"point {bad!r} must have 3 coordinates, got shape {np.shape(self.joints[bad])}"
+            )
+        if not np.isfinite(stacked).all():
+            bad_row = int(np.flatnonzero(~np.isfinite(stacked).all(axis=1))[0])
+            raise SkeletonError(
+                f"point {names[bad_row]!r} has a non-finite coordinate: {stacked[bad_row].tolist()}"
+            )
+        stacked.setflags(write=False)
+        joints: dict[str, Vector3] = dict(zip(names, stacked, strict=True))
         clouds: dict[str, npt.NDArray[np.float64]] = {}
         for side, value in self.hand_points.items():
             if side not in SIDES:
