@@ -366,7 +366,7 @@ class Link:
         self._sock = sock
         err = sock.connect_ex(self._address)
         if err == 0:
-            self._on_connected()
+            self._on_connected(sock)
         elif err in _IN_PROGRESS:
             poller = select.poll()
             poller.register(sock, select.POLLOUT)
@@ -387,12 +387,17 @@ class Link:
             return
         err = sock.getsockopt(socket.SOL_SOCKET, socket.SO_ERROR)
         if err == 0:
-            self._on_connected()
+            self._on_connected(sock)
         else:
             self._connect_failed(now_ns, _reason_of(err), err)
 
-    def _on_connected(self) -> None:
-        self._poller = None
+    def _on_connected(self, sock: socket.socket) -> None:
+        # The same poll object now tells whether there is anything to read.
+        if self._poller is None:
+            self._poller = select.poll()
+            self._poller.register(sock, select.POLLIN)
+        else:
+            self._poller.modify(sock, select.POLLIN)
         self._state = LinkState.CONNECTED
         self._backoff_ns = self._backoff_initial_ns
         self._last_seq = None
@@ -423,10 +428,15 @@ class Link:
         if sock is None:  # pragma: no cover - state invariant
             self._drop(now_ns, DropReason.ERROR, 0)
             return None
+        poller = self._poller
+        if poller is not None and not poller.poll(0):
+            return None  # nothing to read: the usual tick, and no exception raised to learn it
         fill = self._fill
         budget = self.max_bytes_per_tick
         drop: DropReason | None = None
         err = 0
+        # One read normally takes all there is, up to the bound; read again only after a read
+        # that filled its request, so an empty kernel buffer is never asked (EAGAIN costs).
         while budget > 0:
             try:
                 n = sock.recv_into(self._view[fill:], budget)
@@ -442,6 +452,8 @@ class Link:
                 drop = DropReason.PEER_CLOSED
                 break
             fill += n
+            if n < budget:
+                break
             budget -= n
         self.counters.bytes_received += fill - self._fill
         count = fill // PACKET_SIZE
