@@ -69,6 +69,9 @@ class _Opw:
     offsets: tuple[float, ...]
 
 
+# Derived constants per geometry and limits per profile, keyed by id() and holding the object so
+# that its id stays unique; a handful of profiles per process is the normal case.
+CACHE_ENTRIES_MAX = 32
 _OPW_CACHE: dict[int, tuple[OpwGeometry, _Opw]] = {}
 _LIMITS_CACHE: dict[int, tuple[RobotProfile, tuple[float, ...], tuple[float, ...]]] = {}
 
@@ -104,7 +107,9 @@ def _opw(geometry: OpwGeometry) -> _Opw:
         signs=tuple(float(s) for s in geometry.sign_corrections),
         offsets=geometry.offsets_rad,
     )
-    _OPW_CACHE[id(geometry)] = (geometry, opw)  # keeps the geometry alive: its id stays unique
+    if len(_OPW_CACHE) >= CACHE_ENTRIES_MAX:
+        _OPW_CACHE.clear()
+    _OPW_CACHE[id(geometry)] = (geometry, opw)
     return opw
 
 
@@ -114,6 +119,8 @@ def _limits(profile: RobotProfile) -> tuple[tuple[float, ...], tuple[float, ...]
         return entry[1], entry[2]
     low = tuple(profile.position_min_rad.tolist())
     high = tuple(profile.position_max_rad.tolist())
+    if len(_LIMITS_CACHE) >= CACHE_ENTRIES_MAX:
+        _LIMITS_CACHE.clear()
     _LIMITS_CACHE[id(profile)] = (profile, low, high)
     return low, high
 
