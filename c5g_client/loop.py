@@ -133,6 +133,7 @@ class ControlLoop:
         self._faults: list[Fault] = []
         self._events: list[tuple[str, int, int]] = []
         self.t0_ns = 0
+        self._skipped_after_end = 0
 
     def request_stop(self) -> None:
         """Ask the loop to end after the current tick (safe from a signal handler)."""
@@ -179,7 +180,11 @@ class ControlLoop:
         # already late by the set-up.
         t0 = timer.start(clock.now_ns() + settings.period_ns)
         self.t0_ns = t0
-        end_of_run_ns = t0 + settings.duration_ns if settings.duration_ns is not None else None
+        end_of_run_ns = None
+        releases_in_run = 0
+        if settings.duration_ns is not None:
+            end_of_run_ns = t0 + settings.duration_ns
+            releases_in_run = -(-settings.duration_ns // settings.period_ns)
         last_valid_ns = t0
         counters = link.counters
         disconnects_seen = counters.disconnects
@@ -187,6 +192,9 @@ class ControlLoop:
         while not self._stop:
             release = timer.wait()
             if end_of_run_ns is not None and release >= end_of_run_ns:
+                # Releases the last wait skipped at or after the end were not part of the run.
+                index = (release - t0) // settings.period_ns
+                self._skipped_after_end = max(0, index - releases_in_run)
                 break
             start = clock.now_ns()
             # 1. link: read, decode, the newest valid packet of this tick.
@@ -319,7 +327,7 @@ class ControlLoop:
             ticks_total=self.ticks,
             deadline_misses=self.deadline_misses,
             max_consecutive_misses=self.max_consecutive_misses,
-            skipped_releases=int(self._timer.skipped_releases),
+            skipped_releases=int(self._timer.skipped_releases) - self._skipped_after_end,
             packets=packets,
             link={
                 "connects": counters["connects"],

@@ -348,3 +348,17 @@ def test_an_error_out_of_the_run_still_leaves_a_report_with_a_fault(
     assert [f.kind for f in summary.faults] == ["internal_error"]
     pm = summary.post_mortems[-1]
     assert pm.kind == "fault" and len(pm.ticks) == 30
+
+
+def test_releases_skipped_past_the_end_are_not_counted(profile: RobotProfile) -> None:
+    """The last tick overruns by more than two periods: the releases it skips beyond the run's
+    end are not the run's, so ticks + skipped_releases is still duration / period."""
+
+    def exec_ns(tick: int) -> int:
+        return 5_100_000 if tick == 98 else ON_TIME_NS
+
+    loop, _ = make_loop(profile, ticks=100, exec_ns=exec_ns)
+    summary = run(loop)
+    assert summary.ticks_total == 99
+    assert summary.skipped_releases == 1
+    assert summary.deadline_misses == 1
