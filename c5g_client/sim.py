@@ -14,13 +14,15 @@ the tuples it returns).
 from __future__ import annotations
 
 import math
+import os
+import sys
 from types import TracebackType
 
 import numpy as np
 import numpy.typing as npt
 import pybullet
 
-from c5g_client.errors import ProfileError
+from c5g_client.errors import ConfigError, ProfileError
 from c5g_client.profile import JOINT_COUNT, RobotProfile
 
 __all__ = ["GRAVITY_M_S2", "POSITION_GAIN", "VELOCITY_GAIN", "RobotSim"]
@@ -69,16 +71,22 @@ class RobotSim:
         initial_rad: npt.ArrayLike | None = None,
     ) -> None:
         if not (math.isfinite(period_s) and period_s > 0.0):
-            raise ValueError(f"period_s must be positive and finite, got {period_s}")
+            raise ConfigError(f"period_s must be positive and finite, got {period_s}")
         self.profile = profile
         self.period_s = period_s
         start = np.array(profile.home_rad if initial_rad is None else initial_rad, dtype=np.float64)
         if start.shape != (JOINT_COUNT,) or not np.all(np.isfinite(start)):
-            raise ValueError(f"initial_rad must be six finite values, got {start}")
+            raise ConfigError(f"initial_rad must be six finite values, got {start}")
+        if np.any(start < profile.position_min_rad) or np.any(start > profile.position_max_rad):
+            raise ConfigError(f"initial_rad {start.tolist()} is outside the joint limits")
         self._client = -1
+        if gui and sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
+            # pybullet's GUI would end the whole process ("cannot connect to X server").
+            raise ConfigError("the pybullet GUI needs a display: DISPLAY is not set")
         client = int(pybullet.connect(pybullet.GUI if gui else pybullet.DIRECT))
         if client < 0:
-            raise RuntimeError("pybullet could not open a physics client")
+            mode = "GUI (is there a display?)" if gui else "DIRECT"
+            raise ConfigError(f"pybullet could not open a {mode} physics client")
         self._client = client
         try:
             self._body = self._load(profile)

@@ -9,6 +9,7 @@ import numpy as np
 import pybullet
 import pytest
 
+from c5g_client.errors import ConfigError
 from c5g_client.kinematics import forward
 from c5g_client.profile import load_profile
 from c5g_client.sim import RobotSim
@@ -48,10 +49,12 @@ def test_starts_where_initial_rad_says() -> None:
 
 
 def test_bad_arguments_are_refused() -> None:
-    with pytest.raises(ValueError, match="period_s"):
+    with pytest.raises(ConfigError, match="period_s"):
         RobotSim(PROFILE, 0.0)
-    with pytest.raises(ValueError, match="initial_rad"):
+    with pytest.raises(ConfigError, match="initial_rad"):
         RobotSim(PROFILE, PERIOD_S, initial_rad=[0.0, 1.0])
+    with pytest.raises(ConfigError, match="outside the joint limits"):
+        RobotSim(PROFILE, PERIOD_S, initial_rad=[0.0, 0.0, 0.5, 0.0, 0.0, 0.0])
 
 
 def test_tracks_a_slow_commanded_move_closely() -> None:
@@ -121,6 +124,14 @@ def test_two_sims_coexist_independently() -> None:
         assert pybullet.getPhysicsEngineParameters(physicsClientId=b.client_id)[
             "fixedTimeStep"
         ] == pytest.approx(0.004)
+
+
+def test_gui_without_a_display_is_a_config_error_not_an_exit(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    monkeypatch.delenv("DISPLAY", raising=False)
+    with pytest.raises(ConfigError, match="display"):
+        RobotSim(PROFILE, PERIOD_S, gui=True)
 
 
 def test_close_is_idempotent_and_disconnects() -> None:
