@@ -84,7 +84,7 @@ def _server_parser() -> _Parser:
     add("--rate", dest="rate_hz", type=float, default=DEFAULT_RATE_HZ, metavar="HZ",
         help=f"synthetic operator frame rate ({DEFAULT_RATE_HZ:g})")  # fmt: skip
     add("--duration", dest="duration_s", type=float, metavar="S",
-        help="synthetic operator duration (forever)")  # fmt: skip
+        help="end the source after S seconds of its time (forever)")  # fmt: skip
     add("--seed", type=int, default=0, help="synthetic operator seed (0)")
     add("--bvh-mapping", metavar="NAME", help="BVH joint-name mapping (detected)")
     add("--loop-source", action="store_true", help="replay a finite source forever")

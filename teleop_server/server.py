@@ -5,16 +5,10 @@ recorded time (``--pace realtime``: absolute deadlines ``start + (t - t0)`` on t
 so no drift) or only yields to the loop (``--pace none``), runs the retargeting pipeline, packs the
 packet once and offers the same bytes, with the same ``seq``, to every connected client.
 
-Back-pressure policy: only the newest target matters to the robot, and a slow or stuck client must
-never hold up the others or grow memory. So the producer never awaits a client. Each client is an
-``asyncio.Protocol`` whose transport has a small write-buffer limit (and a small kernel send
-buffer); above it, packets go into the client's own bounded backlog (``--client-queue``, default
-256) and, when that is full, the oldest unsent packet is dropped for the newest, counted per
-client and logged at disconnect. Memory per client is bounded by the kernel send buffer, the
-transport limit and the backlog, whatever the client does.
-
-The link is one way: bytes a client sends are read and discarded (counted); a client that sends
-more than ``INBOUND_BYTES_PER_S`` has its reading paused for a second, so it cannot steal the loop.
+Back-pressure: the producer never awaits a client. Each connection (`teleop_server.fanout`) takes
+the bytes into a small transport buffer or its own bounded backlog (``--client-queue``, default
+256) where the oldest unsent packet is dropped for the newest, counted per client and logged at
+disconnect; only the newest target matters to the robot, and a stuck client holds up no one.
 """
 
 from __future__ import annotations
@@ -29,22 +23,17 @@ import socket
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
-from typing import Protocol, cast
+from typing import Protocol
 
-from protocol import PACKET_SIZE, PACKET_STRUCT, Mode
+from protocol import PACKET_STRUCT, Mode
 from teleop_server.config import ServerConfig
 from teleop_server.errors import ServerError
+from teleop_server.fanout import ClientConnection, ClientStats
 from teleop_server.send_log import SendLog
 from teleop_server.skeleton import SkeletonFrame
 
 logger = logging.getLogger(__name__)
 
-WRITE_BUFFER_HIGH_BYTES = 8 * PACKET_SIZE
-"""Transport buffer above which a client is 'behind' and its packets go to its own backlog,
-where old ones can still be dropped (bytes handed to the transport cannot be taken back)."""
-WRITE_BUFFER_LOW_BYTES = 2 * PACKET_SIZE
-INBOUND_BYTES_PER_S = 64 * 1024
-"""Bytes a client may send per second (all discarded) before its reading is paused for a second."""
 ONCE_DRAIN_TIMEOUT_S = 5.0
 """`--once`: how long to wait for clients to take their last packets before closing anyway."""
 CLOSE_TIMEOUT_S = 1.0
@@ -72,17 +61,6 @@ class FramePipeline(Protocol):
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
-class ClientStats:
-    """One client's packets: handed to its transport, dropped from its backlog, left unsent."""
-
-    peer: str
-    sent: int
-    dropped: int
-    unsent: int
-    discarded_bytes: int
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
 class ServerSummary:
     """What a run did, for the shutdown line and for tests."""
 
@@ -94,128 +72,6 @@ class ServerSummary:
     paced_frames: int
     mean_late_us: float
     max_late_us: float
-
-
-class _Client(asyncio.Protocol):
-    """One connected LPC: non-blocking writes, bounded backlog, inbound bytes discarded."""
-
-    def __init__(self, server: TeleopServer) -> None:
-        self._server = server
-        self._transport: asyncio.Transport | None = None
-        self._backlog: collections.deque[bytes] = collections.deque(
-            maxlen=server.config.client_queue
-        )
-        self._paused = False
-        self._read_paused = False
-        self._window_bytes = 0
-        self.admitted = False
-        self.peer = "?"
-        self.sent = 0
-        self.dropped = 0
-        self.discarded_bytes = 0
-        self.lost = asyncio.get_running_loop().create_future()
-
-    def connection_made(self, transport: asyncio.BaseTransport) -> None:
-        transport = cast(asyncio.Transport, transport)  # a stream server's transports are
-        self._transport = transport
-        peer = transport.get_extra_info("peername")
-        if isinstance(peer, tuple):
-            host = str(peer[0])
-            self.peer = f"[{host}]:{peer[1]}" if ":" in host else f"{host}:{peer[1]}"
-        else:
-            host = str(peer)
-            self.peer = host
-        sock = transport.get_extra_info("socket")
-        if sock is not None:
-            with contextlib.suppress(OSError):
-                sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-                if self._server.config.sndbuf_bytes:
-                    sock.setsockopt(
-                        socket.SOL_SOCKET, socket.SO_SNDBUF, self._server.config.sndbuf_bytes
-                    )
-        transport.set_write_buffer_limits(high=WRITE_BUFFER_HIGH_BYTES, low=WRITE_BUFFER_LOW_BYTES)
-        self.admitted = self._server.admit(self, host)
-        if not self.admitted:
-            transport.close()  # a FIN, not a reset: the peer reads a clean end of stream
-
-    def offer(self, data: bytes) -> None:
-        """Hand `data` to the transport, or keep it in the backlog (dropping the oldest)."""
-        if self._paused or self._backlog:
-            if len(self._backlog) == self._backlog.maxlen:
-                self.dropped += 1
-            self._backlog.append(data)
-            return
-        transport = self._transport
-        if transport is not None and not transport.is_closing():
-            transport.write(data)
-            self.sent += 1
-
-    @property
-    def pending(self) -> bool:
-        """True while packets are still waiting in the backlog or the transport buffer."""
-        transport = self._transport
-        if transport is None or transport.is_closing():
-            return False
-        return bool(self._backlog) or transport.get_write_buffer_size() > 0
-
-    def pause_writing(self) -> None:
-        self._paused = True
-
-    def resume_writing(self) -> None:
-        self._paused = False
-        transport = self._transport
-        backlog = self._backlog
-        while backlog and not self._paused and transport is not None:
-            if transport.is_closing():
-                return
-            transport.write(backlog.popleft())
-            self.sent += 1
-
-    def data_received(self, data: bytes) -> None:
-        if self.discarded_bytes == 0:
-            logger.warning("client %s sends data on a one-way link: discarding it", self.peer)
-        self.discarded_bytes += len(data)
-        self._window_bytes += len(data)
-        if self._window_bytes > INBOUND_BYTES_PER_S and not self._read_paused:
-            transport = self._transport
-            if transport is not None and not transport.is_closing():
-                self._read_paused = True
-                transport.pause_reading()
-                asyncio.get_running_loop().call_later(1.0, self._resume_reading)
-
-    def _resume_reading(self) -> None:
-        self._read_paused = False
-        self._window_bytes = 0
-        transport = self._transport
-        if transport is not None and not transport.is_closing():
-            transport.resume_reading()
-
-    def eof_received(self) -> bool:
-        return True  # the client closed its sending side: it may still read
-
-    def connection_lost(self, exc: Exception | None) -> None:
-        if self.admitted:
-            self._server.release(self, exc)
-        if not self.lost.done():
-            self.lost.set_result(None)
-
-    def close(self, *, abort: bool = False) -> None:
-        transport = self._transport
-        if transport is None:
-            return
-        if abort:
-            transport.abort()  # also after close(): drops what could not be flushed
-        elif not transport.is_closing():
-            transport.close()
-
-    def stats(self) -> ClientStats:
-        return ClientStats(
-            peer=self.peer,
-            sent=self.sent,
-            dropped=self.dropped,
-            unsent=len(self._backlog),
-            discarded_bytes=self.discarded_bytes,
-        )
 
 
 class TeleopServer:
@@ -237,8 +93,8 @@ class TeleopServer:
         self._reopen = reopen
         self._send_log = send_log
         self._loop_name = loop_name
-        self._clients: list[_Client] = []
-        self._fanout: tuple[_Client, ...] = ()
+        self._clients: list[ClientConnection] = []
+        self._fanout: tuple[ClientConnection, ...] = ()
         self._history: collections.deque[ClientStats] = collections.deque(maxlen=CLIENT_HISTORY)
         self._served = 0
         self._refused = 0
@@ -254,7 +110,7 @@ class TeleopServer:
 
     # --- connections -------------------------------------------------------------------------
 
-    def admit(self, client: _Client, host: str) -> bool:
+    def admit(self, client: ClientConnection, host: str) -> bool:
         """Called by a new connection: True to keep it, False to close it at once (logged)."""
         if not self.config.admits(host):
             self._refused += 1
@@ -273,7 +129,7 @@ class TeleopServer:
             self._enough_clients.set()
         return True
 
-    def release(self, client: _Client, exc: Exception | None) -> None:
+    def release(self, client: ClientConnection, exc: Exception | None) -> None:
         """Called when an admitted connection is gone."""
         with contextlib.suppress(ValueError):
             self._clients.remove(client)
@@ -339,7 +195,15 @@ class TeleopServer:
     async def _listen(self, loop: asyncio.AbstractEventLoop) -> asyncio.Server:
         host, port = self.config.host, self.config.port
         try:
-            server = await loop.create_server(lambda: _Client(self), host, port)
+            server = await loop.create_server(
+                lambda: ClientConnection(
+                    self,
+                    queue_packets=self.config.client_queue,
+                    sndbuf_bytes=self.config.sndbuf_bytes,
+                ),
+                host,
+                port,
+            )
         except socket.gaierror as exc:
             raise ServerError(
                 f"cannot listen on {host}:{port}: unknown host ({exc.strerror})"
