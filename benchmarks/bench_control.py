@@ -5,7 +5,8 @@ disabled (as inside the loop), SCHED_OTHER, no CPU pinning:
 
 - each interpolator's ``set_target`` + ``step`` (one period of 2 ms), in three regimes: a new target
   every tick (a sinusoid: Ruckig recalculates every tick, the worst case), a new target every 16
-  ticks (a ~30 Hz operator stream), and a target already reached;
+  ticks (a ~30 Hz operator stream; also with the calls 2 ms apart, sleeping between them as the
+  loop does, which leaves the caches cold), and a target already reached;
 - ``ModalityMachine.target`` and ``clamp_to_limits``;
 - ``Link.poll`` against a loopback server: an idle tick (nothing to read), one packet, and a tick
   at the read bound of a burst (16, 32 and 64 KiB = 287, 574, 1149 packets; the burst is in the
@@ -48,6 +49,9 @@ FULL_TICKS = 20_000
 QUICK_TICKS = 2_000
 # A ~30 Hz operator stream at a 2 ms period.
 SPARSE_EVERY_TICKS = 16
+# Calls spaced like ticks (sleeping the rest of a 2 ms period): the cost the loop actually sees.
+COLD_GAP_S = 0.0018
+COLD_TICKS = 2_000
 
 
 def _row(name: str, samples: list[int]) -> None:
@@ -58,10 +62,14 @@ def _row(name: str, samples: list[int]) -> None:
     )
 
 
-def _time_calls(call: Callable[[int], object], n: int) -> list[int]:
+def _time_calls(call: Callable[[int], object], n: int, gap_s: float = 0.0) -> list[int]:
+    """Time ``n`` calls; with ``gap_s``, sleep that long before each (caches go cold, as in a
+    loop that sleeps most of its period)."""
     samples = [0] * n
     clock = time.perf_counter_ns
     for k in range(n):
+        if gap_s:
+            time.sleep(gap_s)
         t0 = clock()
         call(k)
         samples[k] = clock() - t0
@@ -77,7 +85,12 @@ def bench_interpolators(ticks: int) -> None:
     targets = home + np.sin(phase)[:, None] * amplitude
     print(f"interpolators: set_target + step, {ticks} ticks of {PERIOD_S * 1e3:g} ms")
     for name in INTERPOLATOR_NAMES:
-        for regime, every in (("new target every tick", 1), ("every 16 ticks", 16), ("reached", 0)):
+        regimes = (
+            ("new target every tick", 1),
+            ("every 16 ticks", SPARSE_EVERY_TICKS),
+            ("reached", 0),
+        )
+        for regime, every in regimes:
             interp = make_interpolator(name, profile, PERIOD_S)
             interp.reset(home)
             if every == 0:
@@ -93,6 +106,9 @@ def bench_interpolators(ticks: int) -> None:
                 interp.step()  # type: ignore[attr-defined]
 
             _row(f"{name}: {regime}", _time_calls(call, ticks))
+            if regime == "every 16 ticks":
+                cold = _time_calls(call, min(ticks, COLD_TICKS), gap_s=COLD_GAP_S)
+                _row(f"{name}: {regime}, 2 ms apart", cold)
 
 
 def bench_target_stage(ticks: int) -> None:
@@ -152,7 +168,9 @@ def _connected_pair(max_bytes_per_tick: int) -> tuple[Link, socket.socket, socke
 def bench_link(ticks: int) -> None:
     print("Link.poll on loopback")
     link, conn, listener = _connected_pair(DEFAULT_MAX_BYTES_PER_TICK)
-    _row("idle tick (EAGAIN)", _time_calls(lambda k: link.poll(0), ticks))
+    _row("idle tick (nothing to read)", _time_calls(lambda k: link.poll(0), ticks))
+    idle_cold = _time_calls(lambda k: link.poll(0), min(ticks, COLD_TICKS), gap_s=COLD_GAP_S)
+    _row("idle tick, 2 ms apart", idle_cold)
     one: list[int] = []
     seq = 1
     for _ in range(min(ticks, 2000)):
@@ -169,7 +187,7 @@ def bench_link(ticks: int) -> None:
     link.close()
     conn.close()
     listener.close()
-    for bound in (16 * 1024, 32 * 1024, DEFAULT_MAX_BYTES_PER_TICK):
+    for bound in (16 * 1024, 32 * 1024, 64 * 1024):
         _bench_bound(bound, max(ticks // 100, 20))
 
 

@@ -371,6 +371,7 @@ class PidInterpolator(_Base):
         self._p = [0.0] * JOINT_COUNT
         self._v = [0.0] * JOINT_COUNT
         self._holding = True
+        self._at_rest = False
         self.reset(np.clip(np.zeros(JOINT_COUNT), limits.position_min_rad, limits.position_max_rad))
 
     def reset(
@@ -384,10 +385,13 @@ class PidInterpolator(_Base):
         self._v = [float(x) for x in self._s.vel]
         self._integral = [0.0] * JOINT_COUNT
         self._holding = True
+        self._at_rest = False
 
     def set_target(self, position: FloatArray) -> None:
         values = self._take_target(position)
         if values is not None:
+            if self._holding or values != self._target_list:
+                self._at_rest = False
             self._set_target_values(values)
             self._holding = False
 
@@ -399,6 +403,9 @@ class PidInterpolator(_Base):
         s = self._s
         target = self._target_list
         p, v = self._p, self._v
+        if self._at_rest:
+            s.acc.fill(0.0)
+            return  # standing still where it should: the command stays as it is
         kp, ki, kd = self.gains.kp_per_s, self.gains.ki_per_s2, self.gains.kd
         for j in range(JOINT_COUNT):
             a_dt = self._amax[j] * dt
@@ -429,6 +436,9 @@ class PidInterpolator(_Base):
             v[j] = v_new
             s.pos[j] = p_new
             s.vel[j] = v_new
+        # Standing still and nothing that could change it (no integral term winding up): the next
+        # steps would compute the same command, until a new target.
+        self._at_rest = not any(v) and (self._holding or ki == 0.0)
         if self._holding:
             s.target[:] = s.pos
 
