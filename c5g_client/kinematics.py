@@ -402,13 +402,16 @@ def _nearest(
     best_cost = math.inf
     c1, c2, c3, c4, c5, c6 = cur
     for t1, t2, t3 in _arms(k, cx, cy, cz, t1_hint):
-        # The arm joints first: a wrist is only solved for an arm inside its limits.
-        q1 = _fit((t1 - offsets[0]) * signs[0], c1, low[0], high[0])
-        q2 = _fit((t2 - offsets[1]) * signs[1], c2, low[1], high[1])
+        # The arm joints first, the elbow (the most often out of its limits) before the others:
+        # a wrist is only solved for an arm inside its limits. nan compares false: out.
         q3 = _fit((t3 - offsets[2]) * signs[2], c3, low[2], high[2])
+        if q3 != q3:
+            continue
+        q2 = _fit((t2 - offsets[1]) * signs[1], c2, low[1], high[1])
+        q1 = _fit((t1 - offsets[0]) * signs[0], c1, low[0], high[0])
         d1, d2, d3 = q1 - c1, q2 - c2, q3 - c3
         arm_cost = d1 * d1 + d2 * d2 + d3 * d3
-        if not arm_cost < best_cost:  # also false for nan: outside the limits
+        if not arm_cost < best_cost:
             continue
         for t4, t5, t6 in _wrists(t1, t2 + t3, r, t4_hint):
             q4 = _fit((t4 - offsets[3]) * signs[3], c4, low[3], high[3])
