@@ -6,13 +6,12 @@ formula below works in the *robot-aligned* frame of thesis 4.2.3.3, `X = -z, Y =
 the wrist quaternion of joint 4, which SPEC and thesis 4.2.1 define in the camera frame.
 
 Driving arm. The left arm drives by default (`RetargetConfig.arm`). `hand`, `shoulder`, `elbow`,
-`wrist`, `fingertip` are the driving arm's. The *shoulder line* of joints 2 and 5 is
-`left_shoulder - right_shoulder` (pointing to the operator's left), which is SPEC's
-`shoulder - other_shoulder` for the left arm. For the right arm the literal
-`shoulder - other_shoulder` would point to the operator's right and negate q2 (a step towards the
-camera would lean the robot back) and q5 (a hand bent up would bend the robot wrist down), two
-pitch angles a change of arm must not mirror; so the line keeps its direction whichever arm drives.
-The thesis covers the left arm only.
+`wrist`, `fingertip` are the driving arm's and `other_shoulder` the other one's, exactly as SPEC
+section 4 states: the shoulder line of joints 2 and 5 is `shoulder - other_shoulder`. For the left
+arm it points to the operator's left. For the right arm it points to the operator's right, so the
+right arm's q2 and q5 are the mirror of the left's (a step towards the camera gives q2 < 0, a hand
+bent up the opposite q5). The thesis covers the left arm only; this is SPEC's contract, kept as
+written.
 
 Holding. `Retargeter.step` returns None for an invalid frame (no neck, a shoulder or the driving
 hand); such a frame changes no state. In a valid frame, a joint whose vectors are missing or
@@ -259,11 +258,11 @@ class Retargeter:
         hand = _robot(hand_c)
         left = _robot(left_c)
         right = _robot(right_c)
-        shoulder = left if self._side == "left" else right
+        shoulder, other_shoulder = (left, right) if self._side == "left" else (right, left)
         if self._neck_0 is None:
             self._neck_0 = neck  # the calibration pose (SPEC 4, joint 2)
         held = self._held
-        shoulder_line = _sub(left, right)  # towards the operator's left, see the module docstring
+        shoulder_line = _sub(shoulder, other_shoulder)  # SPEC 4: shoulder - other_shoulder
         v = _sub(hand, neck)  # neck to hand, joints 1 and 3
 
         q1 = joint1_rad(v)

@@ -98,11 +98,12 @@ def test_hand_along_the_forearm_with_the_arm_out_to_the_side() -> None:
     assert (q4, q5) == pytest.approx((-HALF_PI, 0.0), abs=1e-7)
 
 
-def test_right_arm_hand_bent_up_gives_the_same_joint5_as_the_left() -> None:
-    """Right arm forward, wrist at neck + (0.52, -0.2, 0), hand up: the shoulder line still points
-    to the operator's left, a × s points up, q5 = +pi/2 as for the left arm."""
+def test_right_arm_hand_bent_up_mirrors_joint5() -> None:
+    """Right arm forward, wrist at neck + (0.52, -0.2, 0), hand up. SPEC 4: s = shoulder -
+    other_shoulder points to the operator's right, a x s points down, h . (a x s) < 0:
+    q5 = -pi/2, the mirror of the left arm's +pi/2."""
     q4, q5 = wrist_q((0.0, 0.0, 1.0), wrist=(0.52, -0.2, 0.0), arm="right")
-    assert (q4, q5) == pytest.approx((0.0, HALF_PI), abs=1e-12)
+    assert (q4, q5) == pytest.approx((0.0, -HALF_PI), abs=1e-12)
 
 
 @pytest.mark.parametrize("d_x", [0.6, -0.6])
