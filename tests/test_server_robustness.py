@@ -149,3 +149,20 @@ def test_a_stuck_client_does_not_keep_the_server_from_stopping(
     _, dropped, _ = _client_figures(log)[stuck_peer]
     assert dropped > 0
     assert "Traceback" not in log
+
+
+def test_allow_closes_peers_outside_the_networks_at_once(
+    processes: ProcessGroup, port: int, tmp_path: Path
+) -> None:
+    log_path = tmp_path / "server.log"
+    server = start_server(
+        processes, port, log_path, "--source", "synthetic", "--rate", "200",
+        "--allow", "10.0.0.0/8", "--allow", "192.168.0.0/16",
+    )  # fmt: skip
+    with connect(port) as outsider:
+        assert read_until_eof(outsider) == b""
+    wait_for_log(log_path, "not in --allow")
+    server.send_signal(signal.SIGINT)
+    code, log = finish(server, log_path)
+    assert code == 0, log
+    assert "0 clients served, 1 connections refused" in log
