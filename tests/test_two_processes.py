@@ -48,8 +48,10 @@ def test_server_and_client_as_two_processes(
     wait_for_listener(port, SERVER_START_TIMEOUT_S)
     report_path = tmp_path / "report.json"
     csv_path = tmp_path / "trajectory.csv"
+    # The real-time set-up is left on (SCHED_FIFO where the test may have it, SCHED_OTHER with a
+    # note where not): keeping the period on a loaded machine is what it is for.
     client = processes.start(
-        "c5g-client", "--port", str(port), "--duration", str(DURATION_S), "--no-realtime",
+        "c5g-client", "--port", str(port), "--duration", str(DURATION_S), "--no-mlock",
         "--report", str(report_path), "--trajectory", str(csv_path),
     )  # fmt: skip
     _, err = client.communicate(timeout=60)
