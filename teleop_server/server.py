@@ -29,6 +29,7 @@ from protocol import PACKET_STRUCT, Mode
 from teleop_server.config import ServerConfig
 from teleop_server.errors import ServerError
 from teleop_server.fanout import ClientConnection, ClientStats
+from teleop_server.pacing import DeadlineTimer
 from teleop_server.send_log import SendLog
 from teleop_server.skeleton import SkeletonFrame
 
@@ -103,6 +104,7 @@ class TeleopServer:
         self._late_sum_ns = 0
         self._late_max_ns = 0
         self._paced_frames = 0
+        self._timer: DeadlineTimer | None = None
         self._enough_clients = asyncio.Event()
         self._stop = asyncio.Event()
         if config.wait_clients == 0:
@@ -159,6 +161,14 @@ class TeleopServer:
 
     async def run(self) -> ServerSummary:
         loop = asyncio.get_running_loop()
+        with DeadlineTimer(loop) as timer:
+            self._timer = timer
+            try:
+                return await self._run(loop)
+            finally:
+                self._timer = None
+
+    async def _run(self, loop: asyncio.AbstractEventLoop) -> ServerSummary:
         server = await self._listen(loop)
         handled: list[signal.Signals] = []
         for signum in (signal.SIGINT, signal.SIGTERM):
@@ -221,7 +231,7 @@ class TeleopServer:
         addresses = ", ".join(_format_address(s.getsockname()) for s in server.sockets)
         source = self._source.name
         logger.info(
-            "listening on %s (loop %s); source %s, mode %s, arm %s, filter window %d, pace %s%s",
+            "listening on %s (loop %s); source %s, mode %s, arm %s, filter window %d, pace %s%s%s",
             addresses,
             self._loop_name,
             source,
@@ -229,6 +239,9 @@ class TeleopServer:
             self.config.arm,
             self.config.filter_window,
             self.config.pace,
+            f" ({self._timer.kind})"
+            if self._timer is not None and self.config.pace == "realtime"
+            else "",
             f", waiting for {self.config.wait_clients} clients" if self.config.wait_clients else "",
         )
         return server
@@ -275,15 +288,15 @@ class TeleopServer:
 
     async def _sleep_until(self, deadline_ns: int) -> None:
         """Wait for an absolute monotonic deadline; records how late the wake-up was."""
-        while True:
-            remaining_ns = deadline_ns - time.monotonic_ns()
-            if remaining_ns <= 0:
-                late_ns = -remaining_ns
-                self._paced_frames += 1
-                self._late_sum_ns += late_ns
-                self._late_max_ns = max(self._late_max_ns, late_ns)
-                return
-            await asyncio.sleep(remaining_ns / 1e9)
+        if self._timer is not None:
+            await self._timer.sleep_until(deadline_ns)
+        else:
+            while (remaining_ns := deadline_ns - time.monotonic_ns()) > 0:
+                await asyncio.sleep(remaining_ns / 1e9)
+        late_ns = time.monotonic_ns() - deadline_ns
+        self._paced_frames += 1
+        self._late_sum_ns += late_ns
+        self._late_max_ns = max(self._late_max_ns, late_ns)
 
     async def _drain(self, timeout_s: float) -> None:
         """Wait until every client has taken its packets (bounded: a stuck client gets cut off)."""
