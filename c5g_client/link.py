@@ -29,8 +29,12 @@ Accounting (SPEC section 7). Every packet read is ``received`` and ends as exact
 ``now_ns - last_valid_ns`` exceeds its timeout or ``connected`` is False.
 
 The host is resolved once, in the constructor (a name lookup can block; a tick never does one).
-TLS (optional, not implemented) would wrap the socket after the connect and run a non-blocking
-``do_handshake`` across polls as a fourth state between CONNECTING and CONNECTED.
+
+Optional TLS (``tls_ca``: the CA file that signs the server's certificate; off by default, as the
+real LPC speaks plain TCP): once the TCP connect completes, the socket is wrapped and the handshake
+runs non-blocking across polls (state HANDSHAKING, same timeout as the connect); the server's name
+(``tls_server_hostname``, default ``host``) is checked against its certificate. A failed handshake
+is a failed connect attempt (counted, retried with backoff).
 """
 
 from __future__ import annotations
@@ -40,7 +44,9 @@ import errno
 import math
 import select
 import socket
+import ssl
 from dataclasses import asdict, dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -69,6 +75,7 @@ _NS_PER_S = 1_000_000_000
 class LinkState(enum.StrEnum):
     DISCONNECTED = "disconnected"
     CONNECTING = "connecting"
+    HANDSHAKING = "handshaking"
     CONNECTED = "connected"
 
 
@@ -81,6 +88,7 @@ class DropReason(enum.StrEnum):
     FRAMING_LOST = "bad mode byte: framing lost"
     REFUSED = "connection refused"
     CONNECT_TIMEOUT = "connect timed out"
+    TLS_FAILED = "TLS handshake failed"
     ERROR = "socket error"
 
 
@@ -239,6 +247,8 @@ class Link:
         backoff_max_s: float = DEFAULT_BACKOFF_MAX_S,
         max_bytes_per_tick: int = DEFAULT_MAX_BYTES_PER_TICK,
         connect_timeout_s: float = DEFAULT_CONNECT_TIMEOUT_S,
+        tls_ca: str | Path | None = None,
+        tls_server_hostname: str | None = None,
     ) -> None:
         if not 0 < backoff_initial_s <= backoff_max_s:
             raise ConfigError("backoff needs 0 < backoff_initial_s <= backoff_max_s")
@@ -251,6 +261,13 @@ class Link:
         except (OSError, UnicodeError) as exc:
             raise ConfigError(f"cannot resolve {host}:{port}: {exc}") from exc
         family, _, _, _, address = infos[0]
+        self._tls: ssl.SSLContext | None = None
+        if tls_ca is not None:
+            try:
+                self._tls = ssl.create_default_context(cafile=str(tls_ca))
+            except (OSError, ssl.SSLError) as exc:
+                raise ConfigError(f"cannot load the TLS CA file {tls_ca}: {exc}") from exc
+        self._tls_hostname = tls_server_hostname or host
         self._family = family
         self._address = address
         self.host = host
@@ -340,6 +357,9 @@ class Link:
         if state is LinkState.CONNECTING:
             self._check_connect(now_ns)
             return None
+        if state is LinkState.HANDSHAKING:
+            self._handshake(now_ns)
+            return None
         return self._read(now_ns)
 
     def close(self) -> None:
@@ -366,7 +386,7 @@ class Link:
         self._sock = sock
         err = sock.connect_ex(self._address)
         if err == 0:
-            self._on_connected(sock)
+            self._on_tcp_connected(now_ns, sock)
         elif err in _IN_PROGRESS:
             poller = select.poll()
             poller.register(sock, select.POLLOUT)
@@ -387,9 +407,44 @@ class Link:
             return
         err = sock.getsockopt(socket.SOL_SOCKET, socket.SO_ERROR)
         if err == 0:
-            self._on_connected(sock)
+            self._on_tcp_connected(now_ns, sock)
         else:
             self._connect_failed(now_ns, _reason_of(err), err)
+
+    def _on_tcp_connected(self, now_ns: int, sock: socket.socket) -> None:
+        if self._tls is None:
+            self._on_connected(sock)
+            return
+        try:
+            wrapped = self._tls.wrap_socket(
+                sock, server_hostname=self._tls_hostname, do_handshake_on_connect=False
+            )
+        except (OSError, ssl.SSLError) as exc:
+            self._connect_failed(now_ns, DropReason.TLS_FAILED, exc.errno or 0)
+            return
+        self._sock = wrapped
+        if self._poller is None:
+            self._poller = select.poll()
+            self._poller.register(wrapped, select.POLLIN | select.POLLOUT)
+        self._state = LinkState.HANDSHAKING
+        self._connect_deadline_ns = now_ns + self._connect_timeout_ns
+        self._handshake(now_ns)
+
+    def _handshake(self, now_ns: int) -> None:
+        sock = self._sock
+        if not isinstance(sock, ssl.SSLSocket):  # pragma: no cover - state invariant
+            self._connect_failed(now_ns, DropReason.ERROR, 0)
+            return
+        try:
+            sock.do_handshake()
+        except (ssl.SSLWantReadError, ssl.SSLWantWriteError):
+            if now_ns >= self._connect_deadline_ns:
+                self._connect_failed(now_ns, DropReason.CONNECT_TIMEOUT, errno.ETIMEDOUT)
+            return
+        except (OSError, ssl.SSLError) as exc:
+            self._connect_failed(now_ns, DropReason.TLS_FAILED, exc.errno or 0)
+            return
+        self._on_connected(sock)
 
     def _on_connected(self, sock: socket.socket) -> None:
         # The same poll object now tells whether there is anything to read.
@@ -429,8 +484,15 @@ class Link:
             self._drop(now_ns, DropReason.ERROR, 0)
             return None
         poller = self._poller
-        if poller is not None and not poller.poll(0):
-            return None  # nothing to read: the usual tick, and no exception raised to learn it
+        tls = self._tls is not None
+        # Nothing to read (the usual tick, learnt without an exception), unless TLS holds
+        # decrypted bytes already taken off the kernel.
+        if (
+            poller is not None
+            and not poller.poll(0)
+            and not (isinstance(sock, ssl.SSLSocket) and sock.pending())
+        ):
+            return None
         fill = self._fill
         budget = self.max_bytes_per_tick
         drop: DropReason | None = None
@@ -440,7 +502,10 @@ class Link:
         while budget > 0:
             try:
                 n = sock.recv_into(self._view[fill:], budget)
-            except (BlockingIOError, InterruptedError):
+            except (BlockingIOError, InterruptedError, ssl.SSLWantReadError, ssl.SSLWantWriteError):
+                break
+            except ssl.SSLZeroReturnError:
+                drop = DropReason.PEER_CLOSED
                 break
             except ConnectionResetError as exc:
                 drop, err = DropReason.RESET, exc.errno or errno.ECONNRESET
@@ -452,7 +517,7 @@ class Link:
                 drop = DropReason.PEER_CLOSED
                 break
             fill += n
-            if n < budget:
+            if n < budget and not tls:  # TLS hands out one record a read: read on
                 break
             budget -= n
         self.counters.bytes_received += fill - self._fill

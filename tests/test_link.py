@@ -8,10 +8,14 @@ move the bytes. Nothing here asserts a time: bounds are counts of polls.
 from __future__ import annotations
 
 import math
+import shutil
 import socket
+import ssl
 import struct
+import subprocess
 import threading
 from collections.abc import Callable, Iterator, Sequence
+from pathlib import Path
 
 import pytest
 from hypothesis import given, settings
@@ -397,3 +401,84 @@ def test_increasing_all_valid_batches_agree_on_both_paths(
         results.append((result, counters))
     assert results[0] == results[1]
     assert results[0][1].rejected == 0
+
+
+# -- optional TLS ------------------------------------------------------------------------
+
+
+def _make_cert(directory: Path, name: str) -> tuple[Path, Path]:
+    """A self-signed certificate for 127.0.0.1/localhost (its own CA) and its key."""
+    cert, key = directory / f"{name}.pem", directory / f"{name}.key"
+    subprocess.run(
+        [
+            "openssl", "req", "-x509", "-newkey", "rsa:2048", "-nodes", "-days", "2",
+            "-subj", f"/CN={name}", "-addext", "subjectAltName=IP:127.0.0.1,DNS:localhost",
+            "-keyout", str(key), "-out", str(cert),
+        ],
+        check=True,
+        capture_output=True,
+    )  # fmt: skip
+    return cert, key
+
+
+@pytest.fixture(scope="module")
+def certs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, tuple[Path, Path]]:
+    if shutil.which("openssl") is None:
+        pytest.skip("openssl is needed to make a test certificate")
+    directory = tmp_path_factory.mktemp("tls")
+    return {name: _make_cert(directory, name) for name in ("server", "stranger")}
+
+
+def _tls_serve(peer: Peer, cert: Path, key: Path, payload: bytes, done: threading.Event) -> None:
+    context = ssl.create_default_context(ssl.Purpose.CLIENT_AUTH)
+    context.load_cert_chain(cert, key)
+    conn = peer.accept()
+    conn.settimeout(5.0)
+    try:
+        with context.wrap_socket(conn, server_side=True) as tls:
+            tls.sendall(payload)
+            done.wait(10.0)
+    except (OSError, ssl.SSLError):
+        pass  # the client refused the handshake: what the failing test expects
+
+
+def test_tls_handshake_then_packets_arrive(peer: Peer, certs: dict[str, tuple[Path, Path]]) -> None:
+    cert, key = certs["server"]
+    done = threading.Event()
+    payload = b"".join(good(seq) for seq in range(1, 401))
+    server = threading.Thread(target=_tls_serve, args=(peer, cert, key, payload, done))
+    server.start()
+    try:
+        with Link("127.0.0.1", peer.port, tls_ca=cert) as link:
+            driver = Driver(link)
+            driver.until(lambda: link.counters.received == 400)
+            assert driver.packets[-1].seq == 400
+            assert (link.counters.connects, link.counters.connect_failures) == (1, 0)
+            assert_accounted(link)
+    finally:
+        done.set()
+        server.join(timeout=10)
+
+
+def test_tls_with_an_untrusted_certificate_fails_the_connect_and_retries(
+    peer: Peer, certs: dict[str, tuple[Path, Path]]
+) -> None:
+    cert, key = certs["server"]
+    stranger_ca, _ = certs["stranger"]
+    done = threading.Event()
+    server = threading.Thread(target=_tls_serve, args=(peer, cert, key, good(1), done))
+    server.start()
+    try:
+        with Link("127.0.0.1", peer.port, tls_ca=stranger_ca) as link:
+            driver = Driver(link)
+            driver.until(lambda: link.counters.connect_failures == 1)
+            assert link.last_drop is DropReason.TLS_FAILED
+            assert (link.counters.connects, link.counters.received) == (0, 0)
+    finally:
+        done.set()
+        server.join(timeout=10)
+
+
+def test_a_missing_tls_ca_file_is_a_config_error(tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match="TLS CA file"):
+        Link("127.0.0.1", 1, tls_ca=tmp_path / "missing.pem")
