@@ -135,6 +135,70 @@ def _print_client(label: str, report: dict[str, Any]) -> None:
     )
 
 
+def _warm_parts(samples: int) -> None:
+    """Each part called back to back in this process (caches warm, no sleep between calls): the
+    intrinsic cost, against which the in-loop figures show what a sleeping period costs."""
+    import numpy as np
+
+    from c5g_client.interpolators import make_interpolator
+    from c5g_client.link import Link
+    from c5g_client.modality import Modality
+    from c5g_client.profile import load_profile
+    from c5g_client.sim import RobotSim
+    from c5g_client.stats import percentiles_us
+    from c5g_client.target import JointTargetStage
+    from protocol import Mode, Packet
+
+    profile = load_profile()
+    home = profile.home_rad.copy()
+    out = np.zeros(6)
+    stage = JointTargetStage(profile, Modality.CRCOPEN_POS_ABSOLUTE)
+    stage.enter(home)
+    joint_packet = Packet(seq=1, values=tuple(home + 0.1), mode=Mode.JOINTS)
+    pose_packet = Packet(seq=1, values=(700.0, 100.0, 1000.0, 0.0, 180.0, 0.0), mode=Mode.CARTESIAN)
+    interp = make_interpolator("ruckig", profile, PERIOD_MS / 1000.0)
+    interp.reset(home.copy())
+    targets = [home + 0.2 * np.sin(np.arange(6) + k) for k in range(16)]
+    with (
+        socket.create_server(("127.0.0.1", 0)) as listener,
+        RobotSim(profile, PERIOD_MS / 1000.0) as sim,
+    ):
+        link = Link("127.0.0.1", listener.getsockname()[1])
+        while not link.connected:
+            link.poll(time.monotonic_ns())
+            time.sleep(0.001)
+        peer, _ = listener.accept()
+        counter = iter(range(1 << 62))
+
+        def set_target() -> None:
+            interp.set_target(targets[next(counter) % 16])
+
+        def sim_part() -> None:
+            sim.command(interp.position)
+            sim.step()
+            sim.read_positions(out)
+
+        parts = (
+            ("link poll, no data", lambda: link.poll(time.monotonic_ns())),
+            ("target j (modality, clamp)", lambda: stage.compute(joint_packet, home, home, out)),
+            ("target i (IK, modality, clamp)", lambda: stage.compute(pose_packet, home, home, out)),
+            ("ruckig set_target (new target)", set_target),
+            ("ruckig step", interp.step),
+            ("pybullet command+step+read", sim_part),
+        )
+        print(f"parts back to back, {samples} calls each (warm caches):")
+        print("  " + " " * 34 + "".join(f"{k + ' us':>10s}" for k in KEYS))
+        for name, call in parts:
+            times = np.empty(samples, dtype=np.int64)
+            for i in range(samples):
+                t = time.perf_counter_ns()
+                call()
+                times[i] = time.perf_counter_ns() - t
+            print(_row(name, percentiles_us(times)))
+        peer.close()
+        link.close()
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="bench_client_tick", description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help=f"{QUICK_DURATION_S:g} s per run")
@@ -149,6 +213,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"# bench_client_tick: {duration_s:g} s per run ({ticks} ticks at {PERIOD_MS:g} ms), "
         f"{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f}"
     )
+
+    _warm_parts(2000 if args.quick else 10000)
 
     cyclic = run_cyclictest(
         cyclictest_command(interval_us=int(PERIOD_MS * 1000), loops=ticks, priority=80, cpu=cpu),
