@@ -9,7 +9,7 @@ process (this script with `--reader`) connects the clients as real sockets and r
 - ``recv p50/p99``: the frame entering the pipeline to the *last* client's ``recv()`` returning it
   in the reader process (same machine, same monotonic clock): what a client really sees.
 - ``late p99``: realtime pacing, how late frames entered the pipeline against their absolute
-  deadlines (the event loops' timers have millisecond granularity).
+  deadlines ``start + k * period`` (a lower bound: the start is the latest one no frame beats).
 - ``lost``: packets a client did not receive (dropped for a slow reader), worst client.
 
 Sources: 30 Hz is the synthetic operator; 1 kHz and "max" replay a JSON Lines recording of it made
@@ -194,8 +194,11 @@ def _run_case(loop: str, case: Case, clients: int, recording: Path, work: Path) 
     late: float | None = None
     if case.pace == "realtime" and len(frame_ns) > 1:
         period_ns = 1e9 / case.rate_hz
-        ideal = frame_ns[0] + np.arange(len(frame_ns)) * period_ns
-        late = float(np.percentile((frame_ns - ideal) / 1e3, 99))
+        # The deadlines are start + k * period; the start is not logged, so take the latest
+        # start consistent with every frame (no frame early): a lower bound on the lateness.
+        schedule = np.arange(len(frame_ns)) * period_ns
+        start = np.min(frame_ns - schedule)
+        late = float(np.percentile((frame_ns - start - schedule) / 1e3, 99))
     span_s = (sent_ns[-1] - frame_ns[0]) / 1e9 if len(seq) > 1 else float("nan")
     p50, p99, pmax = _percentiles(send_us, (50, 99, 100))
     r50, r99 = _percentiles(recv_us, (50, 99))
