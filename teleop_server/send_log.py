@@ -2,8 +2,10 @@
 
 Each line is ``seq frame_ns sent_ns``: the packet's sequence number, the monotonic time in
 nanoseconds when its skeleton frame entered the pipeline, and the monotonic time when its bytes
-had been handed to the transport of every connected client. ``sent_ns - frame_ns`` is the
-server's frame-to-socket latency.
+had been handed to the transport of every connected client that keeps up (a client that is
+behind gets them from its backlog later, or never: see `teleop_server.fanout`).
+``sent_ns - frame_ns`` is the server's frame-to-socket latency: retargeting, filter, packing and
+fan-out.
 
 The event loop only formats a short string per packet and appends it to a list; whole batches go
 to a writer thread, so a slow disk never blocks the loop (file writes release the GIL).
