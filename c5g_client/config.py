@@ -7,6 +7,7 @@ Every value has its unit in its name. The loop reads the derived integer nanosec
 from __future__ import annotations
 
 import enum
+import math
 from pathlib import Path
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
@@ -21,10 +22,11 @@ DEFAULT_STALE_TIMEOUT_MS = 200.0
 DEFAULT_PORT = 5000
 # SCHED_FIFO priority when none is given: the one cyclictest is run with for the reference figures.
 DEFAULT_PRIORITY = 80
-# Longest run a report is kept for in memory when no --duration is given: 10 minutes at 2 ms is
-# 300,000 ticks (~100 MB of records); past it the oldest ticks are dropped from the CSV and
-# statistics cover the newest ones only (the report says so).
-DEFAULT_RECORD_CAPACITY_S = 600.0
+# Without --duration the record grows by chunks of this many ticks (~210 kB). A chunk is made
+# after the end of a tick's timed part and takes ~0.1 ms here, well inside the slack of even the
+# 0.4 ms period; one chunk of 10 minutes at 2 ms (300,000 ticks, 60 MB) took 52 ms: 25 periods
+# without a command.
+GROWTH_CHUNK_TICKS = 1024
 
 
 class ModalityName(enum.StrEnum):
@@ -67,7 +69,6 @@ class ClientConfig(BaseModel):
     profile_path: Path | None = None
     status: bool | None = None
     """Live status line: None = on when stderr is a terminal."""
-    record_capacity_s: float = Field(default=DEFAULT_RECORD_CAPACITY_S, gt=0.0)
     spin_us: float = Field(default=DEFAULT_SPIN_NS / 1000.0, ge=0.0)
     """The last part of each wait spent spinning instead of sleeping (`PeriodicTimer`)."""
 
@@ -103,7 +104,9 @@ class ClientConfig(BaseModel):
 
     @property
     def record_capacity_ticks(self) -> int:
-        """Ticks the recorder is allocated for: the whole run when its duration is known."""
-        seconds = self.duration_s if self.duration_s is not None else self.record_capacity_s
-        # One more than the nominal count: the first release is at t0 and the last at t0+duration.
-        return int(seconds * 1000.0 / self.period_ms) + 2
+        """Ticks the recorder is allocated for before the run: the whole run when its duration is
+        known, else the first of the chunks it grows by (`GROWTH_CHUNK_TICKS`)."""
+        if self.duration_s is None:
+            return GROWTH_CHUNK_TICKS
+        # Rounded up, plus one: releases at t0, t0 + period, ... before t0 + duration.
+        return math.ceil(self.duration_s * 1000.0 / self.period_ms) + 1

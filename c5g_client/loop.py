@@ -75,7 +75,7 @@ class LoopSettings:
     stale_timeout_ns: int
     duration_ns: int | None = None
     fault_after_misses: int | None = None
-    capacity_ticks: int = 300_000
+    capacity_ticks: int = 1024
 
     def __post_init__(self) -> None:
         if self.period_ns <= 0:

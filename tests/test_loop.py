@@ -51,6 +51,7 @@ def make_loop(
     stale_timeout_ms: float = 200.0,
     modality: Modality = Modality.CRCOPEN_POS_ABSOLUTE,
     interpolator: str = "ruckig",
+    capacity_ticks: int | None = None,
 ) -> tuple[ControlLoop, ScriptedLink]:
     clock = FakeClock(start_ns=1_000_000_000)
     link = ScriptedLink(packets, connected=connected)
@@ -60,7 +61,7 @@ def make_loop(
             stale_timeout_ns=round(stale_timeout_ms * 1e6),
             duration_ns=ticks * PERIOD_NS,
             fault_after_misses=fault_after_misses,
-            capacity_ticks=ticks + 2,
+            capacity_ticks=capacity_ticks or ticks + 2,
         ),
         clock=clock,
         timer=PeriodicTimer(PERIOD_NS, clock=clock),
@@ -362,3 +363,19 @@ def test_releases_skipped_past_the_end_are_not_counted(profile: RobotProfile) ->
     assert summary.ticks_total == 99
     assert summary.skipped_releases == 1
     assert summary.deadline_misses == 1
+
+
+def test_a_record_smaller_than_the_run_grows_and_keeps_every_tick(profile: RobotProfile) -> None:
+    """Without a duration the record starts small and grows by chunks: nothing is lost."""
+    home = profile.home_rad
+
+    def packets(tick: int) -> list[Packet | None]:
+        return [joints(tick + 1, home + 0.001 * tick)] if tick < 100 else []
+
+    loop, _ = make_loop(profile, ticks=500, packets=packets, capacity_ticks=64)
+    summary = run(loop)
+    assert len(summary.trace) == summary.ticks_total == 500
+    assert np.all(np.diff(summary.trace.release_ns) == PERIOD_NS)
+    assert list(summary.trace.seq[98:102]) == [99, 100, 100, 100]
+    hold = next(pm for pm in summary.post_mortems if pm.kind == "watchdog_hold")
+    assert len(hold.ticks) == 50 and int(hold.ticks.seq[-1]) == 100
