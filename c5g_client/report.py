@@ -63,6 +63,7 @@ CSV_COLUMNS = (
 CSV_HEADER = ",".join(CSV_COLUMNS)
 # The number of ticks before an event that a post-mortem keeps (issue: "the last 50 ticks").
 POST_MORTEM_TICKS = 50
+POST_MORTEM_KINDS = frozenset({"fault", "link_loss", "watchdog_hold"})
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -75,6 +76,12 @@ class Fault:
     tick: int
     t_s: float
     detail: str
+
+    def __post_init__(self) -> None:
+        if not self.kind:
+            raise ValueError("a fault needs a kind")
+        if self.tick < 0:
+            raise ValueError(f"a fault's tick cannot be negative, got {self.tick}")
 
     def as_dict(self) -> dict[str, Any]:
         return {"kind": self.kind, "tick": self.tick, "t_s": self.t_s, "detail": self.detail}
@@ -90,6 +97,12 @@ class PostMortem:
     t_s: float
     ticks: TickLog
     t0_ns: int
+
+    def __post_init__(self) -> None:
+        if self.kind not in POST_MORTEM_KINDS:
+            raise ValueError(f"unknown post-mortem kind {self.kind!r}")
+        if len(self.ticks) > POST_MORTEM_TICKS:
+            raise ValueError(f"a post-mortem keeps at most {POST_MORTEM_TICKS} ticks")
 
     def as_dict(self) -> dict[str, Any]:
         tr = self.ticks
