@@ -96,6 +96,8 @@ def _server_parser() -> _Parser:
     add("--max-clients", type=int, metavar="N", help="refuse connections beyond N (no limit)")
     add("--allow", action="append", default=[], metavar="CIDR",
         help="admit only peers in CIDR (repeatable; default: every peer)")  # fmt: skip
+    add("--tls-cert", metavar="PEM", help="serve over TLS with this certificate chain (off)")
+    add("--tls-key", metavar="PEM", help="the TLS private key, if not in --tls-cert")
     add(
         "--log-level",
         type=str.upper,

@@ -67,6 +67,11 @@ class ServerConfig(BaseModel):
     max_clients: int | None = Field(default=None, ge=1, le=100_000)
     allow: tuple[IpNetwork, ...] = ()
     """Peers admitted; empty admits every peer (the loopback default host already limits them)."""
+    tls_cert: Path | None = None
+    """PEM certificate chain: serve the link over TLS (off by default: the real LPC speaks plain
+    TCP; for links that cross an untrusted network)."""
+    tls_key: Path | None = None
+    """PEM private key, when it is not in the certificate file."""
     client_queue: int = Field(default=DEFAULT_CLIENT_QUEUE_PACKETS, ge=1, le=1_000_000)
     sndbuf_bytes: int = Field(default=DEFAULT_SNDBUF_BYTES, ge=0, le=64 << 20)
     loop: Literal["auto", "uvloop", "asyncio"] = "auto"
@@ -81,6 +86,8 @@ class ServerConfig(BaseModel):
                 f"--wait-clients {self.wait_clients} can never be met with "
                 f"--max-clients {self.max_clients}"
             )
+        if self.tls_key is not None and self.tls_cert is None:
+            raise ValueError("--tls-key needs --tls-cert")
         return self
 
     def admits(self, address: str) -> bool:

@@ -20,6 +20,7 @@ import errno
 import logging
 import signal
 import socket
+import ssl
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
@@ -204,6 +205,7 @@ class TeleopServer:
 
     async def _listen(self, loop: asyncio.AbstractEventLoop) -> asyncio.Server:
         host, port = self.config.host, self.config.port
+        tls = self._tls_context()
         try:
             server = await loop.create_server(
                 lambda: ClientConnection(
@@ -213,6 +215,7 @@ class TeleopServer:
                 ),
                 host,
                 port,
+                ssl=tls,
             )
         except socket.gaierror as exc:
             raise ServerError(
@@ -231,8 +234,10 @@ class TeleopServer:
         addresses = ", ".join(_format_address(s.getsockname()) for s in server.sockets)
         source = self._source.name
         logger.info(
-            "listening on %s (loop %s); source %s, mode %s, arm %s, filter window %d, pace %s%s%s",
+            "listening on %s%s (loop %s); source %s, mode %s, arm %s, filter window %d, "
+            "pace %s%s%s",
             addresses,
+            " over TLS" if tls is not None else "",
             self._loop_name,
             source,
             self.config.mode,
@@ -245,6 +250,19 @@ class TeleopServer:
             f", waiting for {self.config.wait_clients} clients" if self.config.wait_clients else "",
         )
         return server
+
+    def _tls_context(self) -> ssl.SSLContext | None:
+        cert, key = self.config.tls_cert, self.config.tls_key
+        if cert is None:
+            return None
+        context = ssl.SSLContext(ssl.PROTOCOL_TLS_SERVER)
+        context.minimum_version = ssl.TLSVersion.TLSv1_2
+        try:
+            context.load_cert_chain(cert, key)
+        except (OSError, ssl.SSLError) as exc:
+            reason = getattr(exc, "strerror", None) or getattr(exc, "reason", None) or exc
+            raise ServerError(f"cannot load the TLS certificate {cert}: {reason}") from exc
+        return context
 
     async def _produce(self) -> None:
         await self._enough_clients.wait()
