@@ -1,0 +1,15 @@
+"""The fault-injection peer's exceptions."""
+
+from __future__ import annotations
+
+
+class FaultsError(Exception):
+    """Root of the exceptions of `teleop_faults`."""
+
+
+class ScenarioError(FaultsError):
+    """A scenario file or argument that is not valid; the message names the file and the field."""
+
+
+class PeerError(FaultsError):
+    """The peer could not run its scenario (cannot listen, no client connected in time)."""
