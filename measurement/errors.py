@@ -1,0 +1,15 @@
+"""The measurement tools' errors: one root, so a command can turn any of them into one line."""
+
+from __future__ import annotations
+
+
+class MeasurementError(Exception):
+    """Root of the measurement tools' errors; the message is one line for the user."""
+
+
+class LogError(MeasurementError, ValueError):
+    """A log or report that cannot be read or joined (malformed, missing, unordered)."""
+
+
+class DemoError(MeasurementError):
+    """The demo could not run: a process failed to start or exited with an error."""

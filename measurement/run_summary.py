@@ -1,0 +1,188 @@
+"""The numbers of one demo run: read the client's report, its trajectory CSV and the server's send
+log, join them, and lay the result out as ``summary.json`` and a printed table."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from c5g_client.report import PACKET_KEYS, read_trajectory
+from measurement.errors import LogError
+from measurement.latency import (
+    estimate_t0_ns,
+    first_applied,
+    join_end_to_end,
+    read_send_log,
+    tick_start_ns,
+)
+from measurement.tracking import tracking_error
+
+JOINTS = 6
+# The report keys copied into the summary as they are.
+CLIENT_KEYS = (
+    "period_s", "duration_s", "ticks", "deadline_misses", "max_consecutive_misses",
+    "skipped_releases", "wake_latency_us", "exec_time_us", "exec_parts_us", "packets", "link",
+    "scheduling", "modality", "faults", "interpolator",
+)  # fmt: skip
+ACCOUNTED = ("applied", "superseded", "stale", "ignored", "rejected")
+
+
+def _read_report(path: Path) -> dict[str, Any]:
+    try:
+        report = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise LogError(f"cannot read the client report {path}: {exc}") from exc
+    if not isinstance(report, dict):
+        raise LogError(f"{path}: the report is not a JSON object")
+    return report
+
+
+def _read_csv(path: Path) -> dict[str, Any]:
+    try:
+        columns = read_trajectory(path)
+    except (OSError, ValueError) as exc:
+        raise LogError(f"cannot read the trajectory {path}: {exc}") from exc
+    try:
+        return {
+            "t_s": columns["t_s"],
+            "seq": columns["seq"].astype(np.int64),
+            "target": np.column_stack([columns[f"target_{j}"] for j in range(1, JOINTS + 1)]),
+            "cmd": np.column_stack([columns[f"cmd_{j}"] for j in range(1, JOINTS + 1)]),
+            "meas": np.column_stack([columns[f"meas_{j}"] for j in range(1, JOINTS + 1)]),
+            "wake_us": columns["wake_us"],
+            "exec_us": columns["exec_us"],
+        }
+    except KeyError as exc:
+        raise LogError(f"{path}: missing column {exc}") from exc
+
+
+def analyse(report_path: Path, trajectory_path: Path, send_log_path: Path) -> dict[str, Any]:
+    """Everything the summary needs: the report, the trajectory arrays, the end-to-end join."""
+    report = _read_report(report_path)
+    traj = _read_csv(trajectory_path)
+    send = read_send_log(send_log_path)
+    # Tick start times relative to the client's t0 (the release of tick 0).
+    rel_ns = tick_start_ns(traj["t_s"], traj["wake_us"], 0)
+    seqs, applied_rel = first_applied(traj["seq"], rel_ns)
+    t0 = report.get("t0_ns")
+    if isinstance(t0, int):
+        t0_source = "report"
+    else:
+        t0 = estimate_t0_ns(send, seqs, applied_rel)
+        t0_source = "estimated" if t0 is not None else "none"
+        t0 = t0 or 0
+    joined = join_end_to_end(send, seqs, applied_rel + t0)
+    last_tick_ns = int(rel_ns[-1]) + t0 if rel_ns.size else t0
+    sent_in_run = int(np.count_nonzero(send.sent_ns <= last_tick_ns)) if t0_source != "none" else 0
+    # Tracking from the first applied target on (before it, target = command = the start pose).
+    changed = np.flatnonzero(traj["seq"] != 0)
+    first = int(changed[0]) if changed.size else traj["seq"].shape[0]
+    return {
+        "report": report,
+        "trajectory": traj,
+        "end_to_end": joined,
+        "t0_source": t0_source,
+        "sent_in_run": sent_in_run,
+        "cmd_vs_target": tracking_error(traj["cmd"][first:], traj["target"][first:]),
+        "meas_vs_cmd": tracking_error(traj["meas"][first:], traj["cmd"][first:]),
+        "tracked_ticks": int(traj["seq"].shape[0] - first),
+    }
+
+
+def summary_json(
+    args: argparse.Namespace,
+    analysis: Mapping[str, Any],
+    exit_codes: Mapping[str, int],
+    *,
+    files: Sequence[str],
+) -> dict[str, Any]:
+    """The content of ``summary.json``."""
+    report = analysis["report"]
+    packets = report.get("packets", {})
+    accounted = sum(int(packets.get(k, 0)) for k in ACCOUNTED)
+    e2e = analysis["end_to_end"].summary()
+    e2e["t0"] = analysis["t0_source"]
+    return {
+        "source": args.source,
+        "mode": args.mode,
+        "requested_duration_s": args.duration,
+        "exit_codes": dict(exit_codes),
+        "client": {key: report.get(key) for key in CLIENT_KEYS},
+        "packet_accounting": {
+            "server_sent_during_run": analysis["sent_in_run"],
+            "server_sent_total": analysis["end_to_end"].sent_packets,
+            "client_received": int(packets.get("received", 0)),
+            "received_equals_sum": int(packets.get("received", 0)) == accounted,
+        },
+        "end_to_end": e2e,
+        "tracking_error_deg": {
+            "ticks": analysis["tracked_ticks"],
+            "cmd_vs_target": analysis["cmd_vs_target"].as_dict(),
+            "meas_vs_cmd": analysis["meas_vs_cmd"].as_dict(),
+        },
+        "files": list(files),
+    }
+
+
+def _pct(values: Mapping[str, float] | None, keys: Sequence[str] = ("p50", "p99", "max")) -> str:
+    if not values:
+        return "n/a"
+    return "  ".join(f"{k} {float(values.get(k, 0.0)):9.1f}" for k in keys)
+
+
+def _joints(values: Sequence[float], fmt: str = "{:7.3f}") -> str:
+    return " ".join(fmt.format(v) for v in values)
+
+
+def format_table(summary: Mapping[str, Any]) -> str:
+    """The summary as a plain-text table (µs unless said otherwise)."""
+    c = summary["client"]
+    p = c.get("packets") or {}
+    acc = summary["packet_accounting"]
+    e2e = summary["end_to_end"]
+    te = summary["tracking_error_deg"]
+    sched = c.get("scheduling") or {}
+    keys4 = ("p50", "p99", "p999", "max")
+    lines = [
+        f"teleop-demo: {summary['source']} ({summary['mode']}), "
+        f"{c.get('interpolator')} interpolator, period {float(c.get('period_s') or 0) * 1e3:g} ms",
+        f"  exit codes           server {summary['exit_codes'].get('teleop-server')}, "
+        f"client {summary['exit_codes'].get('c5g-client')}",
+        f"  scheduling           {sched.get('policy')} prio {sched.get('priority')}, "
+        f"mlockall {sched.get('mlockall')}, cpu {sched.get('cpu_affinity')}",
+        f"  ticks                {c.get('ticks')} in {c.get('duration_s')} s, "
+        f"skipped releases {c.get('skipped_releases')}",
+        f"  deadline misses      {c.get('deadline_misses')} "
+        f"(max consecutive {c.get('max_consecutive_misses')})",
+        f"  wake-up latency us   {_pct(c.get('wake_latency_us'), keys4)}",
+        f"  execution us         {_pct(c.get('exec_time_us'), keys4)}",
+    ]
+    for part, values in (c.get("exec_parts_us") or {}).items():
+        lines.append(f"    {part:<18} {_pct(values, keys4)}")
+    lines += [
+        f"  packets              server sent {acc['server_sent_during_run']} during the run, "
+        f"client received {p.get('received')}",
+        "    "
+        + ", ".join(f"{k} {p.get(k)}" for k in PACKET_KEYS if k != "received")
+        + f"; received = sum: {'yes' if acc['received_equals_sum'] else 'NO'}",
+        f"  end-to-end us        {_pct(e2e['frame_to_applied_us'])}  "
+        f"({e2e['applied_packets']} packets"
+        + (", t0 estimated: low by the fastest send->apply" if e2e["t0"] != "report" else "")
+        + ")",
+        f"    frame -> sent      {_pct(e2e['frame_to_sent_us'])}",
+        f"    sent -> applied    {_pct(e2e['sent_to_applied_us'])}",
+        f"  tracking deg (joints 1-6, {te['ticks']} ticks from the first target)",
+        f"    cmd-target RMS     {_joints(te['cmd_vs_target']['rms_deg'])}",
+        f"    cmd-target max     {_joints(te['cmd_vs_target']['max_deg'])}",
+        f"    meas-cmd RMS       {_joints(te['meas_vs_cmd']['rms_deg'], '{:7.1e}')}",
+        f"    meas-cmd max       {_joints(te['meas_vs_cmd']['max_deg'], '{:7.1e}')}",
+    ]
+    faults = c.get("faults") or []
+    if faults:
+        lines.append(f"  faults               {faults}")
+    return "\n".join(lines)

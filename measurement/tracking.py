@@ -1,0 +1,87 @@
+"""How well one joint signal follows another: tracking error and lag, on (samples, joints) arrays.
+
+Used by the demo (command vs target, measured vs command) and the interpolator study (command vs
+target). Errors are reported in degrees; signals are in radians, one row per tick.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+__all__ = ["TrackingError", "best_lag_ticks", "tracking_error"]
+
+FloatArray = npt.NDArray[np.float64]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class TrackingError:
+    """Per-joint RMS and maximum absolute error, degrees."""
+
+    rms_deg: tuple[float, ...]
+    max_deg: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        if len(self.rms_deg) != len(self.max_deg):
+            raise ValueError("rms_deg and max_deg need one value per joint each")
+
+    @property
+    def worst_rms_deg(self) -> float:
+        return max(self.rms_deg, default=0.0)
+
+    @property
+    def worst_max_deg(self) -> float:
+        return max(self.max_deg, default=0.0)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"rms_deg": list(self.rms_deg), "max_deg": list(self.max_deg)}
+
+
+def _two_d(signal: npt.ArrayLike) -> FloatArray:
+    values = np.asarray(signal, dtype=np.float64)
+    return values.reshape(-1, 1) if values.ndim == 1 else values
+
+
+def tracking_error(actual: npt.ArrayLike, reference: npt.ArrayLike) -> TrackingError:
+    """RMS and max of ``actual - reference`` per joint (radians in, degrees out)."""
+    a = _two_d(actual)
+    r = _two_d(reference)
+    if a.shape != r.shape:
+        raise ValueError(f"signals differ in shape: {a.shape} vs {r.shape}")
+    if a.shape[0] == 0:
+        zeros = (0.0,) * a.shape[1]
+        return TrackingError(rms_deg=zeros, max_deg=zeros)
+    error_deg = np.degrees(a - r)
+    rms = np.sqrt(np.mean(error_deg**2, axis=0))
+    peak = np.max(np.abs(error_deg), axis=0)
+    return TrackingError(
+        rms_deg=tuple(float(x) for x in rms), max_deg=tuple(float(x) for x in peak)
+    )
+
+
+def best_lag_ticks(follower: npt.ArrayLike, reference: npt.ArrayLike, max_lag_ticks: int) -> int:
+    """The delay (ticks, 0..max_lag_ticks) that best aligns `follower` with `reference`.
+
+    For each shift s, the mean square of ``follower[k + s] - reference[k]`` over the overlapping
+    samples and all joints; the shift with the smallest one. A search over shifts rather than a
+    cross-correlation peak: it needs no detrending and is exact for a delayed copy.
+    """
+    f = _two_d(follower)
+    r = _two_d(reference)
+    if f.shape != r.shape:
+        raise ValueError(f"signals differ in shape: {f.shape} vs {r.shape}")
+    n = f.shape[0]
+    limit = min(max_lag_ticks, n - 1)
+    if limit <= 0:
+        return 0
+    best_shift, best_cost = 0, math.inf
+    for shift in range(limit + 1):
+        diff = f[shift:] - r[: n - shift]
+        cost = float(np.mean(diff * diff))
+        if cost < best_cost:
+            best_shift, best_cost = shift, cost
+    return best_shift
