@@ -279,3 +279,24 @@ def test_ruckig_guard_brakes_at_once_from_a_state_that_cannot_stop_inside_the_li
     assert interp.limit_guards == 1
     assert stop[:, 0].max() > profile.position_max_rad[0]  # the premise: unavoidable
     np.testing.assert_allclose(guarded[:, 0].max(), stop[:, 0].max(), atol=1e-12)
+
+
+@pytest.mark.parametrize("period_s", [0.0004, 0.004, 0.008, 0.016])
+@pytest.mark.parametrize("name", INTERPOLATOR_NAMES)
+def test_every_eorl_period_reaches_the_target_within_the_limits(
+    name: str, period_s: float, profile: RobotProfile
+) -> None:
+    interp = make_interpolator(name, profile, period_s)
+    interp.reset(profile.home_rad)
+    goal = profile.home_rad + 0.8 * AWAY
+    interp.set_target(goal)
+    ticks = int(3.0 / period_s)
+    commands = np.empty((ticks, 6))
+    for k in range(ticks):
+        if k == ticks // 10:
+            interp.set_target(goal - 0.3 * AWAY)  # and a change mid-motion
+        interp.step()
+        commands[k] = interp.position
+    np.testing.assert_allclose(commands[-1], goal - 0.3 * AWAY, atol=1e-6)
+    check = check_limits(np.vstack([profile.home_rad, commands]), profile, period_s)
+    assert check.ok, check.violations
