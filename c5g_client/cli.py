@@ -92,7 +92,7 @@ def build_parser() -> argparse.ArgumentParser:
                    metavar="MS",
                    help="hold after this long without a valid packet (default 200)")  # fmt: skip
     p.add_argument("--fault-after-misses", type=int, default=None, metavar="N",
-                   help="timeout fault after N consecutive misses (default off)")  # fmt: skip
+                   help="timeout fault after N missed cycles in a row (default off)")  # fmt: skip
     p.add_argument("--realtime", action=argparse.BooleanOptionalAction, default=True,
                    help="SCHED_FIFO, mlockall, affinity, cpu_dma_latency (default on)")  # fmt: skip
     p.add_argument("--priority", type=int, default=DEFAULT_PRIORITY, help="SCHED_FIFO priority")

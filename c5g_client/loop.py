@@ -28,7 +28,8 @@ Post-mortems: a link loss (the link's ``disconnects`` went up), a watchdog hold 
 their tick; after the run, the 50 ticks up to each marked one go into the report.
 
 Deadlines: a miss is a tick that ends after the next release; `fault_after_misses` consecutive
-misses raise the C5G timeout fault: hold (a smooth stop) and apply no target any more, for the
+missed cycles (late ticks and the releases skipped after them: one overrun of three periods is
+three) raise the C5G timeout fault: hold (a smooth stop) and apply no target any more, for the
 rest of the run. Nothing in a tick formats a string, logs or touches the disk; the few objects
 a tick makes are Python ints and floats, and the GC is frozen and disabled by the real-time
 session around the run.
@@ -188,6 +189,8 @@ class ControlLoop:
         last_valid_ns = t0
         counters = link.counters
         disconnects_seen = counters.disconnects
+        skipped_seen = timer.skipped_releases
+        streak = 0
         k = 0
         while not self._stop:
             release = timer.wait()
@@ -247,12 +250,21 @@ class ControlLoop:
             wake_ring[k & WAKE_RING_MASK] = start - release
             k += 1
             self.ticks = k
+            # The C5G's count: cycles in a row without a timely answer, the late ticks and the
+            # releases skipped after them (an overrun of three periods is three lost cycles).
+            lost = timer.skipped_releases - skipped_seen
+            skipped_seen += lost
+            streak += lost
             if consecutive:
                 self.deadline_misses += 1
                 if consecutive > self.max_consecutive_misses:
                     self.max_consecutive_misses = consecutive
-                if fault_after and consecutive >= fault_after and not self.faulted:
-                    self._raise_timeout_fault(k - 1, release, consecutive)
+                streak += 1
+            missed_cycles = streak
+            if not consecutive:
+                streak = 0
+            if fault_after and missed_cycles >= fault_after and not self.faulted:
+                self._raise_timeout_fault(k - 1, release, missed_cycles)
 
     def _raise_timeout_fault(self, tick: int, release_ns: int, consecutive: int) -> None:
         """The C5G timeout: stop smoothly and apply no target until the end of the run."""
@@ -266,7 +278,7 @@ class ControlLoop:
                 kind="timeout",
                 tick=tick,
                 t_s=(release_ns - self.t0_ns) / 1e9,
-                detail=f"{consecutive} consecutive deadline misses",
+                detail=f"{consecutive} consecutive missed cycles",
             )
         )
 

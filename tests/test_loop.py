@@ -142,7 +142,7 @@ def test_consecutive_misses_raise_the_timeout_fault_and_hold(profile: RobotProfi
     assert [f.kind for f in summary.faults] == ["timeout"]
     fault = summary.faults[0]
     assert fault.tick == 52
-    assert fault.detail == "3 consecutive deadline misses"
+    assert fault.detail == "3 consecutive missed cycles"
     assert any(pm.kind == "fault" and pm.tick == 52 for pm in summary.post_mortems)
     pm = next(pm for pm in summary.post_mortems if pm.kind == "fault")
     assert len(pm.ticks) == 50
@@ -379,3 +379,24 @@ def test_a_record_smaller_than_the_run_grows_and_keeps_every_tick(profile: Robot
     assert list(summary.trace.seq[98:102]) == [99, 100, 100, 100]
     hold = next(pm for pm in summary.post_mortems if pm.kind == "watchdog_hold")
     assert len(hold.ticks) == 50 and int(hold.ticks.seq[-1]) == 100
+
+
+def test_an_overrun_of_several_periods_counts_its_lost_cycles_for_the_fault(
+    profile: RobotProfile,
+) -> None:
+    """One tick overruns by 2.5 periods: one miss and two skipped releases are three cycles the
+    controller got no answer in, so a fault after 3 is raised at the next tick."""
+
+    def exec_ns(tick: int) -> int:
+        return 5_100_000 if tick == 40 else ON_TIME_NS
+
+    loop, _ = make_loop(profile, ticks=100, exec_ns=exec_ns, fault_after_misses=3)
+    summary = run(loop)
+    assert summary.deadline_misses == 1
+    assert summary.max_consecutive_misses == 1
+    assert summary.skipped_releases == 2
+    (fault,) = summary.faults
+    assert fault.tick == 41
+    assert fault.detail == "3 consecutive missed cycles"
+    loop, _ = make_loop(profile, ticks=100, exec_ns=exec_ns, fault_after_misses=4)
+    assert run(loop).faults == ()
