@@ -66,22 +66,31 @@ def tracking_error(actual: npt.ArrayLike, reference: npt.ArrayLike) -> TrackingE
 def best_lag_ticks(follower: npt.ArrayLike, reference: npt.ArrayLike, max_lag_ticks: int) -> int:
     """The delay (ticks, 0..max_lag_ticks) that best aligns `follower` with `reference`.
 
+    Shifts are searched up to half the signal at most, so that every candidate is judged on at
+    least half of the samples (a tiny overlap at the end of a run would fit anything).
+
     For each shift s, the mean square of ``follower[k + s] - reference[k]`` over the overlapping
     samples and all joints; the shift with the smallest one. A search over shifts rather than a
-    cross-correlation peak: it needs no detrending and is exact for a delayed copy.
+    cross-correlation peak: it needs no detrending and is exact for a delayed copy. All shifts at
+    once: the squares by cumulative sums, the cross term by an FFT correlation.
     """
     f = _two_d(follower)
     r = _two_d(reference)
     if f.shape != r.shape:
         raise ValueError(f"signals differ in shape: {f.shape} vs {r.shape}")
     n = f.shape[0]
-    limit = min(max_lag_ticks, n - 1)
+    limit = min(max_lag_ticks, n // 2)
     if limit <= 0:
         return 0
-    best_shift, best_cost = 0, math.inf
-    for shift in range(limit + 1):
-        diff = f[shift:] - r[: n - shift]
-        cost = float(np.mean(diff * diff))
-        if cost < best_cost:
-            best_shift, best_cost = shift, cost
-    return best_shift
+    shifts = np.arange(limit + 1)
+    overlap = n - shifts
+    f2 = np.concatenate(([0.0], np.cumsum(np.sum(f * f, axis=1))))
+    r2 = np.concatenate(([0.0], np.cumsum(np.sum(r * r, axis=1))))
+    # sum over k of f[k + s] * r[k], every joint, for s = 0..limit.
+    size = 1 << math.ceil(math.log2(2 * n))
+    spectrum = np.fft.rfft(f, size, axis=0) * np.conj(np.fft.rfft(r, size, axis=0))
+    cross = np.fft.irfft(spectrum, size, axis=0)[: limit + 1].sum(axis=1)
+    follower_sq = f2[n] - f2[shifts]
+    reference_sq = r2[overlap]
+    cost = (follower_sq + reference_sq - 2.0 * cross) / overlap
+    return int(np.argmin(cost))

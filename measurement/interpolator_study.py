@@ -1,0 +1,413 @@
+"""`c5g-compare-interpolators`: one recorded target stream through stop-and-go, PID and Ruckig
+(thesis 4.2.4), offline and deterministic.
+
+    c5g-compare-interpolators [--source SPEC ...] [--duration S] [--json FILE] [--plot FILE.png]
+
+The target stream is what the server would send: each frame of the source through the server's
+`TargetPipeline` (joints mode: retargeting and the moving-average filter), at the frame's
+recorded time. The client side is replayed tick by tick at the client's period with its own
+parts: the newest target that has arrived by a tick is applied at that tick (older ones in the
+same tick are superseded), clamped by the client's limits policy, handed to the interpolator
+(``make_interpolator``) at once, then one ``step``. No sockets and no clock: the same input
+gives the same table on any machine (the live pair is what ``teleop-demo`` measures). The robot
+starts at the first target, so the figures are about following the motion, not the approach.
+
+Per interpolator: RMS and max tracking error of the command against the target in force (worst
+joint, degrees), the lag (the delay that best aligns command and target), the time to settle
+within `SETTLE_TOLERANCE_DEG` of the last target after it arrived, the peak velocity,
+acceleration and jerk of the command (finite differences) as a fraction of the profile's limits,
+and the limit violations (samples, any joint, beyond the limits policy's tolerance).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, NoReturn
+
+import numpy as np
+import numpy.typing as npt
+
+from c5g_client.interpolators import make_interpolator
+from c5g_client.limits import DEFAULT_RELATIVE_TOLERANCE, JointLimits, clamp_to_limits
+from c5g_client.profile import RobotProfile, load_profile
+from measurement.errors import MeasurementError
+from measurement.tracking import best_lag_ticks, tracking_error
+
+__all__ = [
+    "InterpolatorResult",
+    "TargetStream",
+    "TickTargets",
+    "build_target_stream",
+    "evaluate",
+    "main",
+    "run_interpolator",
+    "study",
+    "tick_targets",
+]
+
+FloatArray = npt.NDArray[np.float64]
+DEFAULT_PERIOD_S = 0.002
+STUDY_ORDER = ("stop-and-go", "pid", "ruckig")
+SYNTHETIC_DEFAULT_S = 30.0
+"""One cycle of the synthetic operator's motions (it would run forever otherwise)."""
+SETTLE_TOLERANCE_DEG = 0.1
+"""Settled: every joint within this of the last target (a tenth of a degree: well below what an
+operator can see, well above round-off)."""
+SETTLE_RUN_S = 10.0
+"""Ticks run after the last target arrived, to measure the settling (all of them settle sooner)."""
+MAX_LAG_S = 3.0
+"""The longest lag searched (a stop-and-go robot at 30 Hz targets can trail by seconds)."""
+FOLLOW_RATIO = 0.8
+"""A lag is reported only if shifting the command by it removes at least a fifth of the RMS
+error; otherwise the command does not follow the target and no delay describes it."""
+
+
+class StudyError(MeasurementError):
+    """A source that cannot be read or gives no targets."""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class TargetStream:
+    """The targets the server would send: arrival time (s, from the first) and joint values."""
+
+    name: str
+    arrival_s: FloatArray
+    values: FloatArray
+
+    def __post_init__(self) -> None:
+        n = self.arrival_s.shape[0]
+        if self.values.shape != (n, 6):
+            raise ValueError(f"values must be ({n}, 6), got {self.values.shape}")
+        if n and np.any(np.diff(self.arrival_s) < 0):
+            raise ValueError("arrival times must not decrease")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class TickTargets:
+    """The target in force at each tick and the ticks at which a new one is applied."""
+
+    target: FloatArray
+    new: npt.NDArray[np.bool_]
+    last_arrival_tick: int
+    superseded: int
+    clamped: int
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class InterpolatorResult:
+    """One row of the study's table."""
+
+    source: str
+    interpolator: str
+    rms_error_deg: float
+    max_error_deg: float
+    lag_s: float | None
+    """None: no delay describes the command: the best alignment is at the edge of the search
+    (`MAX_LAG_S`), or it leaves more than `FOLLOW_RATIO` of the RMS error."""
+    aligned_rms_deg: float
+    """RMS error once the command is shifted back by the lag: what the lag does not explain (a
+    command that does not follow the target keeps a large one)."""
+    settle_s: float | None
+    """None: not settled within `SETTLE_RUN_S`."""
+    peak_velocity_ratio: float
+    peak_acceleration_ratio: float
+    peak_jerk_ratio: float | None
+    """None for an acceleration-limited profile (infinite jerk limit)."""
+    violations: dict[str, int]
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "source": self.source,
+            "interpolator": self.interpolator,
+            "rms_error_deg": self.rms_error_deg,
+            "max_error_deg": self.max_error_deg,
+            "lag_s": self.lag_s,
+            "aligned_rms_error_deg": self.aligned_rms_deg,
+            "settle_s": self.settle_s,
+            "peak_velocity_ratio": self.peak_velocity_ratio,
+            "peak_acceleration_ratio": self.peak_acceleration_ratio,
+            "peak_jerk_ratio": self.peak_jerk_ratio,
+            "violations": dict(self.violations),
+        }
+
+
+def build_target_stream(spec: str, *, duration_s: float | None) -> TargetStream:
+    """The source's frames through the server's pipeline (joints mode, left arm, default filter)."""
+    from teleop_server.config import DEFAULT_FILTER_WINDOW
+    from teleop_server.errors import TeleopServerError
+    from teleop_server.pipeline import TargetPipeline
+    from teleop_server.retarget import RetargetConfig
+    from teleop_server.sources import SYNTHETIC_SPEC, open_source
+
+    if spec == SYNTHETIC_SPEC and duration_s is None:
+        duration_s = SYNTHETIC_DEFAULT_S
+    try:
+        source = open_source(spec, duration_s=duration_s)
+        pipeline = TargetPipeline(RetargetConfig(mode="joints"), DEFAULT_FILTER_WINDOW)
+        times: list[float] = []
+        values: list[tuple[float, ...]] = []
+        for frame in source.frames():
+            result = pipeline.process(frame)
+            if result is not None:
+                times.append(frame.t_s)
+                values.append(result[1])
+    except TeleopServerError as exc:
+        raise StudyError(str(exc)) from exc
+    if not times:
+        raise StudyError(f"{spec}: no targets (no valid frames)")
+    arrival = np.asarray(times, dtype=np.float64) - times[0]
+    return TargetStream(name=source.name, arrival_s=arrival, values=np.asarray(values))
+
+
+def tick_targets(
+    stream: TargetStream, limits: JointLimits, period_s: float, *, extra_ticks: int
+) -> TickTargets:
+    """Per tick: the newest arrived target (arrival at or before the tick), clamped to the joint
+    limits as the client does; runs `extra_ticks` past the last arrival."""
+    # The first tick at or after the arrival (a nanosecond of slack against t/period round-off).
+    arrival_tick = np.ceil(stream.arrival_s / period_s - 1e-6).astype(np.int64)
+    last = int(arrival_tick[-1])
+    ticks = np.arange(last + extra_ticks + 1)
+    newest = np.searchsorted(arrival_tick, ticks, side="right") - 1
+    applied = np.unique(newest[newest >= 0])
+    clamped_values = stream.values.copy()
+    clamped = 0
+    for i in applied:
+        clamped += clamp_to_limits(clamped_values[i], limits, clamped_values[i])
+    target = clamped_values[np.maximum(newest, 0)]
+    new = np.zeros(ticks.shape, dtype=np.bool_)
+    new[1:] = newest[1:] != newest[:-1]
+    new[0] = newest[0] >= 0
+    return TickTargets(
+        target=target,
+        new=new,
+        last_arrival_tick=last,
+        superseded=len(stream.arrival_s) - int(applied.shape[0]),
+        clamped=int(clamped),
+    )
+
+
+def run_interpolator(
+    name: str, limits: JointLimits, period_s: float, ticks: TickTargets
+) -> FloatArray:
+    """The commanded positions, one row per tick, as the client's loop makes them."""
+    interp = make_interpolator(name, limits, period_s)
+    interp.reset(ticks.target[0].copy())
+    target, new = ticks.target, ticks.new
+    cmd = np.empty_like(target)
+    for k in range(target.shape[0]):
+        if new[k]:
+            interp.set_target(target[k])
+        interp.step()
+        cmd[k] = interp.position
+    return cmd
+
+
+def _ratio(peaks: FloatArray, bounds: FloatArray) -> float:
+    return float(np.max(peaks / bounds))
+
+
+def _count_over(series: FloatArray, bounds: FloatArray) -> int:
+    return int(np.count_nonzero(np.abs(series) > bounds * (1.0 + DEFAULT_RELATIVE_TOLERANCE)))
+
+
+def evaluate(
+    source: str,
+    name: str,
+    cmd: FloatArray,
+    ticks: TickTargets,
+    profile: RobotProfile,
+    period_s: float,
+) -> InterpolatorResult:
+    """The table row of one interpolator's commands against the ticks' targets."""
+    end = ticks.last_arrival_tick + 1
+    error = tracking_error(cmd[:end], ticks.target[:end])
+    max_lag = round(MAX_LAG_S / period_s)
+    lag = best_lag_ticks(cmd[:end], ticks.target[:end], max_lag)
+    aligned = tracking_error(cmd[lag:end], ticks.target[: end - lag])
+    follows = lag < max_lag and aligned.worst_rms_deg <= FOLLOW_RATIO * error.worst_rms_deg
+    final = ticks.target[-1]
+    off = np.max(np.abs(cmd - final), axis=1) > math.radians(SETTLE_TOLERANCE_DEG)
+    off[: ticks.last_arrival_tick] = True
+    unsettled = np.flatnonzero(off)
+    settle: float | None = None
+    if unsettled[-1] < off.shape[0] - 1:
+        settle = (int(unsettled[-1]) + 1 - ticks.last_arrival_tick) * period_s
+    velocity = np.diff(cmd, axis=0) / period_s
+    acceleration = np.diff(velocity, axis=0) / period_s
+    jerk = np.diff(acceleration, axis=0) / period_s
+    jerk_bound = profile.max_jerk_rad_s3
+    finite_jerk = bool(np.all(np.isfinite(jerk_bound)))
+    lower, upper = profile.position_min_rad, profile.position_max_rad
+    violations = {
+        "position": int(np.count_nonzero((cmd < lower - 1e-9) | (cmd > upper + 1e-9))),
+        "velocity": _count_over(velocity, profile.max_velocity_rad_s),
+        "acceleration": _count_over(acceleration, profile.max_acceleration_rad_s2),
+        "jerk": _count_over(jerk, jerk_bound) if finite_jerk else 0,
+    }
+    return InterpolatorResult(
+        source=source,
+        interpolator=name,
+        rms_error_deg=error.worst_rms_deg,
+        max_error_deg=error.worst_max_deg,
+        lag_s=lag * period_s if follows else None,
+        aligned_rms_deg=aligned.worst_rms_deg,
+        settle_s=settle,
+        peak_velocity_ratio=_ratio(np.abs(velocity).max(axis=0), profile.max_velocity_rad_s),
+        peak_acceleration_ratio=_ratio(
+            np.abs(acceleration).max(axis=0), profile.max_acceleration_rad_s2
+        ),
+        peak_jerk_ratio=_ratio(np.abs(jerk).max(axis=0), jerk_bound) if finite_jerk else None,
+        violations=violations,
+    )
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SourceStudy:
+    """The study of one source: the rows and the signals to plot."""
+
+    stream: TargetStream
+    ticks: TickTargets
+    commands: dict[str, FloatArray]
+    results: tuple[InterpolatorResult, ...]
+
+
+def study(
+    spec: str,
+    *,
+    duration_s: float | None = None,
+    profile: RobotProfile | None = None,
+    period_s: float = DEFAULT_PERIOD_S,
+    interpolators: Sequence[str] = STUDY_ORDER,
+) -> SourceStudy:
+    """The three interpolators on one source."""
+    profile = profile or load_profile()
+    stream = build_target_stream(spec, duration_s=duration_s)
+    ticks = tick_targets(stream, profile, period_s, extra_ticks=round(SETTLE_RUN_S / period_s))
+    commands = {name: run_interpolator(name, profile, period_s, ticks) for name in interpolators}
+    results = tuple(
+        evaluate(stream.name, name, cmd, ticks, profile, period_s) for name, cmd in commands.items()
+    )
+    return SourceStudy(stream=stream, ticks=ticks, commands=commands, results=results)
+
+
+def _fmt(value: float | None, spec: str) -> str:
+    return "n/a" if value is None else format(value, spec)
+
+
+def markdown_table(results: Sequence[InterpolatorResult]) -> str:
+    """The rows as a markdown table."""
+    header = (
+        "| source | interpolator | RMS err (deg) | max err (deg) | lag (ms) | RMS at lag (deg) "
+        "| settle (s) "
+        "| peak v/vmax | peak a/amax | peak j/jmax | violations (v/a/j) |"
+    )
+    separator = "|" + "---|" * (header.count("|") - 1)
+    lines = [header, separator]
+    for r in results:
+        v = r.violations
+        lag = "n/a" if r.lag_s is None else f"{r.lag_s * 1e3:.0f}"
+        lines.append(
+            f"| {r.source} | {r.interpolator} | {r.rms_error_deg:.2f} | {r.max_error_deg:.2f} "
+            f"| {lag} | {r.aligned_rms_deg:.2f} | {_fmt(r.settle_s, '.2f')} "
+            f"| {r.peak_velocity_ratio:.2f} "
+            f"| {r.peak_acceleration_ratio:.2f} | {_fmt(r.peak_jerk_ratio, '.2f')} "
+            f"| {v['velocity'] + v['position']}/{v['acceleration']}/{v['jerk']} |"
+        )
+    return "\n".join(lines)
+
+
+class _UsageError(Exception):
+    """A bad command line; the message is one line."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:
+        raise _UsageError(message)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(
+        prog="c5g-compare-interpolators",
+        description="The same recorded target stream through stop-and-go, PID and Ruckig, "
+        "offline at the client's period: tracking error, lag, settling, peaks, violations.",
+    )
+    p.add_argument("--source", action="append", default=None, metavar="SPEC",
+                   help="synthetic, FILE.jsonl or FILE.bvh; repeatable "
+                   "(default: the bundled motion capture and the synthetic operator)")  # fmt: skip
+    p.add_argument("--duration", type=float, default=None, metavar="S",
+                   help="seconds of each source (default: the whole recording; "
+                   f"{SYNTHETIC_DEFAULT_S:g} s of the synthetic operator)")  # fmt: skip
+    p.add_argument("--period-ms", type=float, default=DEFAULT_PERIOD_S * 1e3, metavar="MS",
+                   help=f"client period ({DEFAULT_PERIOD_S * 1e3:g})")  # fmt: skip
+    p.add_argument("--json", type=Path, default=None, metavar="FILE", help="write the rows here")
+    p.add_argument("--plot", type=Path, default=None, metavar="FILE.png",
+                   help="joint 1: target and the three commands over time")  # fmt: skip
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run `c5g-compare-interpolators`; returns the exit code."""
+    from teleop_server.sources import DEFAULT_BVH_PATH, SYNTHETIC_SPEC
+
+    try:
+        args = build_parser().parse_args(argv)
+        if args.duration is not None and not args.duration > 0:
+            raise _UsageError("--duration must be positive")
+        if not args.period_ms > 0:
+            raise _UsageError("--period-ms must be positive")
+    except _UsageError as exc:
+        print(f"c5g-compare-interpolators: error: {exc} (see --help)", file=sys.stderr)
+        return 2
+    except SystemExit as exc:  # --help
+        return exc.code if isinstance(exc.code, int) else 0
+    specs = args.source or [str(DEFAULT_BVH_PATH), SYNTHETIC_SPEC]
+    period_s = args.period_ms / 1e3
+    try:
+        profile = load_profile()
+        studies = [
+            study(spec, duration_s=args.duration, profile=profile, period_s=period_s)
+            for spec in specs
+        ]
+    except MeasurementError as exc:
+        print(f"c5g-compare-interpolators: error: {exc}", file=sys.stderr)
+        return 1
+    rows = [r for s in studies for r in s.results]
+    print(markdown_table(rows))
+    if args.json is not None:
+        document = {
+            "period_s": period_s,
+            "settle_tolerance_deg": SETTLE_TOLERANCE_DEG,
+            "sources": [
+                {
+                    "name": s.stream.name,
+                    "targets": int(s.stream.arrival_s.shape[0]),
+                    "duration_s": float(s.stream.arrival_s[-1]),
+                    "superseded": s.ticks.superseded,
+                    "clamped": s.ticks.clamped,
+                }
+                for s in studies
+            ],
+            "rows": [r.as_dict() for r in rows],
+        }
+        args.json.write_text(json.dumps(document, indent=2) + "\n", encoding="utf-8")
+    if args.plot is not None:
+        from measurement.plots import JointSeries, plot_interpolators
+
+        series = [
+            JointSeries(
+                title=s.stream.name,
+                t_s=np.arange(s.ticks.target.shape[0]) * period_s,
+                target=s.ticks.target[:, 0],
+                commands={name: cmd[:, 0] for name, cmd in s.commands.items()},
+            )
+            for s in studies
+        ]
+        plot_interpolators(args.plot, series, joint=1)
+    return 0
