@@ -289,7 +289,8 @@ def run_block(config: Config, ticks: int) -> None:
 
 
 def format_rows(title: str, rows: Sequence[Row], baseline: dict[str, float] | None) -> str:
-    head = (f"{'method':<44} {'sched':<18} {'p50':>7} {'p99':>7} {'p999':>7} {'max':>8} "
+    head = (f"{'method':<44} {'sched':<18} {'p50':>7} {'p90':>7} {'p99':>7} {'p999':>7} "
+            f"{'max':>8} "
             f"{'cpu%':>5} {'skip':>5} {'steal%':>6} {'p99/ct':>6} {'max/ct':>6}")  # fmt: skip
     lines = [f"== {title}", head, "-" * len(head)]
     for row in rows:
@@ -299,8 +300,8 @@ def format_rows(title: str, rows: Sequence[Row], baseline: dict[str, float] | No
         else:
             ratios = f"{'-':>6} {'-':>6}"
         lines.append(
-            f"{row.name:<44} {row.sched:<18} {p['p50']:>7.1f} {p['p99']:>7.1f} {p['p999']:>7.1f} "
-            f"{p['max']:>8.1f} {100 * row.cpu_fraction:>5.1f} {row.skipped:>5} "
+            f"{row.name:<44} {row.sched:<18} {p['p50']:>7.1f} {p['p90']:>7.1f} {p['p99']:>7.1f} "
+            f"{p['p999']:>7.1f} {p['max']:>8.1f} {100 * row.cpu_fraction:>5.1f} {row.skipped:>5} "
             f"{100 * row.steal_fraction:>6.1f} {ratios}"
         )
     return "\n".join(lines)

@@ -12,6 +12,11 @@
   the CPU stays out of deep C-states, whose exit latency was the largest part of the wake-up
   latency on the measured VMs.
 
+The scheduling policy and the affinity are set for the calling thread (the loop's); threads
+started inside the session inherit them, threads started before keep theirs (start a status or
+receiver thread first to keep it at SCHED_OTHER on every CPU). ``mlockall`` is for the
+whole process.
+
 Each step that cannot be had (no privilege, no such file) is skipped with one line in
 `SchedulingReport.notes`; the run goes on. The yielded report says what was actually obtained.
 On exit everything is restored: the previous scheduling policy and priority, ``munlockall``, the

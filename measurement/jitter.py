@@ -16,6 +16,10 @@ the previous wake-up + one period; their schedule drifts by the latency every ti
 inside the same real-time session as the client (SCHED_FIFO, mlockall, the last CPU, GC frozen,
 cpu_dma_latency 0) where it can be had; cyclictest gets the same priority and CPU.
 
+``--rounds N`` splits each row into N parts run in turn (the ticks add up exactly): on a shared
+VM, whose hypervisor steal time comes and goes over seconds, rows run one after the other compare
+the machine's moods as much as the loops.
+
 ``--load`` runs every row while a CPU hog spins on the other core(s) and a UDP flood runs over
 loopback; both are separate processes, stopped at the end.
 """
@@ -48,7 +52,7 @@ from c5g_client.stats import PERCENTILE_KEYS, deadline_misses, percentiles_us
 from c5g_client.timer import PeriodicTimer
 from measurement.percentiles import cyclictest_command, run_cyclictest
 
-__all__ = ["ROW_NAMES", "JitterRow", "main", "rows_to_json"]
+__all__ = ["ROW_NAMES", "JitterRow", "main", "merge_rows", "rows_to_json"]
 
 ROW_NAMES = ("cyclictest", "naive-sleep", "naive-asyncio", "project-loop", "project-client")
 DEFAULT_PERIOD_MS = 2.0
@@ -401,6 +405,43 @@ def maybe_load(enabled: bool, rt_cpu: int) -> Iterator[None]:
         yield
 
 
+def cyclictest_row(args: argparse.Namespace, period_ns: int, ticks: int, cpu: int) -> JitterRow:
+    command = cyclictest_command(
+        interval_us=max(1, period_ns // 1000),
+        loops=ticks,
+        priority=args.priority if args.realtime else None,
+        cpu=cpu if args.realtime else None,
+        executable=args.cyclictest,
+    )
+    result = run_cyclictest(command, timeout_s=ticks * period_ns / 1e9 * 3 + 30)
+    if isinstance(result, str):
+        return unavailable("cyclictest", result)
+    # cyclictest does no work: a miss is a wake-up later than the next release.
+    late = int(np.count_nonzero(result.latency_ns > period_ns))
+    policy = "SCHED_FIFO" if args.realtime else "SCHED_OTHER"
+    return JitterRow(name="cyclictest", latency_ns=result.latency_ns, deadline_misses=late,
+                     policy=policy)  # fmt: skip
+
+
+def merge_rows(parts: Sequence[JitterRow]) -> JitterRow:
+    """One row from the rounds of a row: samples joined, counts summed; unavailable if any
+    round was (with the first reason)."""
+    missing = next((p for p in parts if not p.available), None)
+    if missing is not None:
+        return missing
+    drifts = [p.drift_ms for p in parts if p.drift_ms is not None]
+    notes = [p.note for p in parts if p.note]
+    return JitterRow(
+        name=parts[0].name,
+        latency_ns=np.concatenate([p.latency_ns for p in parts]),
+        deadline_misses=sum(p.deadline_misses for p in parts),
+        skipped_releases=sum(p.skipped_releases for p in parts),
+        drift_ms=sum(drifts) if drifts else None,
+        policy=parts[0].policy,
+        note="; ".join(dict.fromkeys(notes)) or None,
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="c5g-jitter", description=__doc__.splitlines()[0])
     p.add_argument("--period-ms", type=float, default=DEFAULT_PERIOD_MS,
@@ -414,6 +455,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="SCHED_FIFO, mlockall, affinity, cpu_dma_latency (default on)")  # fmt: skip
     p.add_argument("--priority", type=int, default=DEFAULT_PRIORITY, help="SCHED_FIFO priority")
     p.add_argument("--cpu", type=int, default=None, help="pin to this CPU (default: the last)")
+    p.add_argument("--rounds", type=int, default=1, metavar="N",
+                   help="split each row into N parts run in turn (default 1: one after the "
+                        "other); on a shared VM, whose load changes over seconds, N > 1 "
+                        "lets every row see the same machine")  # fmt: skip
     p.add_argument("--cyclictest", default="cyclictest", help="the cyclictest executable")
     return p
 
@@ -423,6 +468,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.period_ms <= 0 or args.duration <= 0:
         parser.error("--period-ms and --duration must be positive")
+    if args.rounds < 1:
+        parser.error("--rounds must be at least 1")
     if not 1 <= args.priority <= 99:
         parser.error("--priority must be in 1..99")
     period_ns = round(args.period_ms * NS_PER_MS)
@@ -430,33 +477,24 @@ def main(argv: Sequence[str] | None = None) -> int:
     cpu = args.cpu if args.cpu is not None else max(os.sched_getaffinity(0))
     settings = RealtimeSettings(realtime=args.realtime, priority=args.priority, cpu=cpu)
 
-    rows: list[JitterRow] = []
+    rounds = max(1, min(args.rounds, ticks))
+    parts: dict[str, list[JitterRow]] = {name: [] for name in ROW_NAMES}
     scheduling: SchedulingReport | None = None
     with maybe_load(args.load, cpu):
-        command = cyclictest_command(
-            interval_us=max(1, period_ns // 1000),
-            loops=ticks,
-            priority=args.priority if args.realtime else None,
-            cpu=cpu if args.realtime else None,
-            executable=args.cyclictest,
-        )
-        result = run_cyclictest(command, timeout_s=args.duration * 3 + 30)
-        if isinstance(result, str):
-            rows.append(unavailable("cyclictest", result))
-        else:
-            policy = "SCHED_FIFO" if args.realtime else "SCHED_OTHER"
-            # cyclictest does no work: a miss is a wake-up later than the next release.
-            late = int(np.count_nonzero(result.latency_ns > period_ns))
-            rows.append(JitterRow(name="cyclictest", latency_ns=result.latency_ns,
-                                  deadline_misses=late, policy=policy))  # fmt: skip
-        for python_row in (naive_sleep_row, naive_asyncio_row, project_loop_row):
-            row, scheduling = in_session(settings, python_row, period_ns, ticks)
-            rows.append(row)
-        rows.append(client_row(period_ms=args.period_ms, duration_s=args.duration,
-                               realtime=args.realtime, priority=args.priority,
-                               cpu=cpu))  # fmt: skip
+        for k in range(rounds):
+            # Split the ticks as evenly as possible: round k gets its share, the total is exact.
+            n = ticks * (k + 1) // rounds - ticks * k // rounds
+            parts["cyclictest"].append(cyclictest_row(args, period_ns, n, cpu))
+            for python_row in (naive_sleep_row, naive_asyncio_row, project_loop_row):
+                row, scheduling = in_session(settings, python_row, period_ns, n)
+                parts[row.name].append(row)
+            parts["project-client"].append(
+                client_row(period_ms=args.period_ms, duration_s=n * period_ns / 1e9,
+                           realtime=args.realtime, priority=args.priority, cpu=cpu)
+            )  # fmt: skip
+    rows = [merge_rows(parts[name]) for name in ROW_NAMES]
 
-    print(f"# period {args.period_ms:g} ms, {args.duration:g} s per row, "
+    print(f"# period {args.period_ms:g} ms, {args.duration:g} s per row in {rounds} round(s), "
           f"{'under load' if args.load else 'no load'}, wake-up latency in µs")  # fmt: skip
     if scheduling is not None and scheduling.notes:
         print("# real-time set-up, not obtained: " + "; ".join(scheduling.notes))

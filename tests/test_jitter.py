@@ -9,7 +9,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from measurement.jitter import ROW_NAMES, JitterRow, background_load, main, rows_to_json
+from measurement.jitter import (
+    ROW_NAMES,
+    JitterRow,
+    background_load,
+    main,
+    merge_rows,
+    rows_to_json,
+)
 from measurement.percentiles import cyclictest_command, parse_cyclictest, run_cyclictest
 
 CYCLICTEST_OUTPUT = """\
@@ -96,7 +103,7 @@ def test_background_load_is_cleaned_up() -> None:
 
 def test_short_run_writes_all_five_rows(tmp_path: Path) -> None:
     out, plot = tmp_path / "jitter.json", tmp_path / "jitter.png"
-    status = main(["--duration", "0.5", "--json", str(out), "--plot", str(plot)])
+    status = main(["--duration", "0.5", "--rounds", "2", "--json", str(out), "--plot", str(plot)])
     assert status == 0
     document = json.loads(out.read_text())
     assert document["period_s"] == 0.002
@@ -125,3 +132,18 @@ def test_missing_cyclictest_row_says_so(tmp_path: Path) -> None:
     assert rows[0]["available"] is False
     assert "rt-tests" in rows[0]["note"]
     assert all(r["policy"] == "SCHED_OTHER" for r in rows[1:4])
+
+
+def test_rounds_are_merged_into_one_row() -> None:
+    parts = [
+        JitterRow(name="naive-sleep", latency_ns=np.array([1, 2], dtype=np.int64),
+                  deadline_misses=1, drift_ms=0.5),
+        JitterRow(name="naive-sleep", latency_ns=np.array([3], dtype=np.int64),
+                  deadline_misses=2, drift_ms=0.25),
+    ]  # fmt: skip
+    merged = merge_rows(parts)
+    assert merged.latency_ns.tolist() == [1, 2, 3]
+    assert merged.deadline_misses == 3
+    assert merged.drift_ms == 0.75
+    gone = JitterRow(name="naive-sleep", available=False, note="unavailable: x")
+    assert merge_rows([parts[0], gone]).available is False
