@@ -17,11 +17,13 @@ once at 1 kHz (the synthetic generator itself costs most of a millisecond per fr
 the server's latency and would not leave a 1 kHz source any headroom).
 
     python benchmarks/bench_server.py [--quick] [--loops uvloop,asyncio] [--clients 1,8]
+                                      [--rt-priority N]   (server and reader under SCHED_FIFO)
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import selectors
 import socket
@@ -93,8 +95,11 @@ def _make_recording(path: Path, frames: int) -> None:
 # --- the reader process ----------------------------------------------------------------------
 
 
-def _reader(port: int, clients: int, expected: int, out: Path) -> int:
+def _reader(port: int, clients: int, expected: int, out: Path, rt_priority: int) -> int:
     """Connect `clients` sockets, read until every one is closed, save per-seq receive times."""
+    if rt_priority:
+        with contextlib.suppress(AttributeError, OSError):
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(rt_priority))
     deadline = time.monotonic() + CONNECT_TIMEOUT_S
     socks: list[socket.socket] = []
     while len(socks) < clients:
@@ -152,7 +157,9 @@ def _percentiles(values: npt.NDArray[np.float64], qs: Sequence[float]) -> tuple[
     return tuple(float(v) for v in np.percentile(values, qs))
 
 
-def _run_case(loop: str, case: Case, clients: int, recording: Path, work: Path) -> Result:
+def _run_case(
+    loop: str, case: Case, clients: int, recording: Path, work: Path, rt_priority: int
+) -> Result:
     port = _free_port()
     send_log = work / f"send-{loop}-{case.pace}-{case.rate_hz:g}-{clients}.log"
     recv_file = work / f"recv-{loop}-{case.pace}-{case.rate_hz:g}-{clients}.npy"
@@ -163,11 +170,12 @@ def _run_case(loop: str, case: Case, clients: int, recording: Path, work: Path) 
     server_cmd = [
         sys.executable, "-m", "teleop_server", *source, "--pace", case.pace, "--once",
         "--wait-clients", str(clients), "--send-log", str(send_log), "--loop", loop,
-        "--port", str(port), "--log-level", "WARNING",
+        "--port", str(port), "--log-level", "WARNING", "--rt-priority", str(rt_priority),
     ]  # fmt: skip
     reader_cmd = [
         sys.executable, __file__, "--reader", "--port", str(port), "--clients", str(clients),
         "--expected", str(case.packets), "--out", str(recv_file),
+        "--rt-priority", str(rt_priority),
     ]  # fmt: skip
     server = subprocess.Popen(server_cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     reader = subprocess.Popen(reader_cmd)
@@ -239,13 +247,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true", help="shorter runs (about a minute)")
     parser.add_argument("--loops", default="uvloop,asyncio", help="event loops to compare")
     parser.add_argument("--clients", default="1,8", help="client counts to run")
+    parser.add_argument(
+        "--rt-priority", type=int, default=0, help="run the servers under SCHED_FIFO at N"
+    )
     parser.add_argument("--reader", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--port", type=int, help=argparse.SUPPRESS)
     parser.add_argument("--expected", type=int, help=argparse.SUPPRESS)
     parser.add_argument("--out", type=Path, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.reader:
-        return _reader(args.port, int(args.clients), args.expected, args.out)
+        return _reader(args.port, int(args.clients), args.expected, args.out, args.rt_priority)
     loops = [name.strip() for name in args.loops.split(",") if name.strip()]
     client_counts = [int(n) for n in args.clients.split(",")]
     cases = _cases(args.quick)
@@ -253,6 +264,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(
         f"bench_server: {os.cpu_count()} CPUs, load average {load[0]:.2f} {load[1]:.2f}; "
         f"{'quick' if args.quick else 'full'} run"
+        + (f"; servers under SCHED_FIFO {args.rt_priority}" if args.rt_priority else "")
     )
     results: list[Result] = []
     with tempfile.TemporaryDirectory(prefix="bench-server-") as tmp:
@@ -262,7 +274,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         for case in cases:
             for clients in client_counts:
                 for loop in loops:
-                    results.append(_run_case(loop, case, clients, recording, work))
+                    results.append(
+                        _run_case(loop, case, clients, recording, work, args.rt_priority)
+                    )
                     print(f"  done: {loop} {case.label} x{clients}", file=sys.stderr)
     _print_table(results)
     return 0

@@ -14,6 +14,7 @@ import argparse
 import asyncio
 import gc
 import logging
+import os
 import sys
 from collections.abc import Callable, Sequence
 from typing import NoReturn
@@ -113,6 +114,14 @@ def _server_parser() -> _Parser:
         help="event loop: uvloop where installed (auto), or force one, for comparisons",
     )
     advanced.add_argument(
+        "--rt-priority",
+        type=int,
+        default=0,
+        metavar="N",
+        help="run under SCHED_FIFO at priority N, best effort (0 = normal scheduling); "
+        "with --pace none the server then keeps a CPU to itself",
+    )
+    advanced.add_argument(
         "--client-queue",
         type=int,
         default=DEFAULT_CLIENT_QUEUE_PACKETS,
@@ -193,6 +202,19 @@ def _setup_logging(level: str) -> None:
     logger.setLevel(level)
 
 
+def _set_realtime_priority(priority: int) -> None:
+    """SCHED_FIFO for this process, best effort: a refusal is a warning, not a failure."""
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+    except (AttributeError, OSError) as exc:
+        reason = getattr(exc, "strerror", None) or "not supported on this platform"
+        logger.warning(
+            "SCHED_FIFO priority %d not obtained (%s): normal scheduling", priority, reason
+        )
+    else:
+        logger.info("running under SCHED_FIFO priority %d", priority)
+
+
 def _run_server(config: ServerConfig) -> int:
     # Imported here so that `--help` and usage errors stay fast and independent of them.
     from teleop_server.pipeline import TargetPipeline
@@ -203,6 +225,8 @@ def _run_server(config: ServerConfig) -> int:
     _setup_logging(config.log_level)
     if note:
         logger.warning(note)
+    if config.rt_priority:
+        _set_realtime_priority(config.rt_priority)
     try:
         pipeline = TargetPipeline(
             RetargetConfig(mode=config.mode, arm=config.arm), filter_window=config.filter_window

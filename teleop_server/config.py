@@ -74,6 +74,8 @@ class ServerConfig(BaseModel):
     """PEM private key, when it is not in the certificate file."""
     client_queue: int = Field(default=DEFAULT_CLIENT_QUEUE_PACKETS, ge=1, le=1_000_000)
     sndbuf_bytes: int = Field(default=DEFAULT_SNDBUF_BYTES, ge=0, le=64 << 20)
+    rt_priority: int = Field(default=0, ge=0, le=99)
+    """SCHED_FIFO priority for the server process (0 = normal scheduling)."""
     loop: Literal["auto", "uvloop", "asyncio"] = "auto"
     log_level: Literal["DEBUG", "INFO", "WARNING", "ERROR"] = "INFO"
 

@@ -67,6 +67,7 @@ class ClientConnection(asyncio.Protocol):
         self._paused = False
         self._read_paused = False
         self._window_bytes = 0
+        self._window_start_s = 0.0
         self.admitted = False
         self.peer = "?"
         self.sent = 0
@@ -75,7 +76,7 @@ class ClientConnection(asyncio.Protocol):
         self.lost = asyncio.get_running_loop().create_future()
 
     def connection_made(self, transport: asyncio.BaseTransport) -> None:
-        transport = cast(asyncio.Transport, transport)  # a stream server's transports are
+        transport = cast(asyncio.Transport, transport)  # create_server() gives stream transports
         self._transport = transport
         peer = transport.get_extra_info("peername")
         if isinstance(peer, tuple):
@@ -132,6 +133,10 @@ class ClientConnection(asyncio.Protocol):
         if self.discarded_bytes == 0:
             logger.warning("client %s sends data on a one-way link: discarding it", self.peer)
         self.discarded_bytes += len(data)
+        now_s = asyncio.get_running_loop().time()
+        if now_s - self._window_start_s >= 1.0:
+            self._window_start_s = now_s
+            self._window_bytes = 0
         self._window_bytes += len(data)
         if self._window_bytes > INBOUND_BYTES_PER_S and not self._read_paused:
             transport = self._transport
@@ -143,6 +148,7 @@ class ClientConnection(asyncio.Protocol):
     def _resume_reading(self) -> None:
         self._read_paused = False
         self._window_bytes = 0
+        self._window_start_s = asyncio.get_running_loop().time()
         transport = self._transport
         if transport is not None and not transport.is_closing():
             transport.resume_reading()

@@ -198,3 +198,19 @@ def test_python_dash_m_runs_the_same_command() -> None:
     )
     assert result.returncode == EXIT_USAGE
     assert "--port" in result.stderr
+
+
+def test_rt_priority_is_best_effort_and_said_in_the_log(
+    processes: ProcessGroup, port: int, tmp_path: Path
+) -> None:
+    recording = write_recording(tmp_path / "rec.jsonl", 10)
+    log_path = tmp_path / "server.log"
+    server = start_server(
+        processes, port, log_path, "--source", str(recording), "--pace", "none", "--once",
+        "--rt-priority", "5",
+    )  # fmt: skip
+    code, log = finish(server, log_path)
+    assert code == 0, log
+    assert (
+        "running under SCHED_FIFO priority 5" in log or "SCHED_FIFO priority 5 not obtained" in log
+    )

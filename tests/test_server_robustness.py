@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import re
 import signal
 import socket
@@ -166,3 +167,31 @@ def test_allow_closes_peers_outside_the_networks_at_once(
     code, log = finish(server, log_path)
     assert code == 0, log
     assert "0 clients served, 1 connections refused" in log
+
+
+def test_a_client_flooding_bytes_is_throttled_and_disturbs_no_one(
+    processes: ProcessGroup, port: int, tmp_path: Path
+) -> None:
+    log_path = tmp_path / "server.log"
+    server = start_server(processes, port, log_path, "--source", "synthetic", "--rate", "200")
+    with connect(port) as flooder, connect(port) as quiet:
+        wait_for_log(log_path, "(2 connected)")
+        flooder.setblocking(False)
+        offered = 0
+        chunk = b"\x00" * 65536
+        with contextlib.suppress(BlockingIOError):
+            while offered < 16 * len(
+                chunk
+            ):  # until the buffers are full: the server stopped reading
+                offered += flooder.send(chunk)
+        stream = decode_all(read_packets(quiet, 100))
+        server.send_signal(signal.SIGTERM)
+        stream += decode_all(read_until_eof(quiet))
+        flooder_peer = _peer(flooder)
+    code, log = finish(server, log_path)
+    assert code == 0, log
+    seqs = [p.seq for p in stream]
+    assert seqs == list(range(seqs[0], seqs[0] + len(seqs)))
+    discarded = re.search(rf"{re.escape(flooder_peer)} disconnected.*discarded (\d+) bytes", log)
+    assert discarded is not None, log
+    assert 0 < int(discarded[1]) <= offered
