@@ -96,9 +96,11 @@ def read_jsonl(path: str | Path) -> tuple[SkeletonFrame, ...]:
             record = json.loads(line)
         except json.JSONDecodeError as exc:
             raise SourceError(f"{path}:{number}: malformed JSON: {exc.msg}") from exc
+        except (ValueError, RecursionError) as exc:  # an integer of > 4300 digits, deep nesting
+            raise SourceError(f"{path}:{number}: malformed JSON: {exc}") from exc
         try:
             frame = _parse_frame(record)
-        except ValueError as exc:
+        except (ValueError, OverflowError) as exc:  # OverflowError: an integer beyond a double
             raise SourceError(f"{path}:{number}: {exc}") from exc
         if frames and frame.t_s < frames[-1].t_s:
             raise SourceError(
