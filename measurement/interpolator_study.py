@@ -228,7 +228,7 @@ def evaluate(
     """The table row of one interpolator's commands against the ticks' targets."""
     end = ticks.last_arrival_tick + 1
     error = tracking_error(cmd[:end], ticks.target[:end])
-    max_lag = round(MAX_LAG_S / period_s)
+    max_lag = min(round(MAX_LAG_S / period_s), end // 2)  # best_lag_ticks searches no further
     lag = best_lag_ticks(cmd[:end], ticks.target[:end], max_lag)
     aligned = tracking_error(cmd[lag:end], ticks.target[: end - lag])
     follows = lag < max_lag and aligned.worst_rms_deg <= FOLLOW_RATIO * error.worst_rms_deg

@@ -1,0 +1,75 @@
+"""`teleop-demo` end to end: two real processes for a few seconds, the files and the JSON keys.
+
+Timing figures are whatever this machine gives: they are checked for presence, never for value.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from c5g_client.report import PERCENTILE_KEYS
+from measurement import demo
+
+VENV_BIN = Path(sys.executable).parent
+DEMO = str(VENV_BIN / "teleop-demo")
+RUN_TIMEOUT_S = 120
+
+
+def _run(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [DEMO, *args], capture_output=True, text=True, timeout=RUN_TIMEOUT_S, check=False
+    )
+
+
+@pytest.mark.slow
+def test_a_short_demo_writes_every_file_and_the_summary(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    done = _run("--duration", "3", "--out", str(out))
+    assert done.returncode == 0, done.stderr
+    for name in (
+        demo.SERVER_STDERR, demo.CLIENT_STDERR, demo.REPORT, demo.TRAJECTORY, demo.SEND_LOG,
+        demo.SUMMARY, demo.PLOT_JOINTS, demo.PLOT_WAKE, demo.PLOT_EXEC, demo.PLOT_LATENCY,
+    ):  # fmt: skip
+        assert (out / name).is_file(), name
+        assert (out / name).stat().st_size > 0, name
+    summary = json.loads((out / demo.SUMMARY).read_text())
+    assert summary["exit_codes"] == {"teleop-server": 0, "c5g-client": 0}
+    client = summary["client"]
+    assert client["ticks"] > 0
+    for key in ("wake_latency_us", "exec_time_us"):
+        assert set(client[key]) == set(PERCENTILE_KEYS)
+    assert summary["packet_accounting"]["client_received"] > 0
+    assert summary["packet_accounting"]["received_equals_sum"] is True
+    e2e = summary["end_to_end"]
+    assert e2e["applied_packets"] > 0
+    assert e2e["applied_packets"] + e2e["never_applied"] == e2e["sent_packets"]
+    assert e2e["unknown_applied"] == 0
+    for key in ("frame_to_applied_us", "frame_to_sent_us", "sent_to_applied_us"):
+        assert set(e2e[key]) == set(PERCENTILE_KEYS)
+    tracking = summary["tracking_error_deg"]
+    for key in ("cmd_vs_target", "meas_vs_cmd"):
+        assert len(tracking[key]["rms_deg"]) == 6
+        assert len(tracking[key]["max_deg"]) == 6
+    # The printed table names every block of the summary.
+    for word in ("ticks", "deadline misses", "wake-up latency", "end-to-end", "tracking"):
+        assert word in done.stdout
+
+
+def test_a_bad_source_fails_with_the_server_stderr(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    done = _run("--source", str(tmp_path / "missing.bvh"), "--duration", "3", "--out", str(out))
+    assert done.returncode == 1
+    assert "teleop-server exited before listening" in done.stderr
+    assert "missing.bvh" in done.stderr  # the server's own message, from its log tail
+    assert not (out / demo.REPORT).exists()
+
+
+def test_usage_errors_exit_2(capsys: pytest.CaptureFixture[str]) -> None:
+    assert demo.main(["--duration", "0"]) == 2
+    assert demo.main(["--mode", "cartesian"]) == 2
+    assert "teleop-demo: error" in capsys.readouterr().err

@@ -1,0 +1,60 @@
+"""Tracking error and lag on synthetic signals with a known error and a known shift."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from measurement.tracking import best_lag_ticks, tracking_error
+
+
+def _signal(n: int) -> np.ndarray:
+    t = np.arange(n) * 0.002
+    return np.column_stack([np.sin(2 * np.pi * 0.4 * t), 0.5 * np.cos(2 * np.pi * 1.1 * t) + t])
+
+
+def _delayed(x: np.ndarray, ticks: int) -> np.ndarray:
+    return np.vstack([np.repeat(x[:1], ticks, axis=0), x[: x.shape[0] - ticks]])
+
+
+def test_tracking_error_of_a_constant_offset() -> None:
+    reference = _signal(1000)
+    offset = np.array([math.radians(2.0), -math.radians(0.5)])
+    error = tracking_error(reference + offset, reference)
+    assert error.rms_deg == pytest.approx((2.0, 0.5))
+    assert error.max_deg == pytest.approx((2.0, 0.5))
+    assert error.worst_rms_deg == pytest.approx(2.0)
+
+
+def test_tracking_error_rms_and_max_differ_for_a_single_spike() -> None:
+    reference = np.zeros((100, 1))
+    actual = reference.copy()
+    actual[10, 0] = math.radians(10.0)
+    error = tracking_error(actual, reference)
+    assert error.max_deg == pytest.approx((10.0,))
+    assert error.rms_deg == pytest.approx((1.0,))
+
+
+def test_tracking_error_needs_equal_shapes() -> None:
+    with pytest.raises(ValueError, match="shape"):
+        tracking_error(np.zeros((3, 6)), np.zeros((4, 6)))
+
+
+@pytest.mark.parametrize("shift", [0, 1, 17, 250])
+def test_best_lag_finds_a_known_shift(shift: int) -> None:
+    reference = _signal(3000)
+    assert best_lag_ticks(_delayed(reference, shift), reference, 600) == shift
+
+
+def test_best_lag_with_noise_and_a_one_dimensional_signal() -> None:
+    rng = np.random.default_rng(1)
+    reference = _signal(3000)[:, 0]
+    follower = _delayed(reference.reshape(-1, 1), 40).ravel() + rng.normal(0, 0.01, 3000)
+    assert best_lag_ticks(follower, reference, 600) == 40
+
+
+def test_best_lag_searches_no_further_than_half_the_signal() -> None:
+    reference = _signal(100)
+    assert best_lag_ticks(_delayed(reference, 80), reference, 90) <= 50
