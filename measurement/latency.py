@@ -180,11 +180,13 @@ def estimate_t0_ns(
 ) -> int | None:
     """An estimate of the client's t0 when its report does not give it.
 
-    `applied_rel_ns` are the application times relative to t0. A packet cannot be applied
-    before it was sent, so t0 >= sent_ns - rel for every applied packet; the estimate is the
-    smallest such t0, i.e. it makes the fastest packet's send → apply interval zero. The
-    end-to-end latencies computed with it are therefore low by that fastest interval (tens of µs
-    on one machine). None when no applied packet is in the send log.
+    `applied_rel_ns` are the application times relative to t0. A frame cannot be applied before
+    it entered the server, so t0 > frame_ns - rel for every applied packet; the estimate is the
+    smallest such t0, i.e. it makes the fastest packet's frame → applied latency zero. It is
+    never too late (the bound holds for every packet, whatever the scheduling), so the latencies
+    computed with it are low by exactly that fastest latency, never high. (``sent_ns`` would be
+    a tighter bound in theory, but it is taken after the write: a server preempted in between
+    logs it after the client applied the packet.) None when no applied packet is in the log.
     """
     seq = np.asarray(applied_seq, dtype=np.int64)
     rel = np.asarray(applied_rel_ns, dtype=np.int64)
@@ -192,4 +194,4 @@ def estimate_t0_ns(
     if not np.any(in_log):
         return None
     rows = np.searchsorted(send.seq, seq[in_log])
-    return int(np.max(send.sent_ns[rows] - rel[in_log]))
+    return int(np.max(send.frame_ns[rows] - rel[in_log]))

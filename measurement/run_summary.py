@@ -172,7 +172,7 @@ def format_table(summary: Mapping[str, Any]) -> str:
         + f"; received = sum: {'yes' if acc['received_equals_sum'] else 'NO'}",
         f"  end-to-end us        {_pct(e2e['frame_to_applied_us'])}  "
         f"({e2e['applied_packets']} packets"
-        + (", t0 estimated: low by the fastest send->apply" if e2e["t0"] != "report" else "")
+        + (", t0 estimated: low by the fastest one" if e2e["t0"] != "report" else "")
         + ")",
         f"    frame -> sent      {_pct(e2e['frame_to_sent_us'])}",
         f"    sent -> applied    {_pct(e2e['sent_to_applied_us'])}",

@@ -72,14 +72,23 @@ def test_tick_start_is_t0_plus_release_plus_wake() -> None:
     assert starts.tolist() == [10**12 + 3500, 10**12 + 2_010_000, 10**12 + 4_000_250]
 
 
-def test_the_t0_estimate_makes_the_fastest_send_to_apply_zero() -> None:
+def test_the_t0_estimate_makes_the_fastest_frame_to_applied_zero() -> None:
     t0 = 5_000_000_000
-    send = _send([(1, 100, t0 + 1_000), (2, 200, t0 + 2_500_000), (3, 300, t0 + 4_100_000)])
-    rel = np.array([1_300, 2_600_000, 4_200_000])  # true send -> apply: 300, 100 000, 100 000 ns
+    # True frame -> applied: 1 300, 700 000, 150 000 ns; seq 2's sent_ns is logged late (the
+    # server was preempted after the write), after the client had applied it.
+    send = _send(
+        [
+            (1, t0 - 1_000, t0 + 100),
+            (2, t0 + 1_900_000, t0 + 3_000_000),
+            (3, t0 + 4_050_000, t0 + 4_100_000),
+        ]
+    )
+    rel = np.array([300, 2_600_000, 4_200_000])
     estimate = estimate_t0_ns(send, np.array([1, 2, 3]), rel)
-    assert estimate == t0 - 300 + 0  # low by the fastest interval, never by more
+    assert estimate == t0 - 1_300  # low by the fastest latency, never high
     joined = join_end_to_end(send, np.array([1, 2, 3]), rel + estimate)
-    assert int(joined.transport_ns.min()) == 0
+    assert int(joined.latency_ns.min()) == 0
+    assert joined.latency_ns.tolist() == [0, 698_700, 148_700]
     assert estimate_t0_ns(send, np.array([7]), np.array([1])) is None
 
 
