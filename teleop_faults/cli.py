@@ -103,13 +103,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     except PeerError as exc:
         print(f"teleop-faults: error: {exc}", file=sys.stderr)
         return EXIT_INCOMPLETE
-    print(f"teleop-faults: listening on {args.host}:{peer.port}", file=sys.stderr, flush=True)
+    # SIGTERM stops the run like Ctrl-C: the summary is still printed. Installed before the
+    # "listening" line, so that whoever waits for that line may signal at once.
     previous = signal.signal(signal.SIGTERM, _raise_interrupt)
     error: FaultsError | None = None
     try:
+        print(f"teleop-faults: listening on {args.host}:{peer.port}", file=sys.stderr, flush=True)
         summary = peer.run()
     except FaultsError as exc:
         error = exc
+        summary = peer.summary()
+    except KeyboardInterrupt:  # before or after the run's own handling of it
+        peer.close()
         summary = peer.summary()
     finally:
         signal.signal(signal.SIGTERM, previous)

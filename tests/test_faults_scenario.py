@@ -6,6 +6,7 @@ from __future__ import annotations
 import itertools
 import json
 import math
+import signal
 import socket
 import threading
 from pathlib import Path
@@ -31,6 +32,7 @@ from teleop_faults.scenario import (
     parse_scenario,
     resolve_scenario,
 )
+from tests.conftest import ProcessGroup
 
 BUNDLED = (
     "nan-inf",
@@ -214,3 +216,22 @@ def test_the_peer_writes_what_its_summary_says() -> None:
     assert isinstance(expected, dict)
     assert expected["stale"] == 1 and expected["seq_gaps"] == 1 and expected["rejected"] == 1
     assert raw_packet(1, CALIBRATION_POSE_RAD)[-1:] == b"j"
+
+
+def test_list_names_every_bundled_scenario(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["--list"]) == 0
+    listed = [line.split(":")[0] for line in capsys.readouterr().out.splitlines()]
+    assert listed == list(bundled_names())
+
+
+def test_a_stopped_peer_still_prints_its_summary(processes: ProcessGroup) -> None:
+    peer = processes.start("teleop-faults", "--scenario", "silence", "--port", "0")
+    assert peer.stderr is not None
+    line = peer.stderr.readline().decode()
+    assert line.startswith("teleop-faults: listening on 127.0.0.1:")
+    peer.send_signal(signal.SIGTERM)
+    out, _ = peer.communicate(timeout=20)
+    assert peer.returncode == 1
+    summary = json.loads(out)
+    assert summary["completed"] is False
+    assert summary["connections"] == 0 and summary["packets_sent"] == 0
