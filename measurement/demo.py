@@ -206,6 +206,10 @@ def _write_plots(out: Path, analysis: dict[str, Any]) -> list[str]:
     return [p.name for p in written]
 
 
+def _interrupt_on_sigterm(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run `teleop-demo`; returns the exit code."""
     try:
@@ -220,6 +224,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     from measurement.run_summary import analyse, format_table, summary_json
 
     progress = sys.stderr.isatty() if args.progress is None else bool(args.progress)
+    # SIGTERM like Ctrl-C: both children are stopped on the way out, none is left behind.
+    previous = signal.signal(signal.SIGTERM, _interrupt_on_sigterm)
     try:
         out = _out_dir(args.out)
         print(f"teleop-demo: writing to {out}", file=sys.stderr)
@@ -236,6 +242,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("teleop-demo: interrupted (both processes stopped)", file=sys.stderr)
         return EXIT_FAILURE
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     print(format_table(summary))
     if codes["c5g-client"] != 0:
         print("teleop-demo: the client raised a fault (see faults above)", file=sys.stderr)

@@ -8,6 +8,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -73,3 +74,52 @@ def test_usage_errors_exit_2(capsys: pytest.CaptureFixture[str]) -> None:
     assert demo.main(["--duration", "0"]) == 2
     assert demo.main(["--mode", "cartesian"]) == 2
     assert "teleop-demo: error" in capsys.readouterr().err
+
+
+def _processes_naming(text: str) -> list[int]:
+    found = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                cmdline = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode()
+            except OSError:
+                continue
+            if text in cmdline and "teleop-demo" not in cmdline:
+                found.append(int(entry.name))
+    return found
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not Path("/proc/self/cmdline").exists(), reason="needs /proc")
+def test_sigterm_stops_both_processes(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    demo_process = subprocess.Popen(
+        [DEMO, "--duration", "60", "--out", str(out), "--no-plots"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        deadline = time.monotonic() + 60
+        # Both children are up once the server has logged the client's connection.
+        while "connected" not in _read(out / demo.SERVER_STDERR):
+            assert demo_process.poll() is None, demo_process.communicate()[1]
+            assert time.monotonic() < deadline, "the pair did not start"
+            time.sleep(0.1)
+        assert len(_processes_naming(str(out))) == 2
+        demo_process.terminate()
+        _, stderr = demo_process.communicate(timeout=30)
+        assert demo_process.returncode == 1
+        assert "interrupted" in stderr
+        assert _processes_naming(str(out)) == []
+    finally:
+        if demo_process.poll() is None:
+            demo_process.kill()
+            demo_process.communicate()
+
+
+def _read(path: Path) -> str:
+    try:
+        return path.read_text(encoding="utf-8", errors="replace")
+    except OSError:
+        return ""
