@@ -170,6 +170,8 @@ def format_table(summary: Mapping[str, Any]) -> str:
         "    "
         + ", ".join(f"{k} {p.get(k)}" for k in PACKET_KEYS if k != "received")
         + f"; received = sum: {'yes' if acc['received_equals_sum'] else 'NO'}",
+        f"    of which ik_unreachable {p.get('ik_unreachable', 'n/a')} (in rejected), "
+        f"clamped {p.get('clamped', 'n/a')} (in applied)",
         f"  end-to-end us        {_pct(e2e['frame_to_applied_us'])}  "
         f"({e2e['applied_packets']} packets"
         + (", t0 estimated: low by the fastest one" if e2e["t0"] != "report" else "")
