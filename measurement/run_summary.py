@@ -178,7 +178,8 @@ def format_table(summary: Mapping[str, Any]) -> str:
         + ")",
         f"    frame -> sent      {_pct(e2e['frame_to_sent_us'])}",
         f"    sent -> applied    {_pct(e2e['sent_to_applied_us'])}",
-        f"  tracking deg (joints 1-6, {te['ticks']} ticks from the first target)",
+        f"  tracking deg (joints 1-6, {te['ticks']} ticks from the first applied target, "
+        "its approach from the start pose included)",
         f"    cmd-target RMS     {_joints(te['cmd_vs_target']['rms_deg'])}",
         f"    cmd-target max     {_joints(te['cmd_vs_target']['max_deg'])}",
         f"    meas-cmd RMS       {_joints(te['meas_vs_cmd']['rms_deg'], '{:7.1e}')}",
