@@ -9,8 +9,7 @@
 - the garbage collector frozen (``gc.freeze``: the objects made so far leave its generations) and
   disabled: no collection pauses inside the loop;
 - ``/dev/cpu_dma_latency`` written 0 (a 4-byte int) and kept open for the run, as cyclictest does:
-  the CPU stays out of deep C-states, whose exit latency was the largest part of the wake-up
-  latency on the measured VMs.
+  the CPU stays out of deep C-states, whose exit latency otherwise adds to every wake-up.
 
 The scheduling policy and the affinity are set for the calling thread (the loop's); threads
 started inside the session inherit them, threads started before keep theirs (start a status or

@@ -2,13 +2,14 @@
 clock, a sleep until shortly before it, then a short spin (SPEC section 6).
 
 Missed releases are skipped, never run in a burst: when a tick overran so far that the next
-release is already more than a period in the past, the releases that can no longer be met are
-counted in `PeriodicTimer.skipped_releases` and the timer waits for the first future release.
+release is a period or more in the past, the releases that can no longer be met are counted in
+`PeriodicTimer.skipped_releases` and the timer waits for the first release not yet past.
 A release that is late by less than a period is run at once (a late tick, not a skipped one).
 
-The choice of the default method and spin margin comes from ``benchmarks/bench_timer.py`` on the
-2-core VMs this was written on: ``clock_nanosleep(TIMER_ABSTIME)`` followed by a spin of the last
-``DEFAULT_SPIN_NS`` gives the lowest wake-up latency for about the CPU of the spin margin.
+The default method and spin margin come from ``benchmarks/bench_timer.py`` on the 2-core VMs
+this was written on: ``clock_nanosleep(TIMER_ABSTIME)`` followed by a spin of the last
+``DEFAULT_SPIN_NS`` gives the lowest median wake-up latency, with or without the real-time
+set-up, for about 5 % of a core (see the figures beside `DEFAULT_SPIN_NS`).
 
 `wait` allocates nothing but Python ints.
 """
@@ -32,9 +33,12 @@ METHODS: tuple[Method, ...] = (
     "timerfd",
 )
 DEFAULT_METHOD: Method = "nanosleep+spin"
-# Wake from the sleep this long before the release and spin the rest: the sleep's own p99 latency
-# under SCHED_FIFO with cpu_dma_latency 0 is below this on the measured VMs, so the spin absorbs
-# the sleep's jitter; a longer margin only burns CPU (benchmarks/bench_timer.py).
+# Wake from the sleep this long before the release and spin the rest. Measured on the 2-core VMs
+# (benchmarks/bench_timer.py, rows interleaved): the median wake-up latency of clock_nanosleep
+# alone is 23-28 us with the real-time set-up and 77-123 us without; a spin of 100 us brings it
+# to 1.7-3.3 us in both cases, where 50 us is not enough without SCHED_FIFO (p50 28-85 us) and
+# 200 us only doubles the CPU (about 5 % of a core for 100 us, 8-10 % for 200 us at 2 ms). The
+# tails (p99 and beyond) are the hypervisor's steal time there and are alike for every method.
 DEFAULT_SPIN_NS = 100_000
 
 
