@@ -138,6 +138,11 @@ def _server_parser() -> _Parser:
     return parser
 
 
+def build_parser() -> argparse.ArgumentParser:
+    """The server's argument parser (for tools that check command lines against it)."""
+    return _server_parser()
+
+
 def _convert_parser() -> _Parser:
     parser = _Parser(
         prog=f"{PROG} convert-bvh",
