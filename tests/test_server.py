@@ -248,3 +248,17 @@ def test_loop_source_replays_a_finite_recording_with_seq_going_on(
     assert code == 0, log
     assert [p.seq for p in packets] == list(range(1, len(packets) + 1))
     assert len(packets) >= 20
+
+
+def test_sigint_while_waiting_for_clients_exits_zero_without_a_packet(
+    processes: ProcessGroup, port: int, tmp_path: Path
+) -> None:
+    log_path = tmp_path / "server.log"
+    server = start_server(processes, port, log_path, "--wait-clients", "2")
+    with connect(port) as only:
+        wait_for_log(log_path, "(1 connected)")
+        server.send_signal(signal.SIGINT)
+        assert read_until_eof(only) == b""
+    code, log = finish(server, log_path)
+    assert code == 0, log
+    assert "0 packets produced" in log
