@@ -60,6 +60,8 @@ SETTLE_TOLERANCE_DEG = 0.1
 """Settled: every joint within this of the last target (a tenth of a degree: well below what an
 operator can see, well above round-off)."""
 SETTLE_RUN_S = 10.0
+STANDSTILL_RAD_S = 1e-3
+"""Below this speed on every joint (0.06 °/s) the commanded robot stands still."""
 """Ticks run after the last target arrived, to measure the settling (all of them settle sooner)."""
 MAX_LAG_S = 3.0
 """The longest lag searched (a stop-and-go robot at 30 Hz targets can trail by seconds)."""
@@ -120,6 +122,9 @@ class InterpolatorResult:
     peak_jerk_ratio: float | None
     """None for an acceleration-limited profile (infinite jerk limit)."""
     violations: dict[str, int]
+    stops: int
+    """Times the command came to a standstill while still away from the target in force (the
+    stop-and-go robot's stops before each new move)."""
 
     def as_dict(self) -> dict[str, Any]:
         return {
@@ -134,6 +139,7 @@ class InterpolatorResult:
             "peak_acceleration_ratio": self.peak_acceleration_ratio,
             "peak_jerk_ratio": self.peak_jerk_ratio,
             "violations": dict(self.violations),
+            "stops": self.stops,
         }
 
 
@@ -240,6 +246,11 @@ def evaluate(
     if unsettled[-1] < off.shape[0] - 1:
         settle = (int(unsettled[-1]) + 1 - ticks.last_arrival_tick) * period_s
     velocity = np.diff(cmd, axis=0) / period_s
+    still = np.max(np.abs(velocity[: end - 1]), axis=1) < STANDSTILL_RAD_S
+    away = np.max(np.abs(cmd[1:end] - ticks.target[1:end]), axis=1) > math.radians(
+        SETTLE_TOLERANCE_DEG
+    )
+    stops = int(np.count_nonzero(still[1:] & ~still[:-1] & away[1:]))
     acceleration = np.diff(velocity, axis=0) / period_s
     jerk = np.diff(acceleration, axis=0) / period_s
     jerk_bound = profile.max_jerk_rad_s3
@@ -265,6 +276,7 @@ def evaluate(
         ),
         peak_jerk_ratio=_ratio(np.abs(jerk).max(axis=0), jerk_bound) if finite_jerk else None,
         violations=violations,
+        stops=stops,
     )
 
 
@@ -306,7 +318,7 @@ def markdown_table(results: Sequence[InterpolatorResult]) -> str:
     header = (
         "| source | interpolator | RMS err (deg) | max err (deg) | lag (ms) | RMS at lag (deg) "
         "| settle (s) "
-        "| peak v/vmax | peak a/amax | peak j/jmax | violations (v/a/j) |"
+        "| peak v/vmax | peak a/amax | peak j/jmax | violations (v/a/j) | stops |"
     )
     separator = "|" + "---|" * (header.count("|") - 1)
     lines = [header, separator]
@@ -318,7 +330,7 @@ def markdown_table(results: Sequence[InterpolatorResult]) -> str:
             f"| {lag} | {r.aligned_rms_deg:.2f} | {_fmt(r.settle_s, '.2f')} "
             f"| {r.peak_velocity_ratio:.2f} "
             f"| {r.peak_acceleration_ratio:.2f} | {_fmt(r.peak_jerk_ratio, '.2f')} "
-            f"| {v['velocity'] + v['position']}/{v['acceleration']}/{v['jerk']} |"
+            f"| {v['velocity'] + v['position']}/{v['acceleration']}/{v['jerk']} | {r.stops} |"
         )
     return "\n".join(lines)
 

@@ -79,6 +79,8 @@ def test_ruckig_follows_closer_and_sooner_than_stop_and_go(
         assert ruckig.rms_error_deg < stop_and_go.rms_error_deg
         assert ruckig.lag_s is not None
         assert stop_and_go.lag_s is None or ruckig.lag_s < stop_and_go.lag_s
+        assert stop_and_go.stops > 0
+        assert ruckig.stops == 0
 
 
 def test_the_study_is_deterministic(studies: dict[str, study_mod.SourceStudy]) -> None:
