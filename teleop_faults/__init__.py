@@ -7,7 +7,8 @@ counts what it sent and what the client must have counted for it (`teleop_faults
 """
 
 from teleop_faults.errors import FaultsError, PeerError, ScenarioError
-from teleop_faults.peer import FaultPeer, motion_values, raw_packet
+from teleop_faults.motion import motion_values, raw_packet
+from teleop_faults.peer import FaultPeer
 from teleop_faults.scenario import (
     Scenario,
     bundled_names,

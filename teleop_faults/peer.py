@@ -2,14 +2,14 @@
 
 Plain blocking sockets, one thread: the peer is a test instrument, and exactness matters more than
 throughput. Every packet is counted when ``sendall`` returned, and the peer keeps a model of the
-client's accounting (SPEC section 7) from what it wrote: per connection, a packet with a bad mode
-byte is ``rejected`` and ends the connection's framing, a non-finite one is ``rejected``, one whose
-seq does not increase over the last accepted is ``stale``, any other is accepted (``applied``,
-``superseded`` or ``ignored`` at the client, depending on the ticks it falls in), and a fresh seq
-more than one above the last accepted is a gap. A new connection starts a new sequence. So after a
-run, ``expected.received`` must equal the client's ``received`` and so on, exactly, provided the
-client read everything: the peer ends every scenario with the link open and silent until the client
-closes it.
+client's accounting (SPEC section 7, ``teleop_faults.accounting``) from what it wrote: per
+connection, a packet with a bad mode byte is ``rejected`` and ends the connection's framing, a
+non-finite one is ``rejected``, one whose seq does not increase over the last accepted is
+``stale``, any other is accepted (``applied``, ``superseded`` or ``ignored`` at the client,
+depending on the ticks it falls in), and a fresh seq more than one above the last accepted is a
+gap. A new connection starts a new sequence. So after a run, ``expected.received`` must equal the
+client's ``received`` and so on, exactly, provided the client read everything: the peer ends every
+scenario with the link open and silent until the client closes it.
 
 Seqs increase by one per packet sent over the whole run (not reset by a reconnect) except where a
 step says otherwise (``seq_backwards``, ``seq_jump``).
@@ -26,9 +26,13 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from protocol import PACKET_SIZE, PACKET_STRUCT
+from protocol import PACKET_SIZE
+from teleop_faults.accounting import ExpectedAccounting
 from teleop_faults.errors import PeerError
+from teleop_faults.motion import MODE_J, motion_values, raw_packet
 from teleop_faults.scenario import (
+    DEFAULT_AMPLITUDE_RAD,
+    DEFAULT_MOTION_PERIOD_S,
     BadModeStep,
     BurstStep,
     ByteByByteStep,
@@ -47,85 +51,11 @@ from teleop_faults.scenario import (
 
 logger = logging.getLogger(__name__)
 
-# The Smart5 SiX calibration pose (thesis 3.1.1.3): 0, 0, -90°, 0, +90°, 0.
-CALIBRATION_POSE_RAD = (0.0, 0.0, -math.pi / 2, 0.0, math.pi / 2, 0.0)
-# Share of the amplitude each joint moves, and its phase: every joint moves, none in step with
-# another, and the wrist joints with little room (joint 5 at +90° of ±130°) move least.
-JOINT_WEIGHTS = (1.0, 0.6, 0.6, 1.0, 0.5, 1.0)
-JOINT_PHASES_RAD = tuple(j * math.pi / 6 for j in range(6))
-MODE_J = b"j"
 # How long the peer waits for the first client by default.
 DEFAULT_ACCEPT_TIMEOUT_S = 60.0
 # After the last step the link stays open and silent until the client closes it, at most this long.
 DEFAULT_HOLD_S = 60.0
 _LISTEN_BACKLOG = 8
-
-
-def motion_values(t_s: float, amplitude_rad: float, motion_period_s: float) -> tuple[float, ...]:
-    """The joint target at time `t_s`: a sinusoid around the calibration pose, in the limits."""
-    w = 2.0 * math.pi / motion_period_s
-    return tuple(
-        home + amplitude_rad * weight * math.sin(w * t_s + phase)
-        for home, weight, phase in zip(
-            CALIBRATION_POSE_RAD, JOINT_WEIGHTS, JOINT_PHASES_RAD, strict=True
-        )
-    )
-
-
-def raw_packet(seq: int, values: tuple[float, ...], mode: bytes = MODE_J) -> bytes:
-    """57 bytes as on the wire, without validation (NaN, inf and bad modes allowed)."""
-    return PACKET_STRUCT.pack(seq, *values, mode)
-
-
-@dataclass(slots=True)
-class ExpectedAccounting:
-    """What the client must count for the packets the peer delivered (SPEC section 7)."""
-
-    received: int = 0
-    accepted: int = 0
-    stale: int = 0
-    rejected: int = 0
-    rejected_non_finite: int = 0
-    rejected_bad_mode: int = 0
-    seq_gaps: int = 0
-    last_accepted_seq: int | None = None
-    last_accepted_values: tuple[float, ...] | None = None
-    _connection_seq: int | None = None
-
-    def new_connection(self) -> None:
-        self._connection_seq = None
-
-    def delivered(self, seq: int, values: tuple[float, ...], mode: bytes) -> None:
-        self.received += 1
-        if mode not in (b"j", b"i"):
-            self.rejected += 1
-            self.rejected_bad_mode += 1
-            return
-        if not all(math.isfinite(v) for v in values):
-            self.rejected += 1
-            self.rejected_non_finite += 1
-            return
-        last = self._connection_seq
-        if last is not None and seq <= last:
-            self.stale += 1
-            return
-        if last is not None and seq - last > 1:
-            self.seq_gaps += 1
-        self._connection_seq = seq
-        self.accepted += 1
-        self.last_accepted_seq = seq
-        self.last_accepted_values = values
-
-    def as_dict(self) -> dict[str, Any]:
-        return {
-            "received": self.received,
-            "accepted": self.accepted,
-            "stale": self.stale,
-            "rejected": self.rejected,
-            "rejected_non_finite": self.rejected_non_finite,
-            "rejected_bad_mode": self.rejected_bad_mode,
-            "seq_gaps": self.seq_gaps,
-        }
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -185,6 +115,8 @@ class FaultPeer:
         self._state = _State()
         self._t0: float | None = None
         self._next_seq = 1
+        self._amplitude_rad = DEFAULT_AMPLITUDE_RAD
+        self._motion_period_s = DEFAULT_MOTION_PERIOD_S
         self.completed = False
 
     # -- sockets ---------------------------------------------------------------------------
@@ -282,10 +214,9 @@ class FaultPeer:
         self._next_seq += 1
         return seq
 
-    def _values(
-        self, amplitude_rad: float = 0.2, motion_period_s: float = 2.0
-    ) -> tuple[float, ...]:
-        return motion_values(self._now_s(), amplitude_rad, motion_period_s)
+    def _values(self) -> tuple[float, ...]:
+        """The motion's target now, with the parameters of the last `valid` step."""
+        return motion_values(self._now_s(), self._amplitude_rad, self._motion_period_s)
 
     def _sleep_until(self, t: float) -> None:
         delay = t - self._clock()
@@ -295,11 +226,14 @@ class FaultPeer:
     # -- steps -----------------------------------------------------------------------------
     def _run_step(self, step: Step) -> None:
         if isinstance(step, ValidStep):
+            # The packets of later fault steps follow the same motion.
+            self._amplitude_rad = step.amplitude_rad
+            self._motion_period_s = step.motion_period_s
             start = self._clock()
             count = round(step.duration_s * step.rate_hz)
             for i in range(count):
                 self._sleep_until(start + i / step.rate_hz)
-                values = self._values(step.amplitude_rad, step.motion_period_s)
+                values = self._values()
                 self._send_packets("valid", [(self._take_seq(), values, MODE_J)])
             self._sleep_until(start + step.duration_s)
         elif isinstance(step, NanStep | InfStep):

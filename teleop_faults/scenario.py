@@ -45,6 +45,10 @@ MAX_BURST_PACKETS = 1_000_000
 # Small enough to keep the joints inside their limits around the calibration pose (joint 5 has
 # 0.70 rad of room above +90°), large enough to be a visible motion.
 MAX_AMPLITUDE_RAD = 0.5
+# The default motion: 0.2 rad at 0.5 Hz peaks at 0.63 rad/s and 2.0 rad/s², a quarter of the
+# Smart5 SiX's slowest joint limits, so the interpolator follows it without saturating.
+DEFAULT_AMPLITUDE_RAD = 0.2
+DEFAULT_MOTION_PERIOD_S = 2.0
 # Bytes between 0x00 and 0xff that are a valid mode: 'i' and 'j'.
 VALID_MODE_BYTES = frozenset({ord("i"), ord("j")})
 
@@ -57,8 +61,8 @@ class ValidStep(_Step):
     kind: Literal["valid"]
     duration_s: float = Field(gt=0, le=MAX_STEP_DURATION_S)
     rate_hz: float = Field(default=500.0, gt=0, le=MAX_RATE_HZ)
-    amplitude_rad: float = Field(default=0.2, ge=0, le=MAX_AMPLITUDE_RAD)
-    motion_period_s: float = Field(default=2.0, gt=0, le=MAX_STEP_DURATION_S)
+    amplitude_rad: float = Field(default=DEFAULT_AMPLITUDE_RAD, ge=0, le=MAX_AMPLITUDE_RAD)
+    motion_period_s: float = Field(default=DEFAULT_MOTION_PERIOD_S, gt=0, le=MAX_STEP_DURATION_S)
 
 
 class NanStep(_Step):

@@ -14,15 +14,11 @@ from pathlib import Path
 import pytest
 
 from protocol import PACKET_SIZE, PacketReader, ProtocolError
+from teleop_faults.accounting import ExpectedAccounting
 from teleop_faults.cli import main
 from teleop_faults.errors import ScenarioError
-from teleop_faults.peer import (
-    CALIBRATION_POSE_RAD,
-    ExpectedAccounting,
-    FaultPeer,
-    motion_values,
-    raw_packet,
-)
+from teleop_faults.motion import CALIBRATION_POSE_RAD, motion_values, raw_packet
+from teleop_faults.peer import FaultPeer
 from teleop_faults.scenario import (
     STEP_KINDS,
     BurstStep,
