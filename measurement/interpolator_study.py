@@ -16,7 +16,8 @@ Per interpolator: RMS and max tracking error of the command against the target i
 joint, degrees), the lag (the delay that best aligns command and target), the time to settle
 within `SETTLE_TOLERANCE_DEG` of the last target after it arrived, the peak velocity,
 acceleration and jerk of the command (finite differences) as a fraction of the profile's limits,
-and the limit violations (samples, any joint, beyond the limits policy's tolerance).
+the limit violations (samples, any joint, beyond the limits policy's tolerance), and the stops
+(standstills while still away from the target: how often the robot stopped before moving on).
 """
 
 from __future__ import annotations
@@ -34,18 +35,27 @@ import numpy as np
 import numpy.typing as npt
 
 from c5g_client.interpolators import make_interpolator
-from c5g_client.limits import DEFAULT_RELATIVE_TOLERANCE, JointLimits, clamp_to_limits
+from c5g_client.limits import DEFAULT_RELATIVE_TOLERANCE, JointLimits
 from c5g_client.profile import RobotProfile, load_profile
 from measurement.errors import MeasurementError
+from measurement.target_stream import (
+    SYNTHETIC_DEFAULT_S,
+    TargetStream,
+    TickTargets,
+    build_target_stream,
+    tick_targets,
+)
 from measurement.tracking import best_lag_ticks, tracking_error
 
 __all__ = [
     "InterpolatorResult",
+    "SourceStudy",
     "TargetStream",
     "TickTargets",
     "build_target_stream",
     "evaluate",
     "main",
+    "markdown_table",
     "run_interpolator",
     "study",
     "tick_targets",
@@ -54,8 +64,6 @@ __all__ = [
 FloatArray = npt.NDArray[np.float64]
 DEFAULT_PERIOD_S = 0.002
 STUDY_ORDER = ("stop-and-go", "pid", "ruckig")
-SYNTHETIC_DEFAULT_S = 30.0
-"""One cycle of the synthetic operator's motions (it would run forever otherwise)."""
 SETTLE_TOLERANCE_DEG = 0.1
 """Settled: every joint within this of the last target (a tenth of a degree: well below what an
 operator can see, well above round-off)."""
@@ -68,37 +76,6 @@ MAX_LAG_S = 3.0
 FOLLOW_RATIO = 0.8
 """A lag is reported only if shifting the command by it removes at least a fifth of the RMS
 error; otherwise the command does not follow the target and no delay describes it."""
-
-
-class StudyError(MeasurementError):
-    """A source that cannot be read or gives no targets."""
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class TargetStream:
-    """The targets the server would send: arrival time (s, from the first) and joint values."""
-
-    name: str
-    arrival_s: FloatArray
-    values: FloatArray
-
-    def __post_init__(self) -> None:
-        n = self.arrival_s.shape[0]
-        if self.values.shape != (n, 6):
-            raise ValueError(f"values must be ({n}, 6), got {self.values.shape}")
-        if n and np.any(np.diff(self.arrival_s) < 0):
-            raise ValueError("arrival times must not decrease")
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class TickTargets:
-    """The target in force at each tick and the ticks at which a new one is applied."""
-
-    target: FloatArray
-    new: npt.NDArray[np.bool_]
-    last_arrival_tick: int
-    superseded: int
-    clamped: int
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -141,62 +118,6 @@ class InterpolatorResult:
             "violations": dict(self.violations),
             "stops": self.stops,
         }
-
-
-def build_target_stream(spec: str, *, duration_s: float | None) -> TargetStream:
-    """The source's frames through the server's pipeline (joints mode, left arm, default filter)."""
-    from teleop_server.config import DEFAULT_FILTER_WINDOW
-    from teleop_server.errors import TeleopServerError
-    from teleop_server.pipeline import TargetPipeline
-    from teleop_server.retarget import RetargetConfig
-    from teleop_server.sources import SYNTHETIC_SPEC, open_source
-
-    if spec == SYNTHETIC_SPEC and duration_s is None:
-        duration_s = SYNTHETIC_DEFAULT_S
-    try:
-        source = open_source(spec, duration_s=duration_s)
-        pipeline = TargetPipeline(RetargetConfig(mode="joints"), DEFAULT_FILTER_WINDOW)
-        times: list[float] = []
-        values: list[tuple[float, ...]] = []
-        for frame in source.frames():
-            result = pipeline.process(frame)
-            if result is not None:
-                times.append(frame.t_s)
-                values.append(result[1])
-    except TeleopServerError as exc:
-        raise StudyError(str(exc)) from exc
-    if not times:
-        raise StudyError(f"{spec}: no targets (no valid frames)")
-    arrival = np.asarray(times, dtype=np.float64) - times[0]
-    return TargetStream(name=source.name, arrival_s=arrival, values=np.asarray(values))
-
-
-def tick_targets(
-    stream: TargetStream, limits: JointLimits, period_s: float, *, extra_ticks: int
-) -> TickTargets:
-    """Per tick: the newest arrived target (arrival at or before the tick), clamped to the joint
-    limits as the client does; runs `extra_ticks` past the last arrival."""
-    # The first tick at or after the arrival (a nanosecond of slack against t/period round-off).
-    arrival_tick = np.ceil(stream.arrival_s / period_s - 1e-6).astype(np.int64)
-    last = int(arrival_tick[-1])
-    ticks = np.arange(last + extra_ticks + 1)
-    newest = np.searchsorted(arrival_tick, ticks, side="right") - 1
-    applied = np.unique(newest[newest >= 0])
-    clamped_values = stream.values.copy()
-    clamped = 0
-    for i in applied:
-        clamped += clamp_to_limits(clamped_values[i], limits, clamped_values[i])
-    target = clamped_values[np.maximum(newest, 0)]
-    new = np.zeros(ticks.shape, dtype=np.bool_)
-    new[1:] = newest[1:] != newest[:-1]
-    new[0] = newest[0] >= 0
-    return TickTargets(
-        target=target,
-        new=new,
-        last_arrival_tick=last,
-        superseded=len(stream.arrival_s) - int(applied.shape[0]),
-        clamped=int(clamped),
-    )
 
 
 def run_interpolator(

@@ -1,0 +1,112 @@
+"""The target stream of the interpolator study: what the server would send, and what the
+client's loop would apply at each tick.
+
+`build_target_stream` runs every frame of a source through the server's `TargetPipeline`
+(joints mode) at its recorded time; `tick_targets` applies, at each tick of the client's period,
+the newest target that has arrived by then (older ones in the same tick are superseded), clamped
+by the client's limits policy (`c5g_client.limits.clamp_to_limits`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from c5g_client.limits import JointLimits, clamp_to_limits
+from measurement.errors import MeasurementError
+
+__all__ = ["SYNTHETIC_DEFAULT_S", "StudyError", "TargetStream", "TickTargets",
+           "build_target_stream", "tick_targets"]  # fmt: skip
+
+FloatArray = npt.NDArray[np.float64]
+SYNTHETIC_DEFAULT_S = 30.0
+"""One cycle of the synthetic operator's motions (it would run forever otherwise)."""
+
+
+class StudyError(MeasurementError):
+    """A source that cannot be read or gives no targets."""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class TargetStream:
+    """The targets the server would send: arrival time (s, from the first) and joint values."""
+
+    name: str
+    arrival_s: FloatArray
+    values: FloatArray
+
+    def __post_init__(self) -> None:
+        n = self.arrival_s.shape[0]
+        if self.values.shape != (n, 6):
+            raise ValueError(f"values must be ({n}, 6), got {self.values.shape}")
+        if n and np.any(np.diff(self.arrival_s) < 0):
+            raise ValueError("arrival times must not decrease")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class TickTargets:
+    """The target in force at each tick and the ticks at which a new one is applied."""
+
+    target: FloatArray
+    new: npt.NDArray[np.bool_]
+    last_arrival_tick: int
+    superseded: int
+    clamped: int
+
+
+def build_target_stream(spec: str, *, duration_s: float | None) -> TargetStream:
+    """The source's frames through the server's pipeline (joints mode, left arm, default filter)."""
+    from teleop_server.config import DEFAULT_FILTER_WINDOW
+    from teleop_server.errors import TeleopServerError
+    from teleop_server.pipeline import TargetPipeline
+    from teleop_server.retarget import RetargetConfig
+    from teleop_server.sources import SYNTHETIC_SPEC, open_source
+
+    if spec == SYNTHETIC_SPEC and duration_s is None:
+        duration_s = SYNTHETIC_DEFAULT_S
+    try:
+        source = open_source(spec, duration_s=duration_s)
+        pipeline = TargetPipeline(RetargetConfig(mode="joints"), DEFAULT_FILTER_WINDOW)
+        times: list[float] = []
+        values: list[tuple[float, ...]] = []
+        for frame in source.frames():
+            result = pipeline.process(frame)
+            if result is not None:
+                times.append(frame.t_s)
+                values.append(result[1])
+    except TeleopServerError as exc:
+        raise StudyError(str(exc)) from exc
+    if not times:
+        raise StudyError(f"{spec}: no targets (no valid frames)")
+    arrival = np.asarray(times, dtype=np.float64) - times[0]
+    return TargetStream(name=source.name, arrival_s=arrival, values=np.asarray(values))
+
+
+def tick_targets(
+    stream: TargetStream, limits: JointLimits, period_s: float, *, extra_ticks: int
+) -> TickTargets:
+    """Per tick: the newest arrived target (arrival at or before the tick), clamped to the joint
+    limits as the client does; runs `extra_ticks` past the last arrival."""
+    # The first tick at or after the arrival (a nanosecond of slack against t/period round-off).
+    arrival_tick = np.ceil(stream.arrival_s / period_s - 1e-6).astype(np.int64)
+    last = int(arrival_tick[-1])
+    ticks = np.arange(last + extra_ticks + 1)
+    newest = np.searchsorted(arrival_tick, ticks, side="right") - 1
+    applied = np.unique(newest[newest >= 0])
+    clamped_values = stream.values.copy()
+    clamped = 0
+    for i in applied:
+        clamped += clamp_to_limits(clamped_values[i], limits, clamped_values[i])
+    target = clamped_values[np.maximum(newest, 0)]
+    new = np.zeros(ticks.shape, dtype=np.bool_)
+    new[1:] = newest[1:] != newest[:-1]
+    new[0] = newest[0] >= 0
+    return TickTargets(
+        target=target,
+        new=new,
+        last_arrival_tick=last,
+        superseded=len(stream.arrival_s) - int(applied.shape[0]),
+        clamped=int(clamped),
+    )
