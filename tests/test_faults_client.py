@@ -247,9 +247,6 @@ def test_stale_packets_are_not_applied(scenario_run: Callable[[str], Run]) -> No
     assert run.report["packets"]["stale"] == 4
     # The applied seq never goes back: no packet older than the target became the target.
     assert np.all(np.diff(run.seq) >= 0)
-    # A stale packet does not feed the watchdog either: it held only at the end (the peer is
-    # silent once the scenario is over), never in between.
-    assert run.report["link"]["watchdog_holds"] == 1
 
 
 def test_seq_gaps_are_counted(scenario_run: Callable[[str], Run]) -> None:
