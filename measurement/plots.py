@@ -57,25 +57,27 @@ def plot_joints(
     return _save(figure, path)
 
 
-def _histogram(ax: object, values_us: FloatArray, label: str | None = None) -> None:
+def _histogram(ax: object, values_us: FloatArray, label: str | None = None) -> float:
+    """A step histogram with log counts; returns the bin width (µs)."""
     values = np.asarray(values_us, dtype=np.float64)
     if values.size == 0:
-        return
+        return 1.0
     top = max(1.0, float(values.max()))
     width = max(1.0, math.ceil(top / MAX_HISTOGRAM_BINS))
     bins = np.arange(0.0, top + 2 * width, width)
     ax.hist(values, bins=bins, histtype="step", log=True, label=label)  # type: ignore[attr-defined]
+    return width
 
 
 def plot_wake_histogram(path: Path, wake_us: FloatArray, *, period_us: float) -> Path:
     """Wake-up latency histogram, log counts (like cyclictest ``-h``), with the period marked."""
     figure = Figure(figsize=(9, 5))
     ax = figure.subplots()
-    _histogram(ax, wake_us, "client ticks")
+    width = _histogram(ax, wake_us, "client ticks")
     ax.axvline(period_us, color="C3", ls=":", label=f"period ({period_us:g} µs)")
     ax.set_xlabel("wake-up latency (µs, start of tick − release)")
     ax.set_ylabel("ticks")
-    ax.set_title(f"Wake-up latency, {len(wake_us)} ticks")
+    ax.set_title(f"Wake-up latency, {len(wake_us)} ticks, bins of {width:g} µs")
     ax.legend()
     ax.grid(alpha=0.3)
     return _save(figure, path)
@@ -92,10 +94,11 @@ def plot_exec_parts(
     timed part of the tick (from the report), log scale."""
     figure = Figure(figsize=(12, 5))
     left, right = figure.subplots(1, 2)
-    _histogram(left, exec_us, "tick execution")
+    width = _histogram(left, exec_us, "tick execution")
     left.axvline(period_us, color="C3", ls=":", label=f"period ({period_us:g} µs)")
     left.set_xlabel("execution time (µs, start → end of the tick)")
     left.set_ylabel("ticks")
+    left.set_title(f"Execution time, bins of {width:g} µs")
     left.legend()
     left.grid(alpha=0.3)
     names = list(parts_us)
@@ -118,10 +121,13 @@ def plot_latency_histogram(path: Path, latency_us: FloatArray, *, note: str = ""
     """End-to-end latency histogram (frame entered the server → target applied), log counts."""
     figure = Figure(figsize=(9, 5))
     ax = figure.subplots()
-    _histogram(ax, latency_us, "packets")
+    width = _histogram(ax, latency_us, "packets")
     ax.set_xlabel("end-to-end latency (µs, frame entered the server → applied in a tick)")
     ax.set_ylabel("packets")
-    ax.set_title(f"End-to-end latency, {len(latency_us)} packets" + (f" ({note})" if note else ""))
+    ax.set_title(
+        f"End-to-end latency, {len(latency_us)} packets, bins of {width:g} µs"
+        + (f" ({note})" if note else "")
+    )
     ax.grid(alpha=0.3)
     return _save(figure, path)
 
