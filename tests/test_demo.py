@@ -123,3 +123,46 @@ def _read(path: Path) -> str:
         return path.read_text(encoding="utf-8", errors="replace")
     except OSError:
         return ""
+
+
+def _made_up_run(tmp_path: Path, *, t0_ns: int | None) -> tuple[Path, Path, Path]:
+    from c5g_client.report import CSV_HEADER
+
+    report = {"period_s": 0.002, "ticks": 5, "packets": {"received": 3, "applied": 2,
+              "superseded": 1, "stale": 0, "ignored": 0, "rejected": 0, "seq_gaps": 0}}  # fmt: skip
+    if t0_ns is not None:
+        report["t0_ns"] = t0_ns
+    (tmp_path / "r.json").write_text(json.dumps(report))
+    rows = []
+    for k, seq in enumerate([0, 1, 1, 3, 3]):
+        joints = ",".join(["0.1"] * 6 + ["0.1"] * 6 + ["0.1"] * 6)
+        rows.append(f"{k * 0.002:.6f},{seq},{joints},5.000,100.000")
+    (tmp_path / "t.csv").write_text(CSV_HEADER + "\n" + "\n".join(rows) + "\n")
+    t0 = 10**12
+    # Seq 1 entered at t0 + 1 ms, applied at tick 1 (t0 + 2 ms + 5 us); seq 2 superseded by 3.
+    (tmp_path / "s.log").write_text(
+        f"1 {t0 + 1_000_000} {t0 + 1_100_000}\n"
+        f"2 {t0 + 4_000_000} {t0 + 4_100_000}\n"
+        f"3 {t0 + 5_000_000} {t0 + 5_050_000}\n"
+    )
+    return tmp_path / "r.json", tmp_path / "t.csv", tmp_path / "s.log"
+
+
+def test_analysis_uses_the_reported_t0(tmp_path: Path) -> None:
+    from measurement.run_summary import analyse
+
+    analysis = analyse(*_made_up_run(tmp_path, t0_ns=10**12))
+    assert analysis["t0_source"] == "report"
+    joined = analysis["end_to_end"]
+    assert joined.seq.tolist() == [1, 3]
+    assert joined.latency_ns.tolist() == [1_005_000, 1_005_000]
+    assert joined.never_applied == 1
+    assert analysis["sent_in_run"] == 3
+
+
+def test_analysis_without_t0_estimates_it_and_says_so(tmp_path: Path) -> None:
+    from measurement.run_summary import analyse
+
+    analysis = analyse(*_made_up_run(tmp_path, t0_ns=None))
+    assert analysis["t0_source"] == "estimated"
+    assert analysis["end_to_end"].latency_ns.tolist() == [0, 0]  # low by the fastest: 1.005 ms
