@@ -34,7 +34,11 @@ REPO_ROOT = Path(__file__).resolve().parent.parent
 if str(REPO_ROOT) not in sys.path:
     sys.path.insert(0, str(REPO_ROOT))
 
-from measurement.percentiles import cyclictest_command, run_cyclictest  # noqa: E402
+from measurement.percentiles import (  # noqa: E402
+    CyclictestResult,
+    cyclictest_command,
+    run_cyclictest,
+)
 
 BIN = Path(sys.executable).parent
 FULL_DURATION_S = 30.0
@@ -69,12 +73,23 @@ def _wait_for_listener(port: int) -> None:
     raise RuntimeError(f"teleop-server did not listen on port {port}")
 
 
-def _run_client(mode: str, realtime: bool, duration_s: float, cpu: int | None) -> dict[str, Any]:
+def _run_client(
+    mode: str, realtime: bool, duration_s: float, cpu: int | None, *, pin_server: bool = True
+) -> dict[str, Any]:
     port = _free_port()
+    # The ROS-PC and the LPC are two machines on the real cell: the server is kept off the
+    # client's CPU so that it does not evict the client's caches between ticks.
+    others = set(os.sched_getaffinity(0)) - ({cpu} if cpu is not None else set())
+
+    def off_the_client_cpu() -> None:
+        if others and pin_server:
+            os.sched_setaffinity(0, others)
+
     server = subprocess.Popen(
         [_script("teleop-server"), "--source", "synthetic", "--mode", mode, "--port", str(port),
          "--log-level", "WARNING"],
         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
+        preexec_fn=off_the_client_cpu,
     )  # fmt: skip
     try:
         _wait_for_listener(port)
@@ -205,21 +220,30 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--duration", type=float, default=None, metavar="S")
     parser.add_argument("--cpu", type=int, default=None, help="CPU for the FIFO runs (last)")
     parser.add_argument("--modes", nargs="+", default=["joints", "ik"], choices=["joints", "ik"])
+    parser.add_argument("--server-anywhere", action="store_true",
+                        help="let the server run on the client's CPU too")  # fmt: skip
+    parser.add_argument("--no-cyclictest", action="store_true", help="skip the reference")
+    parser.add_argument("--no-warm", action="store_true", help="skip the back-to-back parts")
     args = parser.parse_args(argv)
     duration_s = args.duration or (QUICK_DURATION_S if args.quick else FULL_DURATION_S)
     cpu = args.cpu if args.cpu is not None else max(os.sched_getaffinity(0))
     ticks = round(duration_s * 1000.0 / PERIOD_MS)
     print(
         f"# bench_client_tick: {duration_s:g} s per run ({ticks} ticks at {PERIOD_MS:g} ms), "
-        f"{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f}"
+        f"{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f}, client CPU {cpu}, "
+        f"server {'anywhere' if args.server_anywhere else 'off the client CPU'}"
     )
 
-    _warm_parts(2000 if args.quick else 10000)
-
-    cyclic = run_cyclictest(
-        cyclictest_command(interval_us=int(PERIOD_MS * 1000), loops=ticks, priority=80, cpu=cpu),
-        timeout_s=duration_s * 3 + 30,
-    )
+    if not args.no_warm:
+        _warm_parts(2000 if args.quick else 10000)
+    cyclic: CyclictestResult | str = "skipped (--no-cyclictest)"
+    if not args.no_cyclictest:
+        cyclic = run_cyclictest(
+            cyclictest_command(
+                interval_us=int(PERIOD_MS * 1000), loops=ticks, priority=80, cpu=cpu
+            ),
+            timeout_s=duration_s * 3 + 30,
+        )
     cyclic_p99: float | None = None
     if isinstance(cyclic, str):
         print(f"cyclictest -i 2000 -m -p 80 -a {cpu}: {cyclic}")
@@ -234,7 +258,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         for realtime in (False, True):
             label = f"c5g-client {mode} {'SCHED_FIFO' if realtime else 'SCHED_OTHER'}"
             try:
-                report = _run_client(mode, realtime, duration_s, cpu if realtime else None)
+                report = _run_client(
+                    mode, realtime, duration_s, cpu, pin_server=not args.server_anywhere
+                )
             except (RuntimeError, OSError, subprocess.TimeoutExpired) as exc:
                 print(f"{label}: failed: {exc}")
                 continue
