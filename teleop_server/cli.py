@@ -97,6 +97,16 @@ def _server_parser() -> _Parser:
     add("--max-clients", type=int, metavar="N", help="refuse connections beyond N (no limit)")
     add("--allow", action="append", default=[], metavar="CIDR",
         help="admit only peers in CIDR (repeatable; default: every peer)")  # fmt: skip
+    add("--ik-scale", type=float, default=1000.0, metavar="MM_PER_M",
+        help="ik mode: mm of robot per m of operator (1000)")  # fmt: skip
+    add("--ik-offset-mm", type=float, nargs=3, default=(2000.0, 0.0, 1200.0),
+        metavar=("X", "Y", "Z"),
+        help="ik mode: offsets added to x, y, z (2000 0 1200)")  # fmt: skip
+    add("--ik-orientation-deg", type=float, nargs=3, default=(0.0, 135.0, 0.0),
+        metavar=("PHI", "THETA", "PSI"),
+        help="ik mode: fixed flange orientation, ZYZ degrees (0 135 0)")  # fmt: skip
+    add("--hand-length", dest="hand_length_m", type=float, default=0.18, metavar="M",
+        help="hand length for a hand point cloud (0.18)")  # fmt: skip
     add("--tls-cert", metavar="PEM", help="serve over TLS with this certificate chain (off)")
     add("--tls-key", metavar="PEM", help="the TLS private key, if not in --tls-cert")
     add(
@@ -234,7 +244,15 @@ def _run_server(config: ServerConfig) -> int:
         _set_realtime_priority(config.rt_priority)
     try:
         pipeline = TargetPipeline(
-            RetargetConfig(mode=config.mode, arm=config.arm), filter_window=config.filter_window
+            RetargetConfig(
+                mode=config.mode,
+                arm=config.arm,
+                hand_length_m=config.hand_length_m,
+                ik_scale_mm_per_m=config.ik_scale,
+                ik_offset_mm=config.ik_offset_mm,
+                ik_orientation_deg=config.ik_orientation_deg,
+            ),
+            filter_window=config.filter_window,
         )
     except (ValidationError, ValueError) as exc:
         raise _UsageError(f"cannot retarget with these options: {exc}") from exc

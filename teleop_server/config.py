@@ -8,6 +8,7 @@ so a validation error names the flag the user typed.
 from __future__ import annotations
 
 import ipaddress
+import math
 from pathlib import Path
 from typing import Literal
 
@@ -34,6 +35,7 @@ FLAG_BY_FIELD: dict[str, str] = {
     "rate_hz": "--rate",
     "duration_s": "--duration",
     "sndbuf_bytes": "--sndbuf-bytes",
+    "hand_length_m": "--hand-length",
 }
 
 
@@ -76,6 +78,14 @@ class ServerConfig(BaseModel):
     sndbuf_bytes: int = Field(default=DEFAULT_SNDBUF_BYTES, ge=0, le=64 << 20)
     rt_priority: int = Field(default=0, ge=0, le=99)
     """SCHED_FIFO priority for the server process (0 = normal scheduling)."""
+    ik_scale: float = Field(default=1000.0, gt=0.0, allow_inf_nan=False)
+    """IK target: millimetres of robot per metre of operator (SPEC 4, eq. 4.14)."""
+    ik_offset_mm: tuple[float, float, float] = (2000.0, 0.0, 1200.0)
+    """IK target: offsets added to x, y, z (mm; SPEC 4, eq. 4.14)."""
+    ik_orientation_deg: tuple[float, float, float] = (0.0, 135.0, 0.0)
+    """IK target: the fixed flange orientation, ZYZ phi, theta, psi (degrees)."""
+    hand_length_m: float = Field(default=0.18, gt=0.0, allow_inf_nan=False)
+    """Hand length for the wrist and fingertip of a hand point cloud (SPEC 4)."""
     loop: Literal["auto", "uvloop", "asyncio"] = "auto"
     log_level: Literal["DEBUG", "INFO", "WARNING", "ERROR"] = "INFO"
 
@@ -88,6 +98,9 @@ class ServerConfig(BaseModel):
                 f"--wait-clients {self.wait_clients} can never be met with "
                 f"--max-clients {self.max_clients}"
             )
+        for name in ("ik_offset_mm", "ik_orientation_deg"):
+            if not all(math.isfinite(v) for v in getattr(self, name)):
+                raise ValueError(f"{flag_of(name)} must be finite numbers")
         if self.tls_key is not None and self.tls_cert is None:
             raise ValueError("--tls-key needs --tls-cert")
         return self

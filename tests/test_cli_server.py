@@ -53,6 +53,10 @@ def _one_error_line(capsys: pytest.CaptureFixture[str]) -> str:
         (["--client-queue", "0"], "--client-queue"),
         (["--loop", "tokio"], "--loop"),
         (["--no-such-flag"], "--no-such-flag"),
+        (["--ik-scale", "0"], "--ik-scale"),
+        (["--ik-offset-mm", "1", "2"], "--ik-offset-mm"),
+        (["--ik-orientation-deg", "0", "nan", "0"], "--ik-orientation-deg"),
+        (["--hand-length", "-0.1"], "--hand-length"),
     ],
 )
 def test_a_bad_flag_value_is_one_line_naming_the_flag_and_exit_2(
@@ -214,3 +218,35 @@ def test_rt_priority_is_best_effort_and_said_in_the_log(
     assert (
         "running under SCHED_FIFO priority 5" in log or "SCHED_FIFO priority 5 not obtained" in log
     )
+
+
+def test_ik_scale_offset_and_orientation_flags_reach_the_packets(
+    processes: ProcessGroup, port: int, tmp_path: Path
+) -> None:
+    """SPEC 4 (eq. 4.14): x = s p_X + x0, y = -s p_Y + y0, z = s p_Z + z0. With the scale halved
+    and other offsets, every packet is the default's affine image; the orientation is the flag's."""
+    recording = write_recording(tmp_path / "rec.jsonl", 10)
+    runs = {}
+    for name, extra in (
+        ("default", ()),
+        ("custom", ("--ik-scale", "500", "--ik-offset-mm", "1000", "10", "900",
+                    "--ik-orientation-deg", "10", "120", "-5")),
+    ):  # fmt: skip
+        log_path = tmp_path / f"{name}.log"
+        server = start_server(
+            processes, port, log_path, "--source", str(recording), "--mode", "ik",
+            "--pace", "none", "--once", "--wait-clients", "1", *extra,
+        )  # fmt: skip
+        with connect(port) as sock:
+            data = read_until_eof(sock)
+        code, log = finish(server, log_path)
+        assert code == 0, log
+        runs[name] = decode_all(data)
+    assert len(runs["default"]) == len(runs["custom"]) == 10
+    for default, custom in zip(runs["default"], runs["custom"], strict=True):
+        x, y, z = default.values[:3]
+        p_x, minus_p_y, p_z = (x - 2000.0) / 1000.0, y / 1000.0, (z - 1200.0) / 1000.0
+        expected = (500 * p_x + 1000, 500 * minus_p_y + 10, 500 * p_z + 900)
+        assert custom.values[:3] == pytest.approx(expected, abs=1e-9)
+        assert custom.values[3:] == (10.0, 120.0, -5.0)
+        assert default.values[3:] == (0.0, 135.0, 0.0)
