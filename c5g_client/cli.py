@@ -103,6 +103,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--gui", action="store_true", help="open the pybullet window")
     p.add_argument("--profile", type=Path, default=None, metavar="FILE",
                    help="robot profile JSON (default: the bundled Smart5 SiX)")  # fmt: skip
+    p.add_argument("--tls-ca", type=Path, default=None, metavar="PEM",
+                   help="run the link over TLS, trusting this CA file (off)")  # fmt: skip
+    p.add_argument("--tls-server-name", default=None, metavar="NAME",
+                   help="name to check in the server's certificate (default: --host)")  # fmt: skip
     p.add_argument("--spin-us", type=float, default=DEFAULT_SPIN_NS / 1000.0, metavar="US",
                    help="spin this long before each release instead of sleeping "
                    f"(default {DEFAULT_SPIN_NS / 1000.0:g})")  # fmt: skip
@@ -133,6 +137,8 @@ def parse_config(argv: Sequence[str] | None) -> ClientConfig:
             dma_latency=args.dma_latency,
             gui=args.gui,
             profile_path=args.profile,
+            tls_ca=args.tls_ca,
+            tls_server_name=args.tls_server_name,
             status=args.status,
             spin_us=args.spin_us,
         )
@@ -202,7 +208,12 @@ def run(config: ClientConfig) -> int:
     timer = PeriodicTimer(config.period_ns, spin_ns=config.spin_ns)
     crash: Exception | None = None
     with RobotSim(profile, period_s, gui=config.gui) as sim:
-        link = Link(config.host, config.port)
+        link = Link(
+            config.host,
+            config.port,
+            tls_ca=config.tls_ca,
+            tls_server_hostname=config.tls_server_name,
+        )
         try:
             loop = ControlLoop(
                 settings=settings,

@@ -67,6 +67,11 @@ class ClientConfig(BaseModel):
     dma_latency: bool = True
     gui: bool = False
     profile_path: Path | None = None
+    tls_ca: Path | None = None
+    """CA file that signs the server's TLS certificate: the link runs over TLS (off by default,
+    as the real LPC speaks plain TCP)."""
+    tls_server_name: str | None = None
+    """The name checked against the server's certificate (default: `host`)."""
     status: bool | None = None
     """Live status line: None = on when stderr is a terminal."""
     spin_us: float = Field(default=DEFAULT_SPIN_NS / 1000.0, ge=0.0)

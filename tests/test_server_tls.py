@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import shutil
 import socket
 import ssl
@@ -86,3 +87,46 @@ def test_a_key_without_a_certificate_is_a_usage_error(
 ) -> None:
     assert main(["--tls-key", str(tmp_path / "key.pem")]) == EXIT_USAGE
     assert "--tls-cert" in capsys.readouterr().err
+
+
+def test_the_client_follows_a_tls_server_end_to_end(
+    processes: ProcessGroup, port: int, tmp_path: Path, certificate: tuple[Path, Path]
+) -> None:
+    """`teleop-server --tls-cert/--tls-key` and `c5g-client --tls-ca` as two real processes: the
+    client connects once, applies targets and accounts for every packet."""
+    cert, key = certificate
+    log_path = tmp_path / "server.log"
+    server = start_server(
+        processes, port, log_path, "--source", "synthetic", "--tls-cert", str(cert),
+        "--tls-key", str(key),
+    )  # fmt: skip
+    report_path = tmp_path / "report.json"
+    client = processes.start(
+        "c5g-client", "--port", str(port), "--duration", "2", "--no-realtime",
+        "--tls-ca", str(cert), "--report", str(report_path),
+    )  # fmt: skip
+    _, err = client.communicate(timeout=60)
+    assert client.returncode == 0, err.decode()
+    assert server.poll() is None
+    report = json.loads(report_path.read_text())
+    packets = report["packets"]
+    assert report["link"]["connects"] == 1
+    assert packets["applied"] > 0
+    assert packets["received"] == sum(
+        packets[k] for k in ("applied", "superseded", "stale", "ignored", "rejected")
+    )
+
+
+def test_the_client_refuses_a_tls_ca_file_that_cannot_be_loaded(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, port: int
+) -> None:
+    from c5g_client.cli import main as client_main
+
+    bogus = tmp_path / "bogus-ca.pem"
+    bogus.write_text("not a certificate\n")
+    code = client_main(["--port", str(port), "--duration", "0.1", "--no-realtime",
+                        "--tls-ca", str(bogus)])  # fmt: skip
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "c5g-client: error:" in err and "bogus-ca.pem" in err
+    assert "Traceback" not in err
