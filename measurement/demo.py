@@ -156,9 +156,14 @@ def _wait_with_progress(
                 raise client.failure(f"did not finish within {duration_s + STARTUP_TIMEOUT_S:g} s")
 
 
-def run_pair(args: argparse.Namespace, out: Path, progress: bool) -> dict[str, int]:
+def run_pair(
+    args: argparse.Namespace, out: Path, progress: bool
+) -> tuple[dict[str, int], dict[str, float]]:
     """Start the server, then the client; end the client by its duration and the server by
-    SIGINT. Returns both exit codes; both processes are gone when it returns or raises."""
+    SIGINT. Returns both exit codes and the CPUs' steal time during the client's run (%); both
+    processes are gone when it returns or raises."""
+    from measurement.run_summary import cpu_times, steal_percent
+
     with ManagedProcess(
         "teleop-server",
         _server_command(args, out),
@@ -172,7 +177,9 @@ def run_pair(args: argparse.Namespace, out: Path, progress: bool) -> dict[str, i
             stdout_path=out / CLIENT_STDOUT,
             stderr_path=out / CLIENT_STDERR,
         ) as client:
+            before = cpu_times()
             client_code = _wait_with_progress(client, server, args.duration, progress)
+            steal = steal_percent(before, cpu_times())
         server_code = server.stop(signal.SIGINT, SERVER_STOP_TIMEOUT_S)
         if server_code is None:
             raise server.failure(f"did not stop within {SERVER_STOP_TIMEOUT_S:g} s of SIGINT")
@@ -180,7 +187,7 @@ def run_pair(args: argparse.Namespace, out: Path, progress: bool) -> dict[str, i
             raise client.failure("failed")
         if server_code != 0:
             raise server.failure("failed")
-    return {"teleop-server": server_code, "c5g-client": client_code}
+    return {"teleop-server": server_code, "c5g-client": client_code}, steal
 
 
 def _write_plots(out: Path, analysis: dict[str, Any]) -> list[str]:
@@ -229,12 +236,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         out = _out_dir(args.out)
         print(f"teleop-demo: writing to {out}", file=sys.stderr)
-        codes = run_pair(args, out, progress)
+        codes, steal = run_pair(args, out, progress)
         analysis = analyse(out / REPORT, out / TRAJECTORY, out / SEND_LOG)
         files = sorted(p.name for p in out.iterdir())
         if args.plots:
             files = sorted({*files, *_write_plots(out, analysis)})
-        summary = summary_json(args, analysis, codes, files=[*files, SUMMARY])
+        summary = summary_json(args, analysis, codes, files=[*files, SUMMARY], steal_pct=steal)
         (out / SUMMARY).write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
     except MeasurementError as exc:
         print(f"teleop-demo: error: {exc}", file=sys.stderr)

@@ -32,6 +32,41 @@ CLIENT_KEYS = (
 ACCOUNTED = ("applied", "superseded", "stale", "ignored", "rejected")
 
 
+PROC_STAT = Path("/proc/stat")
+STEAL_FIELD = 7
+"""Index of ``steal`` among a ``cpuN`` line's times (user nice system idle iowait irq softirq
+steal ...): time the hypervisor ran something else while this virtual CPU wanted to run."""
+
+
+def cpu_times(stat_path: Path = PROC_STAT) -> dict[str, list[int]]:
+    """Per-CPU times (jiffies) from /proc/stat; empty where there is no such file."""
+    try:
+        lines = stat_path.read_text(encoding="ascii").splitlines()
+    except OSError:
+        return {}
+    times = {}
+    for line in lines:
+        name, *fields = line.split()
+        if name.startswith("cpu") and name != "cpu" and len(fields) > STEAL_FIELD:
+            times[name] = [int(x) for x in fields]
+    return times
+
+
+def steal_percent(
+    before: Mapping[str, Sequence[int]], after: Mapping[str, Sequence[int]]
+) -> dict[str, float]:
+    """Per CPU, the share of the interval the hypervisor stole (0-100 %)."""
+    shares = {}
+    for cpu, end in after.items():
+        start = before.get(cpu)
+        if start is None:
+            continue
+        total = sum(end[: STEAL_FIELD + 1]) - sum(start[: STEAL_FIELD + 1])
+        stolen = end[STEAL_FIELD] - start[STEAL_FIELD]
+        shares[cpu] = round(100.0 * stolen / total, 1) if total > 0 else 0.0
+    return shares
+
+
 def _read_report(path: Path) -> dict[str, Any]:
     try:
         report = json.loads(path.read_text(encoding="utf-8"))
@@ -100,6 +135,7 @@ def summary_json(
     exit_codes: Mapping[str, int],
     *,
     files: Sequence[str],
+    steal_pct: Mapping[str, float] | None = None,
 ) -> dict[str, Any]:
     """The content of ``summary.json``."""
     report = analysis["report"]
@@ -125,6 +161,7 @@ def summary_json(
             "cmd_vs_target": analysis["cmd_vs_target"].as_dict(),
             "meas_vs_cmd": analysis["meas_vs_cmd"].as_dict(),
         },
+        "machine": {"cpu_steal_pct_during_run": dict(steal_pct or {})},
         "files": list(files),
     }
 
@@ -147,6 +184,7 @@ def format_table(summary: Mapping[str, Any]) -> str:
     e2e = summary["end_to_end"]
     te = summary["tracking_error_deg"]
     sched = c.get("scheduling") or {}
+    steal = (summary.get("machine") or {}).get("cpu_steal_pct_during_run") or {}
     keys4 = ("p50", "p99", "p999", "max")
     lines = [
         f"teleop-demo: {summary['source']} ({summary['mode']}), "
@@ -155,6 +193,9 @@ def format_table(summary: Mapping[str, Any]) -> str:
         f"client {summary['exit_codes'].get('c5g-client')}",
         f"  scheduling           {sched.get('policy')} prio {sched.get('priority')}, "
         f"mlockall {sched.get('mlockall')}, cpu {sched.get('cpu_affinity')}",
+        "  cpu steal (hypervisor) "
+        + (", ".join(f"{k} {v:g} %" for k, v in steal.items()) if steal else "n/a")
+        + " of the run",
         f"  ticks                {c.get('ticks')} in {c.get('duration_s')} s, "
         f"skipped releases {c.get('skipped_releases')}",
         f"  deadline misses      {c.get('deadline_misses')} "

@@ -40,6 +40,7 @@ def test_a_short_demo_writes_every_file_and_the_summary(tmp_path: Path) -> None:
         assert (out / name).stat().st_size > 0, name
     summary = json.loads((out / demo.SUMMARY).read_text())
     assert summary["exit_codes"] == {"teleop-server": 0, "c5g-client": 0}
+    assert "cpu_steal_pct_during_run" in summary["machine"]
     client = summary["client"]
     assert client["ticks"] > 0
     for key in ("wake_latency_us", "exec_time_us"):
@@ -166,3 +167,15 @@ def test_analysis_without_t0_estimates_it_and_says_so(tmp_path: Path) -> None:
     analysis = analyse(*_made_up_run(tmp_path, t0_ns=None))
     assert analysis["t0_source"] == "estimated"
     assert analysis["end_to_end"].latency_ns.tolist() == [0, 0]  # low by the fastest: 1.005 ms
+
+
+def test_steal_time_from_proc_stat(tmp_path: Path) -> None:
+    from measurement.run_summary import cpu_times, steal_percent
+
+    stat = tmp_path / "stat"
+    stat.write_text("cpu  9 0 9 9 0 0 0 9 0 0\ncpu0 100 0 0 800 0 0 0 100 0 0\nintr 5\n")
+    before = cpu_times(stat)
+    assert list(before) == ["cpu0"]
+    stat.write_text("cpu0 150 0 0 900 0 0 0 150 0 0\n")  # 200 jiffies later, 50 stolen
+    assert steal_percent(before, cpu_times(stat)) == {"cpu0": 25.0}
+    assert cpu_times(tmp_path / "missing") == {}
