@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import contextlib
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -93,3 +95,20 @@ def test_the_jsonl_seeds_keep_the_contract() -> None:
     for seed in sorted((SEEDS / "jsonl_loader").glob("*.jsonl")):
         with contextlib.suppress(SourceError):
             assert read_jsonl(seed)
+
+
+@pytest.mark.parametrize("harness", ["jsonl_loader", "bvh_loader"])
+def test_the_loader_harness_runs_clean_for_a_few_hundred_inputs(
+    tmp_path: Path, harness: str
+) -> None:
+    pytest.importorskip("atheris", reason="atheris is the fuzz extra: pip install -e '.[fuzz]'")
+    run_all = SEEDS.parent / "run_all.py"
+    completed = subprocess.run(
+        [sys.executable, str(run_all), "--only", harness, "--runs", "300", "--seconds", "60",
+         "--corpus-root", str(tmp_path)],
+        capture_output=True, text=True, timeout=180, check=False, cwd=SEEDS.parent.parent,
+    )  # fmt: skip
+    assert completed.returncode == 0, completed.stdout + completed.stderr
+    row = next(line for line in completed.stdout.splitlines() if line.startswith(harness))
+    assert row.split()[-1] == "ok"
+    assert int(row.split()[2]) >= 300  # executions
