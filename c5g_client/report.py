@@ -180,6 +180,9 @@ def build_report(summary: RunSummary) -> dict[str, Any]:
         "tracking_error_rad": {"max_abs_cmd_minus_meas": [float(x) for x in tracking]},
         "post_mortem": [pm.as_dict() for pm in summary.post_mortems],
         "recorded_ticks": len(tr),
+        # CLOCK_MONOTONIC of release 0: the CSV's t_s is release - t0, so t0_ns + t_s puts a tick
+        # on the clock the server's send log uses (end-to-end latency, joined by seq).
+        "t0_ns": int(summary.t0_ns),
         "notes": list(summary.notes),
     }
     return report

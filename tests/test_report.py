@@ -92,6 +92,8 @@ def test_report_has_the_spec_keys_in_order(profile: RobotProfile, tmp_path: Path
     assert pm["columns"] == SPEC_CSV_HEADER.split(",")
     assert len(pm["rows"]) == 22  # ticks 0..21: fewer than 50 happened before the fault
     assert pm["rows"][-1][0] == pytest.approx(21 * PERIOD_S)
+    # t0_ns puts the CSV's t_s back on the monotonic clock (the end-to-end join needs it).
+    assert report["t0_ns"] == summary.t0_ns == int(summary.trace.release_ns[0])
 
 
 def test_trajectory_csv_has_the_spec_header_and_one_row_per_tick(
