@@ -105,14 +105,24 @@ def _out_dir(requested: Path | None) -> Path:
     return requested
 
 
+# ik mode: eq. 4.14's x offset (2000 mm) puts the base of the robot in front of an operator who
+# stands about 1.5 m from the Kinect. The sources' virtual camera stands 2.5 m away, which would
+# put the hand behind the robot's base, so the demo adds that metre (and lowers z by 0.2 m for a
+# camera at chest height): the bundled recording is then reachable at every frame.
+DEMO_IK_OFFSET_MM = ("3000", "0", "1000")
+
+
 def _server_command(args: argparse.Namespace, out: Path) -> list[str]:
-    return [
+    command = [
         *console_script("teleop-server"),
         "--source", args.source, "--mode", args.mode,
         "--host", "127.0.0.1", "--port", "0",
         "--wait-clients", "1", "--loop-source",
         "--send-log", str(out / SEND_LOG),
     ]  # fmt: skip
+    if args.mode == "ik":
+        command += ["--ik-offset-mm", *DEMO_IK_OFFSET_MM]
+    return command
 
 
 def _client_command(args: argparse.Namespace, out: Path, port: int) -> list[str]:

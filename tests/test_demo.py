@@ -179,3 +179,36 @@ def test_steal_time_from_proc_stat(tmp_path: Path) -> None:
     stat.write_text("cpu0 150 0 0 900 0 0 0 150 0 0\n")  # 200 jiffies later, 50 stolen
     assert steal_percent(before, cpu_times(stat)) == {"cpu0": 25.0}
     assert cpu_times(tmp_path / "missing") == {}
+
+
+def test_ik_mode_moves_the_offsets_for_the_virtual_camera_and_the_recording_is_reachable(
+    tmp_path: Path,
+) -> None:
+    """In ik mode the demo's server gets `--ik-offset-mm 3000 0 1000`; with it every frame of the
+    bundled recording has an inverse-kinematics solution within the limits."""
+    from c5g_client.kinematics import inverse_nearest_values
+    from c5g_client.profile import load_profile
+    from teleop_server.pipeline import TargetPipeline
+    from teleop_server.retarget import RetargetConfig
+    from teleop_server.sources import DEFAULT_BVH_PATH, open_source
+
+    args = demo.build_parser().parse_args(["--mode", "ik"])
+    command = demo._server_command(args, tmp_path)
+    at = command.index("--ik-offset-mm")
+    offset = tuple(float(v) for v in command[at + 1 : at + 4])
+    assert offset == (3000.0, 0.0, 1000.0)
+    assert "--ik-offset-mm" not in demo._server_command(
+        demo.build_parser().parse_args([]), tmp_path
+    )
+    profile = load_profile()
+    pipeline = TargetPipeline(RetargetConfig(mode="ik", ik_offset_mm=offset))
+    q = profile.home_rad.copy()
+    frames = 0
+    for frame in open_source(str(DEFAULT_BVH_PATH)).frames():
+        result = pipeline.process(frame)
+        assert result is not None
+        solution = inverse_nearest_values(result[1], q, profile)
+        assert solution is not None, f"frame {frames} unreachable: {result[1]}"
+        q = solution
+        frames += 1
+    assert frames == 455
