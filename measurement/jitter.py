@@ -442,6 +442,16 @@ def merge_rows(parts: Sequence[JitterRow]) -> JitterRow:
     )
 
 
+def cpu_jiffies() -> tuple[int, int]:
+    """(steal, total) of all CPUs from /proc/stat: the time the hypervisor ran something else."""
+    try:
+        fields = Path("/proc/stat").read_text().splitlines()[0].split()[1:]
+    except (OSError, IndexError):
+        return 0, 0
+    values = [int(v) for v in fields[:8]]
+    return (values[7] if len(values) > 7 else 0), sum(values)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="c5g-jitter", description=__doc__.splitlines()[0])
     p.add_argument("--period-ms", type=float, default=DEFAULT_PERIOD_MS,
@@ -480,6 +490,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     rounds = max(1, min(args.rounds, ticks))
     parts: dict[str, list[JitterRow]] = {name: [] for name in ROW_NAMES}
     scheduling: SchedulingReport | None = None
+    steal0, total0 = cpu_jiffies()
     with maybe_load(args.load, cpu):
         for k in range(rounds):
             # Split the ticks as evenly as possible: round k gets its share, the total is exact.
@@ -493,15 +504,20 @@ def main(argv: Sequence[str] | None = None) -> int:
                            realtime=args.realtime, priority=args.priority, cpu=cpu)
             )  # fmt: skip
     rows = [merge_rows(parts[name]) for name in ROW_NAMES]
+    steal1, total1 = cpu_jiffies()
+    steal = (steal1 - steal0) / (total1 - total0) if total1 > total0 else None
 
     print(f"# period {args.period_ms:g} ms, {args.duration:g} s per row in {rounds} round(s), "
           f"{'under load' if args.load else 'no load'}, wake-up latency in µs")  # fmt: skip
+    if steal is not None:
+        print(f"# hypervisor steal time during the run: {100 * steal:.1f} % of the CPUs")
     if scheduling is not None and scheduling.notes:
         print("# real-time set-up, not obtained: " + "; ".join(scheduling.notes))
     print(format_table(rows))
     if args.json is not None:
         document = rows_to_json(rows, period_s=period_ns / 1e9, duration_s=args.duration,
                                 load=args.load, scheduling=scheduling)  # fmt: skip
+        document["steal_fraction"] = steal
         args.json.write_text(json.dumps(document, indent=2) + "\n")
     if args.plot is not None:
         plot_rows(rows, args.plot, period_ms=args.period_ms, load=args.load)
