@@ -54,11 +54,6 @@ def _bvh_deep(depth: int) -> str:
     )
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="bvh_fk._walk recurses once per joint level: a hierarchy deeper than the recursion "
-    "limit raises RecursionError instead of SourceError",
-)
 def test_a_bvh_hierarchy_deeper_than_the_recursion_limit_is_a_source_error(
     tmp_path: Path,
 ) -> None:
@@ -68,11 +63,6 @@ def test_a_bvh_hierarchy_deeper_than_the_recursion_limit_is_a_source_error(
         load_bvh_motion(path)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="OFFSETs near the double range overflow in the forward kinematics (RuntimeWarning) "
-    "and the NaN positions reach SkeletonFrame (SkeletonError), not SourceError",
-)
 def test_bvh_offsets_that_overflow_the_forward_kinematics_are_a_source_error(
     tmp_path: Path,
 ) -> None:

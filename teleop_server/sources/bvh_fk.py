@@ -74,13 +74,21 @@ class BvhMotion:
 
     def world_positions(self) -> FloatArray:
         """World positions of every point, shape (frames, points, 3), in file units."""
-        return forward_kinematics(self.points, self.channels)
+        return self._finite(forward_kinematics(self.points, self.channels))
 
     def rest_positions(self) -> FloatArray:
         """Positions with every channel zero (the offsets alone), shape (points, 3)."""
         zeros = np.zeros((1, self.channels.shape[1]))
-        rest: FloatArray = forward_kinematics(self.points, zeros)[0]
+        rest: FloatArray = self._finite(forward_kinematics(self.points, zeros))[0]
         return rest
+
+    def _finite(self, positions: FloatArray) -> FloatArray:
+        """Finite offsets and channels can still overflow once composed (OFFSET 1e308)."""
+        if not np.isfinite(positions).all():
+            raise SourceError(
+                f"{self.path}: the joint positions overflow (OFFSET or position values too large)"
+            )
+        return positions
 
 
 def _elementary_rotations(axis: int, angle_deg: FloatArray) -> FloatArray:
@@ -98,7 +106,15 @@ def _elementary_rotations(axis: int, angle_deg: FloatArray) -> FloatArray:
 
 
 def forward_kinematics(points: tuple[BvhPoint, ...], channels: FloatArray) -> FloatArray:
-    """World positions (frames, points, 3) from the hierarchy and the channel values."""
+    """World positions (frames, points, 3) from the hierarchy and the channel values.
+
+    Values large enough to overflow give inf/NaN positions, without a warning: the caller checks.
+    """
+    with np.errstate(over="ignore", invalid="ignore"):
+        return _forward_kinematics(points, channels)
+
+
+def _forward_kinematics(points: tuple[BvhPoint, ...], channels: FloatArray) -> FloatArray:
     frames = channels.shape[0]
     positions = np.empty((frames, len(points), 3))
     rotations = np.empty((frames, len(points), 3, 3))
@@ -143,54 +159,58 @@ def _child_values(node: bvh.BvhNode, key: str) -> list[str] | None:
 
 
 def _walk(path: Path, root: bvh.BvhNode) -> tuple[BvhPoint, ...]:
+    """The hierarchy in depth-first order, parents first; iterative, so that no depth of a
+    hostile file can exhaust the interpreter's stack (a real skeleton is a few dozen deep)."""
     points: list[BvhPoint] = []
     channel_count = 0
-
-    def visit(node: bvh.BvhNode, parent: int, parent_name: str) -> None:
-        nonlocal channel_count
-        is_end = node.value[0] == "End"
-        name = parent_name + END_SITE_SUFFIX if is_end else " ".join(node.value[1:])
-        if not name:
-            raise SourceError(f"{path}: a joint has no name")
-        offset_tokens = _child_values(node, "OFFSET")
-        if offset_tokens is None:
-            raise SourceError(f"{path}: {name} has no OFFSET")
-        offset = _floats(path, f"OFFSET of {name}", offset_tokens, 3)
-        channels: tuple[str, ...] = ()
-        if not is_end:
-            tokens = _child_values(node, "CHANNELS")
-            if tokens is None:
-                raise SourceError(f"{path}: joint {name} has no CHANNELS")
-            try:
-                declared = int(tokens[0])
-            except (IndexError, ValueError) as exc:
-                raise SourceError(f"{path}: CHANNELS of {name} has no channel count") from exc
-            channels = tuple(tokens[1:])
-            if declared != len(channels):
-                raise SourceError(
-                    f"{path}: CHANNELS of {name} declares {declared} channels "
-                    f"but lists {len(channels)}"
-                )
-            unknown = [c for c in channels if c not in _ROTATION_AXES and c not in _POSITION_AXES]
-            if unknown:
-                raise SourceError(f"{path}: joint {name} has unknown channels {unknown}")
+    stack: list[tuple[bvh.BvhNode, int, str]] = [(root, -1, "")]
+    while stack:
+        node, parent, parent_name = stack.pop()
+        point = _point(path, node, parent, parent_name, channel_count)
         index = len(points)
-        points.append(
-            BvhPoint(
-                name=name,
-                parent=parent,
-                offset=(offset[0], offset[1], offset[2]),
-                channels=channels,
-                channel_start=channel_count,
-            )
-        )
-        channel_count += len(channels)
-        for child in node.children:
-            if child.value and child.value[0] in ("JOINT", "End"):
-                visit(child, index, name)
-
-    visit(root, -1, "")
+        points.append(point)
+        channel_count += len(point.channels)
+        children = [c for c in node.children if c.value and c.value[0] in ("JOINT", "End")]
+        stack.extend((child, index, point.name) for child in reversed(children))
     return tuple(points)
+
+
+def _point(
+    path: Path, node: bvh.BvhNode, parent: int, parent_name: str, channel_start: int
+) -> BvhPoint:
+    """One joint or End Site, validated."""
+    is_end = node.value[0] == "End"
+    name = parent_name + END_SITE_SUFFIX if is_end else " ".join(node.value[1:])
+    if not name:
+        raise SourceError(f"{path}: a joint has no name")
+    offset_tokens = _child_values(node, "OFFSET")
+    if offset_tokens is None:
+        raise SourceError(f"{path}: {name} has no OFFSET")
+    offset = _floats(path, f"OFFSET of {name}", offset_tokens, 3)
+    channels: tuple[str, ...] = ()
+    if not is_end:
+        tokens = _child_values(node, "CHANNELS")
+        if tokens is None:
+            raise SourceError(f"{path}: joint {name} has no CHANNELS")
+        try:
+            declared = int(tokens[0])
+        except (IndexError, ValueError) as exc:
+            raise SourceError(f"{path}: CHANNELS of {name} has no channel count") from exc
+        channels = tuple(tokens[1:])
+        if declared != len(channels):
+            raise SourceError(
+                f"{path}: CHANNELS of {name} declares {declared} channels but lists {len(channels)}"
+            )
+        unknown = [c for c in channels if c not in _ROTATION_AXES and c not in _POSITION_AXES]
+        if unknown:
+            raise SourceError(f"{path}: joint {name} has unknown channels {unknown}")
+    return BvhPoint(
+        name=name,
+        parent=parent,
+        offset=(offset[0], offset[1], offset[2]),
+        channels=channels,
+        channel_start=channel_start,
+    )
 
 
 def _motion_line_numbers(text: str) -> list[int]:
