@@ -39,6 +39,7 @@ from measurement.percentiles import (  # noqa: E402
     cyclictest_command,
     run_cyclictest,
 )
+from measurement.processes import free_port, wait_for_listener  # noqa: E402
 
 BIN = Path(sys.executable).parent
 FULL_DURATION_S = 30.0
@@ -56,27 +57,10 @@ def _script(name: str) -> str:
     return str(exe) if exe.exists() else name
 
 
-def _free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return int(sock.getsockname()[1])
-
-
-def _wait_for_listener(port: int) -> None:
-    deadline = time.monotonic() + SERVER_START_TIMEOUT_S
-    while time.monotonic() < deadline:
-        try:
-            with socket.create_connection(("127.0.0.1", port), timeout=0.5):
-                return
-        except OSError:
-            time.sleep(0.05)
-    raise RuntimeError(f"teleop-server did not listen on port {port}")
-
-
 def _run_client(
     mode: str, realtime: bool, duration_s: float, cpu: int | None, *, pin_server: bool = True
 ) -> dict[str, Any]:
-    port = _free_port()
+    port = free_port()
     # The ROS-PC and the LPC are two machines on the real cell: the server is kept off the
     # client's CPU so that it does not evict the client's caches between ticks.
     others = set(os.sched_getaffinity(0)) - ({cpu} if cpu is not None else set())
@@ -92,7 +76,8 @@ def _run_client(
         preexec_fn=off_the_client_cpu,
     )  # fmt: skip
     try:
-        _wait_for_listener(port)
+        if not wait_for_listener(port, server, SERVER_START_TIMEOUT_S):
+            raise RuntimeError(f"teleop-server did not listen on port {port}")
         with tempfile.TemporaryDirectory() as tmp:
             report_path = Path(tmp) / "report.json"
             command = [

@@ -40,7 +40,9 @@ from typing import cast
 import numpy as np
 import numpy.typing as npt
 
-PACKET_SIZE = 57
+from measurement.processes import free_port
+from protocol import PACKET_SIZE
+
 _SEQ = struct.Struct("<Q")
 CONNECT_TIMEOUT_S = 30.0
 RUN_TIMEOUT_S = 300.0
@@ -66,12 +68,6 @@ class Result:
     recv_us: tuple[float, float]
     late_p99_us: float | None
     rate_achieved_hz: float
-
-
-def _free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return int(sock.getsockname()[1])
 
 
 def _cases(quick: bool) -> list[Case]:
@@ -160,7 +156,7 @@ def _percentiles(values: npt.NDArray[np.float64], qs: Sequence[float]) -> tuple[
 def _run_case(
     loop: str, case: Case, clients: int, recording: Path, work: Path, rt_priority: int
 ) -> Result:
-    port = _free_port()
+    port = free_port()
     send_log = work / f"send-{loop}-{case.pace}-{case.rate_hz:g}-{clients}.log"
     recv_file = work / f"recv-{loop}-{case.pace}-{case.rate_hz:g}-{clients}.npy"
     source = [

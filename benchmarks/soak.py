@@ -20,7 +20,6 @@ import argparse
 import json
 import os
 import signal
-import socket
 import subprocess
 import sys
 import tempfile
@@ -28,6 +27,8 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
+
+from measurement.processes import free_port, wait_for_listener
 
 VENV_BIN = Path(sys.executable).parent
 DEFAULT_DURATION_S = 600.0
@@ -40,12 +41,6 @@ END_MARGIN_S = 1.0
 SERVER_START_TIMEOUT_S = 20.0
 EXIT_TIMEOUT_S = 60.0
 PACKET_KEYS = ("applied", "superseded", "stale", "ignored", "rejected")
-
-
-def free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as sock:
-        sock.bind(("127.0.0.1", 0))
-        return int(sock.getsockname()[1])
 
 
 def rss_kib(pid: int) -> int | None:
@@ -63,19 +58,6 @@ def rss_kib(pid: int) -> int | None:
 def script(name: str) -> str:
     exe = VENV_BIN / name
     return str(exe) if exe.exists() else name
-
-
-def wait_for_listener(port: int, process: subprocess.Popen[bytes], timeout_s: float) -> None:
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if process.poll() is not None:
-            raise RuntimeError(f"teleop-server exited with {process.returncode} before listening")
-        try:
-            with socket.create_connection(("127.0.0.1", port), timeout=0.5):
-                return
-        except OSError:
-            time.sleep(0.05)
-    raise RuntimeError(f"teleop-server did not listen on {port} within {timeout_s} s")
 
 
 def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
@@ -137,7 +119,8 @@ def run(args: argparse.Namespace) -> int:
     client: subprocess.Popen[bytes] | None = None
     samples: list[dict[str, Any]] = []
     try:
-        wait_for_listener(port, server, SERVER_START_TIMEOUT_S)
+        if not wait_for_listener(port, server, SERVER_START_TIMEOUT_S):
+            raise RuntimeError(f"teleop-server did not listen on {port} (exit {server.poll()})")
         client = subprocess.Popen(client_cmd, stdout=client_log, stderr=subprocess.STDOUT)
         t0 = time.monotonic()
         pids = {"server": server.pid, "client": client.pid}

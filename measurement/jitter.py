@@ -34,7 +34,6 @@ import json
 import os
 import shutil
 import signal
-import socket
 import subprocess
 import sys
 import tempfile
@@ -51,6 +50,7 @@ from c5g_client.realtime import RealtimeSettings, SchedulingReport, realtime_ses
 from c5g_client.stats import PERCENTILE_KEYS, deadline_misses, percentiles_us
 from c5g_client.timer import PeriodicTimer
 from measurement.percentiles import cyclictest_command, run_cyclictest
+from measurement.processes import free_port, wait_for_listener
 
 __all__ = ["ROW_NAMES", "JitterRow", "main", "merge_rows", "rows_to_json"]
 
@@ -203,23 +203,6 @@ def _script(name: str) -> str | None:
     return str(beside) if beside.exists() else shutil.which(name)
 
 
-def _free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as sock:
-        sock.bind(("127.0.0.1", 0))
-        return int(sock.getsockname()[1])
-
-
-def _wait_listening(port: int, process: subprocess.Popen[bytes], timeout_s: float) -> bool:
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline and process.poll() is None:
-        with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
-            probe.settimeout(0.2)
-            if probe.connect_ex(("127.0.0.1", port)) == 0:
-                return True
-        time.sleep(0.05)
-    return False
-
-
 def _stop(process: subprocess.Popen[bytes]) -> None:
     """SIGTERM to the process group we started, SIGKILL if it does not go."""
     if process.poll() is None:
@@ -242,7 +225,7 @@ def client_row(*, period_ms: float, duration_s: float, realtime: bool, priority:
     server_exe, client_exe = _script("teleop-server"), _script("c5g-client")
     if server_exe is None or client_exe is None:
         return unavailable(name, "unavailable: teleop-server or c5g-client is not installed")
-    port = _free_port()
+    port = free_port()
     with tempfile.TemporaryDirectory(prefix="c5g-jitter-") as tmp:
         report_path, csv_path = Path(tmp) / "report.json", Path(tmp) / "trajectory.csv"
         server = subprocess.Popen(
@@ -251,7 +234,7 @@ def client_row(*, period_ms: float, duration_s: float, realtime: bool, priority:
             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
         )  # fmt: skip
         try:
-            if not _wait_listening(port, server, SERVER_START_TIMEOUT_S):
+            if not wait_for_listener(port, server, SERVER_START_TIMEOUT_S):
                 return unavailable(name, "unavailable: teleop-server did not start listening")
             command = [client_exe, "--host", "127.0.0.1", "--port", str(port),
                        "--period-ms", f"{period_ms:g}", "--duration", f"{duration_s:g}",

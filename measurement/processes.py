@@ -13,6 +13,7 @@ import os
 import re
 import shutil
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -22,7 +23,7 @@ from types import TracebackType
 
 from measurement.errors import DemoError
 
-__all__ = ["ManagedProcess", "console_script", "tail"]
+__all__ = ["ManagedProcess", "console_script", "free_port", "tail", "wait_for_listener"]
 
 # The server's log line once it is bound: "listening on 127.0.0.1:40123 (loop ...".
 _LISTENING = re.compile(r"listening on (?:\[[^\]]*\]|[^\s:,]+):(\d+)")
@@ -42,6 +43,29 @@ def console_script(name: str) -> list[str]:
     if found is None:
         raise DemoError(f"{name} is not installed (pip install -e . in the project)")
     return [found]
+
+
+def free_port() -> int:
+    """A TCP port on 127.0.0.1 that nothing listens on right now (for a peer that cannot be
+    started on port 0 and report the port it got)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as sock:
+        sock.bind(("127.0.0.1", 0))
+        return int(sock.getsockname()[1])
+
+
+def wait_for_listener(port: int, process: subprocess.Popen[bytes] | None, timeout_s: float) -> bool:
+    """True once something accepts on 127.0.0.1:`port`; False when `process` exits first or
+    `timeout_s` passes."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if process is not None and process.poll() is not None:
+            return False
+        with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
+            probe.settimeout(0.5)
+            if probe.connect_ex(("127.0.0.1", port)) == 0:
+                return True
+        time.sleep(POLL_S)
+    return False
 
 
 def tail(path: Path, lines: int = TAIL_LINES) -> str:
