@@ -1,13 +1,16 @@
 """`teleop-demo`: the server and the client as two real processes, then the run's numbers and plots.
 
     teleop-demo [--source SPEC] [--mode {joints,ik}] [--duration S] [--out DIR] [--no-realtime]
+                [--no-plots] [--no-video]
 
 Starts `teleop-server` on a free port (from the bundled motion-capture recording by default,
 replayed in a loop) and `c5g-client` against it for `--duration` seconds; the client ends by its
 duration, the server by SIGINT, and both exit codes are checked. Then it joins the server's send
 log with the client's tick record by ``seq`` for the end-to-end latency, prints a summary table
 and writes, into `--out` (default a new folder under ``runs/``): both processes' logs, the
-client's report and trajectory CSV, the send log, ``summary.json`` and the PNG plots.
+client's report and trajectory CSV, the send and frame logs, ``summary.json``, the PNG plots,
+``run.mcap`` (ROS 2 messages, `visual.mcap_export`) and ``run.mp4`` (`teleop-render` of the first
+seconds; ``--no-video`` skips it). It ends by listing the files it wrote, the video first.
 
 Exit codes: 0 both processes ran and exited cleanly; 1 a process failed (its stderr tail is
 printed) or the client raised a fault; 2 a usage error.
@@ -47,11 +50,17 @@ CLIENT_STDERR = "client.log"
 REPORT = "client_report.json"
 TRAJECTORY = "trajectory.csv"
 SEND_LOG = "send_log.txt"
+FRAME_LOG = "frames.jsonl"
 SUMMARY = "summary.json"
 PLOT_JOINTS = "joints.png"
 PLOT_WAKE = "wake_latency_hist.png"
 PLOT_EXEC = "exec_time_parts.png"
 PLOT_LATENCY = "end_to_end_latency_hist.png"
+VIDEO = "run.mp4"
+MCAP = "run.mcap"
+VIDEO_S = 10.0
+"""The demo's video: the run's first seconds (the whole run when shorter), at teleop-render's
+defaults; `teleop-render` makes any other."""
 
 
 class _UsageError(Exception):
@@ -85,6 +94,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the client's real-time set-up (default on; degrades without "
                    "privileges)")  # fmt: skip
     p.add_argument("--no-plots", dest="plots", action="store_false", help="skip the PNG plots")
+    p.add_argument("--no-video", dest="video", action="store_false",
+                   help=f"skip the video ({VIDEO}, the first {VIDEO_S:g} s)")  # fmt: skip
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                    help="progress bar on stderr (default: when stderr is a terminal)")  # fmt: skip
     return p
@@ -118,7 +129,7 @@ def _server_command(args: argparse.Namespace, out: Path) -> list[str]:
         "--source", args.source, "--mode", args.mode,
         "--host", "127.0.0.1", "--port", "0",
         "--wait-clients", "1", "--loop-source",
-        "--send-log", str(out / SEND_LOG),
+        "--send-log", str(out / SEND_LOG), "--frame-log", str(out / FRAME_LOG),
     ]  # fmt: skip
     if args.mode == "ik":
         command += ["--ik-offset-mm", *DEMO_IK_OFFSET_MM]
@@ -223,6 +234,26 @@ def _write_plots(out: Path, analysis: dict[str, Any]) -> list[str]:
     return [p.name for p in written]
 
 
+def _listing(names: set[str]) -> list[str]:
+    """The run's files as the demo lists them: the video first, then by name."""
+    return sorted(names, key=lambda name: (name != VIDEO, name))
+
+
+def _write_visuals(out: Path, *, video: bool, progress: bool) -> None:
+    """run.mcap always; the video unless --no-video. DemoError (one line) when either fails."""
+    from visual.errors import VisualError
+    from visual.mcap_export import export_mcap
+    from visual.render_cli import render_run
+    from visual.run_files import load_run
+
+    try:
+        export_mcap(load_run(out), out / MCAP)
+        if video:
+            render_run(out, out / VIDEO, duration_s=VIDEO_S, progress=progress)
+    except VisualError as exc:
+        raise DemoError(str(exc)) from exc
+
+
 def _interrupt_on_sigterm(signum: int, frame: object) -> None:
     raise KeyboardInterrupt
 
@@ -248,11 +279,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"teleop-demo: writing to {out}", file=sys.stderr)
         codes, steal = run_pair(args, out, progress)
         analysis = analyse(out / REPORT, out / TRAJECTORY, out / SEND_LOG)
-        files = sorted(p.name for p in out.iterdir())
+        files = {p.name for p in out.iterdir()}
         if args.plots:
-            files = sorted({*files, *_write_plots(out, analysis)})
-        summary = summary_json(args, analysis, codes, files=[*files, SUMMARY], steal_pct=steal)
+            files.update(_write_plots(out, analysis))
+        listed = _listing(files | {SUMMARY, MCAP} | ({VIDEO} if args.video else set()))
+        summary = summary_json(args, analysis, codes, files=listed, steal_pct=steal)
         (out / SUMMARY).write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
+        _write_visuals(out, video=args.video, progress=progress)
     except MeasurementError as exc:
         print(f"teleop-demo: error: {exc}", file=sys.stderr)
         return EXIT_FAILURE
@@ -262,6 +295,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:
         signal.signal(signal.SIGTERM, previous)
     print(format_table(summary))
+    print(f"teleop-demo: wrote {len(listed)} files in {out}:")
+    for name in listed:
+        print(f"  {out / name}")
     if codes["c5g-client"] != 0:
         print("teleop-demo: the client raised a fault (see faults above)", file=sys.stderr)
         return EXIT_FAILURE

@@ -32,7 +32,7 @@ from teleop_server.config import (
     flag_of,
 )
 from teleop_server.errors import TeleopServerError
-from teleop_server.send_log import SendLog
+from teleop_server.send_log import FrameLog, SendLog
 from teleop_server.server import FrameSource, TeleopServer
 
 PROG = "teleop-server"
@@ -94,6 +94,8 @@ def _server_parser() -> _Parser:
     add("--once", action="store_true",
         help="exit 0 once the source is exhausted and every packet is written")  # fmt: skip
     add("--send-log", metavar="FILE", help="write 'seq frame_ns sent_ns' per packet")
+    add("--frame-log", metavar="FILE",
+        help="write each packet's skeleton frame (JSON Lines, for teleop-render)")  # fmt: skip
     add("--max-clients", type=int, metavar="N", help="refuse connections beyond N (no limit)")
     add("--allow", action="append", default=[], metavar="CIDR",
         help="admit only peers in CIDR (repeatable; default: every peer)")  # fmt: skip
@@ -268,12 +270,14 @@ def _run_server(config: ServerConfig) -> int:
 
     source = reopen()
     send_log = SendLog(config.send_log) if config.send_log is not None else None
+    frame_log = FrameLog(config.frame_log) if config.frame_log is not None else None
     server = TeleopServer(
         config,
         source=source,
         pipeline=pipeline,
         reopen=reopen,
         send_log=send_log,
+        frame_log=frame_log,
         loop_name=loop_name,
     )
     # A loaded recording is hundreds of thousands of long-lived objects: freeze them out of the
@@ -292,6 +296,8 @@ def _run_server(config: ServerConfig) -> int:
             loop.close()
             if send_log is not None:
                 send_log.close()
+            if frame_log is not None:
+                frame_log.close()
     return EXIT_OK
 
 

@@ -66,6 +66,8 @@ class ServerConfig(BaseModel):
     wait_clients: int = Field(default=0, ge=0, le=10_000)
     once: bool = False
     send_log: Path | None = None
+    frame_log: Path | None = None
+    """The skeleton frame of every packet, JSON Lines, for replaying a run (`send_log`)."""
     max_clients: int | None = Field(default=None, ge=1, le=100_000)
     allow: tuple[IpNetwork, ...] = ()
     """Peers admitted; empty admits every peer (the loopback default host already limits them)."""

@@ -1,57 +1,73 @@
-"""The send log: one line per packet, for frame-to-socket latency measurement.
+"""The send log and the frame log: one line per packet, written by a background thread.
 
-Each line is ``seq frame_ns sent_ns``: the packet's sequence number, the monotonic time in
-nanoseconds when its skeleton frame entered the pipeline, and the monotonic time when its bytes
-had been handed to the transport of every connected client that keeps up (a client that is
-behind gets them from its backlog later, or never: see `teleop_server.fanout`).
-``sent_ns - frame_ns`` is the server's frame-to-socket latency: retargeting, filter, packing and
-fan-out.
+Send log (``--send-log FILE``), one line ``seq frame_ns sent_ns`` per packet: the packet's
+sequence number, the monotonic time in nanoseconds when its skeleton frame entered the pipeline,
+and the monotonic time when its bytes had been handed to the transport of every connected client
+that keeps up (a client that is behind gets them from its backlog later, or never: see
+`teleop_server.fanout`). ``sent_ns - frame_ns`` is the server's frame-to-socket latency:
+retargeting, filter, packing and fan-out.
 
-The event loop only formats a short string per packet and appends it to a list; whole batches go
-to a writer thread, so a slow disk never blocks the loop (file writes release the GIL).
+Frame log (``--frame-log FILE``), one JSON object per packet, so that a run can be replayed
+(`teleop-render`, `teleop-export`): ``{"seq": 1, "t": 0.033, "joints": {"neck": [x, y, z], ...}}``,
+the skeleton frame the packet was computed from (points in metres, camera optical frame, SPEC 3;
+``t`` the frame's time in its source). Joined to the send log and the client's CSV by ``seq``.
+
+The event loop only appends a tuple per packet to a list (frames are immutable, so a reference is
+enough); whole batches go to a writer thread that formats and writes them, so neither formatting
+nor a slow disk holds up the loop.
 """
 
 from __future__ import annotations
 
+import json
 import queue
 import threading
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import TracebackType
+from typing import Any, Generic, TypeVar
 
 from teleop_server.errors import ServerError
+from teleop_server.skeleton import SkeletonFrame
 
 BATCH_LINES = 512
 """Lines handed to the writer thread at once: ~0.5 s at 1 kHz, a few kB per write."""
+FRAME_DECIMALS = 5
+"""Frame log coordinates: 10 µm, far below any tracker's noise."""
 
 _STOP = None
+Item = TypeVar("Item")
 
 
-class SendLog:
-    """A line-per-packet log written by a background thread; use as a context manager."""
+class _BatchedLog(Generic[Item]):
+    """Items in the hot path, lines on disk: a writer thread formats and writes whole batches."""
 
-    __slots__ = ("_batch", "_error", "_file", "_path", "_queue", "_thread", "lines")
+    __slots__ = (
+        "_batch", "_error", "_file", "_format", "_path", "_queue", "_thread", "_what", "lines",
+    )  # fmt: skip
 
-    def __init__(self, path: str | Path) -> None:
+    def __init__(self, path: str | Path, what: str, format_item: Callable[[Item], str]) -> None:
         self._path = Path(path)
+        self._what = what
+        self._format = format_item
         try:
             self._file = self._path.open("w", encoding="ascii", buffering=1 << 16)
         except OSError as exc:
-            raise ServerError(f"cannot write the send log {self._path}: {exc.strerror}") from exc
-        self._batch: list[str] = []
-        self._queue: queue.SimpleQueue[list[str] | None] = queue.SimpleQueue()
+            raise ServerError(f"cannot write the {what} {self._path}: {exc.strerror}") from exc
+        self._batch: list[Item] = []
+        self._queue: queue.SimpleQueue[list[Item] | None] = queue.SimpleQueue()
         self._error: OSError | None = None
         self.lines = 0
-        self._thread = threading.Thread(target=self._write_batches, name="send-log", daemon=True)
+        self._thread = threading.Thread(target=self._write_batches, name=what, daemon=True)
         self._thread.start()
 
     @property
     def path(self) -> Path:
         return self._path
 
-    def record(self, seq: int, frame_ns: int, sent_ns: int) -> None:
-        """Log one packet; cheap enough for the hot path (no I/O here)."""
+    def _append(self, item: Item) -> None:
         batch = self._batch
-        batch.append(f"{seq} {frame_ns} {sent_ns}\n")
+        batch.append(item)
         if len(batch) >= BATCH_LINES:
             self._queue.put(batch)
             self._batch = []
@@ -72,10 +88,11 @@ class SendLog:
             self._error = self._error or exc
         if self._error is not None:
             raise ServerError(
-                f"cannot write the send log {self._path}: {self._error.strerror}"
+                f"cannot write the {self._what} {self._path}: {self._error.strerror}"
             ) from self._error
 
     def _write_batches(self) -> None:
+        fmt = self._format
         while True:
             batch = self._queue.get()
             if batch is _STOP:
@@ -83,12 +100,9 @@ class SendLog:
             if self._error is not None:
                 continue
             try:
-                self._file.write("".join(batch))
+                self._file.write("".join([fmt(item) for item in batch]))
             except OSError as exc:
                 self._error = exc
-
-    def __enter__(self) -> SendLog:
-        return self
 
     def __exit__(
         self,
@@ -97,3 +111,72 @@ class SendLog:
         tb: TracebackType | None,
     ) -> None:
         self.close()
+
+
+def _send_line(item: tuple[int, int, int]) -> str:
+    return f"{item[0]} {item[1]} {item[2]}\n"
+
+
+class SendLog(_BatchedLog[tuple[int, int, int]]):
+    """``seq frame_ns sent_ns`` per packet; use as a context manager."""
+
+    __slots__ = ()
+
+    def __init__(self, path: str | Path) -> None:
+        super().__init__(path, "send log", _send_line)
+
+    def record(self, seq: int, frame_ns: int, sent_ns: int) -> None:
+        """Log one packet; cheap enough for the hot path (no I/O, no formatting here)."""
+        self._append((seq, frame_ns, sent_ns))
+
+    def __enter__(self) -> SendLog:
+        return self
+
+
+def frame_record(seq: int, frame: SkeletonFrame) -> dict[str, Any]:
+    """The frame log's JSON object for one packet."""
+    return {
+        "seq": seq,
+        "t": round(frame.t_s, 6),
+        "joints": {
+            name: [round(float(v), FRAME_DECIMALS) for v in point]
+            for name, point in frame.joints.items()
+        },
+    }
+
+
+def _frame_line(item: tuple[int, SkeletonFrame]) -> str:
+    return json.dumps(frame_record(*item), separators=(",", ":")) + "\n"
+
+
+class FrameLog(_BatchedLog[tuple[int, SkeletonFrame]]):
+    """The skeleton frame of each packet, one JSON line; use as a context manager."""
+
+    __slots__ = ()
+
+    def __init__(self, path: str | Path) -> None:
+        super().__init__(path, "frame log", _frame_line)
+
+    def record(self, seq: int, frame: SkeletonFrame) -> None:
+        """Log one packet's frame; a reference only (frames are immutable), no I/O here."""
+        self._append((seq, frame))
+
+    def __enter__(self) -> FrameLog:
+        return self
+
+
+def read_frame_log(path: str | Path) -> Sequence[dict[str, Any]]:
+    """The frame log's objects in order; ValueError with the line number for a bad line."""
+    records = []
+    with Path(path).open(encoding="ascii") as lines:
+        for number, line in enumerate(lines, 1):
+            try:
+                record = json.loads(line)
+                if not isinstance(record, dict) or not isinstance(record.get("seq"), int):
+                    raise ValueError("not a frame record")
+                if not isinstance(record.get("joints"), dict):
+                    raise ValueError("no joints")
+            except ValueError as exc:
+                raise ValueError(f"{path}:{number}: {exc}") from exc
+            records.append(record)
+    return records

@@ -31,7 +31,7 @@ from teleop_server.config import ServerConfig
 from teleop_server.errors import ServerError
 from teleop_server.fanout import ClientConnection, ClientStats
 from teleop_server.pacing import DeadlineTimer
-from teleop_server.send_log import SendLog
+from teleop_server.send_log import FrameLog, SendLog
 from teleop_server.skeleton import SkeletonFrame
 
 logger = logging.getLogger(__name__)
@@ -87,6 +87,7 @@ class TeleopServer:
         pipeline: FramePipeline,
         reopen: Callable[[], FrameSource] | None = None,
         send_log: SendLog | None = None,
+        frame_log: FrameLog | None = None,
         loop_name: str = "asyncio",
     ) -> None:
         self.config = config
@@ -94,6 +95,7 @@ class TeleopServer:
         self._pipeline = pipeline
         self._reopen = reopen
         self._send_log = send_log
+        self._frame_log = frame_log
         self._loop_name = loop_name
         self._clients: list[ClientConnection] = []
         self._fanout: tuple[ClientConnection, ...] = ()
@@ -270,6 +272,7 @@ class TeleopServer:
         pack = PACKET_STRUCT.pack
         process = self._pipeline.process
         send_log = self._send_log
+        frame_log = self._frame_log
         clock = time.monotonic_ns
         source = self._source
         start_ns = clock()
@@ -298,6 +301,8 @@ class TeleopServer:
                     client.offer(data)
                 if send_log is not None:
                     send_log.record(self._packets, frame_ns, clock())
+                if frame_log is not None:
+                    frame_log.record(self._packets, frame)
             if not self.config.loop_source or self._reopen is None or first_t is None:
                 return
             period_s = last_t - prev_t if last_t > prev_t else 1.0 / self.config.rate_hz

@@ -35,6 +35,7 @@ def test_a_short_demo_writes_every_file_and_the_summary(tmp_path: Path) -> None:
     for name in (
         demo.SERVER_STDERR, demo.CLIENT_STDERR, demo.REPORT, demo.TRAJECTORY, demo.SEND_LOG,
         demo.SUMMARY, demo.PLOT_JOINTS, demo.PLOT_WAKE, demo.PLOT_EXEC, demo.PLOT_LATENCY,
+        demo.FRAME_LOG, demo.MCAP, demo.VIDEO,
     ):  # fmt: skip
         assert (out / name).is_file(), name
         assert (out / name).stat().st_size > 0, name
@@ -60,6 +61,21 @@ def test_a_short_demo_writes_every_file_and_the_summary(tmp_path: Path) -> None:
     # The printed table names every block of the summary.
     for word in ("ticks", "deadline misses", "wake-up latency", "end-to-end", "tracking"):
         assert word in done.stdout
+    # It ends by listing the files it wrote, the video first.
+    listing = done.stdout.split("teleop-demo: wrote ", 1)[1].splitlines()[1:]
+    assert Path(listing[0].strip()) == out / demo.VIDEO
+    assert {Path(line.strip()).name for line in listing} == set(summary["files"])
+    assert {p.name for p in out.iterdir()} == set(summary["files"])
+
+
+@pytest.mark.slow
+def test_no_video_skips_only_the_video(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    done = _run("--duration", "1", "--out", str(out), "--no-video", "--no-plots")
+    assert done.returncode == 0, done.stderr
+    assert not (out / demo.VIDEO).exists()
+    assert (out / demo.MCAP).stat().st_size > 0
+    assert demo.VIDEO not in json.loads((out / demo.SUMMARY).read_text())["files"]
 
 
 def test_a_bad_source_fails_with_the_server_stderr(tmp_path: Path) -> None:

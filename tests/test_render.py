@@ -1,0 +1,122 @@
+"""`teleop-render`: a real run to MP4 and GIF, decoded back; the frames show the robot move."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import imageio.v3 as iio
+import numpy as np
+import pytest
+
+from tests.visual_runs import record_run
+from visual import render_cli
+from visual.errors import RunFilesError
+from visual.render import FrameLayout, frame_times, render_frames
+from visual.run_files import load_run
+from visual.world import BACKGROUND_RGB, RobotWorld, load_scene
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return record_run(tmp_path_factory.mktemp("render") / "run")
+
+
+@pytest.mark.slow
+def test_mp4_has_the_frames_and_size_asked_and_the_robot_moves(
+    run_dir: Path, tmp_path: Path
+) -> None:
+    out = tmp_path / "run.mp4"
+    assert (
+        render_cli.main(
+            [str(run_dir), "--out", str(out), "--fps", "10", "--width", "320", "--height", "180"]
+        )
+        == 0
+    )
+    frames = np.stack(list(iio.imiter(out)))
+    run = load_run(run_dir)
+    assert frames.shape[1:] == (180, 320, 3)
+    assert frames.shape[0] == len(frame_times(run, 10.0))
+    robot = frames[:, :, : int(320 * 0.62)].astype(np.int16)
+    # Drawn: far from a blank background; moving: the first and last frames differ.
+    assert np.mean(np.abs(robot[0] - np.array(BACKGROUND_RGB))) > 5
+    assert np.mean(np.abs(robot[-1] - robot[0])) > 1
+
+
+@pytest.mark.slow
+def test_gif_and_the_skeleton_panel_marks_the_driving_arm(run_dir: Path, tmp_path: Path) -> None:
+    out = tmp_path / "run.gif"
+    assert (
+        render_cli.main(
+            [
+                str(run_dir),
+                "--out",
+                str(out),
+                "--fps",
+                "5",
+                "--duration",
+                "1",
+                "--width",
+                "200",
+                "--height",
+                "120",
+            ]
+        )
+        == 0
+    )
+    assert len(list(iio.imiter(out))) == 6
+    run = load_run(run_dir)
+    tick = int(np.flatnonzero(run.seq != 0)[0])
+    layout = FrameLayout(width=400, height=240, arm="left")
+    with RobotWorld() as world:
+        (frame,) = render_frames(run, [float(run.t_s[tick])], layout, world)
+        (blank,) = render_frames(run, [float(run.t_s[tick])], layout, world, frames={})
+    panel = frame[:, int(400 * 0.62) :].astype(np.int16)
+    red = (panel[:, :, 0] > 180) & (panel[:, :, 1] < 90) & (panel[:, :, 2] < 90)
+    assert red.sum() > 20  # the driving arm
+    assert not (
+        (blank[:, int(400 * 0.62) :, 0] > 180) & (blank[:, int(400 * 0.62) :, 1] < 90)
+    ).any()
+
+
+def test_scene_obstacles_are_drawn(tmp_path: Path) -> None:
+    scene = tmp_path / "scene.json"
+    scene.write_text(
+        '{"obstacles": [{"name": "pillar", "type": "box", "center_m": [0.9, 0, 0.6],'
+        ' "half_extents_m": [0.15, 0.15, 0.6]}, {"type": "sphere", "center_m":'
+        ' [0.6, 0.6, 1.0], "radius_m": 0.15}, {"type": "capsule", "from_m": [0.5,'
+        ' -0.6, 0.2], "to_m": [0.5, -0.6, 1.2], "radius_m": 0.08}]}'
+    )
+    obstacles = load_scene(scene)
+    assert [o.kind for o in obstacles] == ["box", "sphere", "capsule"]
+    with RobotWorld() as bare, RobotWorld(obstacles=obstacles) as furnished:
+        assert (
+            np.mean(np.abs(bare.render(160, 120).astype(np.int16) - furnished.render(160, 120))) > 1
+        )
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("[]", "no 'obstacles'"),
+        ('{"obstacles": [{"type": "cone"}]}', "obstacle 0: unknown type"),
+        (
+            '{"obstacles": [{"type": "box", "center_m": [0, 0], "half_extents_m": [1, 1, 1]}]}',
+            "center_m must be three",
+        ),
+    ],
+)
+def test_a_bad_scene_names_the_obstacle_and_field(tmp_path: Path, text: str, message: str) -> None:
+    scene = tmp_path / "scene.json"
+    scene.write_text(text)
+    with pytest.raises(RunFilesError, match=message):
+        load_scene(scene)
+
+
+def test_usage_and_file_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert render_cli.main([str(tmp_path), "--out", str(tmp_path / "x.avi")]) == 2
+    assert ".mp4 or .gif" in capsys.readouterr().err
+    assert render_cli.main([str(tmp_path), "--out", str(tmp_path / "x.mp4"), "--width", "321"]) == 2
+    assert "even" in capsys.readouterr().err
+    assert render_cli.main([str(tmp_path), "--out", str(tmp_path / "x.mp4")]) == 1
+    assert "no trajectory.csv" in capsys.readouterr().err
+    assert render_cli.main([str(tmp_path), "--out", str(tmp_path / "x.mp4"), "--fps", "0"]) == 2

@@ -1,0 +1,7 @@
+"""``python -m visual``: `teleop-render`."""
+
+import sys
+
+from visual.render_cli import main
+
+sys.exit(main())

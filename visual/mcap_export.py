@@ -1,0 +1,273 @@
+"""A run as an MCAP file of ROS 2 messages (CDR), for Foxglove, PlotJuggler and rosbag2 tools.
+
+Written with `mcap_ros2.writer` (the MCAP project's ROS 2 support); the message definitions are
+the ROS 2 Humble ones as `rosbags` ships them, so no ROS installation is needed on either side.
+
+Topics (every stamp is the client's monotonic clock, ``t0_ns`` of the report plus the CSV's
+``t_s``, i.e. the tick's release; log time = header stamp):
+
+- ``/joint_states`` ``sensor_msgs/msg/JointState``: measured positions, one message per tick;
+- ``/c5g/command`` ``sensor_msgs/msg/JointState``: the interpolator's command, one per tick;
+- ``/c5g/target`` ``sensor_msgs/msg/JointState``: the applied target, one per tick;
+  names ``joint_1`` .. ``joint_6``, radians, velocity and effort empty;
+- ``/operator/skeleton`` ``visualization_msgs/msg/MarkerArray``: the operator's stick figure
+  (bones, driving arm in red, joints as spheres) in the robot-aligned frame of thesis 4.2.3.3,
+  once per packet, stamped at the first tick that applied it (needs the frame log);
+- ``/tf`` ``tf2_msgs/msg/TFMessage``: every URDF link relative to its parent, at
+  ``TF_RATE_HZ`` (decimated: one tick in ``period / TF_PERIOD_S``);
+- attachments ``client_report.json`` (and ``summary.json`` when the run has one), metadata
+  ``run`` (mode, period, ticks).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterator, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pybullet
+
+from visual.errors import VisualError
+from visual.run_files import SUMMARY, Points, Run
+from visual.skeleton import bone_segments, robot_aligned
+from visual.world import RobotWorld
+
+__all__ = [
+    "COMMAND_TOPIC",
+    "JOINT_NAMES",
+    "JOINT_STATES_TOPIC",
+    "SKELETON_TOPIC",
+    "TARGET_TOPIC",
+    "TF_TOPIC",
+    "export_mcap",
+    "stamps_ns",
+]
+
+JOINT_STATES_TOPIC = "/joint_states"
+COMMAND_TOPIC = "/c5g/command"
+TARGET_TOPIC = "/c5g/target"
+SKELETON_TOPIC = "/operator/skeleton"
+TF_TOPIC = "/tf"
+JOINT_NAMES = tuple(f"joint_{j}" for j in range(1, 7))
+TF_PERIOD_S = 0.02
+"""/tf at 50 Hz: smooth in a 3-D panel, a tenth of the ticks at 2 ms."""
+WORLD_FRAME = "world"
+OPERATOR_LIFT_M = 1.1
+"""Skeleton points are relative to the camera: this lifts the operator's feet to the floor."""
+JOINT_STATE = "sensor_msgs/msg/JointState"
+MARKER_ARRAY = "visualization_msgs/msg/MarkerArray"
+TF_MESSAGE = "tf2_msgs/msg/TFMessage"
+LINE_LIST = 5
+SPHERE_LIST = 7
+NS_PER_S = 1_000_000_000
+
+
+def _msgdefs() -> dict[str, str]:
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    return {
+        name: store.generate_msgdef(name, ros_version=2)[0]
+        for name in (JOINT_STATE, MARKER_ARRAY, TF_MESSAGE)
+    }
+
+
+def stamps_ns(run: Run) -> np.ndarray[Any, np.dtype[np.int64]]:
+    """Each tick's stamp (ns): the release on the client's monotonic clock (``t0_ns + t_s``)."""
+    t0 = run.report.get("t0_ns")
+    base = int(t0) if isinstance(t0, int) else 0
+    return base + np.rint(run.t_s * NS_PER_S).astype(np.int64)
+
+
+def _stamp(ns: int) -> dict[str, int]:
+    return {"sec": ns // NS_PER_S, "nanosec": ns % NS_PER_S}
+
+
+def _joint_state(ns: int, positions: Sequence[float]) -> dict[str, Any]:
+    return {
+        "header": {"stamp": _stamp(ns), "frame_id": ""},
+        "name": list(JOINT_NAMES),
+        "position": [float(v) for v in positions],
+        "velocity": [],
+        "effort": [],
+    }
+
+
+def _point(p: Sequence[float]) -> dict[str, float]:
+    x, y, z = robot_aligned(p)
+    return {"x": x, "y": y, "z": z + OPERATOR_LIFT_M}
+
+
+def _marker(
+    ns: int,
+    marker_id: int,
+    kind: int,
+    points: list[dict[str, float]],
+    rgba: tuple[float, float, float, float],
+    width_m: float,
+) -> dict[str, Any]:
+    return {
+        "header": {"stamp": _stamp(ns), "frame_id": WORLD_FRAME},
+        "ns": "operator",
+        "id": marker_id,
+        "type": kind,
+        "action": 0,
+        "pose": {
+            "position": {"x": 0.0, "y": 0.0, "z": 0.0},
+            "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0},
+        },
+        "scale": {"x": width_m, "y": width_m, "z": width_m},
+        "color": dict(zip("rgba", rgba, strict=True)),
+        "lifetime": {"sec": 0, "nanosec": 0},
+        "frame_locked": False,
+        "points": points,
+        "colors": [],
+        "texture_resource": "",
+        "texture": {"header": {"stamp": _stamp(0), "frame_id": ""}, "format": "", "data": []},
+        "uv_coordinates": [],
+        "text": "",
+        "mesh_resource": "",
+        "mesh_file": {"filename": "", "data": []},
+        "mesh_use_embedded_materials": False,
+    }
+
+
+def skeleton_markers(ns: int, points: Points, arm: str) -> dict[str, Any]:
+    """The MarkerArray of one skeleton frame: bones, the driving arm, the joints."""
+    body: list[dict[str, float]] = []
+    driving: list[dict[str, float]] = []
+    for a, b, on_arm in bone_segments(points, arm):
+        (driving if on_arm else body).extend((_point(a), _point(b)))
+    joints = [_point(p) for p in points.values()]
+    return {
+        "markers": [
+            _marker(ns, 0, LINE_LIST, body, (0.35, 0.35, 0.40, 1.0), 0.02),
+            _marker(ns, 1, LINE_LIST, driving, (0.85, 0.15, 0.15, 1.0), 0.035),
+            _marker(ns, 2, SPHERE_LIST, joints, (0.2, 0.2, 0.25, 1.0), 0.05),
+        ]
+    }
+
+
+def _relative(parent: Any, child: Any) -> tuple[Sequence[float], Sequence[float]]:
+    inv_pos, inv_orn = pybullet.invertTransform(parent.position_m, parent.quaternion_xyzw)
+    return pybullet.multiplyTransforms(inv_pos, inv_orn, child.position_m, child.quaternion_xyzw)  # type: ignore[no-any-return]
+
+
+def tf_message(ns: int, world: RobotWorld) -> dict[str, Any]:
+    """Each link relative to its parent at the world's current joints."""
+    poses = world.link_poses()
+    by_name = {p.name: p for p in poses}
+    transforms = []
+    for pose in poses:
+        parent = by_name.get(pose.parent)
+        position: Sequence[float] = pose.position_m
+        rotation: Sequence[float] = pose.quaternion_xyzw
+        if parent is not None:
+            position, rotation = _relative(parent, pose)
+        transforms.append(
+            {
+                "header": {"stamp": _stamp(ns), "frame_id": pose.parent},
+                "child_frame_id": pose.name,
+                "transform": {
+                    "translation": dict(zip("xyz", (float(v) for v in position), strict=True)),
+                    "rotation": dict(zip("xyzw", (float(v) for v in rotation), strict=True)),
+                },
+            }
+        )
+    return {"transforms": transforms}
+
+
+def _first_ticks(run: Run) -> Iterator[tuple[int, int]]:
+    """(tick, seq) of the first tick that shows each applied seq."""
+    seq = run.seq
+    changed = np.flatnonzero(np.diff(seq, prepend=0) != 0)
+    for tick in changed:
+        if seq[tick] != 0:
+            yield int(tick), int(seq[tick])
+
+
+def export_mcap(
+    run: Run, out: Path, *, arm: str = "left", extra_attachments: Mapping[str, bytes] | None = None
+) -> dict[str, int]:
+    """Write `run` to `out`; returns the message count per topic. VisualError when it cannot."""
+    from mcap_ros2.writer import Writer
+
+    defs = _msgdefs()
+    stamps = stamps_ns(run)
+    period_s = float(
+        run.report.get("period_s") or (run.t_s[1] - run.t_s[0] if run.ticks > 1 else 0.002)
+    )
+    tf_every = max(1, round(TF_PERIOD_S / period_s))
+    counts = dict.fromkeys(
+        (JOINT_STATES_TOPIC, COMMAND_TOPIC, TARGET_TOPIC, SKELETON_TOPIC, TF_TOPIC), 0
+    )
+    try:
+        stream = out.open("wb")
+    except OSError as exc:
+        raise VisualError(f"cannot write {out}: {exc.strerror}") from exc
+    with stream, RobotWorld() as world:
+        writer = Writer(stream)
+        joint_state = writer.register_msgdef(JOINT_STATE, defs[JOINT_STATE])
+        markers = writer.register_msgdef(MARKER_ARRAY, defs[MARKER_ARRAY])
+        tf = writer.register_msgdef(TF_MESSAGE, defs[TF_MESSAGE])
+        skeleton_at = {tick: seq for tick, seq in _first_ticks(run) if seq in run.frames}
+        for tick in range(run.ticks):
+            ns = int(stamps[tick])
+            for topic, values in (
+                (JOINT_STATES_TOPIC, run.meas),
+                (COMMAND_TOPIC, run.cmd),
+                (TARGET_TOPIC, run.target),
+            ):
+                writer.write_message(
+                    topic,
+                    joint_state,
+                    _joint_state(ns, values[tick]),
+                    log_time=ns,
+                    publish_time=ns,
+                    sequence=tick,
+                )
+                counts[topic] += 1
+            seq = skeleton_at.get(tick)
+            if seq is not None:
+                writer.write_message(
+                    SKELETON_TOPIC,
+                    markers,
+                    skeleton_markers(ns, run.frames[seq], arm),
+                    log_time=ns,
+                    publish_time=ns,
+                    sequence=seq,
+                )
+                counts[SKELETON_TOPIC] += 1
+            if tick % tf_every == 0:
+                world.set_joints(run.meas[tick])
+                writer.write_message(
+                    TF_TOPIC, tf, tf_message(ns, world), log_time=ns, publish_time=ns, sequence=tick
+                )
+                counts[TF_TOPIC] += 1
+        first = int(stamps[0])
+        writer.add_attachment(
+            first,
+            first,
+            "client_report.json",
+            "application/json",
+            json.dumps(run.report, indent=2).encode(),
+        )
+        summary = run.folder / SUMMARY
+        if summary.exists():
+            writer.add_attachment(first, first, SUMMARY, "application/json", summary.read_bytes())
+        for name, data in (extra_attachments or {}).items():
+            writer.add_attachment(first, first, name, "application/octet-stream", data)
+        writer.add_metadata(
+            "run",
+            {
+                "mode": run.mode,
+                "period_s": f"{period_s:g}",
+                "ticks": str(run.ticks),
+                "driving_arm": arm,
+                "tf_rate_hz": f"{1.0 / (tf_every * period_s):g}",
+            },
+        )
+        writer.finish()  # type: ignore[no-untyped-call]
+    return counts

@@ -1,0 +1,139 @@
+"""Video frames of a run: the robot (pybullet TinyRenderer) beside the operator's stick figure.
+
+Each video frame at time ``t`` shows the tick in force at ``t``: the robot at its measured joints,
+the skeleton frame of that tick's newest applied packet (from the frame log), and as text the
+time, the packet seq and the measured and commanded joints in degrees. Frames are numpy RGB
+arrays; `teleop-render` encodes them.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import numpy.typing as npt
+from PIL import Image, ImageDraw, ImageFont
+
+from visual.run_files import Points, Run
+from visual.skeleton import bone_segments
+from visual.world import BACKGROUND_RGB, Camera, RobotWorld
+
+__all__ = ["FrameLayout", "frame_times", "render_frames"]
+
+Uint8Array = npt.NDArray[np.uint8]
+ROBOT_SHARE = 0.62
+"""Width of the robot's part of the frame; the skeleton panel has the rest."""
+SKELETON_HEIGHT_M = 2.2
+"""Operator height the skeleton panel shows (head to feet with a margin)."""
+PANEL_RGB = (250, 250, 252)
+BONE_RGB = (90, 90, 100)
+DRIVING_RGB = (210, 40, 40)
+TEXT_RGB = (20, 20, 30)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class FrameLayout:
+    """The video frame's size (pixels, even for the encoder) and what it shows."""
+
+    width: int = 960
+    height: int = 540
+    arm: str = "left"
+    camera: Camera = field(default_factory=Camera)
+
+    def __post_init__(self) -> None:
+        for name in ("width", "height"):
+            value = getattr(self, name)
+            if value < 64 or value % 2:
+                raise ValueError(f"--{name} must be an even number of pixels, at least 64")
+        if self.arm not in ("left", "right"):
+            raise ValueError("--arm must be left or right")
+
+
+def frame_times(run: Run, fps: float, duration_s: float | None = None) -> npt.NDArray[np.float64]:
+    """The times (s, the CSV's clock) of the video frames: every 1/fps from the first tick."""
+    if not (math.isfinite(fps) and fps > 0):
+        raise ValueError("--fps must be positive")
+    length = run.duration_s if duration_s is None else min(duration_s, run.duration_s)
+    count = max(1, int(length * fps) + 1)
+    times: npt.NDArray[np.float64] = run.t_s[0] + np.arange(count, dtype=np.float64) / fps
+    return times
+
+
+def _skeleton_panel(
+    draw: ImageDraw.ImageDraw, box: tuple[int, int, int, int], points: Points | None, arm: str
+) -> None:
+    left, top, right, bottom = box
+    draw.rectangle(box, fill=PANEL_RGB)
+    draw.text((left + 8, top + 6), f"operator (camera view, {arm} arm drives)", fill=TEXT_RGB)
+    if not points or "neck" not in points:
+        draw.text((left + 8, top + 26), "no skeleton frame for this tick", fill=TEXT_RGB)
+        return
+    scale = (bottom - top) / SKELETON_HEIGHT_M
+    neck = points["neck"]
+    cx, cy = (left + right) / 2, top + 0.28 * (bottom - top)
+
+    def xy(p: Sequence[float]) -> tuple[float, float]:
+        return (cx + (p[0] - neck[0]) * scale, cy + (p[1] - neck[1]) * scale)
+
+    for a, b, driving in bone_segments(points, arm):
+        draw.line(
+            [xy(a), xy(b)], fill=DRIVING_RGB if driving else BONE_RGB, width=5 if driving else 3
+        )
+    if "head" in points:
+        hx, hy = xy(points["head"])
+        r = 0.09 * scale
+        draw.ellipse((hx - r, hy - r, hx + r, hy + r), outline=BONE_RGB, width=3)
+
+
+def _text_block(
+    draw: ImageDraw.ImageDraw,
+    run: Run,
+    tick: int,
+    t_s: float,
+    font: ImageFont.ImageFont | ImageFont.FreeTypeFont,
+) -> None:
+    meas = np.degrees(run.meas[tick])
+    cmd = np.degrees(run.cmd[tick])
+    lines = [
+        f"t {t_s - run.t_s[0]:6.2f} s   tick {tick}   seq {int(run.seq[tick])}",
+        "joint   measured  command (deg)",
+    ]
+    lines += [f"  {j + 1}   {meas[j]:+8.2f}  {cmd[j]:+8.2f}" for j in range(6)]
+    draw.multiline_text((10, 8), "\n".join(lines), fill=TEXT_RGB, font=font, spacing=3)
+
+
+def _font(size: int) -> ImageFont.ImageFont | ImageFont.FreeTypeFont:
+    try:
+        return ImageFont.load_default(size=size)
+    except (OSError, ImportError, TypeError):
+        return ImageFont.load_default()
+
+
+def render_frames(
+    run: Run,
+    times_s: Sequence[float],
+    layout: FrameLayout,
+    world: RobotWorld,
+    frames: Mapping[int, Points] | None = None,
+) -> Iterator[Uint8Array]:
+    """One RGB frame (height x width x 3) per time; `frames` overrides the run's frame log."""
+    skeletons = run.frames if frames is None else frames
+    robot_width = int(layout.width * ROBOT_SHARE) // 2 * 2
+    font = _font(max(11, layout.height // 36))
+    for t_s in times_s:
+        tick = run.tick_at(float(t_s))
+        world.set_joints(run.meas[tick])
+        robot = world.render(robot_width, layout.height, layout.camera)
+        canvas = Image.new("RGB", (layout.width, layout.height), BACKGROUND_RGB)
+        canvas.paste(Image.fromarray(robot), (0, 0))
+        draw = ImageDraw.Draw(canvas)
+        _skeleton_panel(
+            draw,
+            (robot_width, 0, layout.width - 1, layout.height - 1),
+            skeletons.get(int(run.seq[tick])),
+            layout.arm,
+        )
+        _text_block(draw, run, tick, float(t_s), font)
+        yield np.asarray(canvas, dtype=np.uint8)

@@ -1,0 +1,149 @@
+"""A finished run's files, read once and aligned per tick, for the renderer and the exporter.
+
+A run folder (what `teleop-demo` writes) holds the client's ``trajectory.csv`` and
+``client_report.json`` and, when the server was started with ``--frame-log``, ``frames.jsonl``:
+the skeleton frame of each packet, joined here to the ticks by ``seq`` (the newest applied
+packet of a tick). Ticks before the first applied packet have no frame.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from c5g_client.report import read_trajectory
+from teleop_server.send_log import read_frame_log
+from visual.errors import RunFilesError
+
+__all__ = ["FRAMES", "REPORT", "TRAJECTORY", "Run", "load_run"]
+
+TRAJECTORY = "trajectory.csv"
+REPORT = "client_report.json"
+FRAMES = "frames.jsonl"
+SUMMARY = "summary.json"
+JOINTS = 6
+
+FloatArray = npt.NDArray[np.float64]
+IntArray = npt.NDArray[np.int64]
+Points = Mapping[str, tuple[float, float, float]]
+"""A skeleton frame's points by name, metres, camera optical frame."""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Run:
+    """One run's tick record (radians, seconds) and the skeleton frame of each packet."""
+
+    folder: Path
+    t_s: FloatArray
+    seq: IntArray
+    target: FloatArray
+    cmd: FloatArray
+    meas: FloatArray
+    wake_us: FloatArray
+    exec_us: FloatArray
+    report: Mapping[str, Any]
+    frames: Mapping[int, Points]
+    """Skeleton points by packet seq (empty when the run has no frame log)."""
+    mode: str = "joints"
+    """The packet mode of the run (``summary.json``), ``joints`` when unknown."""
+
+    def __post_init__(self) -> None:
+        n = self.t_s.shape[0]
+        for name in ("target", "cmd", "meas"):
+            if getattr(self, name).shape != (n, JOINTS):
+                raise RunFilesError(f"{self.folder}: {name} is not {n} x {JOINTS}")
+
+    @property
+    def ticks(self) -> int:
+        return int(self.t_s.shape[0])
+
+    @property
+    def duration_s(self) -> float:
+        return float(self.t_s[-1] - self.t_s[0]) if self.ticks else 0.0
+
+    def frame_at(self, tick: int) -> Points | None:
+        """The skeleton that drove tick `tick` (its newest applied packet's frame), if logged."""
+        return self.frames.get(int(self.seq[tick]))
+
+    def tick_at(self, t_s: float) -> int:
+        """The last tick at or before `t_s` (the first tick before the run)."""
+        return max(0, int(np.searchsorted(self.t_s, t_s, side="right")) - 1)
+
+
+def _columns(path: Path) -> dict[str, Any]:
+    try:
+        columns = read_trajectory(path)
+    except (OSError, ValueError) as exc:
+        raise RunFilesError(f"cannot read the trajectory {path}: {exc}") from exc
+    try:
+        return {
+            "t_s": np.asarray(columns["t_s"], dtype=np.float64),
+            "seq": np.asarray(columns["seq"]).astype(np.int64),
+            **{
+                name: np.column_stack(
+                    [np.asarray(columns[f"{name}_{j}"], dtype=np.float64) for j in range(1, 7)]
+                )
+                for name in ("target", "cmd", "meas")
+            },
+            "wake_us": np.asarray(columns["wake_us"], dtype=np.float64),
+            "exec_us": np.asarray(columns["exec_us"], dtype=np.float64),
+        }
+    except KeyError as exc:
+        raise RunFilesError(f"{path}: missing column {exc}") from exc
+
+
+def _json(path: Path) -> dict[str, Any]:
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise RunFilesError(f"cannot read {path}: {exc}") from exc
+    if not isinstance(data, dict):
+        raise RunFilesError(f"{path}: not a JSON object")
+    return data
+
+
+def _frames(path: Path) -> dict[int, Points]:
+    if not path.exists():
+        return {}
+    try:
+        records = read_frame_log(path)
+    except (OSError, ValueError) as exc:
+        raise RunFilesError(f"cannot read the frame log {path}: {exc}") from exc
+    frames: dict[int, Points] = {}
+    for record in records:
+        try:
+            frames[int(record["seq"])] = {
+                str(name): (float(p[0]), float(p[1]), float(p[2]))
+                for name, p in record["joints"].items()
+            }
+        except (TypeError, ValueError, IndexError) as exc:
+            raise RunFilesError(f"{path}: seq {record['seq']}: bad point ({exc})") from exc
+    return frames
+
+
+def load_run(folder: str | Path) -> Run:
+    """Read a run folder; RunFilesError (one line) when a needed file is missing or bad."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise RunFilesError(f"{folder}: not a run folder")
+    trajectory = folder / TRAJECTORY
+    if not trajectory.exists():
+        raise RunFilesError(f"{folder}: no {TRAJECTORY} (was the client run with --trajectory?)")
+    columns = _columns(trajectory)
+    if columns["t_s"].shape[0] == 0:
+        raise RunFilesError(f"{trajectory}: no ticks")
+    report = _json(folder / REPORT) if (folder / REPORT).exists() else {}
+    summary = _json(folder / SUMMARY) if (folder / SUMMARY).exists() else {}
+    return Run(
+        folder=folder,
+        report=report,
+        frames=_frames(folder / FRAMES),
+        mode=str(summary.get("mode", "joints")),
+        **columns,
+    )
