@@ -1,10 +1,18 @@
-"""The peer's model of the client's packet accounting (SPEC section 7), from what it wrote."""
+"""The peer's model of the client's packet accounting (SPEC section 7), from what it wrote.
+
+`as_dict()` names each count by where the client's report keeps it (``packets.stale``); the
+packets the client took as valid end as ``applied``, ``superseded`` or ``ignored`` depending on
+the ticks they fell in, which the peer cannot know, so their count is the sum
+``ACCEPTED_KEY``."""
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
 from typing import Any
+
+# The client report's keys whose sum is the packets the peer's model accepts (SPEC section 7).
+ACCEPTED_KEY = "packets.applied + packets.superseded + packets.ignored"
 
 
 @dataclass(slots=True)
@@ -47,12 +55,13 @@ class ExpectedAccounting:
         self.last_accepted_values = values
 
     def as_dict(self) -> dict[str, Any]:
+        """The counts under the client report's names (a dotted path, or a sum of them)."""
         return {
-            "received": self.received,
-            "accepted": self.accepted,
-            "stale": self.stale,
-            "rejected": self.rejected,
-            "rejected_non_finite": self.rejected_non_finite,
-            "rejected_bad_mode": self.rejected_bad_mode,
-            "seq_gaps": self.seq_gaps,
+            "packets.received": self.received,
+            ACCEPTED_KEY: self.accepted,
+            "packets.stale": self.stale,
+            "packets.rejected": self.rejected,
+            "packets.rejected_non_finite": self.rejected_non_finite,
+            "packets.rejected_bad_mode": self.rejected_bad_mode,
+            "packets.seq_gaps": self.seq_gaps,
         }

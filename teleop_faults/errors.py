@@ -1,4 +1,12 @@
-"""The fault-injection peer's exceptions."""
+"""The fault-injection peer's exceptions.
+
+Error tree::
+
+    FaultsError        root
+    ├── ScenarioError  a scenario file or argument that is not valid
+    ├── PeerError      the peer could not run its scenario
+    └── CheckError     a report or summary that `--check` cannot read
+"""
 
 from __future__ import annotations
 
@@ -13,3 +21,7 @@ class ScenarioError(FaultsError):
 
 class PeerError(FaultsError):
     """The peer could not run its scenario (cannot listen, no client connected in time)."""
+
+
+class CheckError(FaultsError):
+    """A report or summary that `--check` cannot read; the message names the file."""

@@ -371,7 +371,11 @@ class FaultPeer:
             "sent": dict(sorted(state.sent.items())),
             "connections": state.connections,
             "client_drops": state.client_drops,
-            "expected": expected.as_dict(),
+            "expected": {
+                **expected.as_dict(),
+                "packets.partial_bytes_dropped": state.partial_bytes_sent,
+                "link.connects": state.connections,
+            },
             "last_accepted": {
                 "seq": expected.last_accepted_seq,
                 "values": list(expected.last_accepted_values)

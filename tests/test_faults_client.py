@@ -29,6 +29,7 @@ from c5g_client.link import DEFAULT_MAX_BYTES_PER_TICK
 from c5g_client.profile import load_profile
 from c5g_client.report import CSV_COLUMNS, POST_MORTEM_TICKS, read_trajectory
 from protocol import PACKET_SIZE
+from teleop_faults.check import reported_value
 from tests.conftest import ProcessGroup, free_port
 
 FloatArray = npt.NDArray[np.float64]
@@ -98,9 +99,11 @@ def run_scenario(group: ProcessGroup, name: str, workdir: Path) -> Run:
     summary_path = workdir / "summary.json"
     report_path = workdir / "report.json"
     csv_path = workdir / "trajectory.csv"
+    # The peer checks the client's report against what it sent (teleop-faults --check).
     peer = group.start(
         "teleop-faults", "--scenario", name, "--port", str(port), "--summary", str(summary_path),
         "--log-level", "WARNING", "--accept-timeout-s", "30", "--hold-s", "30",
+        "--check", str(report_path),
     )  # fmt: skip
     assert peer.stderr is not None
     _wait_until_listening(peer.stderr.fileno(), PEER_READY_TIMEOUT_S)
@@ -111,8 +114,8 @@ def run_scenario(group: ProcessGroup, name: str, workdir: Path) -> Run:
     )  # fmt: skip
     _, client_err = client.communicate(timeout=PROCESS_TIMEOUT_S)
     assert client.returncode == 0, client_err.decode()
-    _, peer_err = peer.communicate(timeout=PROCESS_TIMEOUT_S)
-    assert peer.returncode == 0, peer_err.decode()
+    peer_out, peer_err = peer.communicate(timeout=PROCESS_TIMEOUT_S)
+    assert peer.returncode == 0, (peer_out + peer_err).decode()
     columns = read_trajectory(csv_path)
     return Run(
         name=name,
@@ -194,20 +197,17 @@ def test_the_command_stays_within_the_limits(scenario_run: Callable[[str], Run],
 def test_every_packet_sent_is_accounted_for(scenario_run: Callable[[str], Run], name: str) -> None:
     run = scenario_run(name)
     p = run.report["packets"]
-    expected = run.summary["expected"]
     assert run.summary["completed"] is True
     assert p["received"] == (
         p["applied"] + p["superseded"] + p["stale"] + p["ignored"] + p["rejected"]
     )
-    assert p["received"] == run.summary["packets_sent"] == expected["received"]
+    # Each count the peer expects equals the client's (the peer's --check exited 0 on it).
+    assert p["received"] == run.summary["packets_sent"]
     assert p["partial_bytes_dropped"] == run.summary["partial_bytes_sent"]
-    assert p["applied"] + p["superseded"] + p["ignored"] == expected["accepted"]
-    assert p["stale"] == expected["stale"]
-    assert p["rejected"] == expected["rejected"]
-    assert p["rejected_non_finite"] == expected["rejected_non_finite"]
-    assert p["rejected_bad_mode"] == expected["rejected_bad_mode"]
-    assert p["seq_gaps"] == expected["seq_gaps"]
     assert run.report["link"]["connects"] == run.summary["connections"]
+    assert {k: reported_value(run.report, k) for k in run.summary["expected"]} == run.summary[
+        "expected"
+    ]
     # The newest packet the peer sent is the last target the client applied.
     last = run.summary["last_accepted"]
     assert int(run.seq[-1]) == last["seq"]

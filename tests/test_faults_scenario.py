@@ -154,13 +154,13 @@ def test_the_accounting_model_follows_the_spec() -> None:
     model.new_connection()
     model.delivered(1, ok, b"i")  # a new sequence
     assert model.as_dict() == {
-        "received": 7,
-        "accepted": 3,
-        "stale": 2,
-        "rejected": 2,
-        "rejected_non_finite": 1,
-        "rejected_bad_mode": 1,
-        "seq_gaps": 1,
+        "packets.received": 7,
+        "packets.applied + packets.superseded + packets.ignored": 3,
+        "packets.stale": 2,
+        "packets.rejected": 2,
+        "packets.rejected_non_finite": 1,
+        "packets.rejected_bad_mode": 1,
+        "packets.seq_gaps": 1,
     }
     assert model.last_accepted_seq == 1
 
@@ -210,7 +210,8 @@ def test_the_peer_writes_what_its_summary_says() -> None:
     assert seqs == [*range(1, 11), 9, 16, *range(17, 117)]
     expected = result["expected"]
     assert isinstance(expected, dict)
-    assert expected["stale"] == 1 and expected["seq_gaps"] == 1 and expected["rejected"] == 1
+    assert expected["packets.stale"] == 1 and expected["packets.seq_gaps"] == 1
+    assert expected["packets.rejected"] == 1
     assert raw_packet(1, CALIBRATION_POSE_RAD)[-1:] == b"j"
 
 
