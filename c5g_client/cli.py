@@ -27,10 +27,10 @@ from c5g_client.config import (
     DEFAULT_PRIORITY,
     DEFAULT_STALE_TIMEOUT_MS,
     ClientConfig,
-    InterpolatorName,
     ModalityName,
 )
 from c5g_client.errors import C5GClientError, ConfigError
+from c5g_client.interpolators import InterpolatorName
 from c5g_client.report import (
     RunSummary,
     build_report,

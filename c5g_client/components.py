@@ -6,11 +6,12 @@ robot stand-in (`c5g_client.sim.RobotSim`). Tests put scripted stand-ins in thei
 
 from __future__ import annotations
 
-from typing import Protocol
+from typing import Protocol, TypeAlias
 
 import numpy as np
 import numpy.typing as npt
 
+from c5g_client.interpolators.protocol import Interpolator
 from protocol import Packet
 
 FloatArray = npt.NDArray[np.float64]
@@ -53,25 +54,8 @@ class LinkLike(Protocol):
     def mark_rejected(self) -> None: ...
 
 
-class InterpolatorLike(Protocol):
-    @property
-    def position(self) -> FloatArray: ...
-
-    @property
-    def velocity(self) -> FloatArray: ...
-
-    def reset(
-        self,
-        position: FloatArray,
-        velocity: FloatArray | None = None,
-        acceleration: FloatArray | None = None,
-    ) -> None: ...
-
-    def set_target(self, position: FloatArray) -> None: ...
-
-    def hold(self) -> None: ...
-
-    def step(self) -> None: ...
+# The interpolator interface is defined once, beside its implementations.
+InterpolatorLike: TypeAlias = Interpolator
 
 
 class SimLike(Protocol):

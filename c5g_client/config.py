@@ -12,6 +12,7 @@ from pathlib import Path
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
+from c5g_client.interpolators.protocol import InterpolatorName
 from c5g_client.timer import DEFAULT_SPIN_NS
 
 # The periods the C5G Open (eORL) allows for the external PC callback, in milliseconds.
@@ -35,14 +36,6 @@ class ModalityName(enum.StrEnum):
     ABSOLUTE = "absolute"
     RELATIVE = "relative"
     ADDITIVE = "additive"
-
-
-class InterpolatorName(enum.StrEnum):
-    """The `--interpolator` choice."""
-
-    RUCKIG = "ruckig"
-    PID = "pid"
-    STOP_AND_GO = "stop-and-go"
 
 
 class ClientConfig(BaseModel):

@@ -35,6 +35,8 @@ from pydantic import (
 )
 
 from c5g_client.errors import ProfileError
+from c5g_client.kinematics.fk import forward
+from c5g_client.kinematics.geometry import OpwGeometry, Six
 
 __all__ = ["BUNDLED_PROFILE", "JOINT_COUNT", "OpwGeometry", "RobotProfile", "load_profile"]
 
@@ -56,46 +58,12 @@ GEOMETRY_CHECK_POSES_DEG = (
 )
 
 FloatArray = npt.NDArray[np.float64]
-Six = Annotated[tuple[float, float, float, float, float, float], Field()]
 
 
 def _readonly(values: Any) -> FloatArray:
     array = np.array(values, dtype=np.float64)
     array.setflags(write=False)
     return array
-
-
-class OpwGeometry(BaseModel):
-    """Parameters of an ortho-parallel arm with a spherical wrist (Brandstötter et al., 2014).
-
-    ``a1``: axis 1 to axis 2 offset; ``a2``: elbow offset; ``b``: lateral offset; ``c1``: axis 2
-    height; ``c2``: upper arm; ``c3``: axis 3 to the wrist centre; ``c4``: wrist centre to flange.
-    ``offsets_deg`` and ``sign_corrections`` map the robot's joint values to the OPW angles:
-    ``theta_opw = sign * q + offset`` (so ``q = (theta_opw - offset) * sign``).
-    """
-
-    model_config = ConfigDict(frozen=True, extra="forbid")
-
-    a1_m: float
-    a2_m: float
-    b_m: float
-    c1_m: float
-    c2_m: Annotated[float, Field(gt=0.0)]
-    c3_m: Annotated[float, Field(gt=0.0)]
-    c4_m: Annotated[float, Field(ge=0.0)]
-    offsets_deg: Six = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    sign_corrections: tuple[int, int, int, int, int, int] = (1, 1, 1, 1, 1, 1)
-
-    @field_validator("sign_corrections")
-    @classmethod
-    def _signs_are_unit(cls, value: tuple[int, ...]) -> tuple[int, ...]:
-        if any(sign not in (-1, 1) for sign in value):
-            raise ValueError(f"every sign correction must be -1 or +1, got {list(value)}")
-        return value
-
-    @property
-    def offsets_rad(self) -> tuple[float, ...]:
-        return tuple(math.radians(v) for v in self.offsets_deg)
 
 
 class RobotProfile(BaseModel):
@@ -318,8 +286,6 @@ def _urdf_flange_pose(
 
 def _check_geometry(profile: RobotProfile, root: ET.Element) -> None:
     """The OPW geometry and the URDF's chain must describe the same arm."""
-    from c5g_client.kinematics import forward  # kinematics imports this module
-
     for pose_deg in GEOMETRY_CHECK_POSES_DEG:
         q = np.radians(pose_deg)
         urdf_position, urdf_rotation = _urdf_flange_pose(root, profile, q)

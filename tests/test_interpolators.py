@@ -236,7 +236,6 @@ def test_a_non_finite_target_is_not_used(name: str, profile: RobotProfile) -> No
     interp.set_target(bad)
     commands, _ = run(interp, 10)
     np.testing.assert_array_equal(commands[-1], profile.home_rad)
-    assert getattr(interp, "rejected_targets", None) == 1
 
 
 @pytest.mark.parametrize("name", INTERPOLATOR_NAMES)

@@ -1,0 +1,136 @@
+"""Ruckig online trajectory generation (Reflexxes' successor, thesis 4.2.4.1): ``RuckigCore``, a
+Ruckig generator with the position-limit guard, and ``RuckigInterpolator``, the default, which hands
+a changed target to Ruckig at once from the current position, velocity and acceleration, with no
+stop in between.
+
+Limits: every target is clamped into the joint limits first. Ruckig keeps the velocity, acceleration
+and jerk limits, but its community edition ignores position limits, and a position target with zero
+target velocity can still overshoot when the robot arrives too fast to stop at it. Each new Ruckig
+trajectory is therefore checked against the joint limits (``Trajectory.position_extrema``); one that
+leaves them is recomputed per joint time-optimally (no synchronisation, which slows no joint down),
+and if that still leaves them (only from a state that cannot stop inside the limits any more, e.g. a
+``reset`` at speed next to a limit), the robot brakes at once instead, the shortest stop there is.
+Stops (``hold``) use Ruckig's velocity interface to zero velocity, per joint time-optimal too.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from ruckig import (
+    ControlInterface,
+    InputParameter,
+    OutputParameter,
+    Result,
+    Ruckig,
+    Synchronization,
+)
+
+from c5g_client.interpolators.base import JOINT_COUNT, FloatArray, InterpolatorBase
+from c5g_client.limits import JointLimits
+
+# Slack on the position-limit check of a Ruckig trajectory (rad): round-off only.
+_LIMIT_SLACK_RAD = 1e-9
+
+
+class RuckigCore(InterpolatorBase):
+    """A Ruckig generator with reused input/output objects and the position-limit guard."""
+
+    def __init__(self, limits: JointLimits, period_s: float) -> None:
+        super().__init__(limits, period_s)
+        self._otg = Ruckig(JOINT_COUNT, period_s)
+        self._inp = InputParameter(JOINT_COUNT)
+        self._out = OutputParameter(JOINT_COUNT)
+        inp = self._inp
+        inp.max_velocity = [float(x) for x in limits.max_velocity_rad_s]
+        inp.max_acceleration = [float(x) for x in limits.max_acceleration_rad_s2]
+        inp.max_jerk = [float(x) for x in limits.max_jerk_rad_s3]
+        self._zeros = [0.0] * JOINT_COUNT
+        self._moving_to_target = False
+        self.errors = 0
+        """Ruckig updates that returned an error: the command then stays where it was."""
+        self.limit_guards = 0
+        """Trajectories that would have left the joint limits and were replaced."""
+        self.reset(np.clip(np.zeros(JOINT_COUNT), limits.position_min_rad, limits.position_max_rad))
+
+    def reset(
+        self,
+        position: FloatArray,
+        velocity: FloatArray | None = None,
+        acceleration: FloatArray | None = None,
+    ) -> None:
+        """Seed from a (measured) state; then brake to a standstill until a target comes."""
+        self._seed(position, velocity, acceleration)
+        s, inp = self._s, self._inp
+        inp.current_position = s.pos
+        inp.current_velocity = s.vel
+        inp.current_acceleration = s.acc
+        self._otg.reset()
+        self._brake()
+
+    def _brake(self) -> None:
+        inp = self._inp
+        inp.control_interface = ControlInterface.Velocity
+        inp.synchronization = Synchronization.No
+        inp.target_velocity = self._zeros
+        inp.target_acceleration = self._zeros
+        self._moving_to_target = False
+
+    def _move(self) -> None:
+        inp = self._inp
+        inp.control_interface = ControlInterface.Position
+        inp.synchronization = Synchronization.Time
+        inp.target_position = self._target_list
+        inp.target_velocity = self._zeros
+        inp.target_acceleration = self._zeros
+        self._moving_to_target = True
+
+    def _leaves_limits(self) -> bool:
+        extrema = self._out.trajectory.position_extrema
+        lower, upper = self._lower, self._upper
+        for j in range(JOINT_COUNT):
+            e = extrema[j]
+            if e.min < lower[j] - _LIMIT_SLACK_RAD or e.max > upper[j] + _LIMIT_SLACK_RAD:
+                return True
+        return False
+
+    def _update(self) -> Result:
+        otg, inp, out = self._otg, self._inp, self._out
+        result = otg.update(inp, out)
+        if out.new_calculation and self._moving_to_target and self._leaves_limits():
+            self.limit_guards += 1
+            inp.synchronization = Synchronization.No
+            result = otg.update(inp, out)
+            if self._leaves_limits():
+                self._brake()
+                result = otg.update(inp, out)
+        if result is not Result.Working and result is not Result.Finished:
+            self.errors += 1
+            return result
+        out.pass_to_input(inp)
+        s = self._s
+        s.pos[:] = out.new_position
+        s.vel[:] = out.new_velocity
+        s.acc[:] = out.new_acceleration
+        return result
+
+
+class RuckigInterpolator(RuckigCore):
+    """Ruckig online trajectory generation: a changed target is taken at once, while moving."""
+
+    def set_target(self, position: FloatArray) -> None:
+        """Hand a new target to Ruckig from the current state; an unchanged one costs nothing."""
+        values = self._take_target(position)
+        if values is None or (self._moving_to_target and values == self._target_list):
+            return
+        self._set_target_values(values)
+        self._move()
+
+    def hold(self) -> None:
+        """Brake to zero velocity within the limits and stay there (the target follows)."""
+        if self._moving_to_target:
+            self._brake()
+
+    def step(self) -> None:
+        self._update()
+        if not self._moving_to_target:
+            self._s.target[:] = self._s.pos
