@@ -32,8 +32,10 @@ def test_a_short_demo_writes_every_file_and_the_summary(tmp_path: Path) -> None:
     out = tmp_path / "run"
     done = _run("--duration", "3", "--out", str(out))
     assert done.returncode == 0, done.stderr
+    # A clean client run says nothing on stderr: its log is there, maybe empty.
+    assert (out / demo.CLIENT_STDERR).is_file()
     for name in (
-        demo.SERVER_STDERR, demo.CLIENT_STDERR, demo.REPORT, demo.TRAJECTORY, demo.SEND_LOG,
+        demo.SERVER_STDERR, demo.REPORT, demo.TRAJECTORY, demo.SEND_LOG,
         demo.SUMMARY, demo.PLOT_JOINTS, demo.PLOT_WAKE, demo.PLOT_EXEC, demo.PLOT_LATENCY,
     ):  # fmt: skip
         assert (out / name).is_file(), name

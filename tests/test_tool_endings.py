@@ -34,9 +34,8 @@ def _write(path: Path, document: object) -> Path:
 
 def test_check_passes_when_every_count_is_the_reports(tmp_path: Path) -> None:
     summary = _write(tmp_path / "s.json", {"expected": {"packets.received": 5, ACCEPTED: 4}})
-    report = _write(
-        tmp_path / "r.json", {"packets": {"received": 5, "applied": 3, "superseded": 1, "ignored": 0}}
-    )
+    packets = {"received": 5, "applied": 3, "superseded": 1, "ignored": 0}
+    report = _write(tmp_path / "r.json", {"packets": packets})
     done = run_tool("teleop-faults", "--check", str(report), "--summary", str(summary))
     assert done.returncode == 0, done.stderr
     assert f"{ACCEPTED}: expected 4, report 4  ok" in done.stdout
