@@ -26,10 +26,17 @@ import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import NoReturn
 
 from measurement.errors import DemoError, MeasurementError
 from measurement.processes import ManagedProcess, console_script
+from measurement.run_plots import (  # the plots' file names are the demo's too
+    PLOT_CARTESIAN as PLOT_CARTESIAN,
+)
+from measurement.run_plots import PLOT_EXEC as PLOT_EXEC
+from measurement.run_plots import PLOT_JOINTS as PLOT_JOINTS
+from measurement.run_plots import PLOT_LATENCY as PLOT_LATENCY
+from measurement.run_plots import PLOT_WAKE as PLOT_WAKE
 
 EXIT_OK = 0
 EXIT_FAILURE = 1
@@ -52,10 +59,6 @@ TRAJECTORY = "trajectory.csv"
 SEND_LOG = "send_log.txt"
 FRAME_LOG = "frames.jsonl"
 SUMMARY = "summary.json"
-PLOT_JOINTS = "joints.png"
-PLOT_WAKE = "wake_latency_hist.png"
-PLOT_EXEC = "exec_time_parts.png"
-PLOT_LATENCY = "end_to_end_latency_hist.png"
 VIDEO = "run.mp4"
 MCAP = "run.mcap"
 VIDEO_S = 10.0
@@ -211,29 +214,6 @@ def run_pair(
     return {"teleop-server": server_code, "c5g-client": client_code}, steal
 
 
-def _write_plots(out: Path, analysis: dict[str, Any]) -> list[str]:
-    from measurement import plots
-
-    traj = analysis["trajectory"]
-    report = analysis["report"]
-    period_us = float(report["period_s"]) * 1e6
-    written = [
-        plots.plot_joints(
-            out / PLOT_JOINTS, traj["t_s"], traj["target"], traj["cmd"], traj["meas"]
-        ),
-        plots.plot_wake_histogram(out / PLOT_WAKE, traj["wake_us"], period_us=period_us),
-        plots.plot_exec_parts(
-            out / PLOT_EXEC, traj["exec_us"], report.get("exec_parts_us", {}), period_us=period_us
-        ),
-        plots.plot_latency_histogram(
-            out / PLOT_LATENCY,
-            analysis["end_to_end"].latency_ns / 1000.0,
-            note="t0 estimated" if analysis["t0_source"] != "report" else "",
-        ),
-    ]
-    return [p.name for p in written]
-
-
 def _listing(names: set[str]) -> list[str]:
     """The run's files as the demo lists them: the video first, then by name."""
     return sorted(names, key=lambda name: (name != VIDEO, name))
@@ -281,7 +261,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         analysis = analyse(out / REPORT, out / TRAJECTORY, out / SEND_LOG)
         files = {p.name for p in out.iterdir()}
         if args.plots:
-            files.update(_write_plots(out, analysis))
+            from measurement import run_plots
+
+            files.update(run_plots.write(out, analysis, mode=args.mode))
         listed = _listing(files | {SUMMARY, MCAP} | ({VIDEO} if args.video else set()))
         summary = summary_json(args, analysis, codes, files=listed, steal_pct=steal)
         (out / SUMMARY).write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")

@@ -17,6 +17,10 @@ from matplotlib.figure import Figure
 
 __all__ = [
     "JointSeries",
+    "clamped_mask",
+    "deadline_misses",
+    "joints_figure",
+    "plot_cartesian",
     "plot_exec_parts",
     "plot_interpolators",
     "plot_joints",
@@ -37,23 +41,134 @@ def _save(figure: Figure, path: Path) -> Path:
     return path
 
 
+MIN_SPAN_DEG = 2.0
+"""A joint that moves less than this is shown on a span of this size, centred: a constant joint
+is a flat line, not simulator noise blown up to fill the panel."""
+LIMIT_MARGIN = 0.5
+"""A limit is drawn when it is within this share of the shown span (plus MIN_SPAN_DEG) of the
+data; a farther one (joint 6's ±2700°) is named in the title instead of squashing the plot."""
+CLAMP_TOLERANCE_RAD = 1e-9
+
+
+def _spans(mask: npt.NDArray[np.bool_]) -> list[tuple[int, int]]:
+    """[start, end) index ranges where `mask` is True."""
+    edges = np.flatnonzero(np.diff(np.concatenate(([0], mask.astype(np.int8), [0]))))
+    return [(int(a), int(b)) for a, b in zip(edges[::2], edges[1::2], strict=True)]
+
+
+def clamped_mask(
+    target: FloatArray, low_rad: FloatArray, high_rad: FloatArray
+) -> npt.NDArray[np.bool_]:
+    """Ticks (rows) x joints where the applied target sits on a limit: the client clamped it."""
+    tol = CLAMP_TOLERANCE_RAD
+    return (target <= low_rad + tol) | (target >= high_rad - tol)
+
+
 def plot_joints(
-    path: Path, t_s: FloatArray, target: FloatArray, cmd: FloatArray, meas: FloatArray
+    path: Path,
+    t_s: FloatArray,
+    target: FloatArray,
+    cmd: FloatArray,
+    meas: FloatArray,
+    *,
+    low_rad: FloatArray | None = None,
+    high_rad: FloatArray | None = None,
 ) -> Path:
-    """Six subplots, one per joint: target, command and measured position (degrees) over time."""
-    figure = Figure(figsize=(12, 9))
-    axes = figure.subplots(3, 2, sharex=True)
-    for joint, ax in enumerate(axes.flat):
-        ax.plot(t_s, np.degrees(target[:, joint]), lw=1.0, label="target", color="0.55")
-        ax.plot(t_s, np.degrees(cmd[:, joint]), lw=1.0, label="command", color="C0")
-        ax.plot(t_s, np.degrees(meas[:, joint]), lw=0.8, ls="--", label="measured", color="C3")
-        ax.set_title(f"joint {joint + 1}")
+    """`joints_figure` written to `path`."""
+    figure = joints_figure(t_s, target, cmd, meas, low_rad=low_rad, high_rad=high_rad)
+    return _save(figure, path)
+
+
+def joints_figure(
+    t_s: FloatArray,
+    target: FloatArray,
+    cmd: FloatArray,
+    meas: FloatArray,
+    *,
+    low_rad: FloatArray | None = None,
+    high_rad: FloatArray | None = None,
+) -> Figure:
+    """Per joint: target (steps), command and measured position (degrees) with the limits as
+    lines and the clamped spans shaded; beside it, the measured tracking error (measured −
+    command), which is too small to see on the position scale."""
+    figure = Figure(figsize=(14, 13))
+    grid = figure.add_gridspec(JOINTS, 2, width_ratios=(3, 1))
+    t = np.asarray(t_s, dtype=np.float64)
+    clamped = (
+        clamped_mask(target, low_rad, high_rad)
+        if low_rad is not None and high_rad is not None
+        else np.zeros(target.shape, dtype=bool)
+    )
+    for joint in range(JOINTS):
+        ax = figure.add_subplot(grid[joint, 0])
+        err_ax = figure.add_subplot(grid[joint, 1], sharex=ax)
+        values = np.degrees(np.concatenate((target[:, joint], cmd[:, joint], meas[:, joint])))
+        lo, hi = (float(values.min()), float(values.max())) if values.size else (0.0, 0.0)
+        if hi - lo < MIN_SPAN_DEG:
+            mid = (hi + lo) / 2
+            lo, hi = mid - MIN_SPAN_DEG / 2, mid + MIN_SPAN_DEG / 2
+        margin = LIMIT_MARGIN * (hi - lo) + MIN_SPAN_DEG
+        view = [lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo)]
+        off_scale = []
+        for name, limits in (("min", low_rad), ("max", high_rad)):
+            if limits is None:
+                continue
+            limit = math.degrees(float(limits[joint]))
+            if lo - margin <= limit <= hi + margin:
+                ax.axhline(
+                    limit, color="k", ls="-.", lw=0.9, label="limit" if name == "min" else None
+                )
+                view = [
+                    min(view[0], limit - 0.02 * (hi - lo)),
+                    max(view[1], limit + 0.02 * (hi - lo)),
+                ]
+            else:
+                off_scale.append(f"{name} {limit:+g}°")
+        for n, (a, b) in enumerate(_spans(clamped[:, joint])):
+            label = "clamped" if n == 0 else None
+            ax.axvspan(t[a], t[min(b, len(t) - 1)], color="C1", alpha=0.25, lw=0, label=label)
+        ax.step(t, np.degrees(target[:, joint]), where="post", lw=1.0, label="target", color="0.55")
+        ax.plot(t, np.degrees(cmd[:, joint]), lw=1.2, label="command", color="C0")
+        ax.plot(t, np.degrees(meas[:, joint]), lw=0.9, ls="--", label="measured", color="C3")
+        ax.set_ylim(*view)
+        ax.ticklabel_format(axis="y", useOffset=False)
+        title = f"joint {joint + 1}"
+        if off_scale:
+            title += f" (limits {', '.join(off_scale)} off the scale)"
+        ax.set_title(title, fontsize="medium")
         ax.set_ylabel("deg")
         ax.grid(alpha=0.3)
-    for ax in axes[-1]:
-        ax.set_xlabel("time since the first tick (s)")
-    axes.flat[0].legend(loc="best", fontsize="small")
+        ax.legend(loc="upper right", fontsize="x-small", ncol=5)
+        err_ax.plot(t, np.degrees(meas[:, joint] - cmd[:, joint]), lw=0.8, color="C3")
+        err_ax.set_title(f"joint {joint + 1}: measured − command", fontsize="medium")
+        err_ax.set_ylabel("deg")
+        err_ax.grid(alpha=0.3)
+        if joint == JOINTS - 1:
+            ax.set_xlabel("time since the first tick (s)")
+            err_ax.set_xlabel("time (s)")
     figure.suptitle("Joint targets, interpolated commands and measured positions")
+    return figure
+
+
+def plot_cartesian(
+    path: Path, t_s: FloatArray, target_m: FloatArray, reached_m: FloatArray
+) -> Path:
+    """ik mode: the flange position the target joints put it at vs the measured one (x, y, z in
+    mm, base frame) and the distance between them."""
+    figure = Figure(figsize=(12, 10))
+    axes = figure.subplots(4, 1, sharex=True)
+    for axis, ax in enumerate(axes[:3]):
+        ax.plot(t_s, 1000 * target_m[:, axis], color="0.55", lw=1.2, label="target")
+        ax.plot(t_s, 1000 * reached_m[:, axis], color="C3", lw=0.9, ls="--", label="reached")
+        ax.set_ylabel(f"{'xyz'[axis]} (mm)")
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="upper right", fontsize="small")
+    distance_mm = 1000 * np.linalg.norm(reached_m - target_m, axis=1)
+    axes[3].plot(t_s, distance_mm, color="C0", lw=1.0)
+    axes[3].set_ylabel("|reached − target| (mm)")
+    axes[3].set_xlabel("time since the first tick (s)")
+    axes[3].grid(alpha=0.3)
+    figure.suptitle("Flange position: target (forward kinematics of the target joints) vs reached")
     return _save(figure, path)
 
 
@@ -69,10 +184,50 @@ def _histogram(ax: object, values_us: FloatArray, label: str | None = None) -> f
     return width
 
 
-def plot_wake_histogram(path: Path, wake_us: FloatArray, *, period_us: float) -> Path:
-    """Wake-up latency histogram, log counts (like cyclictest ``-h``), with the period marked."""
-    figure = Figure(figsize=(9, 5))
-    ax = figure.subplots()
+def deadline_misses(
+    wake_us: FloatArray, exec_us: FloatArray, period_us: float
+) -> npt.NDArray[np.bool_]:
+    """Ticks that ended after their next release (SPEC 6): wake-up latency + execution > period."""
+    return np.asarray(wake_us) + np.asarray(exec_us) > period_us
+
+
+def plot_wake_histogram(
+    path: Path,
+    wake_us: FloatArray,
+    *,
+    period_us: float,
+    t_s: FloatArray | None = None,
+    exec_us: FloatArray | None = None,
+) -> Path:
+    """Wake-up latency histogram, log counts (like cyclictest ``-h``), with the period marked;
+    given the ticks' times and execution times, beside it the latency over time with the
+    deadline misses marked, so that one sees when the outliers came."""
+    timeline = t_s is not None and exec_us is not None
+    figure = Figure(figsize=(15 if timeline else 9, 5))
+    if timeline:
+        over_time, ax = figure.subplots(1, 2, width_ratios=(3, 2))
+        assert t_s is not None and exec_us is not None
+        missed = deadline_misses(wake_us, exec_us, period_us)
+        over_time.plot(t_s, np.maximum(wake_us, 0.1), ".", ms=1.5, color="C0", label="tick")
+        over_time.plot(
+            t_s[missed],
+            np.maximum(wake_us[missed], 0.1),
+            "x",
+            ms=7,
+            color="C3",
+            label=f"deadline miss ({int(missed.sum())})",
+        )
+        for t in t_s[missed]:
+            over_time.axvline(t, color="C3", lw=0.5, alpha=0.4)
+        over_time.axhline(period_us, color="C3", ls=":", label=f"period ({period_us:g} µs)")
+        over_time.set_yscale("log")
+        over_time.set_xlabel("time since the first tick (s)")
+        over_time.set_ylabel("wake-up latency (µs)")
+        over_time.set_title("Wake-up latency over time (a miss: wake-up + execution > period)")
+        over_time.legend(loc="upper right", fontsize="small")
+        over_time.grid(alpha=0.3)
+    else:
+        ax = figure.subplots()
     width = _histogram(ax, wake_us, "client ticks")
     ax.axvline(period_us, color="C3", ls=":", label=f"period ({period_us:g} µs)")
     ax.set_xlabel("wake-up latency (µs, start of tick − release)")
@@ -117,10 +272,49 @@ def plot_exec_parts(
     return _save(figure, path)
 
 
-def plot_latency_histogram(path: Path, latency_us: FloatArray, *, note: str = "") -> Path:
-    """End-to-end latency histogram (frame entered the server → target applied), log counts."""
-    figure = Figure(figsize=(9, 5))
-    ax = figure.subplots()
+def plot_latency_histogram(
+    path: Path,
+    latency_us: FloatArray,
+    *,
+    note: str = "",
+    phase_us: FloatArray | None = None,
+    period_us: float | None = None,
+) -> Path:
+    """End-to-end latency histogram (frame entered the server → target applied), log counts;
+    given each packet's phase (when it was sent, within the client's period), beside it the
+    latency against that phase: a packet sent just after a tick started waits almost a whole
+    period for the next one, so the latency falls with slope −1 across the period (a sawtooth),
+    and the histogram's clusters are the phases the frames fell at (the frame rate against the
+    client's tick rate)."""
+    explained = phase_us is not None and period_us is not None
+    figure = Figure(figsize=(15 if explained else 9, 5))
+    if explained:
+        ax, phase_ax = figure.subplots(1, 2)
+        assert phase_us is not None and period_us is not None
+        phase_ax.plot(phase_us, latency_us, ".", ms=3, color="C0", label="packet")
+        if len(latency_us):
+            # A tick starts at about phase c (release + wake-up); a packet sent at phase x is
+            # applied by the next tick start: latency ≈ (c − x) mod period, a sawtooth.
+            c = float(np.median((latency_us + phase_us) % period_us))
+            x = np.linspace(0.0, period_us, 801)
+            y = (c - x) % period_us
+            y[1:][np.diff(y) > 0] = np.nan  # no vertical line at the wrap
+            phase_ax.plot(
+                x,
+                y,
+                color="C3",
+                lw=1,
+                ls=":",
+                label=f"(c − phase) mod period, c = {c:.0f} µs: wait for a tick start",
+            )
+        phase_ax.set_xlim(0, period_us)
+        phase_ax.set_xlabel("phase of the send in the client's period (µs after a release)")
+        phase_ax.set_ylabel("end-to-end latency (µs)")
+        phase_ax.set_title("Latency against the frame's phase in the client's tick")
+        phase_ax.legend(loc="upper right", fontsize="small")
+        phase_ax.grid(alpha=0.3)
+    else:
+        ax = figure.subplots()
     width = _histogram(ax, latency_us, "packets")
     ax.set_xlabel("end-to-end latency (µs, frame entered the server → applied in a tick)")
     ax.set_ylabel("packets")

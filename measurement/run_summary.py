@@ -122,6 +122,7 @@ def analyse(report_path: Path, trajectory_path: Path, send_log_path: Path) -> di
         "trajectory": traj,
         "end_to_end": joined,
         "t0_source": t0_source,
+        "t0_ns": t0,
         "sent_in_run": sent_in_run,
         "cmd_vs_target": tracking_error(traj["cmd"][first:], traj["target"][first:]),
         "meas_vs_cmd": tracking_error(traj["meas"][first:], traj["cmd"][first:]),

@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import subprocess
 from pathlib import Path
 
-import imageio.v3 as iio
+import imageio_ffmpeg
 import numpy as np
+import numpy.typing as npt
 import pytest
+from PIL import Image, ImageSequence
 
 from tests.visual_runs import record_run
 from visual import render_cli
@@ -14,6 +17,20 @@ from visual.errors import RunFilesError
 from visual.render import FrameLayout, frame_times, render_frames
 from visual.run_files import load_run
 from visual.world import BACKGROUND_RGB, RobotWorld, load_scene
+
+
+def _decode(path: Path, width: int, height: int) -> npt.NDArray[np.uint8]:
+    """Every frame of a video (GIF by Pillow, MP4 by ffmpeg), readers closed before returning."""
+    if path.suffix == ".gif":
+        with Image.open(path) as gif:
+            return np.stack([np.asarray(f.convert("RGB")) for f in ImageSequence.Iterator(gif)])
+    # The ffmpeg binary imageio uses, run to completion: its pipes are closed when it returns.
+    done = subprocess.run(
+        [imageio_ffmpeg.get_ffmpeg_exe(), "-v", "error", "-i", str(path),
+         "-f", "rawvideo", "-pix_fmt", "rgb24", "-"],
+        capture_output=True, check=True, timeout=60,
+    )  # fmt: skip
+    return np.frombuffer(done.stdout, dtype=np.uint8).reshape(-1, height, width, 3)
 
 
 @pytest.fixture(scope="module")
@@ -32,14 +49,19 @@ def test_mp4_has_the_frames_and_size_asked_and_the_robot_moves(
         )
         == 0
     )
-    frames = np.stack(list(iio.imiter(out)))
+    frames = _decode(out, 320, 180)
     run = load_run(run_dir)
     assert frames.shape[1:] == (180, 320, 3)
     assert frames.shape[0] == len(frame_times(run, 10.0))
     robot = frames[:, :, : int(320 * 0.62)].astype(np.int16)
-    # Drawn: far from a blank background; moving: the first and last frames differ.
+    # Drawn: far from a blank background.
     assert np.mean(np.abs(robot[0] - np.array(BACKGROUND_RGB))) > 5
-    assert np.mean(np.abs(robot[-1] - robot[0])) > 1
+    # Moving: the frame whose joints are farthest from the first frame's differs from it.
+    ticks = [run.tick_at(t) for t in frame_times(run, 10.0)]
+    moved_deg = np.degrees(np.abs(run.meas[ticks] - run.meas[ticks[0]]).max(axis=1))
+    farthest = int(np.argmax(moved_deg))
+    assert moved_deg[farthest] > 5, "the run's robot did not move"
+    assert np.mean(np.abs(robot[farthest] - robot[0])) > 1
 
 
 @pytest.mark.slow
@@ -63,7 +85,7 @@ def test_gif_and_the_skeleton_panel_marks_the_driving_arm(run_dir: Path, tmp_pat
         )
         == 0
     )
-    assert len(list(iio.imiter(out))) == 6
+    assert len(_decode(out, 200, 120)) == 6
     run = load_run(run_dir)
     tick = int(np.flatnonzero(run.seq != 0)[0])
     layout = FrameLayout(width=400, height=240, arm="left")

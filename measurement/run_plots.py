@@ -1,0 +1,77 @@
+"""The PNG plots of one demo run, from `measurement.run_summary.analyse`'s result."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["PLOT_CARTESIAN", "PLOT_EXEC", "PLOT_JOINTS", "PLOT_LATENCY", "PLOT_WAKE", "write"]
+
+PLOT_JOINTS = "joints.png"
+PLOT_WAKE = "wake_latency_hist.png"
+PLOT_EXEC = "exec_time_parts.png"
+PLOT_LATENCY = "end_to_end_latency_hist.png"
+PLOT_CARTESIAN = "cartesian.png"
+"""ik mode only: the flange's target vs reached position."""
+
+
+def _flange_positions(joints: np.ndarray[Any, Any]) -> np.ndarray[Any, Any]:
+    from c5g_client.kinematics.fk import forward
+    from c5g_client.profile import load_profile
+
+    geometry = load_profile().geometry
+    return np.array([forward(q, geometry)[0] for q in joints])
+
+
+def write(out: Path, analysis: dict[str, Any], *, mode: str = "joints") -> list[str]:
+    """Write the run's plots into `out`; returns their file names."""
+    from c5g_client.profile import load_profile
+    from measurement import plots
+
+    traj = analysis["trajectory"]
+    report = analysis["report"]
+    period_us = float(report["period_s"]) * 1e6
+    profile = load_profile()
+    e2e = analysis["end_to_end"]
+    period_ns = round(period_us * 1000)
+    phase_us = ((e2e.sent_ns - int(analysis.get("t0_ns", 0))) % period_ns) / 1000.0
+    written = [
+        plots.plot_joints(
+            out / PLOT_JOINTS,
+            traj["t_s"],
+            traj["target"],
+            traj["cmd"],
+            traj["meas"],
+            low_rad=profile.position_min_rad,
+            high_rad=profile.position_max_rad,
+        ),
+        plots.plot_wake_histogram(
+            out / PLOT_WAKE,
+            traj["wake_us"],
+            period_us=period_us,
+            t_s=traj["t_s"],
+            exec_us=traj["exec_us"],
+        ),
+        plots.plot_exec_parts(
+            out / PLOT_EXEC, traj["exec_us"], report.get("exec_parts_us", {}), period_us=period_us
+        ),
+        plots.plot_latency_histogram(
+            out / PLOT_LATENCY,
+            e2e.latency_ns / 1000.0,
+            note="t0 estimated" if analysis["t0_source"] != "report" else "",
+            phase_us=phase_us if analysis["t0_source"] != "none" else None,
+            period_us=period_us,
+        ),
+    ]
+    if mode == "ik":
+        written.append(
+            plots.plot_cartesian(
+                out / PLOT_CARTESIAN,
+                traj["t_s"],
+                _flange_positions(traj["target"]),
+                _flange_positions(traj["meas"]),
+            )
+        )
+    return [p.name for p in written]
