@@ -1,9 +1,12 @@
 """`c5g-client`: the LPC. Connects to a `teleop-server`, runs the periodic loop into the pybullet
 Smart5 SiX and writes the JSON report (and the per-tick CSV on request).
 
+    c5g-client [--config FILE.toml] [flags that override it] [--print-config]
+
 Exit status: 0 after a normal run, 1 when a fault was raised during the run (the C5G timeout
-after consecutive misses), 2 for a usage or configuration error (one line on stderr, before the
-run starts: bad flags, an unwritable report path, a profile that does not load).
+after consecutive misses) or the run failed, 2 for a usage or configuration error only (one line
+on stderr, before the run starts: bad flags, a bad configuration file, an unwritable report path,
+a profile or TLS CA file that does not load).
 """
 
 from __future__ import annotations
@@ -15,22 +18,10 @@ import json
 import signal
 import sys
 from collections.abc import Iterator, Sequence
-from pathlib import Path
 from types import FrameType
-from typing import NoReturn
 
-from pydantic import ValidationError
-
-from c5g_client.config import (
-    ALLOWED_PERIODS_MS,
-    DEFAULT_PORT,
-    DEFAULT_PRIORITY,
-    DEFAULT_STALE_TIMEOUT_MS,
-    ClientConfig,
-    ModalityName,
-)
-from c5g_client.errors import C5GClientError, ConfigError
-from c5g_client.interpolators import InterpolatorName
+from c5g_client.config import ClientConfig, ModalityName
+from c5g_client.errors import C5GClientError, ConfigError, ProfileError
 from c5g_client.report import (
     RunSummary,
     build_report,
@@ -38,11 +29,12 @@ from c5g_client.report import (
     write_report,
     write_trajectory,
 )
-from c5g_client.timer import DEFAULT_SPIN_NS
+from commandline import EXIT_USAGE, ModelCommandLine, Parsed, UsageError
 
 EXIT_OK = 0
 EXIT_FAULT = 1
-EXIT_USAGE = 2
+EXIT_FAILURE = 1
+"""A runtime error that is not a fault (one line on stderr); never the usage status."""
 
 _MODALITY_BY_NAME = {
     ModalityName.ABSOLUTE: "CRCOPEN_POS_ABSOLUTE",
@@ -51,105 +43,35 @@ _MODALITY_BY_NAME = {
 }
 
 
-class _UsageError(Exception):
-    """A bad command line (argparse would print the usage and exit; we return 2)."""
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> NoReturn:
-        raise _UsageError(message)
+COMMAND_LINE = ModelCommandLine(
+    ClientConfig,
+    prog="c5g-client",
+    description="The LPC: a periodic control loop driving a pybullet Comau Smart5 SiX from "
+    "the targets a teleop-server streams. Every flag is a key of the --config file.",
+)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(
-        prog="c5g-client",
-        description="The LPC: a periodic control loop driving a pybullet Comau Smart5 SiX from "
-        "the targets a teleop-server streams.",
-    )
-    p.add_argument("--host", default="127.0.0.1", help="server address (default 127.0.0.1)")
-    p.add_argument(
-        "--port", type=int, default=DEFAULT_PORT, help=f"server port (default {DEFAULT_PORT})"
-    )
-    p.add_argument(
-        "--period-ms",
-        type=float,
-        default=2.0,
-        choices=ALLOWED_PERIODS_MS,
-        metavar="{0.4,2,4,8,16}",
-        help="loop period (default 2)",
-    )
-    p.add_argument("--duration", type=float, default=None, metavar="S",
-                   help="run this many seconds (default: until SIGINT/SIGTERM)")  # fmt: skip
-    p.add_argument("--report", type=Path, default=None, metavar="FILE",
-                   help="write the JSON report here (default: stdout)")  # fmt: skip
-    p.add_argument("--trajectory", type=Path, default=None, metavar="FILE",
-                   help="write the per-tick CSV here")  # fmt: skip
-    p.add_argument("--modality", choices=[m.value for m in ModalityName], default="absolute",
-                   help="position modality entered from LISTEN at start (absolute)")  # fmt: skip
-    p.add_argument("--interpolator", choices=[i.value for i in InterpolatorName],
-                   default="ruckig", help="online interpolator (ruckig)")  # fmt: skip
-    p.add_argument("--stale-timeout-ms", type=float, default=DEFAULT_STALE_TIMEOUT_MS,
-                   metavar="MS",
-                   help="hold after this long without a valid packet (default 200)")  # fmt: skip
-    p.add_argument("--fault-after-misses", type=int, default=None, metavar="N",
-                   help="timeout fault after N missed cycles in a row (default off)")  # fmt: skip
-    p.add_argument("--realtime", action=argparse.BooleanOptionalAction, default=True,
-                   help="SCHED_FIFO, mlockall, affinity, cpu_dma_latency (default on)")  # fmt: skip
-    p.add_argument("--priority", type=int, default=DEFAULT_PRIORITY, help="SCHED_FIFO priority")
-    p.add_argument("--cpu", type=int, default=None, metavar="N", help="pin to this CPU")
-    p.add_argument("--no-mlock", dest="mlock", action="store_false", help="do not mlockall")
-    p.add_argument("--no-dma-latency", dest="dma_latency", action="store_false",
-                   help="do not hold /dev/cpu_dma_latency at 0")  # fmt: skip
-    p.add_argument("--gui", action="store_true", help="open the pybullet window")
-    p.add_argument("--profile", type=Path, default=None, metavar="FILE",
-                   help="robot profile JSON (default: the bundled Smart5 SiX)")  # fmt: skip
-    p.add_argument("--tls-ca", type=Path, default=None, metavar="PEM",
-                   help="run the link over TLS, trusting this CA file (off)")  # fmt: skip
-    p.add_argument("--tls-server-name", default=None, metavar="NAME",
-                   help="name to check in the server's certificate (default: --host)")  # fmt: skip
-    p.add_argument("--spin-us", type=float, default=DEFAULT_SPIN_NS / 1000.0, metavar="US",
-                   help="spin this long before each release instead of sleeping "
-                   f"(default {DEFAULT_SPIN_NS / 1000.0:g})")  # fmt: skip
-    p.add_argument("--status", action=argparse.BooleanOptionalAction, default=None,
-                   help="live status line (default: on when stderr is a terminal)")  # fmt: skip
-    return p
+    """The client's argument parser (its flags are `ClientConfig`'s fields)."""
+    return COMMAND_LINE.build_parser()
+
+
+def _parse(argv: Sequence[str] | None) -> Parsed[ClientConfig]:
+    parsed = COMMAND_LINE.parse(argv)
+    if not parsed.print_config:
+        config = parsed.config
+        for path, flag in (
+            (config.report_path, "--report"),
+            (config.trajectory_path, "--trajectory"),
+        ):
+            if path is not None:
+                check_writable(path, flag)
+    return parsed
 
 
 def parse_config(argv: Sequence[str] | None) -> ClientConfig:
-    """The validated configuration of a command line; `_UsageError` or ConfigError if bad."""
-    args = build_parser().parse_args(argv)
-    try:
-        config = ClientConfig(
-            host=args.host,
-            port=args.port,
-            period_ms=args.period_ms,
-            duration_s=args.duration,
-            report_path=args.report,
-            trajectory_path=args.trajectory,
-            modality=args.modality,
-            interpolator=args.interpolator,
-            stale_timeout_ms=args.stale_timeout_ms,
-            fault_after_misses=args.fault_after_misses,
-            realtime=args.realtime,
-            priority=args.priority,
-            cpu=args.cpu,
-            mlock=args.mlock,
-            dma_latency=args.dma_latency,
-            gui=args.gui,
-            profile_path=args.profile,
-            tls_ca=args.tls_ca,
-            tls_server_name=args.tls_server_name,
-            status=args.status,
-            spin_us=args.spin_us,
-        )
-    except ValidationError as exc:
-        first = exc.errors()[0]
-        where = ".".join(str(x) for x in first["loc"]) or "configuration"
-        raise ConfigError(f"{where.replace('_', '-')}: {first['msg']}") from exc
-    for path, what in ((config.report_path, "report"), (config.trajectory_path, "trajectory")):
-        if path is not None:
-            check_writable(path, what)
-    return config
+    """The validated configuration of a command line; `UsageError` or `ConfigError` if bad."""
+    return _parse(argv).config
 
 
 @contextlib.contextmanager
@@ -278,15 +200,18 @@ def exit_status(summary: RunSummary) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     try:
-        config = parse_config(argv)
-    except _UsageError as exc:
+        parsed = _parse(argv)
+    except (UsageError, ConfigError) as exc:
         print(f"c5g-client: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
-    except ConfigError as exc:
-        print(f"c5g-client: error: {exc}", file=sys.stderr)
-        return EXIT_USAGE
+    if parsed.print_config:
+        sys.stdout.write(COMMAND_LINE.as_toml(parsed.config))
+        return EXIT_OK
     try:
-        return run(config)
+        return run(parsed.config)
+    except (ConfigError, ProfileError) as exc:  # a file or value given that cannot work
+        print(f"c5g-client: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
     except C5GClientError as exc:
         print(f"c5g-client: error: {exc}", file=sys.stderr)
-        return EXIT_USAGE
+        return EXIT_FAILURE

@@ -1,4 +1,5 @@
-"""The client's configuration (pydantic): what the `c5g-client` flags set, validated once.
+"""The client's configuration (pydantic): what the `c5g-client` flags and its `--config` TOML
+file set, validated once (the flags are generated from the fields: `commandline`).
 
 Every value has its unit in its name. The loop reads the derived integer nanoseconds
 (`period_ns`, `stale_timeout_ns`) so that no float arithmetic happens in a tick.
@@ -9,11 +10,13 @@ from __future__ import annotations
 import enum
 import math
 from pathlib import Path
+from typing import Annotated
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from c5g_client.interpolators.protocol import InterpolatorName
 from c5g_client.timer import DEFAULT_SPIN_NS
+from commandline import Flag
 
 # The periods the C5G Open (eORL) allows for the external PC callback, in milliseconds.
 ALLOWED_PERIODS_MS = (0.4, 2.0, 4.0, 8.0, 16.0)
@@ -39,36 +42,78 @@ class ModalityName(enum.StrEnum):
 
 
 class ClientConfig(BaseModel):
-    """Validated configuration of one client run."""
+    """Validated configuration of one client run: the `c5g-client` flags and its `--config` file.
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    To add a flag, add a field here: one line with its type, default, constraints and a
+    ``description`` (the `--help` text). The flag is the field's name with dashes
+    (`stale_timeout_ms` is `--stale-timeout-ms`), its TOML key the field's name, its error
+    messages name the flag; a ``Flag`` in ``Annotated`` only for what cannot be derived (another
+    flag name, a metavar; see `commandline.flags`). Floats are finite (inf and nan are refused).
+    """
 
-    host: str = Field(default="127.0.0.1", min_length=1)
-    port: int = Field(default=DEFAULT_PORT, ge=1, le=65535)
-    period_ms: float = 2.0
-    duration_s: float | None = Field(default=None, gt=0.0)
-    report_path: Path | None = None
-    trajectory_path: Path | None = None
-    modality: ModalityName = ModalityName.ABSOLUTE
-    interpolator: InterpolatorName = InterpolatorName.RUCKIG
-    stale_timeout_ms: float = Field(default=DEFAULT_STALE_TIMEOUT_MS, gt=0.0)
-    fault_after_misses: int | None = Field(default=None, ge=1)
-    realtime: bool = True
-    priority: int = Field(default=DEFAULT_PRIORITY, ge=1, le=99)
-    cpu: int | None = Field(default=None, ge=0)
-    mlock: bool = True
-    dma_latency: bool = True
-    gui: bool = False
-    profile_path: Path | None = None
-    tls_ca: Path | None = None
-    """CA file that signs the server's TLS certificate: the link runs over TLS (off by default,
-    as the real LPC speaks plain TCP)."""
-    tls_server_name: str | None = None
-    """The name checked against the server's certificate (default: `host`)."""
-    status: bool | None = None
-    """Live status line: None = on when stderr is a terminal."""
-    spin_us: float = Field(default=DEFAULT_SPIN_NS / 1000.0, ge=0.0)
-    """The last part of each wait spent spinning instead of sleeping (`PeriodicTimer`)."""
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
+
+    host: str = Field(default="127.0.0.1", min_length=1, description="server address")
+    port: int = Field(default=DEFAULT_PORT, ge=1, le=65535, description="server port")
+    period_ms: Annotated[float, Flag(choices=ALLOWED_PERIODS_MS, metavar="{0.4,2,4,8,16}")] = Field(
+        default=2.0, description="loop period"
+    )
+    duration_s: Annotated[float | None, Flag(name="--duration", metavar="S")] = Field(
+        default=None, gt=0.0, description="run this many seconds (default: until SIGINT/SIGTERM)"
+    )
+    report_path: Annotated[Path | None, Flag(name="--report", metavar="FILE")] = Field(
+        default=None, description="write the JSON report here (default: stdout)"
+    )
+    trajectory_path: Annotated[Path | None, Flag(name="--trajectory", metavar="FILE")] = Field(
+        default=None, description="write the per-tick CSV here"
+    )
+    modality: ModalityName = Field(
+        default=ModalityName.ABSOLUTE, description="position modality entered from LISTEN at start"
+    )
+    interpolator: InterpolatorName = Field(
+        default=InterpolatorName.RUCKIG, description="online interpolator"
+    )
+    stale_timeout_ms: Annotated[float, Flag(metavar="MS")] = Field(
+        default=DEFAULT_STALE_TIMEOUT_MS,
+        gt=0.0,
+        description="hold after this long without a valid packet",
+    )
+    fault_after_misses: Annotated[int | None, Flag(metavar="N")] = Field(
+        default=None, ge=1, description="timeout fault after N missed cycles in a row (default off)"
+    )
+    realtime: Annotated[bool, Flag(negatable=True)] = Field(
+        default=True, description="SCHED_FIFO, mlockall, affinity, cpu_dma_latency"
+    )
+    priority: int = Field(default=DEFAULT_PRIORITY, ge=1, le=99, description="SCHED_FIFO priority")
+    cpu: Annotated[int | None, Flag(metavar="N")] = Field(
+        default=None, ge=0, description="pin to this CPU"
+    )
+    mlock: Annotated[bool, Flag(name="--no-mlock")] = Field(
+        default=True, description="do not mlockall"
+    )
+    dma_latency: Annotated[bool, Flag(name="--no-dma-latency")] = Field(
+        default=True, description="do not hold /dev/cpu_dma_latency at 0"
+    )
+    gui: bool = Field(default=False, description="open the pybullet window")
+    profile_path: Annotated[Path | None, Flag(name="--profile", metavar="FILE")] = Field(
+        default=None, description="robot profile JSON (default: the bundled Smart5 SiX)"
+    )
+    tls_ca: Annotated[Path | None, Flag(metavar="PEM")] = Field(
+        default=None,
+        description="run the link over TLS, trusting this CA file (default off: the real LPC "
+        "speaks plain TCP)",
+    )
+    tls_server_name: Annotated[str | None, Flag(metavar="NAME")] = Field(
+        default=None, description="name to check in the server's certificate (default: --host)"
+    )
+    spin_us: Annotated[float, Flag(metavar="US")] = Field(
+        default=DEFAULT_SPIN_NS / 1000.0,
+        ge=0.0,
+        description="spin this long before each release instead of sleeping",
+    )
+    status: Annotated[bool | None, Flag(negatable=True)] = Field(
+        default=None, description="live status line (default: on when stderr is a terminal)"
+    )
 
     @field_validator("period_ms")
     @classmethod
@@ -81,7 +126,10 @@ class ClientConfig(BaseModel):
     @model_validator(mode="after")
     def _spin_shorter_than_the_period(self) -> ClientConfig:
         if self.spin_us * 1000.0 >= self.period_ms * 1_000_000.0:
-            raise ValueError(f"spin {self.spin_us:g} us must be shorter than the period")
+            raise ValueError(
+                f"--spin-us {self.spin_us:g} must be shorter than the period "
+                f"(--period-ms {self.period_ms:g})"
+            )
         return self
 
     @property

@@ -1,6 +1,7 @@
 """`teleop-server`: stream a skeleton source as robot targets to every connected LPC.
 
     teleop-server --source {synthetic | FILE.jsonl | FILE.bvh} --mode {joints,ik} ...
+    teleop-server --config FILE.toml [flags that override it] [--print-config]
     teleop-server convert-bvh IN.bvh OUT.jsonl
 
 Exit codes: 0 done (``--once`` finished, or SIGINT/SIGTERM), 1 the run failed (a source that cannot
@@ -17,20 +18,11 @@ import logging
 import os
 import sys
 from collections.abc import Callable, Sequence
-from typing import NoReturn
 
 from pydantic import ValidationError
 
-from teleop_server.config import (
-    DEFAULT_CLIENT_QUEUE_PACKETS,
-    DEFAULT_FILTER_WINDOW,
-    DEFAULT_HOST,
-    DEFAULT_PORT,
-    DEFAULT_RATE_HZ,
-    DEFAULT_SNDBUF_BYTES,
-    ServerConfig,
-    flag_of,
-)
+from commandline import EXIT_USAGE, ArgumentParser, ModelCommandLine, UsageError
+from teleop_server.config import ServerConfig
 from teleop_server.errors import TeleopServerError
 from teleop_server.send_log import SendLog
 from teleop_server.server import FrameSource, TeleopServer
@@ -38,145 +30,35 @@ from teleop_server.server import FrameSource, TeleopServer
 PROG = "teleop-server"
 EXIT_OK = 0
 EXIT_FAILURE = 1
-EXIT_USAGE = 2
 
 logger = logging.getLogger("teleop_server")
 
 LoopFactory = Callable[[], asyncio.AbstractEventLoop]
 
 
-class _UsageError(Exception):
-    """A command line that cannot be run; the message is one line."""
-
-
-class _Parser(argparse.ArgumentParser):
-    """An ArgumentParser that raises instead of printing usage and exiting."""
-
-    def error(self, message: str) -> NoReturn:
-        raise _UsageError(message)
-
-
-def _server_parser() -> _Parser:
-    parser = _Parser(
-        prog=PROG,
-        description="Stream a tracked skeleton as 57-byte robot target packets over TCP "
-        "(the ROS-PC of the Comau C5G Open teleoperation chain).",
-        epilog=f"Also: {PROG} convert-bvh IN.bvh OUT.jsonl (convert motion capture to JSON Lines).",
-    )
-    add = parser.add_argument
-    add("--source", default="synthetic", help="synthetic, FILE.jsonl or FILE.bvh (synthetic)")
-    add("--mode", choices=("joints", "ik"), default="joints", help="packet mode (joints)")
-    add("--arm", choices=("left", "right"), default="left", help="driving arm (left)")
-    add(
-        "--filter-window",
-        type=int,
-        default=DEFAULT_FILTER_WINDOW,
-        metavar="N",
-        help=f"moving-average window, 1 = off ({DEFAULT_FILTER_WINDOW})",
-    )
-    add("--host", default=DEFAULT_HOST, help=f"address to listen on ({DEFAULT_HOST})")
-    add("--port", type=int, default=DEFAULT_PORT, help=f"TCP port, 0 = any free ({DEFAULT_PORT})")
-    add(
-        "--pace",
-        choices=("realtime", "none"),
-        default="realtime",
-        help="realtime: each frame at its recorded time; none: as fast as possible (realtime)",
-    )
-    add("--rate", dest="rate_hz", type=float, default=DEFAULT_RATE_HZ, metavar="HZ",
-        help=f"synthetic operator frame rate ({DEFAULT_RATE_HZ:g})")  # fmt: skip
-    add("--duration", dest="duration_s", type=float, metavar="S",
-        help="end the source after S seconds of its time (forever)")  # fmt: skip
-    add("--seed", type=int, default=0, help="synthetic operator seed (0)")
-    add("--bvh-mapping", metavar="NAME", help="BVH joint-name mapping (detected)")
-    add("--loop-source", action="store_true", help="replay a finite source forever")
-    add("--wait-clients", type=int, default=0, metavar="N",
-        help="start the source once N clients are connected (0)")  # fmt: skip
-    add("--once", action="store_true",
-        help="exit 0 once the source is exhausted and every packet is written")  # fmt: skip
-    add("--send-log", metavar="FILE", help="write 'seq frame_ns sent_ns' per packet")
-    add("--max-clients", type=int, metavar="N", help="refuse connections beyond N (no limit)")
-    add("--allow", action="append", default=[], metavar="CIDR",
-        help="admit only peers in CIDR (repeatable; default: every peer)")  # fmt: skip
-    add("--ik-scale", type=float, default=1000.0, metavar="MM_PER_M",
-        help="ik mode: mm of robot per m of operator (1000)")  # fmt: skip
-    add("--ik-offset-mm", type=float, nargs=3, default=(2000.0, 0.0, 1200.0),
-        metavar=("X", "Y", "Z"),
-        help="ik mode: offsets added to x, y, z (2000 0 1200)")  # fmt: skip
-    add("--ik-orientation-deg", type=float, nargs=3, default=(0.0, 135.0, 0.0),
-        metavar=("PHI", "THETA", "PSI"),
-        help="ik mode: fixed flange orientation, ZYZ degrees (0 135 0)")  # fmt: skip
-    add("--hand-length", dest="hand_length_m", type=float, default=0.18, metavar="M",
-        help="hand length for a hand point cloud (0.18)")  # fmt: skip
-    add("--tls-cert", metavar="PEM", help="serve over TLS with this certificate chain (off)")
-    add("--tls-key", metavar="PEM", help="the TLS private key, if not in --tls-cert")
-    add(
-        "--log-level",
-        type=str.upper,
-        choices=("DEBUG", "INFO", "WARNING", "ERROR"),
-        default="INFO",
-        help="stderr log level (INFO)",
-    )
-    advanced = parser.add_argument_group("advanced")
-    advanced.add_argument(
-        "--loop",
-        choices=("auto", "uvloop", "asyncio"),
-        default="auto",
-        help="event loop: uvloop where installed (auto), or force one, for comparisons",
-    )
-    advanced.add_argument(
-        "--rt-priority",
-        type=int,
-        default=0,
-        metavar="N",
-        help="run under SCHED_FIFO at priority N, best effort (0 = normal scheduling); "
-        "with --pace none the server then keeps a CPU to itself",
-    )
-    advanced.add_argument(
-        "--client-queue",
-        type=int,
-        default=DEFAULT_CLIENT_QUEUE_PACKETS,
-        metavar="PACKETS",
-        help=f"per-client backlog before the oldest packets drop ({DEFAULT_CLIENT_QUEUE_PACKETS})",
-    )
-    advanced.add_argument(
-        "--sndbuf-bytes",
-        type=int,
-        default=DEFAULT_SNDBUF_BYTES,
-        metavar="BYTES",
-        help=f"kernel send buffer per client, 0 = OS default ({DEFAULT_SNDBUF_BYTES})",
-    )
-    return parser
+COMMAND_LINE = ModelCommandLine(
+    ServerConfig,
+    prog=PROG,
+    description="Stream a tracked skeleton as 57-byte robot target packets over TCP "
+    "(the ROS-PC of the Comau C5G Open teleoperation chain). Every flag is a key of the "
+    "--config file.",
+    epilog=f"Also: {PROG} convert-bvh IN.bvh OUT.jsonl (convert motion capture to JSON Lines).",
+)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The server's argument parser (for tools that check command lines against it)."""
-    return _server_parser()
+    """The server's argument parser (its flags are `ServerConfig`'s fields)."""
+    return COMMAND_LINE.build_parser()
 
 
-def _convert_parser() -> _Parser:
-    parser = _Parser(
+def _convert_parser() -> ArgumentParser:
+    parser = ArgumentParser(
         prog=f"{PROG} convert-bvh",
         description="Convert a BVH motion capture file to a JSON Lines skeleton recording.",
     )
     parser.add_argument("input", metavar="IN.bvh")
     parser.add_argument("output", metavar="OUT.jsonl")
     return parser
-
-
-def _config_from(namespace: argparse.Namespace) -> ServerConfig:
-    try:
-        return ServerConfig(**vars(namespace))
-    except ValidationError as exc:
-        raise _UsageError(_one_line(exc)) from exc
-
-
-def _one_line(exc: ValidationError) -> str:
-    parts = []
-    for error in exc.errors():
-        message = str(error["msg"]).removeprefix("Value error, ")
-        field = ".".join(str(p) for p in error["loc"][:1])
-        parts.append(f"{flag_of(field)}: {message}" if field else message)
-    return "; ".join(parts)
 
 
 def _loop_factory(choice: str) -> tuple[LoopFactory, str, str | None]:
@@ -186,7 +68,7 @@ def _loop_factory(choice: str) -> tuple[LoopFactory, str, str | None]:
             import uvloop
         except ImportError as exc:
             if choice == "uvloop":
-                raise _UsageError("--loop uvloop: uvloop is not installed") from exc
+                raise UsageError("--loop uvloop: uvloop is not installed") from exc
             return (
                 asyncio.new_event_loop,
                 "asyncio",
@@ -255,7 +137,7 @@ def _run_server(config: ServerConfig) -> int:
             filter_window=config.filter_window,
         )
     except (ValidationError, ValueError) as exc:
-        raise _UsageError(f"cannot retarget with these options: {exc}") from exc
+        raise UsageError(f"cannot retarget with these options: {exc}") from exc
 
     def reopen() -> FrameSource:
         return open_source(
@@ -310,8 +192,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args and args[0] == "convert-bvh":
             return _run_convert(args[1:])
-        return _run_server(_config_from(_server_parser().parse_args(args)))
-    except _UsageError as exc:
+        parsed = COMMAND_LINE.parse(args)
+        if parsed.print_config:
+            sys.stdout.write(COMMAND_LINE.as_toml(parsed.config))
+            return EXIT_OK
+        return _run_server(parsed.config)
+    except UsageError as exc:
         print(f"{PROG}: error: {exc} (see --help)", file=sys.stderr)
         return EXIT_USAGE
     except TeleopServerError as exc:

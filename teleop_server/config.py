@@ -1,18 +1,21 @@
-"""The server's configuration: one frozen pydantic model of the `teleop-server` options.
+"""The server's configuration: one frozen pydantic model of the `teleop-server` options, the
+flags and the keys of its `--config` TOML file (the flags are generated from the fields by
+`commandline`).
 
 Field names are the CLI flags with dashes turned into underscores (`--filter-window` is
-`filter_window`, `--rate` is `rate_hz`, `--duration` is `duration_s`); `FLAG_BY_FIELD` maps back,
-so a validation error names the flag the user typed.
+`filter_window`; `--rate` is `rate_hz`, `--duration` is `duration_s`, `--hand-length` is
+`hand_length_m`), so a validation error names the flag the user typed.
 """
 
 from __future__ import annotations
 
 import ipaddress
-import math
 from pathlib import Path
-from typing import Literal
+from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from commandline import Flag
 
 DEFAULT_HOST = "127.0.0.1"
 """Loopback by default: the link is plain TCP, exposing it is the user's explicit choice."""
@@ -31,63 +34,103 @@ MAX_RATE_HZ = 100_000.0
 
 IpNetwork = ipaddress.IPv4Network | ipaddress.IPv6Network
 
-FLAG_BY_FIELD: dict[str, str] = {
-    "rate_hz": "--rate",
-    "duration_s": "--duration",
-    "sndbuf_bytes": "--sndbuf-bytes",
-    "hand_length_m": "--hand-length",
-}
-
-
-def flag_of(field: str) -> str:
-    """The CLI flag that sets `field`."""
-    return FLAG_BY_FIELD.get(field, "--" + field.replace("_", "-"))
-
 
 class ServerConfig(BaseModel):
-    """Everything a server run needs; validated on construction."""
+    """Everything a server run needs: the `teleop-server` flags and its `--config` file.
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    To add a flag, add a field here: one line with its type, default, constraints and a
+    ``description`` (the `--help` text). The flag is the field's name with dashes
+    (`filter_window` is `--filter-window`), its TOML key the field's name, its error messages name
+    the flag; a ``Flag`` in ``Annotated`` only for what cannot be derived (another flag name, a
+    metavar, a help section; see `commandline.flags`). Floats are finite (inf and nan refused).
+    """
 
-    source: str = Field(default="synthetic", min_length=1)
-    """`synthetic`, a `.jsonl` recording or a `.bvh` motion capture file."""
-    mode: Literal["joints", "ik"] = "joints"
-    arm: Literal["left", "right"] = "left"
-    filter_window: int = Field(default=DEFAULT_FILTER_WINDOW, ge=1, le=10_000)
-    host: str = Field(default=DEFAULT_HOST, min_length=1)
-    port: int = Field(default=DEFAULT_PORT, ge=0, le=65535)
-    """0 lets the OS pick a free port (the startup line says which)."""
-    pace: Literal["realtime", "none"] = "realtime"
-    rate_hz: float = Field(default=DEFAULT_RATE_HZ, gt=0.0, le=MAX_RATE_HZ, allow_inf_nan=False)
-    duration_s: float | None = Field(default=None, gt=0.0, allow_inf_nan=False)
-    seed: int = 0
-    bvh_mapping: str | None = None
-    loop_source: bool = False
-    wait_clients: int = Field(default=0, ge=0, le=10_000)
-    once: bool = False
-    send_log: Path | None = None
-    max_clients: int | None = Field(default=None, ge=1, le=100_000)
-    allow: tuple[IpNetwork, ...] = ()
-    """Peers admitted; empty admits every peer (the loopback default host already limits them)."""
-    tls_cert: Path | None = None
-    """PEM certificate chain: serve the link over TLS (off by default: the real LPC speaks plain
-    TCP; for links that cross an untrusted network)."""
-    tls_key: Path | None = None
-    """PEM private key, when it is not in the certificate file."""
-    client_queue: int = Field(default=DEFAULT_CLIENT_QUEUE_PACKETS, ge=1, le=1_000_000)
-    sndbuf_bytes: int = Field(default=DEFAULT_SNDBUF_BYTES, ge=0, le=64 << 20)
-    rt_priority: int = Field(default=0, ge=0, le=99)
-    """SCHED_FIFO priority for the server process (0 = normal scheduling)."""
-    ik_scale: float = Field(default=1000.0, gt=0.0, allow_inf_nan=False)
-    """IK target: millimetres of robot per metre of operator (SPEC 4, eq. 4.14)."""
-    ik_offset_mm: tuple[float, float, float] = (2000.0, 0.0, 1200.0)
-    """IK target: offsets added to x, y, z (mm; SPEC 4, eq. 4.14)."""
-    ik_orientation_deg: tuple[float, float, float] = (0.0, 135.0, 0.0)
-    """IK target: the fixed flange orientation, ZYZ phi, theta, psi (degrees)."""
-    hand_length_m: float = Field(default=0.18, gt=0.0, allow_inf_nan=False)
-    """Hand length for the wrist and fingertip of a hand point cloud (SPEC 4)."""
-    loop: Literal["auto", "uvloop", "asyncio"] = "auto"
-    log_level: Literal["DEBUG", "INFO", "WARNING", "ERROR"] = "INFO"
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
+
+    source: str = Field(
+        default="synthetic", min_length=1, description="synthetic, FILE.jsonl or FILE.bvh"
+    )
+    mode: Literal["joints", "ik"] = Field(default="joints", description="packet mode")
+    arm: Literal["left", "right"] = Field(default="left", description="driving arm")
+    filter_window: Annotated[int, Flag(metavar="N")] = Field(
+        default=DEFAULT_FILTER_WINDOW, ge=1, le=10_000, description="moving-average window, 1 = off"
+    )
+    host: str = Field(default=DEFAULT_HOST, min_length=1, description="address to listen on")
+    port: int = Field(default=DEFAULT_PORT, ge=0, le=65535, description="TCP port, 0 = any free")
+    pace: Literal["realtime", "none"] = Field(
+        default="realtime",
+        description="realtime: each frame at its recorded time; none: as fast as possible",
+    )
+    rate_hz: Annotated[float, Flag(name="--rate", metavar="HZ")] = Field(
+        default=DEFAULT_RATE_HZ, gt=0.0, le=MAX_RATE_HZ, description="synthetic operator frame rate"
+    )
+    duration_s: Annotated[float | None, Flag(name="--duration", metavar="S")] = Field(
+        default=None, gt=0.0, description="end the source after S seconds of its time (forever)"
+    )
+    seed: int = Field(default=0, ge=0, description="synthetic operator seed")
+    bvh_mapping: Annotated[str | None, Flag(metavar="NAME")] = Field(
+        default=None, description="BVH joint-name mapping (default: detected)"
+    )
+    loop_source: bool = Field(default=False, description="replay a finite source forever")
+    wait_clients: Annotated[int, Flag(metavar="N")] = Field(
+        default=0, ge=0, le=10_000, description="start the source once N clients are connected"
+    )
+    once: bool = Field(
+        default=False, description="exit 0 once the source is exhausted and every packet is written"
+    )
+    send_log: Annotated[Path | None, Flag(metavar="FILE")] = Field(
+        default=None, description="write 'seq frame_ns sent_ns' per packet"
+    )
+    max_clients: Annotated[int | None, Flag(metavar="N")] = Field(
+        default=None, ge=1, le=100_000, description="refuse connections beyond N (no limit)"
+    )
+    allow: Annotated[tuple[IpNetwork, ...], Flag(metavar="CIDR", repeatable=True)] = Field(
+        default=(), description="admit only peers in CIDR (repeatable; default: every peer)"
+    )
+    ik_scale: Annotated[float, Flag(metavar="MM_PER_M")] = Field(
+        default=1000.0, gt=0.0, description="ik mode: mm of robot per m of operator, eq. 4.14"
+    )
+    ik_offset_mm: Annotated[tuple[float, float, float], Flag(metavar=("X", "Y", "Z"))] = Field(
+        default=(2000.0, 0.0, 1200.0), description="ik mode: offsets in mm added to x, y, z"
+    )
+    ik_orientation_deg: Annotated[
+        tuple[float, float, float], Flag(metavar=("PHI", "THETA", "PSI"))
+    ] = Field(default=(0.0, 135.0, 0.0), description="ik mode: fixed flange orientation, ZYZ deg")
+    hand_length_m: Annotated[float, Flag(name="--hand-length", metavar="M")] = Field(
+        default=0.18, gt=0.0, description="hand length for a hand point cloud, SPEC 4"
+    )
+    tls_cert: Annotated[Path | None, Flag(metavar="PEM")] = Field(
+        default=None, description="serve over TLS with this certificate chain (off)"
+    )
+    tls_key: Annotated[Path | None, Flag(metavar="PEM")] = Field(
+        default=None, description="the TLS private key, if not in --tls-cert"
+    )
+    log_level: Annotated[Literal["DEBUG", "INFO", "WARNING", "ERROR"], Flag(parse=str.upper)] = (
+        Field(default="INFO", description="stderr log level")
+    )
+    loop: Annotated[Literal["auto", "uvloop", "asyncio"], Flag(group="advanced")] = Field(
+        default="auto",
+        description="event loop: uvloop where installed (auto), or force one, for comparisons",
+    )
+    rt_priority: Annotated[int, Flag(metavar="N", group="advanced")] = Field(
+        default=0,
+        ge=0,
+        le=99,
+        description="run under SCHED_FIFO at priority N, best effort (0 = normal scheduling); "
+        "with --pace none the server then keeps a CPU to itself",
+    )
+    client_queue: Annotated[int, Flag(metavar="PACKETS", group="advanced")] = Field(
+        default=DEFAULT_CLIENT_QUEUE_PACKETS,
+        ge=1,
+        le=1_000_000,
+        description="per-client backlog before the oldest packets drop",
+    )
+    sndbuf_bytes: Annotated[int, Flag(metavar="BYTES", group="advanced")] = Field(
+        default=DEFAULT_SNDBUF_BYTES,
+        ge=0,
+        le=64 << 20,
+        description="kernel send buffer per client, 0 = OS default",
+    )
 
     @model_validator(mode="after")
     def _consistent(self) -> ServerConfig:
@@ -98,9 +141,6 @@ class ServerConfig(BaseModel):
                 f"--wait-clients {self.wait_clients} can never be met with "
                 f"--max-clients {self.max_clients}"
             )
-        for name in ("ik_offset_mm", "ik_orientation_deg"):
-            if not all(math.isfinite(v) for v in getattr(self, name)):
-                raise ValueError(f"{flag_of(name)} must be finite numbers")
         if self.tls_key is not None and self.tls_cert is None:
             raise ValueError("--tls-key needs --tls-cert")
         return self

@@ -1,0 +1,184 @@
+"""A configuration field's command-line form, generated from the field itself.
+
+Every field of a configuration model is a flag: its name is the field's with dashes
+(`stale_timeout_ms` is `--stale-timeout-ms`), its type, choices and default are the field's, its
+help is the field's ``description``. A ``Flag`` in the field's ``Annotated`` metadata changes only
+what cannot be derived::
+
+    duration_s: Annotated[float | None, Flag(name="--duration", metavar="S")] = Field(
+        default=None, gt=0.0, description="run this many seconds (default: until SIGINT)"
+    )
+
+How each type becomes a flag: ``bool`` is a switch (``--x`` when the default is False, ``--no-x``
+when the flag's name says so, both with ``negatable``); an ``Enum`` or ``Literal`` gives choices; a
+fixed-length tuple takes that many values; a ``tuple[X, ...]`` with ``repeatable`` is given once
+per item; ``int``, ``float``, ``Path`` and ``str`` parse as themselves; anything else is passed to
+pydantic as text. Flags have no argparse default: what is not given is not in the namespace, so a
+configuration file's value or the model's default stands.
+"""
+
+from __future__ import annotations
+
+import argparse
+import enum
+import math
+import types
+import typing
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import annotated_types
+from pydantic.fields import FieldInfo
+from pydantic_core import PydanticUndefined
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Flag:
+    """What a field's flag needs beyond its type, default and description."""
+
+    name: str | None = None
+    """The flag (default: ``--`` and the field's name with dashes)."""
+    metavar: str | tuple[str, ...] | None = None
+    choices: tuple[Any, ...] | None = None
+    """Allowed values, checked by the parser (default: an Enum's or a Literal's values)."""
+    negatable: bool = False
+    """A bool as ``--x`` and ``--no-x``."""
+    repeatable: bool = False
+    """A tuple field given once per item (``--allow A --allow B``)."""
+    parse: Callable[[str], Any] | None = None
+    """Text to value before the choices are checked (default: from the type)."""
+    group: str | None = None
+    """The help section (default: the options)."""
+
+
+def flag_of(field: str, info: FieldInfo) -> Flag:
+    """The field's ``Flag`` (the default one when it has none)."""
+    for item in info.metadata:
+        if isinstance(item, Flag):
+            return item
+    return Flag()
+
+
+def flag_name(field: str, info: FieldInfo) -> str:
+    """The flag that sets ``field``: ``--`` and the field's name with dashes unless named."""
+    return flag_of(field, info).name or "--" + field.replace("_", "-")
+
+
+def _unwrapped(annotation: Any) -> Any:
+    """``X`` of ``X | None``; unions of several types stay as they are."""
+    if typing.get_origin(annotation) in (types.UnionType, typing.Union):
+        args = [a for a in typing.get_args(annotation) if a is not type(None)]
+        if len(args) == 1:
+            return args[0]
+    return annotation
+
+
+def _scalar_parser(annotation: Any) -> Callable[[str], Any]:
+    if annotation in (int, float, Path):
+        parse: Callable[[str], Any] = annotation
+        return parse
+    return str
+
+
+def _shown(value: Any) -> str:
+    if isinstance(value, enum.Enum):
+        value = value.value
+    if isinstance(value, float):
+        return f"{value:g}"
+    if isinstance(value, tuple | list):
+        return " ".join(_shown(v) for v in value) if value else "none"
+    return str(value)
+
+
+def argument_options(field: str, info: FieldInfo) -> tuple[str, dict[str, Any]]:
+    """The flag's name and the keyword arguments of ``add_argument`` for one field."""
+    flag = flag_of(field, info)
+    name = flag_name(field, info)
+    annotation = _unwrapped(info.annotation)
+    default = info.default if info.default is not PydanticUndefined else None
+    description = (info.description or "").replace("%", "%%")
+    options: dict[str, Any] = {"dest": field, "default": argparse.SUPPRESS}
+    shown_default: str | None = None
+    if annotation is bool:
+        if name.startswith("--no-"):
+            options["action"] = "store_false"
+        elif flag.negatable:
+            options["action"] = argparse.BooleanOptionalAction
+            shown_default = None if default is None else ("on" if default else "off")
+        else:
+            options["action"] = "store_true"
+    else:
+        origin, args = typing.get_origin(annotation), typing.get_args(annotation)
+        parse = flag.parse
+        choices = flag.choices
+        if isinstance(annotation, type) and issubclass(annotation, enum.Enum):
+            choices = choices or tuple(member.value for member in annotation)
+        elif origin is typing.Literal:
+            choices = choices or args
+        elif origin is tuple and args and args[-1] is not Ellipsis:
+            options["nargs"] = len(args)
+            parse = parse or _scalar_parser(_unwrapped(args[0]))
+        elif origin is tuple and flag.repeatable:
+            options["action"] = "append"
+            parse = parse or _scalar_parser(_unwrapped(args[0]))
+        options["type"] = parse or _scalar_parser(annotation)
+        if choices is not None:
+            options["choices"] = choices
+        if flag.metavar is not None:
+            options["metavar"] = flag.metavar
+        if default is not None and not (isinstance(default, tuple) and not default):
+            shown_default = _shown(default)
+    if shown_default is not None:
+        description = f"{description} (default {shown_default})".strip()
+    options["help"] = description or None
+    return name, options
+
+
+def range_phrase(info: FieldInfo) -> str | None:
+    """What a numeric field (or a tuple of numbers) accepts, in words: ``a finite number > 0``,
+    ``an integer from 1 to 65535``; None for other fields."""
+    annotation = _unwrapped(info.annotation)
+    if typing.get_origin(annotation) is tuple:
+        annotation = _unwrapped(typing.get_args(annotation)[0])
+    if annotation not in (int, float):
+        return None
+    what = "an integer" if annotation is int else "a finite number"
+    low = high = None
+    for item in info.metadata:
+        if isinstance(item, annotated_types.Gt):
+            low = f"> {_shown(item.gt)}"
+        elif isinstance(item, annotated_types.Ge):
+            low = f">= {_shown(item.ge)}"
+        elif isinstance(item, annotated_types.Lt):
+            high = f"< {_shown(item.lt)}"
+        elif isinstance(item, annotated_types.Le):
+            high = f"<= {_shown(item.le)}"
+    if low is not None and high is not None and low.startswith(">=") and high.startswith("<="):
+        return f"{what} from {low[3:]} to {high[3:]}"
+    bounds = [bound for bound in (low, high) if bound is not None]
+    return f"{what} {' and '.join(bounds)}" if bounds else what
+
+
+def is_number_error(error_type: str) -> bool:
+    """True for pydantic errors that a range phrase explains (a bound, a parse, inf or nan)."""
+    return error_type in {
+        "greater_than",
+        "greater_than_equal",
+        "less_than",
+        "less_than_equal",
+        "finite_number",
+        "int_parsing",
+        "int_from_float",
+        "int_type",
+        "float_parsing",
+        "float_type",
+    }
+
+
+def shown_input(value: Any) -> str:
+    """A rejected value as the user wrote it (``inf``, ``-5``, ``'x'``)."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return str(value)
+    return repr(value) if isinstance(value, str) else _shown(value)
