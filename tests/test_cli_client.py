@@ -9,13 +9,22 @@ import os
 import select
 import signal
 import time
+import tomllib
 from pathlib import Path
 from typing import IO
 
 import numpy as np
 import pytest
 
-from c5g_client.cli import EXIT_FAULT, EXIT_OK, EXIT_USAGE, build_parser, exit_status, main
+from c5g_client.cli import (
+    EXIT_FAILURE,
+    EXIT_FAULT,
+    EXIT_OK,
+    EXIT_USAGE,
+    build_parser,
+    exit_status,
+    main,
+)
 from c5g_client.profile import load_profile
 from c5g_client.report import read_trajectory
 from c5g_client.status import StatusLine, format_status
@@ -35,6 +44,12 @@ from tests.test_loop import joints, make_loop, run
         (["--stale-timeout-ms", "-5"], "stale-timeout-ms"),
         (["--duration", "0"], "duration"),
         (["--priority", "100"], "priority"),
+        (["--duration", "inf"], "--duration: must be a finite number > 0, got inf"),
+        (["--duration", "nan"], "--duration: must be a finite number > 0, got nan"),
+        (["--stale-timeout-ms", "inf"], "--stale-timeout-ms: must be a finite number > 0"),
+        (["--spin-us", "-1"], "--spin-us: must be a finite number >= 0, got -1"),
+        (["--cpu", "-1"], "--cpu: must be an integer >= 0, got -1"),
+        (["--spin-us", "3000"], "--spin-us 3000 must be shorter than the period"),
     ],
 )
 def test_bad_flags_give_one_line_and_exit_2(
@@ -45,6 +60,42 @@ def test_bad_flags_give_one_line_and_exit_2(
     assert err.count("\n") == 1
     assert err.startswith("c5g-client: error: ")
     assert message in err
+
+
+def test_print_config_prints_the_file_and_flags_merged_and_exits_0(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = tmp_path / "client.toml"
+    path.write_text('port = 6000\nperiod_ms = 4\ninterpolator = "pid"\nduration_s = 100\n')
+    argv = ["--config", str(path), "--interpolator", "stop-and-go", "--print-config"]
+    assert main(argv) == EXIT_OK
+    printed = tomllib.loads(capsys.readouterr().out)
+    assert printed["port"] == 6000
+    assert printed["period_ms"] == 4.0
+    assert printed["interpolator"] == "stop-and-go"
+    assert printed["duration_s"] == 100.0
+    assert printed["realtime"] is True
+
+
+def test_a_bad_configuration_file_is_one_line_naming_file_and_key_and_exit_2(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = tmp_path / "client.toml"
+    path.write_text("period_ms = 3\n")
+    assert main(["--config", str(path)]) == EXIT_USAGE
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert err.startswith(f"c5g-client: error: {path}: period_ms: period 3 ms is not one")
+
+
+def test_a_tls_ca_file_that_does_not_load_is_a_usage_error(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    argv = ["--tls-ca", "/nonexistent/ca.pem", "--duration", "100", "--no-realtime"]
+    assert main(argv) == EXIT_USAGE
+    err = capsys.readouterr().err
+    assert "TLS CA file /nonexistent/ca.pem" in err
+    assert EXIT_FAILURE != EXIT_USAGE
 
 
 def test_unwritable_report_is_refused_before_the_run(

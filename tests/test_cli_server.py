@@ -6,6 +6,7 @@ import json
 import socket
 import subprocess
 import sys
+import tomllib
 from pathlib import Path
 
 import pytest
@@ -57,6 +58,11 @@ def _one_error_line(capsys: pytest.CaptureFixture[str]) -> str:
         (["--ik-offset-mm", "1", "2"], "--ik-offset-mm"),
         (["--ik-orientation-deg", "0", "nan", "0"], "--ik-orientation-deg"),
         (["--hand-length", "-0.1"], "--hand-length"),
+        (["--duration", "inf"], "--duration: must be a finite number > 0, got inf"),
+        (["--rate", "inf"], "--rate: must be a finite number > 0 and <= 100000, got inf"),
+        (["--ik-scale", "nan"], "--ik-scale: must be a finite number > 0, got nan"),
+        (["--seed", "-1"], "--seed: must be an integer >= 0, got -1"),
+        (["--rt-priority", "-1"], "--rt-priority: must be an integer from 0 to 99, got -1"),
     ],
 )
 def test_a_bad_flag_value_is_one_line_naming_the_flag_and_exit_2(
@@ -64,6 +70,34 @@ def test_a_bad_flag_value_is_one_line_naming_the_flag_and_exit_2(
 ) -> None:
     assert main(argv) == EXIT_USAGE
     assert names in _one_error_line(capsys)
+
+
+def test_print_config_prints_the_file_and_flags_merged_and_exits_0(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    path = tmp_path / "server.toml"
+    path.write_text('mode = "ik"\nallow = ["10.0.0.0/8"]\nik_offset_mm = [3000, 0, 1000]\n')
+    assert main(["--config", str(path), "--rate", "60", "--print-config"]) == EXIT_OK
+    out = capsys.readouterr().out
+    printed = tomllib.loads(out)
+    assert printed["mode"] == "ik"
+    assert printed["rate_hz"] == 60.0
+    assert printed["allow"] == ["10.0.0.0/8"]
+    assert printed["ik_offset_mm"] == [3000.0, 0.0, 1000.0]
+    again = tmp_path / "printed.toml"
+    again.write_text(out)
+    assert main(["--config", str(again), "--print-config"]) == EXIT_OK
+    assert capsys.readouterr().out == out
+
+
+def test_a_bad_configuration_file_is_one_line_naming_file_and_key_and_exit_2(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    path = tmp_path / "server.toml"
+    path.write_text("filter_window = 0\n")
+    assert main(["--config", str(path)]) == EXIT_USAGE
+    line = _one_error_line(capsys)
+    assert f"{path}: filter_window: must be an integer from 1 to 10000, got 0" in line
 
 
 def test_help_exits_zero(capsys: pytest.CaptureFixture[str]) -> None:

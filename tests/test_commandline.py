@@ -1,0 +1,170 @@
+"""commandline: a pydantic model's flags, its TOML file and its one-line errors, on a small model
+and on the two programs' real models."""
+
+from __future__ import annotations
+
+import enum
+import tomllib
+from pathlib import Path
+from typing import Annotated, Literal
+
+import pytest
+from pydantic import BaseModel, ConfigDict, Field
+
+from c5g_client.config import ClientConfig
+from commandline import ArgumentParser, Flag, ModelCommandLine, UsageError
+from teleop_server.config import ServerConfig
+
+
+class Colour(enum.StrEnum):
+    RED = "red"
+    BLUE = "blue"
+
+
+class Example(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
+
+    name: str = Field(default="x", description="a name")
+    count: int = Field(default=3, ge=1, le=10, description="how many")
+    duration_s: Annotated[float | None, Flag(name="--duration", metavar="S")] = Field(
+        default=None, gt=0.0, description="how long"
+    )
+    colour: Colour = Field(default=Colour.RED, description="a colour")
+    shape: Literal["round", "square"] = Field(default="round", description="a shape")
+    fast: bool = Field(default=False, description="go fast")
+    safe: Annotated[bool, Flag(name="--no-safe")] = Field(default=True, description="unsafe")
+    live: Annotated[bool, Flag(negatable=True)] = Field(default=True, description="live")
+    offset_mm: tuple[float, float, float] = Field(default=(1.0, 2.0, 3.0), description="offset")
+    tags: Annotated[tuple[str, ...], Flag(repeatable=True)] = Field(default=(), description="tag")
+    out_path: Annotated[Path | None, Flag(name="--out")] = Field(default=None, description="out")
+
+
+CLI = ModelCommandLine(Example, prog="example", description="An example.")
+
+
+def test_without_flags_the_model_defaults_stand() -> None:
+    parsed = CLI.parse([])
+    assert parsed.config == Example()
+    assert not parsed.print_config
+
+
+def test_every_field_is_a_flag_of_its_type() -> None:
+    config = CLI.parse(
+        [
+            "--name", "y", "--count", "4", "--duration", "2.5", "--colour", "blue",
+            "--shape", "square", "--fast", "--no-safe", "--no-live",
+            "--offset-mm", "4", "5", "6", "--tags", "a", "--tags", "b", "--out", "o.json",
+        ]
+    ).config  # fmt: skip
+    assert config == Example(
+        name="y",
+        count=4,
+        duration_s=2.5,
+        colour=Colour.BLUE,
+        shape="square",
+        fast=True,
+        safe=False,
+        live=False,
+        offset_mm=(4.0, 5.0, 6.0),
+        tags=("a", "b"),
+        out_path=Path("o.json"),
+    )
+
+
+def test_help_shows_the_descriptions_and_defaults() -> None:
+    text = CLI.build_parser().format_help()
+    assert "how many (default 3)" in text
+    assert "--duration S" in text
+    assert "--live, --no-live" in text
+    assert "--config FILE" in text and "--print-config" in text
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--duration", "inf"], "--duration: must be a finite number > 0, got inf"),
+        (["--duration", "nan"], "--duration: must be a finite number > 0, got nan"),
+        (["--duration", "-1"], "--duration: must be a finite number > 0, got -1"),
+        (["--count", "0"], "--count: must be an integer from 1 to 10, got 0"),
+        (["--offset-mm", "1", "inf", "3"], "--offset-mm: must be a finite number, got inf"),
+    ],
+)
+def test_a_bad_value_names_the_flag_and_what_it_takes(argv: list[str], message: str) -> None:
+    with pytest.raises(UsageError) as caught:
+        CLI.parse(argv)
+    assert str(caught.value) == message
+
+
+def test_a_parser_error_is_a_usage_error_not_an_exit() -> None:
+    with pytest.raises(UsageError, match="invalid choice"):
+        CLI.parse(["--colour", "green"])
+    with pytest.raises(UsageError, match="unrecognized arguments"):
+        ArgumentParser(prog="p").parse_args(["--nope"])
+
+
+def test_the_file_sets_fields_and_flags_override_it(tmp_path: Path) -> None:
+    path = tmp_path / "run.toml"
+    path.write_text('count = 5\nduration_s = 2\ncolour = "blue"\ntags = ["a"]\n')
+    config = CLI.parse(["--config", str(path), "--count", "6"]).config
+    assert (config.count, config.duration_s, config.colour, config.tags) == (
+        6,
+        2.0,
+        Colour.BLUE,
+        ("a",),
+    )
+
+
+def test_print_config_reads_back_to_the_same_configuration(tmp_path: Path) -> None:
+    parsed = CLI.parse(["--print-config", "--duration", "4", "--tags", "t", "--no-live"])
+    assert parsed.print_config
+    text = CLI.as_toml(parsed.config)
+    assert "out_path" in text.splitlines()[1]  # unset fields are named in a comment
+    path = tmp_path / "printed.toml"
+    path.write_text(text)
+    assert CLI.parse(["--config", str(path)]).config == parsed.config
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("count = 0\n", "{path}: count: must be an integer from 1 to 10, got 0"),
+        ("duration_s = inf\n", "{path}: duration_s: must be a finite number > 0, got inf"),
+        ("cuont = 2\n", "{path}: cuont: not a configuration key (did you mean count?)"),
+        ("count = \n", "{path}: not valid TOML: "),
+        ('colour = "green"\n', "{path}: colour: "),
+    ],
+)
+def test_a_bad_file_is_one_line_naming_the_file_and_key(
+    tmp_path: Path, text: str, message: str
+) -> None:
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(UsageError) as caught:
+        CLI.parse(["--config", str(path)])
+    assert str(caught.value).startswith(message.format(path=path))
+    assert "\n" not in str(caught.value)
+
+
+def test_a_flag_that_fixes_a_bad_file_value_wins(tmp_path: Path) -> None:
+    path = tmp_path / "bad.toml"
+    path.write_text("count = 0\n")
+    assert CLI.parse(["--config", str(path), "--count", "2"]).config.count == 2
+
+
+def test_a_missing_or_undecodable_file_is_one_line(tmp_path: Path) -> None:
+    with pytest.raises(UsageError, match="cannot read the configuration"):
+        CLI.parse(["--config", str(tmp_path / "missing.toml")])
+    binary = tmp_path / "binary.toml"
+    binary.write_bytes(b"\xff\xfe\x00")
+    with pytest.raises(UsageError, match="not UTF-8"):
+        CLI.parse(["--config", str(binary)])
+
+
+@pytest.mark.parametrize("model", [ClientConfig, ServerConfig])
+def test_the_programs_defaults_print_and_read_back(model: type[BaseModel], tmp_path: Path) -> None:
+    cli = ModelCommandLine(model, prog="p", description="")
+    printed = cli.as_toml(model())
+    tomllib.loads(printed)
+    path = tmp_path / "defaults.toml"
+    path.write_text(printed)
+    assert cli.parse(["--config", str(path)]).config == model()
