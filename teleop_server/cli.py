@@ -32,6 +32,8 @@ from teleop_server.config import (
     flag_of,
 )
 from teleop_server.errors import TeleopServerError
+from teleop_server.filter import FILTER_NAMES
+from teleop_server.one_euro import DEFAULT_BETA, DEFAULT_D_CUTOFF_HZ, DEFAULT_MIN_CUTOFF_HZ
 from teleop_server.send_log import SendLog
 from teleop_server.server import FrameSource, TeleopServer
 
@@ -74,6 +76,17 @@ def _server_parser() -> _Parser:
         metavar="N",
         help=f"moving-average window, 1 = off ({DEFAULT_FILTER_WINDOW})",
     )
+    add("--filter", choices=FILTER_NAMES, default="moving-average",
+        help="filter after retargeting: eq. 4.13's moving average (--filter-window), the One "
+        "Euro filter of Casiez et al. 2012 (--one-euro-*), or none (moving-average)")  # fmt: skip
+    add("--one-euro-min-cutoff", dest="one_euro_min_cutoff_hz", type=float,
+        default=DEFAULT_MIN_CUTOFF_HZ, metavar="HZ",
+        help=f"One Euro: cutoff of a still value ({DEFAULT_MIN_CUTOFF_HZ:g})")  # fmt: skip
+    add("--one-euro-beta", type=float, default=DEFAULT_BETA, metavar="PER_RAD",
+        help=f"One Euro: cutoff increase per unit of speed ({DEFAULT_BETA:g})")  # fmt: skip
+    add("--one-euro-d-cutoff", dest="one_euro_d_cutoff_hz", type=float,
+        default=DEFAULT_D_CUTOFF_HZ, metavar="HZ",
+        help=f"One Euro: cutoff of the speed estimate ({DEFAULT_D_CUTOFF_HZ:g})")  # fmt: skip
     add("--host", default=DEFAULT_HOST, help=f"address to listen on ({DEFAULT_HOST})")
     add("--port", type=int, default=DEFAULT_PORT, help=f"TCP port, 0 = any free ({DEFAULT_PORT})")
     add(
@@ -87,6 +100,8 @@ def _server_parser() -> _Parser:
     add("--duration", dest="duration_s", type=float, metavar="S",
         help="end the source after S seconds of its time (forever)")  # fmt: skip
     add("--seed", type=int, default=0, help="synthetic operator seed (0)")
+    add("--noise-mm", type=float, default=0.0, metavar="SIGMA",
+        help="synthetic operator: seeded Gaussian noise on every point, mm (0)")  # fmt: skip
     add("--bvh-mapping", metavar="NAME", help="BVH joint-name mapping (detected)")
     add("--loop-source", action="store_true", help="replay a finite source forever")
     add("--wait-clients", type=int, default=0, metavar="N",
@@ -252,7 +267,7 @@ def _run_server(config: ServerConfig) -> int:
                 ik_offset_mm=config.ik_offset_mm,
                 ik_orientation_deg=config.ik_orientation_deg,
             ),
-            filter_window=config.filter_window,
+            filter=config.filter_settings,
         )
     except (ValidationError, ValueError) as exc:
         raise _UsageError(f"cannot retarget with these options: {exc}") from exc
@@ -263,6 +278,7 @@ def _run_server(config: ServerConfig) -> int:
             rate_hz=config.rate_hz,
             duration_s=config.duration_s,
             seed=config.seed,
+            noise_mm=config.noise_mm,
             bvh_mapping=config.bvh_mapping,
         )
 

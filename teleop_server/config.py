@@ -14,6 +14,14 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from teleop_server.filter import FilterName, FilterSettings
+from teleop_server.one_euro import (
+    DEFAULT_BETA,
+    DEFAULT_D_CUTOFF_HZ,
+    DEFAULT_MIN_CUTOFF_HZ,
+    OneEuroParameters,
+)
+
 DEFAULT_HOST = "127.0.0.1"
 """Loopback by default: the link is plain TCP, exposing it is the user's explicit choice."""
 DEFAULT_PORT = 5000
@@ -36,6 +44,8 @@ FLAG_BY_FIELD: dict[str, str] = {
     "duration_s": "--duration",
     "sndbuf_bytes": "--sndbuf-bytes",
     "hand_length_m": "--hand-length",
+    "one_euro_min_cutoff_hz": "--one-euro-min-cutoff",
+    "one_euro_d_cutoff_hz": "--one-euro-d-cutoff",
 }
 
 
@@ -53,14 +63,25 @@ class ServerConfig(BaseModel):
     """`synthetic`, a `.jsonl` recording or a `.bvh` motion capture file."""
     mode: Literal["joints", "ik"] = "joints"
     arm: Literal["left", "right"] = "left"
+    filter: FilterName = "moving-average"
+    """The filter after retargeting: eq. 4.13's moving average, the One Euro filter or none."""
     filter_window: int = Field(default=DEFAULT_FILTER_WINDOW, ge=1, le=10_000)
+    one_euro_min_cutoff_hz: float = Field(
+        default=DEFAULT_MIN_CUTOFF_HZ, gt=0.0, le=1e6, allow_inf_nan=False
+    )
+    one_euro_beta: float = Field(default=DEFAULT_BETA, ge=0.0, le=1e6, allow_inf_nan=False)
+    one_euro_d_cutoff_hz: float = Field(
+        default=DEFAULT_D_CUTOFF_HZ, gt=0.0, le=1e6, allow_inf_nan=False
+    )
     host: str = Field(default=DEFAULT_HOST, min_length=1)
     port: int = Field(default=DEFAULT_PORT, ge=0, le=65535)
     """0 lets the OS pick a free port (the startup line says which)."""
     pace: Literal["realtime", "none"] = "realtime"
     rate_hz: float = Field(default=DEFAULT_RATE_HZ, gt=0.0, le=MAX_RATE_HZ, allow_inf_nan=False)
     duration_s: float | None = Field(default=None, gt=0.0, allow_inf_nan=False)
-    seed: int = 0
+    seed: int = Field(default=0, ge=0)
+    noise_mm: float = Field(default=0.0, ge=0.0, le=1000.0, allow_inf_nan=False)
+    """Synthetic operator: Gaussian noise on every point (standard deviation, mm)."""
     bvh_mapping: str | None = None
     loop_source: bool = False
     wait_clients: int = Field(default=0, ge=0, le=10_000)
@@ -101,9 +122,24 @@ class ServerConfig(BaseModel):
         for name in ("ik_offset_mm", "ik_orientation_deg"):
             if not all(math.isfinite(v) for v in getattr(self, name)):
                 raise ValueError(f"{flag_of(name)} must be finite numbers")
+        if self.noise_mm > 0.0 and self.source != "synthetic":
+            raise ValueError("--noise-mm applies to --source synthetic only")
         if self.tls_key is not None and self.tls_cert is None:
             raise ValueError("--tls-key needs --tls-cert")
         return self
+
+    @property
+    def filter_settings(self) -> FilterSettings:
+        """The filter these options choose."""
+        return FilterSettings(
+            kind=self.filter,
+            window=self.filter_window,
+            one_euro=OneEuroParameters(
+                min_cutoff_hz=self.one_euro_min_cutoff_hz,
+                beta=self.one_euro_beta,
+                d_cutoff_hz=self.one_euro_d_cutoff_hz,
+            ),
+        )
 
     def admits(self, address: str) -> bool:
         """True when a peer at `address` may connect (`--allow`); unparsable addresses may not."""

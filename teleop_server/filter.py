@@ -1,4 +1,10 @@
-"""The moving-average filter of thesis eq. 4.13 on the six output values.
+"""The server's filters on the six output values: the moving average of thesis eq. 4.13 (SPEC
+section 4, the default), the One Euro filter (`teleop_server.one_euro`, low lag) and none.
+
+`make_filter(FilterSettings(...))` builds one by name; every filter has `push(values, t_s)` and
+`reset()`. "none" is the moving average of window 1 (the identity, values still validated).
+
+The moving average:
 
 `xi_bar_k = 1/n sum_{i=0}^{n-1} xi_{i,k}`: each output value is the arithmetic mean of its last `n`
 values; before `n` values have arrived, the mean of those there are (SPEC section 4). `n = 1` is the
@@ -14,8 +20,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Literal, Protocol
 
 from teleop_server.errors import RetargetError
+from teleop_server.one_euro import OneEuroFilter, OneEuroParameters
+
+FilterName = Literal["moving-average", "one-euro", "none"]
+FILTER_NAMES: tuple[FilterName, ...] = ("moving-average", "one-euro", "none")
 
 DEFAULT_WINDOW = 20
 """Thesis 4.2.3.2: n = 20, found experimentally as the compromise between smoothing and lag."""
@@ -58,8 +70,9 @@ class MovingAverage:
         self._count = 0
         self._index = 0
 
-    def push(self, values: Sequence[float]) -> tuple[float, ...]:
+    def push(self, values: Sequence[float], t_s: float | None = None) -> tuple[float, ...]:
         """Add one set of values; return the mean of the last `window` sets (fewer at start-up).
+        `t_s` (the sample's time) is not used: the mean is over samples, not time.
 
         Raises RetargetError for a wrong number of values or a non-finite one (it would poison the
         running sum); the filter state is unchanged then.
@@ -88,3 +101,48 @@ class MovingAverage:
         self._index = index
         count = self._count
         return tuple([total / count for total in sums])
+
+
+class ValueFilter(Protocol):
+    """What the pipeline needs of a filter."""
+
+    def reset(self) -> None: ...
+
+    def push(self, values: Sequence[float], t_s: float) -> tuple[float, ...]: ...
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class FilterSettings:
+    """Which filter, and its parameters (the defaults are the thesis's moving average)."""
+
+    kind: FilterName = "moving-average"
+    window: int = DEFAULT_WINDOW
+    """Moving-average length n (eq. 4.13); used by "moving-average" only."""
+    one_euro: OneEuroParameters = field(default_factory=OneEuroParameters)
+    """Used by "one-euro" only."""
+
+    def __post_init__(self) -> None:
+        if self.kind not in FILTER_NAMES:
+            raise RetargetError(
+                f"unknown filter {self.kind!r}: choose one of {', '.join(FILTER_NAMES)}"
+            )
+
+    def describe(self) -> str:
+        """One line for logs and tables: the name and the parameters in use."""
+        if self.kind == "moving-average":
+            return f"moving-average(n={self.window})"
+        if self.kind == "one-euro":
+            p = self.one_euro
+            return (
+                f"one-euro(min_cutoff={p.min_cutoff_hz:g} Hz, beta={p.beta:g}, "
+                f"d_cutoff={p.d_cutoff_hz:g} Hz)"
+            )
+        return "none"
+
+
+def make_filter(settings: FilterSettings, *, width: int = DEFAULT_WIDTH) -> ValueFilter:
+    """The filter `settings` names, on `width` values."""
+    if settings.kind == "one-euro":
+        return OneEuroFilter(settings.one_euro, width=width)
+    window = settings.window if settings.kind == "moving-average" else 1
+    return MovingAverage(window, width=width)

@@ -1,25 +1,41 @@
-"""From a skeleton frame to the mode and six values of one packet: retarget, then filter.
+"""From a skeleton frame to the mode and six values of one packet: retarget, unwrap, filter.
 
-The server assigns `seq`. An invalid frame (SPEC section 3) yields None and does not enter the
-filter.
+In joints mode the raw joint values are made continuous along time (`ContinuousAngles`, SPEC
+section 4) before the filter, so that no filter averages across atan2's jump from +pi to -pi.
+In ik mode the values (mm and fixed degrees) go to the filter as they are. The filter is the
+moving average of eq. 4.13 by default (`FilterSettings`). The server assigns `seq`. An invalid
+frame (SPEC section 3) yields None and enters neither the unwrapping nor the filter.
 """
 
 from __future__ import annotations
 
 from protocol import Mode
-from teleop_server.filter import DEFAULT_WINDOW, MovingAverage
+from teleop_server.continuous import ContinuousAngles
+from teleop_server.filter import DEFAULT_WINDOW, FilterSettings, make_filter
 from teleop_server.retarget import RetargetConfig, Retargeter
 from teleop_server.skeleton import SkeletonFrame
 
 
 class TargetPipeline:
-    """`Retargeter` followed by the `MovingAverage` of eq. 4.13 (window `filter_window`)."""
+    """`Retargeter`, `ContinuousAngles` (joints mode) and the filter.
 
-    __slots__ = ("_filter", "_mode", "_retargeter")
+    `filter_window` is the moving average's n (eq. 4.13) when no `filter` is given; `filter`
+    chooses another one (`FilterSettings`).
+    """
 
-    def __init__(self, config: RetargetConfig, filter_window: int = DEFAULT_WINDOW) -> None:
+    __slots__ = ("_filter", "_mode", "_retargeter", "_settings", "_unwrap")
+
+    def __init__(
+        self,
+        config: RetargetConfig,
+        filter_window: int = DEFAULT_WINDOW,
+        *,
+        filter: FilterSettings | None = None,
+    ) -> None:
         self._retargeter = Retargeter(config)
-        self._filter = MovingAverage(filter_window)
+        self._settings = filter or FilterSettings(window=filter_window)
+        self._filter = make_filter(self._settings)
+        self._unwrap = ContinuousAngles() if config.mode == "joints" else None
         self._mode = Mode.JOINTS if config.mode == "joints" else Mode.CARTESIAN
 
     @property
@@ -31,9 +47,16 @@ class TargetPipeline:
     def config(self) -> RetargetConfig:
         return self._retargeter.config
 
+    @property
+    def filter_settings(self) -> FilterSettings:
+        return self._settings
+
     def reset(self) -> None:
-        """A new run: forget the calibration neck, the held values and the filter's history."""
+        """A new run: forget the calibration neck, the held values, the unwrapping and the
+        filter's history."""
         self._retargeter.reset()
+        if self._unwrap is not None:
+            self._unwrap.reset()
         self._filter.reset()
 
     def process(self, frame: SkeletonFrame) -> tuple[Mode, tuple[float, ...]] | None:
@@ -41,4 +64,6 @@ class TargetPipeline:
         raw = self._retargeter.step(frame)
         if raw is None:
             return None
-        return self._mode, self._filter.push(raw)
+        if self._unwrap is not None:
+            raw = self._unwrap.push(raw)
+        return self._mode, self._filter.push(raw, frame.t_s)

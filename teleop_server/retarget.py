@@ -6,16 +6,17 @@ formula below works in the *robot-aligned* frame of thesis 4.2.3.3, `X = -z, Y =
 the wrist quaternion of joint 4, which SPEC and thesis 4.2.1 define in the camera frame.
 
 Driving arm. The left arm drives by default (`RetargetConfig.arm`). `hand`, `shoulder`, `elbow`,
-`wrist`, `fingertip` are the driving arm's and `other_shoulder` the other one's, exactly as SPEC
-section 4 states: the shoulder line of joints 2 and 5 is `shoulder - other_shoulder`. For the left
-arm it points to the operator's left. For the right arm it points to the operator's right, so the
-right arm's q2 and q5 are the mirror of the left's (a step towards the camera gives q2 < 0, a hand
-bent up the opposite q5). The thesis covers the left arm only; this is SPEC's contract, kept as
-written.
+`wrist`, `fingertip` are the driving arm's. The shoulder line of joints 2 and 5 is
+`left_shoulder - right_shoulder` whichever arm drives (SPEC section 4: the operator's body
+direction), so with the right arm a step towards the camera turns joint 2 the same way as with
+the left, and a hand bent up gives the same sign of q5.
 
 Holding. `Retargeter.step` returns None for an invalid frame (no neck, a shoulder or the driving
 hand); such a frame changes no state. In a valid frame, a joint whose vectors are missing or
 degenerate (shorter than `DEGENERATE_NORM_M`) keeps its previous value, 0 before any.
+
+Continuity. These are the raw values of one frame; `teleop_server.continuous` unwraps them along
+time before the filter (the pipeline does it).
 
 Ranges of the raw joint values: q1 in [-pi, pi], q2 in [-pi/2, pi/2], q3 in [-3pi/2, pi/2] (not
 wrapped: joint 3's range, -170°..0°, is centred near -90°, and wrapping near -pi would flip a
@@ -258,11 +259,11 @@ class Retargeter:
         hand = _robot(hand_c)
         left = _robot(left_c)
         right = _robot(right_c)
-        shoulder, other_shoulder = (left, right) if self._side == "left" else (right, left)
+        shoulder = left if self._side == "left" else right
         if self._neck_0 is None:
             self._neck_0 = neck  # the calibration pose (SPEC 4, joint 2)
         held = self._held
-        shoulder_line = _sub(shoulder, other_shoulder)  # SPEC 4: shoulder - other_shoulder
+        shoulder_line = _sub(left, right)  # SPEC 4: left - right, whichever arm drives
         v = _sub(hand, neck)  # neck to hand, joints 1 and 3
 
         q1 = joint1_rad(v)

@@ -234,15 +234,14 @@ class TeleopServer:
         addresses = ", ".join(_format_address(s.getsockname()) for s in server.sockets)
         source = self._source.name
         logger.info(
-            "listening on %s%s (loop %s); source %s, mode %s, arm %s, filter window %d, "
-            "pace %s%s%s",
+            "listening on %s%s (loop %s); source %s, mode %s, arm %s, filter %s, pace %s%s%s",
             addresses,
             " over TLS" if tls is not None else "",
             self._loop_name,
             source,
             self.config.mode,
             self.config.arm,
-            self.config.filter_window,
+            self.config.filter_settings.describe(),
             self.config.pace,
             f" ({self._timer.kind})"
             if self._timer is not None and self.config.pace == "realtime"

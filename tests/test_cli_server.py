@@ -57,6 +57,14 @@ def _one_error_line(capsys: pytest.CaptureFixture[str]) -> str:
         (["--ik-offset-mm", "1", "2"], "--ik-offset-mm"),
         (["--ik-orientation-deg", "0", "nan", "0"], "--ik-orientation-deg"),
         (["--hand-length", "-0.1"], "--hand-length"),
+        (["--filter", "kalman"], "--filter"),
+        (["--one-euro-min-cutoff", "0"], "--one-euro-min-cutoff"),
+        (["--one-euro-beta", "-1"], "--one-euro-beta"),
+        (["--one-euro-d-cutoff", "inf"], "--one-euro-d-cutoff"),
+        (["--noise-mm", "-1"], "--noise-mm"),
+        (["--noise-mm", "nan"], "--noise-mm"),
+        (["--source", "x.jsonl", "--noise-mm", "5"], "--noise-mm"),
+        (["--seed", "-3"], "--seed"),
     ],
 )
 def test_a_bad_flag_value_is_one_line_naming_the_flag_and_exit_2(
@@ -84,6 +92,20 @@ def test_defaults_are_the_documented_ones() -> None:
     )
     assert (config.pace, config.rate_hz, config.filter_window) == ("realtime", 30.0, 20)
     assert (config.wait_clients, config.once, config.send_log) == (0, False, None)
+    assert (config.filter, config.noise_mm) == ("moving-average", 0.0)
+
+
+def test_filter_flags_choose_the_filter_and_its_parameters() -> None:
+    from teleop_server.cli import _config_from, _server_parser
+
+    args = ["--filter", "one-euro", "--one-euro-min-cutoff", "0.5", "--one-euro-beta", "2",
+            "--one-euro-d-cutoff", "3"]  # fmt: skip
+    settings = _config_from(_server_parser().parse_args(args)).filter_settings
+    assert settings.kind == "one-euro"
+    p = settings.one_euro
+    assert (p.min_cutoff_hz, p.beta, p.d_cutoff_hz) == (0.5, 2.0, 3.0)
+    window = _config_from(_server_parser().parse_args(["--filter-window", "7"])).filter_settings
+    assert (window.kind, window.window) == ("moving-average", 7)
 
 
 def test_allow_admits_only_peers_in_the_networks() -> None:

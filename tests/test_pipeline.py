@@ -1,16 +1,19 @@
-"""The target pipeline: retarget, then filter; invalid frames yield nothing and skip the filter."""
+"""The target pipeline: retarget, unwrap (joints mode), then filter; invalid frames yield nothing
+and skip the filter."""
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import pytest
 
 from protocol import Mode
 from teleop_server.errors import RetargetError
-from teleop_server.filter import MovingAverage
+from teleop_server.filter import FilterSettings, MovingAverage
 from teleop_server.pipeline import TargetPipeline
 from teleop_server.retarget import RetargetConfig, Retargeter
+from teleop_server.skeleton import SkeletonFrame
 from tests.test_retarget import pose
 
 HALF_PI = math.pi / 2
@@ -78,3 +81,63 @@ def test_reset_forgets_the_calibration_and_the_filter() -> None:
     pipeline.reset()
     stepped = pose(neck_shift=(0.2, 0.0, 0.0), left_hand=(0.6, 0.0, 0.0))
     assert pipeline.process(stepped) == (Mode.JOINTS, pytest.approx((0, 0, -HALF_PI, 0, 0, 0)))
+
+
+# --- continuous angles (SPEC 4) ------------------------------------------------------------------
+
+
+def behind_the_neck(angle_deg: float, t_s: float = 0.0) -> SkeletonFrame:
+    """The hand 0.6 m from the neck at `angle_deg` of joint 1 (0 = towards the camera)."""
+    a = math.radians(angle_deg)
+    return pose(t_s=t_s, left_hand=(0.6 * math.cos(a), 0.6 * math.sin(a), 0.0))
+
+
+CIRCLE_DEG = [100.0 + 4.0 * k for k in range(40)]
+"""From 100 deg, past 180 deg (behind the neck, where atan2 wraps) to 256 deg."""
+
+
+def test_hand_circling_behind_the_neck_gives_a_continuous_joint1() -> None:
+    pipeline = TargetPipeline(RetargetConfig(mode="joints"), filter_window=1)
+    q1 = []
+    for angle in CIRCLE_DEG:
+        result = pipeline.process(behind_the_neck(angle))
+        assert result is not None
+        q1.append(math.degrees(result[1][0]))
+    assert q1 == pytest.approx(CIRCLE_DEG)
+
+
+@pytest.mark.parametrize(
+    "settings",
+    [FilterSettings(), FilterSettings(kind="one-euro"), FilterSettings(kind="none")],
+    ids=lambda s: s.kind,
+)
+def test_the_filter_never_sweeps_through_the_opposite_side(settings: FilterSettings) -> None:
+    """Across the wrap each filtered joint 1 stays within the hand's own range (100..256 deg) and
+    never moves by more than twice the hand's 4 deg a frame (a filter catching up); averaging +180
+    and -180 deg would have given 0 (the front), a jump of 180."""
+    pipeline = TargetPipeline(RetargetConfig(mode="joints"), filter=settings)
+    q1 = []
+    for k, angle in enumerate(CIRCLE_DEG):
+        result = pipeline.process(behind_the_neck(angle, t_s=k / 30.0))
+        assert result is not None
+        q1.append(math.degrees(result[1][0]))
+    assert min(q1) >= 100.0 - 1e-9 and max(q1) <= 256.0 + 1e-9
+    assert max(abs(b - a) for a, b in itertools.pairwise(q1)) <= 8.0
+
+
+def test_ik_values_are_not_unwrapped() -> None:
+    """In ik mode the values are mm and fixed degrees: a jump of more than pi is kept."""
+    pipeline = TargetPipeline(RetargetConfig(mode="ik"), filter_window=1)
+    first = pipeline.process(pose(left_hand=(0.6, 0.0, 0.0)))
+    second = pipeline.process(pose(left_hand=(0.6, 0.0, 0.5)))
+    assert first is not None and second is not None
+    assert second[1][2] - first[1][2] == pytest.approx(500.0)
+
+
+def test_reset_forgets_the_unwrapping() -> None:
+    pipeline = TargetPipeline(RetargetConfig(mode="joints"), filter_window=1)
+    pipeline.process(behind_the_neck(170.0))
+    pipeline.reset()
+    result = pipeline.process(behind_the_neck(190.0))
+    assert result is not None
+    assert math.degrees(result[1][0]) == pytest.approx(-170.0)

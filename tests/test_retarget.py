@@ -201,16 +201,16 @@ def test_right_arm_driving_needs_the_right_hand() -> None:
     assert right.step(pose(left_hand=(0.0, 0.8, 0.0))) is None
 
 
-def test_right_arm_step_towards_the_camera_mirrors_joint2() -> None:
-    """SPEC 4: w = shoulder - other_shoulder. Left arm: w points to the operator's left, Rz^-1 = I,
-    a step of 0.1 m towards the camera gives q2 = asin(0.1/0.59). Right arm: w points to the
-    operator's right (a = 0, b = -1), Rz^-1 = diag(-1, -1, 1), s_x = -0.1, q2 = -asin(0.1/0.59)."""
-    for arm, hand, sign in (("left", "left_hand", 1.0), ("right", "right_hand", -1.0)):
+def test_right_arm_step_towards_the_camera_turns_joint2_as_the_left_arm_does() -> None:
+    """SPEC 4: w = left_shoulder - right_shoulder whichever arm drives. w points to the operator's
+    left (a = 0, b = 1), Rz^-1 = I: a step of 0.1 m towards the camera gives
+    q2 = asin(0.1/0.59) > 0 with either arm."""
+    for arm, hand in (("left", "left_hand"), ("right", "right_hand")):
         retargeter = Retargeter(RetargetConfig(mode="joints", arm=arm))
         retargeter.step(pose(**{hand: (0.6, 0.0, 0.0)}))
         q = retargeter.step(pose(neck_shift=(0.1, 0.0, 0.0), **{hand: (0.6, 0.0, 0.0)}))
         assert q is not None
-        assert q[1] == pytest.approx(sign * math.asin(0.1 / 0.59)), arm
+        assert q[1] == pytest.approx(math.asin(0.1 / 0.59)), arm
 
 
 # --- joint 2: stepping ---------------------------------------------------------------------------

@@ -98,12 +98,12 @@ def test_hand_along_the_forearm_with_the_arm_out_to_the_side() -> None:
     assert (q4, q5) == pytest.approx((-HALF_PI, 0.0), abs=1e-7)
 
 
-def test_right_arm_hand_bent_up_mirrors_joint5() -> None:
-    """Right arm forward, wrist at neck + (0.52, -0.2, 0), hand up. SPEC 4: s = shoulder -
-    other_shoulder points to the operator's right, a x s points down, h . (a x s) < 0:
-    q5 = -pi/2, the mirror of the left arm's +pi/2."""
+def test_right_arm_hand_bent_up_gives_the_left_arms_joint5() -> None:
+    """Right arm forward, wrist at neck + (0.52, -0.2, 0), hand up. SPEC 4: s = left_shoulder -
+    right_shoulder points to the operator's left whichever arm drives, a x s points up,
+    h . (a x s) > 0: q5 = +pi/2, as with the left arm."""
     q4, q5 = wrist_q((0.0, 0.0, 1.0), wrist=(0.52, -0.2, 0.0), arm="right")
-    assert (q4, q5) == pytest.approx((0.0, -HALF_PI), abs=1e-12)
+    assert (q4, q5) == pytest.approx((0.0, HALF_PI), abs=1e-12)
 
 
 @pytest.mark.parametrize("d_x", [0.6, -0.6])

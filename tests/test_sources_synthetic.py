@@ -111,3 +111,36 @@ def test_skeleton_is_a_plausible_adult_in_front_of_the_camera() -> None:
             tip = np.linalg.norm(j[f"{side}_fingertip"] - j[f"{side}_wrist"])
             assert tip == pytest.approx(HAND_LENGTH_M)
         assert 2.0 < j["neck"][2] < 3.0
+
+
+def _noisy(noise_mm: float, count: int = 300, seed: int = 4) -> np.ndarray:
+    source = SyntheticSource(SyntheticConfig(seed=seed, noise_mm=noise_mm, duration_s=count / 30))
+    return _stack(list(source.frames()))
+
+
+def test_no_noise_by_default_and_zero_noise_is_the_smooth_motion() -> None:
+    assert SyntheticConfig().noise_mm == 0.0
+    source = SyntheticSource(SyntheticConfig(seed=4))
+    smooth = _stack([source.frame_at(k / 30.0) for k in range(300)])
+    np.testing.assert_array_equal(_noisy(0.0), smooth)
+
+
+def test_noise_is_seeded_gaussian_of_the_given_sigma_on_every_point() -> None:
+    """10 mm: every coordinate of every point moves, the differences to the smooth motion have
+    a standard deviation of 10 mm and a mean near 0; the same seed gives the same noise."""
+    difference = _noisy(10.0) - _noisy(0.0)
+    assert np.all(difference != 0.0)
+    assert np.std(difference) == pytest.approx(0.010, rel=0.05)
+    assert abs(np.mean(difference)) < 0.001
+    np.testing.assert_array_equal(_noisy(10.0), _noisy(10.0))
+    assert (
+        np.max(np.abs(_noisy(10.0) - _noisy(10.0, seed=5) - (_noisy(0.0) - _noisy(0.0, seed=5))))
+        > 0
+    )
+
+
+def test_negative_noise_is_refused() -> None:
+    with pytest.raises(ValueError, match="noise_mm"):
+        SyntheticConfig(noise_mm=-1.0)
+    with pytest.raises(SourceError, match="noise_mm"):
+        open_source("synthetic", noise_mm=float("nan"))

@@ -80,13 +80,15 @@ def open_source(
     rate_hz: float = 30.0,
     duration_s: float | None = None,
     seed: int = 0,
+    noise_mm: float = 0.0,
     bvh_mapping: str | None = None,
     bvh_scale_m_per_unit: float | None = None,
     camera: CameraPlacement | None = None,
 ) -> Source:
     """The source a spec names; `SourceError` with a one-line message if it cannot be opened.
 
-    `rate_hz` and `seed` apply to `synthetic`; file sources keep their recorded times. `duration_s`
+    `rate_hz`, `seed` and `noise_mm` (sensor noise, mm) apply to `synthetic`; file sources keep
+    their recorded times. `duration_s`
     limits any source (synthetic: exactly round(duration_s * rate_hz) frames; files: the frames
     within duration_s of the first). `bvh_mapping` forces a joint-name mapping (`mocapbank`,
     `cmu`, `mixamo`), `bvh_scale_m_per_unit` the length unit, `camera` the virtual camera.
@@ -95,7 +97,9 @@ def open_source(
         raise SourceError(f"duration must be >= 0 s, got {duration_s}")
     if spec == SYNTHETIC_SPEC:
         try:
-            config = SyntheticConfig(rate_hz=rate_hz, duration_s=duration_s, seed=seed)
+            config = SyntheticConfig(
+                rate_hz=rate_hz, duration_s=duration_s, seed=seed, noise_mm=noise_mm
+            )
         except ValueError as exc:
             raise SourceError(f"synthetic source: {exc}") from exc
         return SyntheticSource(config)

@@ -9,6 +9,12 @@ motion repeats exactly every cycle) with a seeded phase and a seeded +-10 % ampl
 fade in from the rest pose over the first `RAMP_S` with a C2-smooth envelope, so positions,
 velocities and accelerations are continuous from frame 0 on. Frame k is at t = k / rate_hz.
 
+Sensor noise (`noise_mm`, default 0: the frames are then exactly the smooth motion): every
+coordinate of every point of every frame gets independent Gaussian noise of that standard
+deviation, as a depth sensor's skeleton tracker gives, from a generator seeded by the operator's
+seed (its own stream: the motion is the same with and without noise). `frame_at` gives the
+noise-free pose.
+
 Geometry is computed in an operator frame (f: towards the camera, l: the operator's left, u: up;
 origin on the floor under the neck at rest) and turned into the camera optical frame:
 `x = l, y = camera_height - u, z = distance - f`.
@@ -64,6 +70,8 @@ measured on a busy 2-core machine): 16 frames amortise it to about 25 µs a fram
 block still fits inside one 1 kHz frame period."""
 
 _UP = np.array([0.0, 0.0, 1.0])
+NOISE_STREAM = 0x6E6F697365
+"""Second word of the noise generator's seed: a stream apart from the motion's draws."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -110,6 +118,8 @@ class SyntheticConfig:
     duration_s: float | None = None
     """None: run forever."""
     seed: int = 0
+    noise_mm: float = 0.0
+    """Standard deviation of the Gaussian noise on each coordinate of each point (mm)."""
     distance_m: float = DEFAULT_CAMERA_DISTANCE_M
     camera_height_m: float = DEFAULT_CAMERA_HEIGHT_M
 
@@ -120,6 +130,8 @@ class SyntheticConfig:
             math.isfinite(self.duration_s) and self.duration_s >= 0.0
         ):
             raise ValueError(f"duration_s must be >= 0, got {self.duration_s}")
+        if not (math.isfinite(self.noise_mm) and self.noise_mm >= 0.0):
+            raise ValueError(f"noise_mm must be >= 0, got {self.noise_mm}")
         if not (math.isfinite(self.distance_m) and self.distance_m > 0.0):
             raise ValueError(f"distance_m must be positive, got {self.distance_m}")
         if not math.isfinite(self.camera_height_m):
@@ -178,7 +190,8 @@ class SyntheticSource:
 
     def __init__(self, config: SyntheticConfig | None = None) -> None:
         self.config = config or SyntheticConfig()
-        self.name = f"synthetic(seed={self.config.seed}, {self.config.rate_hz:g} Hz)"
+        noise = f", noise {self.config.noise_mm:g} mm" if self.config.noise_mm > 0.0 else ""
+        self.name = f"synthetic(seed={self.config.seed}, {self.config.rate_hz:g} Hz{noise})"
         rng = np.random.default_rng(self.config.seed)
         draws = [sine.draw(rng) for sine in _BODY_MOTION.values()]
         for _side in ("left", "right"):
@@ -254,16 +267,21 @@ class SyntheticSource:
         return result
 
     def frame_at(self, t_s: float) -> SkeletonFrame:
+        """The pose at `t_s`, without the sensor noise."""
         points = self.camera_points(np.array([float(t_s)]))[0]
         return SkeletonFrame(t_s=t_s, joints=dict(zip(self.joint_names, points, strict=True)))
 
     def frames(self) -> Iterator[SkeletonFrame]:
         count = self.config.frame_count
+        sigma_m = self.config.noise_mm / 1000.0
+        noise = np.random.default_rng([self.config.seed, NOISE_STREAM])
         start = 0
         while count is None or start < count:
             stop = start + BLOCK_FRAMES if count is None else min(start + BLOCK_FRAMES, count)
             times = [k / self.config.rate_hz for k in range(start, stop)]
             points = self.camera_points(np.array(times))
+            if sigma_m > 0.0:
+                points += noise.normal(0.0, sigma_m, points.shape)
             for t_s, frame_points in zip(times, points, strict=True):
                 yield SkeletonFrame(
                     t_s=t_s, joints=dict(zip(self.joint_names, frame_points, strict=True))

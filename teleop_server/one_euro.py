@@ -1,0 +1,122 @@
+"""The One Euro filter: a low-lag adaptive low-pass for noisy human tracking.
+
+G. Casiez, N. Roussel, D. Vogel, "1€ Filter: A Simple Speed-based Low-pass Filter for Noisy Input
+in Interactive Systems", CHI 2012, pp. 2527-2530 (doi:10.1145/2207676.2208639).
+
+Per value, at each sample `x_i` taken `T_e` seconds after the previous one:
+
+    alpha(f_c)  = 1 / (1 + tau / T_e),  tau = 1 / (2 pi f_c)     (exponential smoothing factor)
+    dx_i        = (x_i - x_hat_{i-1}) / T_e                       (the raw speed)
+    dx_hat_i    = dx_hat_{i-1} + alpha(d_cutoff) (dx_i - dx_hat_{i-1})
+    f_c         = min_cutoff + beta |dx_hat_i|                    (the adaptive cutoff)
+    x_hat_i     = x_hat_{i-1} + alpha(f_c) (x_i - x_hat_{i-1})
+
+The first sample passes through (`x_hat_0 = x_0`, `dx_hat_0 = 0`). Slow motion gets the low
+`min_cutoff` (jitter removed), fast motion a cutoff raised by `beta` times its speed (lag
+removed). Units: cutoffs in Hz, `beta` in 1/(unit of the value) (for joint angles, 1/rad), times
+in seconds: the parameters are independent of the frame rate. A sample whose time does not
+advance (T_e <= 0, a duplicated frame time) is taken with the nominal period `1 / rate_hz`.
+
+Generic over the number of values; plain Python floats (six values cost less than numpy's call
+overhead).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from teleop_server.errors import RetargetError
+
+DEFAULT_MIN_CUTOFF_HZ = 1.0
+"""Casiez et al.'s suggested starting point: 1 Hz removes the jitter of a still hand."""
+DEFAULT_BETA = 0.5
+"""Speed coefficient (1/rad for joint angles): chosen from the interpolator study (README)."""
+DEFAULT_D_CUTOFF_HZ = 1.0
+"""Cutoff of the speed estimate; the paper keeps it at 1 Hz."""
+DEFAULT_RATE_HZ = 30.0
+"""Nominal sample rate, used only when two samples carry the same time."""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class OneEuroParameters:
+    """The filter's three parameters (Casiez et al. 2012)."""
+
+    min_cutoff_hz: float = DEFAULT_MIN_CUTOFF_HZ
+    beta: float = DEFAULT_BETA
+    d_cutoff_hz: float = DEFAULT_D_CUTOFF_HZ
+
+    def __post_init__(self) -> None:
+        for name in ("min_cutoff_hz", "d_cutoff_hz"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise RetargetError(f"one-euro {name} must be positive, got {value!r}")
+        if not (math.isfinite(self.beta) and self.beta >= 0.0):
+            raise RetargetError(f"one-euro beta must be >= 0, got {self.beta!r}")
+
+
+def smoothing_factor(cutoff_hz: float, period_s: float) -> float:
+    """alpha = 1 / (1 + tau / T_e), tau = 1 / (2 pi f_c) (Casiez et al., eq. 2 and 3)."""
+    return 1.0 / (1.0 + 1.0 / (2.0 * math.pi * cutoff_hz * period_s))
+
+
+class OneEuroFilter:
+    """The One Euro filter on `width` values; `push(values, t_s)` gives the filtered ones."""
+
+    __slots__ = ("_alpha_d", "_beta", "_d_cutoff", "_dx", "_min_cutoff", "_nominal_s", "_t_s",
+                 "_width", "_x", "parameters")  # fmt: skip
+
+    def __init__(
+        self,
+        parameters: OneEuroParameters | None = None,
+        *,
+        width: int = 6,
+        rate_hz: float = DEFAULT_RATE_HZ,
+    ) -> None:
+        if isinstance(width, bool) or not isinstance(width, int) or width < 1:
+            raise RetargetError(f"filter width must be an integer >= 1, got {width!r}")
+        if not (math.isfinite(rate_hz) and rate_hz > 0.0):
+            raise RetargetError(f"rate must be positive, got {rate_hz!r}")
+        self.parameters = parameters or OneEuroParameters()
+        self._min_cutoff = self.parameters.min_cutoff_hz
+        self._beta = self.parameters.beta
+        self._d_cutoff = self.parameters.d_cutoff_hz
+        self._width = width
+        self._nominal_s = 1.0 / rate_hz
+        self._x: list[float] = []
+        self._dx = [0.0] * width
+        self._t_s = 0.0
+
+    def reset(self) -> None:
+        """Forget the state: the next sample passes through."""
+        self._x = []
+        self._dx = [0.0] * self._width
+
+    def push(self, values: Sequence[float], t_s: float) -> tuple[float, ...]:
+        """Filter one sample taken at `t_s` (seconds, any origin); RetargetError for a wrong count
+        or a non-finite value (the state is unchanged then)."""
+        new = [float(v) for v in values]
+        if len(new) != self._width:
+            raise RetargetError(f"filter expects {self._width} values, got {len(new)}")
+        if not (all(map(math.isfinite, new)) and math.isfinite(t_s)):
+            raise RetargetError(f"filter input must be finite, got {new} at {t_s}")
+        x = self._x
+        if not x:
+            self._x = new
+            self._t_s = t_s
+            return tuple(new)
+        period_s = t_s - self._t_s
+        if not period_s > 0.0:
+            period_s = self._nominal_s
+        self._t_s = t_s
+        two_pi_t = 2.0 * math.pi * period_s
+        alpha_d = 1.0 / (1.0 + 1.0 / (self._d_cutoff * two_pi_t))
+        dx = self._dx
+        min_cutoff, beta = self._min_cutoff, self._beta
+        for k in range(self._width):
+            speed = (new[k] - x[k]) / period_s
+            dx[k] += alpha_d * (speed - dx[k])
+            cutoff = min_cutoff + beta * abs(dx[k])
+            x[k] += (new[k] - x[k]) / (1.0 + 1.0 / (cutoff * two_pi_t))
+        return tuple(x)
