@@ -29,7 +29,8 @@ from c5g_client.report import (
     write_report,
     write_trajectory,
 )
-from commandline import EXIT_USAGE, ModelCommandLine, Parsed, UsageError
+from teleop_cli.errors import EXIT_USAGE, UsageError
+from teleop_cli.model_cli import ModelCommandLine, Parsed
 
 EXIT_OK = 0
 EXIT_FAULT = 1

@@ -1,5 +1,5 @@
 """The client's configuration (pydantic): what the `c5g-client` flags and its `--config` TOML
-file set, validated once (the flags are generated from the fields: `commandline`).
+file set, validated once (the flags are generated from the fields: `teleop_cli`).
 
 Every value has its unit in its name. The loop reads the derived integer nanoseconds
 (`period_ns`, `stale_timeout_ns`) so that no float arithmetic happens in a tick.
@@ -16,7 +16,7 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator, model_valida
 
 from c5g_client.interpolators.protocol import InterpolatorName
 from c5g_client.timer import DEFAULT_SPIN_NS
-from commandline import Flag
+from teleop_cli.flags import Flag
 
 # The periods the C5G Open (eORL) allows for the external PC callback, in milliseconds.
 ALLOWED_PERIODS_MS = (0.4, 2.0, 4.0, 8.0, 16.0)
@@ -48,7 +48,7 @@ class ClientConfig(BaseModel):
     ``description`` (the `--help` text). The flag is the field's name with dashes
     (`stale_timeout_ms` is `--stale-timeout-ms`), its TOML key the field's name, its error
     messages name the flag; a ``Flag`` in ``Annotated`` only for what cannot be derived (another
-    flag name, a metavar; see `commandline.flags`). Floats are finite (inf and nan are refused).
+    flag name, a metavar; see `teleop_cli.flags`). Floats are finite (inf and nan are refused).
     """
 
     model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)

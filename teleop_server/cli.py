@@ -21,7 +21,9 @@ from collections.abc import Callable, Sequence
 
 from pydantic import ValidationError
 
-from commandline import EXIT_USAGE, ArgumentParser, ModelCommandLine, UsageError
+from teleop_cli.errors import EXIT_USAGE, UsageError
+from teleop_cli.model_cli import ModelCommandLine
+from teleop_cli.parser import ArgumentParser
 from teleop_server.config import ServerConfig
 from teleop_server.errors import TeleopServerError
 from teleop_server.send_log import SendLog
@@ -134,7 +136,7 @@ def _run_server(config: ServerConfig) -> int:
                 ik_offset_mm=config.ik_offset_mm,
                 ik_orientation_deg=config.ik_orientation_deg,
             ),
-            filter_window=config.filter_window,
+            filter=config.filter_settings,
         )
     except (ValidationError, ValueError) as exc:
         raise UsageError(f"cannot retarget with these options: {exc}") from exc
@@ -146,6 +148,7 @@ def _run_server(config: ServerConfig) -> int:
             duration_s=config.duration_s,
             seed=config.seed,
             bvh_mapping=config.bvh_mapping,
+            noise_mm=config.noise_mm,
         )
 
     source = reopen()

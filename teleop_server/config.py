@@ -1,6 +1,6 @@
 """The server's configuration: one frozen pydantic model of the `teleop-server` options, the
 flags and the keys of its `--config` TOML file (the flags are generated from the fields by
-`commandline`).
+`teleop_cli`).
 
 Field names are the CLI flags with dashes turned into underscores (`--filter-window` is
 `filter_window`; `--rate` is `rate_hz`, `--duration` is `duration_s`, `--hand-length` is
@@ -15,7 +15,14 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from commandline import Flag
+from teleop_cli.flags import Flag
+from teleop_server.filter import FilterName, FilterSettings
+from teleop_server.one_euro import (
+    DEFAULT_BETA,
+    DEFAULT_D_CUTOFF_HZ,
+    DEFAULT_MIN_CUTOFF_HZ,
+    OneEuroParameters,
+)
 
 DEFAULT_HOST = "127.0.0.1"
 """Loopback by default: the link is plain TCP, exposing it is the user's explicit choice."""
@@ -42,7 +49,7 @@ class ServerConfig(BaseModel):
     ``description`` (the `--help` text). The flag is the field's name with dashes
     (`filter_window` is `--filter-window`), its TOML key the field's name, its error messages name
     the flag; a ``Flag`` in ``Annotated`` only for what cannot be derived (another flag name, a
-    metavar, a help section; see `commandline.flags`). Floats are finite (inf and nan refused).
+    metavar, a help section; see `teleop_cli.flags`). Floats are finite (inf and nan refused).
     """
 
     model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
@@ -54,6 +61,31 @@ class ServerConfig(BaseModel):
     arm: Literal["left", "right"] = Field(default="left", description="driving arm")
     filter_window: Annotated[int, Flag(metavar="N")] = Field(
         default=DEFAULT_FILTER_WINDOW, ge=1, le=10_000, description="moving-average window, 1 = off"
+    )
+    filter: FilterName = Field(
+        default="moving-average",
+        description="filter after retargeting: eq. 4.13's moving average (--filter-window), the "
+        "One Euro filter of Casiez et al. 2012 (--one-euro-*), or none",
+    )
+    one_euro_min_cutoff_hz: Annotated[float, Flag(name="--one-euro-min-cutoff", metavar="HZ")] = (
+        Field(
+            default=DEFAULT_MIN_CUTOFF_HZ,
+            gt=0.0,
+            le=1e6,
+            description="One Euro: cutoff of a still value",
+        )
+    )
+    one_euro_beta: Annotated[float, Flag(metavar="PER_RAD")] = Field(
+        default=DEFAULT_BETA,
+        ge=0.0,
+        le=1e6,
+        description="One Euro: cutoff increase per unit of speed",
+    )
+    one_euro_d_cutoff_hz: Annotated[float, Flag(name="--one-euro-d-cutoff", metavar="HZ")] = Field(
+        default=DEFAULT_D_CUTOFF_HZ,
+        gt=0.0,
+        le=1e6,
+        description="One Euro: cutoff of the speed estimate",
     )
     host: str = Field(default=DEFAULT_HOST, min_length=1, description="address to listen on")
     port: int = Field(default=DEFAULT_PORT, ge=0, le=65535, description="TCP port, 0 = any free")
@@ -68,6 +100,12 @@ class ServerConfig(BaseModel):
         default=None, gt=0.0, description="end the source after S seconds of its time (forever)"
     )
     seed: int = Field(default=0, ge=0, description="synthetic operator seed")
+    noise_mm: Annotated[float, Flag(metavar="SIGMA")] = Field(
+        default=0.0,
+        ge=0.0,
+        le=1000.0,
+        description="synthetic operator: seeded Gaussian noise on every point, mm",
+    )
     bvh_mapping: Annotated[str | None, Flag(metavar="NAME")] = Field(
         default=None, description="BVH joint-name mapping (default: detected)"
     )
@@ -141,9 +179,24 @@ class ServerConfig(BaseModel):
                 f"--wait-clients {self.wait_clients} can never be met with "
                 f"--max-clients {self.max_clients}"
             )
+        if self.noise_mm > 0.0 and self.source != "synthetic":
+            raise ValueError("--noise-mm applies to --source synthetic only")
         if self.tls_key is not None and self.tls_cert is None:
             raise ValueError("--tls-key needs --tls-cert")
         return self
+
+    @property
+    def filter_settings(self) -> FilterSettings:
+        """The filter these options choose."""
+        return FilterSettings(
+            kind=self.filter,
+            window=self.filter_window,
+            one_euro=OneEuroParameters(
+                min_cutoff_hz=self.one_euro_min_cutoff_hz,
+                beta=self.one_euro_beta,
+                d_cutoff_hz=self.one_euro_d_cutoff_hz,
+            ),
+        )
 
     def admits(self, address: str) -> bool:
         """True when a peer at `address` may connect (`--allow`); unparsable addresses may not."""

@@ -63,6 +63,14 @@ def _one_error_line(capsys: pytest.CaptureFixture[str]) -> str:
         (["--ik-scale", "nan"], "--ik-scale: must be a finite number > 0, got nan"),
         (["--seed", "-1"], "--seed: must be an integer >= 0, got -1"),
         (["--rt-priority", "-1"], "--rt-priority: must be an integer from 0 to 99, got -1"),
+        (["--filter", "kalman"], "--filter"),
+        (["--one-euro-min-cutoff", "0"], "--one-euro-min-cutoff"),
+        (["--one-euro-beta", "-1"], "--one-euro-beta"),
+        (["--one-euro-d-cutoff", "inf"], "--one-euro-d-cutoff"),
+        (["--noise-mm", "-1"], "--noise-mm"),
+        (["--noise-mm", "nan"], "--noise-mm"),
+        (["--source", "x.jsonl", "--noise-mm", "5"], "--noise-mm"),
+        (["--seed", "-3"], "--seed"),
     ],
 )
 def test_a_bad_flag_value_is_one_line_naming_the_flag_and_exit_2(
@@ -118,6 +126,20 @@ def test_defaults_are_the_documented_ones() -> None:
     )
     assert (config.pace, config.rate_hz, config.filter_window) == ("realtime", 30.0, 20)
     assert (config.wait_clients, config.once, config.send_log) == (0, False, None)
+    assert (config.filter, config.noise_mm) == ("moving-average", 0.0)
+
+
+def test_filter_flags_choose_the_filter_and_its_parameters() -> None:
+    from teleop_server.cli import COMMAND_LINE
+
+    args = ["--filter", "one-euro", "--one-euro-min-cutoff", "0.5", "--one-euro-beta", "2",
+            "--one-euro-d-cutoff", "3"]  # fmt: skip
+    settings = COMMAND_LINE.parse(args).config.filter_settings
+    assert settings.kind == "one-euro"
+    p = settings.one_euro
+    assert (p.min_cutoff_hz, p.beta, p.d_cutoff_hz) == (0.5, 2.0, 3.0)
+    window = COMMAND_LINE.parse(["--filter-window", "7"]).config.filter_settings
+    assert (window.kind, window.window) == ("moving-average", 7)
 
 
 def test_allow_admits_only_peers_in_the_networks() -> None:

@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 from typing import NoReturn
 
-from commandline.errors import UsageError
+from teleop_cli.errors import UsageError
 
 
 class ArgumentParser(argparse.ArgumentParser):

@@ -1,9 +1,10 @@
-"""commandline: a pydantic model's flags, its TOML file and its one-line errors, on a small model
+"""teleop_cli: a pydantic model's flags, its TOML file and its one-line errors, on a small model
 and on the two programs' real models."""
 
 from __future__ import annotations
 
 import enum
+import re
 import tomllib
 from pathlib import Path
 from typing import Annotated, Literal
@@ -12,7 +13,10 @@ import pytest
 from pydantic import BaseModel, ConfigDict, Field
 
 from c5g_client.config import ClientConfig
-from commandline import ArgumentParser, Flag, ModelCommandLine, UsageError
+from teleop_cli.errors import UsageError
+from teleop_cli.flags import Flag
+from teleop_cli.model_cli import ModelCommandLine
+from teleop_cli.parser import ArgumentParser
 from teleop_server.config import ServerConfig
 
 
@@ -168,3 +172,12 @@ def test_the_programs_defaults_print_and_read_back(model: type[BaseModel], tmp_p
     path = tmp_path / "defaults.toml"
     path.write_text(printed)
     assert cli.parse(["--config", str(path)]).config == model()
+
+
+def test_the_readme_examples_are_valid_configuration_files() -> None:
+    """The TOML examples of the server and client sections, in that order, load."""
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+    blocks = re.findall(r"```toml\n(.*?)```", readme, flags=re.S)
+    assert len(blocks) == 2
+    for model, text in zip((ServerConfig, ClientConfig), blocks, strict=True):
+        model.model_validate(tomllib.loads(text))

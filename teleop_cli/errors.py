@@ -14,7 +14,7 @@ EXIT_USAGE = 2
 
 
 class CommandLineError(Exception):
-    """Root of every error of commandline."""
+    """Root of every error of teleop_cli."""
 
 
 class UsageError(CommandLineError):

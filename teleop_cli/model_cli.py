@@ -19,8 +19,8 @@ from typing import Any, Generic, TypeVar
 
 from pydantic import BaseModel, ValidationError
 
-from commandline.errors import UsageError
-from commandline.flags import (
+from teleop_cli.errors import UsageError
+from teleop_cli.flags import (
     argument_options,
     flag_name,
     flag_of,
@@ -28,8 +28,8 @@ from commandline.flags import (
     range_phrase,
     shown_input,
 )
-from commandline.parser import ArgumentParser
-from commandline.toml_file import model_as_toml, read_table
+from teleop_cli.parser import ArgumentParser
+from teleop_cli.toml_file import model_as_toml, read_table
 
 ModelT = TypeVar("ModelT", bound=BaseModel)
 

@@ -15,7 +15,7 @@ from typing import Any
 import tomli_w
 from pydantic import BaseModel
 
-from commandline.errors import UsageError
+from teleop_cli.errors import UsageError
 
 
 def read_table(path: Path) -> dict[str, Any]:
