@@ -10,8 +10,9 @@ disabled (as inside the loop), SCHED_OTHER, no CPU pinning:
 - ``ModalityMachine.target`` and ``clamp_to_limits``;
 - ``Link.poll`` against a loopback server: an idle tick (nothing to read), one packet, and a tick
   at the read bound of a burst (16, 32 and 64 KiB = 287, 574, 1149 packets; the burst is in the
-  kernel buffers before the polls, which sleep 0.5 ms apart as ticks would); and the accounting
-  scan alone, one by one vs vectorised, from 1 to 1149 packets.
+  kernel buffers before the polls, which sleep 0.5 ms apart as ticks would); and the packet
+  stream alone (``protocol.PacketStream``: feed, take, mark), one by one vs vectorised, from 1 to
+  1149 packets.
 
     python benchmarks/bench_control.py [--quick] [--ticks N]
 
@@ -38,11 +39,11 @@ if str(REPO_ROOT) not in sys.path:
 
 from c5g_client.interpolators import INTERPOLATOR_NAMES, make_interpolator  # noqa: E402
 from c5g_client.limits import clamp_to_limits  # noqa: E402
-from c5g_client.link import DEFAULT_MAX_BYTES_PER_TICK, Link, LinkCounters, scan_packets  # noqa: E402
+from c5g_client.link import DEFAULT_MAX_BYTES_PER_TICK, Link  # noqa: E402
 from c5g_client.modality import Modality, ModalityMachine  # noqa: E402
 from c5g_client.profile import load_profile  # noqa: E402
 from c5g_client.stats import percentiles_us  # noqa: E402
-from protocol import PACKET_SIZE, PACKET_STRUCT  # noqa: E402
+from protocol import PACKET_SIZE, Mode, PacketStream, pack  # noqa: E402
 
 PERIOD_S = 0.002
 FULL_TICKS = 20_000
@@ -131,21 +132,26 @@ def bench_target_stage(ticks: int) -> None:
 
 
 def _packets(first: int, count: int) -> bytes:
-    return b"".join(
-        PACKET_STRUCT.pack(seq, *([0.001] * 6), b"j") for seq in range(first, first + count)
-    )
+    return b"".join(pack(seq, (0.001,) * 6, Mode.JOINTS) for seq in range(first, first + count))
+
+
+def _stream_batch(stream: PacketStream, data: bytes) -> None:
+    """One batch through the stream: a new sequence, feed, take, mark the newest applied."""
+    stream.reset()
+    stream.feed(data)
+    if stream.take() is not None:
+        stream.mark_applied()
 
 
 def bench_scan(ticks: int) -> None:
-    print("link accounting scan alone (no socket)")
+    print("packet stream alone (no socket): reset, feed, take, mark")
     for count in (1, 8, 9, 287, 1149):
-        data = bytearray(_packets(1, count))
+        data = _packets(1, count)
         paths = (False, True) if count <= 287 else (True,)
         for vectorised in paths:
+            stream = PacketStream(vectorise_above=0 if vectorised else 10**9)
             samples = _time_calls(
-                lambda k, d=data, c=count, v=vectorised: scan_packets(
-                    d, c, None, LinkCounters(), vectorised=v
-                ),
+                lambda k, s=stream, d=data: _stream_batch(s, d),
                 max(ticks // (10 if count > 100 else 1), 200),
             )
             _row(f"{count} packets, {'vectorised' if vectorised else 'one by one'}", samples)

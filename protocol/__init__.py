@@ -1,7 +1,15 @@
-"""The 57-byte teleoperation packet, sans-IO (SPEC section 2).
+"""The 57-byte teleoperation packet, sans-IO (SPEC section 2): the one place that knows the wire.
 
 Bytes in, packets out; packets in, bytes out. This package imports no socket, asyncio or clock,
 so both processes share it and it is tested byte by byte without a network.
+
+- ``packet``: the layout (``PACKET_STRUCT``, ``PACKET_SIZE``, ``VALUE_COUNT``), the ``Mode`` enum
+  (every robot's mode bytes; ``COMAU_MODES``, ``NAO_MODES``), the ``Packet`` value, ``encode``,
+  ``decode`` and the unvalidated ``pack``.
+- ``stream``: ``PacketStream``, the receiving end: reassembly, validation against the accepted
+  modes, the seq rules and the accounting of SPEC section 7 (``StreamCounters``, ``Outcome``).
+- ``bulk``: numpy decoding of many packets, and the stream's vectorised path.
+- ``reader``: ``PacketReader``, every packet of a stream one by one, without accounting.
 
 Error tree::
 
@@ -12,11 +20,13 @@ Error tree::
     │   ├── ValueCountError        not exactly 6 values (construction only)
     │   ├── ValueTypeError         a value that is not a real number (construction only)
     │   └── SequenceRangeError     seq outside 0 … 2**64-1 (construction only)
+    ├── StreamUsageError           a PacketStream used outside its contract (a caller's bug)
     └── FramingError               the stream can no longer be trusted to be aligned
-        └── InvalidModeError       the mode byte is neither 'j' nor 'i'
+        └── InvalidModeError       the mode byte is not a mode the reader accepts
 """
 
 from protocol.bulk import PACKET_DTYPE, decode_many, valid_mask
+from protocol.counters import Outcome, StreamCounters
 from protocol.errors import (
     FramingError,
     InvalidModeError,
@@ -25,10 +35,14 @@ from protocol.errors import (
     PacketSizeError,
     ProtocolError,
     SequenceRangeError,
+    StreamUsageError,
     ValueCountError,
     ValueTypeError,
 )
 from protocol.packet import (
+    COMAU_MODES,
+    MODE_OFFSET,
+    NAO_MODES,
     PACKET_FORMAT,
     PACKET_SIZE,
     PACKET_STRUCT,
@@ -38,14 +52,21 @@ from protocol.packet import (
     Packet,
     decode,
     encode,
+    mode_names,
+    pack,
 )
 from protocol.reader import PacketReader
+from protocol.stream import SCALAR_BATCH_MAX, PacketStream
 
 __all__ = [
+    "COMAU_MODES",
+    "MODE_OFFSET",
+    "NAO_MODES",
     "PACKET_DTYPE",
     "PACKET_FORMAT",
     "PACKET_SIZE",
     "PACKET_STRUCT",
+    "SCALAR_BATCH_MAX",
     "SEQ_MAX",
     "VALUE_COUNT",
     "FramingError",
@@ -53,15 +74,21 @@ __all__ = [
     "InvalidPacketError",
     "Mode",
     "NonFiniteValueError",
+    "Outcome",
     "Packet",
     "PacketReader",
     "PacketSizeError",
+    "PacketStream",
     "ProtocolError",
     "SequenceRangeError",
+    "StreamCounters",
+    "StreamUsageError",
     "ValueCountError",
     "ValueTypeError",
     "decode",
     "decode_many",
     "encode",
+    "mode_names",
+    "pack",
     "valid_mask",
 ]

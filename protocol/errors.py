@@ -34,12 +34,17 @@ class SequenceRangeError(InvalidPacketError):
     """A packet was built with a seq that does not fit an unsigned 64-bit integer."""
 
 
+class StreamUsageError(ProtocolError):
+    """A PacketStream used outside its contract: a mark with no packet waiting, a take() with the
+    last packet not marked, no mode to accept."""
+
+
 class FramingError(ProtocolError):
     """The byte stream has lost its alignment: the caller must drop the link."""
 
 
 class InvalidModeError(FramingError):
-    """The mode byte is neither 'j' nor 'i'; `mode_byte` is what was found."""
+    """The mode byte is not a mode the reader accepts; `mode_byte` is what was found."""
 
     def __init__(self, message: str, *, mode_byte: int) -> None:
         super().__init__(message)

@@ -11,7 +11,7 @@ from __future__ import annotations
 import enum
 import math
 import struct
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from numbers import Real
 
@@ -37,16 +37,40 @@ if PACKET_STRUCT.size != PACKET_SIZE:  # pragma: no cover - a broken edit of the
 
 
 class Mode(enum.StrEnum):
-    """What the six values mean."""
+    """What the six values mean: the mode byte is the member's ASCII value (SPEC section 2).
+
+    Each robot has modes of its own and a stream accepts only its robot's (``COMAU_MODES``,
+    ``NAO_MODES``): a packet for one robot is a bad mode to another, so it can never move it.
+    """
 
     JOINTS = "j"
-    """Direct joint remapping: joint angles 1..6 in radians (thesis 4.2.3)."""
+    """Comau, 0x6A: direct joint remapping, joint angles 1..6 in radians (thesis 4.2.3)."""
     CARTESIAN = "i"
-    """Inverse-kinematics remapping: flange x, y, z in mm, then ZYZ phi, theta, psi in degrees."""
+    """Comau, 0x69: inverse kinematics: flange x, y, z in mm, then ZYZ phi, theta, psi in deg."""
+    ARM_ANGLES = "a"
+    """NAO, 0x61: arm angles (the NAO issue defines the six values)."""
+    WALKING = "w"
+    """NAO, 0x77: walking and posture (the NAO issue defines the six values)."""
+
+    @property
+    def byte(self) -> bytes:
+        """The mode byte on the wire (one byte)."""
+        return _BYTE_BY_MODE[self]
 
 
-_MODE_BY_BYTE = {m.value.encode("ascii"): m for m in Mode}
-_BYTE_BY_MODE = {m: m.value.encode("ascii") for m in Mode}
+_MODE_BY_BYTE: dict[bytes, Mode] = {m.value.encode("ascii"): m for m in Mode}
+_BYTE_BY_MODE: dict[Mode, bytes] = {m: m.value.encode("ascii") for m in Mode}
+
+COMAU_MODES = frozenset({Mode.JOINTS, Mode.CARTESIAN})
+"""The modes a Comau client accepts (SPEC section 2)."""
+NAO_MODES = frozenset({Mode.ARM_ANGLES, Mode.WALKING})
+"""The modes a NAO client accepts."""
+
+
+def mode_names(modes: frozenset[Mode]) -> str:
+    """``'i' or 'j'``: the accepted modes, for messages."""
+    names = [repr(m.value) for m in sorted(modes)]
+    return " or ".join(names) if len(names) < 3 else ", ".join(names[:-1]) + " or " + names[-1]
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -75,7 +99,7 @@ class Packet:
             mode = self.mode if type(self.mode) is Mode else Mode(self.mode)
         except ValueError as exc:
             raise InvalidModeError(
-                f"mode must be 'j' or 'i', got {self.mode!r}",
+                f"mode must be one of {mode_names(frozenset(Mode))}, got {self.mode!r}",
                 mode_byte=ord(self.mode[0]) if isinstance(self.mode, str) and self.mode else -1,
             ) from exc
         object.__setattr__(self, "mode", mode)
@@ -115,6 +139,15 @@ def encode(packet: Packet) -> bytes:
     return _pack(packet.seq, *packet.values, _BYTE_BY_MODE[packet.mode])
 
 
+def pack(seq: int, values: Sequence[float], mode: Mode | bytes) -> bytes:
+    """The 57 bytes of these fields, unvalidated: for a sender's hot path and for test peers.
+
+    ``mode`` is a ``Mode`` or a raw mode byte (a test peer sends bad ones on purpose); values are
+    packed as given, NaN and ±inf included. Build a ``Packet`` and ``encode`` it to validate.
+    """
+    return _pack(seq, *values, _BYTE_BY_MODE[mode] if isinstance(mode, Mode) else mode)
+
+
 def decode(data: bytes | bytearray | memoryview) -> Packet:
     """Exactly one packet from exactly 57 bytes; anything wrong raises a ProtocolError."""
     if len(data) != PACKET_SIZE:
@@ -138,8 +171,7 @@ def _decode_unchecked(data: bytes | bytearray | memoryview, offset: int = 0) -> 
     mode = _MODE_BY_BYTE.get(mode_byte)
     if mode is None:
         raise InvalidModeError(
-            f"mode byte 0x{mode_byte[0]:02x} of packet seq={seq} is neither 'j' nor 'i': "
-            "framing lost",
+            f"mode byte 0x{mode_byte[0]:02x} of packet seq={seq} is no known mode: framing lost",
             mode_byte=mode_byte[0],
         )
     values = (v0, v1, v2, v3, v4, v5)

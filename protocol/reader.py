@@ -9,7 +9,8 @@ Error policy (the receiver decides what to do; this is what the reader guarantee
 - ``NonFiniteValueError`` (an ``InvalidPacketError``): the packet was well framed but a value is NaN
   or ±inf. Its 57 bytes have been consumed, the stream is still aligned, and the caller may count it
   as rejected and call ``next_packet()`` again.
-- ``InvalidModeError`` (a ``FramingError``): the mode byte is neither 'j' nor 'i'. The stream
+- ``InvalidModeError`` (a ``FramingError``): the mode byte is not one of ``modes`` (default the
+  Comau modes 'j' and 'i'). The stream
   has no resync marker, so alignment can no longer be trusted. The packet's 57 bytes have been
   consumed, but the caller should drop the connection (the LPC client does) rather than guess;
   `broken` is then True and every further `next_packet()` raises ``FramingError`` again.
@@ -17,8 +18,18 @@ Error policy (the receiver decides what to do; this is what the reader guarantee
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 from protocol.errors import FramingError, InvalidModeError
-from protocol.packet import PACKET_SIZE, Packet, _decode_unchecked
+from protocol.packet import (
+    COMAU_MODES,
+    MODE_OFFSET,
+    PACKET_SIZE,
+    Mode,
+    Packet,
+    _decode_unchecked,
+    mode_names,
+)
 
 # Compact the buffer once this many consumed bytes sit at its front: amortised O(1) per byte
 # without copying the tail on every packet.
@@ -28,9 +39,11 @@ _COMPACT_THRESHOLD_BYTES = 64 * 1024
 class PacketReader:
     """Incremental packet decoder over a byte stream."""
 
-    __slots__ = ("_broken", "_buffer", "_start")
+    __slots__ = ("_broken", "_buffer", "_good_bytes", "_modes", "_start")
 
-    def __init__(self) -> None:
+    def __init__(self, modes: Iterable[Mode] = COMAU_MODES) -> None:
+        self._modes = frozenset(modes)
+        self._good_bytes = frozenset(m.byte[0] for m in self._modes)
         self._buffer = bytearray()
         self._start = 0
         self._broken = False
@@ -64,11 +77,14 @@ class PacketReader:
         if len(self._buffer) - start < PACKET_SIZE:
             return None
         self._start = start + PACKET_SIZE
-        try:
-            return _decode_unchecked(self._buffer, start)
-        except InvalidModeError:
+        mode_byte = self._buffer[start + MODE_OFFSET]
+        if mode_byte not in self._good_bytes:
             self._broken = True
-            raise
+            raise InvalidModeError(
+                f"mode byte 0x{mode_byte:02x} is not {mode_names(self._modes)}: framing lost",
+                mode_byte=mode_byte,
+            )
+        return _decode_unchecked(self._buffer, start)
 
     def reset(self) -> None:
         """Forget all buffered bytes and any framing error: for a new connection."""

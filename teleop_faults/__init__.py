@@ -7,7 +7,7 @@ counts what it sent and what the client must have counted for it (`teleop_faults
 """
 
 from teleop_faults.errors import FaultsError, PeerError, ScenarioError
-from teleop_faults.motion import motion_values, raw_packet
+from teleop_faults.motion import motion_values
 from teleop_faults.peer import FaultPeer
 from teleop_faults.scenario import (
     Scenario,
@@ -27,6 +27,5 @@ __all__ = [
     "load_scenario",
     "motion_values",
     "parse_scenario",
-    "raw_packet",
     "resolve_scenario",
 ]

@@ -1,58 +1,48 @@
-"""The peer's model of the client's packet accounting (SPEC section 7), from what it wrote."""
+"""What the client must count for the packets the peer delivered (SPEC section 7).
+
+No model of its own: the peer feeds what it delivered, packet by packet, to the same
+``protocol.PacketStream`` (the Comau modes) that the client's link reads with, so the rules exist
+once. A packet the stream returns is ``accepted``: the client counts it ``applied``,
+``superseded`` or ``ignored``, depending on the ticks it falls in.
+"""
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
+from collections.abc import Sequence
 from typing import Any
 
+from protocol import COMAU_MODES, Mode, PacketStream, pack
 
-@dataclass(slots=True)
+
 class ExpectedAccounting:
-    """What the client must count for the packets the peer delivered (SPEC section 7)."""
+    """The client's counts for what was delivered, connection by connection."""
 
-    received: int = 0
-    accepted: int = 0
-    stale: int = 0
-    rejected: int = 0
-    rejected_non_finite: int = 0
-    rejected_bad_mode: int = 0
-    seq_gaps: int = 0
-    last_accepted_seq: int | None = None
-    last_accepted_values: tuple[float, ...] | None = None
-    _connection_seq: int | None = None
+    def __init__(self) -> None:
+        self._stream = PacketStream(COMAU_MODES)
+        self.last_accepted_seq: int | None = None
+        self.last_accepted_values: tuple[float, ...] | None = None
 
     def new_connection(self) -> None:
-        self._connection_seq = None
+        """The client reconnected: a new sequence and framing (as the link resets its stream)."""
+        self._stream.reset()
 
-    def delivered(self, seq: int, values: tuple[float, ...], mode: bytes) -> None:
-        self.received += 1
-        if mode not in (b"j", b"i"):
-            self.rejected += 1
-            self.rejected_bad_mode += 1
-            return
-        if not all(math.isfinite(v) for v in values):
-            self.rejected += 1
-            self.rejected_non_finite += 1
-            return
-        last = self._connection_seq
-        if last is not None and seq <= last:
-            self.stale += 1
-            return
-        if last is not None and seq - last > 1:
-            self.seq_gaps += 1
-        self._connection_seq = seq
-        self.accepted += 1
-        self.last_accepted_seq = seq
-        self.last_accepted_values = values
+    def delivered(self, seq: int, values: Sequence[float], mode: Mode | bytes) -> None:
+        """One packet the client was sent and must have read (``mode``: any byte, bad ones too)."""
+        self._stream.feed(pack(seq, values, mode))
+        packet = self._stream.take()
+        if packet is not None:
+            self._stream.mark_applied()  # accepted: one packet a batch is never superseded
+            self.last_accepted_seq = packet.seq
+            self.last_accepted_values = packet.values
 
     def as_dict(self) -> dict[str, Any]:
+        c = self._stream.counters
         return {
-            "received": self.received,
-            "accepted": self.accepted,
-            "stale": self.stale,
-            "rejected": self.rejected,
-            "rejected_non_finite": self.rejected_non_finite,
-            "rejected_bad_mode": self.rejected_bad_mode,
-            "seq_gaps": self.seq_gaps,
+            "received": c.received,
+            "accepted": c.applied,
+            "stale": c.stale,
+            "rejected": c.rejected,
+            "rejected_non_finite": c.rejected_non_finite,
+            "rejected_bad_mode": c.rejected_bad_mode,
+            "seq_gaps": c.seq_gaps,
         }

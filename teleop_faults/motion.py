@@ -1,10 +1,8 @@
-"""The peer's packets: a smooth joint motion around the calibration pose, and raw wire bytes."""
+"""The peer's joint motion: a smooth sinusoid around the calibration pose."""
 
 from __future__ import annotations
 
 import math
-
-from protocol import PACKET_STRUCT
 
 # The Smart5 SiX calibration pose (thesis 3.1.1.3): 0, 0, -90°, 0, +90°, 0.
 CALIBRATION_POSE_RAD = (0.0, 0.0, -math.pi / 2, 0.0, math.pi / 2, 0.0)
@@ -12,8 +10,6 @@ CALIBRATION_POSE_RAD = (0.0, 0.0, -math.pi / 2, 0.0, math.pi / 2, 0.0)
 # another, and the wrist joints with little room (joint 5 at +90° of ±130°) move least.
 JOINT_WEIGHTS = (1.0, 0.6, 0.6, 1.0, 0.5, 1.0)
 JOINT_PHASES_RAD = tuple(j * math.pi / 6 for j in range(6))
-MODE_J = b"j"
-"""The mode byte of a joint-target packet."""
 
 
 def motion_values(t_s: float, amplitude_rad: float, motion_period_s: float) -> tuple[float, ...]:
@@ -25,8 +21,3 @@ def motion_values(t_s: float, amplitude_rad: float, motion_period_s: float) -> t
             CALIBRATION_POSE_RAD, JOINT_WEIGHTS, JOINT_PHASES_RAD, strict=True
         )
     )
-
-
-def raw_packet(seq: int, values: tuple[float, ...], mode: bytes = MODE_J) -> bytes:
-    """57 bytes as on the wire, without validation (NaN, inf and bad modes allowed)."""
-    return PACKET_STRUCT.pack(seq, *values, mode)

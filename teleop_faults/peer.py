@@ -22,14 +22,14 @@ import math
 import socket
 import time
 from collections import Counter
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from protocol import PACKET_SIZE
+from protocol import PACKET_SIZE, Mode, pack
 from teleop_faults.accounting import ExpectedAccounting
 from teleop_faults.errors import PeerError
-from teleop_faults.motion import MODE_J, motion_values, raw_packet
+from teleop_faults.motion import motion_values
 from teleop_faults.scenario import (
     DEFAULT_AMPLITUDE_RAD,
     DEFAULT_MOTION_PERIOD_S,
@@ -56,6 +56,8 @@ DEFAULT_ACCEPT_TIMEOUT_S = 60.0
 # After the last step the link stays open and silent until the client closes it, at most this long.
 DEFAULT_HOLD_S = 60.0
 _LISTEN_BACKLOG = 8
+# One packet as the peer delivers it: seq, values, mode (a raw byte for a bad mode).
+_Delivery = tuple[int, tuple[float, ...], Mode | bytes]
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -195,12 +197,14 @@ class FaultPeer:
     def _now_s(self) -> float:
         return self._clock() - (self._t0 if self._t0 is not None else self._clock())
 
-    def _send_packets(self, kind: str, packets: list[tuple[int, tuple[float, ...], bytes]]) -> None:
-        self._write(b"".join(raw_packet(seq, values, mode) for seq, values, mode in packets))
+    def _send_packets(self, kind: str, packets: Sequence[_Delivery]) -> None:
+        self._write(b"".join(pack(seq, values, mode) for seq, values, mode in packets))
         for seq, values, mode in packets:
             self._delivered(kind, seq, values, mode)
 
-    def _delivered(self, kind: str, seq: int, values: tuple[float, ...], mode: bytes) -> None:
+    def _delivered(
+        self, kind: str, seq: int, values: tuple[float, ...], mode: Mode | bytes
+    ) -> None:
         state = self._state
         state.expected.delivered(seq, values, mode)
         state.sent[kind] += 1
@@ -234,7 +238,7 @@ class FaultPeer:
             for i in range(count):
                 self._sleep_until(start + i / step.rate_hz)
                 values = self._values()
-                self._send_packets("valid", [(self._take_seq(), values, MODE_J)])
+                self._send_packets("valid", [(self._take_seq(), values, Mode.JOINTS)])
             self._sleep_until(start + step.duration_s)
         elif isinstance(step, NanStep | InfStep):
             bad = math.nan if isinstance(step, NanStep) else math.inf
@@ -244,7 +248,7 @@ class FaultPeer:
             for _ in range(step.count):
                 good = self._values()
                 values = (*good[: step.index], bad, *good[step.index + 1 :])
-                packets.append((self._take_seq(), values, MODE_J))
+                packets.append((self._take_seq(), values, Mode.JOINTS))
             self._send_packets(step.kind, packets)
         elif isinstance(step, BadModeStep):
             mode = bytes([step.mode_byte])
@@ -259,27 +263,27 @@ class FaultPeer:
         elif isinstance(step, SeqBackwardsStep):
             seq = max(0, self._next_seq - 1 - step.by)
             self._send_packets(
-                "seq_backwards", [(seq, self._values(), MODE_J) for _ in range(step.count)]
+                "seq_backwards", [(seq, self._values(), Mode.JOINTS) for _ in range(step.count)]
             )
         elif isinstance(step, SeqJumpStep):
             self._next_seq += step.by - 1
             self._state.sent["seq_jump"] += 1
         elif isinstance(step, ByteByByteStep):
             seq, values = self._take_seq(), self._values()
-            data = raw_packet(seq, values)
+            data = pack(seq, values, Mode.JOINTS)
             for i in range(PACKET_SIZE):
                 self._write(data[i : i + 1])
                 if step.gap_s and i < PACKET_SIZE - 1:
                     self._sleep(step.gap_s)
-            self._delivered("byte_by_byte", seq, values, MODE_J)
+            self._delivered("byte_by_byte", seq, values, Mode.JOINTS)
         elif isinstance(step, PartialThenSilenceStep):
             seq, values = self._take_seq(), self._values()
-            data = raw_packet(seq, values)
+            data = pack(seq, values, Mode.JOINTS)
             self._write(data[: step.bytes])
             self._sleep(step.duration_s)
             if step.then == "complete":
                 self._write(data[step.bytes :])
-                self._delivered("partial_then_silence", seq, values, MODE_J)
+                self._delivered("partial_then_silence", seq, values, Mode.JOINTS)
             else:
                 self._state.partial_bytes_sent += step.bytes
                 self._state.sent["partial_then_close"] += 1
@@ -291,7 +295,7 @@ class FaultPeer:
             for i in range(step.count):
                 # Joint 1 ramps over the burst: its last packet is the only one with its values.
                 values = (base[0] + step.ramp_rad * (i + 1) / step.count, *base[1:])
-                packets.append((self._take_seq(), values, MODE_J))
+                packets.append((self._take_seq(), values, Mode.JOINTS))
             self._send_packets("burst", packets)
             self._state.bursts.append(
                 {"count": step.count, "seq_first": packets[0][0], "seq_last": packets[-1][0]}

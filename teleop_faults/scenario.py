@@ -33,7 +33,7 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError, field_validator
 
-from protocol import PACKET_SIZE, VALUE_COUNT
+from protocol import COMAU_MODES, PACKET_SIZE, VALUE_COUNT, mode_names
 from teleop_faults.errors import ScenarioError
 
 # A scenario drives a test or a demonstration, not a day: one step of more than an hour is a typo.
@@ -49,8 +49,8 @@ MAX_AMPLITUDE_RAD = 0.5
 # Smart5 SiX's slowest joint limits, so the interpolator follows it without saturating.
 DEFAULT_AMPLITUDE_RAD = 0.2
 DEFAULT_MOTION_PERIOD_S = 2.0
-# Bytes between 0x00 and 0xff that are a valid mode: 'i' and 'j'.
-VALID_MODE_BYTES = frozenset({ord("i"), ord("j")})
+# The mode bytes the Comau client accepts; any other byte (another robot's too) is a bad mode.
+VALID_MODE_BYTES = frozenset(mode.byte[0] for mode in COMAU_MODES)
 
 
 class _Step(BaseModel):
@@ -87,7 +87,7 @@ class BadModeStep(_Step):
     @classmethod
     def _not_a_valid_mode(cls, value: int) -> int:
         if value in VALID_MODE_BYTES:
-            raise ValueError(f"{value} is a valid mode byte ('i' or 'j')")
+            raise ValueError(f"{value} is a valid mode byte ({mode_names(COMAU_MODES)})")
         return value
 
 

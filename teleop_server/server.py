@@ -26,7 +26,7 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Protocol
 
-from protocol import PACKET_STRUCT, Mode
+from protocol import Mode, pack
 from teleop_server.config import ServerConfig
 from teleop_server.errors import ServerError
 from teleop_server.fanout import ClientConnection, ClientStats
@@ -43,8 +43,6 @@ CLOSE_TIMEOUT_S = 1.0
 _POLL_S = 0.005
 CLIENT_HISTORY = 64
 """Disconnected clients the shutdown summary lists: a connection storm keeps it bounded."""
-
-_MODE_BYTES = {mode: mode.value.encode("ascii") for mode in Mode}
 
 
 class FrameSource(Protocol):
@@ -267,7 +265,6 @@ class TeleopServer:
     async def _produce(self) -> None:
         await self._enough_clients.wait()
         realtime = self.config.pace == "realtime"
-        pack = PACKET_STRUCT.pack
         process = self._pipeline.process
         send_log = self._send_log
         clock = time.monotonic_ns
@@ -293,7 +290,7 @@ class TeleopServer:
                     continue
                 mode, values = result
                 self._packets += 1
-                data = pack(self._packets, *values, _MODE_BYTES[mode])
+                data = pack(self._packets, values, mode)
                 for client in self._fanout:
                     client.offer(data)
                 if send_log is not None:

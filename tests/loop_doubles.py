@@ -1,9 +1,9 @@
 """Scripted stand-ins for the loop's tests: a link whose packets and connection state a test
 scripts per tick, and a robot that takes a scripted time per step on a `FakeClock`.
 
-The link keeps the real link's counters (`LinkCounters`) by the same rules (SPEC section 7), so
-the loop's accounting is checked; the real link is exercised against real sockets in the
-two-process tests.
+The link feeds the scripted packets' bytes to the real `protocol.PacketStream`, which keeps the
+real link's counters (`LinkCounters`) by the one set of rules (SPEC section 7), so the loop's
+accounting is checked; the real link is exercised against real sockets in the two-process tests.
 """
 
 from __future__ import annotations
@@ -15,9 +15,11 @@ import numpy.typing as npt
 
 from c5g_client.clock import FakeClock
 from c5g_client.link import LinkCounters
-from protocol import Packet
+from protocol import Mode, Packet, PacketStream, encode, pack
 
 FloatArray = npt.NDArray[np.float64]
+# What the script's None stands for on the wire: a packet the stream rejects (a NaN value).
+_INVALID = pack(0, (float("nan"),) * 6, Mode.JOINTS)
 
 
 class ScriptedLink:
@@ -32,10 +34,10 @@ class ScriptedLink:
         self._script = script
         self._connected_at = connected
         self._tick = 0
-        self._last_seq = 0
         self._was_connected = False
         self.connected = False
         self.counters = LinkCounters()
+        self._stream = PacketStream(counters=self.counters)
 
     def poll(self, now_ns: int) -> Packet | None:
         c = self.counters
@@ -44,37 +46,24 @@ class ScriptedLink:
         self.connected = self._connected_at(tick)
         if self.connected and not self._was_connected:
             c.connects += 1
-            self._last_seq = 0  # a new connection starts a new sequence
+            self._stream.reset()  # a new connection starts a new sequence
         elif not self.connected and self._was_connected:
             c.disconnects += 1
         self._was_connected = self.connected
         if not self.connected:
             return None
-        newest: Packet | None = None
         for packet in self._script(tick):
-            c.received += 1
-            if packet is None:
-                c.rejected += 1
-                continue
-            if packet.seq <= self._last_seq:
-                c.stale += 1
-                continue
-            if packet.seq > self._last_seq + 1 and self._last_seq:
-                c.seq_gaps += 1
-            self._last_seq = packet.seq
-            if newest is not None:
-                c.superseded += 1
-            newest = packet
-        return newest
+            self._stream.feed(_INVALID if packet is None else encode(packet))
+        return self._stream.take()
 
     def mark_applied(self) -> None:
-        self.counters.applied += 1
+        self._stream.mark_applied()
 
     def mark_ignored(self) -> None:
-        self.counters.ignored += 1
+        self._stream.mark_ignored()
 
     def mark_rejected(self) -> None:
-        self.counters.rejected += 1
+        self._stream.mark_rejected()
 
     def close(self) -> None:
         self.connected = False

@@ -13,14 +13,15 @@ from pathlib import Path
 
 import pytest
 
-from protocol import PACKET_SIZE, PacketReader, ProtocolError
+from protocol import PACKET_SIZE, Mode, PacketReader, ProtocolError
 from teleop_faults.accounting import ExpectedAccounting
 from teleop_faults.cli import main
 from teleop_faults.errors import ScenarioError
-from teleop_faults.motion import CALIBRATION_POSE_RAD, motion_values, raw_packet
+from teleop_faults.motion import CALIBRATION_POSE_RAD, motion_values
 from teleop_faults.peer import FaultPeer
 from teleop_faults.scenario import (
     STEP_KINDS,
+    BadModeStep,
     BurstStep,
     ValidStep,
     bundled_names,
@@ -145,24 +146,33 @@ def test_the_accounting_model_follows_the_spec() -> None:
     model.new_connection()
     ok = CALIBRATION_POSE_RAD
     nan = (math.nan, *ok[1:])
-    model.delivered(5, ok, b"j")  # first of a connection: fresh, no gap
-    model.delivered(6, nan, b"j")  # rejected
-    model.delivered(7, ok, b"j")  # a gap over 5
-    model.delivered(7, ok, b"j")  # stale
-    model.delivered(3, ok, b"j")  # stale
+    model.delivered(5, ok, Mode.JOINTS)  # first of a connection: fresh, no gap
+    model.delivered(6, nan, Mode.JOINTS)  # rejected
+    model.delivered(7, ok, Mode.JOINTS)  # a gap over 5
+    model.delivered(7, ok, Mode.JOINTS)  # stale
+    model.delivered(3, ok, Mode.JOINTS)  # stale
     model.delivered(8, ok, b"x")  # bad mode
     model.new_connection()
-    model.delivered(1, ok, b"i")  # a new sequence
+    model.delivered(1, ok, Mode.CARTESIAN)  # a new sequence
+    model.delivered(2, ok, Mode.ARM_ANGLES)  # a NAO mode: bad to the Comau client
     assert model.as_dict() == {
-        "received": 7,
+        "received": 8,
         "accepted": 3,
         "stale": 2,
-        "rejected": 2,
+        "rejected": 3,
         "rejected_non_finite": 1,
-        "rejected_bad_mode": 1,
+        "rejected_bad_mode": 2,
         "seq_gaps": 1,
     }
     assert model.last_accepted_seq == 1
+    assert model.last_accepted_values == ok
+
+
+def test_a_bad_mode_step_takes_another_robots_mode_byte_but_not_a_comau_one() -> None:
+    step = parse_scenario([{"kind": "bad_mode", "mode_byte": Mode.WALKING.byte[0]}]).steps[0]
+    assert isinstance(step, BadModeStep) and step.mode_byte == 0x77
+    with pytest.raises(ScenarioError, match="valid mode byte"):
+        parse_scenario([{"kind": "bad_mode", "mode_byte": Mode.CARTESIAN.byte[0]}])
 
 
 def test_the_peer_writes_what_its_summary_says() -> None:
@@ -211,7 +221,6 @@ def test_the_peer_writes_what_its_summary_says() -> None:
     expected = result["expected"]
     assert isinstance(expected, dict)
     assert expected["stale"] == 1 and expected["seq_gaps"] == 1 and expected["rejected"] == 1
-    assert raw_packet(1, CALIBRATION_POSE_RAD)[-1:] == b"j"
 
 
 def test_list_names_every_bundled_scenario(capsys: pytest.CaptureFixture[str]) -> None:

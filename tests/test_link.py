@@ -18,19 +18,10 @@ from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
 
 from c5g_client.errors import ConfigError
-from c5g_client.link import (
-    DEFAULT_MAX_BYTES_PER_TICK,
-    DropReason,
-    Link,
-    LinkCounters,
-    LinkState,
-    scan_packets,
-)
-from protocol import PACKET_SIZE, PACKET_STRUCT, Packet
+from c5g_client.link import DEFAULT_MAX_BYTES_PER_TICK, DropReason, Link, LinkState
+from protocol import PACKET_SIZE, Mode, Packet, pack
 from tests.conftest import free_port
 
 TICK_NS = 2_000_000
@@ -39,9 +30,9 @@ YIELD_S = 0.0005
 MAX_TICKS = 4000
 
 
-def raw(seq: int, values: Sequence[float] = (0.0,) * 6, mode: bytes = b"j") -> bytes:
+def raw(seq: int, values: Sequence[float] = (0.0,) * 6, mode: Mode | bytes = Mode.JOINTS) -> bytes:
     """57 bytes, without validation: NaN values and bad mode bytes are allowed here."""
-    return PACKET_STRUCT.pack(seq, *values, mode)
+    return pack(seq, values, mode)
 
 
 def good(seq: int) -> bytes:
@@ -198,12 +189,14 @@ def test_a_non_finite_packet_is_rejected_and_the_link_stays_up(
     assert_accounted(link)
 
 
+@pytest.mark.parametrize("mode", [b"x", Mode.ARM_ANGLES, Mode.WALKING], ids=["x", "nao_a", "nao_w"])
 def test_a_bad_mode_byte_drops_the_link_which_reconnects_to_a_new_sequence(
-    link: Link, peer: Peer
+    link: Link, peer: Peer, mode: Mode | bytes
 ) -> None:
+    """Another robot's mode (NAO's `a`, `w`) is a bad mode to the Comau link like any byte."""
     driver = Driver(link)
     conn = connect(driver, peer)
-    conn.sendall(good(41) + raw(42, mode=b"x") + good(43))
+    conn.sendall(good(41) + raw(42, mode=mode) + good(43))
     driver.until(lambda: link.counters.disconnects == 1)
     c = link.counters
     assert [p.seq for p in driver.packets] == [41]
@@ -344,63 +337,6 @@ def test_configuration_errors() -> None:
         Link("127.0.0.1", 1, max_bytes_per_tick=10)
     with pytest.raises(ConfigError, match="cannot resolve"):
         Link("no-such-host.invalid", 1)
-
-
-# -- the two decoding paths agree --------------------------------------------------------
-
-KINDS = st.sampled_from(["valid", "valid", "valid", "nan", "bad_mode"])
-STREAMS = st.lists(st.tuples(st.integers(0, 40), KINDS), min_size=1, max_size=60)
-
-
-def build(stream: list[tuple[int, str]]) -> bytearray:
-    data = bytearray()
-    for seq, kind in stream:
-        if kind == "nan":
-            data += raw(seq, [math.nan] * 6)
-        elif kind == "bad_mode":
-            data += raw(seq, mode=b"?")
-        else:
-            data += good(seq)
-    return data
-
-
-@settings(max_examples=300, deadline=None)
-@given(stream=STREAMS, last_seq=st.one_of(st.none(), st.integers(0, 40)))
-def test_scalar_and_vectorised_scans_keep_the_same_counts(
-    stream: list[tuple[int, str]], last_seq: int | None
-) -> None:
-    data = build(stream)
-    results = []
-    for vectorised in (False, True):
-        counters = LinkCounters()
-        result = scan_packets(data, len(stream), last_seq, counters, vectorised=vectorised)
-        results.append((result, counters))
-    (scalar, c_scalar), (vector, c_vector) = results
-    assert scalar == vector
-    assert c_scalar == c_vector
-    # The accounting closes once the newest packet is applied.
-    if scalar[0] >= 0:
-        c_scalar.applied += 1
-    assert c_scalar.outstanding == 0
-
-
-@settings(max_examples=200, deadline=None)
-@given(
-    seqs=st.lists(st.integers(0, 2**64 - 1), min_size=1, max_size=60, unique=True).map(sorted),
-    last_seq=st.one_of(st.none(), st.integers(0, 2**64 - 1)),
-)
-def test_increasing_all_valid_batches_agree_on_both_paths(
-    seqs: list[int], last_seq: int | None
-) -> None:
-    """The vectorised fast path (every packet good, seqs increasing), up to the uint64 range."""
-    data = bytearray(b"".join(raw(seq, [1e308, -1e308, 0.0, 1.0, 2.0, 3.0]) for seq in seqs))
-    results = []
-    for vectorised in (False, True):
-        counters = LinkCounters()
-        result = scan_packets(data, len(seqs), last_seq, counters, vectorised=vectorised)
-        results.append((result, counters))
-    assert results[0] == results[1]
-    assert results[0][1].rejected == 0
 
 
 # -- optional TLS ------------------------------------------------------------------------

@@ -25,6 +25,9 @@ from protocol import (
 )
 from tests.test_protocol_codec import CPacket, needs_little_endian
 
+# The mode bytes of SPEC section 2, spelled here so that the oracles do not lean on protocol.
+COMAU_MODE_BYTES = (b"j", b"i")
+ALL_MODE_BYTES = (b"j", b"i", b"a", b"w")
 # Shared machines are noisy: no per-example deadline, which would only measure the machine.
 relaxed = settings(deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
@@ -81,7 +84,7 @@ def test_every_valid_packet_round_trips_bit_for_bit(packet: Packet) -> None:
 def test_valid_packets_in_any_chunks_come_out_in_order(
     sent: list[Packet], sizes: list[int], tail: bytes
 ) -> None:
-    reader = PacketReader()
+    reader = PacketReader(frozenset(Mode))  # every robot's modes: all the packets generated
     received: list[Packet] = []
     for chunk in cut(b"".join(map(encode, sent)) + tail, sizes):
         reader.feed(chunk)
@@ -128,9 +131,9 @@ def test_decode_of_any_57_bytes_is_a_packet_or_a_protocol_error(data: bytes) -> 
     try:
         packet = decode(data)
     except InvalidModeError:
-        assert mode_byte not in (b"j", b"i")
+        assert mode_byte not in ALL_MODE_BYTES
     except NonFiniteValueError as exc:
-        assert mode_byte in (b"j", b"i")
+        assert mode_byte in ALL_MODE_BYTES
         assert not math.isfinite(values[exc.index])
         assert all(math.isfinite(v) for v in values[: exc.index])
     else:
@@ -178,7 +181,7 @@ def test_arbitrary_bytes_in_arbitrary_chunks_give_packets_or_protocol_errors(
 def classify(block: bytes) -> Packet | int | str:
     """What the reader must make of one 57-byte block, worked out from struct, not from protocol."""
     seq, *values, mode_byte = struct.unpack("<Q6dc", block)
-    if mode_byte not in (b"j", b"i"):
+    if mode_byte not in COMAU_MODE_BYTES:
         return "framing"
     for index, value in enumerate(values):
         if not math.isfinite(value):

@@ -1,0 +1,260 @@
+"""The receiving end of a packet stream, sans-IO: bytes in; the newest packet and its counts out.
+
+A receiver feeds what it read (``feed(data)``, or ``get_buffer(n)`` to ``recv_into`` and
+``buffer_updated(n)``: no copy) and calls ``take()`` once per batch (the LPC: once per tick).
+``take()`` looks at every whole packet buffered and returns the newest fresh valid one, or None;
+a partial packet stays buffered for the next batch (a short buffer is never an error).
+
+Accounting (SPEC section 7), in ``counters``. Every whole packet is ``received`` and ends as one of:
+
+- ``rejected``: a NaN/inf value (``rejected_non_finite``; its 57 bytes are skipped and the stream
+  is still aligned), or a mode byte outside the stream's ``modes`` (``rejected_bad_mode``). There is
+  no resync marker, so a bad mode loses the framing: ``framing_lost`` becomes True, the bytes after
+  the packet are not packets and go to ``partial_bytes_dropped``, and so does every byte fed until
+  ``reset()``. The receiver must drop the connection (the LPC's link does);
+- ``stale``: its seq did not increase over the last accepted one since the last ``reset()``;
+- ``superseded``: valid and fresh, but a newer one came in the same batch;
+- the newest: returned by ``take()``. The caller ends its accounting with ``mark_applied()``,
+  ``mark_ignored()`` or ``mark_rejected()`` before the next ``take()``; then
+  ``received = applied + superseded + stale + ignored + rejected`` holds exactly.
+
+A fresh seq more than one above the last accepted is a ``seq_gaps``; the first packet after a
+``reset()`` starts a new sequence (no gap, never stale). ``reset()`` is for a new connection: the
+partial packet buffered is dropped (counted), the framing and the sequence start again.
+
+Up to ``vectorise_above`` packets a batch are checked one by one with ``struct``; larger batches
+(a backlog after a stall) over a numpy view of the buffer (``protocol.bulk.scan_vectorised``). The
+outcome does not depend on the path: the same counts, the same newest packet, the same outcomes.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+
+from protocol.bulk import mode_table, scan_vectorised
+from protocol.counters import Outcome, StreamCounters
+from protocol.errors import StreamUsageError
+from protocol.packet import (
+    COMAU_MODES,
+    MODE_OFFSET,
+    PACKET_SIZE,
+    PACKET_STRUCT,
+    Mode,
+    Packet,
+    _decode_unchecked,
+)
+
+# Up to this many packets a batch, one by one is cheaper than numpy's fixed overhead (measured by
+# benchmarks/bench_control.py: the two cost the same near 8 packets).
+SCALAR_BATCH_MAX = 8
+# Initial buffer: 16 KiB and a partial packet, what the LPC's link reads a tick at most. The
+# buffer grows when a caller feeds more before taking.
+DEFAULT_CAPACITY_BYTES = 16 * 1024 + PACKET_SIZE
+
+
+class PacketStream:
+    """Reassembles, validates and accounts for the packets of one byte stream."""
+
+    __slots__ = (
+        "_bad_mode_byte",
+        "_buffer",
+        "_fill",
+        "_good_bytes",
+        "_good_table",
+        "_last_seq",
+        "_pending",
+        "_vectorise_above",
+        "_view",
+        "counters",
+        "modes",
+    )
+
+    def __init__(
+        self,
+        modes: Iterable[Mode] = COMAU_MODES,
+        *,
+        counters: StreamCounters | None = None,
+        capacity_bytes: int = DEFAULT_CAPACITY_BYTES,
+        vectorise_above: int = SCALAR_BATCH_MAX,
+    ) -> None:
+        self.modes = frozenset(modes)
+        if not self.modes or not all(isinstance(m, Mode) for m in self.modes):
+            raise StreamUsageError("a stream needs at least one protocol.Mode to accept")
+        self.counters = counters if counters is not None else StreamCounters()
+        self._good_bytes = frozenset(m.byte[0] for m in self.modes)
+        self._good_table = mode_table(self.modes)
+        self._vectorise_above = vectorise_above
+        self._buffer = bytearray(max(capacity_bytes, PACKET_SIZE))
+        self._view = memoryview(self._buffer)
+        self._fill = 0
+        self._last_seq: int | None = None
+        self._pending = False
+        self._bad_mode_byte: int | None = None
+
+    # -- state -------------------------------------------------------------------------------
+    @property
+    def framing_lost(self) -> bool:
+        """True after a bad mode byte, until ``reset()``: drop the connection."""
+        return self._bad_mode_byte is not None
+
+    @property
+    def bad_mode_byte(self) -> int | None:
+        """The mode byte that lost the framing (None: the framing is intact)."""
+        return self._bad_mode_byte
+
+    @property
+    def buffered_bytes(self) -> int:
+        """Bytes fed and not yet taken: less than one packet after a ``take()``."""
+        return self._fill
+
+    @property
+    def last_seq(self) -> int | None:
+        """The last accepted seq since the last ``reset()`` (None: none yet)."""
+        return self._last_seq
+
+    # -- bytes in ----------------------------------------------------------------------------
+    def feed(self, data: bytes | bytearray | memoryview) -> None:
+        """Append bytes read off the stream (copied: the caller may reuse its buffer)."""
+        size = len(data)
+        if self._bad_mode_byte is not None:
+            self.counters.bytes_received += size
+            self.counters.partial_bytes_dropped += size
+            return
+        self._reserve(size)
+        fill = self._fill
+        self._view[fill : fill + size] = data
+        self._fill = fill + size
+        self.counters.bytes_received += size
+
+    def get_buffer(self, size: int) -> memoryview:
+        """A writable view of `size` free bytes to receive into; then ``buffer_updated(n)``."""
+        self._reserve(size)
+        return self._view[self._fill : self._fill + size]
+
+    def buffer_updated(self, nbytes: int) -> None:
+        """`nbytes` were written at the start of the last ``get_buffer()`` view."""
+        self.counters.bytes_received += nbytes
+        if self._bad_mode_byte is not None:
+            self.counters.partial_bytes_dropped += nbytes
+            return
+        self._fill += nbytes
+
+    def _reserve(self, size: int) -> None:
+        needed = self._fill + size
+        if needed > len(self._buffer):
+            self._view.release()
+            self._buffer.extend(bytes(max(needed, 2 * len(self._buffer)) - len(self._buffer)))
+            self._view = memoryview(self._buffer)
+
+    # -- packets out -------------------------------------------------------------------------
+    def take(self, outcomes: list[Outcome] | None = None) -> Packet | None:
+        """Account for every whole packet buffered; the newest fresh valid one, or None.
+
+        `outcomes`, when given, gets one ``Outcome`` per packet of the batch, in stream order.
+        Raises ``StreamUsageError`` if the newest packet of the last batch was not marked.
+        """
+        if self._pending:
+            raise StreamUsageError("the last packet take() returned was not marked")
+        fill = self._fill
+        count = fill // PACKET_SIZE
+        if count == 0:
+            return None
+        counters = self.counters
+        if count > self._vectorise_above:
+            newest, self._last_seq, bad_mode = scan_vectorised(
+                self._buffer, count, self._last_seq, counters, self._good_table, outcomes
+            )
+        else:
+            newest, self._last_seq, bad_mode = self._scan(count, outcomes)
+        packet: Packet | None = None
+        if newest >= 0:
+            packet = _decode_unchecked(self._buffer, newest * PACKET_SIZE)
+            self._pending = True
+        if bad_mode >= 0:
+            self._bad_mode_byte = self._buffer[bad_mode * PACKET_SIZE + MODE_OFFSET]
+            counters.partial_bytes_dropped += fill - (bad_mode + 1) * PACKET_SIZE
+            self._fill = 0
+            return packet
+        taken = count * PACKET_SIZE
+        rest = fill - taken
+        if rest:
+            self._buffer[:rest] = self._view[taken:fill]
+        self._fill = rest
+        return packet
+
+    def _scan(self, count: int, outcomes: list[Outcome] | None) -> tuple[int, int | None, int]:
+        """One by one: ``(newest index or -1, last accepted seq, bad-mode index or -1)``."""
+        data = self._buffer
+        counters = self.counters
+        good_bytes = self._good_bytes
+        last_seq = self._last_seq
+        newest = -1
+        base = len(outcomes) if outcomes is not None else 0
+        unpack_from = PACKET_STRUCT.unpack_from
+        isfinite = math.isfinite
+        for index in range(count):
+            offset = index * PACKET_SIZE
+            counters.received += 1
+            if data[offset + MODE_OFFSET] not in good_bytes:
+                counters.rejected += 1
+                counters.rejected_bad_mode += 1
+                if outcomes is not None:
+                    outcomes.append(Outcome.BAD_MODE)
+                return newest, last_seq, index
+            seq, v0, v1, v2, v3, v4, v5, _ = unpack_from(data, offset)
+            if not (
+                isfinite(v0)
+                and isfinite(v1)
+                and isfinite(v2)
+                and isfinite(v3)
+                and isfinite(v4)
+                and isfinite(v5)
+            ):
+                counters.rejected += 1
+                counters.rejected_non_finite += 1
+                outcome = Outcome.NON_FINITE
+            elif last_seq is not None and seq <= last_seq:
+                counters.stale += 1
+                outcome = Outcome.STALE
+            else:
+                if last_seq is not None and seq - last_seq > 1:
+                    counters.seq_gaps += 1
+                if newest >= 0:
+                    counters.superseded += 1
+                    if outcomes is not None:
+                        outcomes[base + newest] = Outcome.SUPERSEDED
+                newest = index
+                last_seq = seq
+                outcome = Outcome.NEWEST
+            if outcomes is not None:
+                outcomes.append(outcome)
+        return newest, last_seq, -1
+
+    # -- the caller's part of the accounting -------------------------------------------------
+    def mark_applied(self) -> None:
+        """The packet take() returned became the target."""
+        self._settle()
+        self.counters.applied += 1
+
+    def mark_ignored(self) -> None:
+        """The packet take() returned arrived while the receiver was not applying targets."""
+        self._settle()
+        self.counters.ignored += 1
+
+    def mark_rejected(self) -> None:
+        """The packet take() returned was valid on the wire but unusable (e.g. unreachable)."""
+        self._settle()
+        self.counters.rejected += 1
+
+    def _settle(self) -> None:
+        if not self._pending:
+            raise StreamUsageError("no packet from take() is waiting to be marked")
+        self._pending = False
+
+    def reset(self) -> None:
+        """A new connection: drop the partial packet (counted), restart framing and sequence."""
+        self.counters.partial_bytes_dropped += self._fill
+        self._fill = 0
+        self._last_seq = None
+        self._bad_mode_byte = None
