@@ -2,8 +2,9 @@
 
 No model of its own: the peer feeds what it delivered, packet by packet, to the same
 ``protocol.PacketStream`` (the Comau modes) that the client's link reads with, so the rules exist
-once. A packet the stream returns is ``accepted``: the client counts it ``applied``,
-``superseded`` or ``ignored``, depending on the ticks it falls in.
+once. `as_dict()` names each count by where the client's report keeps it (``packets.stale``); the
+packets the client took as valid end as ``applied``, ``superseded`` or ``ignored`` depending on
+the ticks they fell in, which the peer cannot know, so their count is the sum ``ACCEPTED_KEY``.
 """
 
 from __future__ import annotations
@@ -12,6 +13,9 @@ from collections.abc import Sequence
 from typing import Any
 
 from protocol import COMAU_MODES, Mode, PacketStream, pack
+
+# The client report's keys whose sum is the packets the peer's model accepts (SPEC section 7).
+ACCEPTED_KEY = "packets.applied + packets.superseded + packets.ignored"
 
 
 class ExpectedAccounting:
@@ -36,13 +40,14 @@ class ExpectedAccounting:
             self.last_accepted_values = packet.values
 
     def as_dict(self) -> dict[str, Any]:
+        """The counts under the client report's names (a dotted path, or a sum of them)."""
         c = self._stream.counters
         return {
-            "received": c.received,
-            "accepted": c.applied,
-            "stale": c.stale,
-            "rejected": c.rejected,
-            "rejected_non_finite": c.rejected_non_finite,
-            "rejected_bad_mode": c.rejected_bad_mode,
-            "seq_gaps": c.seq_gaps,
+            "packets.received": c.received,
+            ACCEPTED_KEY: c.applied,
+            "packets.stale": c.stale,
+            "packets.rejected": c.rejected,
+            "packets.rejected_non_finite": c.rejected_non_finite,
+            "packets.rejected_bad_mode": c.rejected_bad_mode,
+            "packets.seq_gaps": c.seq_gaps,
         }

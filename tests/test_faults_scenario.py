@@ -156,13 +156,13 @@ def test_the_accounting_model_follows_the_spec() -> None:
     model.delivered(1, ok, Mode.CARTESIAN)  # a new sequence
     model.delivered(2, ok, Mode.ARM_ANGLES)  # a NAO mode: bad to the Comau client
     assert model.as_dict() == {
-        "received": 8,
-        "accepted": 3,
-        "stale": 2,
-        "rejected": 3,
-        "rejected_non_finite": 1,
-        "rejected_bad_mode": 2,
-        "seq_gaps": 1,
+        "packets.received": 8,
+        "packets.applied + packets.superseded + packets.ignored": 3,
+        "packets.stale": 2,
+        "packets.rejected": 3,
+        "packets.rejected_non_finite": 1,
+        "packets.rejected_bad_mode": 2,
+        "packets.seq_gaps": 1,
     }
     assert model.last_accepted_seq == 1
     assert model.last_accepted_values == ok
@@ -220,7 +220,8 @@ def test_the_peer_writes_what_its_summary_says() -> None:
     assert seqs == [*range(1, 11), 9, 16, *range(17, 117)]
     expected = result["expected"]
     assert isinstance(expected, dict)
-    assert expected["stale"] == 1 and expected["seq_gaps"] == 1 and expected["rejected"] == 1
+    assert expected["packets.stale"] == 1 and expected["packets.seq_gaps"] == 1
+    assert expected["packets.rejected"] == 1
 
 
 def test_list_names_every_bundled_scenario(capsys: pytest.CaptureFixture[str]) -> None:
