@@ -1,99 +1,327 @@
-"""The client's tick against a live server: execution time split into its parts and wake-up
-latency, with and without SCHED_FIFO, in both packet modes, against cyclictest in the same run.
+"""The client's tick, before and after its restructuring, against a bare reference: one process,
+the same minutes, variants interleaved in blocks (A/B/C/A/B/C ...).
 
-For each packet mode (``joints``, ``ik``) a ``teleop-server --source synthetic`` is started on a
-free port, and ``c5g-client`` runs against it for the duration, once with ``--no-realtime``
-(SCHED_OTHER, GC still frozen) and once with the real-time set-up (SCHED_FIFO 80, mlockall, one
-CPU, cpu_dma_latency 0). The figures come from the client's own report: ``exec_time_us``,
-``exec_parts_us`` (decode = link poll and packet decode, ik = the target stage with the inverse
-kinematics of ``i`` packets, interp = the interpolator's step (Ruckig), sim = pybullet command,
-step and read) and ``wake_latency_us``. ``cyclictest -i 2000 -m -p 80`` runs for the same number
-of wake-ups on the same CPU, alone, as the reference.
+Variants (each block builds its own link, target stage, Ruckig and pybullet, connects to the same
+local ``teleop-server --source synthetic``, then runs ``--block-ticks`` releases):
 
-    python benchmarks/bench_client_tick.py [--quick] [--duration S] [--cpu N]
+- ``before``: the tick as it was before issue 9 (``benchmarks/legacy_tick.py``, a frozen copy);
+- ``after``: the product's ``ControlLoop``;
+- ``bare``: Ruckig + pybullet in a plain loop on the same timer (a new target every 15 ticks, the
+  synthetic operator's 30 Hz): what the two libraries cost at this period with no LPC around them.
 
-Targets (issue): execution p99 <= 100 us, max <= 500 us; wake-up p99 within 1.2x cyclictest's.
-Figures are printed, never asserted.
+Figures per variant, over all its blocks, µs: wake-up latency, execution (the tick's
+deadline-relevant work), the LPC's own work (link, target, interpolator: what the real LPC runs)
+and the robot simulation (pybullet, which stands in for the controller and the arm), p50/p99/max;
+deadline misses and skipped releases; then each variant's per-block p50 and p99 as ratios to the
+``before`` block beside it. The hypervisor's steal time and the load average are printed for each
+round: the machine is shared, and only figures of the same round compare.
+
+    python benchmarks/bench_client_tick.py [--quick] [--period-ms 2] [--block-ticks N]
+        [--rounds N] [--variants before after bare] [--mode joints|ik] [--no-realtime] [--cpu N]
+
+Targets (issue 9): execution p99 <= 100 us and max <= 500 us at 2 ms; at 0.4 ms, 10^5 ticks with
+at most 0.1 % deadline misses (``--period-ms 0.4 --variants after --block-ticks 100000
+--rounds 1``). Figures are printed, never asserted.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import os
-import socket
 import subprocess
 import sys
-import tempfile
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 if str(REPO_ROOT) not in sys.path:
     sys.path.insert(0, str(REPO_ROOT))
 
-from measurement.percentiles import (  # noqa: E402
-    CyclictestResult,
-    cyclictest_command,
-    run_cyclictest,
-)
-from measurement.processes import free_port, wait_for_listener  # noqa: E402
+from benchmarks.legacy_tick import LegacyLoop, LegacySettings  # noqa: E402
+from c5g_client.interpolators import make_interpolator  # noqa: E402
+from c5g_client.link import Link  # noqa: E402
+from c5g_client.modality import Modality  # noqa: E402
+from c5g_client.profile import RobotProfile, load_profile  # noqa: E402
+from c5g_client.realtime import RealtimeSettings, realtime_session  # noqa: E402
+from c5g_client.sim import RobotSim  # noqa: E402
+from c5g_client.stats import percentiles_us  # noqa: E402
+from c5g_client.target import JointTargetStage  # noqa: E402
+from c5g_client.timer import PeriodicTimer  # noqa: E402
+from measurement.processes import console_script, free_port, wait_for_listener  # noqa: E402
+from measurement.run_summary import cpu_times, steal_percent  # noqa: E402
 
-BIN = Path(sys.executable).parent
-FULL_DURATION_S = 30.0
-QUICK_DURATION_S = 5.0
-PERIOD_MS = 2.0
+VARIANTS = ("before", "after", "bare")
+STALE_TIMEOUT_NS = 200_000_000
+CONNECT_TIMEOUT_S = 10.0
 SERVER_START_TIMEOUT_S = 20.0
+BARE_TARGET_EVERY_TICKS = 15
+KEYS = ("p50", "p99", "max")
+FIGURES = ("wake", "exec", "lpc", "sim")
 EXEC_P99_TARGET_US = 100.0
 EXEC_MAX_TARGET_US = 500.0
-WAKE_RATIO_TARGET = 1.2
-KEYS = ("p50", "p90", "p99", "p999", "max")
 
 
-def _script(name: str) -> str:
-    exe = BIN / name
-    return str(exe) if exe.exists() else name
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Block:
+    """One block's per-tick times (ns) and counts."""
+
+    variant: str
+    wake_ns: np.ndarray
+    exec_ns: np.ndarray
+    lpc_ns: np.ndarray
+    sim_ns: np.ndarray
+    misses: int
+    skipped: int
+
+    def figure(self, name: str) -> np.ndarray:
+        return {"wake": self.wake_ns, "exec": self.exec_ns, "lpc": self.lpc_ns, "sim": self.sim_ns}[
+            name
+        ]
 
 
-def _run_client(
-    mode: str, realtime: bool, duration_s: float, cpu: int | None, *, pin_server: bool = True
-) -> dict[str, Any]:
+@dataclass(slots=True, kw_only=True)
+class Parts:
+    profile: RobotProfile
+    period_ns: int
+    link: Link
+    sim: RobotSim
+    stage: JointTargetStage
+    interp: Any
+    timer: PeriodicTimer
+
+
+def _connected_parts(profile: RobotProfile, period_ns: int, port: int) -> Parts:
+    period_s = period_ns / 1e9
+    link = Link("127.0.0.1", port)
+    deadline = time.monotonic() + CONNECT_TIMEOUT_S
+    while not link.connected:
+        if time.monotonic() > deadline:
+            raise RuntimeError(f"no connection to the server on port {port}")
+        link.poll(time.monotonic_ns())
+        time.sleep(0.001)
+    return Parts(
+        profile=profile,
+        period_ns=period_ns,
+        link=link,
+        sim=RobotSim(profile, period_s),
+        stage=JointTargetStage(profile, Modality.CRCOPEN_POS_ABSOLUTE),
+        interp=make_interpolator("ruckig", profile, period_s),
+        timer=PeriodicTimer(period_ns),
+    )
+
+
+def _from_record(variant: str, record: Any, rows: int, misses: int, skipped: int) -> Block:
+    """A block from a recorder's arrays (release, start, end, and the parts decode, ik, interp,
+    sim in that order), the first `rows` of them."""
+    parts = np.asarray(record.part_ns[:rows])
+    return Block(
+        variant=variant,
+        wake_ns=record.start_ns[:rows] - record.release_ns[:rows],
+        exec_ns=record.end_ns[:rows] - record.start_ns[:rows],
+        lpc_ns=parts[:, :3].sum(axis=1),
+        sim_ns=parts[:, 3].copy(),
+        misses=misses,
+        skipped=skipped,
+    )
+
+
+def run_before(p: Parts, ticks: int) -> Block:
+    loop = LegacyLoop(
+        settings=LegacySettings(
+            period_ns=p.period_ns,
+            stale_timeout_ns=STALE_TIMEOUT_NS,
+            duration_ns=ticks * p.period_ns,
+        ),
+        clock=p.timer.clock, timer=p.timer, link=p.link, stage=p.stage, interpolator=p.interp,
+        sim=p.sim, capacity_ticks=ticks + 2,
+    )  # fmt: skip
+    loop.run()
+    r = loop.recorder
+    return _from_record("before", r, r.stored, loop.deadline_misses, p.timer.skipped_releases)
+
+
+def run_after(p: Parts, ticks: int) -> Block:
+    from c5g_client.loop import ControlLoop, LoopSettings
+
+    loop = ControlLoop(
+        settings=LoopSettings(
+            period_ns=p.period_ns,
+            stale_timeout_ns=STALE_TIMEOUT_NS,
+            duration_ns=ticks * p.period_ns,
+            capacity_ticks=ticks + 2,
+        ),
+        clock=p.timer.clock, timer=p.timer, link=p.link, stage=p.stage, interpolator=p.interp,
+        sim=p.sim,
+    )  # fmt: skip
+    loop.run()
+    log = loop.recorder.log()
+    return _from_record("after", log, len(log), loop.deadline_misses, p.timer.skipped_releases)
+
+
+def run_bare(p: Parts, ticks: int) -> Block:
+    """Ruckig and pybullet only, on the same timer: the floor under any tick."""
+    home = p.profile.home_rad
+    targets = [home + 0.2 * np.sin(np.arange(6) + k) for k in range(16)]
+    interp, sim, timer = p.interp, p.sim, p.timer
+    now = timer.clock.now_ns
+    out = np.zeros(6)
+    interp.reset(home.copy())
+    times = np.zeros((ticks, 4), dtype=np.int64)
+    timer.start(now() + p.period_ns)
+    for k in range(ticks):
+        release = timer.wait()
+        start = now()
+        if k % BARE_TARGET_EVERY_TICKS == 0:
+            interp.set_target(targets[(k // BARE_TARGET_EVERY_TICKS) % 16])
+        interp.step()
+        t_interp = now()
+        sim.command(interp.position)
+        sim.step()
+        sim.read_positions(out)
+        end = now()
+        row = times[k]
+        row[0], row[1], row[2], row[3] = release, start, t_interp, end
+    release_ns, start_ns, t_interp_ns, end_ns = times.T
+    return Block(
+        variant="bare",
+        wake_ns=start_ns - release_ns,
+        exec_ns=end_ns - start_ns,
+        lpc_ns=t_interp_ns - start_ns,
+        sim_ns=end_ns - t_interp_ns,
+        misses=int(np.count_nonzero(end_ns > release_ns + p.period_ns)),
+        skipped=timer.skipped_releases,
+    )
+
+
+RUNNERS: dict[str, Callable[[Parts, int], Block]] = {
+    "before": run_before,
+    "after": run_after,
+    "bare": run_bare,
+}
+
+
+def _start_server(mode: str, cpu: int) -> tuple[subprocess.Popen[bytes], int]:
     port = free_port()
-    # The ROS-PC and the LPC are two machines on the real cell: the server is kept off the
-    # client's CPU so that it does not evict the client's caches between ticks.
-    others = set(os.sched_getaffinity(0)) - ({cpu} if cpu is not None else set())
+    others = set(os.sched_getaffinity(0)) - {cpu}
 
     def off_the_client_cpu() -> None:
-        if others and pin_server:
+        # The ROS-PC and the LPC are two machines on the real cell.
+        if others:
             os.sched_setaffinity(0, others)
 
     server = subprocess.Popen(
-        [_script("teleop-server"), "--source", "synthetic", "--mode", mode, "--port", str(port),
-         "--log-level", "WARNING"],
+        [*console_script("teleop-server"), "--source", "synthetic", "--mode", mode,
+         "--port", str(port), "--log-level", "WARNING"],
         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
         preexec_fn=off_the_client_cpu,
     )  # fmt: skip
-    try:
-        if not wait_for_listener(port, server, SERVER_START_TIMEOUT_S):
-            raise RuntimeError(f"teleop-server did not listen on port {port}")
-        with tempfile.TemporaryDirectory() as tmp:
-            report_path = Path(tmp) / "report.json"
-            command = [
-                _script("c5g-client"), "--port", str(port), "--duration", str(duration_s),
-                "--period-ms", str(PERIOD_MS), "--report", str(report_path), "--no-status",
-            ]  # fmt: skip
-            command.append("--realtime" if realtime else "--no-realtime")
-            if cpu is not None:
-                command += ["--cpu", str(cpu)]
-            done = subprocess.run(
-                command, capture_output=True, text=True, timeout=duration_s * 3 + 60, check=False
+    if not wait_for_listener(port, server, SERVER_START_TIMEOUT_S):
+        server.kill()
+        server.wait()
+        raise RuntimeError(f"teleop-server did not listen on port {port}")
+    return server, port
+
+
+def _row(name: str, figures: dict[str, float]) -> str:
+    return f"{name:<8s}" + "".join(f"{figures[k]:>9.1f}" for k in KEYS)
+
+
+def _print_pooled(blocks: list[Block], variants: Sequence[str], period_ns: int) -> None:
+    head = "".join(f"{f + ' ' + k:>9s}" for f in FIGURES for k in KEYS)
+    print(f"{'variant':<8s}{'ticks':>8s}{'misses':>8s}{'skipped':>8s}{head}")
+    for v in variants:
+        mine = [b for b in blocks if b.variant == v]
+        if not mine:
+            continue
+        cells = ""
+        for f in FIGURES:
+            figures = percentiles_us(np.concatenate([b.figure(f) for b in mine]))
+            cells += "".join(f"{figures[k]:>9.1f}" for k in KEYS)
+        ticks = sum(len(b.exec_ns) for b in mine)
+        misses = sum(b.misses for b in mine)
+        skipped = sum(b.skipped for b in mine)
+        print(f"{v:<8s}{ticks:>8d}{misses:>8d}{skipped:>8d}{cells}")
+        if v == "after":
+            exec_us = percentiles_us(np.concatenate([b.exec_ns for b in mine]))
+            met = exec_us["p99"] <= EXEC_P99_TARGET_US and exec_us["max"] <= EXEC_MAX_TARGET_US
+            share = 100.0 * misses / max(1, ticks + skipped)
+            print(
+                f"  after: execution target (p99 <= {EXEC_P99_TARGET_US:g}, max <= "
+                f"{EXEC_MAX_TARGET_US:g} us) {'met' if met else 'NOT met'}; "
+                f"misses {share:.3f} % of {ticks + skipped} releases at {period_ns / 1e6:g} ms"
             )
-            if done.returncode not in (0, 1):
-                raise RuntimeError(f"c5g-client failed: {done.stderr.strip()[-500:]}")
-            report: dict[str, Any] = json.loads(report_path.read_text())
-            return report
+
+
+def _print_ratios(rounds: list[list[Block]], variants: Sequence[str]) -> None:
+    """Per round, each variant's p50 and p99 over the ``before`` block of the same round."""
+    others = [v for v in variants if v != "before"]
+    if "before" not in variants or not others:
+        return
+    print("ratios to `before` of the same round (median over rounds), exec and lpc:")
+    for v in others:
+        cells = []
+        for f in ("exec", "lpc"):
+            for k in ("p50", "p99"):
+                ratios = []
+                for blocks in rounds:
+                    by = {b.variant: b for b in blocks}
+                    base = percentiles_us(by["before"].figure(f))[k]
+                    ratios.append(percentiles_us(by[v].figure(f))[k] / base if base else 0.0)
+                cells.append(f"{f} {k} {float(np.median(ratios)):.2f}x")
+        print(f"  {v:<8s}" + "  ".join(cells))
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="bench_client_tick", description=__doc__.split("\n")[0])
+    parser.add_argument("--quick", action="store_true", help="1000 ticks a block, 2 rounds")
+    parser.add_argument("--period-ms", type=float, default=2.0)
+    parser.add_argument("--block-ticks", type=int, default=None, metavar="N")
+    parser.add_argument("--rounds", type=int, default=None, metavar="N")
+    parser.add_argument("--variants", nargs="+", default=list(VARIANTS), choices=VARIANTS)
+    parser.add_argument("--mode", default="joints", choices=["joints", "ik"])
+    parser.add_argument("--realtime", action=argparse.BooleanOptionalAction, default=True)
+    parser.add_argument("--cpu", type=int, default=None, help="the client's CPU (the last)")
+    args = parser.parse_args(argv)
+    block_ticks = args.block_ticks or (1000 if args.quick else 2500)
+    rounds = args.rounds or (2 if args.quick else 4)
+    cpu = args.cpu if args.cpu is not None else max(os.sched_getaffinity(0))
+    period_ns = round(args.period_ms * 1e6)
+    profile = load_profile()
+    print(
+        f"# bench_client_tick: period {args.period_ms:g} ms, {rounds} rounds of "
+        f"{block_ticks} ticks per variant, {args.mode} packets, client CPU {cpu}, "
+        f"{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f}"
+    )
+    server, port = _start_server(args.mode, cpu)
+    all_rounds: list[list[Block]] = []
+    try:
+        rt = RealtimeSettings(realtime=args.realtime, cpu=cpu)
+        with realtime_session(rt) as sched:
+            print(f"# scheduling {sched.policy} {sched.priority}, mlockall {sched.mlockall}, "
+                  f"cpu {sched.cpu_affinity}; {'; '.join(sched.notes) or 'complete'}")  # fmt: skip
+            for r in range(rounds):
+                before = cpu_times()
+                blocks = []
+                for v in args.variants:
+                    parts = _connected_parts(profile, period_ns, port)
+                    try:
+                        blocks.append(RUNNERS[v](parts, block_ticks))
+                    finally:
+                        parts.link.close()
+                        parts.sim.close()
+                steal = steal_percent(before, cpu_times())
+                shown = ", ".join(f"{c} {s:.1f} %" for c, s in sorted(steal.items()))
+                p99s = "  ".join(
+                    f"{b.variant} exec p99 {percentiles_us(b.exec_ns)['p99']:.1f}" for b in blocks
+                )
+                print(f"round {r + 1}: steal {shown or 'n/a'}; load {os.getloadavg()[0]:.2f}; "
+                      f"{p99s}")  # fmt: skip
+                all_rounds.append(blocks)
     finally:
         server.terminate()
         try:
@@ -101,162 +329,11 @@ def _run_client(
         except subprocess.TimeoutExpired:
             server.kill()
             server.wait()
-
-
-def _row(name: str, figures: dict[str, float]) -> str:
-    return f"  {name:<34s}" + "".join(f"{figures[k]:>10.1f}" for k in KEYS)
-
-
-def _print_client(label: str, report: dict[str, Any]) -> None:
-    sched = report["scheduling"]
-    print(
-        f"{label}: ticks={report['ticks']} misses={report['deadline_misses']} "
-        f"max_consecutive={report['max_consecutive_misses']} "
-        f"skipped={report['skipped_releases']} applied={report['packets']['applied']} "
-        f"ik_unreachable={report['packets'].get('ik_unreachable', 0)} "
-        f"policy={sched['policy']}/{sched['priority']} mlockall={sched['mlockall']} "
-        f"cpu={sched['cpu_affinity']} dma_latency={sched.get('cpu_dma_latency_us')}"
-    )
-    for note in sched.get("notes", []):
-        print(f"  note: {note}")
-    print("  " + " " * 34 + "".join(f"{k + ' us':>10s}" for k in KEYS))
-    print(_row("wake-up latency", report["wake_latency_us"]))
-    print(_row("execution (whole tick)", report["exec_time_us"]))
-    for part, figures in report["exec_parts_us"].items():
-        print(_row(f"  part {part}", figures))
-    exec_us = report["exec_time_us"]
-    verdict = (
-        "met" if exec_us["p99"] <= EXEC_P99_TARGET_US and exec_us["max"] <= EXEC_MAX_TARGET_US
-        else "NOT met"
-    )  # fmt: skip
-    print(
-        f"  execution target (p99 <= {EXEC_P99_TARGET_US:g} us, max <= "
-        f"{EXEC_MAX_TARGET_US:g} us): {verdict}"
-    )
-
-
-def _warm_parts(samples: int) -> None:
-    """Each part called back to back in this process (caches warm, no sleep between calls): the
-    intrinsic cost, against which the in-loop figures show what a sleeping period costs."""
-    import numpy as np
-
-    from c5g_client.interpolators import make_interpolator
-    from c5g_client.link import Link
-    from c5g_client.modality import Modality
-    from c5g_client.profile import load_profile
-    from c5g_client.sim import RobotSim
-    from c5g_client.stats import percentiles_us
-    from c5g_client.target import JointTargetStage
-    from protocol import Mode, Packet
-
-    profile = load_profile()
-    home = profile.home_rad.copy()
-    out = np.zeros(6)
-    stage = JointTargetStage(profile, Modality.CRCOPEN_POS_ABSOLUTE)
-    stage.enter(home)
-    joint_packet = Packet(seq=1, values=tuple(home + 0.1), mode=Mode.JOINTS)
-    pose_packet = Packet(seq=1, values=(700.0, 100.0, 1000.0, 0.0, 180.0, 0.0), mode=Mode.CARTESIAN)
-    interp = make_interpolator("ruckig", profile, PERIOD_MS / 1000.0)
-    interp.reset(home.copy())
-    targets = [home + 0.2 * np.sin(np.arange(6) + k) for k in range(16)]
-    with (
-        socket.create_server(("127.0.0.1", 0)) as listener,
-        RobotSim(profile, PERIOD_MS / 1000.0) as sim,
-    ):
-        link = Link("127.0.0.1", listener.getsockname()[1])
-        while not link.connected:
-            link.poll(time.monotonic_ns())
-            time.sleep(0.001)
-        peer, _ = listener.accept()
-        counter = iter(range(1 << 62))
-
-        def set_target() -> None:
-            interp.set_target(targets[next(counter) % 16])
-
-        def sim_part() -> None:
-            sim.command(interp.position)
-            sim.step()
-            sim.read_positions(out)
-
-        parts = (
-            ("link poll, no data", lambda: link.poll(time.monotonic_ns())),
-            ("target j (modality, clamp)", lambda: stage.compute(joint_packet, home, home, out)),
-            ("target i (IK, modality, clamp)", lambda: stage.compute(pose_packet, home, home, out)),
-            ("ruckig set_target (new target)", set_target),
-            ("ruckig step", interp.step),
-            ("pybullet command+step+read", sim_part),
-        )
-        print(f"parts back to back, {samples} calls each (warm caches):")
-        print("  " + " " * 34 + "".join(f"{k + ' us':>10s}" for k in KEYS))
-        for name, call in parts:
-            times = np.empty(samples, dtype=np.int64)
-            for i in range(samples):
-                t = time.perf_counter_ns()
-                call()
-                times[i] = time.perf_counter_ns() - t
-            print(_row(name, percentiles_us(times)))
-        peer.close()
-        link.close()
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="bench_client_tick", description=__doc__.split("\n")[0])
-    parser.add_argument("--quick", action="store_true", help=f"{QUICK_DURATION_S:g} s per run")
-    parser.add_argument("--duration", type=float, default=None, metavar="S")
-    parser.add_argument("--cpu", type=int, default=None, help="CPU for the FIFO runs (last)")
-    parser.add_argument("--modes", nargs="+", default=["joints", "ik"], choices=["joints", "ik"])
-    parser.add_argument("--server-anywhere", action="store_true",
-                        help="let the server run on the client's CPU too")  # fmt: skip
-    parser.add_argument("--no-cyclictest", action="store_true", help="skip the reference")
-    parser.add_argument("--no-warm", action="store_true", help="skip the back-to-back parts")
-    args = parser.parse_args(argv)
-    duration_s = args.duration or (QUICK_DURATION_S if args.quick else FULL_DURATION_S)
-    cpu = args.cpu if args.cpu is not None else max(os.sched_getaffinity(0))
-    ticks = round(duration_s * 1000.0 / PERIOD_MS)
-    print(
-        f"# bench_client_tick: {duration_s:g} s per run ({ticks} ticks at {PERIOD_MS:g} ms), "
-        f"{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f}, client CPU {cpu}, "
-        f"server {'anywhere' if args.server_anywhere else 'off the client CPU'}"
-    )
-
-    if not args.no_warm:
-        _warm_parts(2000 if args.quick else 10000)
-    cyclic: CyclictestResult | str = "skipped (--no-cyclictest)"
-    if not args.no_cyclictest:
-        cyclic = run_cyclictest(
-            cyclictest_command(
-                interval_us=int(PERIOD_MS * 1000), loops=ticks, priority=80, cpu=cpu
-            ),
-            timeout_s=duration_s * 3 + 30,
-        )
-    cyclic_p99: float | None = None
-    if isinstance(cyclic, str):
-        print(f"cyclictest -i 2000 -m -p 80 -a {cpu}: {cyclic}")
-    else:
-        figures = cyclic.percentiles_us()
-        cyclic_p99 = figures["p99"]
-        print(f"cyclictest -i 2000 -m -p 80 -a {cpu}: {cyclic.ticks} wake-ups")
-        print("  " + " " * 34 + "".join(f"{k + ' us':>10s}" for k in KEYS))
-        print(_row("wake-up latency", figures))
-
-    for mode in args.modes:
-        for realtime in (False, True):
-            label = f"c5g-client {mode} {'SCHED_FIFO' if realtime else 'SCHED_OTHER'}"
-            try:
-                report = _run_client(
-                    mode, realtime, duration_s, cpu, pin_server=not args.server_anywhere
-                )
-            except (RuntimeError, OSError, subprocess.TimeoutExpired) as exc:
-                print(f"{label}: failed: {exc}")
-                continue
-            _print_client(label, report)
-            if realtime and cyclic_p99:
-                ratio = report["wake_latency_us"]["p99"] / cyclic_p99
-                verdict = "met" if ratio <= WAKE_RATIO_TARGET else "NOT met"
-                print(
-                    f"  wake-up p99 / cyclictest p99 = {ratio:.2f} "
-                    f"(target <= {WAKE_RATIO_TARGET:g}): {verdict}"
-                )
+    blocks = [b for rnd in all_rounds for b in rnd]
+    print("pooled, us (wake = start - release; exec = the tick's deadline-relevant work;")
+    print("lpc = link + target + interpolator; sim = pybullet, the controller and arm stand-in):")
+    _print_pooled(blocks, args.variants, period_ns)
+    _print_ratios(all_rounds, args.variants)
     return 0
 
 
