@@ -150,10 +150,7 @@ def run_after(p: Parts, ticks: int) -> Block:
 
     loop = ControlLoop(
         settings=LoopSettings(
-            period_ns=p.period_ns,
-            stale_timeout_ns=STALE_TIMEOUT_NS,
-            duration_ns=ticks * p.period_ns,
-            capacity_ticks=ticks + 2,
+            stale_timeout_ns=STALE_TIMEOUT_NS, duration_ns=ticks * p.period_ns
         ),
         clock=p.timer.clock, timer=p.timer, link=p.link, stage=p.stage, interpolator=p.interp,
         sim=p.sim,
@@ -299,6 +296,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     server, port = _start_server(args.mode, cpu)
     all_rounds: list[list[Block]] = []
+    n = len(args.variants)
     try:
         rt = RealtimeSettings(realtime=args.realtime, cpu=cpu)
         with realtime_session(rt) as sched:
@@ -307,7 +305,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             for r in range(rounds):
                 before = cpu_times()
                 blocks = []
-                for v in args.variants:
+                # Each round starts one variant later: no variant always runs first.
+                for v in args.variants[r % n :] + args.variants[: r % n]:
                     parts = _connected_parts(profile, period_ns, port)
                     try:
                         blocks.append(RUNNERS[v](parts, block_ticks))

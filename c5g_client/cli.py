@@ -193,17 +193,16 @@ def run(config: ClientConfig) -> int:
     from c5g_client.realtime import RealtimeSettings, realtime_session
     from c5g_client.sim import RobotSim
     from c5g_client.status import StatusLine
+    from c5g_client.summary import summarize
     from c5g_client.target import JointTargetStage
     from c5g_client.timer import PeriodicTimer
 
     profile = load_profile(config.profile_path)
     period_s = config.period_s
     settings = LoopSettings(
-        period_ns=config.period_ns,
         stale_timeout_ns=config.stale_timeout_ns,
         duration_ns=round(config.duration_s * 1e9) if config.duration_s is not None else None,
         fault_after_misses=config.fault_after_misses,
-        capacity_ticks=config.record_capacity_ticks,
     )
     timer = PeriodicTimer(config.period_ns, spin_ns=config.spin_ns)
     crash: Exception | None = None
@@ -253,7 +252,8 @@ def run(config: ClientConfig) -> int:
     scheduling = sched.as_dict()
     if not sched.gc_frozen:
         scheduling["gc_frozen"] = True
-    summary = loop.summary(
+    summary = summarize(
+        loop,
         scheduling=scheduling,
         interpolator=config.interpolator.value,
         profile=profile.name,

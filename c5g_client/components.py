@@ -21,7 +21,12 @@ class ClockLike(Protocol):
 
 
 class TimerLike(Protocol):
+    """What the loop's `Deadlines` need of `c5g_client.timer.PeriodicTimer`."""
+
     skipped_releases: int
+
+    @property
+    def period_ns(self) -> int: ...
 
     def start(self, t0_ns: int | None = None) -> int: ...
 

@@ -7,7 +7,6 @@ Every value has its unit in its name. The loop reads the derived integer nanosec
 from __future__ import annotations
 
 import enum
-import math
 from pathlib import Path
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
@@ -22,11 +21,6 @@ DEFAULT_STALE_TIMEOUT_MS = 200.0
 DEFAULT_PORT = 5000
 # SCHED_FIFO priority when none is given: the one cyclictest is run with for the reference figures.
 DEFAULT_PRIORITY = 80
-# Without --duration the record grows by chunks of this many ticks (~210 kB). A chunk is made
-# after the end of a tick's timed part and takes ~0.1 ms here, well inside the slack of even the
-# 0.4 ms period; one chunk of 10 minutes at 2 ms (300,000 ticks, 60 MB) took 52 ms: 25 periods
-# without a command.
-GROWTH_CHUNK_TICKS = 1024
 
 
 class ModalityName(enum.StrEnum):
@@ -106,12 +100,3 @@ class ClientConfig(BaseModel):
     @property
     def stale_timeout_ns(self) -> int:
         return round(self.stale_timeout_ms * 1_000_000)
-
-    @property
-    def record_capacity_ticks(self) -> int:
-        """Ticks the recorder is allocated for before the run: the whole run when its duration is
-        known, else the first of the chunks it grows by (`GROWTH_CHUNK_TICKS`)."""
-        if self.duration_s is None:
-            return GROWTH_CHUNK_TICKS
-        # Rounded up, plus one: releases at t0, t0 + period, ... before t0 + duration.
-        return math.ceil(self.duration_s * 1000.0 / self.period_ms) + 1

@@ -8,16 +8,12 @@ three (6,) rows into existing memory.
 Allocation happens only in whole chunks: the first chunk of `capacity_ticks` rows is made (and
 touched, so its pages are resident before `mlockall` and the loop) by the constructor; when a run
 without a fixed duration fills it, `record` makes one more chunk of `chunk_ticks` rows
-(`GROWTH_CHUNK_TICKS` by default: about 100 kB, a few tens of µs to allocate and touch, where a
-30 000-row chunk took milliseconds, a deadline miss). That happens once every `chunk_ticks` ticks,
-after the tick's end time was taken (outside the timed part, but inside the period), and is
-counted in `chunks`. With `max_ticks` set, rows beyond it are not stored (counted in
-`dropped_ticks`) and only the post-mortem ring keeps the newest of them.
+(`GROWTH_CHUNK_TICKS` by default). That happens once every `chunk_ticks` ticks, after the tick's
+end time was taken (outside the timed part, but inside the period), and is counted in `chunks`.
 
-Deadline accounting (SPEC section 6) is computed vectorised after the run: wake latency = start -
-release, execution = end - start, a deadline miss is a tick that ends after its next release
-(release + period). The recorder also keeps the live count of consecutive misses, which the loop
-needs for the C5G timeout fault.
+The statistics of a finished run are computed vectorised: wake latency = start - release,
+execution = end - start, a deadline miss is a tick that ends after its next release (release +
+period). The live deadline accounting of the run is `c5g_client.deadlines.Deadlines`'.
 """
 
 from __future__ import annotations
@@ -30,10 +26,10 @@ from numpy.typing import ArrayLike, NDArray
 from c5g_client.errors import ConfigError
 
 __all__ = [
+    "GROWTH_CHUNK_TICKS",
     "PARTS",
     "PERCENTILE_KEYS",
     "PERCENTILE_METHOD",
-    "POST_MORTEM_TICKS",
     "TickLog",
     "TickRecorder",
     "deadline_miss_mask",
@@ -48,10 +44,11 @@ PERCENTILE_KEYS: tuple[str, ...] = ("p50", "p90", "p99", "p999", "max")
 _PERCENTILES = [50.0, 90.0, 99.0, 99.9]
 PERCENTILE_METHOD: Final = "linear"
 """numpy's default (Hyndman & Fan type 7): interpolates between the two nearest samples."""
-POST_MORTEM_TICKS = 50
-GROWTH_CHUNK_TICKS = 512
-"""Rows per chunk added when the first one is full: small enough to allocate within a tick."""
-"""How many of the newest ticks the post-mortem keeps."""
+# Rows per chunk when a run without a fixed duration fills its record (~210 kB). A chunk is made
+# after the end of a tick's timed part and takes ~0.1 ms here, well inside the slack of even the
+# 0.4 ms period; one chunk of 10 minutes at 2 ms (300,000 ticks, 60 MB) took 52 ms: 25 periods
+# without a command.
+GROWTH_CHUNK_TICKS = 1024
 JOINTS = 6
 NS_PER_US = 1_000.0
 
@@ -209,65 +206,29 @@ class _Chunk:
 class TickRecorder:
     """Preallocated per-tick records of a run; see the module docstring for when it allocates."""
 
-    __slots__ = (
-        "_capacity",
-        "_chunk",
-        "_chunk_index",
-        "_chunks",
-        "_max_ticks",
-        "_ring",
-        "_ring_index",
-        "_ring_ticks",
-        "consecutive_misses",
-        "dropped_ticks",
-        "period_ns",
-        "ticks",
-    )
+    __slots__ = ("_chunk", "_chunk_index", "_chunk_ticks", "_chunks", "period_ns", "ticks")
 
     def __init__(
-        self,
-        capacity_ticks: int,
-        *,
-        period_ns: int,
-        max_ticks: int | None = None,
-        ring_ticks: int = POST_MORTEM_TICKS,
-        chunk_ticks: int = GROWTH_CHUNK_TICKS,
+        self, capacity_ticks: int, *, period_ns: int, chunk_ticks: int = GROWTH_CHUNK_TICKS
     ) -> None:
         if capacity_ticks <= 0:
             raise ConfigError(f"capacity_ticks must be positive, got {capacity_ticks}")
         if period_ns <= 0:
             raise ConfigError(f"period_ns must be positive, got {period_ns}")
-        if max_ticks is not None and max_ticks < 0:
-            raise ConfigError(f"max_ticks must not be negative, got {max_ticks}")
-        if ring_ticks <= 0:
-            raise ConfigError(f"ring_ticks must be positive, got {ring_ticks}")
         if chunk_ticks <= 0:
             raise ConfigError(f"chunk_ticks must be positive, got {chunk_ticks}")
-        self._capacity = chunk_ticks
-        self._max_ticks = max_ticks
+        self._chunk_ticks = chunk_ticks
         self.period_ns = period_ns
-        first = capacity_ticks if max_ticks is None else max(1, min(capacity_ticks, max_ticks))
-        self._chunk = _Chunk(first)
+        self._chunk = _Chunk(capacity_ticks)
         self._chunks: list[_Chunk] = [self._chunk]
         self._chunk_index = 0
-        self._ring_ticks = ring_ticks
-        self._ring = _Chunk(ring_ticks)
-        self._ring_index = 0
         self.ticks = 0
-        """Ticks recorded (stored or dropped)."""
-        self.dropped_ticks = 0
-        """Ticks past `max_ticks`, kept only in the post-mortem ring."""
-        self.consecutive_misses = 0
-        """Deadline misses in a row up to the newest tick (0 after a tick that met its deadline)."""
+        """Ticks recorded."""
 
     @property
     def chunks(self) -> int:
         """Chunks allocated so far (1 + the growths)."""
         return len(self._chunks)
-
-    @property
-    def stored_ticks(self) -> int:
-        return self.ticks - self.dropped_ticks
 
     def record(
         self,
@@ -282,30 +243,15 @@ class TickRecorder:
         target: NDArray[np.float64],
         cmd: NDArray[np.float64],
         meas: NDArray[np.float64],
-    ) -> int:
-        """Store one tick; returns the number of consecutive deadline misses up to it."""
-        if end_ns > release_ns + self.period_ns:
-            self.consecutive_misses += 1
-        else:
-            self.consecutive_misses = 0
+    ) -> None:
+        """Store one tick (a new chunk first when the current one is full)."""
         chunk = self._chunk
         i = self._chunk_index
         if i == chunk.release_ns.shape[0]:
-            if self._max_ticks is not None and self.stored_ticks >= self._max_ticks:
-                chunk = self._ring
-                i = self._ring_index
-                self._ring_index = (i + 1) % self._ring_ticks
-                self.dropped_ticks += 1
-            else:
-                rows = self._capacity
-                if self._max_ticks is not None:
-                    rows = min(rows, self._max_ticks - self.stored_ticks)
-                chunk = _Chunk(rows)
-                self._chunks.append(chunk)
-                self._chunk = chunk
-                self._chunk_index = i = 0
-        if chunk is not self._ring:
-            self._chunk_index = i + 1
+            chunk = self._chunk = _Chunk(self._chunk_ticks)
+            self._chunks.append(chunk)
+            i = 0
+        self._chunk_index = i + 1
         chunk.release_ns[i] = release_ns
         chunk.start_ns[i] = start_ns
         chunk.end_ns[i] = end_ns
@@ -319,7 +265,6 @@ class TickRecorder:
         chunk.cmd[i] = cmd
         chunk.meas[i] = meas
         self.ticks += 1
-        return self.consecutive_misses
 
     def log(self) -> TickLog:
         """The stored ticks as contiguous arrays (copies; call after the run)."""
@@ -332,23 +277,3 @@ class TickRecorder:
                 for name in _Chunk.__slots__
             },
         )
-
-    def post_mortem(self, ticks: int | None = None) -> TickLog:
-        """The newest `ticks` ticks (default and at most: the ring size), oldest first."""
-        count = min(self._ring_ticks if ticks is None else ticks, self._ring_ticks, self.ticks)
-        log = self.log()
-        if self.dropped_ticks == 0:
-            tail = slice(len(log) - count, len(log))
-            return TickLog(
-                period_ns=self.period_ns,
-                **{name: getattr(log, name)[tail] for name in _Chunk.__slots__},
-            )
-        # Rows past max_ticks live in the ring; merge the stored tail with them, in time order.
-        ring_rows = min(self.dropped_ticks, self._ring_ticks)
-        order = (np.arange(ring_rows) + (self._ring_index - ring_rows)) % self._ring_ticks
-        merged = {}
-        for name in _Chunk.__slots__:
-            stored = getattr(log, name)
-            ring = getattr(self._ring, name)[order]
-            merged[name] = np.concatenate([stored, ring])[-count:] if count else ring[:0]
-        return TickLog(period_ns=self.period_ns, **merged)

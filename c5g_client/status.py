@@ -23,11 +23,13 @@ class LoopCounters(Protocol):
     """What the status line reads from the loop (attributes, read without locking)."""
 
     ticks: int
-    deadline_misses: int
     watchdog_holds: int
     holding: bool
     wake_ring_ns: npt.NDArray[np.int64]
     """The newest wake latencies (ns), written by the loop at ``tick % len``."""
+
+    @property
+    def deadline_misses(self) -> int: ...
 
     @property
     def applied(self) -> int: ...

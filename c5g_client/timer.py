@@ -124,11 +124,6 @@ class PeriodicTimer:
     def t0_ns(self) -> int:
         return self._t0_ns
 
-    @property
-    def next_release_ns(self) -> int:
-        """The release the next `wait` aims at (before any skipping)."""
-        return self._t0_ns + self._next_index * self._period_ns
-
     def start(self, t0_ns: int | None = None) -> int:
         """Fix release 0 at `t0_ns` (default: now) and reset the counters; returns t0."""
         self._t0_ns = self._clock.now_ns() if t0_ns is None else t0_ns

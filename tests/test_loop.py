@@ -17,10 +17,11 @@ from c5g_client.clock import FakeClock
 from c5g_client.interpolators import make_interpolator
 from c5g_client.kinematics import forward, zyz_deg_to_matrix
 from c5g_client.limits import check_limits
-from c5g_client.loop import ControlLoop, LoopSettings
+from c5g_client.loop import ControlLoop, LoopSettings, RunEnd
 from c5g_client.modality import Modality
 from c5g_client.profile import RobotProfile, load_profile
 from c5g_client.report import RunSummary, read_trajectory, write_trajectory
+from c5g_client.summary import summarize
 from c5g_client.target import JointTargetStage
 from c5g_client.timer import PeriodicTimer
 from protocol import Mode, Packet
@@ -57,11 +58,10 @@ def make_loop(
     link = ScriptedLink(packets, connected=connected)
     loop = ControlLoop(
         settings=LoopSettings(
-            period_ns=PERIOD_NS,
             stale_timeout_ns=round(stale_timeout_ms * 1e6),
             duration_ns=ticks * PERIOD_NS,
             fault_after_misses=fault_after_misses,
-            capacity_ticks=capacity_ticks or ticks + 2,
+            capacity_ticks=capacity_ticks,
         ),
         clock=clock,
         timer=PeriodicTimer(PERIOD_NS, clock=clock),
@@ -75,7 +75,7 @@ def make_loop(
 
 def run(loop: ControlLoop) -> RunSummary:
     loop.run()
-    return loop.summary()
+    return summarize(loop)
 
 
 def identity_holds(summary: RunSummary) -> bool:
@@ -125,7 +125,12 @@ def test_late_ticks_and_overruns_are_counted_exactly(profile: RobotProfile) -> N
     assert summary.faults == ()
 
 
-def test_consecutive_misses_raise_the_timeout_fault_and_hold(profile: RobotProfile) -> None:
+def test_consecutive_misses_raise_the_timeout_fault_and_end_the_run_standing(
+    profile: RobotProfile,
+) -> None:
+    """Three missed ticks in a row with a fault after 3: the timeout fault at the third, a smooth
+    stop, no target applied any more, and the run ends once the robot stands, not at the end of
+    its duration."""
     target = profile.home_rad + np.radians([20, 10, -10, 30, 20, 40])
 
     def exec_ns(tick: int) -> int:
@@ -150,9 +155,47 @@ def test_consecutive_misses_raise_the_timeout_fault_and_hold(profile: RobotProfi
     assert summary.packets["applied"] == 53
     assert summary.packets["ignored"] == summary.ticks_total - 53
     assert identity_holds(summary)
-    velocity = np.diff(summary.trace.cmd, axis=0) / PERIOD_S
-    assert np.all(np.abs(velocity[-20:]) < 1e-9)
+    assert loop.end_reason is RunEnd.FAULT
+    assert 53 < summary.ticks_total < 400
+    speed = np.abs(np.diff(summary.trace.cmd, axis=0)).max(axis=1) / PERIOD_S
+    assert speed[52] > 0.1  # it was moving at the fault
+    assert np.all(np.diff(speed[-20:]) < 0) and speed[-1] < 1e-3  # braked to a standstill
     assert check_limits(summary.trace.cmd, profile, PERIOD_S).ok
+
+
+def test_the_timeout_fault_says_n_when_an_overrun_jumps_past_it(profile: RobotProfile) -> None:
+    """Fault after 3: tick 50 is late (1 missed cycle), tick 51 overruns by 2.5 periods (2 more,
+    and 2 releases skipped): 4 cycles lost by tick 52, the fault is raised there and is the one of
+    3."""
+
+    def exec_ns(tick: int) -> int:
+        return {50: 2_100_000, 51: 5_100_000}.get(tick, ON_TIME_NS)
+
+    loop, _ = make_loop(profile, ticks=100, exec_ns=exec_ns, fault_after_misses=3)
+    summary = run(loop)
+    (fault,) = summary.faults
+    assert fault.tick == 52
+    assert fault.detail == "3 consecutive missed cycles"
+    assert summary.skipped_releases == 2
+    assert loop.end_reason is RunEnd.FAULT
+
+
+def test_a_run_ends_at_its_duration_or_when_stopped(profile: RobotProfile) -> None:
+    loop, _ = make_loop(profile, ticks=30)
+    assert loop.run() is RunEnd.DURATION
+    assert loop.end_reason is RunEnd.DURATION and loop.ticks == 30
+
+    loops: list[ControlLoop] = []
+
+    def exec_ns(tick: int) -> int:
+        if tick == 9:
+            loops[0].request_stop()  # as a signal handler would, during tick 9
+        return ON_TIME_NS
+
+    stopping, _ = make_loop(profile, ticks=30, exec_ns=exec_ns)
+    loops.append(stopping)
+    assert stopping.run() is RunEnd.STOPPED
+    assert stopping.ticks == 10 and stopping.faults == []
 
 
 def test_accounting_identity_with_stale_rejected_superseded(profile: RobotProfile) -> None:
@@ -344,7 +387,7 @@ def test_an_error_out_of_the_run_still_leaves_a_report_with_a_fault(
     with pytest.raises(RuntimeError):
         loop.run()
     loop.add_fault("internal_error", "RuntimeError: physics client lost")
-    summary = loop.summary()
+    summary = summarize(loop)
     assert summary.ticks_total == 30
     assert [f.kind for f in summary.faults] == ["internal_error"]
     pm = summary.post_mortems[-1]

@@ -1,4 +1,4 @@
-"""Percentiles on known data and the deadline accounting of the tick recorder."""
+"""Percentiles on known data, the tick recorder and the statistics of its log."""
 
 from __future__ import annotations
 
@@ -88,48 +88,13 @@ def test_recorder_stores_rows_and_accounts_deadlines() -> None:
     assert set(summary["parts_us"]) == set(PARTS)
 
 
-def test_record_returns_the_live_consecutive_miss_count() -> None:
-    recorder = TickRecorder(10, period_ns=PERIOD_NS)
-    late_end = PERIOD_NS + 1
-    counts = [
-        recorder.record(0, 0, late_end, 0, 0, 0, 0, 0, ZERO6, ZERO6, ZERO6),
-        recorder.record(0, 0, late_end, 0, 0, 0, 0, 0, ZERO6, ZERO6, ZERO6),
-        recorder.record(0, 0, 1, 0, 0, 0, 0, 0, ZERO6, ZERO6, ZERO6),
-        recorder.record(0, 0, late_end, 0, 0, 0, 0, 0, ZERO6, ZERO6, ZERO6),
-    ]
-    assert counts == [1, 2, 0, 1]
-
-
 def test_recorder_grows_by_whole_chunks() -> None:
     recorder = TickRecorder(8, period_ns=PERIOD_NS, chunk_ticks=5)
     fill(recorder, 20)
     assert recorder.chunks == 4  # 8 + 5 + 5 + 5 rows
     log = recorder.log()
     assert log.seq.tolist() == list(range(20))
-    assert recorder.dropped_ticks == 0
-
-
-def test_recorder_capped_keeps_the_newest_in_the_ring() -> None:
-    recorder = TickRecorder(8, period_ns=PERIOD_NS, max_ticks=10, ring_ticks=5, chunk_ticks=8)
-    fill(recorder, 23)
-    assert recorder.ticks == 23
-    assert recorder.dropped_ticks == 13
-    assert len(recorder.log()) == 10
-    assert recorder.post_mortem().seq.tolist() == [18, 19, 20, 21, 22]
-
-
-def test_post_mortem_is_the_newest_ticks_in_order() -> None:
-    recorder = TickRecorder(16, period_ns=PERIOD_NS, chunk_ticks=7)
-    fill(recorder, 70)
-    tail = recorder.post_mortem()
-    assert tail.seq.tolist() == list(range(20, 70))
-    assert recorder.post_mortem(3).seq.tolist() == [67, 68, 69]
-
-
-def test_post_mortem_of_a_short_run() -> None:
-    recorder = TickRecorder(16, period_ns=PERIOD_NS)
-    fill(recorder, 4)
-    assert recorder.post_mortem().seq.tolist() == [0, 1, 2, 3]
+    assert recorder.ticks == 20
 
 
 def test_empty_recorder() -> None:
@@ -139,9 +104,7 @@ def test_empty_recorder() -> None:
     assert log.summary()["wake_latency_us"]["max"] == 0.0
 
 
-@pytest.mark.parametrize(
-    "kwargs", [{"capacity_ticks": 0}, {"period_ns": 0}, {"ring_ticks": 0}, {"chunk_ticks": 0}]
-)
+@pytest.mark.parametrize("kwargs", [{"capacity_ticks": 0}, {"period_ns": 0}, {"chunk_ticks": 0}])
 def test_recorder_refuses_bad_sizes(kwargs: dict[str, int]) -> None:
     args = {"capacity_ticks": 4, "period_ns": PERIOD_NS} | kwargs
     with pytest.raises(ConfigError):

@@ -1,0 +1,95 @@
+"""What a finished run of the control loop produced (`summarize`), after the run and never in
+a tick: the record, the deadline accounting, the packet and link counters, the faults and a
+post-mortem of the ticks up to each event (a link loss, a watchdog hold, a fault).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+from c5g_client.loop import ControlLoop
+from c5g_client.report import PACKET_KEYS, POST_MORTEM_TICKS, PostMortem, RunSummary
+from c5g_client.stats import TickLog
+
+__all__ = ["MAX_POST_MORTEMS", "summarize"]
+
+# Post-mortems stored in full per run; later events are counted in a note only (each copies
+# POST_MORTEM_TICKS rows, and a flapping link must not grow the report without bound).
+MAX_POST_MORTEMS = 16
+# Sub-counts of the link's that the report gives beside SPEC's packet keys, when the link has them.
+_LINK_DETAIL_KEYS = ("rejected_non_finite", "rejected_bad_mode", "partial_bytes_dropped")
+
+
+def summarize(
+    loop: ControlLoop,
+    *,
+    scheduling: Mapping[str, object] | None = None,
+    interpolator: str = "",
+    profile: str = "",
+    notes: Sequence[str] = (),
+) -> RunSummary:
+    """The `RunSummary` of `loop` (call after its `run`)."""
+    log = loop.recorder.log()
+    deadlines = loop.deadlines
+    t0_ns = deadlines.t0_ns
+    n = len(log)
+    duration_ns = int(log.end_ns[-1]) - t0_ns if n else 0
+    post_mortems = [
+        PostMortem(
+            kind=kind,
+            tick=tick,
+            t_s=(release_ns - t0_ns) / 1e9,
+            ticks=_rows_up_to(log, tick),
+            t0_ns=t0_ns,
+        )
+        for kind, tick, release_ns in loop.events[:MAX_POST_MORTEMS]
+    ]
+    all_notes = list(notes)
+    if len(loop.events) > MAX_POST_MORTEMS:
+        all_notes.append(
+            f"{len(loop.events) - MAX_POST_MORTEMS} later post-mortem events not stored"
+        )
+    counters = loop.link.counters.as_dict()
+    packets = {key: counters[key] for key in PACKET_KEYS}
+    packets["ik_unreachable"] = loop.stage.ik_unreachable
+    packets["clamped"] = loop.stage.clamped
+    packets.update({key: counters[key] for key in _LINK_DETAIL_KEYS if key in counters})
+    return RunSummary(
+        period_s=deadlines.period_ns / 1e9,
+        duration_s=max(0, duration_ns) / 1e9,
+        t0_ns=t0_ns,
+        trace=log,
+        ticks_total=loop.ticks,
+        deadline_misses=deadlines.deadline_misses,
+        max_consecutive_misses=deadlines.max_consecutive_misses,
+        skipped_releases=deadlines.skipped_releases,
+        packets=packets,
+        link={
+            "connects": counters["connects"],
+            "disconnects": counters["disconnects"],
+            "watchdog_holds": loop.watchdog_holds,
+        },
+        scheduling=dict(scheduling or {}),
+        modality=loop.stage.modality_name,
+        faults=tuple(loop.faults),
+        post_mortems=tuple(post_mortems),
+        interpolator=interpolator,
+        profile=profile,
+        notes=tuple(all_notes),
+    )
+
+
+def _rows_up_to(log: TickLog, tick: int) -> TickLog:
+    """The POST_MORTEM_TICKS rows of `log` up to and including `tick`."""
+    rows = slice(max(0, tick + 1 - POST_MORTEM_TICKS), tick + 1)
+    return TickLog(
+        period_ns=log.period_ns,
+        release_ns=log.release_ns[rows],
+        start_ns=log.start_ns[rows],
+        end_ns=log.end_ns[rows],
+        part_ns=log.part_ns[rows],
+        seq=log.seq[rows],
+        target=log.target[rows],
+        cmd=log.cmd[rows],
+        meas=log.meas[rows],
+    )
