@@ -20,7 +20,7 @@ import sys
 from collections.abc import Iterator, Sequence
 from types import FrameType
 
-from c5g_client.config import ClientConfig, ModalityName
+from c5g_client.config import ClientConfig
 from c5g_client.errors import C5GClientError, ConfigError, ProfileError
 from c5g_client.report import (
     RunSummary,
@@ -36,12 +36,6 @@ EXIT_OK = 0
 EXIT_FAULT = 1
 EXIT_FAILURE = 1
 """A runtime error that is not a fault (one line on stderr); never the usage status."""
-
-_MODALITY_BY_NAME = {
-    ModalityName.ABSOLUTE: "CRCOPEN_POS_ABSOLUTE",
-    ModalityName.RELATIVE: "CRCOPEN_POS_RELATIVE",
-    ModalityName.ADDITIVE: "CRCOPEN_POS_ADDITIVE",
-}
 
 
 COMMAND_LINE = ModelCommandLine(
@@ -108,70 +102,39 @@ def _stop_on_signals(stop: object) -> Iterator[None]:
 def run(config: ClientConfig) -> int:
     """One run of the client with `config`; returns the exit status."""
     # Imported here: pybullet and Ruckig load in a few hundred ms, not needed for --help.
-    from c5g_client.interpolators import make_interpolator
-    from c5g_client.link import Link
-    from c5g_client.loop import ControlLoop, LoopSettings
-    from c5g_client.modality import Modality
-    from c5g_client.profile import load_profile
+    from c5g_client.assembly import open_loop
     from c5g_client.realtime import RealtimeSettings, realtime_session
-    from c5g_client.sim import RobotSim
     from c5g_client.status import StatusLine
     from c5g_client.summary import summarize
-    from c5g_client.target import JointTargetStage
-    from c5g_client.timer import PeriodicTimer
 
-    profile = load_profile(config.profile_path)
     period_s = config.period_s
-    settings = LoopSettings(
-        stale_timeout_ns=config.stale_timeout_ns,
-        duration_ns=round(config.duration_s * 1e9) if config.duration_s is not None else None,
-        fault_after_misses=config.fault_after_misses,
-    )
-    timer = PeriodicTimer(config.period_ns, spin_ns=config.spin_ns)
     crash: Exception | None = None
-    with RobotSim(profile, period_s, gui=config.gui) as sim:
-        link = Link(
-            config.host,
-            config.port,
-            tls_ca=config.tls_ca,
-            tls_server_hostname=config.tls_server_name,
+    with open_loop(config) as assembled:
+        loop, profile = assembled.loop, assembled.parts.profile
+        status = StatusLine(loop, period_s=period_s, stream=sys.stderr, enabled=config.status)
+        rt = RealtimeSettings(
+            realtime=config.realtime,
+            priority=config.priority,
+            cpu=config.cpu,
+            mlock=config.mlock,
+            dma_latency=config.dma_latency,
         )
-        try:
-            loop = ControlLoop(
-                settings=settings,
-                clock=timer.clock,
-                timer=timer,
-                link=link,
-                stage=JointTargetStage(profile, Modality(_MODALITY_BY_NAME[config.modality])),
-                interpolator=make_interpolator(config.interpolator.value, profile, period_s),
-                sim=sim,
-            )
-            status = StatusLine(loop, period_s=period_s, stream=sys.stderr, enabled=config.status)
-            rt = RealtimeSettings(
-                realtime=config.realtime,
-                priority=config.priority,
-                cpu=config.cpu,
-                mlock=config.mlock,
-                dma_latency=config.dma_latency,
-            )
-            # The status thread starts before the real-time set-up: it stays at normal priority.
-            with status, _stop_on_signals(loop.request_stop), realtime_session(rt) as sched:
-                if sched.notes:
-                    # Said once, then the run goes on with what was obtained.
-                    print(
-                        "c5g-client: real-time set-up incomplete, running on: "
-                        + "; ".join(sched.notes),
-                        file=sys.stderr,
-                    )
-                gc_guard = contextlib.nullcontext() if sched.gc_frozen else _gc_off()
-                with gc_guard:
-                    try:
-                        loop.run()
-                    except Exception as exc:  # a bug must not lose the record of the run
-                        crash = exc
-                        loop.add_fault("internal_error", f"{type(exc).__name__}: {exc}")
-        finally:
-            link.close()
+        # The status thread starts before the real-time set-up: it stays at normal priority.
+        with status, _stop_on_signals(loop.request_stop), realtime_session(rt) as sched:
+            if sched.notes:
+                # Said once, then the run goes on with what was obtained.
+                print(
+                    "c5g-client: real-time set-up incomplete, running on: "
+                    + "; ".join(sched.notes),
+                    file=sys.stderr,
+                )
+            gc_guard = contextlib.nullcontext() if sched.gc_frozen else _gc_off()
+            with gc_guard:
+                try:
+                    loop.run()
+                except Exception as exc:  # a bug must not lose the record of the run
+                    crash = exc
+                    loop.add_fault("internal_error", f"{type(exc).__name__}: {exc}")
     scheduling = sched.as_dict()
     if not sched.gc_frozen:
         scheduling["gc_frozen"] = True

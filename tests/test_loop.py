@@ -13,17 +13,18 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from c5g_client.assembly import MODALITY_BY_NAME, build_loop, build_parts
 from c5g_client.clock import FakeClock
-from c5g_client.interpolators import make_interpolator
+from c5g_client.config import ClientConfig, ModalityName
+from c5g_client.interpolators import InterpolatorName
 from c5g_client.kinematics import forward, zyz_deg_to_matrix
 from c5g_client.limits import check_limits
-from c5g_client.loop import ControlLoop, LoopSettings, RunEnd
+from c5g_client.loop import ControlLoop, RunEnd
 from c5g_client.modality import Modality
 from c5g_client.profile import RobotProfile, load_profile
 from c5g_client.report import RunSummary, read_trajectory, write_trajectory
 from c5g_client.summary import summarize
 from c5g_client.target import JointTargetStage
-from c5g_client.timer import PeriodicTimer
 from protocol import Mode, Packet
 from tests.loop_doubles import ScriptedLink, TimedSim
 
@@ -56,20 +57,25 @@ def make_loop(
 ) -> tuple[ControlLoop, ScriptedLink]:
     clock = FakeClock(start_ns=1_000_000_000)
     link = ScriptedLink(packets, connected=connected)
-    loop = ControlLoop(
-        settings=LoopSettings(
-            stale_timeout_ns=round(stale_timeout_ms * 1e6),
-            duration_ns=ticks * PERIOD_NS,
-            fault_after_misses=fault_after_misses,
-            capacity_ticks=capacity_ticks,
-        ),
+    name = {enum: name for name, enum in MODALITY_BY_NAME.items()}.get(modality)
+    config = ClientConfig(
+        period_ms=PERIOD_NS / 1e6,
+        duration_s=ticks * PERIOD_S,
+        stale_timeout_ms=stale_timeout_ms,
+        fault_after_misses=fault_after_misses,
+        modality=name or ModalityName.ABSOLUTE,
+        interpolator=InterpolatorName(interpolator),
+    )
+    parts = build_parts(
+        config,
+        profile=profile,
         clock=clock,
-        timer=PeriodicTimer(PERIOD_NS, clock=clock),
         link=link,
-        stage=JointTargetStage(profile, modality),
-        interpolator=make_interpolator(interpolator, profile, PERIOD_S),
+        # LISTEN is no --modality choice: only a stage made for it stays there.
+        stage=None if name is not None else JointTargetStage(profile, modality),
         sim=TimedSim(clock, exec_ns, profile.home_rad),
     )
+    loop = build_loop(config, parts, capacity_ticks=capacity_ticks)
     return loop, link
 
 
