@@ -43,9 +43,9 @@ if str(REPO_ROOT) not in sys.path:
     sys.path.insert(0, str(REPO_ROOT))
 
 from benchmarks.legacy_tick import LegacyLoop, LegacySettings  # noqa: E402
-from c5g_client.interpolators import make_interpolator  # noqa: E402
+from c5g_client.assembly import LoopParts, build_loop, build_parts, make_link, make_sim  # noqa: E402
+from c5g_client.config import ClientConfig  # noqa: E402
 from c5g_client.link import Link  # noqa: E402
-from c5g_client.modality import Modality  # noqa: E402
 from c5g_client.profile import RobotProfile, load_profile  # noqa: E402
 from c5g_client.realtime import RealtimeSettings, realtime_session  # noqa: E402
 from c5g_client.sim import RobotSim  # noqa: E402
@@ -88,6 +88,7 @@ class Block:
 class Parts:
     profile: RobotProfile
     period_ns: int
+    config: ClientConfig
     link: Link
     sim: RobotSim
     stage: JointTargetStage
@@ -96,22 +97,27 @@ class Parts:
 
 
 def _connected_parts(profile: RobotProfile, period_ns: int, port: int) -> Parts:
-    period_s = period_ns / 1e9
-    link = Link("127.0.0.1", port)
+    config = ClientConfig(
+        port=port, period_ms=period_ns / 1e6, stale_timeout_ms=STALE_TIMEOUT_NS / 1e6
+    )
+    link = make_link(config)
     deadline = time.monotonic() + CONNECT_TIMEOUT_S
     while not link.connected:
         if time.monotonic() > deadline:
             raise RuntimeError(f"no connection to the server on port {port}")
         link.poll(time.monotonic_ns())
         time.sleep(0.001)
+    sim = make_sim(config, profile)
+    built = build_parts(config, profile=profile, link=link, sim=sim)
     return Parts(
         profile=profile,
         period_ns=period_ns,
+        config=config,
         link=link,
-        sim=RobotSim(profile, period_s),
-        stage=JointTargetStage(profile, Modality.CRCOPEN_POS_ABSOLUTE),
-        interp=make_interpolator("ruckig", profile, period_s),
-        timer=PeriodicTimer(period_ns),
+        sim=sim,
+        stage=built.stage,
+        interp=built.interpolator,
+        timer=built.timer,
     )
 
 
@@ -146,15 +152,12 @@ def run_before(p: Parts, ticks: int) -> Block:
 
 
 def run_after(p: Parts, ticks: int) -> Block:
-    from c5g_client.loop import ControlLoop, LoopSettings
-
-    loop = ControlLoop(
-        settings=LoopSettings(
-            stale_timeout_ns=STALE_TIMEOUT_NS, duration_ns=ticks * p.period_ns
-        ),
-        clock=p.timer.clock, timer=p.timer, link=p.link, stage=p.stage, interpolator=p.interp,
+    config = p.config.model_copy(update={"duration_s": ticks * p.period_ns / 1e9})
+    parts = LoopParts(
+        profile=p.profile, timer=p.timer, link=p.link, stage=p.stage, interpolator=p.interp,
         sim=p.sim,
     )  # fmt: skip
+    loop = build_loop(config, parts)
     loop.run()
     log = loop.recorder.log()
     return _from_record("after", log, len(log), loop.deadline_misses, p.timer.skipped_releases)
