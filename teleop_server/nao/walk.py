@@ -1,0 +1,105 @@
+"""What NAO is told to do with its legs: the paper's nine commands, the walk speeds, the state a
+`w` packet carries.
+
+A `w` packet's six values are ``[vx m/s, vy m/s, omega rad/s, posture, 0, 0]``: NAO's own frame
+(x forward, y to its left, omega counter-clockwise seen from above, i.e. turning left), posture 0
+crouched and 1 standing. A crouched NAO does not walk: its velocity is 0 whatever the last motion
+command was; standing up again does not resume an old motion either.
+
+Speeds are constant (paper IV.C: "the velocity with which the robot moves has been set to a
+constant value. If the walking velocity is too high the robot starts to swing"); the defaults are
+low on purpose, see `WalkSpeeds`.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+
+from pydantic import BaseModel, ConfigDict, Field, FiniteFloat
+
+
+class Command(enum.StrEnum):
+    """The commands NAO understands, by voice and by gesture (paper III.A.c and IV.A)."""
+
+    STAND_UP = "stand_up"
+    SIT_DOWN = "sit_down"
+    FORWARD = "forward"
+    BACKWARD = "backward"
+    LEFT = "left"
+    RIGHT = "right"
+    TURN_LEFT = "turn_left"
+    TURN_RIGHT = "turn_right"
+    STOP = "stop"
+
+
+class WalkSpeeds(BaseModel):
+    """The constant walking speeds (flags of `teleop-server --robot nao`).
+
+    NAO walks at up to about 0.1 m/s forwards. The defaults are half of that forwards and
+    backwards, a little less sideways (NAO's side steps are its least stable) and 0.3 rad/s
+    (17 °/s) turning: slow enough that an operator who sees the robot through its camera can stop
+    it before an obstacle, the paper's reason for low constant speeds.
+    """
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    forward_m_s: FiniteFloat = Field(default=0.05, gt=0.0, le=0.5)
+    side_m_s: FiniteFloat = Field(default=0.04, gt=0.0, le=0.5)
+    turn_rad_s: FiniteFloat = Field(default=0.3, gt=0.0, le=2.0)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class WalkState:
+    """Posture and walking velocity: what one `w` packet says."""
+
+    standing: bool = False
+    """NAO starts crouched (paper V: "NAO starts in crouching position")."""
+    vx_m_s: float = 0.0
+    vy_m_s: float = 0.0
+    omega_rad_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not self.standing and (self.vx_m_s or self.vy_m_s or self.omega_rad_s):
+            raise ValueError("a crouched NAO does not walk: its velocity must be 0")
+
+    def values(self) -> tuple[float, float, float, float, float, float]:
+        """The six values of its `w` packet."""
+        posture = 1.0 if self.standing else 0.0
+        return (self.vx_m_s, self.vy_m_s, self.omega_rad_s, posture, 0.0, 0.0)
+
+    def moving(
+        self, *, forward: int = 0, side: int = 0, turn: int = 0, speeds: WalkSpeeds
+    ) -> WalkState:
+        """This posture with the velocity of the given directions (-1, 0, +1 each); a crouched
+        NAO stays still."""
+        if not self.standing:
+            return self
+        return WalkState(
+            standing=True,
+            vx_m_s=forward * speeds.forward_m_s,
+            vy_m_s=side * speeds.side_m_s,
+            omega_rad_s=turn * speeds.turn_rad_s,
+        )
+
+    def after(self, command: Command, speeds: WalkSpeeds) -> WalkState:
+        """The state once `command` is obeyed. A spoken motion command replaces the whole
+        velocity (one movement at a time); sitting down stops; standing up starts still."""
+        if command is Command.STAND_UP:
+            return self if self.standing else WalkState(standing=True)
+        if command is Command.SIT_DOWN:
+            return WalkState(standing=False)
+        if command is Command.STOP:
+            return self.moving(speeds=speeds)
+        forward, side, turn = _DIRECTIONS[command]
+        return self.moving(forward=forward, side=side, turn=turn, speeds=speeds)
+
+
+_DIRECTIONS: dict[Command, tuple[int, int, int]] = {
+    Command.FORWARD: (1, 0, 0),
+    Command.BACKWARD: (-1, 0, 0),
+    Command.LEFT: (0, 1, 0),
+    Command.RIGHT: (0, -1, 0),
+    Command.TURN_LEFT: (0, 0, 1),
+    Command.TURN_RIGHT: (0, 0, -1),
+}
