@@ -33,9 +33,19 @@ from teleop_server.config import (
 )
 from teleop_server.errors import TeleopServerError
 from teleop_server.filter import FILTER_NAMES
+from teleop_server.nao.gestures import (
+    DEFAULT_CROUCH_THRESHOLD_M,
+    DEFAULT_STEP_THRESHOLD_M,
+    DEFAULT_TURN_THRESHOLD_DEG,
+)
+from teleop_server.nao.walk import (
+    DEFAULT_SIDE_SPEED_M_S,
+    DEFAULT_TURN_SPEED_RAD_S,
+    DEFAULT_WALK_SPEED_M_S,
+)
 from teleop_server.one_euro import DEFAULT_BETA, DEFAULT_D_CUTOFF_HZ, DEFAULT_MIN_CUTOFF_HZ
 from teleop_server.send_log import SendLog
-from teleop_server.server import FrameSource, TeleopServer
+from teleop_server.server import FramePipeline, FrameSource, TeleopServer
 
 PROG = "teleop-server"
 EXIT_OK = 0
@@ -67,6 +77,8 @@ def _server_parser() -> _Parser:
     )
     add = parser.add_argument
     add("--source", default="synthetic", help="synthetic, FILE.jsonl or FILE.bvh (synthetic)")
+    add("--robot", choices=("comau", "nao"), default="comau",
+        help="comau: j/i packets; nao: a (arms) and w (walk, posture) packets (comau)")  # fmt: skip
     add("--mode", choices=("joints", "ik"), default="joints", help="packet mode (joints)")
     add("--arm", choices=("left", "right"), default="left", help="driving arm (left)")
     add(
@@ -122,6 +134,23 @@ def _server_parser() -> _Parser:
         help="ik mode: fixed flange orientation, ZYZ degrees (0 135 0)")  # fmt: skip
     add("--hand-length", dest="hand_length_m", type=float, default=0.18, metavar="M",
         help="hand length for a hand point cloud (0.18)")  # fmt: skip
+    nao = parser.add_argument_group("--robot nao")
+    nao.add_argument("--commands", metavar="FILE",
+        help="timed recognised utterances 'T TEXT [@ CONFIDENCE]', - for stdin (none)")  # fmt: skip
+    for flag, dest, default, metavar, what in (
+        ("--step-threshold", "step_threshold_m", DEFAULT_STEP_THRESHOLD_M, "M",
+         "operator's step that walks the robot"),
+        ("--turn-threshold", "turn_threshold_deg", DEFAULT_TURN_THRESHOLD_DEG, "DEG",
+         "operator's turn that turns the robot"),
+        ("--crouch-threshold", "crouch_threshold_m", DEFAULT_CROUCH_THRESHOLD_M, "M",
+         "neck drop that crouches the robot"),
+        ("--walk-speed", "walk_speed_m_s", DEFAULT_WALK_SPEED_M_S, "M_S",
+         "forward and backward walking speed"),
+        ("--side-speed", "side_speed_m_s", DEFAULT_SIDE_SPEED_M_S, "M_S", "sideways speed"),
+        ("--turn-speed", "turn_speed_rad_s", DEFAULT_TURN_SPEED_RAD_S, "RAD_S", "turning speed"),
+    ):  # fmt: skip
+        nao.add_argument(flag, dest=dest, type=float, default=default, metavar=metavar,
+                         help=f"{what} ({default:g})")  # fmt: skip
     add("--tls-cert", metavar="PEM", help="serve over TLS with this certificate chain (off)")
     add("--tls-key", metavar="PEM", help="the TLS private key, if not in --tls-cert")
     add(
@@ -245,10 +274,31 @@ def _set_realtime_priority(priority: int) -> None:
         logger.info("running under SCHED_FIFO priority %d", priority)
 
 
-def _run_server(config: ServerConfig) -> int:
-    # Imported here so that `--help` and usage errors stay fast and independent of them.
+def _pipeline(config: ServerConfig) -> FramePipeline:
+    """The retargeting pipeline of the robot the stream is for."""
+    if config.robot == "nao":
+        from teleop_server.nao.setup import nao_pipeline
+
+        return nao_pipeline(config)
     from teleop_server.pipeline import TargetPipeline
     from teleop_server.retarget import RetargetConfig
+
+    return TargetPipeline(
+        RetargetConfig(
+            mode=config.mode,
+            arm=config.arm,
+            hand_length_m=config.hand_length_m,
+            ik_scale_mm_per_m=config.ik_scale,
+            ik_offset_mm=config.ik_offset_mm,
+            ik_orientation_deg=config.ik_orientation_deg,
+        ),
+        filter=config.filter_settings,
+    )
+
+
+def _run_server(config: ServerConfig) -> int:
+    # Imported here so that `--help` and usage errors stay fast and independent of them.
+    from teleop_server.nao.pipeline import NaoPipeline
     from teleop_server.sources import open_source
 
     factory, loop_name, note = _loop_factory(config.loop)
@@ -258,17 +308,7 @@ def _run_server(config: ServerConfig) -> int:
     if config.rt_priority:
         _set_realtime_priority(config.rt_priority)
     try:
-        pipeline = TargetPipeline(
-            RetargetConfig(
-                mode=config.mode,
-                arm=config.arm,
-                hand_length_m=config.hand_length_m,
-                ik_scale_mm_per_m=config.ik_scale,
-                ik_offset_mm=config.ik_offset_mm,
-                ik_orientation_deg=config.ik_orientation_deg,
-            ),
-            filter=config.filter_settings,
-        )
+        pipeline = _pipeline(config)
     except (ValidationError, ValueError) as exc:
         raise _UsageError(f"cannot retarget with these options: {exc}") from exc
 
@@ -300,6 +340,8 @@ def _run_server(config: ServerConfig) -> int:
     try:
         asyncio.set_event_loop(loop)
         loop.run_until_complete(server.run())
+        if isinstance(pipeline, NaoPipeline):
+            logger.info("nao: %s", pipeline.summary())
     finally:
         try:
             loop.run_until_complete(loop.shutdown_asyncgens())

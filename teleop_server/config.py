@@ -15,6 +15,16 @@ from typing import Literal
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from teleop_server.filter import FilterName, FilterSettings
+from teleop_server.nao.gestures import (
+    DEFAULT_CROUCH_THRESHOLD_M,
+    DEFAULT_STEP_THRESHOLD_M,
+    DEFAULT_TURN_THRESHOLD_DEG,
+)
+from teleop_server.nao.walk import (
+    DEFAULT_SIDE_SPEED_M_S,
+    DEFAULT_TURN_SPEED_RAD_S,
+    DEFAULT_WALK_SPEED_M_S,
+)
 from teleop_server.one_euro import (
     DEFAULT_BETA,
     DEFAULT_D_CUTOFF_HZ,
@@ -46,6 +56,12 @@ FLAG_BY_FIELD: dict[str, str] = {
     "hand_length_m": "--hand-length",
     "one_euro_min_cutoff_hz": "--one-euro-min-cutoff",
     "one_euro_d_cutoff_hz": "--one-euro-d-cutoff",
+    "step_threshold_m": "--step-threshold",
+    "turn_threshold_deg": "--turn-threshold",
+    "crouch_threshold_m": "--crouch-threshold",
+    "walk_speed_m_s": "--walk-speed",
+    "side_speed_m_s": "--side-speed",
+    "turn_speed_rad_s": "--turn-speed",
 }
 
 
@@ -61,6 +77,34 @@ class ServerConfig(BaseModel):
 
     source: str = Field(default="synthetic", min_length=1)
     """`synthetic`, a `.jsonl` recording or a `.bvh` motion capture file."""
+    robot: Literal["comau", "nao"] = "comau"
+    """The robot the stream is for: the Comau's `j`/`i` packets, or NAO's `a`/`w` packets."""
+    commands: str | None = None
+    """NAO: a file of timed recognised utterances, or `-` for standard input."""
+    step_threshold_m: float = Field(
+        default=DEFAULT_STEP_THRESHOLD_M, gt=0.0, le=2.0, allow_inf_nan=False
+    )
+    """NAO: the operator's step that walks the robot (m)."""
+    turn_threshold_deg: float = Field(
+        default=DEFAULT_TURN_THRESHOLD_DEG, gt=0.0, lt=90.0, allow_inf_nan=False
+    )
+    """NAO: the turn of the operator's shoulder line that turns the robot (degrees)."""
+    crouch_threshold_m: float = Field(
+        default=DEFAULT_CROUCH_THRESHOLD_M, gt=0.0, le=1.5, allow_inf_nan=False
+    )
+    """NAO: how far the operator's neck drops for a crouch (m)."""
+    walk_speed_m_s: float = Field(
+        default=DEFAULT_WALK_SPEED_M_S, gt=0.0, le=0.5, allow_inf_nan=False
+    )
+    """NAO: the constant forward and backward walking speed."""
+    side_speed_m_s: float = Field(
+        default=DEFAULT_SIDE_SPEED_M_S, gt=0.0, le=0.5, allow_inf_nan=False
+    )
+    """NAO: the constant sideways walking speed."""
+    turn_speed_rad_s: float = Field(
+        default=DEFAULT_TURN_SPEED_RAD_S, gt=0.0, le=2.0, allow_inf_nan=False
+    )
+    """NAO: the constant turning speed."""
     mode: Literal["joints", "ik"] = "joints"
     arm: Literal["left", "right"] = "left"
     filter: FilterName = "moving-average"
@@ -124,6 +168,8 @@ class ServerConfig(BaseModel):
                 raise ValueError(f"{flag_of(name)} must be finite numbers")
         if self.noise_mm > 0.0 and self.source != "synthetic":
             raise ValueError("--noise-mm applies to --source synthetic only")
+        if self.commands is not None and self.robot != "nao":
+            raise ValueError("--commands applies to --robot nao only")
         if self.tls_key is not None and self.tls_cert is None:
             raise ValueError("--tls-key needs --tls-cert")
         return self

@@ -59,6 +59,11 @@ class TargetPipeline:
             self._unwrap.reset()
         self._filter.reset()
 
+    def packets(self, frame: SkeletonFrame) -> tuple[tuple[Mode, tuple[float, ...]], ...]:
+        """The frame's one packet, or none for an invalid frame (what the server sends)."""
+        result = self.process(frame)
+        return () if result is None else (result,)
+
     def process(self, frame: SkeletonFrame) -> tuple[Mode, tuple[float, ...]] | None:
         """The packet mode and filtered values for one frame; None for an invalid frame."""
         raw = self._retargeter.step(frame)

@@ -22,7 +22,7 @@ import signal
 import socket
 import ssl
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -55,9 +55,10 @@ class FrameSource(Protocol):
 
 
 class FramePipeline(Protocol):
-    """What the server needs of the retargeting pipeline."""
+    """What the server needs of the retargeting pipeline: the packets (mode, six values) of one
+    frame, in the order they go out; none for a frame without values."""
 
-    def process(self, frame: SkeletonFrame) -> tuple[Mode, tuple[float, ...]] | None: ...
+    def packets(self, frame: SkeletonFrame) -> Sequence[tuple[Mode, tuple[float, ...]]]: ...
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -232,10 +233,12 @@ class TeleopServer:
         addresses = ", ".join(_format_address(s.getsockname()) for s in server.sockets)
         source = self._source.name
         logger.info(
-            "listening on %s%s (loop %s); source %s, mode %s, arm %s, filter %s, pace %s%s%s",
+            "listening on %s%s (loop %s); robot %s, source %s, mode %s, arm %s, filter %s, "
+            "pace %s%s%s",
             addresses,
             " over TLS" if tls is not None else "",
             self._loop_name,
+            self.config.robot,
             source,
             self.config.mode,
             self.config.arm,
@@ -264,7 +267,7 @@ class TeleopServer:
     async def _produce(self) -> None:
         await self._enough_clients.wait()
         realtime = self.config.pace == "realtime"
-        process = self._pipeline.process
+        packets_of = self._pipeline.packets
         send_log = self._send_log
         clock = time.monotonic_ns
         source = self._source
@@ -283,17 +286,17 @@ class TeleopServer:
                 else:
                     await asyncio.sleep(0)  # let the transports and the listener run
                 frame_ns = clock()
-                result = process(frame)
-                if result is None:
+                packets = packets_of(frame)
+                if not packets:
                     self._without_values += 1
                     continue
-                mode, values = result
-                self._packets += 1
-                data = pack(self._packets, values, mode)
-                for client in self._fanout:
-                    client.offer(data)
-                if send_log is not None:
-                    send_log.record(self._packets, frame_ns, clock())
+                for mode, values in packets:
+                    self._packets += 1
+                    data = pack(self._packets, values, mode)
+                    for client in self._fanout:
+                        client.offer(data)
+                    if send_log is not None:
+                        send_log.record(self._packets, frame_ns, clock())
             if not self.config.loop_source or self._reopen is None or first_t is None:
                 return
             period_s = last_t - prev_t if last_t > prev_t else 1.0 / self.config.rate_hz

@@ -36,6 +36,9 @@ from teleop_server.skeleton import SkeletonFrame
 HYSTERESIS = 0.8
 """A gesture that passed its threshold ends once its reading falls below 80 % of it."""
 
+DEFAULT_STEP_THRESHOLD_M = 0.25
+DEFAULT_TURN_THRESHOLD_DEG = 25.0
+DEFAULT_CROUCH_THRESHOLD_M = 0.25
 DEGENERATE_SHOULDER_LINE_M = 0.02
 """Shoulders closer than 2 cm on the floor plane give no heading (the tracker folded them)."""
 
@@ -45,9 +48,9 @@ class GestureConfig(BaseModel):
 
     model_config = ConfigDict(frozen=True, extra="forbid")
 
-    step_threshold_m: FiniteFloat = Field(default=0.25, gt=0.0, le=2.0)
-    turn_threshold_deg: FiniteFloat = Field(default=25.0, gt=0.0, lt=90.0)
-    crouch_threshold_m: FiniteFloat = Field(default=0.25, gt=0.0, le=1.5)
+    step_threshold_m: FiniteFloat = Field(default=DEFAULT_STEP_THRESHOLD_M, gt=0.0, le=2.0)
+    turn_threshold_deg: FiniteFloat = Field(default=DEFAULT_TURN_THRESHOLD_DEG, gt=0.0, lt=90.0)
+    crouch_threshold_m: FiniteFloat = Field(default=DEFAULT_CROUCH_THRESHOLD_M, gt=0.0, le=1.5)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -18,6 +18,10 @@ from dataclasses import dataclass
 
 from pydantic import BaseModel, ConfigDict, Field, FiniteFloat
 
+DEFAULT_WALK_SPEED_M_S = 0.05
+DEFAULT_SIDE_SPEED_M_S = 0.04
+DEFAULT_TURN_SPEED_RAD_S = 0.3
+
 
 class Command(enum.StrEnum):
     """The commands NAO understands, by voice and by gesture (paper III.A.c and IV.A)."""
@@ -44,9 +48,9 @@ class WalkSpeeds(BaseModel):
 
     model_config = ConfigDict(frozen=True, extra="forbid")
 
-    forward_m_s: FiniteFloat = Field(default=0.05, gt=0.0, le=0.5)
-    side_m_s: FiniteFloat = Field(default=0.04, gt=0.0, le=0.5)
-    turn_rad_s: FiniteFloat = Field(default=0.3, gt=0.0, le=2.0)
+    forward_m_s: FiniteFloat = Field(default=DEFAULT_WALK_SPEED_M_S, gt=0.0, le=0.5)
+    side_m_s: FiniteFloat = Field(default=DEFAULT_SIDE_SPEED_M_S, gt=0.0, le=0.5)
+    turn_rad_s: FiniteFloat = Field(default=DEFAULT_TURN_SPEED_RAD_S, gt=0.0, le=2.0)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
