@@ -27,7 +27,7 @@ from teleop_cli.parser import ArgumentParser
 from teleop_server.config import ServerConfig
 from teleop_server.errors import TeleopServerError
 from teleop_server.send_log import SendLog
-from teleop_server.server import FrameSource, TeleopServer
+from teleop_server.server import FramePipeline, FrameSource, TeleopServer
 
 PROG = "teleop-server"
 EXIT_OK = 0
@@ -114,10 +114,31 @@ def _set_realtime_priority(priority: int) -> None:
         logger.info("running under SCHED_FIFO priority %d", priority)
 
 
-def _run_server(config: ServerConfig) -> int:
-    # Imported here so that `--help` and usage errors stay fast and independent of them.
+def _pipeline(config: ServerConfig) -> FramePipeline:
+    """The retargeting pipeline of the robot the stream is for."""
+    if config.robot == "nao":
+        from teleop_server.nao.setup import nao_pipeline
+
+        return nao_pipeline(config)
     from teleop_server.pipeline import TargetPipeline
     from teleop_server.retarget import RetargetConfig
+
+    return TargetPipeline(
+        RetargetConfig(
+            mode=config.mode,
+            arm=config.arm,
+            hand_length_m=config.hand_length_m,
+            ik_scale_mm_per_m=config.ik_scale,
+            ik_offset_mm=config.ik_offset_mm,
+            ik_orientation_deg=config.ik_orientation_deg,
+        ),
+        filter=config.filter_settings,
+    )
+
+
+def _run_server(config: ServerConfig) -> int:
+    # Imported here so that `--help` and usage errors stay fast and independent of them.
+    from teleop_server.nao.pipeline import NaoPipeline
     from teleop_server.sources import open_source
 
     factory, loop_name, note = _loop_factory(config.loop)
@@ -127,17 +148,7 @@ def _run_server(config: ServerConfig) -> int:
     if config.rt_priority:
         _set_realtime_priority(config.rt_priority)
     try:
-        pipeline = TargetPipeline(
-            RetargetConfig(
-                mode=config.mode,
-                arm=config.arm,
-                hand_length_m=config.hand_length_m,
-                ik_scale_mm_per_m=config.ik_scale,
-                ik_offset_mm=config.ik_offset_mm,
-                ik_orientation_deg=config.ik_orientation_deg,
-            ),
-            filter=config.filter_settings,
-        )
+        pipeline = _pipeline(config)
     except (ValidationError, ValueError) as exc:
         raise UsageError(f"cannot retarget with these options: {exc}") from exc
 
@@ -169,6 +180,8 @@ def _run_server(config: ServerConfig) -> int:
     try:
         asyncio.set_event_loop(loop)
         loop.run_until_complete(server.run())
+        if isinstance(pipeline, NaoPipeline):
+            logger.info("nao: %s", pipeline.summary())
     finally:
         try:
             loop.run_until_complete(loop.shutdown_asyncgens())
