@@ -1,9 +1,11 @@
-"""Throughput of the 57-byte codec: encode, decode, the stream reader, bulk numpy decode.
+"""Throughput of the 57-byte codec: encode, decode, the packet stream, bulk numpy decode.
 
 Each figure is the median over repeats of a timed batch, in ns per packet and packets per second,
 beside raw ``struct`` on the same bytes as the baseline (what validation and the Packet value cost).
 Targets of the protocol: decode with validation within 2x raw ``struct.unpack``; bulk decode at
-20 M packets/s or more. Printed only; nothing here asserts a time.
+20 M packets/s or more. Printed only; nothing here asserts a time. Batches are short (1000
+packets, well under a scheduler slice) and many, so that a preemption on a shared machine spoils
+single samples, which the median ignores, rather than whole figures.
 
     python benchmarks/bench_protocol.py [--quick] [--packets N] [--repeats R]
 """
@@ -24,10 +26,11 @@ from protocol import (
     PACKET_STRUCT,
     Mode,
     Packet,
-    PacketReader,
+    PacketStream,
     decode,
     decode_many,
     encode,
+    pack,
     valid_mask,
 )
 
@@ -36,10 +39,10 @@ RECV_CHUNK_BYTES = 4096
 DECODE_TARGET_RATIO = 2.0  # decode with validation vs raw struct.unpack
 BULK_TARGET_PACKETS_PER_S = 20e6
 # Short batches, many of them: a preemption spoils one sample, and the median ignores it.
-DEFAULT_PACKETS = 10_000
-DEFAULT_REPEATS = 31
-QUICK_PACKETS = 2_000
-QUICK_REPEATS = 9
+DEFAULT_PACKETS = 1_000
+DEFAULT_REPEATS = 201
+QUICK_PACKETS = 500
+QUICK_REPEATS = 31
 # Bulk decode is fast: more packets per batch so the timer's resolution does not dominate.
 BULK_SCALE = 10
 
@@ -109,17 +112,22 @@ def measure(packet_count: int, repeats: int) -> list[Figure]:
     wires = [encode(p) for p in packets]
     stream = b"".join(wires)
     raw_fields = [PACKET_STRUCT.unpack(w) for w in wires]
-    pack, unpack = PACKET_STRUCT.pack, PACKET_STRUCT.unpack
+    fields = [(p.seq, p.values, p.mode) for p in packets]
+    raw_pack_, unpack = PACKET_STRUCT.pack, PACKET_STRUCT.unpack
     chunks = [stream[i : i + RECV_CHUNK_BYTES] for i in range(0, len(stream), RECV_CHUNK_BYTES)]
     bulk_stream = stream * BULK_SCALE
 
     def raw_pack() -> None:
-        for fields in raw_fields:
-            pack(*fields)
+        for raw in raw_fields:
+            raw_pack_(*raw)
 
     def run_encode() -> None:
         for p in packets:
             encode(p)
+
+    def run_pack() -> None:
+        for seq, values, mode in fields:
+            pack(seq, values, mode)
 
     def raw_unpack() -> None:
         for w in wires:
@@ -129,13 +137,15 @@ def measure(packet_count: int, repeats: int) -> list[Figure]:
         for w in wires:
             decode(w)
 
-    def run_reader(pieces: Sequence[bytes]) -> Callable[[], None]:
+    def run_stream(pieces: Sequence[bytes]) -> Callable[[], None]:
+        """Feed, take the newest, mark it: what a receiver does per read."""
+
         def run() -> None:
-            reader = PacketReader()
+            stream = PacketStream()
             for piece in pieces:
-                reader.feed(piece)
-                while reader.next_packet() is not None:
-                    pass
+                stream.feed(piece)
+                if stream.take() is not None:
+                    stream.mark_applied()
 
         return run
 
@@ -154,18 +164,19 @@ def measure(packet_count: int, repeats: int) -> list[Figure]:
     operations = [
         Operation(name="struct.pack", run=raw_pack, packets=n),
         Operation(name="encode", run=run_encode, packets=n, baseline="struct.pack"),
+        Operation(name="pack (unvalidated)", run=run_pack, packets=n, baseline="struct.pack"),
         Operation(name="struct.unpack", run=raw_unpack, packets=n),
         Operation(name="decode", run=run_decode, packets=n, baseline="struct.unpack"),
         Operation(name="struct.unpack_from", run=raw_stream_unpack, packets=n),
         Operation(
-            name=f"reader, {RECV_CHUNK_BYTES} B feeds",
-            run=run_reader(chunks),
+            name=f"stream, {RECV_CHUNK_BYTES} B feeds",
+            run=run_stream(chunks),
             packets=n,
             baseline="struct.unpack_from",
         ),
         Operation(
-            name="reader, one packet per feed",
-            run=run_reader(wires),
+            name="stream, one packet per feed",
+            run=run_stream(wires),
             packets=n,
             baseline="struct.unpack_from",
         ),
@@ -194,10 +205,13 @@ def print_figures(figures: Sequence[Figure], packet_count: int, repeats: int) ->
             f"{figure.name:<32} {figure.ns_per_packet:>10.1f} "
             f"{figure.packets_per_s:>14,.0f} {ratio:>8}"
         )
-    decode_ratio = by_name["decode"].ns_per_packet / by_name["struct.unpack"].ns_per_packet
+    decode_ns = by_name["decode"].ns_per_packet
+    unpack_ns = by_name["struct.unpack"].ns_per_packet
+    decode_ratio = decode_ns / unpack_ns
     bulk_rate = by_name["bulk decode_many"].packets_per_s
     print(
-        f"decode vs struct.unpack: {decode_ratio:.2f}x (target <= {DECODE_TARGET_RATIO:.0f}x: "
+        f"decode {decode_ns:.0f} ns vs struct.unpack {unpack_ns:.0f} ns: {decode_ratio:.2f}x "
+        f"(target <= {DECODE_TARGET_RATIO:.0f}x: "
         f"{'met' if decode_ratio <= DECODE_TARGET_RATIO else 'NOT met'}); "
         f"bulk: {bulk_rate / 1e6:.1f} M packets/s "
         f"(target >= {BULK_TARGET_PACKETS_PER_S / 1e6:.0f} M: "

@@ -7,13 +7,14 @@ so both processes share it and it is tested byte by byte without a network.
   (every robot's mode bytes; ``COMAU_MODES``, ``NAO_MODES``), the ``Packet`` value, ``encode``,
   ``decode`` and the unvalidated ``pack``.
 - ``stream``: ``PacketStream``, the receiving end: reassembly, validation against the accepted
-  modes, the seq rules and the accounting of SPEC section 7 (``StreamCounters``, ``Outcome``).
+  modes, the seq rules and the accounting of SPEC section 7.
+- ``counters``: ``StreamCounters`` and ``Outcome``, what a stream counts and makes of a packet.
 - ``bulk``: numpy decoding of many packets, and the stream's vectorised path.
-- ``reader``: ``PacketReader``, every packet of a stream one by one, without accounting.
+- ``state``: the client's state stream and its override messages (their own layouts).
 
 Error tree::
 
-    ProtocolError                  root: nothing else escapes decode()
+    ProtocolError                  root: nothing else escapes decode() or a PacketStream
     ├── PacketSizeError            decode() given other than exactly 57 bytes
     ├── InvalidPacketError         a well-framed packet with a bad field (framing intact)
     │   ├── NonFiniteValueError    a value is NaN or ±inf (says which)
@@ -22,7 +23,7 @@ Error tree::
     │   └── SequenceRangeError     seq outside 0 … 2**64-1 (construction only)
     ├── StreamUsageError           a PacketStream used outside its contract (a caller's bug)
     └── FramingError               the stream can no longer be trusted to be aligned
-        └── InvalidModeError       the mode byte is not a mode the reader accepts
+        └── InvalidModeError       decode(): the mode byte is no Mode; Packet(): mode is no Mode
 """
 
 from protocol.bulk import PACKET_DTYPE, decode_many, valid_mask
@@ -55,7 +56,6 @@ from protocol.packet import (
     mode_names,
     pack,
 )
-from protocol.reader import PacketReader
 from protocol.stream import SCALAR_BATCH_MAX, PacketStream
 
 __all__ = [
@@ -76,7 +76,6 @@ __all__ = [
     "NonFiniteValueError",
     "Outcome",
     "Packet",
-    "PacketReader",
     "PacketSizeError",
     "PacketStream",
     "ProtocolError",

@@ -44,7 +44,7 @@ class FramingError(ProtocolError):
 
 
 class InvalidModeError(FramingError):
-    """The mode byte is not a mode the reader accepts; `mode_byte` is what was found."""
+    """The mode byte is no ``Mode``; `mode_byte` is what was found (-1: not a byte at all)."""
 
     def __init__(self, message: str, *, mode_byte: int) -> None:
         super().__init__(message)

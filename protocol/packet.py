@@ -12,8 +12,8 @@ import enum
 import math
 import struct
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
 from numbers import Real
+from typing import Any
 
 from protocol.errors import (
     InvalidModeError,
@@ -73,36 +73,72 @@ def mode_names(modes: frozenset[Mode]) -> str:
     return " or ".join(names) if len(names) < 3 else ", ".join(names[:-1]) + " or " + names[-1]
 
 
-@dataclass(frozen=True, slots=True, kw_only=True)
 class Packet:
-    """One target: validated on construction, so a Packet in hand is always sendable."""
+    """One target: validated on construction, so a Packet in hand is always sendable.
 
-    seq: int
-    values: tuple[float, ...]
-    mode: Mode
+    An immutable value, compared and hashed by its fields, built keyword-only
+    (``Packet(seq=..., values=..., mode=...)``). Not a dataclass, for speed: ``decode`` makes one
+    per packet, and a frozen dataclass costs more to build than unpacking the 57 bytes does
+    (``benchmarks/bench_protocol.py``). The fields are read-only properties over private slots,
+    which ``decode`` fills directly with values it has just validated.
+    """
 
-    def __post_init__(self) -> None:
-        if isinstance(self.seq, bool) or not isinstance(self.seq, int):
-            raise SequenceRangeError(f"seq must be an int, got {type(self.seq).__name__}")
-        if not 0 <= self.seq <= SEQ_MAX:
-            raise SequenceRangeError(f"seq {self.seq} is outside 0 … 2**64-1")
-        values = _real_values(self.values, self.seq)
-        for index, value in enumerate(values):
+    __slots__ = ("_mode", "_seq", "_values")
+    __match_args__ = ("seq", "values", "mode")
+
+    _seq: int
+    _values: tuple[float, ...]
+    _mode: Mode
+
+    def __init__(self, *, seq: int, values: Iterable[float], mode: Mode | str) -> None:
+        if isinstance(seq, bool) or not isinstance(seq, int):
+            raise SequenceRangeError(f"seq must be an int, got {type(seq).__name__}")
+        if not 0 <= seq <= SEQ_MAX:
+            raise SequenceRangeError(f"seq {seq} is outside 0 … 2**64-1")
+        floats = _real_values(values, seq)
+        for index, value in enumerate(floats):
             if not math.isfinite(value):
                 raise NonFiniteValueError(
-                    f"value {index} of packet seq={self.seq} is {value!r}",
-                    seq=self.seq,
-                    index=index,
+                    f"value {index} of packet seq={seq} is {value!r}", seq=seq, index=index
                 )
-        object.__setattr__(self, "values", values)
         try:
-            mode = self.mode if type(self.mode) is Mode else Mode(self.mode)
+            checked = mode if type(mode) is Mode else Mode(mode)
         except ValueError as exc:
             raise InvalidModeError(
-                f"mode must be one of {mode_names(frozenset(Mode))}, got {self.mode!r}",
-                mode_byte=ord(self.mode[0]) if isinstance(self.mode, str) and self.mode else -1,
+                f"mode must be one of {mode_names(frozenset(Mode))}, got {mode!r}",
+                mode_byte=ord(mode[0]) if isinstance(mode, str) and mode else -1,
             ) from exc
-        object.__setattr__(self, "mode", mode)
+        self._seq = seq
+        self._values = floats
+        self._mode = checked
+
+    @property
+    def seq(self) -> int:
+        """Sequence number, 0 … 2**64-1."""
+        return self._seq
+
+    @property
+    def values(self) -> tuple[float, ...]:
+        """The six finite values; what they mean depends on ``mode``."""
+        return self._values
+
+    @property
+    def mode(self) -> Mode:
+        """What the values mean."""
+        return self._mode
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Packet):
+            return NotImplemented
+        return (
+            self._seq == other._seq and self._values == other._values and self._mode is other._mode
+        )
+
+    def __hash__(self) -> int:
+        return hash((self._seq, self._values, self._mode))
+
+    def __repr__(self) -> str:
+        return f"Packet(seq={self._seq!r}, values={self._values!r}, mode={self._mode!r})"
 
 
 def _real_values(raw: object, seq: int) -> tuple[float, ...]:
@@ -136,7 +172,7 @@ _pack = PACKET_STRUCT.pack
 
 def encode(packet: Packet) -> bytes:
     """The 57 bytes of `packet`."""
-    return _pack(packet.seq, *packet.values, _BYTE_BY_MODE[packet.mode])
+    return _pack(packet._seq, *packet._values, _BYTE_BY_MODE[packet._mode])
 
 
 def pack(seq: int, values: Sequence[float], mode: Mode | bytes) -> bytes:
@@ -148,45 +184,64 @@ def pack(seq: int, values: Sequence[float], mode: Mode | bytes) -> bytes:
     return _pack(seq, *values, _BYTE_BY_MODE[mode] if isinstance(mode, Mode) else mode)
 
 
-def decode(data: bytes | bytearray | memoryview) -> Packet:
-    """Exactly one packet from exactly 57 bytes; anything wrong raises a ProtocolError."""
-    if len(data) != PACKET_SIZE:
-        raise PacketSizeError(f"a packet is {PACKET_SIZE} bytes, got {len(data)}")
-    return _decode_unchecked(data)
+class _WirePacket(Packet):
+    """A Packet that ``decode`` fills with fields it has just validated: no second pass."""
+
+    __slots__ = ()
+    __init__ = object.__init__  # built empty, filled by decode
 
 
 # Hot-path bindings, looked up once (decode runs per packet, thousands of times a second).
-_unpack_from = PACKET_STRUCT.unpack_from
-_isfinite = math.isfinite
-_new_object = object.__new__
-# The slot descriptors of the frozen Packet: writing through them is what object.__setattr__
-# does, without its attribute lookup; used only on values validated just before.
-_set_seq = Packet.__dict__["seq"].__set__
-_set_values = Packet.__dict__["values"].__set__
-_set_mode = Packet.__dict__["mode"].__set__
+_unpack = PACKET_STRUCT.unpack
+_struct_error = struct.error
 
 
-def _decode_unchecked(data: bytes | bytearray | memoryview, offset: int = 0) -> Packet:
-    seq, v0, v1, v2, v3, v4, v5, mode_byte = _unpack_from(data, offset)
-    mode = _MODE_BY_BYTE.get(mode_byte)
-    if mode is None:
-        raise InvalidModeError(
-            f"mode byte 0x{mode_byte[0]:02x} of packet seq={seq} is no known mode: framing lost",
-            mode_byte=mode_byte[0],
-        )
-    values = (v0, v1, v2, v3, v4, v5)
-    # One test for all six: a NaN or an infinity makes the sum non-finite. The converse does not
-    # hold (finite values near 1e308 can overflow the sum), so a non-finite sum is confirmed value
-    # by value, which also finds the index to report.
-    if not _isfinite(v0 + v1 + v2 + v3 + v4 + v5):
-        for index, value in enumerate(values):
-            if not _isfinite(value):
-                raise NonFiniteValueError(
-                    f"value {index} of packet seq={seq} is {value!r}", seq=seq, index=index
-                )
-    # Validated above: skip __post_init__'s second pass on the hot path.
-    packet: Packet = _new_object(Packet)
-    _set_seq(packet, seq)
-    _set_values(packet, values)
-    _set_mode(packet, mode)
+def decode(data: bytes | bytearray | memoryview) -> Packet:
+    """Exactly one packet from exactly 57 bytes; anything wrong raises a ProtocolError.
+
+    Every ``Mode`` is accepted (the wire knows every robot's); a ``PacketStream`` accepts only
+    its robot's modes.
+    """
+    try:
+        seq, v0, v1, v2, v3, v4, v5, mode_byte = _unpack(data)
+        mode = _MODE_BY_BYTE[mode_byte]
+    except _struct_error as exc:
+        raise PacketSizeError(f"a packet is {PACKET_SIZE} bytes, got {len(data)}") from exc
+    except KeyError:
+        raise _bad_mode(seq, mode_byte) from None
+    # One test for all six: x - x is 0.0 for a finite x and NaN for NaN or ±inf, and a NaN or an
+    # infinity makes the sum non-finite. The converse does not hold (finite values near 1e308
+    # can overflow the sum), so a non-finite sum is confirmed value by value.
+    total = v0 + v1 + v2 + v3 + v4 + v5
+    if total - total != 0.0:
+        _check_finite(seq, (v0, v1, v2, v3, v4, v5))
+    packet: Packet = _WirePacket()
+    packet._seq = seq
+    packet._values = (v0, v1, v2, v3, v4, v5)
+    packet._mode = mode
     return packet
+
+
+def packet_of_fields(fields: tuple[Any, ...]) -> Packet:
+    """The Packet of ``PACKET_STRUCT`` fields its caller has validated (finite, a known mode)."""
+    packet: Packet = _WirePacket()
+    packet._seq = fields[0]
+    packet._values = fields[1:7]
+    packet._mode = _MODE_BY_BYTE[fields[7]]
+    return packet
+
+
+def _bad_mode(seq: int, mode_byte: bytes) -> InvalidModeError:
+    return InvalidModeError(
+        f"mode byte 0x{mode_byte[0]:02x} of packet seq={seq} is no known mode: framing lost",
+        mode_byte=mode_byte[0],
+    )
+
+
+def _check_finite(seq: int, values: tuple[float, ...]) -> None:
+    """Raise NonFiniteValueError naming the first value that is NaN or ±inf, if one is."""
+    for index, value in enumerate(values):
+        if not math.isfinite(value):
+            raise NonFiniteValueError(
+                f"value {index} of packet seq={seq} is {value!r}", seq=seq, index=index
+            )

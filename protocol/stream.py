@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable
+from typing import Any
 
 from protocol.bulk import mode_table, scan_vectorised
 from protocol.counters import Outcome, StreamCounters
@@ -42,7 +43,8 @@ from protocol.packet import (
     PACKET_STRUCT,
     Mode,
     Packet,
-    _decode_unchecked,
+    decode,
+    packet_of_fields,
 )
 
 # Up to this many packets a batch, one by one is cheaper than numpy's fixed overhead (measured by
@@ -161,15 +163,19 @@ class PacketStream:
         if count == 0:
             return None
         counters = self.counters
+        packet: Packet | None = None
         if count > self._vectorise_above:
             newest, self._last_seq, bad_mode = scan_vectorised(
                 self._buffer, count, self._last_seq, counters, self._good_table, outcomes
             )
+            if newest >= 0:
+                start = newest * PACKET_SIZE
+                packet = decode(self._view[start : start + PACKET_SIZE])
         else:
-            newest, self._last_seq, bad_mode = self._scan(count, outcomes)
-        packet: Packet | None = None
-        if newest >= 0:
-            packet = _decode_unchecked(self._buffer, newest * PACKET_SIZE)
+            fields, bad_mode = self._scan(count, outcomes)
+            if fields is not None:
+                packet = packet_of_fields(fields)
+        if packet is not None:
             self._pending = True
         if bad_mode >= 0:
             self._bad_mode_byte = self._buffer[bad_mode * PACKET_SIZE + MODE_OFFSET]
@@ -183,13 +189,20 @@ class PacketStream:
         self._fill = rest
         return packet
 
-    def _scan(self, count: int, outcomes: list[Outcome] | None) -> tuple[int, int | None, int]:
-        """One by one: ``(newest index or -1, last accepted seq, bad-mode index or -1)``."""
+    def _scan(
+        self, count: int, outcomes: list[Outcome] | None
+    ) -> tuple[tuple[Any, ...] | None, int]:
+        """One by one: ``(the newest packet's fields or None, bad-mode index or -1)``.
+
+        The fields are ``PACKET_STRUCT``'s, already unpacked and checked: the newest packet is
+        built from them, not decoded a second time.
+        """
         data = self._buffer
         counters = self.counters
         good_bytes = self._good_bytes
         last_seq = self._last_seq
         newest = -1
+        newest_fields: tuple[Any, ...] | None = None
         base = len(outcomes) if outcomes is not None else 0
         unpack_from = PACKET_STRUCT.unpack_from
         isfinite = math.isfinite
@@ -201,9 +214,13 @@ class PacketStream:
                 counters.rejected_bad_mode += 1
                 if outcomes is not None:
                     outcomes.append(Outcome.BAD_MODE)
-                return newest, last_seq, index
-            seq, v0, v1, v2, v3, v4, v5, _ = unpack_from(data, offset)
-            if not (
+                self._last_seq = last_seq
+                return newest_fields, index
+            fields = unpack_from(data, offset)
+            seq, v0, v1, v2, v3, v4, v5, _ = fields
+            # x - x is 0.0 for finite x only; a finite sum can still overflow: confirm each.
+            total = v0 + v1 + v2 + v3 + v4 + v5
+            if total - total != 0.0 and not (
                 isfinite(v0)
                 and isfinite(v1)
                 and isfinite(v2)
@@ -225,11 +242,13 @@ class PacketStream:
                     if outcomes is not None:
                         outcomes[base + newest] = Outcome.SUPERSEDED
                 newest = index
+                newest_fields = fields
                 last_seq = seq
                 outcome = Outcome.NEWEST
             if outcomes is not None:
                 outcomes.append(outcome)
-        return newest, last_seq, -1
+        self._last_seq = last_seq
+        return newest_fields, -1
 
     # -- the caller's part of the accounting -------------------------------------------------
     def mark_applied(self) -> None:

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from protocol import PACKET_SIZE, Mode, PacketReader, ProtocolError
+from protocol import PACKET_SIZE, Mode, ProtocolError, decode
 from teleop_faults.accounting import ExpectedAccounting
 from teleop_faults.cli import main
 from teleop_faults.errors import ScenarioError
@@ -203,17 +203,14 @@ def test_the_peer_writes_what_its_summary_says() -> None:
     assert result["sent"] == {
         "valid": 10, "nan": 1, "seq_backwards": 1, "seq_jump": 1, "byte_by_byte": 1, "burst": 100,
     }  # fmt: skip
-    reader = PacketReader()
     seqs = []
     rejected = 0
     for offset in range(0, len(received), PACKET_SIZE):
-        reader.feed(received[offset : offset + PACKET_SIZE])
         try:
-            packet = reader.next_packet()
+            packet = decode(received[offset : offset + PACKET_SIZE])
         except ProtocolError:
             rejected += 1
             continue
-        assert packet is not None
         seqs.append(packet.seq)
     assert rejected == 1
     # 1..10 valid, 11 NaN, 9 backwards, then 16 after the jump of 5, 17.. the burst.

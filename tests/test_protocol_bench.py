@@ -33,10 +33,11 @@ def test_protocol_benchmark_prints_every_operation(capsys: pytest.CaptureFixture
         "encode",
         "struct.unpack",
         "decode",
-        "reader, 4096 B feeds",
-        "reader, one packet per feed",
+        "stream, 4096 B feeds",
+        "stream, one packet per feed",
+        "pack (unvalidated)",
         "bulk decode_many",
-        "decode vs struct.unpack:",
+        "vs struct.unpack",
     ):
         assert operation in out
 

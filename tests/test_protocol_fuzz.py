@@ -1,6 +1,6 @@
 """The fuzz runner (fuzz/run_all.py): its discovery and its reading of libFuzzer's output.
 
-A short real run of the packet-reader harness runs where atheris is installed (the fuzz extra);
+A short real run of the packet-stream harness runs where atheris is installed (the fuzz extra);
 fuzzing proper is `make fuzz`, outside the default test run.
 """
 
@@ -18,7 +18,7 @@ REPO_ROOT = Path(__file__).resolve().parent.parent
 RUN_ALL = REPO_ROOT / "fuzz" / "run_all.py"
 
 LIBFUZZER_LOG = """\
-INFO: Instrumenting protocol.reader
+INFO: Instrumenting protocol.stream
 INFO: Seed: 2235309261
 #2\tINITED cov: 20 ft: 40 corp: 5/868b exec/s: 0 rss: 53Mb
 #1024\tpulse  cov: 28 ft: 120 corp: 30/3000b lim: 1000 exec/s: 512 rss: 80Mb
@@ -50,7 +50,7 @@ def load_run_all() -> ModuleType:
 
 def test_every_fuzz_script_is_discovered_by_its_name() -> None:
     harnesses = load_run_all().discover()
-    assert harnesses["packet_reader"] == REPO_ROOT / "fuzz" / "fuzz_packet_reader.py"
+    assert harnesses["packet_stream"] == REPO_ROOT / "fuzz" / "fuzz_packet_stream.py"
     assert "run_all" not in harnesses
     assert all(path.name.startswith("fuzz_") for path in harnesses.values())
 
@@ -79,14 +79,14 @@ def test_an_unknown_harness_is_a_usage_error() -> None:
     assert excinfo.value.code == 2
 
 
-def test_packet_reader_harness_runs_clean_for_a_few_hundred_inputs(tmp_path: Path) -> None:
+def test_packet_stream_harness_runs_clean_for_a_few_hundred_inputs(tmp_path: Path) -> None:
     pytest.importorskip("atheris", reason="atheris is the fuzz extra: pip install -e '.[fuzz]'")
     completed = subprocess.run(
         [
             sys.executable,
             str(RUN_ALL),
             "--only",
-            "packet_reader",
+            "packet_stream",
             "--runs",
             "300",
             "--seconds",
@@ -101,7 +101,7 @@ def test_packet_reader_harness_runs_clean_for_a_few_hundred_inputs(tmp_path: Pat
         cwd=REPO_ROOT,
     )
     assert completed.returncode == 0, completed.stdout + completed.stderr
-    row = next(line for line in completed.stdout.splitlines() if line.startswith("packet_reader"))
+    row = next(line for line in completed.stdout.splitlines() if line.startswith("packet_stream"))
     assert row.split()[-1] == "ok"
     assert int(row.split()[2]) >= 300  # executions
-    assert (tmp_path / "logs" / "packet_reader.log").is_file()
+    assert (tmp_path / "logs" / "packet_stream.log").is_file()

@@ -11,14 +11,15 @@ from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from protocol import (
+    COMAU_MODES,
     PACKET_SIZE,
     SEQ_MAX,
-    FramingError,
     InvalidModeError,
     Mode,
     NonFiniteValueError,
+    Outcome,
     Packet,
-    PacketReader,
+    PacketStream,
     ProtocolError,
     decode,
     encode,
@@ -80,18 +81,39 @@ def test_every_valid_packet_round_trips_bit_for_bit(packet: Packet) -> None:
 
 
 @relaxed
-@given(st.lists(packets, max_size=20), chunk_sizes, st.binary(max_size=PACKET_SIZE - 1))
-def test_valid_packets_in_any_chunks_come_out_in_order(
+@given(
+    st.lists(packets, max_size=20, unique_by=lambda p: p.seq).map(
+        lambda ps: sorted(ps, key=lambda p: p.seq)
+    ),
+    chunk_sizes,
+    st.binary(max_size=PACKET_SIZE - 1),
+)
+def test_valid_packets_in_any_chunks_give_the_newest_whole_packet_each_take(
     sent: list[Packet], sizes: list[int], tail: bytes
 ) -> None:
-    reader = PacketReader(frozenset(Mode))  # every robot's modes: all the packets generated
-    received: list[Packet] = []
+    """Increasing seqs: each take returns the last whole packet fed, if a new one came."""
+    stream = PacketStream(frozenset(Mode))  # every robot's modes: all the packets generated
+    fed = 0
+    whole_before = 0
     for chunk in cut(b"".join(map(encode, sent)) + tail, sizes):
-        reader.feed(chunk)
-        while (packet := reader.next_packet()) is not None:
-            received.append(packet)
-    assert received == sent
-    assert reader.buffered_bytes == len(tail)
+        stream.feed(chunk)
+        fed += len(chunk)
+        whole = min(fed // PACKET_SIZE, len(sent))
+        got = stream.take()
+        if whole > whole_before:
+            assert got == sent[whole - 1]
+            stream.mark_applied()
+        else:
+            assert got is None
+        whole_before = whole
+    c = stream.counters
+    assert (c.received, c.applied + c.superseded, c.stale, c.rejected) == (
+        len(sent),
+        len(sent),
+        0,
+        0,
+    )
+    assert stream.buffered_bytes == len(tail)
 
 
 @needs_little_endian
@@ -150,43 +172,41 @@ def test_decode_of_any_bytes_raises_only_protocol_errors(data: bytes) -> None:
 
 @relaxed
 @given(st.lists(st.binary(max_size=150), max_size=25))
-def test_arbitrary_bytes_in_arbitrary_chunks_give_packets_or_protocol_errors(
-    chunks: list[bytes],
-) -> None:
-    """The reader's whole contract on hostile input: packets, None, or a ProtocolError."""
-    reader = PacketReader()
+def test_arbitrary_bytes_in_arbitrary_chunks_are_all_accounted_for(chunks: list[bytes]) -> None:
+    """The stream's whole contract on hostile input: no exception, every byte accounted for."""
+    stream = PacketStream()
     fed = 0
-    consumed = 0
     for chunk in chunks:
-        reader.feed(chunk)
+        stream.feed(chunk)
         fed += len(chunk)
-        while True:
-            try:
-                packet = reader.next_packet()
-            except NonFiniteValueError:
-                consumed += PACKET_SIZE
-                continue
-            except FramingError:
-                assert reader.broken
-                break
-            if packet is None:
-                break
-            consumed += PACKET_SIZE
-        if reader.broken:
+        if stream.take() is not None:
+            stream.mark_applied()
+        assert stream.buffered_bytes < PACKET_SIZE
+        c = stream.counters
+        assert c.outstanding == 0
+        assert c.received * PACKET_SIZE + stream.buffered_bytes + c.partial_bytes_dropped == fed
+        assert c.bytes_received == fed
+
+
+def model(blocks: list[bytes]) -> list[str | int]:
+    """What a Comau stream must make of each 57-byte block, worked out from struct, not from
+    protocol: "accepted" (with its seq), "stale", a non-finite value's index, "framing"."""
+    outcomes: list[str | int] = []
+    last: int | None = None
+    for block in blocks:
+        seq, *values, mode_byte = struct.unpack("<Q6dc", block)
+        if mode_byte not in COMAU_MODE_BYTES:
+            outcomes.append("framing")
             break
-        assert reader.buffered_bytes == fed - consumed
-        assert reader.buffered_bytes < PACKET_SIZE
-
-
-def classify(block: bytes) -> Packet | int | str:
-    """What the reader must make of one 57-byte block, worked out from struct, not from protocol."""
-    seq, *values, mode_byte = struct.unpack("<Q6dc", block)
-    if mode_byte not in COMAU_MODE_BYTES:
-        return "framing"
-    for index, value in enumerate(values):
-        if not math.isfinite(value):
-            return index
-    return Packet(seq=seq, values=tuple(values), mode=Mode(mode_byte.decode("ascii")))
+        bad = [i for i, v in enumerate(values) if not math.isfinite(v)]
+        if bad:
+            outcomes.append(bad[0])
+        elif last is not None and seq <= last:
+            outcomes.append("stale")
+        else:
+            outcomes.append("accepted")
+            last = seq
+    return outcomes
 
 
 def with_mode(mode: bytes) -> st.SearchStrategy[bytes]:
@@ -204,30 +224,33 @@ blocks = st.one_of(
 
 @relaxed
 @given(st.lists(blocks, max_size=30), chunk_sizes)
-def test_mixed_stream_matches_a_model_of_the_reader_policy(
+def test_mixed_stream_matches_a_model_of_the_stream_policy(
     stream: list[bytes], sizes: list[int]
 ) -> None:
-    """Good packets come out, non-finite ones are skipped by index, a bad mode ends the stream."""
-    expected: list[Packet | int | str] = []
-    for block in stream:
-        expected.append(classify(block))
-        if expected[-1] == "framing":
-            break
-    reader = PacketReader()
-    outcomes: list[Packet | int | str] = []
+    """Fresh packets are accepted, stale and non-finite ones skipped, a bad mode ends the stream."""
+    expected = model(stream)
+    receiver = PacketStream(COMAU_MODES)
+    outcomes: list[Outcome] = []
+    newest: list[int] = []
     for chunk in cut(b"".join(stream), sizes):
-        reader.feed(chunk)
-        while not reader.broken:
-            try:
-                packet = reader.next_packet()
-            except NonFiniteValueError as exc:
-                outcomes.append(exc.index)
-                continue
-            except InvalidModeError:
-                outcomes.append("framing")
-                break
-            if packet is None:
-                break
-            outcomes.append(packet)
-    assert outcomes == expected
-    assert reader.broken == ("framing" in expected)
+        receiver.feed(chunk)
+        packet = receiver.take(outcomes)
+        if packet is not None:
+            newest.append(packet.seq)
+            receiver.mark_applied()
+    kinds = {
+        Outcome.NEWEST: "accepted",
+        Outcome.SUPERSEDED: "accepted",
+        Outcome.STALE: "stale",
+        Outcome.BAD_MODE: "framing",
+    }
+    got = [kinds.get(o, "non-finite") for o in outcomes]
+    assert got == ["non-finite" if isinstance(e, int) else e for e in expected]
+    assert receiver.framing_lost == ("framing" in expected)
+    accepted_seqs = [
+        struct.unpack("<Q", block[:8])[0]
+        for block, e in zip(stream, expected, strict=False)
+        if e == "accepted"
+    ]
+    assert newest[-1:] == accepted_seqs[-1:]
+    assert set(newest) <= set(accepted_seqs)

@@ -24,6 +24,7 @@ from protocol import (
     StreamCounters,
     pack,
 )
+from tests.test_protocol_properties import cut
 
 relaxed = settings(deadline=None, suppress_health_check=[HealthCheck.too_slow], max_examples=300)
 
@@ -51,17 +52,6 @@ def wire(packets: list[tuple[int, str]], modes: frozenset[Mode]) -> bytes:
             mode = other  # another robot's mode: as bad as any other byte
         data += pack(seq, values, mode)
     return bytes(data)
-
-
-def cut(data: bytes, sizes: list[int]) -> list[bytes]:
-    """`data` cut into pieces of the given sizes (cycled); no sizes: one piece."""
-    chunks, position, index = [], 0, 0
-    while position < len(data):
-        size = sizes[index % len(sizes)] if sizes else len(data)
-        chunks.append(data[position : position + size])
-        position += size
-        index += 1
-    return chunks
 
 
 def run(

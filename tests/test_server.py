@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from protocol import PACKET_SIZE, PACKET_STRUCT, Mode, Packet, PacketReader
+from protocol import PACKET_SIZE, PACKET_STRUCT, Mode, Packet, decode
 from teleop_server.pipeline import TargetPipeline
 from teleop_server.retarget import RetargetConfig
 from teleop_server.sources import open_source
@@ -78,12 +78,7 @@ def read_packets(sock: socket.socket, count: int) -> bytes:
 def decode_all(data: bytes) -> list[Packet]:
     """Every packet of a stream that must end on a packet boundary."""
     assert len(data) % PACKET_SIZE == 0, f"{len(data)} bytes is not a whole number of packets"
-    reader = PacketReader()
-    reader.feed(data)
-    packets = []
-    while (packet := reader.next_packet()) is not None:
-        packets.append(packet)
-    return packets
+    return [decode(data[i : i + PACKET_SIZE]) for i in range(0, len(data), PACKET_SIZE)]
 
 
 def wait_for_log(log_path: Path, text: str, *, count: int = 1) -> str:
@@ -142,7 +137,7 @@ def expected_packets(recording: Path, mode: str, *, filter_window: int = 20) -> 
         if result is not None:
             packet_mode, values = result
             seq = len(out) + 1
-            out.append(PACKET_STRUCT.pack(seq, *values, packet_mode.value.encode("ascii")))
+            out.append(PACKET_STRUCT.pack(seq, *values, packet_mode.byte))
     return out
 
 
