@@ -7,23 +7,20 @@ from pathlib import Path
 
 import pytest
 
-from protocol import NAO_MODES, Mode, Packet, PacketReader
+from protocol import NAO_MODES, Mode, Packet
 from teleop_server.cli import EXIT_FAILURE, EXIT_USAGE, main
 from teleop_server.config import ServerConfig
 from tests.conftest import ProcessGroup
 from tests.test_server import connect, finish, read_until_eof, start_server
+from tests.test_server import decode_all as decode_whole_packets
 
 FRAMES = 60  # 2 s of the 30 Hz synthetic operator
 
 
 def decode_all(data: bytes) -> list[Packet]:
-    """Every packet of a NAO stream."""
-    reader = PacketReader(NAO_MODES)
-    reader.feed(data)
-    packets = []
-    while (packet := reader.next_packet()) is not None:
-        packets.append(packet)
-    assert reader.buffered_bytes == 0
+    """Every packet of a NAO stream: whole packets, each of a NAO mode."""
+    packets = decode_whole_packets(data)
+    assert all(packet.mode in NAO_MODES for packet in packets)
     return packets
 
 
