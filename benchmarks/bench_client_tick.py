@@ -53,7 +53,7 @@ from c5g_client.stats import percentiles_us  # noqa: E402
 from c5g_client.target import JointTargetStage  # noqa: E402
 from c5g_client.timer import PeriodicTimer  # noqa: E402
 from measurement.processes import console_script, free_port, wait_for_listener  # noqa: E402
-from measurement.run_summary import cpu_times, steal_percent  # noqa: E402
+from measurement.steal import cpu_times, steal_percent  # noqa: E402
 
 VARIANTS = ("before", "after", "bare")
 STALE_TIMEOUT_NS = 200_000_000

@@ -40,6 +40,7 @@ from c5g_client.realtime import RealtimeSettings, SchedulingReport, realtime_ses
 from c5g_client.stats import percentiles_us
 from c5g_client.timer import Method, PeriodicTimer
 from measurement.percentiles import cyclictest_command, run_cyclictest
+from measurement.steal import cpu_times, steal_and_total
 
 PERIOD_NS = 2_000_000
 FULL_TICKS = 10_000
@@ -74,16 +75,6 @@ class Row:
     @property
     def steal_fraction(self) -> float:
         return self.steal_jiffies / self.total_jiffies if self.total_jiffies else float("nan")
-
-
-def cpu_jiffies() -> tuple[int, int]:
-    """(steal, total) of all CPUs from /proc/stat: the time the hypervisor ran something else."""
-    try:
-        fields = Path("/proc/stat").read_text().splitlines()[0].split()[1:]
-    except OSError:
-        return 0, 0
-    values = [int(v) for v in fields[:8]]
-    return (values[7] if len(values) > 7 else 0), sum(values)
 
 
 BlockResult = tuple[NDArray[np.int64], int, int, int]  # latency, cpu ns, wall ns, skipped
@@ -265,7 +256,7 @@ def build_configs(cpu: int, threads: bool) -> tuple[list[Config], list[Callable[
 def run_block(config: Config, ticks: int) -> None:
     row = config.row
     previous_switch = sys.getswitchinterval()
-    steal0, total0 = cpu_jiffies()
+    steal0, total0 = steal_and_total(cpu_times())
     try:
         if config.switch_interval_s is not None:
             sys.setswitchinterval(config.switch_interval_s)
@@ -279,7 +270,7 @@ def run_block(config: Config, ticks: int) -> None:
                 row.sched = sched_name(report)
     finally:
         sys.setswitchinterval(previous_switch)
-    steal1, total1 = cpu_jiffies()
+    steal1, total1 = steal_and_total(cpu_times())
     row.blocks.append(latency)
     row.cpu_ns += cpu_ns
     row.wall_ns += wall_ns

@@ -28,9 +28,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from measurement.processes import free_port, wait_for_listener
+from measurement.processes import console_script, free_port, wait_for_listener
 
-VENV_BIN = Path(sys.executable).parent
 DEFAULT_DURATION_S = 600.0
 DEFAULT_SAMPLE_S = 10.0
 # The client imports pybullet and Ruckig and allocates its tick record before the loop starts;
@@ -53,11 +52,6 @@ def rss_kib(pid: int) -> int | None:
         if line.startswith("VmRSS:"):
             return int(line.split()[1])
     return None
-
-
-def script(name: str) -> str:
-    exe = VENV_BIN / name
-    return str(exe) if exe.exists() else name
 
 
 def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
@@ -105,11 +99,11 @@ def run(args: argparse.Namespace) -> int:
     report_path = workdir / "client-report.json"
     port = free_port()
     server_cmd = [
-        script("teleop-server"), "--source", "synthetic", "--rate", str(args.rate_hz),
+        *console_script("teleop-server"), "--source", "synthetic", "--rate", str(args.rate_hz),
         "--mode", args.mode, "--port", str(port), "--log-level", "WARNING",
     ]  # fmt: skip
     client_cmd = [
-        script("c5g-client"), "--port", str(port), "--duration", str(args.duration_s),
+        *console_script("c5g-client"), "--port", str(port), "--duration", str(args.duration_s),
         "--report", str(report_path), "--no-status",
         "--realtime" if args.realtime else "--no-realtime",
     ]  # fmt: skip

@@ -23,14 +23,15 @@ import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any
 
 from measurement.errors import DemoError, MeasurementError
 from measurement.processes import ManagedProcess, console_script
+from teleop_cli.errors import EXIT_USAGE, UsageError
+from teleop_cli.parser import ArgumentParser
 
 EXIT_OK = 0
 EXIT_FAILURE = 1
-EXIT_USAGE = 2
 DEFAULT_DURATION_S = 20.0
 STARTUP_TIMEOUT_S = 60.0
 """Allowance for either process to start (imports, loading a recording, pybullet) on a busy
@@ -54,19 +55,10 @@ PLOT_EXEC = "exec_time_parts.png"
 PLOT_LATENCY = "end_to_end_latency_hist.png"
 
 
-class _UsageError(Exception):
-    """A bad command line; the message is one line."""
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> NoReturn:
-        raise _UsageError(message)
-
-
 def build_parser() -> argparse.ArgumentParser:
     from teleop_server.sources import DEFAULT_BVH_PATH
 
-    p = _Parser(
+    p = ArgumentParser(
         prog="teleop-demo",
         description="Run teleop-server and c5g-client as two processes and summarise the run.",
     )
@@ -172,7 +164,7 @@ def run_pair(
     """Start the server, then the client; end the client by its duration and the server by
     SIGINT. Returns both exit codes and the CPUs' steal time during the client's run (%); both
     processes are gone when it returns or raises."""
-    from measurement.run_summary import cpu_times, steal_percent
+    from measurement.steal import cpu_times, steal_percent
 
     with ManagedProcess(
         "teleop-server",
@@ -232,8 +224,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         args = build_parser().parse_args(argv)
         if not args.duration > 0:
-            raise _UsageError("--duration must be positive")
-    except _UsageError as exc:
+            raise UsageError("--duration must be positive")
+    except UsageError as exc:
         print(f"teleop-demo: error: {exc} (see --help)", file=sys.stderr)
         return EXIT_USAGE
     except SystemExit as exc:  # --help

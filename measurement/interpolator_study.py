@@ -29,7 +29,7 @@ import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -46,6 +46,8 @@ from measurement.target_stream import (
     tick_targets,
 )
 from measurement.tracking import best_lag_ticks, tracking_error
+from teleop_cli.errors import EXIT_USAGE, UsageError
+from teleop_cli.parser import ArgumentParser
 
 __all__ = [
     "InterpolatorResult",
@@ -256,17 +258,8 @@ def markdown_table(results: Sequence[InterpolatorResult]) -> str:
     return "\n".join(lines)
 
 
-class _UsageError(Exception):
-    """A bad command line; the message is one line."""
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> NoReturn:
-        raise _UsageError(message)
-
-
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(
+    p = ArgumentParser(
         prog="c5g-compare-interpolators",
         description="The same recorded target stream through stop-and-go, PID and Ruckig, "
         "offline at the client's period: tracking error, lag, settling, peaks, violations.",
@@ -292,12 +285,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         args = build_parser().parse_args(argv)
         if args.duration is not None and not args.duration > 0:
-            raise _UsageError("--duration must be positive")
+            raise UsageError("--duration must be positive")
         if not args.period_ms > 0:
-            raise _UsageError("--period-ms must be positive")
-    except _UsageError as exc:
+            raise UsageError("--period-ms must be positive")
+    except UsageError as exc:
         print(f"c5g-compare-interpolators: error: {exc} (see --help)", file=sys.stderr)
-        return 2
+        return EXIT_USAGE
     except SystemExit as exc:  # --help
         return exc.code if isinstance(exc.code, int) else 0
     specs = args.source or [str(DEFAULT_BVH_PATH), SYNTHETIC_SPEC]

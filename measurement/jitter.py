@@ -32,7 +32,6 @@ import contextlib
 import csv
 import json
 import os
-import shutil
 import signal
 import subprocess
 import sys
@@ -50,7 +49,8 @@ from c5g_client.realtime import RealtimeSettings, SchedulingReport, realtime_ses
 from c5g_client.stats import PERCENTILE_KEYS, deadline_misses, percentiles_us
 from c5g_client.timer import PeriodicTimer
 from measurement.percentiles import cyclictest_command, run_cyclictest
-from measurement.processes import free_port, wait_for_listener
+from measurement.processes import find_console_script, free_port, wait_for_listener
+from measurement.steal import cpu_times, steal_and_total
 
 __all__ = ["ROW_NAMES", "JitterRow", "main", "merge_rows", "rows_to_json"]
 
@@ -198,11 +198,6 @@ def in_session(
 # --- the full client against a local stream -------------------------------------------------
 
 
-def _script(name: str) -> str | None:
-    beside = Path(sys.executable).parent / name
-    return str(beside) if beside.exists() else shutil.which(name)
-
-
 def _stop(process: subprocess.Popen[bytes]) -> None:
     """SIGTERM to the process group we started, SIGKILL if it does not go."""
     if process.poll() is None:
@@ -222,21 +217,22 @@ def client_row(*, period_ms: float, duration_s: float, realtime: bool, priority:
     name = "project-client"
     if not any(abs(period_ms - p) < 1e-9 for p in CLIENT_PERIODS_MS):
         return unavailable(name, f"unavailable: c5g-client runs at {CLIENT_PERIODS_MS} ms only")
-    server_exe, client_exe = _script("teleop-server"), _script("c5g-client")
+    server_exe = find_console_script("teleop-server")
+    client_exe = find_console_script("c5g-client")
     if server_exe is None or client_exe is None:
         return unavailable(name, "unavailable: teleop-server or c5g-client is not installed")
     port = free_port()
     with tempfile.TemporaryDirectory(prefix="c5g-jitter-") as tmp:
         report_path, csv_path = Path(tmp) / "report.json", Path(tmp) / "trajectory.csv"
         server = subprocess.Popen(
-            [server_exe, "--source", "synthetic", "--host", "127.0.0.1", "--port", str(port),
+            [*server_exe, "--source", "synthetic", "--host", "127.0.0.1", "--port", str(port),
              "--log-level", "WARNING"],
             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
         )  # fmt: skip
         try:
             if not wait_for_listener(port, server, SERVER_START_TIMEOUT_S):
                 return unavailable(name, "unavailable: teleop-server did not start listening")
-            command = [client_exe, "--host", "127.0.0.1", "--port", str(port),
+            command = [*client_exe, "--host", "127.0.0.1", "--port", str(port),
                        "--period-ms", f"{period_ms:g}", "--duration", f"{duration_s:g}",
                        "--report", str(report_path), "--trajectory", str(csv_path),
                        "--no-status", "--realtime" if realtime else "--no-realtime",
@@ -425,16 +421,6 @@ def merge_rows(parts: Sequence[JitterRow]) -> JitterRow:
     )
 
 
-def cpu_jiffies() -> tuple[int, int]:
-    """(steal, total) of all CPUs from /proc/stat: the time the hypervisor ran something else."""
-    try:
-        fields = Path("/proc/stat").read_text().splitlines()[0].split()[1:]
-    except (OSError, IndexError):
-        return 0, 0
-    values = [int(v) for v in fields[:8]]
-    return (values[7] if len(values) > 7 else 0), sum(values)
-
-
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="c5g-jitter", description=__doc__.splitlines()[0])
     p.add_argument("--period-ms", type=float, default=DEFAULT_PERIOD_MS,
@@ -473,7 +459,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     rounds = max(1, min(args.rounds, ticks))
     parts: dict[str, list[JitterRow]] = {name: [] for name in ROW_NAMES}
     scheduling: SchedulingReport | None = None
-    steal0, total0 = cpu_jiffies()
+    steal0, total0 = steal_and_total(cpu_times())
     with maybe_load(args.load, cpu):
         for k in range(rounds):
             # Split the ticks as evenly as possible: round k gets its share, the total is exact.
@@ -487,7 +473,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                            realtime=args.realtime, priority=args.priority, cpu=cpu)
             )  # fmt: skip
     rows = [merge_rows(parts[name]) for name in ROW_NAMES]
-    steal1, total1 = cpu_jiffies()
+    steal1, total1 = steal_and_total(cpu_times())
     steal = (steal1 - steal0) / (total1 - total0) if total1 > total0 else None
 
     print(f"# period {args.period_ms:g} ms, {args.duration:g} s per row in {rounds} round(s), "

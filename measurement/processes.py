@@ -23,7 +23,14 @@ from types import TracebackType
 
 from measurement.errors import DemoError
 
-__all__ = ["ManagedProcess", "console_script", "free_port", "tail", "wait_for_listener"]
+__all__ = [
+    "ManagedProcess",
+    "console_script",
+    "find_console_script",
+    "free_port",
+    "tail",
+    "wait_for_listener",
+]
 
 # The server's log line once it is bound: "listening on 127.0.0.1:40123 (loop ...".
 _LISTENING = re.compile(r"listening on (?:\[[^\]]*\]|[^\s:,]+):(\d+)")
@@ -33,16 +40,23 @@ TAIL_LINES = 15
 """Lines of a failing process's stderr shown in an error message."""
 
 
-def console_script(name: str) -> list[str]:
+def find_console_script(name: str) -> list[str] | None:
     """The command that runs one of this project's console scripts: the one beside the running
-    interpreter (the virtual environment's), else the one on PATH."""
+    interpreter (the virtual environment's), else the one on PATH; None when neither exists.
+    The one place that looks them up (the tools, the benchmarks and the tests)."""
     beside = Path(sys.executable).parent / name
     if beside.exists():
         return [str(beside)]
     found = shutil.which(name)
-    if found is None:
+    return None if found is None else [found]
+
+
+def console_script(name: str) -> list[str]:
+    """`find_console_script`, or DemoError naming the script when it is not installed."""
+    command = find_console_script(name)
+    if command is None:
         raise DemoError(f"{name} is not installed (pip install -e . in the project)")
-    return [found]
+    return command
 
 
 def free_port() -> int:

@@ -32,41 +32,6 @@ CLIENT_KEYS = (
 ACCOUNTED = ("applied", "superseded", "stale", "ignored", "rejected")
 
 
-PROC_STAT = Path("/proc/stat")
-STEAL_FIELD = 7
-"""Index of ``steal`` among a ``cpuN`` line's times (user nice system idle iowait irq softirq
-steal ...): time the hypervisor ran something else while this virtual CPU wanted to run."""
-
-
-def cpu_times(stat_path: Path = PROC_STAT) -> dict[str, list[int]]:
-    """Per-CPU times (jiffies) from /proc/stat; empty where there is no such file."""
-    try:
-        lines = stat_path.read_text(encoding="ascii").splitlines()
-    except OSError:
-        return {}
-    times = {}
-    for line in lines:
-        name, *fields = line.split()
-        if name.startswith("cpu") and name != "cpu" and len(fields) > STEAL_FIELD:
-            times[name] = [int(x) for x in fields]
-    return times
-
-
-def steal_percent(
-    before: Mapping[str, Sequence[int]], after: Mapping[str, Sequence[int]]
-) -> dict[str, float]:
-    """Per CPU, the share of the interval the hypervisor stole (0-100 %)."""
-    shares = {}
-    for cpu, end in after.items():
-        start = before.get(cpu)
-        if start is None:
-            continue
-        total = sum(end[: STEAL_FIELD + 1]) - sum(start[: STEAL_FIELD + 1])
-        stolen = end[STEAL_FIELD] - start[STEAL_FIELD]
-        shares[cpu] = round(100.0 * stolen / total, 1) if total > 0 else 0.0
-    return shares
-
-
 def _read_report(path: Path) -> dict[str, Any]:
     try:
         report = json.loads(path.read_text(encoding="utf-8"))

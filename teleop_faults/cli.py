@@ -25,9 +25,11 @@ import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any
 
+from teleop_cli.errors import EXIT_USAGE, UsageError
 from teleop_cli.output import write_stdout
+from teleop_cli.parser import ArgumentParser
 from teleop_cli.signals import interrupt_on_signals, signal_name
 from teleop_faults.check import compare, expected_of, load_json, wait_for_report
 from teleop_faults.errors import CheckError, FaultsError, PeerError, ScenarioError
@@ -36,23 +38,13 @@ from teleop_faults.scenario import bundled_names, load_scenario, resolve_scenari
 
 EXIT_OK = 0
 EXIT_INCOMPLETE = 1
-EXIT_USAGE = 2
 EXIT_MISMATCH = 3
 # The port `teleop-server` and `c5g-client` use by default (SPEC section 2).
 DEFAULT_PORT = 5000
 
 
-class _UsageError(Exception):
-    pass
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> NoReturn:
-        raise _UsageError(message)
-
-
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(
+    p = ArgumentParser(
         prog="teleop-faults",
         description="A scripted ROS-PC: runs a fault scenario against the c5g-client that "
         "connects, and prints what it sent.",
@@ -93,7 +85,7 @@ def _check(report_path: Path, summary: dict[str, Any], summary_path: Path) -> in
 
 def _check_only(report_path: Path, summary_path: Path | None) -> int:
     if summary_path is None:
-        raise _UsageError("--check without --scenario needs --summary FILE (a run's summary)")
+        raise UsageError("--check without --scenario needs --summary FILE (a run's summary)")
     return _check(report_path, load_json(summary_path, "summary"), summary_path)
 
 
@@ -108,14 +100,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.scenario is None and args.check is not None:
             return _check_only(args.check, args.summary)
         if args.scenario is None:
-            raise _UsageError("--scenario is required")
+            raise UsageError("--scenario is required")
         if not 0 <= args.port <= 65535:
-            raise _UsageError(f"--port {args.port} is not a TCP port")
+            raise UsageError(f"--port {args.port} is not a TCP port")
         if not (args.accept_timeout_s > 0 and args.hold_s > 0):
-            raise _UsageError("--accept-timeout-s and --hold-s must be positive")
+            raise UsageError("--accept-timeout-s and --hold-s must be positive")
         path = resolve_scenario(args.scenario)
         scenario = load_scenario(path)
-    except (_UsageError, ScenarioError, CheckError) as exc:
+    except (UsageError, ScenarioError, CheckError) as exc:
         print(f"teleop-faults: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     logging.basicConfig(

@@ -7,14 +7,14 @@ import os
 import signal
 import socket
 import subprocess
-import sys
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 
+from measurement.processes import console_script
+
 REPO_ROOT = Path(__file__).resolve().parent.parent
-VENV_BIN = Path(sys.executable).parent
 
 
 def free_port() -> int:
@@ -36,8 +36,7 @@ class ProcessGroup:
         self.processes: list[subprocess.Popen[bytes]] = []
 
     def start(self, script: str, *args: str, **kwargs: object) -> subprocess.Popen[bytes]:
-        exe = VENV_BIN / script
-        command = [str(exe), *args] if exe.exists() else [script, *args]
+        command = [*console_script(script), *args]
         kwargs.setdefault("stdout", subprocess.PIPE)
         kwargs.setdefault("stderr", subprocess.PIPE)
         process = subprocess.Popen(command, start_new_session=True, **kwargs)  # type: ignore[call-overload]

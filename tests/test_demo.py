@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import json
 import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -15,15 +14,15 @@ import pytest
 
 from c5g_client.report import PERCENTILE_KEYS
 from measurement import demo
+from measurement.processes import console_script
 
-VENV_BIN = Path(sys.executable).parent
-DEMO = str(VENV_BIN / "teleop-demo")
+DEMO = console_script("teleop-demo")
 RUN_TIMEOUT_S = 120
 
 
 def _run(*args: str) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
-        [DEMO, *args], capture_output=True, text=True, timeout=RUN_TIMEOUT_S, check=False
+        [*DEMO, *args], capture_output=True, text=True, timeout=RUN_TIMEOUT_S, check=False
     )
 
 
@@ -97,7 +96,7 @@ def _processes_naming(text: str) -> list[int]:
 def test_sigterm_stops_both_processes(tmp_path: Path) -> None:
     out = tmp_path / "run"
     demo_process = subprocess.Popen(
-        [DEMO, "--duration", "60", "--out", str(out), "--no-plots"],
+        [*DEMO, "--duration", "60", "--out", str(out), "--no-plots"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -172,7 +171,7 @@ def test_analysis_without_t0_estimates_it_and_says_so(tmp_path: Path) -> None:
 
 
 def test_steal_time_from_proc_stat(tmp_path: Path) -> None:
-    from measurement.run_summary import cpu_times, steal_percent
+    from measurement.steal import cpu_times, steal_percent
 
     stat = tmp_path / "stat"
     stat.write_text("cpu  9 0 9 9 0 0 0 9 0 0\ncpu0 100 0 0 800 0 0 0 100 0 0\nintr 5\n")
@@ -181,6 +180,15 @@ def test_steal_time_from_proc_stat(tmp_path: Path) -> None:
     stat.write_text("cpu0 150 0 0 900 0 0 0 150 0 0\n")  # 200 jiffies later, 50 stolen
     assert steal_percent(before, cpu_times(stat)) == {"cpu0": 25.0}
     assert cpu_times(tmp_path / "missing") == {}
+
+
+def test_steal_and_total_add_up_every_cpu(tmp_path: Path) -> None:
+    from measurement.steal import cpu_times, steal_and_total
+
+    stat = tmp_path / "stat"
+    stat.write_text("cpu0 100 0 0 800 0 0 0 100 0 0\ncpu1 10 0 0 80 0 0 0 10 0 0\n\n")
+    assert steal_and_total(cpu_times(stat)) == (110, 1100)
+    assert steal_and_total({}) == (0, 0)
 
 
 def test_ik_mode_moves_the_offsets_for_the_virtual_camera_and_the_recording_is_reachable(

@@ -7,14 +7,14 @@ import json
 import subprocess
 from pathlib import Path
 
-from tests.conftest import VENV_BIN
+from measurement.processes import console_script
 
 TOOL_TIMEOUT_S = 120.0
 
 
 def run_tool(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
-        [str(VENV_BIN / args[0]), *args[1:]],
+        [*console_script(args[0]), *args[1:]],
         capture_output=True,
         text=True,
         timeout=TOOL_TIMEOUT_S,
