@@ -43,6 +43,7 @@ DEFAULT_PACKETS = 1_000
 DEFAULT_REPEATS = 201
 QUICK_PACKETS = 500
 QUICK_REPEATS = 31
+ONE_PER_FEED_DIVISOR = 10
 # Bulk decode is fast: more packets per batch so the timer's resolution does not dominate.
 BULK_SCALE = 10
 
@@ -176,8 +177,9 @@ def measure(packet_count: int, repeats: int) -> list[Figure]:
         ),
         Operation(
             name="stream, one packet per feed",
-            run=run_stream(wires),
-            packets=n,
+            # A take per packet costs ~10x a packet of a big feed: fewer, to keep the batch short.
+            run=run_stream(wires[: max(1, n // ONE_PER_FEED_DIVISOR)]),
+            packets=max(1, n // ONE_PER_FEED_DIVISOR),
             baseline="struct.unpack_from",
         ),
         Operation(name="bulk decode_many", run=run_bulk, packets=bulk_n),

@@ -59,7 +59,8 @@ class Mode(enum.StrEnum):
 
 
 _MODE_BY_BYTE: dict[bytes, Mode] = {m.value.encode("ascii"): m for m in Mode}
-_BYTE_BY_MODE: dict[Mode, bytes] = {m: m.value.encode("ascii") for m in Mode}
+# Keyed by Mode | bytes so that pack() can pass a raw byte through the same lookup.
+_BYTE_BY_MODE: dict[Mode | bytes, bytes] = {m: m.value.encode("ascii") for m in Mode}
 
 COMAU_MODES = frozenset({Mode.JOINTS, Mode.CARTESIAN})
 """The modes a Comau client accepts (SPEC section 2)."""
@@ -79,15 +80,15 @@ class Packet:
     An immutable value, compared and hashed by its fields, built keyword-only
     (``Packet(seq=..., values=..., mode=...)``). Not a dataclass, for speed: ``decode`` makes one
     per packet, and a frozen dataclass costs more to build than unpacking the 57 bytes does
-    (``benchmarks/bench_protocol.py``). The fields are read-only properties over private slots,
-    which ``decode`` fills directly with values it has just validated.
+    (``benchmarks/bench_protocol.py``). The packet keeps its wire fields as ``PACKET_STRUCT``
+    unpacks them (seq, six values, the mode byte) and its ``Mode``, in private slots that
+    ``decode`` fills directly with what it has just validated; the fields are read-only properties.
     """
 
-    __slots__ = ("_mode", "_seq", "_values")
+    __slots__ = ("_fields", "_mode")
     __match_args__ = ("seq", "values", "mode")
 
-    _seq: int
-    _values: tuple[float, ...]
+    _fields: tuple[Any, ...]
     _mode: Mode
 
     def __init__(self, *, seq: int, values: Iterable[float], mode: Mode | str) -> None:
@@ -108,19 +109,20 @@ class Packet:
                 f"mode must be one of {mode_names(frozenset(Mode))}, got {mode!r}",
                 mode_byte=ord(mode[0]) if isinstance(mode, str) and mode else -1,
             ) from exc
-        self._seq = seq
-        self._values = floats
+        self._fields = (seq, *floats, _BYTE_BY_MODE[checked])
         self._mode = checked
 
     @property
     def seq(self) -> int:
         """Sequence number, 0 … 2**64-1."""
-        return self._seq
+        seq: int = self._fields[0]
+        return seq
 
     @property
     def values(self) -> tuple[float, ...]:
         """The six finite values; what they mean depends on ``mode``."""
-        return self._values
+        values: tuple[float, ...] = self._fields[1:7]
+        return values
 
     @property
     def mode(self) -> Mode:
@@ -130,15 +132,13 @@ class Packet:
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Packet):
             return NotImplemented
-        return (
-            self._seq == other._seq and self._values == other._values and self._mode is other._mode
-        )
+        return self._fields == other._fields
 
     def __hash__(self) -> int:
-        return hash((self._seq, self._values, self._mode))
+        return hash(self._fields)
 
     def __repr__(self) -> str:
-        return f"Packet(seq={self._seq!r}, values={self._values!r}, mode={self._mode!r})"
+        return f"Packet(seq={self.seq!r}, values={self.values!r}, mode={self._mode!r})"
 
 
 def _real_values(raw: object, seq: int) -> tuple[float, ...]:
@@ -168,11 +168,12 @@ def _real_values(raw: object, seq: int) -> tuple[float, ...]:
 
 
 _pack = PACKET_STRUCT.pack
+_mode_byte_of = _BYTE_BY_MODE.get
 
 
 def encode(packet: Packet) -> bytes:
     """The 57 bytes of `packet`."""
-    return _pack(packet._seq, *packet._values, _BYTE_BY_MODE[packet._mode])
+    return _pack(*packet._fields)
 
 
 def pack(seq: int, values: Sequence[float], mode: Mode | bytes) -> bytes:
@@ -181,7 +182,8 @@ def pack(seq: int, values: Sequence[float], mode: Mode | bytes) -> bytes:
     ``mode`` is a ``Mode`` or a raw mode byte (a test peer sends bad ones on purpose); values are
     packed as given, NaN and ±inf included. Build a ``Packet`` and ``encode`` it to validate.
     """
-    return _pack(seq, *values, _BYTE_BY_MODE[mode] if isinstance(mode, Mode) else mode)
+    # A raw byte is no key of the table (bytes never equal str), so it passes through as it is.
+    return _pack(seq, *values, _mode_byte_of(mode, mode))
 
 
 class _WirePacket(Packet):
@@ -203,21 +205,20 @@ def decode(data: bytes | bytearray | memoryview) -> Packet:
     its robot's modes.
     """
     try:
-        seq, v0, v1, v2, v3, v4, v5, mode_byte = _unpack(data)
-        mode = _MODE_BY_BYTE[mode_byte]
+        fields = _unpack(data)
+        mode = _MODE_BY_BYTE[fields[7]]
     except _struct_error as exc:
         raise PacketSizeError(f"a packet is {PACKET_SIZE} bytes, got {len(data)}") from exc
     except KeyError:
-        raise _bad_mode(seq, mode_byte) from None
+        raise _bad_mode(fields) from None
     # One test for all six: x - x is 0.0 for a finite x and NaN for NaN or ±inf, and a NaN or an
     # infinity makes the sum non-finite. The converse does not hold (finite values near 1e308
     # can overflow the sum), so a non-finite sum is confirmed value by value.
-    total = v0 + v1 + v2 + v3 + v4 + v5
+    total = fields[1] + fields[2] + fields[3] + fields[4] + fields[5] + fields[6]
     if total - total != 0.0:
-        _check_finite(seq, (v0, v1, v2, v3, v4, v5))
+        _check_finite(fields)
     packet: Packet = _WirePacket()
-    packet._seq = seq
-    packet._values = (v0, v1, v2, v3, v4, v5)
+    packet._fields = fields
     packet._mode = mode
     return packet
 
@@ -225,22 +226,23 @@ def decode(data: bytes | bytearray | memoryview) -> Packet:
 def packet_of_fields(fields: tuple[Any, ...]) -> Packet:
     """The Packet of ``PACKET_STRUCT`` fields its caller has validated (finite, a known mode)."""
     packet: Packet = _WirePacket()
-    packet._seq = fields[0]
-    packet._values = fields[1:7]
+    packet._fields = fields
     packet._mode = _MODE_BY_BYTE[fields[7]]
     return packet
 
 
-def _bad_mode(seq: int, mode_byte: bytes) -> InvalidModeError:
+def _bad_mode(fields: tuple[Any, ...]) -> InvalidModeError:
+    seq, mode_byte = fields[0], fields[7]
     return InvalidModeError(
         f"mode byte 0x{mode_byte[0]:02x} of packet seq={seq} is no known mode: framing lost",
         mode_byte=mode_byte[0],
     )
 
 
-def _check_finite(seq: int, values: tuple[float, ...]) -> None:
+def _check_finite(fields: tuple[Any, ...]) -> None:
     """Raise NonFiniteValueError naming the first value that is NaN or ±inf, if one is."""
-    for index, value in enumerate(values):
+    seq = fields[0]
+    for index, value in enumerate(fields[1:7]):
         if not math.isfinite(value):
             raise NonFiniteValueError(
                 f"value {index} of packet seq={seq} is {value!r}", seq=seq, index=index
