@@ -40,6 +40,7 @@ from c5g_client.realtime import RealtimeSettings, SchedulingReport, realtime_ses
 from c5g_client.stats import percentiles_us
 from c5g_client.timer import Method, PeriodicTimer
 from measurement.percentiles import cyclictest_command, run_cyclictest
+from protocol import PACKET_SIZE
 
 PERIOD_NS = 2_000_000
 FULL_TICKS = 10_000
@@ -174,7 +175,7 @@ def io_bound_thread() -> Iterator[None]:
     rx.settimeout(0.1)
     tx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     address = rx.getsockname()
-    payload = bytes(57)
+    payload = bytes(PACKET_SIZE)
 
     def receive() -> None:
         buffer = bytearray(2048)

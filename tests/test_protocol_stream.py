@@ -291,7 +291,7 @@ def test_a_nao_stream_accepts_nao_modes_and_refuses_comau_ones() -> None:
     stream.mark_applied()
     stream.feed(encode(packet(3, Mode.JOINTS)))
     assert stream.take() is None
-    assert stream.framing_lost and stream.bad_mode_byte == ord("j")
+    assert stream.framing_lost and stream.bad_mode_byte == Mode.JOINTS.byte[0]
 
 
 # --- the caller's part of the accounting -------------------------------------------------------

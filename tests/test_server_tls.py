@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pytest
 
+from protocol import PACKET_SIZE
 from teleop_server.cli import EXIT_FAILURE, EXIT_USAGE, main
 from tests.conftest import ProcessGroup
 from tests.test_server import (
@@ -62,9 +63,9 @@ def test_tls_link_carries_the_same_packets(
     assert "over TLS" in log
     packets = decode_all(data)
     assert [p.seq for p in packets] == list(range(1, 31))
-    assert [data[i : i + 57] for i in range(0, len(data), 57)] == expected_packets(
-        recording, "joints"
-    )
+    assert [
+        data[i : i + PACKET_SIZE] for i in range(0, len(data), PACKET_SIZE)
+    ] == expected_packets(recording, "joints")
 
 
 def test_a_certificate_that_cannot_be_loaded_is_one_line_and_exit_1(
