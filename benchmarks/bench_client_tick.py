@@ -27,6 +27,7 @@ at most 0.1 % deadline misses (``--period-ms 0.4 --variants after --block-ticks 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import subprocess
 import sys
@@ -42,7 +43,7 @@ REPO_ROOT = Path(__file__).resolve().parent.parent
 if str(REPO_ROOT) not in sys.path:
     sys.path.insert(0, str(REPO_ROOT))
 
-from benchmarks.legacy_tick import LegacyLoop, LegacySettings  # noqa: E402
+from benchmarks.legacy_tick import LEGACY_SPIN_NS, LegacyLoop, LegacySettings  # noqa: E402
 from c5g_client.interpolators import make_interpolator  # noqa: E402
 from c5g_client.link import Link  # noqa: E402
 from c5g_client.modality import Modality  # noqa: E402
@@ -55,7 +56,7 @@ from c5g_client.timer import PeriodicTimer  # noqa: E402
 from measurement.processes import console_script, free_port, wait_for_listener  # noqa: E402
 from measurement.run_summary import cpu_times, steal_percent  # noqa: E402
 
-VARIANTS = ("before", "after", "bare")
+VARIANTS = ("before", "after", "warm", "bare")
 STALE_TIMEOUT_NS = 200_000_000
 CONNECT_TIMEOUT_S = 10.0
 SERVER_START_TIMEOUT_S = 20.0
@@ -77,6 +78,8 @@ class Block:
     sim_ns: np.ndarray
     misses: int
     skipped: int
+    part_ns: np.ndarray | None = None
+    """(ticks, 4) decode, ik, interp, sim: the loop's own parts, where it records them."""
 
     def figure(self, name: str) -> np.ndarray:
         return {"wake": self.wake_ns, "exec": self.exec_ns, "lpc": self.lpc_ns, "sim": self.sim_ns}[
@@ -95,7 +98,9 @@ class Parts:
     timer: PeriodicTimer
 
 
-def _connected_parts(profile: RobotProfile, period_ns: int, port: int) -> Parts:
+def _connected_parts(
+    profile: RobotProfile, period_ns: int, port: int, spin_ns: int | None = None
+) -> Parts:
     period_s = period_ns / 1e9
     link = Link("127.0.0.1", port)
     deadline = time.monotonic() + CONNECT_TIMEOUT_S
@@ -111,7 +116,9 @@ def _connected_parts(profile: RobotProfile, period_ns: int, port: int) -> Parts:
         sim=RobotSim(profile, period_s),
         stage=JointTargetStage(profile, Modality.CRCOPEN_POS_ABSOLUTE),
         interp=make_interpolator("ruckig", profile, period_s),
-        timer=PeriodicTimer(period_ns),
+        timer=PeriodicTimer(period_ns)
+        if spin_ns is None
+        else PeriodicTimer(period_ns, spin_ns=spin_ns),
     )
 
 
@@ -127,6 +134,7 @@ def _from_record(variant: str, record: Any, rows: int, misses: int, skipped: int
         sim_ns=parts[:, 3].copy(),
         misses=misses,
         skipped=skipped,
+        part_ns=parts.copy(),
     )
 
 
@@ -145,19 +153,24 @@ def run_before(p: Parts, ticks: int) -> Block:
     return _from_record("before", r, r.stored, loop.deadline_misses, p.timer.skipped_releases)
 
 
-def run_after(p: Parts, ticks: int) -> Block:
+def run_after(p: Parts, ticks: int, *, warm: bool = False, name: str = "after") -> Block:
     from c5g_client.loop import ControlLoop, LoopSettings
+    from c5g_client.warm import DryTick
+
+    dry = None
+    if warm:
+        dry = DryTick.like(p.profile, Modality.CRCOPEN_POS_ABSOLUTE, "ruckig", p.period_ns / 1e9)
 
     loop = ControlLoop(
         settings=LoopSettings(
             stale_timeout_ns=STALE_TIMEOUT_NS, duration_ns=ticks * p.period_ns
         ),
         clock=p.timer.clock, timer=p.timer, link=p.link, stage=p.stage, interpolator=p.interp,
-        sim=p.sim,
+        sim=p.sim, dry_tick=dry,
     )  # fmt: skip
     loop.run()
     log = loop.recorder.log()
-    return _from_record("after", log, len(log), loop.deadline_misses, p.timer.skipped_releases)
+    return _from_record(name, log, len(log), loop.deadline_misses, p.timer.skipped_releases)
 
 
 def run_bare(p: Parts, ticks: int) -> Block:
@@ -198,6 +211,7 @@ def run_bare(p: Parts, ticks: int) -> Block:
 RUNNERS: dict[str, Callable[[Parts, int], Block]] = {
     "before": run_before,
     "after": run_after,
+    "warm": lambda p, ticks: run_after(p, ticks, warm=True, name="warm"),
     "bare": run_bare,
 }
 
@@ -254,6 +268,22 @@ def _print_pooled(blocks: list[Block], variants: Sequence[str], period_ns: int) 
             )
 
 
+def _print_parts(blocks: list[Block], variants: Sequence[str]) -> None:
+    """Each recorded part of the tick, pooled, for the variants that record them."""
+    names = ("decode", "ik", "interp", "sim")
+    print("parts, us:" + "".join(f"{n + ' ' + k:>11s}" for n in names for k in KEYS))
+    for v in variants:
+        mine = [b.part_ns for b in blocks if b.variant == v and b.part_ns is not None]
+        if not mine:
+            continue
+        parts = np.concatenate(mine)
+        cells = ""
+        for i in range(len(names)):
+            figures = percentiles_us(parts[:, i])
+            cells += "".join(f"{figures[k]:>11.1f}" for k in KEYS)
+        print(f"{v:<10s}{cells}")
+
+
 def _print_ratios(rounds: list[list[Block]], variants: Sequence[str]) -> None:
     """Per round, each variant's p50 and p99 over the ``before`` block of the same round."""
     others = [v for v in variants if v != "before"]
@@ -279,15 +309,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--period-ms", type=float, default=2.0)
     parser.add_argument("--block-ticks", type=int, default=None, metavar="N")
     parser.add_argument("--rounds", type=int, default=None, metavar="N")
-    parser.add_argument("--variants", nargs="+", default=list(VARIANTS), choices=VARIANTS)
+    parser.add_argument("--variants", nargs="+", default=list(VARIANTS), metavar="NAME[:SPIN_US]",
+                        help=f"of {', '.join(VARIANTS)}; :SPIN_US: its timer spin")  # fmt: skip
+    parser.add_argument("--spin-us", type=float, default=None, help="the timer's spin margin")
     parser.add_argument("--mode", default="joints", choices=["joints", "ik"])
     parser.add_argument("--realtime", action=argparse.BooleanOptionalAction, default=True)
     parser.add_argument("--cpu", type=int, default=None, help="the client's CPU (the last)")
     args = parser.parse_args(argv)
+    unknown = [v for v in args.variants if v.partition(":")[0] not in VARIANTS]
+    if unknown:
+        parser.error(f"unknown variants {unknown}; choose from {', '.join(VARIANTS)}")
     block_ticks = args.block_ticks or (1000 if args.quick else 2500)
     rounds = args.rounds or (2 if args.quick else 4)
     cpu = args.cpu if args.cpu is not None else max(os.sched_getaffinity(0))
     period_ns = round(args.period_ms * 1e6)
+    spin_ns = None if args.spin_us is None else round(args.spin_us * 1000)
     profile = load_profile()
     print(
         f"# bench_client_tick: period {args.period_ms:g} ms, {rounds} rounds of "
@@ -307,9 +343,14 @@ def main(argv: Sequence[str] | None = None) -> int:
                 blocks = []
                 # Each round starts one variant later: no variant always runs first.
                 for v in args.variants[r % n :] + args.variants[: r % n]:
-                    parts = _connected_parts(profile, period_ns, port)
+                    name, _, spin_us = v.partition(":")
+                    own_spin_ns = round(float(spin_us) * 1000) if spin_us else spin_ns
+                    if name == "before" and own_spin_ns is None:
+                        own_spin_ns = LEGACY_SPIN_NS  # its timer's spin, as it was
+                    parts = _connected_parts(profile, period_ns, port, own_spin_ns)
                     try:
-                        blocks.append(RUNNERS[v](parts, block_ticks))
+                        block = RUNNERS[name](parts, block_ticks)
+                        blocks.append(dataclasses.replace(block, variant=v))
                     finally:
                         parts.link.close()
                         parts.sim.close()
@@ -332,6 +373,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     print("pooled, us (wake = start - release; exec = the tick's deadline-relevant work;")
     print("lpc = link + target + interpolator; sim = pybullet, the controller and arm stand-in):")
     _print_pooled(blocks, args.variants, period_ns)
+    _print_parts(blocks, args.variants)
     _print_ratios(all_rounds, args.variants)
     return 0
 

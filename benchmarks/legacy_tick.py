@@ -15,6 +15,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 JOINTS = 6
+LEGACY_SPIN_NS = 100_000
+"""The timer's spin before each release at the time."""
 WAKE_RING_TICKS = 512
 WAKE_RING_MASK = WAKE_RING_TICKS - 1
 PARTS = 4

@@ -119,6 +119,7 @@ def run(config: ClientConfig) -> int:
     from c5g_client.summary import summarize
     from c5g_client.target import JointTargetStage
     from c5g_client.timer import PeriodicTimer
+    from c5g_client.warm import DryTick
 
     profile = load_profile(config.profile_path)
     period_s = config.period_s
@@ -137,14 +138,16 @@ def run(config: ClientConfig) -> int:
             tls_server_hostname=config.tls_server_name,
         )
         try:
+            modality = Modality(_MODALITY_BY_NAME[config.modality])
             loop = ControlLoop(
                 settings=settings,
                 clock=timer.clock,
                 timer=timer,
                 link=link,
-                stage=JointTargetStage(profile, Modality(_MODALITY_BY_NAME[config.modality])),
+                stage=JointTargetStage(profile, modality),
                 interpolator=make_interpolator(config.interpolator.value, profile, period_s),
                 sim=sim,
+                dry_tick=DryTick.like(profile, modality, config.interpolator.value, period_s),
             )
             status = StatusLine(loop, period_s=period_s, stream=sys.stderr, enabled=config.status)
             rt = RealtimeSettings(

@@ -6,6 +6,7 @@ robot stand-in (`c5g_client.sim.RobotSim`). Tests put scripted stand-ins in thei
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Protocol, TypeAlias
 
 import numpy as np
@@ -25,6 +26,7 @@ class TimerLike(Protocol):
     """What the loop's `Deadlines` need of `c5g_client.timer.PeriodicTimer`."""
 
     skipped_releases: int
+    before_spin: Callable[[], object] | None
 
     @property
     def period_ns(self) -> int: ...

@@ -14,16 +14,23 @@ A tick is the named steps of SPEC section 6, each a method with one job, in this
    smooth stop (``hold``), once per hold episode (``watchdog_holds``); a packet that comes back
    continues from the current state, so there is no jump;
 4. the interpolator's ``step``: this cycle's command;
-5. ``_robot``: the command to the simulation, one period stepped, the measured positions back;
+5. the robot: ``_command`` puts the command out (into the buffer the controller takes it from):
+   the tick's deadline-relevant work ends here; then ``_plant``, the robot stand-in (pybullet
+   for the controller and the arm, which run beside the LPC, not in its callback) takes the
+   command, steps one period and gives back the measured positions, in the slack;
 6. ``_record``: the tick's times and values into the preallocated `TickRecorder`.
 
 The parts timed (the report's ``exec_parts_us``): ``decode`` = step 1, ``ik`` = step 2 (with
-the hand-over of a new target to the interpolator), ``interp`` = steps 3 and 4, ``sim`` = step 5.
-Execution time is from the tick's start to the end of step 5; recording comes after it. Then
-`Deadlines.account` counts the tick and says when the C5G timeout fault is due (N consecutive
-missed cycles): the loop holds (a smooth stop), applies no target any more, and ends the run once
-the robot stands (zero command velocity, to round-off: `STANDSTILL_RAD_S`). Why the run ended is
-`end_reason` (`RunEnd`).
+the hand-over of a new target to the interpolator), ``interp`` = steps 3, 4 and the command out,
+``sim`` = the plant step, after the tick's end. Execution time is from the tick's start to the
+command out (SPEC 6's end of the callback): it is what the real LPC runs. Then `Deadlines.account`
+counts the tick and says when the C5G timeout fault is due (N consecutive missed cycles): the loop
+holds (a smooth stop), applies no target any more, and ends the run once the robot stands (zero
+command velocity, to round-off: `STANDSTILL_RAD_S`). Why the run ended is `end_reason` (`RunEnd`).
+
+Warm caches: with a `DryTick` (`c5g_client.warm`), the timer runs one dry pass of the LPC's work
+on shadow parts at the end of each sleep, before its spin to the release, so that the tick finds
+its code and data in the caches.
 
 Post-mortems: a link loss, a watchdog hold and a fault are events of their tick (`events`); the
 report keeps the 50 ticks up to each (`c5g_client.summary`). Nothing in a tick formats a string,
@@ -50,6 +57,7 @@ from c5g_client.deadlines import END, Deadlines
 from c5g_client.errors import ConfigError
 from c5g_client.report import JOINTS, Fault
 from c5g_client.stats import GROWTH_CHUNK_TICKS, TickRecorder
+from c5g_client.warm import DryTick
 from protocol import Packet
 
 # The live status line's window of wake latencies (a power of two: the index is a mask).
@@ -106,6 +114,7 @@ class ControlLoop:
         stage: TargetStage,
         interpolator: InterpolatorLike,
         sim: SimLike,
+        dry_tick: DryTick | None = None,
     ) -> None:
         self.settings = settings
         self.deadlines = Deadlines(
@@ -126,6 +135,7 @@ class ControlLoop:
         self._target_rad = np.zeros(JOINTS)
         self._candidate_rad = np.zeros(JOINTS)
         self._measured_rad = np.zeros(JOINTS)
+        self._command_rad = np.zeros(JOINTS)
         self.wake_ring_ns = np.zeros(WAKE_RING_TICKS, dtype=np.int64)
         """The newest wake latencies, for the live status line only."""
         self.ticks = 0
@@ -138,6 +148,10 @@ class ControlLoop:
         self.events: list[tuple[str, int, int]] = []
         """(kind, tick, release_ns) of each link loss, watchdog hold and fault, in order."""
         self._stop = False
+        self._newest_packet: Packet | None = None
+        self._dry = dry_tick
+        if dry_tick is not None:
+            timer.before_spin = self._warm
         self._last_valid_ns = 0
         self._disconnects_seen = 0
 
@@ -190,10 +204,10 @@ class ControlLoop:
             t_target = now()
             self._watchdog(start, release)
             interpolate()
-            t_interp = now()
-            self._robot()
+            self._command()
             end = now()
-            self._record(release, start, t_link, t_target, t_interp, end)
+            self._plant()
+            self._record(release, start, t_link, t_target, end, now())
             if deadlines.account(release, end):
                 self._raise_fault("timeout", deadlines.fault_detail, release)
             if self.faulted and self._standing():
@@ -204,6 +218,8 @@ class ControlLoop:
         """Step 1: the newest valid packet of this tick; a link loss is an event."""
         link = self.link
         packet = link.poll(now_ns)
+        if packet is not None:
+            self._newest_packet = packet
         disconnects = link.counters.disconnects
         if disconnects != self._disconnects_seen:
             self._disconnects_seen = disconnects
@@ -241,20 +257,28 @@ class ControlLoop:
         self.watchdog_holds += 1
         self.events.append(("watchdog_hold", self.ticks, release_ns))
 
-    def _robot(self) -> None:
-        """Step 5: the command to the robot stand-in, one period, the measured positions back."""
+    def _command(self) -> None:
+        """Step 5a: the command out, into the buffer the controller takes it from; the tick's
+        deadline-relevant work ends here."""
+        self._command_rad[:] = self._interp.position
+
+    def _plant(self) -> None:
+        """Step 5b: the robot stand-in takes the command, moves one period and its measured
+        positions come back. It stands in for the controller and the arm, which run beside the
+        LPC, not in its callback: so it runs in the slack, after the tick's end."""
         sim = self._sim
-        sim.command(self._interp.position)
+        sim.command(self._command_rad)
         sim.step()
         sim.read_positions(self._measured_rad)
 
-    def _record(self, release: int, start: int, t_link: int, t_target: int, t_interp: int,
-                end: int) -> None:  # fmt: skip
+    def _record(
+        self, release: int, start: int, t_link: int, t_target: int, end: int, t_plant: int
+    ) -> None:
         """Step 6: the tick into the preallocated record (after its end time was taken)."""
         k = self.ticks
         self.recorder.record(
             release, start, end, self.applied_seq,
-            t_link - start, t_target - t_link, t_interp - t_target, end - t_interp,
+            t_link - start, t_target - t_link, end - t_target, t_plant - end,
             self._target_rad, self._interp.position, self._measured_rad,
         )  # fmt: skip
         self.wake_ring_ns[k & WAKE_RING_MASK] = start - release
@@ -276,6 +300,11 @@ class ControlLoop:
         """Record a fault that ended the run outside the deadline accounting (an internal error
         out of `run`), so that the report still says what happened and when."""
         self._raise_fault(kind, detail, self._clock.now_ns())
+
+    def _warm(self) -> None:
+        """In the timer's spin before a release: the dry tick (`c5g_client.warm`)."""
+        if self._dry is not None:
+            self._dry.run(self._newest_packet)
 
     def _standing(self) -> bool:
         """The command's velocity is zero (to round-off): the robot stands."""

@@ -9,13 +9,15 @@ A release that is late by less than a period is run at once (a late tick, not a 
 The default method and spin margin come from ``benchmarks/bench_timer.py`` on the 2-core VMs
 this was written on: ``clock_nanosleep(TIMER_ABSTIME)`` followed by a spin of the last
 ``DEFAULT_SPIN_NS`` gives the lowest median wake-up latency, with or without the real-time
-set-up, for about 5 % of a core (see the figures beside `DEFAULT_SPIN_NS`).
+set-up; the spin is also where the loop's dry tick runs (see the figures beside
+`DEFAULT_SPIN_NS`).
 
 `wait` allocates nothing but Python ints.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Literal
 
 from c5g_client.clock import Clock, NanosleepClock, SleepClock, TimerfdClock
@@ -36,10 +38,12 @@ DEFAULT_METHOD: Method = "nanosleep+spin"
 # Wake from the sleep this long before the release and spin the rest. Measured on the 2-core VMs
 # (benchmarks/bench_timer.py, rows interleaved): the median wake-up latency of clock_nanosleep
 # alone is 23-28 us with the real-time set-up and 77-123 us without; a spin of 100 us brings it
-# to 1.7-3.3 us in both cases, where 50 us is not enough without SCHED_FIFO (p50 28-85 us) and
-# 200 us only doubles the CPU (about 5 % of a core for 100 us, 8-10 % for 200 us at 2 ms). The
-# tails (p99 and beyond) are the hypervisor's steal time there and are alike for every method.
-DEFAULT_SPIN_NS = 100_000
+# to 1.7-3.3 us in both cases, where 50 us is not enough without SCHED_FIFO (p50 28-85 us). The
+# loop's dry tick (c5g_client.warm) runs at the start of the spin and takes up to ~100 us itself
+# (it runs with the cold caches it is there to warm): with 100 us the median wake-up rose to 69 us,
+# with 200 us it is 1.4 us (benchmarks/bench_client_tick.py). 200 us is 10 % of a core at 2 ms.
+# The tails (p99 and beyond) are the hypervisor's steal time there and are alike for every method.
+DEFAULT_SPIN_NS = 200_000
 
 
 def make_clock(method: Method) -> Clock:
@@ -70,6 +74,7 @@ class PeriodicTimer:
         "_spin_ns",
         "_started",
         "_t0_ns",
+        "before_spin",
         "late_ticks",
         "method",
         "skipped_releases",
@@ -101,6 +106,9 @@ class PeriodicTimer:
         self._t0_ns = 0
         self._next_index = 0
         self._started = False
+        self.before_spin: Callable[[], object] | None = None
+        """Called once a period when the sleep ends, before the spin to the release (work that
+        keeps the tick's code and data warm; it must be shorter than the spin)."""
         self.ticks = 0
         """Releases returned by `wait`."""
         self.skipped_releases = 0
@@ -160,6 +168,8 @@ class PeriodicTimer:
             if now_ns < wake_ns:
                 clock.sleep_until_ns(wake_ns)
             if self._spin_ns:
+                if self.before_spin is not None:
+                    self.before_spin()
                 clock.spin_until_ns(release_ns)
         self._next_index = index + 1
         self.ticks += 1

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -24,6 +25,7 @@ from c5g_client.report import RunSummary, read_trajectory, write_trajectory
 from c5g_client.summary import summarize
 from c5g_client.target import JointTargetStage
 from c5g_client.timer import PeriodicTimer
+from c5g_client.warm import DryTick
 from protocol import Mode, Packet
 from tests.loop_doubles import ScriptedLink, TimedSim
 
@@ -53,9 +55,10 @@ def make_loop(
     modality: Modality = Modality.CRCOPEN_POS_ABSOLUTE,
     interpolator: str = "ruckig",
     capacity_ticks: int | None = None,
+    dry_tick: DryTick | None = None,
 ) -> tuple[ControlLoop, ScriptedLink]:
     clock = FakeClock(start_ns=1_000_000_000)
-    link = ScriptedLink(packets, connected=connected)
+    link = TimedLink(clock, exec_ns, packets, connected=connected)
     loop = ControlLoop(
         settings=LoopSettings(
             stale_timeout_ns=round(stale_timeout_ms * 1e6),
@@ -68,9 +71,33 @@ def make_loop(
         link=link,
         stage=JointTargetStage(profile, modality),
         interpolator=make_interpolator(interpolator, profile, PERIOD_S),
-        sim=TimedSim(clock, exec_ns, profile.home_rad),
+        sim=TimedSim(clock, lambda tick: 0, profile.home_rad),
+        dry_tick=dry_tick,
     )
     return loop, link
+
+
+class TimedLink(ScriptedLink):
+    """The scripted link whose poll takes `exec_ns(tick)`: the time of the tick's deadline work
+    (the robot stand-in runs after the tick's end, in the slack, so it cannot carry it)."""
+
+    def __init__(
+        self,
+        clock: FakeClock,
+        exec_ns: Callable[[int], int],
+        script: Callable[[int], list[Packet | None]],
+        *,
+        connected: Callable[[int], bool],
+    ) -> None:
+        super().__init__(script, connected=connected)
+        self._clock = clock
+        self._exec_ns = exec_ns
+        self._polls = 0
+
+    def poll(self, now_ns: int) -> Packet | None:
+        self._clock.advance(self._exec_ns(self._polls))
+        self._polls += 1
+        return super().poll(now_ns)
 
 
 def run(loop: ControlLoop) -> RunSummary:
@@ -443,3 +470,42 @@ def test_an_overrun_of_several_periods_counts_its_lost_cycles_for_the_fault(
     assert fault.detail == "3 consecutive missed cycles"
     loop, _ = make_loop(profile, ticks=100, exec_ns=exec_ns, fault_after_misses=4)
     assert run(loop).faults == ()
+
+
+class CountingDryTick(DryTick):
+    """A dry tick that keeps the packet of each pass."""
+
+    def __init__(self, **parts: Any) -> None:
+        super().__init__(**parts)
+        self.packets: list[Packet | None] = []
+
+    def run(self, packet: Packet | None) -> None:
+        self.packets.append(packet)
+        super().run(packet)
+
+
+def test_the_dry_tick_runs_before_each_release_and_changes_nothing(profile: RobotProfile) -> None:
+    """The same scripted run with and without the dry tick: the same record and counts; the dry
+    tick ran once a period, on the newest packet the link returned."""
+    home = profile.home_rad
+    swing = np.radians([40, 20, -20, 60, 40, 80])
+
+    def packets(tick: int) -> list[Packet | None]:
+        if tick % 16:
+            return []
+        if tick % 48 == 32:
+            return [cartesian(tick + 1, [700.0, 100.0, 1000.0, 0.0, 180.0, 0.0])]
+        return [joints(tick + 1, home + swing * np.sin(tick / 50))]
+
+    dry = CountingDryTick.like(profile, Modality.CRCOPEN_POS_ABSOLUTE, "ruckig", PERIOD_S)
+    plain, _ = make_loop(profile, ticks=300, packets=packets)
+    warmed, _ = make_loop(profile, ticks=300, packets=packets, dry_tick=dry)
+    a, b = run(plain), run(warmed)
+    for name in ("release_ns", "start_ns", "end_ns", "seq", "target", "cmd", "meas"):
+        assert np.array_equal(getattr(a.trace, name), getattr(b.trace, name)), name
+    assert a.packets == b.packets and a.link == b.link
+    assert a.packets["applied"] > 10
+    # One pass per wait: before each of the 300 releases and before the one past the end.
+    assert len(dry.packets) == b.ticks_total + 1 == 301
+    assert dry.packets[0] is None
+    assert dry.packets[-1] is not None and dry.packets[-1].seq == 16 * (299 // 16) + 1

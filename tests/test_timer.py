@@ -197,3 +197,30 @@ def test_module_sleep_until_ns() -> None:
     deadline = monotonic_ns() + 200_000
     sleep_until_ns(deadline)
     assert monotonic_ns() >= deadline
+
+
+def test_before_spin_runs_once_per_wait_that_spins_and_never_when_late() -> None:
+    timer, clock = make_timer()
+    calls: list[int] = []
+    timer.before_spin = lambda: calls.append(clock.now_ns())
+    first = timer.wait()  # release 0 is now: nothing to wait for, no spin
+    assert calls == []
+    clock.advance(300_000)
+    second = timer.wait()
+    assert calls == [second - SPIN_NS]  # at the end of the sleep, before the spin
+    clock.advance(PERIOD_NS + 500_000)  # late for the next release: run at once
+    timer.wait()
+    assert len(calls) == 1
+    assert second == first + PERIOD_NS
+
+
+def test_before_spin_is_not_called_without_a_spin() -> None:
+    clock = FakeClock(1_000_000_000)
+    timer = PeriodicTimer(PERIOD_NS, clock=clock, method="nanosleep")
+    calls: list[int] = []
+    timer.before_spin = lambda: calls.append(1)
+    timer.start()
+    for _ in range(3):
+        timer.wait()
+        clock.advance(100_000)
+    assert calls == []

@@ -1,0 +1,73 @@
+"""A dry tick: the LPC's own work of a tick run on shadow parts just before each release, so
+that the code and data the real tick needs are in the CPU's caches when it starts.
+
+On a machine where other processes use the loop's CPU while it sleeps, every tick starts with cold
+caches: a tick with a new packet cost several times what the same work costs back to back
+(``benchmarks/bench_client_tick.py``). The timer calls `DryTick.run` when its sleep ends, before
+the spin to the release (`PeriodicTimer.before_spin`); it decodes a packet in a shadow
+`PacketStream`, puts the newest real packet through a shadow target stage (so an ``i`` packet
+warms the inverse kinematics) and hands a shadow interpolator a new target and one step (a new
+Ruckig calculation). Nothing of the real run is touched: no counter, no target, no state.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from c5g_client.components import FloatArray, InterpolatorLike, TargetStage
+from c5g_client.interpolators import make_interpolator
+from c5g_client.modality import Modality
+from c5g_client.profile import RobotProfile
+from c5g_client.target import JointTargetStage
+from protocol import Mode, Packet, PacketStream, encode
+
+__all__ = ["DryTick"]
+
+# The two targets the shadow interpolator alternates between (rad, added to the home pose):
+# a new one every pass, so that every pass is a new trajectory calculation.
+_SWING_RAD = 0.01
+
+
+class DryTick:
+    """One dry pass per period on shadow parts (see the module docstring)."""
+
+    __slots__ = ("_interp", "_out", "_pass", "_position", "_stage", "_stream", "_targets")
+
+    def __init__(
+        self, *, stage: TargetStage, interpolator: InterpolatorLike, home_rad: FloatArray
+    ) -> None:
+        home = np.array(home_rad, dtype=np.float64)
+        self._stage = stage
+        stage.enter(home)
+        self._interp = interpolator
+        interpolator.reset(home.copy())
+        self._targets = (home + _SWING_RAD, home - _SWING_RAD)
+        self._position = home
+        self._out = np.zeros_like(home)
+        self._stream = PacketStream()
+        self._pass = 0
+
+    @classmethod
+    def like(
+        cls, profile: RobotProfile, modality: Modality, interpolator: str, period_s: float
+    ) -> DryTick:
+        """A dry tick with shadow parts like the loop's: its profile, modality, interpolator."""
+        return cls(
+            stage=JointTargetStage(profile, modality),
+            interpolator=make_interpolator(interpolator, profile, period_s),
+            home_rad=profile.home_rad,
+        )
+
+    def run(self, packet: Packet | None) -> None:
+        """A dry pass; `packet` is the newest the real link returned (None before any)."""
+        k = self._pass = self._pass + 1
+        target = self._targets[k & 1]
+        stream = self._stream
+        stream.feed(encode(Packet(seq=k, values=tuple(target.tolist()), mode=Mode.JOINTS)))
+        if stream.take() is not None:
+            stream.mark_applied()
+        if packet is not None:
+            self._stage.compute(packet, target, self._position, self._out)
+        interp = self._interp
+        interp.set_target(target)
+        interp.step()
