@@ -44,15 +44,16 @@ if str(REPO_ROOT) not in sys.path:
     sys.path.insert(0, str(REPO_ROOT))
 
 from benchmarks.legacy_tick import LEGACY_SPIN_NS, LegacyLoop, LegacySettings  # noqa: E402
-from c5g_client.interpolators import make_interpolator  # noqa: E402
+from c5g_client.assembly import LoopParts, build_loop, build_parts, make_link, make_sim  # noqa: E402
+from c5g_client.components import TargetStage  # noqa: E402
+from c5g_client.config import ClientConfig  # noqa: E402
 from c5g_client.link import Link  # noqa: E402
-from c5g_client.modality import Modality  # noqa: E402
 from c5g_client.profile import RobotProfile, load_profile  # noqa: E402
 from c5g_client.realtime import RealtimeSettings, realtime_session  # noqa: E402
 from c5g_client.sim import RobotSim  # noqa: E402
 from c5g_client.stats import percentiles_us  # noqa: E402
-from c5g_client.target import JointTargetStage  # noqa: E402
-from c5g_client.timer import PeriodicTimer  # noqa: E402
+from c5g_client.timer import DEFAULT_SPIN_NS, PeriodicTimer  # noqa: E402
+from c5g_client.warm import DryTick  # noqa: E402
 from measurement.processes import console_script, free_port, wait_for_listener  # noqa: E402
 from measurement.run_summary import cpu_times, steal_percent  # noqa: E402
 
@@ -91,34 +92,43 @@ class Block:
 class Parts:
     profile: RobotProfile
     period_ns: int
+    config: ClientConfig
     link: Link
     sim: RobotSim
-    stage: JointTargetStage
+    stage: TargetStage
     interp: Any
     timer: PeriodicTimer
+    dry_tick: DryTick | None
 
 
 def _connected_parts(
     profile: RobotProfile, period_ns: int, port: int, spin_ns: int | None = None
 ) -> Parts:
-    period_s = period_ns / 1e9
-    link = Link("127.0.0.1", port)
+    config = ClientConfig(
+        port=port,
+        period_ms=period_ns / 1e6,
+        stale_timeout_ms=STALE_TIMEOUT_NS / 1e6,
+        spin_us=(DEFAULT_SPIN_NS if spin_ns is None else spin_ns) / 1000,
+    )
+    link = make_link(config)
     deadline = time.monotonic() + CONNECT_TIMEOUT_S
     while not link.connected:
         if time.monotonic() > deadline:
             raise RuntimeError(f"no connection to the server on port {port}")
         link.poll(time.monotonic_ns())
         time.sleep(0.001)
+    sim = make_sim(config, profile)
+    built = build_parts(config, profile=profile, link=link, sim=sim)
     return Parts(
         profile=profile,
         period_ns=period_ns,
+        config=config,
         link=link,
-        sim=RobotSim(profile, period_s),
-        stage=JointTargetStage(profile, Modality.CRCOPEN_POS_ABSOLUTE),
-        interp=make_interpolator("ruckig", profile, period_s),
-        timer=PeriodicTimer(period_ns)
-        if spin_ns is None
-        else PeriodicTimer(period_ns, spin_ns=spin_ns),
+        sim=sim,
+        stage=built.stage,
+        interp=built.interpolator,
+        timer=built.timer,
+        dry_tick=built.dry_tick,
     )
 
 
@@ -154,20 +164,12 @@ def run_before(p: Parts, ticks: int) -> Block:
 
 
 def run_after(p: Parts, ticks: int, *, warm: bool = False, name: str = "after") -> Block:
-    from c5g_client.loop import ControlLoop, LoopSettings
-    from c5g_client.warm import DryTick
-
-    dry = None
-    if warm:
-        dry = DryTick.like(p.profile, Modality.CRCOPEN_POS_ABSOLUTE, "ruckig", p.period_ns / 1e9)
-
-    loop = ControlLoop(
-        settings=LoopSettings(
-            stale_timeout_ns=STALE_TIMEOUT_NS, duration_ns=ticks * p.period_ns
-        ),
-        clock=p.timer.clock, timer=p.timer, link=p.link, stage=p.stage, interpolator=p.interp,
-        sim=p.sim, dry_tick=dry,
+    config = p.config.model_copy(update={"duration_s": ticks * p.period_ns / 1e9})
+    parts = LoopParts(
+        profile=p.profile, timer=p.timer, link=p.link, stage=p.stage, interpolator=p.interp,
+        sim=p.sim, dry_tick=p.dry_tick if warm else None,
     )  # fmt: skip
+    loop = build_loop(config, parts)
     loop.run()
     log = loop.recorder.log()
     return _from_record(name, log, len(log), loop.deadline_misses, p.timer.skipped_releases)

@@ -7,6 +7,7 @@ takes a scripted time on the fake clock, so every late tick and overrun is place
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -14,17 +15,18 @@ from typing import Any
 import numpy as np
 import pytest
 
+from c5g_client.assembly import MODALITY_BY_NAME, build_loop, build_parts
 from c5g_client.clock import FakeClock
-from c5g_client.interpolators import make_interpolator
+from c5g_client.config import ClientConfig, ModalityName
+from c5g_client.interpolators import InterpolatorName
 from c5g_client.kinematics import forward, zyz_deg_to_matrix
 from c5g_client.limits import check_limits
-from c5g_client.loop import ControlLoop, LoopSettings, RunEnd
+from c5g_client.loop import ControlLoop, RunEnd
 from c5g_client.modality import Modality
 from c5g_client.profile import RobotProfile, load_profile
 from c5g_client.report import RunSummary, read_trajectory, write_trajectory
 from c5g_client.summary import summarize
 from c5g_client.target import JointTargetStage
-from c5g_client.timer import PeriodicTimer
 from c5g_client.warm import DryTick
 from protocol import Mode, Packet
 from tests.loop_doubles import ScriptedLink, TimedSim
@@ -56,24 +58,34 @@ def make_loop(
     interpolator: str = "ruckig",
     capacity_ticks: int | None = None,
     dry_tick: DryTick | None = None,
+    warm: bool = True,
 ) -> tuple[ControlLoop, ScriptedLink]:
+    """A loop on a fake clock; each tick's deadline work takes `exec_ns(tick)`. With
+    ``warm=False`` it has no dry tick (by default it has the real one, or `dry_tick`)."""
     clock = FakeClock(start_ns=1_000_000_000)
     link = TimedLink(clock, exec_ns, packets, connected=connected)
-    loop = ControlLoop(
-        settings=LoopSettings(
-            stale_timeout_ns=round(stale_timeout_ms * 1e6),
-            duration_ns=ticks * PERIOD_NS,
-            fault_after_misses=fault_after_misses,
-            capacity_ticks=capacity_ticks,
-        ),
+    name = {enum: name for name, enum in MODALITY_BY_NAME.items()}.get(modality)
+    config = ClientConfig(
+        period_ms=PERIOD_NS / 1e6,
+        duration_s=ticks * PERIOD_S,
+        stale_timeout_ms=stale_timeout_ms,
+        fault_after_misses=fault_after_misses,
+        modality=name or ModalityName.ABSOLUTE,
+        interpolator=InterpolatorName(interpolator),
+    )
+    parts = build_parts(
+        config,
+        profile=profile,
         clock=clock,
-        timer=PeriodicTimer(PERIOD_NS, clock=clock),
         link=link,
-        stage=JointTargetStage(profile, modality),
-        interpolator=make_interpolator(interpolator, profile, PERIOD_S),
+        # LISTEN is no --modality choice: only a stage made for it stays there.
+        stage=None if name is not None else JointTargetStage(profile, modality),
         sim=TimedSim(clock, lambda tick: 0, profile.home_rad),
         dry_tick=dry_tick,
     )
+    if not warm:
+        parts = dataclasses.replace(parts, dry_tick=None)
+    loop = build_loop(config, parts, capacity_ticks=capacity_ticks)
     return loop, link
 
 
@@ -498,7 +510,7 @@ def test_the_dry_tick_runs_before_each_release_and_changes_nothing(profile: Robo
         return [joints(tick + 1, home + swing * np.sin(tick / 50))]
 
     dry = CountingDryTick.like(profile, Modality.CRCOPEN_POS_ABSOLUTE, "ruckig", PERIOD_S)
-    plain, _ = make_loop(profile, ticks=300, packets=packets)
+    plain, _ = make_loop(profile, ticks=300, packets=packets, warm=False)
     warmed, _ = make_loop(profile, ticks=300, packets=packets, dry_tick=dry)
     a, b = run(plain), run(warmed)
     for name in ("release_ns", "start_ns", "end_ns", "seq", "target", "cmd", "meas"):
