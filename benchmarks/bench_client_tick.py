@@ -55,7 +55,7 @@ from c5g_client.stats import percentiles_us  # noqa: E402
 from c5g_client.timer import DEFAULT_SPIN_NS, PeriodicTimer  # noqa: E402
 from c5g_client.warm import DryTick  # noqa: E402
 from measurement.processes import console_script, free_port, wait_for_listener  # noqa: E402
-from measurement.run_summary import cpu_times, steal_percent  # noqa: E402
+from measurement.steal import cpu_times, steal_percent  # noqa: E402
 
 VARIANTS = ("before", "after", "warm", "bare")
 STALE_TIMEOUT_NS = 200_000_000
