@@ -8,6 +8,7 @@ Error tree::
     ├── ProfileError          a robot profile or URDF that cannot be loaded or is inconsistent
     ├── ConfigError           a client configuration (flags) that cannot work
     ├── ModalityError         a modality change the C5G does not allow (only from LISTEN)
+    ├── LimitsError           commands that cannot be checked against the limits (their shape)
     └── RealtimeError         a real-time set-up step failed in a way that cannot be run past
 """
 
@@ -26,6 +27,10 @@ class ConfigError(C5GClientError):
 
 class ModalityError(C5GClientError):
     """A modality change that the controller does not allow."""
+
+
+class LimitsError(C5GClientError, ValueError):
+    """A sequence of commands that cannot be checked against the joint limits (its shape)."""
 
 
 class RealtimeError(C5GClientError):

@@ -16,6 +16,8 @@ from typing import Protocol
 import numpy as np
 import numpy.typing as npt
 
+from c5g_client.errors import LimitsError
+
 FloatArray = npt.NDArray[np.float64]
 
 # Finite differences of float positions carry rounding; a bound is exceeded only beyond this
@@ -125,7 +127,7 @@ def check_limits(
     """
     q = np.asarray(commands, dtype=np.float64)
     if q.ndim != 2 or q.shape[1] != limits.position_min_rad.shape[0]:
-        raise ValueError(
+        raise LimitsError(
             f"commands must be (ticks, {limits.position_min_rad.shape[0]}), got {q.shape}"
         )
     violations: list[LimitViolation] = []

@@ -11,5 +11,9 @@ class LogError(MeasurementError, ValueError):
     """A log or report that cannot be read or joined (malformed, missing, unordered)."""
 
 
+class InputError(MeasurementError, ValueError):
+    """Data handed to an analysis that does not fit it (shapes that differ, times that go back)."""
+
+
 class DemoError(MeasurementError):
     """The demo could not run: a process failed to start or exited with an error."""

@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from c5g_client.stats import percentiles_us
+from measurement.errors import LogError
 
 __all__ = [
     "CYCLICTEST_HISTOGRAM_US",
@@ -47,7 +48,7 @@ class CyclictestResult:
 
     def __post_init__(self) -> None:
         if self.overflows < 0 or self.max_us < 0:
-            raise ValueError("cyclictest counts cannot be negative")
+            raise LogError("cyclictest counts cannot be negative")
 
     @property
     def ticks(self) -> int:
@@ -93,7 +94,7 @@ def parse_cyclictest(text: str) -> CyclictestResult:
         if field is not None and field.group(1) not in trailer:
             trailer[field.group(1)] = int(field.group(2))
     if "Max Latencies" not in trailer:
-        raise ValueError("no cyclictest histogram in this output (was it run with -h?)")
+        raise LogError("no cyclictest histogram in this output (was it run with -h?)")
     max_us = trailer["Max Latencies"]
     overflows = trailer.get("Histogram Overflows", 0)
     values = np.repeat(np.asarray(buckets, dtype=np.int64), np.asarray(counts, dtype=np.int64))
@@ -117,5 +118,5 @@ def run_cyclictest(command: Sequence[str], *, timeout_s: float) -> CyclictestRes
         return f"unavailable: cyclictest failed: {reason}"
     try:
         return parse_cyclictest(done.stdout)
-    except ValueError as exc:
+    except ValueError as exc:  # a LogError, or a number that does not parse
         return f"unavailable: {exc}"

@@ -15,6 +15,8 @@ import numpy as np
 import numpy.typing as npt
 from matplotlib.figure import Figure
 
+from measurement.errors import InputError
+
 __all__ = [
     "JointSeries",
     "plot_exec_parts",
@@ -144,9 +146,9 @@ class JointSeries:
     def __post_init__(self) -> None:
         for name, cmd in self.commands.items():
             if cmd.shape != self.t_s.shape:
-                raise ValueError(f"{name}: command and time axis differ in length")
+                raise InputError(f"{name}: command and time axis differ in length")
         if self.target.shape != self.t_s.shape:
-            raise ValueError("target and time axis differ in length")
+            raise InputError("target and time axis differ in length")
 
 
 def plot_interpolators(path: Path, series: Sequence[JointSeries], *, joint: int = 1) -> Path:

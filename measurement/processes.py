@@ -28,6 +28,7 @@ __all__ = [
     "console_script",
     "find_console_script",
     "free_port",
+    "stop_process_group",
     "tail",
     "wait_for_listener",
 ]
@@ -89,6 +90,20 @@ def tail(path: Path, lines: int = TAIL_LINES) -> str:
     except OSError:
         return ""
     return "\n".join(text.splitlines()[-lines:])
+
+
+def stop_process_group(process: subprocess.Popen[bytes], timeout_s: float = 5.0) -> None:
+    """SIGTERM to the session of a process started with ``start_new_session``, SIGKILL if it
+    has not gone after `timeout_s`; then reaped."""
+    if process.poll() is None:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(process.pid, signal.SIGTERM)
+        try:
+            process.wait(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(process.pid, signal.SIGKILL)
+            process.wait(timeout=timeout_s)
 
 
 class ManagedProcess:

@@ -15,7 +15,7 @@ import numpy as np
 import numpy.typing as npt
 
 from c5g_client.limits import JointLimits, clamp_to_limits
-from measurement.errors import MeasurementError
+from measurement.errors import InputError, MeasurementError
 
 __all__ = ["SYNTHETIC_DEFAULT_S", "StudyError", "TargetStream", "TickTargets",
            "build_target_stream", "tick_targets"]  # fmt: skip
@@ -40,9 +40,9 @@ class TargetStream:
     def __post_init__(self) -> None:
         n = self.arrival_s.shape[0]
         if self.values.shape != (n, 6):
-            raise ValueError(f"values must be ({n}, 6), got {self.values.shape}")
+            raise InputError(f"values must be ({n}, 6), got {self.values.shape}")
         if n and np.any(np.diff(self.arrival_s) < 0):
-            raise ValueError("arrival times must not decrease")
+            raise InputError("arrival times must not decrease")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

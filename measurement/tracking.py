@@ -13,6 +13,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from measurement.errors import InputError
+
 __all__ = ["TrackingError", "best_lag_ticks", "tracking_error"]
 
 FloatArray = npt.NDArray[np.float64]
@@ -27,7 +29,7 @@ class TrackingError:
 
     def __post_init__(self) -> None:
         if len(self.rms_deg) != len(self.max_deg):
-            raise ValueError("rms_deg and max_deg need one value per joint each")
+            raise InputError("rms_deg and max_deg need one value per joint each")
 
     @property
     def worst_rms_deg(self) -> float:
@@ -51,7 +53,7 @@ def tracking_error(actual: npt.ArrayLike, reference: npt.ArrayLike) -> TrackingE
     a = _two_d(actual)
     r = _two_d(reference)
     if a.shape != r.shape:
-        raise ValueError(f"signals differ in shape: {a.shape} vs {r.shape}")
+        raise InputError(f"signals differ in shape: {a.shape} vs {r.shape}")
     if a.shape[0] == 0:
         zeros = (0.0,) * a.shape[1]
         return TrackingError(rms_deg=zeros, max_deg=zeros)
@@ -77,7 +79,7 @@ def best_lag_ticks(follower: npt.ArrayLike, reference: npt.ArrayLike, max_lag_ti
     f = _two_d(follower)
     r = _two_d(reference)
     if f.shape != r.shape:
-        raise ValueError(f"signals differ in shape: {f.shape} vs {r.shape}")
+        raise InputError(f"signals differ in shape: {f.shape} vs {r.shape}")
     n = f.shape[0]
     limit = min(max_lag_ticks, n // 2)
     if limit <= 0:

@@ -9,14 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from measurement.jitter import (
-    ROW_NAMES,
-    JitterRow,
-    background_load,
-    main,
-    merge_rows,
-    rows_to_json,
-)
+from measurement.errors import LogError, MeasurementError
+from measurement.jitter import ROW_NAMES, JitterRow, main, merge_rows, rows_to_json
+from measurement.load import background_load
 from measurement.percentiles import cyclictest_command, parse_cyclictest, run_cyclictest
 
 CYCLICTEST_OUTPUT = """\
@@ -51,7 +46,7 @@ def test_cyclictest_histogram_becomes_samples() -> None:
 
 
 def test_cyclictest_output_without_histogram_is_refused() -> None:
-    with pytest.raises(ValueError, match="histogram"):
+    with pytest.raises(LogError, match="histogram"):
         parse_cyclictest("T: 0 ( 1234) P:80 I:2000 C:  10000 Min: 3 Act: 5 Avg: 4 Max: 20\n")
 
 
@@ -90,7 +85,7 @@ def test_json_keys_for_available_and_unavailable_rows() -> None:
 
 
 def test_unknown_row_name_is_refused() -> None:
-    with pytest.raises(ValueError, match="unknown row"):
+    with pytest.raises(MeasurementError, match="unknown jitter row"):
         JitterRow(name="fast-loop")
 
 

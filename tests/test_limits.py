@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from c5g_client.errors import LimitsError
 from c5g_client.limits import check_limits, clamp_to_limits
 from c5g_client.profile import RobotProfile, load_profile
 
@@ -89,5 +90,5 @@ def test_check_finds_an_acceleration_violation_a_velocity_check_misses(
 
 
 def test_check_rejects_a_malformed_sequence(profile: RobotProfile) -> None:
-    with pytest.raises(ValueError, match="commands must be"):
+    with pytest.raises(LimitsError, match="commands must be"):
         check_limits(np.zeros((5, 5)), profile, PERIOD_S)

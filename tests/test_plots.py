@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from measurement import plots
+from measurement.errors import InputError
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -47,5 +48,5 @@ def test_interpolator_plot_checks_lengths(tmp_path: Path) -> None:
         title="x", t_s=t_s, target=np.zeros(10), commands={"ruckig": np.ones(10)}
     )
     assert _is_png(plots.plot_interpolators(tmp_path / "i.png", [series, series]))
-    with pytest.raises(ValueError, match="pid"):
+    with pytest.raises(InputError, match="pid"):
         plots.JointSeries(title="x", t_s=t_s, target=np.zeros(10), commands={"pid": np.ones(9)})

@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from measurement.errors import InputError
 from measurement.tracking import best_lag_ticks, tracking_error
 
 
@@ -38,7 +39,7 @@ def test_tracking_error_rms_and_max_differ_for_a_single_spike() -> None:
 
 
 def test_tracking_error_needs_equal_shapes() -> None:
-    with pytest.raises(ValueError, match="shape"):
+    with pytest.raises(InputError, match="shape"):
         tracking_error(np.zeros((3, 6)), np.zeros((4, 6)))
 
 
