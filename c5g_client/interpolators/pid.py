@@ -13,6 +13,7 @@ import numpy as np
 from c5g_client.errors import ConfigError
 from c5g_client.interpolators.base import JOINT_COUNT, FloatArray, InterpolatorBase
 from c5g_client.limits import JointLimits
+from c5g_client.override import limit_scales
 
 # RobotMovementPID default gains, per joint, on the position error e = target - position (rad):
 # v = kp·e + ki·∫e dt − kd·v_prev, then saturated. kp = 20 /s is a 50 ms time constant near the
@@ -52,11 +53,17 @@ class PidInterpolator(InterpolatorBase):
     ) -> None:
         super().__init__(limits, period_s)
         self.gains = gains or PidGains()
-        self._vmax = [float(x) for x in limits.max_velocity_rad_s]
-        self._amax = [float(x) for x in limits.max_acceleration_rad_s2]
+        self._vmax_full = [float(x) for x in limits.max_velocity_rad_s]
+        self._amax_full = [float(x) for x in limits.max_acceleration_rad_s2]
+        # The limits in force: the robot's scaled by the override (`set_override`).
+        self._vmax = list(self._vmax_full)
+        self._amax = list(self._amax_full)
+        self._override = 1.0
         self._integral = [0.0] * JOINT_COUNT
         ki = self.gains.ki_per_s2
-        self._integral_max = [PID_INTEGRAL_SHARE * v / ki if ki > 0 else 0.0 for v in self._vmax]
+        self._integral_max = [
+            PID_INTEGRAL_SHARE * v / ki if ki > 0 else 0.0 for v in self._vmax_full
+        ]
         self._p = [0.0] * JOINT_COUNT
         self._v = [0.0] * JOINT_COUNT
         self._holding = True
@@ -86,6 +93,18 @@ class PidInterpolator(InterpolatorBase):
 
     def hold(self) -> None:
         self._holding = True
+
+    def set_override(self, fraction: float) -> None:
+        """Scale the velocity and acceleration caps (`c5g_client.override.limit_scales`); the
+        target stays, so 0 % brakes to a standstill and a rising override goes on to it."""
+        fraction = min(max(fraction, 0.0), 1.0)
+        if fraction == self._override:
+            return
+        self._override = fraction
+        velocity_scale, accel_scale = limit_scales(fraction)
+        self._vmax = [v * velocity_scale for v in self._vmax_full]
+        self._amax = [a * accel_scale for a in self._amax_full]
+        self._at_rest = False
 
     def step(self) -> None:
         dt = self._period_s

@@ -2,9 +2,10 @@
 names of the implementations (the ``--interpolator`` choice).
 
 ``reset()`` seeds the state, ``set_target()`` sets the move, ``hold()`` stops smoothly, ``step()``
-advances one period, and ``position``/``velocity``/``acceleration`` are this period's command
-(read-only (6,) views, reused every period); ``target`` is the target in force, clamped into the
-joint limits.
+advances one period, ``set_override()`` scales the limits by the speed override (0..1; 0 is a
+smooth stop that keeps the target), and ``position``/``velocity``/``acceleration`` are this
+period's command (read-only (6,) views, reused every period); ``target`` is the target in force,
+clamped into the joint limits.
 """
 
 from __future__ import annotations
@@ -41,6 +42,7 @@ class Interpolator(Protocol):
     def set_target(self, position: FloatArray) -> None: ...
     def hold(self) -> None: ...
     def step(self) -> None: ...
+    def set_override(self, fraction: float) -> None: ...
     @property
     def position(self) -> FloatArray: ...
     @property

@@ -27,6 +27,7 @@ from ruckig import (
 
 from c5g_client.interpolators.base import JOINT_COUNT, FloatArray, InterpolatorBase
 from c5g_client.limits import JointLimits
+from c5g_client.override import limit_scales
 
 # Slack on the position-limit check of a Ruckig trajectory (rad): round-off only.
 _LIMIT_SLACK_RAD = 1e-9
@@ -41,11 +42,19 @@ class RuckigCore(InterpolatorBase):
         self._inp = InputParameter(JOINT_COUNT)
         self._out = OutputParameter(JOINT_COUNT)
         inp = self._inp
-        inp.max_velocity = [float(x) for x in limits.max_velocity_rad_s]
-        inp.max_acceleration = [float(x) for x in limits.max_acceleration_rad_s2]
-        inp.max_jerk = [float(x) for x in limits.max_jerk_rad_s3]
+        self._vmax_full = [float(x) for x in limits.max_velocity_rad_s]
+        self._amax_full = [float(x) for x in limits.max_acceleration_rad_s2]
+        self._jmax_full = [float(x) for x in limits.max_jerk_rad_s3]
+        inp.max_velocity = self._vmax_full
+        inp.max_acceleration = self._amax_full
+        inp.max_jerk = self._jmax_full
         self._zeros = [0.0] * JOINT_COUNT
         self._moving_to_target = False
+        self._override = 1.0
+        self._paused = False
+        """The override is 0: braking or standing, the target kept for when it rises."""
+        self._target_waiting = False
+        """A target to go to once the override rises from 0."""
         self.errors = 0
         """Ruckig updates that returned an error: the command then stays where it was."""
         self.limit_guards = 0
@@ -60,12 +69,42 @@ class RuckigCore(InterpolatorBase):
     ) -> None:
         """Seed from a (measured) state; then brake to a standstill until a target comes."""
         self._seed(position, velocity, acceleration)
+        self._target_waiting = False
         s, inp = self._s, self._inp
         inp.current_position = s.pos
         inp.current_velocity = s.vel
         inp.current_acceleration = s.acc
         self._otg.reset()
         self._brake()
+
+    def set_override(self, fraction: float) -> None:
+        """Scale Ruckig's limits (`c5g_client.override.limit_scales`): from the current state,
+        Ruckig brakes inside the new limits when it is faster than they allow, and the move goes
+        on along its way. 0 % brakes to a standstill keeping the target; a rising override goes on
+        to it from the current state."""
+        fraction = min(max(fraction, 0.0), 1.0)
+        if fraction == self._override:
+            return
+        self._override = fraction
+        velocity_scale, accel_scale = limit_scales(fraction)
+        inp = self._inp
+        inp.max_velocity = [v * velocity_scale for v in self._vmax_full]
+        inp.max_acceleration = [a * accel_scale for a in self._amax_full]
+        inp.max_jerk = [j * accel_scale for j in self._jmax_full]
+        if fraction == 0.0:
+            if self._moving_to_target:
+                self._brake()
+                self._target_waiting = True
+            self._paused = True
+        elif self._paused:
+            self._paused = False
+            if self._target_waiting:
+                self._target_waiting = False
+                self._go()
+
+    def _go(self) -> None:
+        """Take the kept target up again after a pause at 0 %."""
+        self._move()
 
     def _brake(self) -> None:
         inp = self._inp
@@ -123,14 +162,18 @@ class RuckigInterpolator(RuckigCore):
         if values is None or (self._moving_to_target and values == self._target_list):
             return
         self._set_target_values(values)
+        if self._paused:
+            self._target_waiting = True
+            return
         self._move()
 
     def hold(self) -> None:
         """Brake to zero velocity within the limits and stay there (the target follows)."""
+        self._target_waiting = False
         if self._moving_to_target:
             self._brake()
 
     def step(self) -> None:
         self._update()
-        if not self._moving_to_target:
+        if not self._moving_to_target and not self._target_waiting:
             self._s.target[:] = self._s.pos

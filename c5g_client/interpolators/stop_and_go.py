@@ -32,6 +32,9 @@ class StopAndGoInterpolator(RuckigCore):
         if (self._moving_to_target or self._pending) and values == self._target_list:
             return
         self._set_target_values(values)
+        if self._paused:
+            self._target_waiting = True
+            return
         if self._pending:
             return  # still braking: the newest target waits for the standstill
         if self._is_moving():
@@ -59,12 +62,21 @@ class StopAndGoInterpolator(RuckigCore):
     def hold(self) -> None:
         """Brake to zero velocity and stay; a waiting target is dropped."""
         self._pending = False
+        self._target_waiting = False
         self._brake()
+
+    def _go(self) -> None:
+        """After a pause at 0 %: brake to a standstill first if still moving, then go."""
+        if self._is_moving():
+            self._brake()
+            self._pending = True
+        else:
+            self._move()
 
     def step(self) -> None:
         result = self._update()
-        if self._pending and result is Result.Finished:
+        if self._pending and result is Result.Finished and not self._paused:
             self._pending = False
             self._move()
-        elif not self._moving_to_target and not self._pending:
+        elif not self._moving_to_target and not self._pending and not self._target_waiting:
             self._s.target[:] = self._s.pos
