@@ -2,7 +2,7 @@
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
-PACKAGES := protocol teleop_server c5g_client measurement teleop_faults
+PACKAGES := protocol teleop_server c5g_client measurement teleop_faults collision
 FUZZ_SECONDS ?= 60
 SOAK_SECONDS ?= 600
 

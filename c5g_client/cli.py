@@ -17,7 +17,7 @@ import sys
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 from types import FrameType
-from typing import NoReturn
+from typing import TYPE_CHECKING, NoReturn
 
 from pydantic import ValidationError
 
@@ -39,6 +39,9 @@ from c5g_client.report import (
     write_trajectory,
 )
 from c5g_client.timer import DEFAULT_SPIN_NS
+
+if TYPE_CHECKING:
+    from c5g_client.state_server import StateServer
 
 EXIT_OK = 0
 EXIT_FAULT = 1
@@ -110,6 +113,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--spin-us", type=float, default=DEFAULT_SPIN_NS / 1000.0, metavar="US",
                    help="spin this long before each release instead of sleeping "
                    f"(default {DEFAULT_SPIN_NS / 1000.0:g})")  # fmt: skip
+    p.add_argument("--state-port", type=int, default=None, metavar="N",
+                   help="stream the state to observers on this port (off)")  # fmt: skip
+    p.add_argument("--state-host", default="127.0.0.1",
+                   help="address the state stream listens on (127.0.0.1)")  # fmt: skip
+    p.add_argument("--state-rate-hz", type=float, default=100.0,
+                   help="state messages per second to each observer (100)")  # fmt: skip
+    p.add_argument("--override-timeout-ms", type=float, default=200.0, metavar="MS",
+                   help="an override observer silent this long: override 0 (200)")  # fmt: skip
     p.add_argument("--status", action=argparse.BooleanOptionalAction, default=None,
                    help="live status line (default: on when stderr is a terminal)")  # fmt: skip
     return p
@@ -141,6 +152,10 @@ def parse_config(argv: Sequence[str] | None) -> ClientConfig:
             tls_server_name=args.tls_server_name,
             status=args.status,
             spin_us=args.spin_us,
+            state_port=args.state_port,
+            state_host=args.state_host,
+            state_rate_hz=args.state_rate_hz,
+            override_timeout_ms=args.override_timeout_ms,
         )
     except ValidationError as exc:
         first = exc.errors()[0]
@@ -189,9 +204,11 @@ def run(config: ClientConfig) -> int:
     from c5g_client.link import Link
     from c5g_client.loop import ControlLoop, LoopSettings
     from c5g_client.modality import Modality
+    from c5g_client.override import OverrideInForce
     from c5g_client.profile import load_profile
     from c5g_client.realtime import RealtimeSettings, realtime_session
     from c5g_client.sim import RobotSim
+    from c5g_client.state_server import StateServer
     from c5g_client.status import StatusLine
     from c5g_client.target import JointTargetStage
     from c5g_client.timer import PeriodicTimer
@@ -207,7 +224,17 @@ def run(config: ClientConfig) -> int:
     )
     timer = PeriodicTimer(config.period_ns, spin_ns=config.spin_ns)
     crash: Exception | None = None
-    with RobotSim(profile, period_s, gui=config.gui) as sim:
+    state = None
+    if config.state_port is not None:
+        state = StateServer(
+            host=config.state_host,
+            port=config.state_port,
+            rate_hz=config.state_rate_hz,
+            period_ns=config.period_ns,
+            override=OverrideInForce(config.override_timeout_ms),
+        )
+        state.open()  # a port in use is a ConfigError now, before the run
+    with RobotSim(profile, period_s, gui=config.gui) as sim, _closing(state):
         link = Link(
             config.host,
             config.port,
@@ -223,6 +250,7 @@ def run(config: ClientConfig) -> int:
                 stage=JointTargetStage(profile, Modality(_MODALITY_BY_NAME[config.modality])),
                 interpolator=make_interpolator(config.interpolator.value, profile, period_s),
                 sim=sim,
+                state=state,
             )
             status = StatusLine(loop, period_s=period_s, stream=sys.stderr, enabled=config.status)
             rt = RealtimeSettings(
@@ -269,6 +297,15 @@ def run(config: ClientConfig) -> int:
     if crash is not None:
         raise crash
     return exit_status(summary)
+
+
+@contextlib.contextmanager
+def _closing(state: StateServer | None) -> Iterator[None]:
+    try:
+        yield
+    finally:
+        if state is not None:
+            state.close()
 
 
 def exit_status(summary: RunSummary) -> int:

@@ -69,6 +69,12 @@ class ClientConfig(BaseModel):
     """Live status line: None = on when stderr is a terminal."""
     spin_us: float = Field(default=DEFAULT_SPIN_NS / 1000.0, ge=0.0)
     """The last part of each wait spent spinning instead of sleeping (`PeriodicTimer`)."""
+    state_port: int | None = Field(default=None, ge=1, le=65535)
+    """Stream the state to observers on this port (`c5g_client.state_server`); None: off."""
+    state_host: str = Field(default="127.0.0.1", min_length=1)
+    state_rate_hz: float = Field(default=100.0, gt=0.0, allow_inf_nan=False)
+    override_timeout_ms: float = Field(default=200.0, gt=0.0, allow_inf_nan=False)
+    """An observer that sent overrides and is then silent this long: the override falls to 0."""
 
     @field_validator("period_ms")
     @classmethod
@@ -82,6 +88,15 @@ class ClientConfig(BaseModel):
     def _spin_shorter_than_the_period(self) -> ClientConfig:
         if self.spin_us * 1000.0 >= self.period_ms * 1_000_000.0:
             raise ValueError(f"spin {self.spin_us:g} us must be shorter than the period")
+        return self
+
+    @model_validator(mode="after")
+    def _state_rate_at_most_the_tick_rate(self) -> ClientConfig:
+        if self.state_rate_hz > 1000.0 / self.period_ms + 1e-9:
+            raise ValueError(
+                f"state rate {self.state_rate_hz:g} Hz is above the loop's "
+                f"{1000.0 / self.period_ms:g} Hz"
+            )
         return self
 
     @property

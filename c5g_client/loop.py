@@ -50,6 +50,7 @@ from c5g_client.components import (
     TargetStage,
     TimerLike,
 )
+from c5g_client.override import OverrideInForce
 from c5g_client.report import (
     JOINTS,
     PACKET_KEYS,
@@ -58,7 +59,9 @@ from c5g_client.report import (
     PostMortem,
     RunSummary,
 )
+from c5g_client.state_server import StateServer
 from c5g_client.stats import TickLog, TickRecorder
+from protocol.state import FLAG_FAULTED, FLAG_HOLDING, FLAG_LINK_UP
 
 # Post-mortems stored in full per run; later events are counted in a note only (each copies
 # POST_MORTEM_TICKS rows, and a flapping link must not grow the report without bound).
@@ -108,6 +111,7 @@ class ControlLoop:
         stage: TargetStage,
         interpolator: InterpolatorLike,
         sim: SimLike,
+        state: StateServer | None = None,
     ) -> None:
         self.settings = settings
         self._clock = clock
@@ -116,6 +120,9 @@ class ControlLoop:
         self._stage = stage
         self._interp = interpolator
         self._sim = sim
+        self._state = state
+        # The speed override in force: the state stream's (its observers'), else always 100 %.
+        self.override = state.override if state is not None else OverrideInForce(1000.0)
         self.recorder = TickRecorder(settings.capacity_ticks, period_ns=settings.period_ns)
         self._target = np.zeros(JOINTS)
         self._candidate = np.zeros(JOINTS)
@@ -175,6 +182,16 @@ class ControlLoop:
         candidate = self._candidate
         measured = self._measured
         events = self._events
+        state = self._state
+        override = self.override
+        applied_fraction = 1.0
+        if state is not None:
+            state.bind(
+                measured_rad=measured,
+                commanded_rad=interp.position,
+                velocity_rad_s=interp.velocity,
+                target_rad=target,
+            )
         stale_ns = settings.stale_timeout_ns
         fault_after = settings.fault_after_misses or 0
         # Release 0 one period from now: the first tick is a release like any other, not one
@@ -240,12 +257,26 @@ class ControlLoop:
             sim.command(position)
             sim.step()
             sim.read_positions(measured)
+            # The state stream: publish, take observers and their overrides in (never blocks).
+            if state is not None:
+                flags = (
+                    (FLAG_HOLDING if self.holding else 0)
+                    | (FLAG_FAULTED if self.faulted else 0)
+                    | (FLAG_LINK_UP if link.connected else 0)
+                )
+                state.poll(
+                    k, release, start, self.applied_seq, stage.modality_name, flags,
+                    self.deadline_misses,
+                )  # fmt: skip
+                if override.fraction != applied_fraction:
+                    applied_fraction = override.fraction
+                    interp.set_override(applied_fraction)
             end = clock.now_ns()
             # 5. record (preallocated), then the deadline accounting.
             consecutive = record(
                 release, start, end, self.applied_seq,
                 t_decode - start, t_ik - t_decode, t_interp - t_ik, end - t_interp,
-                target, position, measured,
+                target, position, measured, override.pct,
             )  # fmt: skip
             wake_ring[k & WAKE_RING_MASK] = start - release
             k += 1
@@ -353,7 +384,14 @@ class ControlLoop:
             interpolator=interpolator,
             profile=profile,
             notes=tuple(all_notes),
+            sections=self._sections(duration_ns),
         )
+
+    def _sections(self, duration_ns: int) -> dict[str, dict[str, float | int]]:
+        sections = {"override": self.override.summary(self.t0_ns + duration_ns).as_dict()}
+        if self._state is not None:
+            sections["state_stream"] = self._state.summary().as_dict()
+        return sections
 
 
 def _slice_log(log: TickLog, rows: slice) -> TickLog:
@@ -367,4 +405,5 @@ def _slice_log(log: TickLog, rows: slice) -> TickLog:
         target=log.target[rows],
         cmd=log.cmd[rows],
         meas=log.meas[rows],
+        override_pct=log.override_pct[rows],
     )

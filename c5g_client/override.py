@@ -14,7 +14,8 @@ does not count as a sign of life); an invalid one (out of range, NaN) is ``rejec
 How the interpolators use it (`limit_scales`): the velocity limit is scaled by the override;
 the acceleration and jerk limits too, but never below ``BRAKE_SCALE_MIN`` of the robot's, so
 that 0 % still brakes briskly and the braking distance a collision monitor computes from the
-robot's limits stays true at every override. At 0 % the interpolator brakes to a standstill and
+robot's limits stays true at every override. Below 1 % (``STOP_BELOW_FRACTION``) and at 0 % the
+interpolator brakes to a standstill and
 keeps its target; a rising override takes it up again from the current state (no jump).
 
 Nothing here allocates, formats or blocks: it runs inside the tick.
@@ -27,13 +28,18 @@ from dataclasses import dataclass
 # The acceleration and jerk limits are scaled by the override but never below this share of the
 # robot's: at 0 % the robot must still stop within a short, known distance.
 BRAKE_SCALE_MIN = 0.5
+# Below 1 % the robot stops (as at 0 %): a move at a thousandth of the speed limits would last
+# hours, longer than Ruckig's trajectories may (and is a stop to anyone watching).
+STOP_BELOW_FRACTION = 0.01
 FULL_PCT = 100.0
 
 
 def limit_scales(fraction: float) -> tuple[float, float]:
-    """(velocity scale, acceleration and jerk scale) for an override of `fraction` (0..1)."""
+    """(velocity scale, acceleration and jerk scale) for an override of `fraction` (0..1); the
+    velocity scale is 0 (a stop) below `STOP_BELOW_FRACTION`."""
     fraction = min(max(fraction, 0.0), 1.0)
-    return fraction, max(fraction, BRAKE_SCALE_MIN)
+    velocity_scale = fraction if fraction >= STOP_BELOW_FRACTION else 0.0
+    return velocity_scale, max(fraction, BRAKE_SCALE_MIN)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -59,6 +59,7 @@ CSV_COLUMNS = (
     *(f"meas_{i}" for i in range(1, JOINTS + 1)),
     "wake_us",
     "exec_us",
+    "override_pct",
 )
 CSV_HEADER = ",".join(CSV_COLUMNS)
 # The number of ticks before an event that a post-mortem keeps (issue: "the last 50 ticks").
@@ -137,6 +138,8 @@ class RunSummary:
     interpolator: str
     profile: str
     notes: Sequence[str] = field(default_factory=tuple)
+    sections: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    """More report sections by name (``override``, ``state_stream``)."""
 
     def __post_init__(self) -> None:
         for key in PACKET_KEYS:
@@ -185,6 +188,8 @@ def build_report(summary: RunSummary) -> dict[str, Any]:
         "t0_ns": int(summary.t0_ns),
         "notes": list(summary.notes),
     }
+    for name, section in summary.sections.items():
+        report[name] = dict(section)
     return report
 
 
@@ -216,9 +221,10 @@ def write_trajectory(path: Path, summary: RunSummary) -> None:
     wake_us = (tr.start_ns - tr.release_ns).astype(np.float64) / 1000.0
     exec_us = (tr.end_ns - tr.start_ns).astype(np.float64) / 1000.0
     table = np.column_stack(
-        [t_s, tr.seq.astype(np.float64), tr.target, tr.cmd, tr.meas, wake_us, exec_us]
-    )
-    formats = ["%.6f", "%d"] + ["%.9f"] * (3 * JOINTS) + ["%.3f", "%.3f"]
+        [t_s, tr.seq.astype(np.float64), tr.target, tr.cmd, tr.meas, wake_us, exec_us,
+         tr.override_pct]
+    )  # fmt: skip
+    formats = ["%.6f", "%d"] + ["%.9f"] * (3 * JOINTS) + ["%.3f", "%.3f", "%.3f"]
     with path.open("w", encoding="ascii", newline="") as out:
         np.savetxt(out, table, delimiter=",", fmt=formats, header=CSV_HEADER, comments="")
 
@@ -243,6 +249,7 @@ def _rows(tr: TickLog, t0_ns: int) -> list[tuple[float | int, ...]]:
                 *(float(x) for x in tr.meas[k]),
                 round((int(tr.start_ns[k]) - int(tr.release_ns[k])) / 1000.0, 3),
                 round((int(tr.end_ns[k]) - int(tr.start_ns[k])) / 1000.0, 3),
+                round(float(tr.override_pct[k]), 3),
             )
         )
     return rows

@@ -105,6 +105,7 @@ class TickLog:
         "cmd",
         "end_ns",
         "meas",
+        "override_pct",
         "part_ns",
         "period_ns",
         "release_ns",
@@ -125,6 +126,7 @@ class TickLog:
         target: NDArray[np.float64],
         cmd: NDArray[np.float64],
         meas: NDArray[np.float64],
+        override_pct: NDArray[np.float64] | None = None,
     ) -> None:
         self.period_ns = period_ns
         self.release_ns = release_ns
@@ -136,6 +138,10 @@ class TickLog:
         self.target = target
         self.cmd = cmd
         self.meas = meas
+        self.override_pct = (
+            np.full(release_ns.shape[0], 100.0) if override_pct is None else override_pct
+        )
+        """The speed override in force in each tick, percent (100 without an override)."""
 
     def __len__(self) -> int:
         return int(self.release_ns.shape[0])
@@ -177,7 +183,17 @@ class TickLog:
 
 
 class _Chunk:
-    __slots__ = ("cmd", "end_ns", "meas", "part_ns", "release_ns", "seq", "start_ns", "target")
+    __slots__ = (
+        "cmd",
+        "end_ns",
+        "meas",
+        "override_pct",
+        "part_ns",
+        "release_ns",
+        "seq",
+        "start_ns",
+        "target",
+    )
 
     def __init__(self, rows: int) -> None:
         # Filled at once so the pages are resident now (and locked by mlockall) rather than
@@ -190,6 +206,7 @@ class _Chunk:
         self.target = np.empty((rows, JOINTS), dtype=np.float64)
         self.cmd = np.empty((rows, JOINTS), dtype=np.float64)
         self.meas = np.empty((rows, JOINTS), dtype=np.float64)
+        self.override_pct = np.empty(rows, dtype=np.float64)
         for array in self._arrays():
             array.fill(0)
 
@@ -203,6 +220,7 @@ class _Chunk:
             self.target,
             self.cmd,
             self.meas,
+            self.override_pct,
         )
 
 
@@ -282,6 +300,7 @@ class TickRecorder:
         target: NDArray[np.float64],
         cmd: NDArray[np.float64],
         meas: NDArray[np.float64],
+        override_pct: float = 100.0,
     ) -> int:
         """Store one tick; returns the number of consecutive deadline misses up to it."""
         if end_ns > release_ns + self.period_ns:
@@ -318,6 +337,7 @@ class TickRecorder:
         chunk.target[i] = target
         chunk.cmd[i] = cmd
         chunk.meas[i] = meas
+        chunk.override_pct[i] = override_pct
         self.ticks += 1
         return self.consecutive_misses
 

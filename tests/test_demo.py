@@ -137,7 +137,7 @@ def _made_up_run(tmp_path: Path, *, t0_ns: int | None) -> tuple[Path, Path, Path
     rows = []
     for k, seq in enumerate([0, 1, 1, 3, 3]):
         joints = ",".join(["0.1"] * 6 + ["0.1"] * 6 + ["0.1"] * 6)
-        rows.append(f"{k * 0.002:.6f},{seq},{joints},5.000,100.000")
+        rows.append(f"{k * 0.002:.6f},{seq},{joints},5.000,100.000,100.000")
     (tmp_path / "t.csv").write_text(CSV_HEADER + "\n" + "\n".join(rows) + "\n")
     t0 = 10**12
     # Seq 1 entered at t0 + 1 ms, applied at tick 1 (t0 + 2 ms + 5 us); seq 2 superseded by 3.

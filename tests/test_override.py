@@ -83,6 +83,7 @@ def test_limit_scales_keep_a_braking_floor() -> None:
     assert limit_scales(1.0) == (1.0, 1.0)
     assert limit_scales(0.8) == (0.8, 0.8)
     assert limit_scales(0.0) == (0.0, BRAKE_SCALE_MIN)
+    assert limit_scales(0.009) == (0.0, BRAKE_SCALE_MIN)  # below 1 %: a stop
     assert limit_scales(2.0) == (1.0, 1.0)
 
 

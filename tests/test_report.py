@@ -42,7 +42,7 @@ SPEC_SCHEDULING = ["policy", "priority", "mlockall", "cpu_affinity"]
 SPEC_CSV_HEADER = (
     "t_s,seq,target_1,target_2,target_3,target_4,target_5,target_6,"
     "cmd_1,cmd_2,cmd_3,cmd_4,cmd_5,cmd_6,meas_1,meas_2,meas_3,meas_4,meas_5,meas_6,"
-    "wake_us,exec_us"
+    "wake_us,exec_us,override_pct"
 )
 
 

@@ -80,8 +80,8 @@ class RuckigCore(InterpolatorBase):
     def set_override(self, fraction: float) -> None:
         """Scale Ruckig's limits (`c5g_client.override.limit_scales`): from the current state,
         Ruckig brakes inside the new limits when it is faster than they allow, and the move goes
-        on along its way. 0 % brakes to a standstill keeping the target; a rising override goes on
-        to it from the current state."""
+        on along its way. 0 % (below 1 %) brakes to a standstill keeping the target; a rising
+        override goes on to it from the current state."""
         fraction = min(max(fraction, 0.0), 1.0)
         if fraction == self._override:
             return
@@ -91,7 +91,7 @@ class RuckigCore(InterpolatorBase):
         inp.max_velocity = [v * velocity_scale for v in self._vmax_full]
         inp.max_acceleration = [a * accel_scale for a in self._amax_full]
         inp.max_jerk = [j * accel_scale for j in self._jmax_full]
-        if fraction == 0.0:
+        if velocity_scale == 0.0:
             if self._moving_to_target:
                 self._brake()
                 self._target_waiting = True

@@ -1,0 +1,5 @@
+import sys
+
+from collision.cli import main
+
+sys.exit(main())
