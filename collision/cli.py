@@ -189,6 +189,8 @@ def run(config: MonitorConfig) -> int:
     with CollisionWorld(profile, scene, d_max_m=config.d_max_m) as world:
         monitor = OverrideMonitor(world, LookAhead(profile, latency), settings)
         sock = connect(config.host, config.port, config.connect_timeout_s)
+        print(f"c5g-collision: connected to {config.host}:{config.port}", file=sys.stderr)
+        sys.stderr.flush()
         with sock, _stop_on_signals() as stop:
             try:
                 run_monitor(

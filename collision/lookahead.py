@@ -2,18 +2,21 @@
 
 The override acts late: the state the monitor sees is up to one state period old, the monitor
 decides once per cycle, and the client takes overrides in once per state period. Over that
-latency ``t_L`` the robot may still speed up at its current limits; then, at 0 %, the client's
-interpolator brakes every joint at the braking limits (`c5g_client.override.limit_scales(0)`:
-half the robot's acceleration and jerk). Per joint, from speed ``u`` with acceleration ``a_now``
-allowed now, braking deceleration ``a`` and jerk ``j``, the distance travelled before standstill
-is bounded by::
+latency ``t_L`` (`latency_s`) the robot may still speed up at its current limits; then, at 0 %,
+the client's interpolator brakes every joint at the braking limits
+(`c5g_client.override.limit_scales(0)`: half the robot's acceleration ``a_b`` and jerk ``j_b``).
+Per joint, in its direction of motion, with speed ``u``, acceleration ``a0`` (estimated from two
+states) and the limits in force now (``v_now``, ``a_now``, ``j_now``), the distance travelled
+before standstill is bounded by::
 
-    u·t_L + a_now·t_L²/2                      (latency, still accelerating)
-    + (u1 + a_now²/(2j))·(a_now + a)/j         (the jerk ramp from +a_now to -a)
-    + u1²/(2a)                                 (braking), u1 = min(u + a_now·t_L, v_now)
+    a1 = clip(a0 + j_now·t_L, 0, a_now)             acceleration when the stop begins
+    u1 = min(v_now, u + max(a0, 0)·t_L + j_now·t_L²/2)
+    u1·t_L                                          the latency
+    + u2·a1/j_b,  u2 = u1 + a1²/(2·j_b)             the jerk ramp from a1 down to 0
+    + u2²/(2·a_b) + u2·a_b/(2·j_b)                  Ruckig's jerk-limited brake from (u2, 0)
 
-in the direction of the joint's velocity (towards the target when it stands still). The law
-checks the distance at the stopping configuration and half-way to it, beside the current one.
+A joint at rest goes that way towards its target (never past it). The law checks the distance
+at the stopping configuration and half-way to it, beside the current one.
 """
 
 from __future__ import annotations
@@ -50,23 +53,32 @@ class LookAhead:
         self._a_brake = self._amax * brake_scale
         self._j_brake = self._jmax * brake_scale
 
-    def stopping_distance_rad(self, speed_rad_s: FloatArray, fraction: float) -> FloatArray:
-        """Per joint, the bound of the module docstring at override `fraction`."""
+    def stopping_distance_rad(
+        self, speed_rad_s: FloatArray, accel_rad_s2: FloatArray, fraction: float
+    ) -> FloatArray:
+        """Per joint, the bound of the module docstring at override `fraction`; the speed and
+        the acceleration are taken in the direction of motion (``accel < 0``: slowing)."""
         velocity_scale, accel_scale = limit_scales(fraction)
         t = self.latency_s
         u = np.abs(speed_rad_s)
-        a_now = self._amax * accel_scale
+        a0 = accel_rad_s2
         v_now = np.maximum(self._vmax * velocity_scale, u)
-        a, j = self._a_brake, self._j_brake
-        u1 = np.minimum(u + a_now * t, v_now)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            ramp = np.where(np.isfinite(j), (u1 + a_now**2 / (2 * j)) * (a_now + a) / j, 0.0)
-        return u * t + a_now * t * t / 2 + ramp + u1**2 / (2 * a)
+        a_now = self._amax * accel_scale
+        j_now = self._jmax * accel_scale
+        a_b, j_b = self._a_brake, self._j_brake
+        with np.errstate(invalid="ignore"):  # an infinite jerk limit: no ramps
+            a1 = np.clip(a0 + j_now * t, 0.0, a_now)
+            u1 = np.minimum(v_now, u + np.maximum(a0, 0.0) * t + j_now * t * t / 2)
+            u1 = np.where(np.isfinite(u1), u1, np.minimum(v_now, u + a_now * t))
+            u2 = u1 + a1 * a1 / (2 * j_b)
+            ramps = u2 * a1 / j_b + u2 * a_b / (2 * j_b)
+        return u1 * t + np.nan_to_num(ramps, nan=0.0) + u2 * u2 / (2 * a_b)
 
     def stop_configuration(
         self,
         position_rad: FloatArray,
         velocity_rad_s: FloatArray,
+        accel_rad_s2: FloatArray,
         target_rad: FloatArray,
         fraction: float,
     ) -> FloatArray:
@@ -74,8 +86,7 @@ class LookAhead:
         direction = np.sign(velocity_rad_s)
         still = np.abs(velocity_rad_s) < STANDSTILL_RAD_S
         direction[still] = np.sign(target_rad - position_rad)[still]
-        reach = self.stopping_distance_rad(velocity_rad_s, fraction)
-        # Never past the target for a joint at rest (it would not move beyond it).
+        reach = self.stopping_distance_rad(velocity_rad_s, accel_rad_s2 * direction, fraction)
         gap = np.abs(target_rad - position_rad)
         reach = np.where(still, np.minimum(reach, gap), reach)
         stop: FloatArray = np.clip(position_rad + direction * reach, self._lower, self._upper)

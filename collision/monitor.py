@@ -65,14 +65,18 @@ class OverrideMonitor:
         self._lookahead = lookahead
         self.settings = settings
         self.override_pct = FULL_PCT
+        self._previous: StateMessage | None = None
 
     def cycle(self, state: StateMessage, dt_s: float) -> CycleResult:
         world = self._world
         q = np.array(state.measured_rad)
         v = np.array(state.velocity_rad_s)
         target = np.array(state.target_rad)
+        accel = self._acceleration(state, v)
         now = world.nearest(q)
-        stop = self._lookahead.stop_configuration(q, v, target, state.override_pct / FULL_PCT)
+        stop = self._lookahead.stop_configuration(
+            q, v, accel, target, state.override_pct / FULL_PCT
+        )
         lookahead_m = min(
             now.distance_m,
             world.nearest((q + stop) / 2).distance_m,
@@ -85,6 +89,15 @@ class OverrideMonitor:
         return CycleResult(
             override_pct=self.override_pct, nearest=now, lookahead_m=lookahead_m, trend=trend
         )
+
+    def _acceleration(self, state: StateMessage, v: FloatArray) -> FloatArray:
+        """The commanded acceleration, from this state's velocity and the previous one's."""
+        previous, self._previous = self._previous, state
+        if previous is None or state.release_ns <= previous.release_ns:
+            return np.zeros_like(v)
+        dt_s = (state.release_ns - previous.release_ns) / 1e9
+        accel: FloatArray = (v - np.array(previous.velocity_rad_s)) / dt_s
+        return accel
 
     def _trend(self, q: FloatArray, v: FloatArray, target: FloatArray, now: Nearest) -> Trend:
         """Is the robot's motion bringing it nearer? The distance one small step along its
@@ -209,7 +222,10 @@ def run_monitor(
             wait_s = max(0.0, (deadline - now) / 1e9)
             readable, _, _ = select.select([sock], [], [], wait_s)
             if readable:
-                data = sock.recv(RECV_BYTES)
+                try:
+                    data = sock.recv(RECV_BYTES)
+                except ConnectionResetError:
+                    data = b""  # the client closed with overrides unread: its run is over
                 if not data:
                     record.end = "stream closed by the client"
                     break
