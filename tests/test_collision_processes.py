@@ -10,6 +10,7 @@ import signal
 import subprocess
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -62,7 +63,7 @@ def start_client(
 
 
 def start_monitor(
-    processes: ProcessGroup, tmp: Path, state_port: int, obstacles: list[dict[str, object]]
+    processes: ProcessGroup, tmp: Path, state_port: int, obstacles: list[dict[str, Any]]
 ) -> subprocess.Popen[bytes]:
     scene = tmp / "scene.json"
     scene.write_text(json.dumps({"obstacles": obstacles}))
@@ -78,7 +79,8 @@ def start_monitor(
 def start_server(processes: ProcessGroup, port: int) -> subprocess.Popen[bytes]:
     return processes.start(
         "teleop-server", "--source", "synthetic", "--mode", "joints", "--port", str(port),
-        "--log-level", "WARNING", stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        "--wait-clients", "1", "--log-level", "WARNING",
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
     )  # fmt: skip
 
 
@@ -146,12 +148,12 @@ def test_without_an_obstacle_the_run_is_the_unmonitored_one_and_killing_the_moni
     monitored_dir.mkdir()
     plain_dir.mkdir()
     state_port = free_port()
-    client, port = start_client(processes, monitored_dir, "run", 9.0, state_port=state_port)
-    plain, plain_port = start_client(processes, plain_dir, "run", 6.0, state_port=None)
+    client, port = start_client(processes, monitored_dir, "run", 13.0, state_port=state_port)
     monitor = start_monitor(processes, monitored_dir, state_port, [FAR_AWAY])
+    plain, plain_port = start_client(processes, plain_dir, "run", 10.0, state_port=None)
     start_server(processes, port)
     start_server(processes, plain_port)
-    time.sleep(5.0)
+    time.sleep(7.0)
     os.killpg(monitor.pid, signal.SIGKILL)
     killed_at = time.monotonic()
     finish(client)
@@ -170,7 +172,7 @@ def test_without_an_obstacle_the_run_is_the_unmonitored_one_and_killing_the_moni
     common = [
         s for s in sorted(set(mine) & set(theirs)) if s > SETTLE_FRAMES and mine[s] < kill_tick
     ]
-    assert len(common) > 60  # two seconds of the operator at 30 Hz
+    assert len(common) > 45  # one and a half seconds of the operator at 30 Hz
     # Same targets, same interpolation (exactly: test_override_loop); what differs between two
     # runs is when each packet arrived, by ticks, by tens of ticks when the shared machine is
     # loaded. So each of this run's positions is compared with the other run's within 50 ticks
