@@ -3,8 +3,9 @@
 The command line, the benchmarks and the tests build their loops here and nowhere else. Each part
 comes from the configuration (`ClientConfig`): the robot profile, the clock and the periodic timer,
 the link to the server, the target stage (IK, modality, limits), the interpolator, the pybullet
-robot and the state stream (``--state-port``). A part given to `build_parts` replaces the real one (a scripted link, a fake clock, a robot
-that takes a scripted time), the rest is built as a run would build it::
+robot and the state stream (``--state-port``). A part given to `build_parts` replaces the real
+one (a scripted link, a fake clock, a robot that takes a scripted time), the rest is built as a
+run would build it::
 
     with open_loop(config) as assembled:        # real link and robot, closed on the way out
         assembled.loop.run()
