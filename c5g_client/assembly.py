@@ -3,9 +3,9 @@
 The command line, the benchmarks and the tests build their loops here and nowhere else. Each part
 comes from the configuration (`ClientConfig`): the robot profile, the clock and the periodic timer,
 the link to the server, the target stage (IK, modality, limits), the interpolator, the pybullet
-robot and the state stream (``--state-port``). A part given to `build_parts` replaces the real
-one (a scripted link, a fake clock, a robot that takes a scripted time), the rest is built as a
-run would build it::
+robot, the dry tick that warms the caches before each release and the state stream
+(``--state-port``). A part given to `build_parts` replaces the real one (a scripted link, a fake
+clock, a robot that takes a scripted time), the rest is built as a run would build it::
 
     with open_loop(config) as assembled:        # real link and robot, closed on the way out
         assembled.loop.run()
@@ -33,6 +33,7 @@ from c5g_client.sim import RobotSim
 from c5g_client.state_server import StateServer
 from c5g_client.target import JointTargetStage
 from c5g_client.timer import PeriodicTimer
+from c5g_client.warm import DryTick
 
 MODALITY_BY_NAME = {
     ModalityName.ABSOLUTE: Modality.CRCOPEN_POS_ABSOLUTE,
@@ -54,6 +55,8 @@ class LoopParts:
     sim: SimLike
     state: StateServer | None = None
     """The state stream (``--state-port``), opened; None when off."""
+    dry_tick: DryTick | None = None
+    """Shadow parts run before each release to keep the caches warm (`c5g_client.warm`)."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -112,6 +115,7 @@ def build_parts(
     interpolator: Interpolator | None = None,
     sim: SimLike | None = None,
     state: StateServer | None = None,
+    dry_tick: DryTick | None = None,
 ) -> LoopParts:
     """The parts of a loop for ``config``; each one given is used instead of the real one.
 
@@ -135,6 +139,16 @@ def build_parts(
         ),
         sim=sim if sim is not None else make_sim(config, profile),
         state=state,
+        dry_tick=(
+            dry_tick
+            if dry_tick is not None
+            else DryTick.like(
+                profile,
+                MODALITY_BY_NAME[config.modality],
+                config.interpolator.value,
+                config.period_s,
+            )
+        ),
     )
 
 
@@ -153,6 +167,7 @@ def build_loop(
         interpolator=parts.interpolator,
         sim=parts.sim,
         state=parts.state,
+        dry_tick=parts.dry_tick,
     )
 
 

@@ -104,7 +104,8 @@ def test_an_observer_at_full_override_changes_nothing_and_sees_every_state(
     # tick's own values.
     assert [s.tick for s in states] == list(range(5, TICKS, 5))
     for s in states[::20]:
-        assert s.measured_rad == tuple(trace.meas[s.tick])
+        # The measurement the tick had: the robot's step of the tick before.
+        assert s.measured_rad == tuple(trace.meas[s.tick - 1])
         assert s.commanded_rad == tuple(trace.cmd[s.tick])
         assert s.target_rad == tuple(trace.target[s.tick])
         assert s.release_ns == int(trace.release_ns[s.tick])
