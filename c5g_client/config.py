@@ -108,6 +108,20 @@ class ClientConfig(BaseModel):
     status: Annotated[bool | None, Flag(negatable=True)] = Field(
         default=None, description="live status line (default: on when stderr is a terminal)"
     )
+    state_port: Annotated[int | None, Flag(metavar="N")] = Field(
+        default=None, ge=1, le=65535, description="stream the state to observers on this port (off)"
+    )
+    state_host: str = Field(
+        default="127.0.0.1", min_length=1, description="address the state stream listens on"
+    )
+    state_rate_hz: float = Field(
+        default=100.0, gt=0.0, description="state messages per second to each observer"
+    )
+    override_timeout_ms: Annotated[float, Flag(metavar="MS")] = Field(
+        default=200.0,
+        gt=0.0,
+        description="an observer that sent overrides and is silent this long: override 0",
+    )
 
     @field_validator("period_ms")
     @classmethod
@@ -123,6 +137,15 @@ class ClientConfig(BaseModel):
             raise ValueError(
                 f"--spin-us {self.spin_us:g} must be shorter than the period "
                 f"(--period-ms {self.period_ms:g})"
+            )
+        return self
+
+    @model_validator(mode="after")
+    def _state_rate_at_most_the_tick_rate(self) -> ClientConfig:
+        if self.state_rate_hz > 1000.0 / self.period_ms + 1e-9:
+            raise ValueError(
+                f"--state-rate-hz {self.state_rate_hz:g} is above the loop's "
+                f"{1000.0 / self.period_ms:g} Hz (--period-ms {self.period_ms:g})"
             )
         return self
 

@@ -38,7 +38,7 @@ __all__ = [
     "percentiles_us",
 ]
 
-PARTS: tuple[str, ...] = ("decode", "ik", "interp", "sim")
+PARTS: tuple[str, ...] = ("decode", "ik", "interp", "sim", "state")
 """The timed parts of a tick, in order: read+decode, inverse kinematics, interpolator, pybullet."""
 PERCENTILE_KEYS: tuple[str, ...] = ("p50", "p90", "p99", "p999", "max")
 _PERCENTILES = [50.0, 90.0, 99.0, 99.9]
@@ -102,6 +102,7 @@ class TickLog:
         "cmd",
         "end_ns",
         "meas",
+        "override_pct",
         "part_ns",
         "period_ns",
         "release_ns",
@@ -122,6 +123,7 @@ class TickLog:
         target: NDArray[np.float64],
         cmd: NDArray[np.float64],
         meas: NDArray[np.float64],
+        override_pct: NDArray[np.float64] | None = None,
     ) -> None:
         self.period_ns = period_ns
         self.release_ns = release_ns
@@ -133,6 +135,10 @@ class TickLog:
         self.target = target
         self.cmd = cmd
         self.meas = meas
+        self.override_pct = (
+            np.full(release_ns.shape[0], 100.0) if override_pct is None else override_pct
+        )
+        """The speed override in force in each tick, percent (100 without an override)."""
 
     def __len__(self) -> int:
         return int(self.release_ns.shape[0])
@@ -174,7 +180,17 @@ class TickLog:
 
 
 class _Chunk:
-    __slots__ = ("cmd", "end_ns", "meas", "part_ns", "release_ns", "seq", "start_ns", "target")
+    __slots__ = (
+        "cmd",
+        "end_ns",
+        "meas",
+        "override_pct",
+        "part_ns",
+        "release_ns",
+        "seq",
+        "start_ns",
+        "target",
+    )
 
     def __init__(self, rows: int) -> None:
         # Filled at once so the pages are resident now (and locked by mlockall) rather than
@@ -187,6 +203,7 @@ class _Chunk:
         self.target = np.empty((rows, JOINTS), dtype=np.float64)
         self.cmd = np.empty((rows, JOINTS), dtype=np.float64)
         self.meas = np.empty((rows, JOINTS), dtype=np.float64)
+        self.override_pct = np.empty(rows, dtype=np.float64)
         for array in self._arrays():
             array.fill(0)
 
@@ -200,6 +217,7 @@ class _Chunk:
             self.target,
             self.cmd,
             self.meas,
+            self.override_pct,
         )
 
 
@@ -243,6 +261,9 @@ class TickRecorder:
         target: NDArray[np.float64],
         cmd: NDArray[np.float64],
         meas: NDArray[np.float64],
+        *,
+        state_ns: int = 0,
+        override_pct: float = 100.0,
     ) -> None:
         """Store one tick (a new chunk first when the current one is full)."""
         chunk = self._chunk
@@ -260,10 +281,12 @@ class TickRecorder:
         parts[i, 1] = ik_ns
         parts[i, 2] = interp_ns
         parts[i, 3] = sim_ns
+        parts[i, 4] = state_ns
         chunk.seq[i] = seq
         chunk.target[i] = target
         chunk.cmd[i] = cmd
         chunk.meas[i] = meas
+        chunk.override_pct[i] = override_pct
         self.ticks += 1
 
     def log(self) -> TickLog:
