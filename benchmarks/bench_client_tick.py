@@ -48,6 +48,7 @@ from c5g_client.assembly import LoopParts, build_loop, build_parts, make_link, m
 from c5g_client.components import TargetStage  # noqa: E402
 from c5g_client.config import ClientConfig  # noqa: E402
 from c5g_client.link import Link  # noqa: E402
+from c5g_client.modality import Modality  # noqa: E402
 from c5g_client.profile import RobotProfile, load_profile  # noqa: E402
 from c5g_client.realtime import RealtimeSettings, realtime_session  # noqa: E402
 from c5g_client.sim import RobotSim  # noqa: E402
@@ -57,7 +58,7 @@ from c5g_client.warm import DryTick  # noqa: E402
 from measurement.processes import console_script, free_port, wait_for_listener  # noqa: E402
 from measurement.steal import cpu_times, steal_percent  # noqa: E402
 
-VARIANTS = ("before", "after", "warm", "bare")
+VARIANTS = ("before", "after", "warm", "warm+socket", "bare")
 STALE_TIMEOUT_NS = 200_000_000
 CONNECT_TIMEOUT_S = 10.0
 SERVER_START_TIMEOUT_S = 20.0
@@ -175,6 +176,27 @@ def run_after(p: Parts, ticks: int, *, warm: bool = False, name: str = "after") 
     return _from_record(name, log, len(log), loop.deadline_misses, p.timer.skipped_releases)
 
 
+class _SocketWarmDryTick(DryTick):
+    """Attempt: the dry tick also polls the link's socket (``poll(0)``: nothing is read), to warm
+    the kernel's socket path. It reaches into the link, so it lives here, not in the product."""
+
+    link: Any = None
+
+    def run(self, packet: Any) -> None:
+        super().run(packet)
+        poller = getattr(self.link, "_poller", None)
+        if poller is not None:
+            poller.poll(0)
+
+
+def run_warm_socket(p: Parts, ticks: int) -> Block:
+    dry = _SocketWarmDryTick.like(
+        p.profile, Modality.CRCOPEN_POS_ABSOLUTE, "ruckig", p.period_ns / 1e9
+    )
+    dry.link = p.link
+    return run_after(dataclasses.replace(p, dry_tick=dry), ticks, warm=True, name="warm+socket")
+
+
 def run_bare(p: Parts, ticks: int) -> Block:
     """Ruckig and pybullet only, on the same timer: the floor under any tick."""
     home = p.profile.home_rad
@@ -214,6 +236,7 @@ RUNNERS: dict[str, Callable[[Parts, int], Block]] = {
     "before": run_before,
     "after": run_after,
     "warm": lambda p, ticks: run_after(p, ticks, warm=True, name="warm"),
+    "warm+socket": run_warm_socket,
     "bare": run_bare,
 }
 
@@ -259,15 +282,31 @@ def _print_pooled(blocks: list[Block], variants: Sequence[str], period_ns: int) 
         misses = sum(b.misses for b in mine)
         skipped = sum(b.skipped for b in mine)
         print(f"{v:<8s}{ticks:>8d}{misses:>8d}{skipped:>8d}{cells}")
-        if v == "after":
+        if v in ("after", "warm"):
             exec_us = percentiles_us(np.concatenate([b.exec_ns for b in mine]))
             met = exec_us["p99"] <= EXEC_P99_TARGET_US and exec_us["max"] <= EXEC_MAX_TARGET_US
             share = 100.0 * misses / max(1, ticks + skipped)
             print(
-                f"  after: execution target (p99 <= {EXEC_P99_TARGET_US:g}, max <= "
+                f"  {v}: execution target (p99 <= {EXEC_P99_TARGET_US:g}, max <= "
                 f"{EXEC_MAX_TARGET_US:g} us) {'met' if met else 'NOT met'}; "
                 f"misses {share:.3f} % of {ticks + skipped} releases at {period_ns / 1e6:g} ms"
             )
+        print("  " + _miss_causes(mine, period_ns))
+
+
+def _miss_causes(blocks: list[Block], period_ns: int) -> str:
+    """Why ticks missed: their own execution took more than half a period, or they started more
+    than half a period late (a stall of the machine, or the slack work of the tick before)."""
+    wake = np.concatenate([b.wake_ns for b in blocks])
+    exec_ns = np.concatenate([b.exec_ns for b in blocks])
+    missed = wake + exec_ns > period_ns
+    long_exec = int(np.count_nonzero(missed & (exec_ns > period_ns // 2)))
+    late = int(np.count_nonzero(missed & (wake > period_ns // 2)))
+    stalls = int(np.count_nonzero(wake > 10 * period_ns))
+    return (
+        f"misses: {int(np.count_nonzero(missed))}, of which execution > period/2: {long_exec}, "
+        f"started > period/2 late: {late}; starts > 10 periods late (stalls): {stalls}"
+    )
 
 
 def _print_parts(blocks: list[Block], variants: Sequence[str]) -> None:

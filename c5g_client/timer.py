@@ -107,8 +107,9 @@ class PeriodicTimer:
         self._next_index = 0
         self._started = False
         self.before_spin: Callable[[], object] | None = None
-        """Called once a period when the sleep ends, before the spin to the release (work that
-        keeps the tick's code and data warm; it must be shorter than the spin)."""
+        """Called when a sleep ends, before the spin to the release (work that keeps the tick's
+        code and data warm; it must be shorter than the spin). Not called when the wait started
+        inside the spin window or late."""
         self.ticks = 0
         """Releases returned by `wait`."""
         self.skipped_releases = 0
@@ -167,9 +168,11 @@ class PeriodicTimer:
             wake_ns = release_ns - self._spin_ns
             if now_ns < wake_ns:
                 clock.sleep_until_ns(wake_ns)
-            if self._spin_ns:
-                if self.before_spin is not None:
+                # Only after a sleep: woken inside the spin window, there is no time to spare
+                # (and the caches are still warm from the work that ran up to now).
+                if self.before_spin is not None and self._spin_ns:
                     self.before_spin()
+            if self._spin_ns:
                 clock.spin_until_ns(release_ns)
         self._next_index = index + 1
         self.ticks += 1

@@ -12,6 +12,8 @@ Ruckig calculation). Nothing of the real run is touched: no counter, no target, 
 
 from __future__ import annotations
 
+from typing import Self
+
 import numpy as np
 
 from c5g_client.components import FloatArray, InterpolatorLike, TargetStage
@@ -50,7 +52,7 @@ class DryTick:
     @classmethod
     def like(
         cls, profile: RobotProfile, modality: Modality, interpolator: str, period_s: float
-    ) -> DryTick:
+    ) -> Self:
         """A dry tick with shadow parts like the loop's: its profile, modality, interpolator."""
         return cls(
             stage=JointTargetStage(profile, modality),

@@ -199,7 +199,7 @@ def test_module_sleep_until_ns() -> None:
     assert monotonic_ns() >= deadline
 
 
-def test_before_spin_runs_once_per_wait_that_spins_and_never_when_late() -> None:
+def test_before_spin_runs_after_each_sleep_and_never_when_late_or_inside_the_spin() -> None:
     timer, clock = make_timer()
     calls: list[int] = []
     timer.before_spin = lambda: calls.append(clock.now_ns())
@@ -208,10 +208,13 @@ def test_before_spin_runs_once_per_wait_that_spins_and_never_when_late() -> None
     clock.advance(300_000)
     second = timer.wait()
     assert calls == [second - SPIN_NS]  # at the end of the sleep, before the spin
+    assert second == first + PERIOD_NS
+    clock.advance(PERIOD_NS - SPIN_NS // 2)  # woken inside the next spin window: no time
+    third = timer.wait()
+    assert len(calls) == 1 and clock.spins == 2 and third == second + PERIOD_NS
     clock.advance(PERIOD_NS + 500_000)  # late for the next release: run at once
     timer.wait()
     assert len(calls) == 1
-    assert second == first + PERIOD_NS
 
 
 def test_before_spin_is_not_called_without_a_spin() -> None:
