@@ -48,7 +48,6 @@ from c5g_client.assembly import LoopParts, build_loop, build_parts, make_link, m
 from c5g_client.components import TargetStage  # noqa: E402
 from c5g_client.config import ClientConfig  # noqa: E402
 from c5g_client.link import Link  # noqa: E402
-from c5g_client.modality import Modality  # noqa: E402
 from c5g_client.profile import RobotProfile, load_profile  # noqa: E402
 from c5g_client.realtime import RealtimeSettings, realtime_session  # noqa: E402
 from c5g_client.sim import RobotSim  # noqa: E402
@@ -58,7 +57,7 @@ from c5g_client.warm import DryTick  # noqa: E402
 from measurement.processes import console_script, free_port, wait_for_listener  # noqa: E402
 from measurement.steal import cpu_times, steal_percent  # noqa: E402
 
-VARIANTS = ("before", "after", "warm", "warm+socket", "bare")
+VARIANTS = ("before", "after", "warm", "bare")
 STALE_TIMEOUT_NS = 200_000_000
 CONNECT_TIMEOUT_S = 10.0
 SERVER_START_TIMEOUT_S = 20.0
@@ -176,27 +175,6 @@ def run_after(p: Parts, ticks: int, *, warm: bool = False, name: str = "after") 
     return _from_record(name, log, len(log), loop.deadline_misses, p.timer.skipped_releases)
 
 
-class _SocketWarmDryTick(DryTick):
-    """Attempt: the dry tick also polls the link's socket (``poll(0)``: nothing is read), to warm
-    the kernel's socket path. It reaches into the link, so it lives here, not in the product."""
-
-    link: Any = None
-
-    def run(self, packet: Any) -> None:
-        super().run(packet)
-        poller = getattr(self.link, "_poller", None)
-        if poller is not None:
-            poller.poll(0)
-
-
-def run_warm_socket(p: Parts, ticks: int) -> Block:
-    dry = _SocketWarmDryTick.like(
-        p.profile, Modality.CRCOPEN_POS_ABSOLUTE, "ruckig", p.period_ns / 1e9
-    )
-    dry.link = p.link
-    return run_after(dataclasses.replace(p, dry_tick=dry), ticks, warm=True, name="warm+socket")
-
-
 def run_bare(p: Parts, ticks: int) -> Block:
     """Ruckig and pybullet only, on the same timer: the floor under any tick."""
     home = p.profile.home_rad
@@ -236,7 +214,6 @@ RUNNERS: dict[str, Callable[[Parts, int], Block]] = {
     "before": run_before,
     "after": run_after,
     "warm": lambda p, ticks: run_after(p, ticks, warm=True, name="warm"),
-    "warm+socket": run_warm_socket,
     "bare": run_bare,
 }
 

@@ -105,10 +105,11 @@ def build_parts(
     (`open_loop` does it).
     """
     profile = profile if profile is not None else load_profile(config.profile_path)
+    link = link if link is not None else make_link(config)
     return LoopParts(
         profile=profile,
         timer=PeriodicTimer(config.period_ns, spin_ns=config.spin_ns, clock=clock),
-        link=link if link is not None else make_link(config),
+        link=link,
         stage=(
             stage
             if stage is not None
@@ -128,6 +129,7 @@ def build_parts(
                 MODALITY_BY_NAME[config.modality],
                 config.interpolator.value,
                 config.period_s,
+                link=link,
             )
         ),
     )

@@ -180,6 +180,13 @@ class Link:
             return None
         return self._read(now_ns)
 
+    def warm(self) -> None:
+        """Ask whether the connected socket has data, reading nothing and changing nothing: run
+        between ticks (the loop's dry tick, `c5g_client.warm`) it keeps the socket's code path in
+        the caches for the next poll."""
+        if self._state is LinkState.CONNECTED and self._poller is not None:
+            self._poller.poll(0)
+
     def close(self) -> None:
         """Close the socket (not counted as a disconnect); the next poll connects again."""
         self._close_socket()

@@ -6,13 +6,14 @@ caches: a tick with a new packet cost several times what the same work costs bac
 (``benchmarks/bench_client_tick.py``). The timer calls `DryTick.run` when its sleep ends, before
 the spin to the release (`PeriodicTimer.before_spin`); it decodes a packet in a shadow
 `PacketStream`, puts the newest real packet through a shadow target stage (so an ``i`` packet
-warms the inverse kinematics) and hands a shadow interpolator a new target and one step (a new
-Ruckig calculation). Nothing of the real run is touched: no counter, no target, no state.
+warms the inverse kinematics), hands a shadow interpolator a new target and one step (a new
+Ruckig calculation) and asks the real link's socket whether it has data (``Link.warm``: nothing
+is read). Nothing of the real run changes: no counter, no target, no state.
 """
 
 from __future__ import annotations
 
-from typing import Self
+from typing import Protocol, Self, runtime_checkable
 
 import numpy as np
 
@@ -23,21 +24,44 @@ from c5g_client.profile import RobotProfile
 from c5g_client.target import JointTargetStage
 from protocol import Mode, Packet, PacketStream, encode
 
-__all__ = ["DryTick"]
+__all__ = ["DryTick", "WarmableLink"]
 
 # The two targets the shadow interpolator alternates between (rad, added to the home pose):
 # a new one every pass, so that every pass is a new trajectory calculation.
 _SWING_RAD = 0.01
 
 
+@runtime_checkable
+class WarmableLink(Protocol):
+    """A link that can be warmed between ticks without reading (`c5g_client.link.Link`)."""
+
+    def warm(self) -> None: ...
+
+
 class DryTick:
     """One dry pass per period on shadow parts (see the module docstring)."""
 
-    __slots__ = ("_interp", "_out", "_pass", "_position", "_stage", "_stream", "_targets")
+    __slots__ = (
+        "_interp",
+        "_link_warm",
+        "_out",
+        "_pass",
+        "_position",
+        "_stage",
+        "_stream",
+        "_targets",
+    )
 
     def __init__(
-        self, *, stage: TargetStage, interpolator: InterpolatorLike, home_rad: FloatArray
+        self,
+        *,
+        stage: TargetStage,
+        interpolator: InterpolatorLike,
+        home_rad: FloatArray,
+        link: object = None,
     ) -> None:
+        """`link`: the real link, when it can be warmed (a `WarmableLink`: its socket is asked
+        whether it has data, nothing is read); any other object is left alone."""
         home = np.array(home_rad, dtype=np.float64)
         self._stage = stage
         stage.enter(home)
@@ -48,16 +72,25 @@ class DryTick:
         self._out = np.zeros_like(home)
         self._stream = PacketStream()
         self._pass = 0
+        self._link_warm = link.warm if isinstance(link, WarmableLink) else None
 
     @classmethod
     def like(
-        cls, profile: RobotProfile, modality: Modality, interpolator: str, period_s: float
+        cls,
+        profile: RobotProfile,
+        modality: Modality,
+        interpolator: str,
+        period_s: float,
+        *,
+        link: object = None,
     ) -> Self:
-        """A dry tick with shadow parts like the loop's: its profile, modality, interpolator."""
+        """A dry tick with shadow parts like the loop's: its profile, modality, interpolator (and
+        its real link, to warm, when it is a `WarmableLink`)."""
         return cls(
             stage=JointTargetStage(profile, modality),
             interpolator=make_interpolator(interpolator, profile, period_s),
             home_rad=profile.home_rad,
+            link=link,
         )
 
     def run(self, packet: Packet | None) -> None:
@@ -73,3 +106,5 @@ class DryTick:
         interp = self._interp
         interp.set_target(target)
         interp.step()
+        if self._link_warm is not None:
+            self._link_warm()
