@@ -30,6 +30,10 @@ from c5g_client.config import (
     ModalityName,
 )
 from c5g_client.errors import C5GClientError, ConfigError
+from c5g_client.feedforward import DEFAULT_LEAD as FF_DEFAULT_LEAD
+from c5g_client.feedforward import DEFAULT_OVERSHOOT_DEG as FF_DEFAULT_OVERSHOOT_DEG
+from c5g_client.feedforward import DEFAULT_WINDOW as FF_DEFAULT_WINDOW
+from c5g_client.feedforward import FEEDFORWARD_NAMES
 from c5g_client.interpolators import InterpolatorName
 from c5g_client.report import (
     RunSummary,
@@ -88,6 +92,20 @@ def build_parser() -> argparse.ArgumentParser:
                    help="position modality entered from LISTEN at start (absolute)")  # fmt: skip
     p.add_argument("--interpolator", choices=[i.value for i in InterpolatorName],
                    default="ruckig", help="online interpolator (ruckig)")  # fmt: skip
+    p.add_argument("--feedforward", choices=FEEDFORWARD_NAMES, default="none",
+                   help="velocity: give Ruckig each target's velocity, estimated from the "
+                   "packet stream, so it follows a moving target (none)")  # fmt: skip
+    p.add_argument("--feedforward-window", type=int, default=FF_DEFAULT_WINDOW, metavar="N",
+                   help="packet intervals the velocity estimate spans "
+                   f"({FF_DEFAULT_WINDOW})")  # fmt: skip
+    p.add_argument("--feedforward-lead", type=float, default=FF_DEFAULT_LEAD,
+                   metavar="INTERVALS",
+                   help="aim this many packet intervals ahead along the velocity "
+                   f"({FF_DEFAULT_LEAD:g})")  # fmt: skip
+    p.add_argument("--feedforward-overshoot-deg", type=float, default=FF_DEFAULT_OVERSHOOT_DEG,
+                   metavar="DEG",
+                   help="cap the velocity so that a target that stops is overshot by at most "
+                   f"this ({FF_DEFAULT_OVERSHOOT_DEG:g})")  # fmt: skip
     p.add_argument("--stale-timeout-ms", type=float, default=DEFAULT_STALE_TIMEOUT_MS,
                    metavar="MS",
                    help="hold after this long without a valid packet (default 200)")  # fmt: skip
@@ -128,6 +146,10 @@ def parse_config(argv: Sequence[str] | None) -> ClientConfig:
             trajectory_path=args.trajectory,
             modality=args.modality,
             interpolator=args.interpolator,
+            feedforward=args.feedforward,
+            feedforward_window=args.feedforward_window,
+            feedforward_lead=args.feedforward_lead,
+            feedforward_overshoot_deg=args.feedforward_overshoot_deg,
             stale_timeout_ms=args.stale_timeout_ms,
             fault_after_misses=args.fault_after_misses,
             realtime=args.realtime,
@@ -185,6 +207,7 @@ def _stop_on_signals(stop: object) -> Iterator[None]:
 def run(config: ClientConfig) -> int:
     """One run of the client with `config`; returns the exit status."""
     # Imported here: pybullet and Ruckig load in a few hundred ms, not needed for --help.
+    from c5g_client.feedforward import with_feedforward
     from c5g_client.interpolators import make_interpolator
     from c5g_client.link import Link
     from c5g_client.loop import ControlLoop, LoopSettings
@@ -221,7 +244,15 @@ def run(config: ClientConfig) -> int:
                 timer=timer,
                 link=link,
                 stage=JointTargetStage(profile, Modality(_MODALITY_BY_NAME[config.modality])),
-                interpolator=make_interpolator(config.interpolator.value, profile, period_s),
+                interpolator=with_feedforward(
+                    config.feedforward,
+                    make_interpolator(config.interpolator.value, profile, period_s),
+                    profile,
+                    period_s,
+                    window=config.feedforward_window,
+                    lead=config.feedforward_lead,
+                    overshoot_deg=config.feedforward_overshoot_deg,
+                ),
                 sim=sim,
             )
             status = StatusLine(loop, period_s=period_s, stream=sys.stderr, enabled=config.status)
@@ -255,7 +286,8 @@ def run(config: ClientConfig) -> int:
         scheduling["gc_frozen"] = True
     summary = loop.summary(
         scheduling=scheduling,
-        interpolator=config.interpolator.value,
+        interpolator=config.interpolator.value
+        + (f" (feed-forward {config.feedforward})" if config.feedforward != "none" else ""),
         profile=profile.name,
     )
     report = build_report(summary)

@@ -9,9 +9,13 @@ from __future__ import annotations
 import enum
 import math
 from pathlib import Path
+from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
+from c5g_client.feedforward import DEFAULT_LEAD as FF_DEFAULT_LEAD
+from c5g_client.feedforward import DEFAULT_OVERSHOOT_DEG as FF_DEFAULT_OVERSHOOT_DEG
+from c5g_client.feedforward import DEFAULT_WINDOW as FF_DEFAULT_WINDOW
 from c5g_client.interpolators.protocol import InterpolatorName
 from c5g_client.timer import DEFAULT_SPIN_NS
 
@@ -67,6 +71,13 @@ class ClientConfig(BaseModel):
     """The name checked against the server's certificate (default: `host`)."""
     status: bool | None = None
     """Live status line: None = on when stderr is a terminal."""
+    feedforward: Literal["none", "velocity"] = "none"
+    """Velocity feed-forward into Ruckig (`c5g_client.feedforward`)."""
+    feedforward_window: int = Field(default=FF_DEFAULT_WINDOW, ge=1, le=1000)
+    feedforward_lead: float = Field(default=FF_DEFAULT_LEAD, ge=0.0, le=1000.0, allow_inf_nan=False)
+    feedforward_overshoot_deg: float = Field(
+        default=FF_DEFAULT_OVERSHOOT_DEG, gt=0.0, le=360.0, allow_inf_nan=False
+    )
     spin_us: float = Field(default=DEFAULT_SPIN_NS / 1000.0, ge=0.0)
     """The last part of each wait spent spinning instead of sleeping (`PeriodicTimer`)."""
 
@@ -77,6 +88,12 @@ class ClientConfig(BaseModel):
             allowed = ", ".join(f"{p:g}" for p in ALLOWED_PERIODS_MS)
             raise ValueError(f"period {value:g} ms is not one the C5G allows ({allowed})")
         return value
+
+    @model_validator(mode="after")
+    def _feedforward_needs_ruckig(self) -> ClientConfig:
+        if self.feedforward != "none" and self.interpolator is not InterpolatorName.RUCKIG:
+            raise ValueError("--feedforward velocity needs --interpolator ruckig")
+        return self
 
     @model_validator(mode="after")
     def _spin_shorter_than_the_period(self) -> ClientConfig:

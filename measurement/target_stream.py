@@ -2,9 +2,12 @@
 client's loop would apply at each tick.
 
 `build_target_stream` runs every frame of a source through the server's `TargetPipeline`
-(joints mode) at its recorded time; `tick_targets` applies, at each tick of the client's period,
-the newest target that has arrived by then (older ones in the same tick are superseded), clamped
-by the client's limits policy (`c5g_client.limits.clamp_to_limits`).
+(joints mode, the filter chosen) at its recorded time, and through a second pipeline without a
+filter (window 1, continuous angles): the operator's own joints, the reference of the
+operator-to-robot lag. `tick_targets` applies, at each tick of the client's period, the newest
+target that has arrived by then (older ones in the same tick are superseded), clamped by the
+client's limits policy (`c5g_client.limits.clamp_to_limits`), and holds the operator's joints of
+the same frame (clamped alike: the robot cannot follow beyond its limits).
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ import numpy.typing as npt
 
 from c5g_client.limits import JointLimits, clamp_to_limits
 from measurement.errors import MeasurementError
+from teleop_server.filter import FilterSettings
 
 __all__ = ["SYNTHETIC_DEFAULT_S", "StudyError", "TargetStream", "TickTargets",
            "build_target_stream", "tick_targets"]  # fmt: skip
@@ -36,11 +40,15 @@ class TargetStream:
     name: str
     arrival_s: FloatArray
     values: FloatArray
+    operator: FloatArray | None = None
+    """The unfiltered, continuous joints of the same frames (None: the values themselves)."""
 
     def __post_init__(self) -> None:
         n = self.arrival_s.shape[0]
         if self.values.shape != (n, 6):
             raise ValueError(f"values must be ({n}, 6), got {self.values.shape}")
+        if self.operator is not None and self.operator.shape != (n, 6):
+            raise ValueError(f"operator must be ({n}, 6), got {self.operator.shape}")
         if n and np.any(np.diff(self.arrival_s) < 0):
             raise ValueError("arrival times must not decrease")
 
@@ -50,15 +58,24 @@ class TickTargets:
     """The target in force at each tick and the ticks at which a new one is applied."""
 
     target: FloatArray
+    operator: FloatArray
+    """The operator's joints of the newest frame by each tick, clamped to the joint limits."""
     new: npt.NDArray[np.bool_]
     last_arrival_tick: int
     superseded: int
     clamped: int
 
 
-def build_target_stream(spec: str, *, duration_s: float | None) -> TargetStream:
-    """The source's frames through the server's pipeline (joints mode, left arm, default filter)."""
-    from teleop_server.config import DEFAULT_FILTER_WINDOW
+def build_target_stream(
+    spec: str,
+    *,
+    duration_s: float | None,
+    filter: FilterSettings | None = None,
+    noise_mm: float = 0.0,
+) -> TargetStream:
+    """The source's frames through the server's pipeline (joints mode, left arm, `filter`: the
+    thesis's moving average by default) and without a filter (the operator's joints).
+    `noise_mm` is the synthetic operator's sensor noise."""
     from teleop_server.errors import TeleopServerError
     from teleop_server.pipeline import TargetPipeline
     from teleop_server.retarget import RetargetConfig
@@ -67,21 +84,31 @@ def build_target_stream(spec: str, *, duration_s: float | None) -> TargetStream:
     if spec == SYNTHETIC_SPEC and duration_s is None:
         duration_s = SYNTHETIC_DEFAULT_S
     try:
-        source = open_source(spec, duration_s=duration_s)
-        pipeline = TargetPipeline(RetargetConfig(mode="joints"), DEFAULT_FILTER_WINDOW)
+        source = open_source(spec, duration_s=duration_s, noise_mm=noise_mm)
+        config = RetargetConfig(mode="joints")
+        pipeline = TargetPipeline(config, filter=filter or FilterSettings())
+        raw = TargetPipeline(config, filter=FilterSettings(kind="none"))
         times: list[float] = []
         values: list[tuple[float, ...]] = []
+        operator: list[tuple[float, ...]] = []
         for frame in source.frames():
             result = pipeline.process(frame)
-            if result is not None:
+            unfiltered = raw.process(frame)
+            if result is not None and unfiltered is not None:
                 times.append(frame.t_s)
                 values.append(result[1])
+                operator.append(unfiltered[1])
     except TeleopServerError as exc:
         raise StudyError(str(exc)) from exc
     if not times:
         raise StudyError(f"{spec}: no targets (no valid frames)")
     arrival = np.asarray(times, dtype=np.float64) - times[0]
-    return TargetStream(name=source.name, arrival_s=arrival, values=np.asarray(values))
+    return TargetStream(
+        name=source.name,
+        arrival_s=arrival,
+        values=np.asarray(values),
+        operator=np.asarray(operator),
+    )
 
 
 def tick_targets(
@@ -100,11 +127,15 @@ def tick_targets(
     for i in applied:
         clamped += clamp_to_limits(clamped_values[i], limits, clamped_values[i])
     target = clamped_values[np.maximum(newest, 0)]
+    raw = stream.values if stream.operator is None else stream.operator
+    operator = np.clip(raw, limits.position_min_rad, limits.position_max_rad)
+    operator = operator[np.maximum(newest, 0)]
     new = np.zeros(ticks.shape, dtype=np.bool_)
     new[1:] = newest[1:] != newest[:-1]
     new[0] = newest[0] >= 0
     return TickTargets(
         target=target,
+        operator=operator,
         new=new,
         last_arrival_tick=last,
         superseded=len(stream.arrival_s) - int(applied.shape[0]),

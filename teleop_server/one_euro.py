@@ -29,8 +29,9 @@ from dataclasses import dataclass
 
 from teleop_server.errors import RetargetError
 
-DEFAULT_MIN_CUTOFF_HZ = 1.0
-"""Casiez et al.'s suggested starting point: 1 Hz removes the jitter of a still hand."""
+DEFAULT_MIN_CUTOFF_HZ = 2.0
+"""Cutoff of a still value: chosen from the interpolator study (README) on 10 mm of sensor noise
+(Casiez et al. suggest starting at 1 Hz and raising it until the lag is acceptable)."""
 DEFAULT_BETA = 0.5
 """Speed coefficient (1/rad for joint angles): chosen from the interpolator study (README)."""
 DEFAULT_D_CUTOFF_HZ = 1.0

@@ -35,6 +35,11 @@ from tests.test_loop import joints, make_loop, run
         (["--stale-timeout-ms", "-5"], "stale-timeout-ms"),
         (["--duration", "0"], "duration"),
         (["--priority", "100"], "priority"),
+        (["--feedforward", "kalman"], "invalid choice"),
+        (["--feedforward", "velocity", "--interpolator", "pid"], "needs --interpolator ruckig"),
+        (["--feedforward-window", "0"], "feedforward-window"),
+        (["--feedforward-lead", "-1"], "feedforward-lead"),
+        (["--feedforward-overshoot-deg", "0"], "feedforward-overshoot-deg"),
     ],
 )
 def test_bad_flags_give_one_line_and_exit_2(
@@ -64,7 +69,8 @@ def test_parser_has_every_documented_flag() -> None:
         "--host", "--port", "--period-ms", "--duration", "--report", "--trajectory",
         "--modality", "--interpolator", "--stale-timeout-ms", "--fault-after-misses",
         "--realtime", "--no-realtime", "--priority", "--cpu", "--no-mlock", "--gui",
-        "--profile", "--no-dma-latency",
+        "--profile", "--no-dma-latency", "--feedforward", "--feedforward-window",
+        "--feedforward-lead", "--feedforward-overshoot-deg",
     ):  # fmt: skip
         assert flag in text
 

@@ -12,7 +12,9 @@ import pytest
 from c5g_client.profile import load_profile
 from measurement import interpolator_study as study_mod
 from measurement.interpolator_study import (
-    STUDY_ORDER,
+    COMBINATIONS,
+    THESIS,
+    Combination,
     TargetStream,
     main,
     study,
@@ -28,6 +30,15 @@ SOURCES = [str(DEFAULT_BVH_PATH), "synthetic"]
 def studies() -> dict[str, study_mod.SourceStudy]:
     profile = load_profile()
     return {spec: study(spec, duration_s=4.0, profile=profile) for spec in SOURCES}
+
+
+def rows_of(one: study_mod.SourceStudy) -> dict[tuple[str, str, str], study_mod.InterpolatorResult]:
+    return {(r.filter.split("(")[0], r.interpolator, r.feedforward): r for r in one.results}
+
+
+REQUIRED_KEYS = {"source", "filter", "interpolator", "feedforward", "operator_lag_ms",
+                 "rms_err_deg", "rms_err_at_lag_deg", "violations", "peak_v_ratio",
+                 "peak_a_ratio", "peak_j_ratio", "rms_jerk_deg_s3"}  # fmt: skip
 
 
 def test_newest_target_at_its_arrival_tick_older_ones_superseded() -> None:
@@ -55,18 +66,24 @@ def test_targets_are_clamped_like_the_client() -> None:
     assert ticks.clamped == 1
 
 
-def test_one_row_per_interpolator_and_source(studies: dict[str, study_mod.SourceStudy]) -> None:
+def test_one_row_per_combination_and_source(studies: dict[str, study_mod.SourceStudy]) -> None:
     for one in studies.values():
-        assert [r.interpolator for r in one.results] == list(STUDY_ORDER)
+        assert [(r.interpolator, r.feedforward) for r in one.results] == [
+            (c.interpolator, c.feedforward) for c in COMBINATIONS
+        ]
         for r in one.results:
             assert r.rms_error_deg <= r.max_error_deg
             assert set(r.violations) == {"position", "velocity", "acceleration", "jerk"}
+            assert set(r.as_dict()) >= REQUIRED_KEYS
 
 
-def test_ruckig_keeps_every_limit(studies: dict[str, study_mod.SourceStudy]) -> None:
+def test_ruckig_keeps_every_limit_with_and_without_feedforward(
+    studies: dict[str, study_mod.SourceStudy],
+) -> None:
     for one in studies.values():
-        ruckig = next(r for r in one.results if r.interpolator == "ruckig")
-        assert ruckig.violations == {"position": 0, "velocity": 0, "acceleration": 0, "jerk": 0}
+        for r in one.results:
+            if r.interpolator == "ruckig":
+                assert r.violation_count == 0, (r.filter, r.feedforward)
 
 
 def test_ruckig_follows_closer_and_sooner_than_stop_and_go(
@@ -74,13 +91,29 @@ def test_ruckig_follows_closer_and_sooner_than_stop_and_go(
 ) -> None:
     # Thesis 4.2.4: the stop-and-go interpolator made the robot slow; online generation fixed it.
     for one in studies.values():
-        rows = {r.interpolator: r for r in one.results}
-        ruckig, stop_and_go = rows["ruckig"], rows["stop-and-go"]
+        rows = rows_of(one)
+        ruckig = rows["moving-average", "ruckig", "none"]
+        stop_and_go = rows["moving-average", "stop-and-go", "none"]
         assert ruckig.rms_error_deg < stop_and_go.rms_error_deg
         assert ruckig.lag_s is not None
         assert stop_and_go.lag_s is None or ruckig.lag_s < stop_and_go.lag_s
         assert stop_and_go.stops > 0
         assert ruckig.stops == 0
+
+
+def test_the_low_lag_settings_follow_the_operator_sooner_than_the_thesis(
+    studies: dict[str, study_mod.SourceStudy],
+) -> None:
+    """The One Euro filter with feed-forward trails the operator by less than the thesis's
+    settings, with a smaller error, on both sources (4 s of each here; the README has the whole
+    runs)."""
+    for one in studies.values():
+        rows = rows_of(one)
+        thesis = rows["moving-average", "ruckig", "none"].operator
+        new = rows["one-euro", "ruckig", "velocity"].operator
+        assert thesis.lag_ms is not None and new.lag_ms is not None
+        assert new.lag_ms < thesis.lag_ms
+        assert new.rms_err_deg < thesis.rms_err_deg
 
 
 def test_the_study_is_deterministic(studies: dict[str, study_mod.SourceStudy]) -> None:
@@ -98,10 +131,13 @@ def test_cli_prints_the_table_and_writes_json_and_plot(
                  "--plot", str(out_png)])  # fmt: skip
     assert code == 0
     table = capsys.readouterr().out.splitlines()
-    assert table[0].startswith("| source | interpolator |")
-    assert len(table) == 2 + len(STUDY_ORDER)
+    assert table[0].startswith("| source | filter | interpolator | feed-forward |")
+    assert len(table) == 2 + 2 * len(COMBINATIONS)  # noise 0 and 10 mm
     document = json.loads(out_json.read_text())
-    assert [r["interpolator"] for r in document["rows"]] == list(STUDY_ORDER)
+    assert [r["interpolator"] for r in document["rows"]] == 2 * [
+        c.interpolator for c in COMBINATIONS
+    ]
+    assert all(set(row) >= REQUIRED_KEYS for row in document["rows"])
     assert document["period_s"] == PERIOD_S
     assert out_png.read_bytes()[:4] == b"\x89PNG"
 
@@ -110,3 +146,21 @@ def test_cli_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["--duration", "0"]) == 2
     assert main(["--source", str(tmp_path / "missing.bvh")]) == 1
     assert "missing.bvh" in capsys.readouterr().err
+
+
+def test_cli_combines_the_values_given(tmp_path: Path) -> None:
+    out_json = tmp_path / "study.json"
+    code = main(["--source", "synthetic", "--noise-mm", "10", "--duration", "2",
+                 "--filter", "one-euro", "--filter", "none", "--interpolator", "ruckig",
+                 "--interpolator", "pid", "--json", str(out_json)])  # fmt: skip
+    assert code == 0
+    rows = json.loads(out_json.read_text())["rows"]
+    combos = {(r["filter"].split("(")[0], r["interpolator"], r["feedforward"]) for r in rows}
+    assert combos == {("one-euro", "ruckig", "none"), ("one-euro", "ruckig", "velocity"),
+                      ("one-euro", "pid", "none"), ("none", "ruckig", "none"),
+                      ("none", "ruckig", "velocity"), ("none", "pid", "none")}  # fmt: skip
+    assert all("noise 10 mm" in r["source"] for r in rows)
+
+
+def test_thesis_settings_are_the_first_combination_defaults() -> None:
+    assert Combination(filter="moving-average", interpolator="ruckig", feedforward="none") == THESIS

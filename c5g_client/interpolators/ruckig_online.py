@@ -15,6 +15,8 @@ Stops (``hold``) use Ruckig's velocity interface to zero velocity, per joint tim
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 from ruckig import (
     ControlInterface,
@@ -45,6 +47,7 @@ class RuckigCore(InterpolatorBase):
         inp.max_acceleration = [float(x) for x in limits.max_acceleration_rad_s2]
         inp.max_jerk = [float(x) for x in limits.max_jerk_rad_s3]
         self._zeros = [0.0] * JOINT_COUNT
+        self._target_velocity = self._zeros
         self._moving_to_target = False
         self.errors = 0
         """Ruckig updates that returned an error: the command then stays where it was."""
@@ -80,7 +83,7 @@ class RuckigCore(InterpolatorBase):
         inp.control_interface = ControlInterface.Position
         inp.synchronization = Synchronization.Time
         inp.target_position = self._target_list
-        inp.target_velocity = self._zeros
+        inp.target_velocity = self._target_velocity
         inp.target_acceleration = self._zeros
         self._moving_to_target = True
 
@@ -117,13 +120,33 @@ class RuckigCore(InterpolatorBase):
 class RuckigInterpolator(RuckigCore):
     """Ruckig online trajectory generation: a changed target is taken at once, while moving."""
 
-    def set_target(self, position: FloatArray) -> None:
-        """Hand a new target to Ruckig from the current state; an unchanged one costs nothing."""
+    def set_target(self, position: FloatArray, velocity: Sequence[float] | None = None) -> None:
+        """Hand a new target to Ruckig from the current state; an unchanged one costs nothing.
+
+        `velocity` (rad/s, default zero) is the velocity to arrive with (feed-forward,
+        ``c5g_client.feedforward``), clamped to the velocity limits; Ruckig then carries on at it
+        past the target until the next one. A target with a velocity is followed per joint
+        time-optimally (no synchronisation): each joint tracks its own motion, and a joint that
+        jumps does not slow the others down."""
         values = self._take_target(position)
-        if values is None or (self._moving_to_target and values == self._target_list):
+        if values is None:
+            return
+        target_velocity = self._zeros
+        if velocity is not None:
+            vmax = self._inp.max_velocity
+            target_velocity = [min(max(float(velocity[j]), -vmax[j]), vmax[j])
+                               for j in range(JOINT_COUNT)]  # fmt: skip
+        if (
+            self._moving_to_target
+            and values == self._target_list
+            and target_velocity == self._target_velocity
+        ):
             return
         self._set_target_values(values)
+        self._target_velocity = target_velocity
         self._move()
+        if velocity is not None:
+            self._inp.synchronization = Synchronization.No
 
     def hold(self) -> None:
         """Brake to zero velocity within the limits and stay there (the target follows)."""

@@ -1,0 +1,301 @@
+"""Velocity feed-forward: the target's velocity, estimated from the packet stream, handed to Ruckig.
+
+Without it Ruckig is given each target with zero target velocity and brakes towards every one of
+them: a robot that follows a moving operator stops 30 times a second in intent and trails by
+about 0.2 s behind its target. `VelocityFeedForward` wraps a `RuckigInterpolator` and gives each
+new target a target velocity, so that Ruckig arrives at it moving as the target moves and carries
+on at that velocity (Ruckig extrapolates a finished trajectory at its final velocity) until the
+next packet comes.
+
+The estimate. Packets carry no time: a target's time is the tick at which the loop applied it
+(counted by `step`, one per period; a skipped release is not counted, so after an overrun the
+estimate is a little high, and the caps below still hold). The velocity is the slope from the
+oldest to the newest of the last `window` + 1 targets, per joint.
+
+Its bounds, in this order, per joint:
+
+1. the velocity limit (Ruckig is given nothing it may not reach);
+2. a stop within `overshoot_rad`: a target that stops is overshot by the distance travelled while
+   the robot still extrapolates (at most the stall time, `STALL_S`, after the last packet) plus
+   the jerk-limited braking distance; the estimate is capped to the speed at which that sum is
+   `overshoot_rad` (`stopping_distance_rad`);
+3. the joint limits: a velocity towards a limit from which that same distance would pass the
+   limit is dropped to zero (the command must stay inside the limits).
+
+Degrading to no feed-forward: a target that moved faster than the joint's velocity limit since the
+previous one (a jump: a new operator, a restarted server, a lost frame of a fast motion), or that
+came more than `STALL_S` after the previous one, starts the estimate again (zero velocity until
+the next packet); `STALL_S` after the last packet without a new one, the last target is given
+again with zero velocity (the plain interpolator's stop at it); `hold` and `reset` forget the
+history. The tick's work is a few float operations per joint on preallocated lists (no numpy
+call, no allocation beyond Python floats).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+import numpy as np
+
+from c5g_client.errors import ConfigError
+from c5g_client.interpolators.base import JOINT_COUNT, FloatArray
+from c5g_client.interpolators.protocol import Interpolator
+from c5g_client.interpolators.ruckig_online import RuckigInterpolator
+from c5g_client.limits import JointLimits
+
+FeedForwardName = Literal["none", "velocity"]
+FEEDFORWARD_NAMES: tuple[FeedForwardName, ...] = ("none", "velocity")
+
+STALL_INTERVALS = 2.0
+"""No packet for this many of the stream's intervals (67 ms at 30 Hz): the target has stopped
+coming; stop at the last one."""
+MAX_STALL_S = 0.1
+"""The stall time is never longer than this, whatever the interval."""
+DEFAULT_WINDOW = 4
+"""Intervals the slope spans (4: about 133 ms at 30 Hz, smoothing the estimate of a noisy
+stream; chosen from the interpolator study)."""
+DEFAULT_LEAD = 6.0
+"""The target is given this many intervals ahead along its velocity (chosen from the study):
+the delays behind the operator that a constant velocity explains, the server's filter (about two
+frames for the default One Euro filter), the estimate's own (half its window) and the robot's
+catch-up under its jerk limit (about two), are predicted away."""
+DEFAULT_OVERSHOOT_DEG = 10.0
+"""How far past a target that stops the feed-forward may carry the robot (per joint)."""
+
+
+def stopping_distance_rad(
+    speed_rad_s: float, max_acceleration: float, max_jerk: float, coast_s: float
+) -> float:
+    """An upper bound of the distance covered from `speed_rad_s` (zero acceleration) coasting
+    `coast_s`, then braking to a standstill within the acceleration and jerk limits:
+    `v c + v^2 / (2 a) + v a / (2 j)` (the S-curve's exact distance is `v (a/j + v/a) / 2` above
+    `v = a^2/j` and `v sqrt(v/j)` below it, never more than this)."""
+    v = abs(speed_rad_s)
+    return v * coast_s + v * v / (2.0 * max_acceleration) + v * max_acceleration / (2.0 * max_jerk)
+
+
+def speed_for_distance(
+    distance_rad: float, max_acceleration: float, max_jerk: float, coast_s: float
+) -> float:
+    """The speed whose `stopping_distance_rad` is `distance_rad` (the positive root of the
+    quadratic)."""
+    b = coast_s + max_acceleration / (2.0 * max_jerk)
+    return max_acceleration * (math.sqrt(b * b + 2.0 * distance_rad / max_acceleration) - b)
+
+
+class VelocityFeedForward:
+    """A `RuckigInterpolator` given each target with its estimated velocity (module docstring).
+
+    The interpolator interface of the control loop; `set_target` takes the target of a new packet.
+    Counters: `estimates` (targets given a velocity), `restarts` (jumps and stalls that started
+    the estimate again), `stall_stops` (stops at the last target because packets stopped coming).
+    """
+
+    __slots__ = (
+        "_acc_max",
+        "_aimed",
+        "_count",
+        "_head",
+        "_history_tick",
+        "_history_values",
+        "_inner",
+        "_jerk_max",
+        "_last_target",
+        "_last_tick",
+        "_lead",
+        "_lower",
+        "_max_stall_ticks",
+        "_moving",
+        "_overshoot_rad",
+        "_period_s",
+        "_stall_ticks",
+        "_tick",
+        "_upper",
+        "_velocity",
+        "_vmax",
+        "_window",
+        "estimates",
+        "restarts",
+        "stall_stops",
+    )
+
+    def __init__(
+        self,
+        inner: RuckigInterpolator,
+        limits: JointLimits,
+        period_s: float,
+        *,
+        window: int = DEFAULT_WINDOW,
+        lead: float = DEFAULT_LEAD,
+        overshoot_deg: float = DEFAULT_OVERSHOOT_DEG,
+    ) -> None:
+        if not (math.isfinite(lead) and lead >= 0.0):
+            raise ConfigError(f"feed-forward lead must be >= 0 intervals, got {lead!r}")
+        if isinstance(window, bool) or not isinstance(window, int) or window < 1:
+            raise ConfigError(f"feed-forward window must be an integer >= 1, got {window!r}")
+        if not (math.isfinite(overshoot_deg) and overshoot_deg > 0.0):
+            raise ConfigError(f"feed-forward overshoot must be positive, got {overshoot_deg!r}")
+        if not period_s > 0.0:
+            raise ConfigError(f"period_s must be positive, got {period_s}")
+        self._inner = inner
+        self._period_s = period_s
+        self._window = window
+        self._vmax = [float(x) for x in limits.max_velocity_rad_s]
+        self._acc_max = [float(x) for x in limits.max_acceleration_rad_s2]
+        self._jerk_max = [float(x) for x in limits.max_jerk_rad_s3]
+        self._lower = [float(x) for x in limits.position_min_rad]
+        self._upper = [float(x) for x in limits.position_max_rad]
+        self._lead = float(lead)
+        self._overshoot_rad = math.radians(overshoot_deg)
+        self._max_stall_ticks = max(2, round(MAX_STALL_S / period_s))
+        self._stall_ticks = self._max_stall_ticks
+        # A ring of the last window + 1 targets (values and the tick they came at).
+        self._history_values = [[0.0] * JOINT_COUNT for _ in range(window + 1)]
+        self._history_tick = [0] * (window + 1)
+        self._head = 0
+        self._count = 0
+        self._velocity = [0.0] * JOINT_COUNT
+        self._aimed = np.zeros(JOINT_COUNT)
+        self._last_target = np.zeros(JOINT_COUNT)
+        self._moving = False  # the last target was given a non-zero velocity
+        self._tick = 0
+        self._last_tick = 0
+        self.estimates = 0
+        self.restarts = 0
+        self.stall_stops = 0
+
+    @property
+    def inner(self) -> RuckigInterpolator:
+        return self._inner
+
+    @property
+    def position(self) -> FloatArray:
+        return self._inner.position
+
+    @property
+    def velocity(self) -> FloatArray:
+        return self._inner.velocity
+
+    @property
+    def acceleration(self) -> FloatArray:
+        return self._inner.acceleration
+
+    @property
+    def target(self) -> FloatArray:
+        return self._inner.target
+
+    def reset(
+        self,
+        position: FloatArray,
+        velocity: FloatArray | None = None,
+        acceleration: FloatArray | None = None,
+    ) -> None:
+        self._inner.reset(position, velocity, acceleration)
+        self._count = 0
+        self._moving = False
+
+    def hold(self) -> None:
+        self._inner.hold()
+        self._count = 0
+        self._moving = False
+
+    def step(self) -> None:
+        self._tick += 1
+        if self._moving and self._tick - self._last_tick > self._stall_ticks:
+            # Packets stopped coming: stop at the last target, as without feed-forward.
+            self._moving = False
+            self.stall_stops += 1
+            self._count = 0
+            self._inner.set_target(self._last_target)
+        self._inner.step()
+
+    def set_target(self, position: FloatArray) -> None:
+        tick = self._tick
+        values = position.tolist() if isinstance(position, np.ndarray) else list(position)
+        if not all(map(math.isfinite, values)):
+            return  # never used: the link rejects non-finite packets first
+        size = self._window + 1
+        head, count = self._head, self._count
+        if count:
+            elapsed = tick - self._history_tick[head]
+            if elapsed <= 0:  # a second target in the same tick replaces the first
+                head = (head - 1) % size
+                count -= 1
+            elif elapsed > self._stall_ticks:
+                self.restarts += 1
+                count = 0
+        head = (head + 1) % size
+        self._history_values[head][:] = values
+        self._last_target[:] = values
+        self._history_tick[head] = tick
+        count = min(count + 1, size)
+        self._head, self._count = head, count
+        self._last_tick = tick
+        if count < 2:
+            self._moving = False
+            self._inner.set_target(position)
+            return
+        span = min(count - 1, self._window)
+        oldest = (head - span) % size
+        ticks = tick - self._history_tick[oldest]
+        interval_s = ticks * self._period_s / span
+        stall_ticks = min(self._max_stall_ticks, max(2, round(STALL_INTERVALS * ticks / span)))
+        self._stall_ticks = stall_ticks
+        coast_s = (self._lead + STALL_INTERVALS) * interval_s
+        lead_s = self._lead * interval_s
+        dt = ticks * self._period_s
+        old = self._history_values[oldest]
+        velocity, aimed = self._velocity, self._aimed
+        overshoot = self._overshoot_rad
+        moving = False
+        for j in range(JOINT_COUNT):
+            p = values[j]
+            v = (p - old[j]) / dt
+            a_max, j_max = self._acc_max[j], self._jerk_max[j]
+            if abs(v) > self._vmax[j]:
+                v = 0.0  # faster than the robot can go: a jump, not a motion to follow
+            else:
+                cap = speed_for_distance(overshoot, a_max, j_max, coast_s)
+                v = cap if v > cap else -cap if v < -cap else v
+            if v != 0.0:
+                reach = stopping_distance_rad(v, a_max, j_max, coast_s)
+                if (v > 0.0 and p + reach > self._upper[j]) or (
+                    v < 0.0 and p - reach < self._lower[j]
+                ):
+                    v = 0.0  # it could not stop inside the joint limits
+                else:
+                    moving = True
+            velocity[j] = v
+            aimed[j] = p + v * lead_s
+        self._moving = moving
+        if not moving:
+            self._inner.set_target(position)
+            return
+        self.estimates += 1
+        self._inner.set_target(aimed, velocity)
+
+
+def with_feedforward(
+    name: str,
+    interpolator: Interpolator,
+    limits: JointLimits,
+    period_s: float,
+    *,
+    window: int = DEFAULT_WINDOW,
+    lead: float = DEFAULT_LEAD,
+    overshoot_deg: float = DEFAULT_OVERSHOOT_DEG,
+) -> Interpolator:
+    """`interpolator` as it is ("none"), or wrapped in `VelocityFeedForward` ("velocity", Ruckig
+    only: ConfigError for another interpolator or an unknown name)."""
+    if name == "none":
+        return interpolator
+    if name != "velocity":
+        raise ConfigError(
+            f"unknown feed-forward {name!r}: choose one of {', '.join(FEEDFORWARD_NAMES)}"
+        )
+    if not isinstance(interpolator, RuckigInterpolator):
+        raise ConfigError("--feedforward velocity needs --interpolator ruckig")
+    return VelocityFeedForward(
+        interpolator, limits, period_s, window=window, lead=lead, overshoot_deg=overshoot_deg
+    )
