@@ -1,9 +1,12 @@
 """`c5g-client`: the LPC. Connects to a `teleop-server`, runs the periodic loop into the pybullet
 Smart5 SiX and writes the JSON report (and the per-tick CSV on request).
 
+    c5g-client [--config FILE.toml] [flags that override it] [--print-config]
+
 Exit status: 0 after a normal run, 1 when a fault was raised during the run (the C5G timeout
-after consecutive misses), 2 for a usage or configuration error (one line on stderr, before the
-run starts: bad flags, an unwritable report path, a profile that does not load).
+after consecutive misses) or the run failed, 2 for a usage or configuration error only (one line
+on stderr, before the run starts: bad flags, a bad configuration file, an unwritable report path,
+a profile or TLS CA file that does not load).
 """
 
 from __future__ import annotations
@@ -15,26 +18,10 @@ import json
 import signal
 import sys
 from collections.abc import Iterator, Sequence
-from pathlib import Path
 from types import FrameType
-from typing import NoReturn
 
-from pydantic import ValidationError
-
-from c5g_client.config import (
-    ALLOWED_PERIODS_MS,
-    DEFAULT_PORT,
-    DEFAULT_PRIORITY,
-    DEFAULT_STALE_TIMEOUT_MS,
-    ClientConfig,
-    ModalityName,
-)
-from c5g_client.errors import C5GClientError, ConfigError
-from c5g_client.feedforward import DEFAULT_LEAD as FF_DEFAULT_LEAD
-from c5g_client.feedforward import DEFAULT_OVERSHOOT_DEG as FF_DEFAULT_OVERSHOOT_DEG
-from c5g_client.feedforward import DEFAULT_WINDOW as FF_DEFAULT_WINDOW
-from c5g_client.feedforward import FEEDFORWARD_NAMES
-from c5g_client.interpolators import InterpolatorName
+from c5g_client.config import ClientConfig, ModalityName
+from c5g_client.errors import C5GClientError, ConfigError, ProfileError
 from c5g_client.report import (
     RunSummary,
     build_report,
@@ -42,11 +29,13 @@ from c5g_client.report import (
     write_report,
     write_trajectory,
 )
-from c5g_client.timer import DEFAULT_SPIN_NS
+from teleop_cli.errors import EXIT_USAGE, UsageError
+from teleop_cli.model_cli import ModelCommandLine, Parsed
 
 EXIT_OK = 0
 EXIT_FAULT = 1
-EXIT_USAGE = 2
+EXIT_FAILURE = 1
+"""A runtime error that is not a fault (one line on stderr); never the usage status."""
 
 _MODALITY_BY_NAME = {
     ModalityName.ABSOLUTE: "CRCOPEN_POS_ABSOLUTE",
@@ -55,123 +44,35 @@ _MODALITY_BY_NAME = {
 }
 
 
-class _UsageError(Exception):
-    """A bad command line (argparse would print the usage and exit; we return 2)."""
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> NoReturn:
-        raise _UsageError(message)
+COMMAND_LINE = ModelCommandLine(
+    ClientConfig,
+    prog="c5g-client",
+    description="The LPC: a periodic control loop driving a pybullet Comau Smart5 SiX from "
+    "the targets a teleop-server streams. Every flag is a key of the --config file.",
+)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(
-        prog="c5g-client",
-        description="The LPC: a periodic control loop driving a pybullet Comau Smart5 SiX from "
-        "the targets a teleop-server streams.",
-    )
-    p.add_argument("--host", default="127.0.0.1", help="server address (default 127.0.0.1)")
-    p.add_argument(
-        "--port", type=int, default=DEFAULT_PORT, help=f"server port (default {DEFAULT_PORT})"
-    )
-    p.add_argument(
-        "--period-ms",
-        type=float,
-        default=2.0,
-        choices=ALLOWED_PERIODS_MS,
-        metavar="{0.4,2,4,8,16}",
-        help="loop period (default 2)",
-    )
-    p.add_argument("--duration", type=float, default=None, metavar="S",
-                   help="run this many seconds (default: until SIGINT/SIGTERM)")  # fmt: skip
-    p.add_argument("--report", type=Path, default=None, metavar="FILE",
-                   help="write the JSON report here (default: stdout)")  # fmt: skip
-    p.add_argument("--trajectory", type=Path, default=None, metavar="FILE",
-                   help="write the per-tick CSV here")  # fmt: skip
-    p.add_argument("--modality", choices=[m.value for m in ModalityName], default="absolute",
-                   help="position modality entered from LISTEN at start (absolute)")  # fmt: skip
-    p.add_argument("--interpolator", choices=[i.value for i in InterpolatorName],
-                   default="ruckig", help="online interpolator (ruckig)")  # fmt: skip
-    p.add_argument("--feedforward", choices=FEEDFORWARD_NAMES, default="none",
-                   help="velocity: give Ruckig each target's velocity, estimated from the "
-                   "packet stream, so it follows a moving target (none)")  # fmt: skip
-    p.add_argument("--feedforward-window", type=int, default=FF_DEFAULT_WINDOW, metavar="N",
-                   help="packet intervals the velocity estimate spans "
-                   f"({FF_DEFAULT_WINDOW})")  # fmt: skip
-    p.add_argument("--feedforward-lead", type=float, default=FF_DEFAULT_LEAD,
-                   metavar="INTERVALS",
-                   help="aim this many packet intervals ahead along the velocity "
-                   f"({FF_DEFAULT_LEAD:g})")  # fmt: skip
-    p.add_argument("--feedforward-overshoot-deg", type=float, default=FF_DEFAULT_OVERSHOOT_DEG,
-                   metavar="DEG",
-                   help="cap the velocity so that a target that stops is overshot by at most "
-                   f"this ({FF_DEFAULT_OVERSHOOT_DEG:g})")  # fmt: skip
-    p.add_argument("--stale-timeout-ms", type=float, default=DEFAULT_STALE_TIMEOUT_MS,
-                   metavar="MS",
-                   help="hold after this long without a valid packet (default 200)")  # fmt: skip
-    p.add_argument("--fault-after-misses", type=int, default=None, metavar="N",
-                   help="timeout fault after N missed cycles in a row (default off)")  # fmt: skip
-    p.add_argument("--realtime", action=argparse.BooleanOptionalAction, default=True,
-                   help="SCHED_FIFO, mlockall, affinity, cpu_dma_latency (default on)")  # fmt: skip
-    p.add_argument("--priority", type=int, default=DEFAULT_PRIORITY, help="SCHED_FIFO priority")
-    p.add_argument("--cpu", type=int, default=None, metavar="N", help="pin to this CPU")
-    p.add_argument("--no-mlock", dest="mlock", action="store_false", help="do not mlockall")
-    p.add_argument("--no-dma-latency", dest="dma_latency", action="store_false",
-                   help="do not hold /dev/cpu_dma_latency at 0")  # fmt: skip
-    p.add_argument("--gui", action="store_true", help="open the pybullet window")
-    p.add_argument("--profile", type=Path, default=None, metavar="FILE",
-                   help="robot profile JSON (default: the bundled Smart5 SiX)")  # fmt: skip
-    p.add_argument("--tls-ca", type=Path, default=None, metavar="PEM",
-                   help="run the link over TLS, trusting this CA file (off)")  # fmt: skip
-    p.add_argument("--tls-server-name", default=None, metavar="NAME",
-                   help="name to check in the server's certificate (default: --host)")  # fmt: skip
-    p.add_argument("--spin-us", type=float, default=DEFAULT_SPIN_NS / 1000.0, metavar="US",
-                   help="spin this long before each release instead of sleeping "
-                   f"(default {DEFAULT_SPIN_NS / 1000.0:g})")  # fmt: skip
-    p.add_argument("--status", action=argparse.BooleanOptionalAction, default=None,
-                   help="live status line (default: on when stderr is a terminal)")  # fmt: skip
-    return p
+    """The client's argument parser (its flags are `ClientConfig`'s fields)."""
+    return COMMAND_LINE.build_parser()
+
+
+def _parse(argv: Sequence[str] | None) -> Parsed[ClientConfig]:
+    parsed = COMMAND_LINE.parse(argv)
+    if not parsed.print_config:
+        config = parsed.config
+        for path, flag in (
+            (config.report_path, "--report"),
+            (config.trajectory_path, "--trajectory"),
+        ):
+            if path is not None:
+                check_writable(path, flag)
+    return parsed
 
 
 def parse_config(argv: Sequence[str] | None) -> ClientConfig:
-    """The validated configuration of a command line; `_UsageError` or ConfigError if bad."""
-    args = build_parser().parse_args(argv)
-    try:
-        config = ClientConfig(
-            host=args.host,
-            port=args.port,
-            period_ms=args.period_ms,
-            duration_s=args.duration,
-            report_path=args.report,
-            trajectory_path=args.trajectory,
-            modality=args.modality,
-            interpolator=args.interpolator,
-            feedforward=args.feedforward,
-            feedforward_window=args.feedforward_window,
-            feedforward_lead=args.feedforward_lead,
-            feedforward_overshoot_deg=args.feedforward_overshoot_deg,
-            stale_timeout_ms=args.stale_timeout_ms,
-            fault_after_misses=args.fault_after_misses,
-            realtime=args.realtime,
-            priority=args.priority,
-            cpu=args.cpu,
-            mlock=args.mlock,
-            dma_latency=args.dma_latency,
-            gui=args.gui,
-            profile_path=args.profile,
-            tls_ca=args.tls_ca,
-            tls_server_name=args.tls_server_name,
-            status=args.status,
-            spin_us=args.spin_us,
-        )
-    except ValidationError as exc:
-        first = exc.errors()[0]
-        where = ".".join(str(x) for x in first["loc"]) or "configuration"
-        raise ConfigError(f"{where.replace('_', '-')}: {first['msg']}") from exc
-    for path, what in ((config.report_path, "report"), (config.trajectory_path, "trajectory")):
-        if path is not None:
-            check_writable(path, what)
-    return config
+    """The validated configuration of a command line; `UsageError` or `ConfigError` if bad."""
+    return _parse(argv).config
 
 
 @contextlib.contextmanager
@@ -216,17 +117,16 @@ def run(config: ClientConfig) -> int:
     from c5g_client.realtime import RealtimeSettings, realtime_session
     from c5g_client.sim import RobotSim
     from c5g_client.status import StatusLine
+    from c5g_client.summary import summarize
     from c5g_client.target import JointTargetStage
     from c5g_client.timer import PeriodicTimer
 
     profile = load_profile(config.profile_path)
     period_s = config.period_s
     settings = LoopSettings(
-        period_ns=config.period_ns,
         stale_timeout_ns=config.stale_timeout_ns,
         duration_ns=round(config.duration_s * 1e9) if config.duration_s is not None else None,
         fault_after_misses=config.fault_after_misses,
-        capacity_ticks=config.record_capacity_ticks,
     )
     timer = PeriodicTimer(config.period_ns, spin_ns=config.spin_ns)
     crash: Exception | None = None
@@ -284,7 +184,8 @@ def run(config: ClientConfig) -> int:
     scheduling = sched.as_dict()
     if not sched.gc_frozen:
         scheduling["gc_frozen"] = True
-    summary = loop.summary(
+    summary = summarize(
+        loop,
         scheduling=scheduling,
         interpolator=config.interpolator.value
         + (f" (feed-forward {config.feedforward})" if config.feedforward != "none" else ""),
@@ -310,15 +211,18 @@ def exit_status(summary: RunSummary) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     try:
-        config = parse_config(argv)
-    except _UsageError as exc:
+        parsed = _parse(argv)
+    except (UsageError, ConfigError) as exc:
         print(f"c5g-client: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
-    except ConfigError as exc:
-        print(f"c5g-client: error: {exc}", file=sys.stderr)
-        return EXIT_USAGE
+    if parsed.print_config:
+        sys.stdout.write(COMMAND_LINE.as_toml(parsed.config))
+        return EXIT_OK
     try:
-        return run(config)
+        return run(parsed.config)
+    except (ConfigError, ProfileError) as exc:  # a file or value given that cannot work
+        print(f"c5g-client: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
     except C5GClientError as exc:
         print(f"c5g-client: error: {exc}", file=sys.stderr)
-        return EXIT_USAGE
+        return EXIT_FAILURE
