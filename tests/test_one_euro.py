@@ -66,11 +66,13 @@ def test_on_a_ramp_it_lags_far_less_than_the_thesis_moving_average() -> None:
 
 
 def test_noise_on_a_still_value_is_reduced() -> None:
+    """Still: about the first-order low-pass at min_cutoff (2 Hz at 30 Hz: alpha = 0.295, the
+    noise's standard deviation times sqrt(alpha / (2 - alpha)) = 0.42)."""
     rng = np.random.default_rng(1)
     noise = rng.normal(0.0, 0.01, 600)
     f = OneEuroFilter(width=1)
     out = np.array([f.push((n,), k * PERIOD_S)[0] for k, n in enumerate(noise)])
-    assert np.std(out[30:]) < 0.3 * np.std(noise)
+    assert np.std(out[30:]) < 0.5 * np.std(noise)
 
 
 def test_a_repeated_time_uses_the_nominal_period() -> None:
