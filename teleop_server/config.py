@@ -17,6 +17,16 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from teleop_cli.flags import Flag
 from teleop_server.filter import FilterName, FilterSettings
+from teleop_server.nao.gestures import (
+    DEFAULT_CROUCH_THRESHOLD_M,
+    DEFAULT_STEP_THRESHOLD_M,
+    DEFAULT_TURN_THRESHOLD_DEG,
+)
+from teleop_server.nao.walk import (
+    DEFAULT_SIDE_SPEED_M_S,
+    DEFAULT_TURN_SPEED_RAD_S,
+    DEFAULT_WALK_SPEED_M_S,
+)
 from teleop_server.one_euro import (
     DEFAULT_BETA,
     DEFAULT_D_CUTOFF_HZ,
@@ -40,6 +50,8 @@ MAX_RATE_HZ = 100_000.0
 """Far above any tracker; guards against a typo that would spin the loop."""
 
 IpNetwork = ipaddress.IPv4Network | ipaddress.IPv6Network
+NAO = "--robot nao"
+"""The help section of the NAO stream's flags."""
 
 
 class ServerConfig(BaseModel):
@@ -56,6 +68,10 @@ class ServerConfig(BaseModel):
 
     source: str = Field(
         default="synthetic", min_length=1, description="synthetic, FILE.jsonl or FILE.bvh"
+    )
+    robot: Literal["comau", "nao"] = Field(
+        default="comau",
+        description="comau: j/i packets; nao: a (arm angles) and w (walk, posture) packets",
     )
     mode: Literal["joints", "ik"] = Field(default="joints", description="packet mode")
     arm: Literal["left", "right"] = Field(default="left", description="driving arm")
@@ -170,6 +186,44 @@ class ServerConfig(BaseModel):
         description="kernel send buffer per client, 0 = OS default",
     )
 
+    commands: Annotated[str | None, Flag(metavar="FILE", group=NAO)] = Field(
+        default=None,
+        description="timed recognised utterances 'T TEXT [@ CONFIDENCE]', - for stdin",
+    )
+    step_threshold_m: Annotated[float, Flag(name="--step-threshold", metavar="M", group=NAO)] = (
+        Field(
+            default=DEFAULT_STEP_THRESHOLD_M,
+            gt=0.0,
+            le=2.0,
+            description="the operator's step that walks the robot",
+        )
+    )
+    turn_threshold_deg: Annotated[
+        float, Flag(name="--turn-threshold", metavar="DEG", group=NAO)
+    ] = Field(
+        default=DEFAULT_TURN_THRESHOLD_DEG,
+        gt=0.0,
+        lt=90.0,
+        description="the turn of the operator's shoulder line that turns the robot",
+    )
+    crouch_threshold_m: Annotated[
+        float, Flag(name="--crouch-threshold", metavar="M", group=NAO)
+    ] = Field(
+        default=DEFAULT_CROUCH_THRESHOLD_M,
+        gt=0.0,
+        le=1.5,
+        description="how far the operator's neck drops for a crouch",
+    )
+    walk_speed_m_s: Annotated[float, Flag(name="--walk-speed", metavar="M_S", group=NAO)] = Field(
+        default=DEFAULT_WALK_SPEED_M_S, gt=0.0, le=0.5, description="forward and backward speed"
+    )
+    side_speed_m_s: Annotated[float, Flag(name="--side-speed", metavar="M_S", group=NAO)] = Field(
+        default=DEFAULT_SIDE_SPEED_M_S, gt=0.0, le=0.5, description="sideways speed"
+    )
+    turn_speed_rad_s: Annotated[float, Flag(name="--turn-speed", metavar="RAD_S", group=NAO)] = (
+        Field(default=DEFAULT_TURN_SPEED_RAD_S, gt=0.0, le=2.0, description="turning speed")
+    )
+
     @model_validator(mode="after")
     def _consistent(self) -> ServerConfig:
         if self.once and self.loop_source:
@@ -181,6 +235,8 @@ class ServerConfig(BaseModel):
             )
         if self.noise_mm > 0.0 and self.source != "synthetic":
             raise ValueError("--noise-mm applies to --source synthetic only")
+        if self.commands is not None and self.robot != "nao":
+            raise ValueError("--commands applies to --robot nao only")
         if self.tls_key is not None and self.tls_cert is None:
             raise ValueError("--tls-key needs --tls-cert")
         return self
