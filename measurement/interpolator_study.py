@@ -30,7 +30,7 @@ import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -52,6 +52,8 @@ from measurement.target_stream import (
     build_target_stream,
     tick_targets,
 )
+from teleop_cli.errors import EXIT_USAGE, UsageError
+from teleop_cli.parser import ArgumentParser
 from teleop_server.filter import FILTER_NAMES, FilterSettings
 from teleop_server.one_euro import OneEuroParameters
 
@@ -195,17 +197,8 @@ def markdown_table(results: Sequence[InterpolatorResult]) -> str:
     return "\n".join(lines)
 
 
-class _UsageError(Exception):
-    """A bad command line; the message is one line."""
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> NoReturn:
-        raise _UsageError(message)
-
-
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(
+    p = ArgumentParser(
         prog="c5g-compare-interpolators",
         description="Recorded target streams through the server's filters and the client's "
         "interpolators, offline at the client's period: operator-to-robot lag, tracking "
@@ -303,18 +296,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         args = build_parser().parse_args(argv)
         if args.duration is not None and not args.duration > 0:
-            raise _UsageError("--duration must be positive")
+            raise UsageError("--duration must be positive")
         if not args.period_ms > 0:
-            raise _UsageError("--period-ms must be positive")
+            raise UsageError("--period-ms must be positive")
         if args.noise_mm is not None and not all(s >= 0 for s in args.noise_mm):
-            raise _UsageError("--noise-mm must be >= 0")
+            raise UsageError("--noise-mm must be >= 0")
         settings = _filter_settings(args)
-    except _UsageError as exc:
+    except (UsageError, TeleopServerError) as exc:
         print(f"c5g-compare-interpolators: error: {exc} (see --help)", file=sys.stderr)
-        return 2
-    except TeleopServerError as exc:
-        print(f"c5g-compare-interpolators: error: {exc} (see --help)", file=sys.stderr)
-        return 2
+        return EXIT_USAGE
     except SystemExit as exc:  # --help
         return exc.code if isinstance(exc.code, int) else 0
     specs = args.source or [str(DEFAULT_BVH_PATH), SYNTHETIC_SPEC]
