@@ -4,7 +4,7 @@ post-mortems. Written after the run, never from inside a tick.
 The report's keys are a contract (`REPORT_KEYS`, `PACKET_KEYS`, `LINK_KEYS`); extra keys are
 added beside them: ``packets.ik_unreachable`` and ``packets.clamped`` (sub-counts, see below),
 ``exec_parts_us`` (per-part execution time), ``post_mortem``, ``interpolator``, ``profile``,
-``tracking_error_rad``, ``notes``.
+``tracking_error_rad``, ``notes``, ``link.connect_failures`` (connect attempts that failed).
 
 Packet accounting as the loop keeps it: ``received = applied + superseded + stale + ignored +
 rejected``. A packet whose pose has no inverse-kinematics solution within the limits is counted in

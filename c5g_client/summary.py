@@ -68,6 +68,9 @@ def summarize(
             "connects": counters["connects"],
             "disconnects": counters["disconnects"],
             "watchdog_holds": loop.watchdog_holds,
+            # Connect attempts that failed (refused, timed out, TLS): with connects 0, why the
+            # run never had a link.
+            "connect_failures": counters.get("connect_failures", 0),
         },
         scheduling=dict(scheduling or {}),
         modality=loop.stage.modality_name,
