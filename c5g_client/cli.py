@@ -3,10 +3,13 @@ Smart5 SiX and writes the JSON report (and the per-tick CSV on request).
 
     c5g-client [--config FILE.toml] [flags that override it] [--print-config]
 
-Exit status: 0 after a normal run, 1 when a fault was raised during the run (the C5G timeout
-after consecutive misses) or the run failed, 2 for a usage or configuration error only (one line
-on stderr, before the run starts: bad flags, a bad configuration file, an unwritable report path,
-a profile or TLS CA file that does not load).
+Exit status (`c5g_client.outcome`): 0 the link was up at the end and no fault was raised; 1 a
+fault (the C5G timeout after N consecutive missed cycles: the run ends once the robot stands);
+2 a usage or configuration error (one line on stderr, before the run starts: bad flags, a bad
+configuration file, an unwritable report path, a profile or TLS CA file that does not load); 3
+never connected to the server; 4 the link was lost and not back at the end; 5 the run stopped
+on an internal error. Every outcome but 0 says so in one stderr line; the report's ``outcome``
+and ``notes`` say it too. SIGINT and SIGTERM end the run after the current tick, with the report.
 """
 
 from __future__ import annotations
@@ -17,11 +20,14 @@ import gc
 import json
 import signal
 import sys
-from collections.abc import Iterator, Sequence
+import traceback
+from collections.abc import Callable, Iterator, Sequence
 from types import FrameType
+from typing import TYPE_CHECKING
 
 from c5g_client.config import ClientConfig, ModalityName
 from c5g_client.errors import C5GClientError, ConfigError, ProfileError
+from c5g_client.outcome import EXIT_FAILED, EXIT_FAULT, EXIT_OK, RunEnding, Verdict, classify
 from c5g_client.report import (
     RunSummary,
     build_report,
@@ -31,11 +37,14 @@ from c5g_client.report import (
 )
 from teleop_cli.errors import EXIT_USAGE, UsageError
 from teleop_cli.model_cli import ModelCommandLine, Parsed
+from teleop_cli.output import write_stdout
 
-EXIT_OK = 0
-EXIT_FAULT = 1
-EXIT_FAILURE = 1
+if TYPE_CHECKING:
+    from c5g_client.loop import ControlLoop
+
+EXIT_FAILURE = EXIT_FAILED
 """A runtime error that is not a fault (one line on stderr); never the usage status."""
+__all__ = ["EXIT_FAILURE", "EXIT_FAULT", "EXIT_OK", "EXIT_USAGE", "build_parser", "main", "run"]
 
 _MODALITY_BY_NAME = {
     ModalityName.ABSOLUTE: "CRCOPEN_POS_ABSOLUTE",
@@ -49,6 +58,11 @@ COMMAND_LINE = ModelCommandLine(
     prog="c5g-client",
     description="The LPC: a periodic control loop driving a pybullet Comau Smart5 SiX from "
     "the targets a teleop-server streams. Every flag is a key of the --config file.",
+    epilog="Exit status: 0 the link was up at the end and no fault was raised; 1 a fault (the "
+    "C5G timeout after --fault-after-misses N missed cycles; the run ends once the robot "
+    "stands); 2 a usage or configuration error; 3 never connected to --host:--port; 4 the link "
+    "was lost and not back at the end; 5 an internal error. Every status but 0 comes with one "
+    "line on stderr; the report's 'outcome' and 'notes' say the same.",
 )
 
 
@@ -90,19 +104,60 @@ def _gc_off() -> Iterator[None]:
             gc.enable()
 
 
-@contextlib.contextmanager
-def _stop_on_signals(stop: object) -> Iterator[None]:
-    """SIGINT and SIGTERM set the loop's stop flag; the loop ends its tick and reports."""
+class _SignalStop:
+    """SIGINT and SIGTERM set the loop's stop flag (the loop ends its tick and reports); which
+    signal it was is kept for the closing line."""
 
-    def handler(signum: int, frame: FrameType | None) -> None:
-        stop()  # type: ignore[operator]
+    def __init__(self, stop: Callable[[], None]) -> None:
+        self._stop = stop
+        self.signal_name: str | None = None
 
-    previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        yield
-    finally:
-        for sig, old in previous.items():
-            signal.signal(sig, old)
+    def _handler(self, signum: int, frame: FrameType | None) -> None:
+        self.signal_name = signal.Signals(signum).name
+        self._stop()
+
+    @contextlib.contextmanager
+    def installed(self) -> Iterator[None]:
+        sigs = (signal.SIGINT, signal.SIGTERM)
+        previous = {sig: signal.signal(sig, self._handler) for sig in sigs}
+        try:
+            yield
+        finally:
+            for sig, old in previous.items():
+                signal.signal(sig, old)
+
+
+def realtime_line(notes: Sequence[str], scheduling: dict[str, object]) -> str:
+    """The one line that says what the real-time set-up did not get, and what the run has."""
+    missing = "; ".join(note.replace(": ", " (", 1) + ")" if ": " in note else note
+                        for note in notes)  # fmt: skip
+    have = [str(scheduling.get("policy"))]
+    if scheduling.get("policy") == "SCHED_FIFO":
+        have[0] += f" {scheduling.get('priority')}"
+    if scheduling.get("mlockall"):
+        have.append("memory locked")
+    cpus = scheduling.get("cpu_affinity")
+    if isinstance(cpus, list) and len(cpus) == 1:
+        have.append(f"CPU {cpus[0]}")
+    running = ", ".join(have)
+    return f"c5g-client: real-time set-up incomplete; not obtained: {missing}; running on {running}"
+
+
+def _ending(config: ClientConfig, loop: ControlLoop, *, run_s: float, crashed: bool) -> RunEnding:
+    counters = loop.link.counters.as_dict()
+    losses = [release for kind, _, release in loop.events if kind == "link_loss"]
+    t0_ns = loop.t0_ns
+    return RunEnding(
+        server=f"{config.host}:{config.port}",
+        connects=int(counters["connects"]),
+        connect_failures=int(counters.get("connect_failures", 0)),
+        link_up_at_end=bool(loop.link.connected),
+        last_drop=str(getattr(loop.link, "last_drop", "none")),
+        last_loss_t_s=(losses[-1] - t0_ns) / 1e9 if losses else None,
+        run_s=run_s,
+        faults=tuple(loop.faults),
+        crashed=crashed,
+    )
 
 
 def run(config: ClientConfig) -> int:
@@ -154,15 +209,12 @@ def run(config: ClientConfig) -> int:
                 mlock=config.mlock,
                 dma_latency=config.dma_latency,
             )
+            signals = _SignalStop(loop.request_stop)
             # The status thread starts before the real-time set-up: it stays at normal priority.
-            with status, _stop_on_signals(loop.request_stop), realtime_session(rt) as sched:
+            with status, signals.installed(), realtime_session(rt) as sched:
                 if sched.notes:
                     # Said once, then the run goes on with what was obtained.
-                    print(
-                        "c5g-client: real-time set-up incomplete, running on: "
-                        + "; ".join(sched.notes),
-                        file=sys.stderr,
-                    )
+                    print(realtime_line(sched.notes, sched.as_dict()), file=sys.stderr)
                 gc_guard = contextlib.nullcontext() if sched.gc_frozen else _gc_off()
                 with gc_guard:
                     try:
@@ -170,6 +222,9 @@ def run(config: ClientConfig) -> int:
                     except Exception as exc:  # a bug must not lose the record of the run
                         crash = exc
                         loop.add_fault("internal_error", f"{type(exc).__name__}: {exc}")
+            # Taken before the link closes: was it up at the end of the run?
+            run_s = max(0, timer.clock.now_ns() - loop.t0_ns) / 1e9
+            verdict = classify(_ending(config, loop, run_s=run_s, crashed=crash is not None))
         finally:
             link.close()
     scheduling = sched.as_dict()
@@ -180,22 +235,37 @@ def run(config: ClientConfig) -> int:
         scheduling=scheduling,
         interpolator=config.interpolator.value,
         profile=profile.name,
+        notes=(verdict.message,),
     )
     report = build_report(summary)
+    report["outcome"] = verdict.outcome.value
     if config.report_path is not None:
         write_report(config.report_path, report)
     else:
-        json.dump(report, sys.stdout, indent=2)
-        sys.stdout.write("\n")
+        write_stdout(json.dumps(report, indent=2) + "\n")
     if config.trajectory_path is not None:
         write_trajectory(config.trajectory_path, summary)
     if crash is not None:
-        raise crash
-    return exit_status(summary)
+        traceback.print_exception(crash, file=sys.stderr)  # a bug: its developer needs this
+    _closing_lines(verdict, signals.signal_name, summary)
+    return verdict.exit_status
+
+
+def _closing_lines(verdict: Verdict, signal_name: str | None, summary: RunSummary) -> None:
+    """What stopped the run, if a signal did; then the outcome, unless it is the plain ok."""
+    if signal_name is not None:
+        print(
+            f"c5g-client: stopped by {signal_name} after {summary.duration_s:.3f} s "
+            f"({summary.ticks_total} ticks)",
+            file=sys.stderr,
+        )
+    if verdict.exit_status != EXIT_OK:
+        print(f"c5g-client: {verdict.message}", file=sys.stderr)
 
 
 def exit_status(summary: RunSummary) -> int:
-    """1 when the run raised a fault (the C5G would need a reset), else 0."""
+    """The fault status when the run raised a fault (the C5G would need a reset), else 0: the
+    part of the outcome a summary alone tells (the link's state at the end is `classify`'s)."""
     return EXIT_FAULT if summary.faults else EXIT_OK
 
 
@@ -206,7 +276,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"c5g-client: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     if parsed.print_config:
-        sys.stdout.write(COMMAND_LINE.as_toml(parsed.config))
+        write_stdout(COMMAND_LINE.as_toml(parsed.config))
         return EXIT_OK
     try:
         return run(parsed.config)

@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import contextlib
 import os
+import select
 import signal
 import socket
 import subprocess
 import sys
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -60,3 +62,21 @@ def processes() -> Iterator[ProcessGroup]:
         yield group
     finally:
         group.close()
+
+
+def read_until(process: subprocess.Popen[bytes], text: bytes, timeout_s: float) -> bytes:
+    """Read `process`'s stderr until `text` appears (what was read so far is returned);
+    AssertionError if the process ends first or `timeout_s` passes."""
+    assert process.stderr is not None
+    fd = process.stderr.fileno()
+    deadline = time.monotonic() + timeout_s
+    seen = b""
+    while text not in seen:
+        ready, _, _ = select.select([fd], [], [], max(0.0, deadline - time.monotonic()))
+        if not ready:
+            raise AssertionError(f"{text!r} not on stderr within {timeout_s} s: {seen!r}")
+        chunk = os.read(fd, 4096)
+        if not chunk:
+            raise AssertionError(f"the process ended before {text!r}: {seen!r}")
+        seen += chunk
+    return seen

@@ -25,6 +25,7 @@ from c5g_client.cli import (
     exit_status,
     main,
 )
+from c5g_client.outcome import EXIT_NEVER_CONNECTED
 from c5g_client.profile import load_profile
 from c5g_client.report import read_trajectory
 from c5g_client.status import StatusLine, format_status
@@ -127,7 +128,7 @@ def test_without_a_server_it_keeps_ticking_holding_the_robot(tmp_path: Path) -> 
         "--port", str(free_port()), "--duration", "0.5", "--no-realtime",
         "--report", str(report_path), "--trajectory", str(csv_path),
     ]  # fmt: skip
-    assert main(argv) == EXIT_OK
+    assert main(argv) == EXIT_NEVER_CONNECTED
     report = json.loads(report_path.read_text())
     assert report["ticks"] + report["skipped_releases"] == 250
     assert report["link"]["connects"] == 0
@@ -144,7 +145,7 @@ def test_without_report_flag_the_json_report_goes_to_stdout(
     capsys: pytest.CaptureFixture[str],
 ) -> None:
     argv = ["--port", str(free_port()), "--duration", "0.1", "--no-realtime", "--no-status"]
-    assert main(argv) == EXIT_OK
+    assert main(argv) == EXIT_NEVER_CONNECTED
     report = json.loads(capsys.readouterr().out)
     assert report["ticks"] + report["skipped_releases"] == 50
 
@@ -207,7 +208,7 @@ def test_sigterm_ends_the_run_and_the_report_is_written(
     _wait_for_status_line(client.stderr, timeout_s=30.0)
     client.send_signal(signal.SIGTERM)
     client.communicate(timeout=30)
-    assert client.returncode == EXIT_OK
+    assert client.returncode == EXIT_NEVER_CONNECTED  # no server: the outcome at the signal
     report = json.loads(report_path.read_text())
     assert report["ticks"] > 0
     assert report["duration_s"] > 0.0
