@@ -25,7 +25,7 @@ from collections.abc import Callable, Iterator, Sequence
 from types import FrameType
 from typing import TYPE_CHECKING
 
-from c5g_client.config import ClientConfig, ModalityName
+from c5g_client.config import ClientConfig
 from c5g_client.errors import C5GClientError, ConfigError, ProfileError
 from c5g_client.outcome import EXIT_FAILED, EXIT_FAULT, EXIT_OK, RunEnding, Verdict, classify
 from c5g_client.report import (
@@ -38,6 +38,7 @@ from c5g_client.report import (
 from teleop_cli.errors import EXIT_USAGE, UsageError
 from teleop_cli.model_cli import ModelCommandLine, Parsed
 from teleop_cli.output import write_stdout
+from teleop_cli.signals import interrupt_on_signals, interrupted_status, signal_name
 
 if TYPE_CHECKING:
     from c5g_client.loop import ControlLoop
@@ -45,12 +46,6 @@ if TYPE_CHECKING:
 EXIT_FAILURE = EXIT_FAILED
 """A runtime error that is not a fault (one line on stderr); never the usage status."""
 __all__ = ["EXIT_FAILURE", "EXIT_FAULT", "EXIT_OK", "EXIT_USAGE", "build_parser", "main", "run"]
-
-_MODALITY_BY_NAME = {
-    ModalityName.ABSOLUTE: "CRCOPEN_POS_ABSOLUTE",
-    ModalityName.RELATIVE: "CRCOPEN_POS_RELATIVE",
-    ModalityName.ADDITIVE: "CRCOPEN_POS_ADDITIVE",
-}
 
 
 COMMAND_LINE = ModelCommandLine(
@@ -163,70 +158,39 @@ def _ending(config: ClientConfig, loop: ControlLoop, *, run_s: float, crashed: b
 def run(config: ClientConfig) -> int:
     """One run of the client with `config`; returns the exit status."""
     # Imported here: pybullet and Ruckig load in a few hundred ms, not needed for --help.
-    from c5g_client.interpolators import make_interpolator
-    from c5g_client.link import Link
-    from c5g_client.loop import ControlLoop, LoopSettings
-    from c5g_client.modality import Modality
-    from c5g_client.profile import load_profile
+    from c5g_client.assembly import open_loop
     from c5g_client.realtime import RealtimeSettings, realtime_session
-    from c5g_client.sim import RobotSim
     from c5g_client.status import StatusLine
     from c5g_client.summary import summarize
-    from c5g_client.target import JointTargetStage
-    from c5g_client.timer import PeriodicTimer
 
-    profile = load_profile(config.profile_path)
     period_s = config.period_s
-    settings = LoopSettings(
-        stale_timeout_ns=config.stale_timeout_ns,
-        duration_ns=round(config.duration_s * 1e9) if config.duration_s is not None else None,
-        fault_after_misses=config.fault_after_misses,
-    )
-    timer = PeriodicTimer(config.period_ns, spin_ns=config.spin_ns)
     crash: Exception | None = None
-    with RobotSim(profile, period_s, gui=config.gui) as sim:
-        link = Link(
-            config.host,
-            config.port,
-            tls_ca=config.tls_ca,
-            tls_server_hostname=config.tls_server_name,
+    with open_loop(config) as assembled:
+        loop, profile = assembled.loop, assembled.parts.profile
+        status = StatusLine(loop, period_s=period_s, stream=sys.stderr, enabled=config.status)
+        rt = RealtimeSettings(
+            realtime=config.realtime,
+            priority=config.priority,
+            cpu=config.cpu,
+            mlock=config.mlock,
+            dma_latency=config.dma_latency,
         )
-        try:
-            loop = ControlLoop(
-                settings=settings,
-                clock=timer.clock,
-                timer=timer,
-                link=link,
-                stage=JointTargetStage(profile, Modality(_MODALITY_BY_NAME[config.modality])),
-                interpolator=make_interpolator(config.interpolator.value, profile, period_s),
-                sim=sim,
-            )
-            status = StatusLine(loop, period_s=period_s, stream=sys.stderr, enabled=config.status)
-            rt = RealtimeSettings(
-                realtime=config.realtime,
-                priority=config.priority,
-                cpu=config.cpu,
-                mlock=config.mlock,
-                dma_latency=config.dma_latency,
-            )
-            signals = _SignalStop(loop.request_stop)
-            # The status thread starts before the real-time set-up: it stays at normal priority.
-            with status, signals.installed(), realtime_session(rt) as sched:
-                if sched.notes:
-                    # Said once, then the run goes on with what was obtained.
-                    print(realtime_line(sched.notes, sched.as_dict()), file=sys.stderr)
-                gc_guard = contextlib.nullcontext() if sched.gc_frozen else _gc_off()
-                with gc_guard:
-                    try:
-                        loop.run()
-                    except Exception as exc:  # a bug must not lose the record of the run
-                        crash = exc
-                        loop.add_fault("internal_error", f"{type(exc).__name__}: {exc}")
-            # Taken before the link closes: was it up at the end of the run?
-            run_s = max(0, timer.clock.now_ns() - loop.t0_ns) / 1e9
-            verdict = classify(_ending(config, loop, run_s=run_s, crashed=crash is not None))
-        finally:
-            link.close()
+        signals = _SignalStop(loop.request_stop)
+        # The status thread starts before the real-time set-up: it stays at normal priority.
+        with status, signals.installed(), realtime_session(rt) as sched:
+            if sched.notes:
+                # Said once, then the run goes on with what was obtained.
+                print(realtime_line(sched.notes, sched.as_dict()), file=sys.stderr)
+            gc_guard = contextlib.nullcontext() if sched.gc_frozen else _gc_off()
+            with gc_guard:
+                try:
+                    loop.run()
+                except Exception as exc:  # a bug must not lose the record of the run
+                    crash = exc
+                    loop.add_fault("internal_error", f"{type(exc).__name__}: {exc}")
+        # Taken before the link closes: was it up at the end of the run?
+        run_s = max(0, assembled.parts.timer.clock.now_ns() - loop.t0_ns) / 1e9
+        verdict = classify(_ending(config, loop, run_s=run_s, crashed=crash is not None))
     scheduling = sched.as_dict()
     if not sched.gc_frozen:
         scheduling["gc_frozen"] = True
@@ -279,7 +243,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         write_stdout(COMMAND_LINE.as_toml(parsed.config))
         return EXIT_OK
     try:
-        return run(parsed.config)
+        # Until the loop's own handlers are in (and after): a signal stops the start or the end.
+        with interrupt_on_signals():
+            return run(parsed.config)
+    except KeyboardInterrupt as exc:
+        print(f"c5g-client: stopped by {signal_name(exc)} outside the control loop",
+              file=sys.stderr)  # fmt: skip
+        return interrupted_status(exc)
     except (ConfigError, ProfileError) as exc:  # a file or value given that cannot work
         print(f"c5g-client: error: {exc}", file=sys.stderr)
         return EXIT_USAGE

@@ -21,6 +21,7 @@ from c5g_client.outcome import (
     EXIT_OK,
     EXIT_USAGE,
 )
+from measurement.processes import console_script
 from tests.conftest import ProcessGroup, free_port, read_until
 
 pytestmark = pytest.mark.slow
@@ -188,10 +189,8 @@ def _without_realtime_privileges() -> list[str]:
 
 
 def test_the_realtime_line_says_what_it_did_not_get(tmp_path: Path) -> None:
-    from tests.conftest import VENV_BIN
-
     command = [
-        *_without_realtime_privileges(), str(VENV_BIN / "c5g-client"),
+        *_without_realtime_privileges(), *console_script("c5g-client"),
         "--port", str(free_port()), "--duration", "0.2", "--priority", "80",
         "--report", str(tmp_path / "r.json"),
     ]  # fmt: skip
