@@ -139,13 +139,15 @@ def test_a_signal_ends_the_run_with_its_report_and_the_outcome(
     report_path = tmp_path / "r.json"
     client = processes.start(
         "c5g-client", "--port", str(port), "--duration", LONG_RUN_S, "--no-realtime",
-        "--report", str(report_path),
+        "--report", str(report_path), "--status",
     )  # fmt: skip
-    _connected(server)
+    # The live status line says when the client itself counts the link up.
+    read_until(client, b"link=up", PROCESS_TIMEOUT_S)
     client.send_signal(sig)
     _, err = client.communicate(timeout=PROCESS_TIMEOUT_S)
     assert client.returncode == EXIT_OK, err.decode()
-    lines = _stderr_lines(err)
+    status_free = err.decode().replace("\r", "\n").splitlines()
+    lines = [line for line in status_free if line.strip() and not line.startswith("t=")]
     assert len(lines) == 1
     assert lines[0].startswith(f"c5g-client: stopped by {sig.name} after ")
     report = _report(report_path)

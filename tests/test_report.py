@@ -76,7 +76,8 @@ def test_report_has_the_spec_keys_in_order(profile: RobotProfile, tmp_path: Path
     assert list(report["wake_latency_us"]) == SPEC_PERCENTILES
     assert list(report["exec_time_us"]) == SPEC_PERCENTILES
     assert list(report["packets"])[: len(SPEC_PACKETS)] == SPEC_PACKETS
-    assert list(report["link"]) == SPEC_LINK
+    # SPEC's keys first, then the failed connect attempts.
+    assert list(report["link"]) == [*SPEC_LINK, "connect_failures"]
     assert list(report["scheduling"])[: len(SPEC_SCHEDULING)] == SPEC_SCHEDULING
     assert report["period_s"] == PERIOD_S
     assert report["ticks"] == 60
