@@ -2,9 +2,10 @@
 
 The command line, the benchmarks and the tests build their loops here and nowhere else. Each part
 comes from the configuration (`ClientConfig`): the robot profile, the clock and the periodic timer,
-the link to the server, the target stage (IK, modality, limits), the interpolator and the pybullet
-robot. A part given to `build_parts` replaces the real one (a scripted link, a fake clock, a robot
-that takes a scripted time), the rest is built as a run would build it::
+the link to the server, the target stage (IK, modality, limits), the interpolator, the pybullet
+robot and the dry tick that warms the caches before each release. A part given to `build_parts`
+replaces the real one (a scripted link, a fake clock, a robot that takes a scripted time), the
+rest is built as a run would build it::
 
     with open_loop(config) as assembled:        # real link and robot, closed on the way out
         assembled.loop.run()
@@ -30,6 +31,7 @@ from c5g_client.profile import RobotProfile, load_profile
 from c5g_client.sim import RobotSim
 from c5g_client.target import JointTargetStage
 from c5g_client.timer import PeriodicTimer
+from c5g_client.warm import DryTick
 
 MODALITY_BY_NAME = {
     ModalityName.ABSOLUTE: Modality.CRCOPEN_POS_ABSOLUTE,
@@ -49,6 +51,8 @@ class LoopParts:
     stage: TargetStage
     interpolator: Interpolator
     sim: SimLike
+    dry_tick: DryTick | None = None
+    """Shadow parts run before each release to keep the caches warm (`c5g_client.warm`)."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -93,6 +97,7 @@ def build_parts(
     stage: TargetStage | None = None,
     interpolator: Interpolator | None = None,
     sim: SimLike | None = None,
+    dry_tick: DryTick | None = None,
 ) -> LoopParts:
     """The parts of a loop for ``config``; each one given is used instead of the real one.
 
@@ -115,6 +120,16 @@ def build_parts(
             else make_interpolator(config.interpolator.value, profile, config.period_s)
         ),
         sim=sim if sim is not None else make_sim(config, profile),
+        dry_tick=(
+            dry_tick
+            if dry_tick is not None
+            else DryTick.like(
+                profile,
+                MODALITY_BY_NAME[config.modality],
+                config.interpolator.value,
+                config.period_s,
+            )
+        ),
     )
 
 
@@ -132,6 +147,7 @@ def build_loop(
         stage=parts.stage,
         interpolator=parts.interpolator,
         sim=parts.sim,
+        dry_tick=parts.dry_tick,
     )
 
 
