@@ -135,7 +135,7 @@ def test_a_fault_ends_the_run_once_the_robot_stands_and_exits_1(
 def test_a_signal_ends_the_run_with_its_report_and_the_outcome(
     processes: ProcessGroup, tmp_path: Path, sig: signal.Signals
 ) -> None:
-    server, port = _serve(processes)
+    _, port = _serve(processes)
     report_path = tmp_path / "r.json"
     client = processes.start(
         "c5g-client", "--port", str(port), "--duration", LONG_RUN_S, "--no-realtime",
