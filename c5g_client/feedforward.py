@@ -43,6 +43,7 @@ from c5g_client.interpolators.base import JOINT_COUNT, FloatArray
 from c5g_client.interpolators.protocol import Interpolator
 from c5g_client.interpolators.ruckig_online import RuckigInterpolator
 from c5g_client.limits import JointLimits
+from c5g_client.override import limit_scales
 
 FeedForwardName = Literal["none", "velocity"]
 FEEDFORWARD_NAMES: tuple[FeedForwardName, ...] = ("none", "velocity")
@@ -94,6 +95,7 @@ class VelocityFeedForward:
 
     __slots__ = (
         "_acc_max",
+        "_accel_scale",
         "_aimed",
         "_count",
         "_head",
@@ -113,6 +115,7 @@ class VelocityFeedForward:
         "_tick",
         "_upper",
         "_velocity",
+        "_velocity_scale",
         "_vmax",
         "_window",
         "estimates",
@@ -161,6 +164,8 @@ class VelocityFeedForward:
         self._moving = False  # the last target was given a non-zero velocity
         self._tick = 0
         self._last_tick = 0
+        self._velocity_scale = 1.0
+        self._accel_scale = 1.0
         self.estimates = 0
         self.restarts = 0
         self.stall_stops = 0
@@ -194,6 +199,13 @@ class VelocityFeedForward:
         self._inner.reset(position, velocity, acceleration)
         self._count = 0
         self._moving = False
+
+    def set_override(self, fraction: float) -> None:
+        """The speed override: the inner interpolator's limits scale, and so do the bounds here
+        (the velocity limit by the velocity scale, the stopping distance's acceleration and
+        jerk by theirs)."""
+        self._inner.set_override(fraction)
+        self._velocity_scale, self._accel_scale = limit_scales(fraction)
 
     def hold(self) -> None:
         self._inner.hold()
@@ -249,14 +261,18 @@ class VelocityFeedForward:
         velocity, aimed = self._velocity, self._aimed
         overshoot = self._overshoot_rad
         moving = False
+        velocity_scale, accel_scale = self._velocity_scale, self._accel_scale
         for j in range(JOINT_COUNT):
             p = values[j]
             v = (p - old[j]) / dt
-            a_max, j_max = self._acc_max[j], self._jerk_max[j]
+            a_max, j_max = self._acc_max[j] * accel_scale, self._jerk_max[j] * accel_scale
             if abs(v) > self._vmax[j]:
                 v = 0.0  # faster than the robot can go: a jump, not a motion to follow
             else:
-                cap = speed_for_distance(overshoot, a_max, j_max, coast_s)
+                cap = min(
+                    speed_for_distance(overshoot, a_max, j_max, coast_s),
+                    self._vmax[j] * velocity_scale,
+                )
                 v = cap if v > cap else -cap if v < -cap else v
             if v != 0.0:
                 reach = stopping_distance_rad(v, a_max, j_max, coast_s)

@@ -42,7 +42,7 @@ SPEC_SCHEDULING = ["policy", "priority", "mlockall", "cpu_affinity"]
 SPEC_CSV_HEADER = (
     "t_s,seq,target_1,target_2,target_3,target_4,target_5,target_6,"
     "cmd_1,cmd_2,cmd_3,cmd_4,cmd_5,cmd_6,meas_1,meas_2,meas_3,meas_4,meas_5,meas_6,"
-    "wake_us,exec_us"
+    "wake_us,exec_us,override_pct"
 )
 
 
@@ -76,7 +76,8 @@ def test_report_has_the_spec_keys_in_order(profile: RobotProfile, tmp_path: Path
     assert list(report["wake_latency_us"]) == SPEC_PERCENTILES
     assert list(report["exec_time_us"]) == SPEC_PERCENTILES
     assert list(report["packets"])[: len(SPEC_PACKETS)] == SPEC_PACKETS
-    assert list(report["link"]) == SPEC_LINK
+    # SPEC's keys first, then the failed connect attempts.
+    assert list(report["link"]) == [*SPEC_LINK, "connect_failures"]
     assert list(report["scheduling"])[: len(SPEC_SCHEDULING)] == SPEC_SCHEDULING
     assert report["period_s"] == PERIOD_S
     assert report["ticks"] == 60
