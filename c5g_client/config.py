@@ -13,6 +13,10 @@ from typing import Annotated
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
+from c5g_client.feedforward import DEFAULT_LEAD as FF_DEFAULT_LEAD
+from c5g_client.feedforward import DEFAULT_OVERSHOOT_DEG as FF_DEFAULT_OVERSHOOT_DEG
+from c5g_client.feedforward import DEFAULT_WINDOW as FF_DEFAULT_WINDOW
+from c5g_client.feedforward import FeedForwardName
 from c5g_client.interpolators.protocol import InterpolatorName
 from c5g_client.timer import DEFAULT_SPIN_NS
 from teleop_cli.flags import Flag
@@ -67,6 +71,29 @@ class ClientConfig(BaseModel):
     interpolator: InterpolatorName = Field(
         default=InterpolatorName.RUCKIG, description="online interpolator"
     )
+    feedforward: FeedForwardName = Field(
+        default="none",
+        description="velocity: give Ruckig each target's velocity, estimated from the packet "
+        "stream, so that it follows a moving target (c5g_client.feedforward)",
+    )
+    feedforward_window: Annotated[int, Flag(metavar="N")] = Field(
+        default=FF_DEFAULT_WINDOW,
+        ge=1,
+        le=1000,
+        description="packet intervals the velocity estimate spans",
+    )
+    feedforward_lead: Annotated[float, Flag(metavar="INTERVALS")] = Field(
+        default=FF_DEFAULT_LEAD,
+        ge=0.0,
+        le=1000.0,
+        description="aim this many packet intervals ahead along the velocity",
+    )
+    feedforward_overshoot_deg: Annotated[float, Flag(metavar="DEG")] = Field(
+        default=FF_DEFAULT_OVERSHOOT_DEG,
+        gt=0.0,
+        le=360.0,
+        description="cap the velocity so that a target that stops is overshot by at most this",
+    )
     stale_timeout_ms: Annotated[float, Flag(metavar="MS")] = Field(
         default=DEFAULT_STALE_TIMEOUT_MS,
         gt=0.0,
@@ -108,6 +135,20 @@ class ClientConfig(BaseModel):
     status: Annotated[bool | None, Flag(negatable=True)] = Field(
         default=None, description="live status line (default: on when stderr is a terminal)"
     )
+    state_port: Annotated[int | None, Flag(metavar="N")] = Field(
+        default=None, ge=1, le=65535, description="stream the state to observers on this port (off)"
+    )
+    state_host: str = Field(
+        default="127.0.0.1", min_length=1, description="address the state stream listens on"
+    )
+    state_rate_hz: float = Field(
+        default=100.0, gt=0.0, description="state messages per second to each observer"
+    )
+    override_timeout_ms: Annotated[float, Flag(metavar="MS")] = Field(
+        default=200.0,
+        gt=0.0,
+        description="an observer that sent overrides and is silent this long: override 0",
+    )
 
     @field_validator("period_ms")
     @classmethod
@@ -118,11 +159,29 @@ class ClientConfig(BaseModel):
         return value
 
     @model_validator(mode="after")
+    def _feedforward_needs_ruckig(self) -> ClientConfig:
+        if self.feedforward != "none" and self.interpolator is not InterpolatorName.RUCKIG:
+            raise ValueError(
+                f"--feedforward {self.feedforward} needs --interpolator ruckig "
+                f"(not {self.interpolator.value})"
+            )
+        return self
+
+    @model_validator(mode="after")
     def _spin_shorter_than_the_period(self) -> ClientConfig:
         if self.spin_us * 1000.0 >= self.period_ms * 1_000_000.0:
             raise ValueError(
                 f"--spin-us {self.spin_us:g} must be shorter than the period "
                 f"(--period-ms {self.period_ms:g})"
+            )
+        return self
+
+    @model_validator(mode="after")
+    def _state_rate_at_most_the_tick_rate(self) -> ClientConfig:
+        if self.state_rate_hz > 1000.0 / self.period_ms + 1e-9:
+            raise ValueError(
+                f"--state-rate-hz {self.state_rate_hz:g} is above the loop's "
+                f"{1000.0 / self.period_ms:g} Hz (--period-ms {self.period_ms:g})"
             )
         return self
 

@@ -18,12 +18,17 @@ A tick is the named steps of SPEC section 6, each a method with one job, in this
    the tick's deadline-relevant work ends here; then ``_plant``, the robot stand-in (pybullet
    for the controller and the arm, which run beside the LPC, not in its callback) takes the
    command, steps one period and gives back the measured positions, in the slack;
+   between the two, before the tick's end, ``_publish``: the state stream
+   (`c5g_client.state_server`, with ``--state-port``): the tick's state (the measured positions
+   the tick started with, its command and target) to the observers, their overrides in; a changed
+   override in force goes to the interpolator (`set_override`) for the next step;
 6. ``_record``: the tick's times and values into the preallocated `TickRecorder`.
 
 The parts timed (the report's ``exec_parts_us``): ``decode`` = step 1, ``ik`` = step 2 (with
 the hand-over of a new target to the interpolator), ``interp`` = steps 3, 4 and the command out,
-``sim`` = the plant step, after the tick's end. Execution time is from the tick's start to the
-command out (SPEC 6's end of the callback): it is what the real LPC runs. Then `Deadlines.account`
+``state`` = the state stream, ``sim`` = the plant step, after the tick's end. Execution time is
+from the tick's start to the end of the state stream's part (SPEC 6's end of the callback): it is
+what the real LPC runs. Then `Deadlines.account`
 counts the tick and says when the C5G timeout fault is due (N consecutive missed cycles): the loop
 holds (a smooth stop), applies no target any more, and ends the run once the robot stands (zero
 command velocity, to round-off: `STANDSTILL_RAD_S`). Why the run ended is `end_reason` (`RunEnd`).
@@ -55,10 +60,16 @@ from c5g_client.components import (
 )
 from c5g_client.deadlines import END, Deadlines
 from c5g_client.errors import ConfigError
+from c5g_client.override import OverrideInForce
 from c5g_client.report import JOINTS, Fault
+from c5g_client.state_server import StateServer
 from c5g_client.stats import GROWTH_CHUNK_TICKS, TickRecorder
 from c5g_client.warm import DryTick
 from protocol import Packet
+from protocol.state import FLAG_FAULTED, FLAG_HOLDING, FLAG_LINK_UP
+
+# Without a state stream nobody sends overrides: the override in force stays 100 %.
+_NO_OBSERVER_TIMEOUT_MS = 1000.0
 
 # The live status line's window of wake latencies (a power of two: the index is a mask).
 WAKE_RING_TICKS = 512
@@ -115,6 +126,7 @@ class ControlLoop:
         interpolator: InterpolatorLike,
         sim: SimLike,
         dry_tick: DryTick | None = None,
+        state: StateServer | None = None,
     ) -> None:
         self.settings = settings
         self.deadlines = Deadlines(
@@ -154,6 +166,10 @@ class ControlLoop:
             timer.before_spin = self._warm
         self._last_valid_ns = 0
         self._disconnects_seen = 0
+        self.state = state
+        self.override = state.override if state else OverrideInForce(_NO_OBSERVER_TIMEOUT_MS)
+        """The speed override in force (the state stream's observers'; else always 100 %)."""
+        self._override_applied = 1.0
 
     def request_stop(self) -> None:
         """Ask the loop to end after the current tick (safe from a signal handler)."""
@@ -190,6 +206,13 @@ class ControlLoop:
         """Tick until the duration is over, `request_stop()`, or a fault's stop is complete."""
         self.seed()
         deadlines, now, interpolate = self.deadlines, self._clock.now_ns, self._interp.step
+        if self.state is not None:
+            self.state.bind(
+                measured_rad=self._measured_rad,
+                commanded_rad=self._interp.position,
+                velocity_rad_s=self._interp.velocity,
+                target_rad=self._target_rad,
+            )
         # Release 0 one period from now: the first tick is a release like any other.
         self._last_valid_ns = deadlines.start(now() + deadlines.period_ns)
         self._disconnects_seen = self.link.counters.disconnects
@@ -205,9 +228,11 @@ class ControlLoop:
             self._watchdog(start, release)
             interpolate()
             self._command()
+            t_command = now()
+            self._publish(start, release)
             end = now()
             self._plant()
-            self._record(release, start, t_link, t_target, end, now())
+            self._record(release, start, t_link, t_target, t_command, end, now())
             if deadlines.account(release, end):
                 self._raise_fault("timeout", deadlines.fault_detail, release)
             if self.faulted and self._standing():
@@ -271,15 +296,37 @@ class ControlLoop:
         sim.step()
         sim.read_positions(self._measured_rad)
 
+    def _publish(self, now_ns: int, release_ns: int) -> None:
+        """Step 5, before the tick's end: the state stream's part of the tick (never blocks),
+        then the override in force to the interpolator when it changed."""
+        state = self.state
+        if state is None:
+            return
+        flags = (
+            (FLAG_HOLDING if self.holding else 0)
+            | (FLAG_FAULTED if self.faulted else 0)
+            | (FLAG_LINK_UP if self.link.connected else 0)
+        )
+        state.poll(
+            self.ticks, release_ns, now_ns, self.applied_seq, self.stage.modality_name, flags,
+            self.deadlines.deadline_misses,
+        )  # fmt: skip
+        fraction = self.override.fraction
+        if fraction != self._override_applied:
+            self._override_applied = fraction
+            self._interp.set_override(fraction)
+
     def _record(
-        self, release: int, start: int, t_link: int, t_target: int, end: int, t_plant: int
-    ) -> None:
+        self, release: int, start: int, t_link: int, t_target: int, t_command: int, end: int,
+        t_plant: int,
+    ) -> None:  # fmt: skip
         """Step 6: the tick into the preallocated record (after its end time was taken)."""
         k = self.ticks
         self.recorder.record(
             release, start, end, self.applied_seq,
-            t_link - start, t_target - t_link, end - t_target, t_plant - end,
+            t_link - start, t_target - t_link, t_command - t_target, t_plant - end,
             self._target_rad, self._interp.position, self._measured_rad,
+            state_ns=end - t_command, override_pct=self.override.pct,
         )  # fmt: skip
         self.wake_ring_ns[k & WAKE_RING_MASK] = start - release
         self.ticks = k + 1

@@ -68,6 +68,9 @@ def summarize(
             "connects": counters["connects"],
             "disconnects": counters["disconnects"],
             "watchdog_holds": loop.watchdog_holds,
+            # Connect attempts that failed (refused, timed out, TLS): with connects 0, why the
+            # run never had a link.
+            "connect_failures": counters.get("connect_failures", 0),
         },
         scheduling=dict(scheduling or {}),
         modality=loop.stage.modality_name,
@@ -76,7 +79,16 @@ def summarize(
         interpolator=interpolator,
         profile=profile,
         notes=tuple(all_notes),
+        sections=_sections(loop, t0_ns + duration_ns),
     )
+
+
+def _sections(loop: ControlLoop, end_ns: int) -> dict[str, dict[str, float | int]]:
+    """The report's ``override`` section, and ``state_stream`` when it was on."""
+    sections = {"override": loop.override.summary(end_ns).as_dict()}
+    if loop.state is not None:
+        sections["state_stream"] = loop.state.summary().as_dict()
+    return sections
 
 
 def _rows_up_to(log: TickLog, tick: int) -> TickLog:
@@ -92,4 +104,5 @@ def _rows_up_to(log: TickLog, tick: int) -> TickLog:
         target=log.target[rows],
         cmd=log.cmd[rows],
         meas=log.meas[rows],
+        override_pct=log.override_pct[rows],
     )
