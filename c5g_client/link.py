@@ -41,7 +41,15 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from c5g_client.errors import ConfigError
-from protocol import COMAU_MODES, PACKET_SIZE, Mode, Packet, PacketStream, StreamCounters
+from protocol import (
+    COMAU_MODES,
+    PACKET_SIZE,
+    Mode,
+    Packet,
+    PacketStream,
+    StreamCounters,
+    StreamUsageError,
+)
 
 # 16 KiB a tick: 287 whole packets, 287x what a server at one packet per tick sends, so a
 # backlog drains ~286 packets a tick (a 5000-packet burst in 18 ticks). The cost of a tick at the
@@ -87,7 +95,11 @@ class LinkCounters(StreamCounters):
 
 
 class Link:
-    """Non-blocking TCP client of the ROS-PC, polled once per tick."""
+    """Non-blocking TCP client of the ROS-PC, polled once per tick.
+
+    `modes` are the packet modes this robot accepts (the Comau's, ``j`` and ``i``, by default);
+    any other mode byte, another robot's included, is a bad mode that drops the link.
+    """
 
     def __init__(
         self,
@@ -134,9 +146,12 @@ class Link:
         self._connect_deadline_ns = 0
         self.counters = LinkCounters()
         # Room for one tick's bytes plus the partial packet left over from the last tick.
-        self._stream = PacketStream(
-            modes, counters=self.counters, capacity_bytes=max_bytes_per_tick + PACKET_SIZE
-        )
+        try:
+            self._stream = PacketStream(
+                modes, counters=self.counters, capacity_bytes=max_bytes_per_tick + PACKET_SIZE
+            )
+        except StreamUsageError as exc:
+            raise ConfigError(f"modes: {exc}") from exc
         self.last_valid_ns: int | None = None
         """Poll time of the last fresh valid packet (None: none yet)."""
         self.last_drop = DropReason.NONE

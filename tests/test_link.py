@@ -21,7 +21,7 @@ import pytest
 
 from c5g_client.errors import ConfigError
 from c5g_client.link import DEFAULT_MAX_BYTES_PER_TICK, DropReason, Link, LinkState
-from protocol import PACKET_SIZE, Mode, Packet, pack
+from protocol import NAO_MODES, PACKET_SIZE, Mode, Packet, pack
 from tests.conftest import free_port
 
 TICK_NS = 2_000_000
@@ -216,6 +216,20 @@ def test_a_bad_mode_byte_drops_the_link_which_reconnects_to_a_new_sequence(
     assert_accounted(link)
 
 
+def test_a_nao_link_takes_nao_modes_and_drops_on_a_comau_one(peer: Peer) -> None:
+    with Link("127.0.0.1", peer.port, modes=NAO_MODES) as link:
+        driver = Driver(link)
+        conn = connect(driver, peer)
+        conn.sendall(raw(1, mode=Mode.ARM_ANGLES) + raw(2, mode=Mode.WALKING))
+        driver.until(lambda: link.counters.received == 2)
+        assert [p.mode for p in driver.packets][-1] is Mode.WALKING
+        conn.sendall(raw(3, mode=Mode.JOINTS))
+        driver.until(lambda: link.counters.disconnects == 1)
+        assert link.last_drop is DropReason.FRAMING_LOST
+        assert link.counters.rejected_bad_mode == 1
+        assert_accounted(link)
+
+
 def test_stale_packets_are_not_applied_and_gaps_are_counted(link: Link, peer: Peer) -> None:
     driver = Driver(link)
     conn = connect(driver, peer)
@@ -337,6 +351,8 @@ def test_configuration_errors() -> None:
         Link("127.0.0.1", 1, max_bytes_per_tick=10)
     with pytest.raises(ConfigError, match="cannot resolve"):
         Link("no-such-host.invalid", 1)
+    with pytest.raises(ConfigError, match="modes: a stream needs at least one"):
+        Link("127.0.0.1", 1, modes=())
 
 
 # -- optional TLS ------------------------------------------------------------------------
