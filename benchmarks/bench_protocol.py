@@ -33,6 +33,7 @@ from protocol import (
     pack,
     valid_mask,
 )
+from protocol.packet import packet_of_fields
 
 # A TCP read of a busy stream: the client's per-tick recv buffer is of this order.
 RECV_CHUNK_BYTES = 4096
@@ -138,6 +139,11 @@ def measure(packet_count: int, repeats: int) -> list[Figure]:
         for w in wires:
             decode(w)
 
+    def run_unchecked() -> None:
+        """decode's floor: unpack and build the Packet, without any check."""
+        for w in wires:
+            packet_of_fields(unpack(w))
+
     def run_stream(pieces: Sequence[bytes]) -> Callable[[], None]:
         """Feed, take the newest, mark it: what a receiver does per read."""
 
@@ -168,6 +174,12 @@ def measure(packet_count: int, repeats: int) -> list[Figure]:
         Operation(name="pack (unvalidated)", run=run_pack, packets=n, baseline="struct.pack"),
         Operation(name="struct.unpack", run=raw_unpack, packets=n),
         Operation(name="decode", run=run_decode, packets=n, baseline="struct.unpack"),
+        Operation(
+            name="unpack + Packet, no checks",
+            run=run_unchecked,
+            packets=n,
+            baseline="struct.unpack",
+        ),
         Operation(name="struct.unpack_from", run=raw_stream_unpack, packets=n),
         Operation(
             name=f"stream, {RECV_CHUNK_BYTES} B feeds",

@@ -36,6 +36,7 @@ def test_protocol_benchmark_prints_every_operation(capsys: pytest.CaptureFixture
         "stream, 4096 B feeds",
         "stream, one packet per feed",
         "pack (unvalidated)",
+        "unpack + Packet, no checks",
         "bulk decode_many",
         "vs struct.unpack",
     ):
