@@ -3,9 +3,9 @@
 The command line, the benchmarks and the tests build their loops here and nowhere else. Each part
 comes from the configuration (`ClientConfig`): the robot profile, the clock and the periodic timer,
 the link to the server, the target stage (IK, modality, limits), the interpolator, the pybullet
-robot and the dry tick that warms the caches before each release. A part given to `build_parts`
-replaces the real one (a scripted link, a fake clock, a robot that takes a scripted time), the
-rest is built as a run would build it::
+robot, the dry tick that warms the caches before each release and the state stream
+(``--state-port``). A part given to `build_parts` replaces the real one (a scripted link, a fake
+clock, a robot that takes a scripted time), the rest is built as a run would build it::
 
     with open_loop(config) as assembled:        # real link and robot, closed on the way out
         assembled.loop.run()
@@ -27,8 +27,10 @@ from c5g_client.interpolators import Interpolator, make_interpolator
 from c5g_client.link import Link
 from c5g_client.loop import ControlLoop, LoopSettings
 from c5g_client.modality import Modality
+from c5g_client.override import OverrideInForce
 from c5g_client.profile import RobotProfile, load_profile
 from c5g_client.sim import RobotSim
+from c5g_client.state_server import StateServer
 from c5g_client.target import JointTargetStage
 from c5g_client.timer import PeriodicTimer
 from c5g_client.warm import DryTick
@@ -51,6 +53,8 @@ class LoopParts:
     stage: TargetStage
     interpolator: Interpolator
     sim: SimLike
+    state: StateServer | None = None
+    """The state stream (``--state-port``), opened; None when off."""
     dry_tick: DryTick | None = None
     """Shadow parts run before each release to keep the caches warm (`c5g_client.warm`)."""
 
@@ -83,6 +87,19 @@ def make_link(config: ClientConfig) -> Link:
     )
 
 
+def make_state(config: ClientConfig) -> StateServer | None:
+    """The state stream of ``--state-port`` (not yet open: `open()` and `close()` it)."""
+    if config.state_port is None:
+        return None
+    return StateServer(
+        host=config.state_host,
+        port=config.state_port,
+        rate_hz=config.state_rate_hz,
+        period_ns=config.period_ns,
+        override=OverrideInForce(config.override_timeout_ms),
+    )
+
+
 def make_sim(config: ClientConfig, profile: RobotProfile) -> RobotSim:
     """The pybullet robot at the configured period (`close()` it)."""
     return RobotSim(profile, config.period_s, gui=config.gui)
@@ -97,6 +114,7 @@ def build_parts(
     stage: TargetStage | None = None,
     interpolator: Interpolator | None = None,
     sim: SimLike | None = None,
+    state: StateServer | None = None,
     dry_tick: DryTick | None = None,
 ) -> LoopParts:
     """The parts of a loop for ``config``; each one given is used instead of the real one.
@@ -120,6 +138,7 @@ def build_parts(
             else make_interpolator(config.interpolator.value, profile, config.period_s)
         ),
         sim=sim if sim is not None else make_sim(config, profile),
+        state=state,
         dry_tick=(
             dry_tick
             if dry_tick is not None
@@ -147,6 +166,7 @@ def build_loop(
         stage=parts.stage,
         interpolator=parts.interpolator,
         sim=parts.sim,
+        state=parts.state,
         dry_tick=parts.dry_tick,
     )
 
@@ -156,8 +176,12 @@ def open_loop(config: ClientConfig, *, profile: RobotProfile | None = None) -> I
     """The loop of a run: real link and robot, both closed when the block ends."""
     profile = profile if profile is not None else load_profile(config.profile_path)
     with contextlib.ExitStack() as resources:
+        state = make_state(config)
+        if state is not None:
+            state.open()  # a port in use is a ConfigError now, before the robot is loaded
+            resources.callback(state.close)
         sim = resources.enter_context(make_sim(config, profile))
         link = make_link(config)
         resources.callback(link.close)
-        parts = build_parts(config, profile=profile, link=link, sim=sim)
+        parts = build_parts(config, profile=profile, link=link, sim=sim, state=state)
         yield Assembled(loop=build_loop(config, parts), parts=parts)
