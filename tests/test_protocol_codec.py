@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import ctypes
 import math
+import pickle
 import sys
 from fractions import Fraction
 
@@ -242,6 +243,34 @@ def test_packet_is_frozen() -> None:
     packet = Packet(seq=1, values=GOOD_VALUES, mode=Mode.JOINTS)
     with pytest.raises(AttributeError):
         packet.seq = 2  # type: ignore[misc]
+
+
+@pytest.mark.parametrize("case", GOLDEN, ids=lambda case: case.name)
+def test_a_decoded_packet_is_the_same_immutable_value_as_the_one_built(case: Golden) -> None:
+    """decode skips Packet's validation pass; what it returns must not differ in any way a user
+    can see: equality, hash, repr, immutability, pickling."""
+    decoded = decode(case.wire)
+    assert isinstance(decoded, Packet)
+    assert decoded == case.packet and hash(decoded) == hash(case.packet)
+    assert repr(decoded) == repr(case.packet)
+    assert (decoded.seq, decoded.values, decoded.mode) == (
+        case.packet.seq,
+        case.packet.values,
+        case.packet.mode,
+    )
+    with pytest.raises(AttributeError):
+        decoded.values = (0.0,) * 6  # type: ignore[misc]
+    with pytest.raises(AttributeError):
+        decoded.extra = 1  # type: ignore[attr-defined]
+    assert pickle.loads(pickle.dumps(decoded)) == case.packet
+
+
+def test_packets_differing_in_one_field_are_not_equal() -> None:
+    base = Packet(seq=1, values=GOOD_VALUES, mode=Mode.JOINTS)
+    assert base != Packet(seq=2, values=GOOD_VALUES, mode=Mode.JOINTS)
+    assert base != Packet(seq=1, values=(9.0, *GOOD_VALUES[1:]), mode=Mode.JOINTS)
+    assert base != Packet(seq=1, values=GOOD_VALUES, mode=Mode.CARTESIAN)
+    assert base != (1, GOOD_VALUES, Mode.JOINTS)
 
 
 def test_packet_fields_are_keyword_only() -> None:
