@@ -68,17 +68,12 @@ def clamped_mask(
 
 def plot_joints(
     path: Path,
-    t_s: FloatArray,
-    target: FloatArray,
-    cmd: FloatArray,
-    meas: FloatArray,
-    *,
+    *series: FloatArray,
     low_rad: FloatArray | None = None,
     high_rad: FloatArray | None = None,
 ) -> Path:
-    """`joints_figure` written to `path`."""
-    figure = joints_figure(t_s, target, cmd, meas, low_rad=low_rad, high_rad=high_rad)
-    return _save(figure, path)
+    """`joints_figure(t_s, target, cmd, meas, ...)` written to `path`."""
+    return _save(joints_figure(*series, low_rad=low_rad, high_rad=high_rad), path)
 
 
 def joints_figure(
@@ -174,6 +169,15 @@ def plot_cartesian(
     return _save(figure, path)
 
 
+def _label(ax: object, x: str, y: str, title: str) -> None:
+    """Axis labels, title, a small legend top right and a light grid."""
+    ax.set_xlabel(x)  # type: ignore[attr-defined]
+    ax.set_ylabel(y)  # type: ignore[attr-defined]
+    ax.set_title(title)  # type: ignore[attr-defined]
+    ax.legend(loc="upper right", fontsize="small")  # type: ignore[attr-defined]
+    ax.grid(alpha=0.3)  # type: ignore[attr-defined]
+
+
 def _histogram(ax: object, values_us: FloatArray, label: str | None = None) -> float:
     """A step histogram with log counts; returns the bin width (µs)."""
     values = np.asarray(values_us, dtype=np.float64)
@@ -223,11 +227,12 @@ def plot_wake_histogram(
             over_time.axvline(t, color="C3", lw=0.5, alpha=0.4)
         over_time.axhline(period_us, color="C3", ls=":", label=f"period ({period_us:g} µs)")
         over_time.set_yscale("log")
-        over_time.set_xlabel("time since the first tick (s)")
-        over_time.set_ylabel("wake-up latency (µs)")
-        over_time.set_title("Wake-up latency over time (a miss: wake-up + execution > period)")
-        over_time.legend(loc="upper right", fontsize="small")
-        over_time.grid(alpha=0.3)
+        _label(
+            over_time,
+            "time since the first tick (s)",
+            "wake-up latency (µs)",
+            "Wake-up latency over time (a miss: wake-up + execution > period)",
+        )
     else:
         ax = figure.subplots()
     width = _histogram(ax, wake_us, "client ticks")
@@ -310,11 +315,12 @@ def plot_latency_histogram(
                 label=f"(c − phase) mod period, c = {c:.0f} µs: wait for a tick start",
             )
         phase_ax.set_xlim(0, period_us)
-        phase_ax.set_xlabel("phase of the send in the client's period (µs after a release)")
-        phase_ax.set_ylabel("end-to-end latency (µs)")
-        phase_ax.set_title("Latency against the frame's phase in the client's tick")
-        phase_ax.legend(loc="upper right", fontsize="small")
-        phase_ax.grid(alpha=0.3)
+        _label(
+            phase_ax,
+            "phase of the send in the client's period (µs after a release)",
+            "end-to-end latency (µs)",
+            "Latency against the frame's phase in the client's tick",
+        )
     else:
         ax = figure.subplots()
     width = _histogram(ax, latency_us, "packets")

@@ -32,7 +32,8 @@ CLIENT_KEYS = (
 ACCOUNTED = ("applied", "superseded", "stale", "ignored", "rejected")
 
 
-def _read_report(path: Path) -> dict[str, Any]:
+def read_report(path: Path) -> dict[str, Any]:
+    """The client's JSON report; LogError (one line) when it is missing or not an object."""
     try:
         report = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, ValueError) as exc:
@@ -42,7 +43,8 @@ def _read_report(path: Path) -> dict[str, Any]:
     return report
 
 
-def _read_csv(path: Path) -> dict[str, Any]:
+def read_csv(path: Path) -> dict[str, Any]:
+    """The trajectory CSV as arrays: t_s, seq, target/cmd/meas (ticks x 6), wake_us, exec_us."""
     try:
         columns = read_trajectory(path)
     except (OSError, ValueError) as exc:
@@ -63,8 +65,8 @@ def _read_csv(path: Path) -> dict[str, Any]:
 
 def analyse(report_path: Path, trajectory_path: Path, send_log_path: Path) -> dict[str, Any]:
     """Everything the summary needs: the report, the trajectory arrays, the end-to-end join."""
-    report = _read_report(report_path)
-    traj = _read_csv(trajectory_path)
+    report = read_report(report_path)
+    traj = read_csv(trajectory_path)
     send = read_send_log(send_log_path)
     # Tick start times relative to the client's t0 (the release of tick 0).
     rel_ns = tick_start_ns(traj["t_s"], traj["wake_us"], 0)

@@ -22,6 +22,7 @@ from __future__ import annotations
 import json
 import queue
 import threading
+import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import TracebackType
@@ -32,6 +33,9 @@ from teleop_server.skeleton import SkeletonFrame
 
 BATCH_LINES = 512
 """Lines handed to the writer thread at once: ~0.5 s at 1 kHz, a few kB per write."""
+BATCH_AGE_S = 0.2
+"""A batch older than this goes to the writer anyway (and reaches the file): at a tracker's
+30 Hz, 512 lines would be 17 s, and the live view follows the frame log as it grows."""
 FRAME_DECIMALS = 5
 """Frame log coordinates: 10 µm, far below any tracker's noise."""
 
@@ -43,7 +47,8 @@ class _BatchedLog(Generic[Item]):
     """Items in the hot path, lines on disk: a writer thread formats and writes whole batches."""
 
     __slots__ = (
-        "_batch", "_error", "_file", "_format", "_path", "_queue", "_thread", "_what", "lines",
+        "_batch", "_batch_since_s", "_error", "_file", "_format", "_path", "_queue", "_thread",
+        "_what", "lines",
     )  # fmt: skip
 
     def __init__(self, path: str | Path, what: str, format_item: Callable[[Item], str]) -> None:
@@ -55,6 +60,7 @@ class _BatchedLog(Generic[Item]):
         except OSError as exc:
             raise ServerError(f"cannot write the {what} {self._path}: {exc.strerror}") from exc
         self._batch: list[Item] = []
+        self._batch_since_s = time.monotonic()
         self._queue: queue.SimpleQueue[list[Item] | None] = queue.SimpleQueue()
         self._error: OSError | None = None
         self.lines = 0
@@ -68,9 +74,11 @@ class _BatchedLog(Generic[Item]):
     def _append(self, item: Item) -> None:
         batch = self._batch
         batch.append(item)
-        if len(batch) >= BATCH_LINES:
+        now_s = time.monotonic()
+        if len(batch) >= BATCH_LINES or now_s - self._batch_since_s >= BATCH_AGE_S:
             self._queue.put(batch)
             self._batch = []
+            self._batch_since_s = now_s
         self.lines += 1
 
     def close(self) -> None:
@@ -101,6 +109,7 @@ class _BatchedLog(Generic[Item]):
                 continue
             try:
                 self._file.write("".join([fmt(item) for item in batch]))
+                self._file.flush()
             except OSError as exc:
                 self._error = exc
 

@@ -108,30 +108,21 @@ def test_scene_obstacles_are_drawn(tmp_path: Path) -> None:
         ' [0.6, 0.6, 1.0], "radius_m": 0.15}, {"type": "capsule", "from_m": [0.5,'
         ' -0.6, 0.2], "to_m": [0.5, -0.6, 1.2], "radius_m": 0.08}]}'
     )
-    obstacles = load_scene(scene)
-    assert [o.kind for o in obstacles] == ["box", "sphere", "capsule"]
-    with RobotWorld() as bare, RobotWorld(obstacles=obstacles) as furnished:
+    loaded = load_scene(scene)
+    assert [o.type for o in loaded.obstacles] == ["box", "sphere", "capsule"]
+    with RobotWorld() as bare, RobotWorld(scene=loaded) as furnished:
         assert (
             np.mean(np.abs(bare.render(160, 120).astype(np.int16) - furnished.render(160, 120))) > 1
         )
 
 
-@pytest.mark.parametrize(
-    ("text", "message"),
-    [
-        ("[]", "no 'obstacles'"),
-        ('{"obstacles": [{"type": "cone"}]}', "obstacle 0: unknown type"),
-        (
-            '{"obstacles": [{"type": "box", "center_m": [0, 0], "half_extents_m": [1, 1, 1]}]}',
-            "center_m must be three",
-        ),
-    ],
-)
-def test_a_bad_scene_names_the_obstacle_and_field(tmp_path: Path, text: str, message: str) -> None:
+def test_a_bad_scene_is_a_one_line_error_naming_the_file(tmp_path: Path) -> None:
     scene = tmp_path / "scene.json"
-    scene.write_text(text)
-    with pytest.raises(RunFilesError, match=message):
+    scene.write_text('{"obstacles": [{"type": "cone"}]}')
+    with pytest.raises(RunFilesError, match=r"scene\.json"):
         load_scene(scene)
+    with pytest.raises(RunFilesError, match="cannot read the scene"):
+        load_scene(tmp_path / "missing.json")
 
 
 def test_usage_and_file_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -11,26 +11,19 @@ import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import NoReturn
 
+from teleop_cli.errors import EXIT_USAGE, UsageError
+from teleop_cli.parser import ArgumentParser
 from visual.errors import VisualError
 
 EXIT_OK = 0
 EXIT_FAILURE = 1
-EXIT_USAGE = 2
-
-
-class _UsageError(Exception):
-    pass
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> NoReturn:
-        raise _UsageError(message)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="teleop-export", description="Convert a run folder to MCAP (ROS 2, CDR).")
+    p = ArgumentParser(
+        prog="teleop-export", description="Convert a run folder to MCAP (ROS 2, CDR)."
+    )
     p.add_argument("run_dir", type=Path, metavar="RUN_DIR")
     p.add_argument("--mcap", type=Path, required=True, metavar="FILE", help="the .mcap to write")
     p.add_argument(
@@ -43,7 +36,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run `teleop-export`; returns the exit code."""
     try:
         args = build_parser().parse_args(argv)
-    except _UsageError as exc:
+    except UsageError as exc:
         print(f"teleop-export: error: {exc} (see --help)", file=sys.stderr)
         return EXIT_USAGE
     except SystemExit as exc:  # --help

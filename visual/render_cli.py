@@ -19,16 +19,16 @@ import sys
 import time
 from collections.abc import Iterable, Sequence
 from pathlib import Path
-from typing import NoReturn
 
 import numpy as np
 import numpy.typing as npt
 
+from teleop_cli.errors import EXIT_USAGE, UsageError
+from teleop_cli.parser import ArgumentParser
 from visual.errors import VisualError
 
 EXIT_OK = 0
 EXIT_FAILURE = 1
-EXIT_USAGE = 2
 SCENE_FILE = "scene.json"
 MP4_QUALITY = 7
 """imageio's libx264 quality (0-10): small files, the robot's edges stay sharp."""
@@ -37,17 +37,10 @@ FORMATS = (".mp4", ".gif")
 MAX_FPS = 240.0
 
 
-class _UsageError(Exception):
-    pass
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> NoReturn:
-        raise _UsageError(message)
-
-
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="teleop-render", description="Render a run folder to an MP4 or GIF video.")
+    p = ArgumentParser(
+        prog="teleop-render", description="Render a run folder to an MP4 or GIF video."
+    )
     p.add_argument("run_dir", type=Path, metavar="RUN_DIR")
     p.add_argument("--out", type=Path, required=True, metavar="FILE", help="FILE.mp4 or FILE.gif")
     p.add_argument("--fps", type=float, default=30.0, help="frames per second (30)")
@@ -154,11 +147,11 @@ def render_run(
     run = load_run(run_dir)
     if scene is None and (run_dir / SCENE_FILE).exists():
         scene = run_dir / SCENE_FILE
-    obstacles = load_scene(scene) if scene is not None else ()
+    obstacles = load_scene(scene) if scene is not None else None
     times = frame_times(run, fps, None if duration_s is None else start_s + duration_s)
     times = times[times >= run.t_s[0] + start_s]
     started = time.perf_counter()
-    with RobotWorld(obstacles=obstacles) as world:
+    with RobotWorld(scene=obstacles) as world:
         frames = tqdm(
             render_frames(run, times, layout, world),
             total=len(times),
@@ -179,12 +172,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         args = build_parser().parse_args(argv)
         if args.duration is not None and not args.duration > 0:
-            raise _UsageError("--duration must be positive")
+            raise UsageError("--duration must be positive")
         if not args.start >= 0:
-            raise _UsageError("--start must not be negative")
+            raise UsageError("--start must not be negative")
         if not 0 < args.fps <= MAX_FPS:
-            raise _UsageError(f"--fps must be in (0, {MAX_FPS:g}]")
-    except _UsageError as exc:
+            raise UsageError(f"--fps must be in (0, {MAX_FPS:g}]")
+    except UsageError as exc:
         print(f"teleop-render: error: {exc} (see --help)", file=sys.stderr)
         return EXIT_USAGE
     except SystemExit as exc:  # --help

@@ -8,7 +8,6 @@ packet of a tick). Ticks before the first applied packet have no frame.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -17,7 +16,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from c5g_client.report import read_trajectory
+from measurement.errors import LogError
+from measurement.run_summary import read_csv, read_report
 from teleop_server.send_log import read_frame_log
 from visual.errors import RunFilesError
 
@@ -76,38 +76,6 @@ class Run:
         return max(0, int(np.searchsorted(self.t_s, t_s, side="right")) - 1)
 
 
-def _columns(path: Path) -> dict[str, Any]:
-    try:
-        columns = read_trajectory(path)
-    except (OSError, ValueError) as exc:
-        raise RunFilesError(f"cannot read the trajectory {path}: {exc}") from exc
-    try:
-        return {
-            "t_s": np.asarray(columns["t_s"], dtype=np.float64),
-            "seq": np.asarray(columns["seq"]).astype(np.int64),
-            **{
-                name: np.column_stack(
-                    [np.asarray(columns[f"{name}_{j}"], dtype=np.float64) for j in range(1, 7)]
-                )
-                for name in ("target", "cmd", "meas")
-            },
-            "wake_us": np.asarray(columns["wake_us"], dtype=np.float64),
-            "exec_us": np.asarray(columns["exec_us"], dtype=np.float64),
-        }
-    except KeyError as exc:
-        raise RunFilesError(f"{path}: missing column {exc}") from exc
-
-
-def _json(path: Path) -> dict[str, Any]:
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError) as exc:
-        raise RunFilesError(f"cannot read {path}: {exc}") from exc
-    if not isinstance(data, dict):
-        raise RunFilesError(f"{path}: not a JSON object")
-    return data
-
-
 def _frames(path: Path) -> dict[int, Points]:
     if not path.exists():
         return {}
@@ -135,11 +103,14 @@ def load_run(folder: str | Path) -> Run:
     trajectory = folder / TRAJECTORY
     if not trajectory.exists():
         raise RunFilesError(f"{folder}: no {TRAJECTORY} (was the client run with --trajectory?)")
-    columns = _columns(trajectory)
+    try:
+        columns = read_csv(trajectory)
+        report = read_report(folder / REPORT) if (folder / REPORT).exists() else {}
+        summary = read_report(folder / SUMMARY) if (folder / SUMMARY).exists() else {}
+    except LogError as exc:
+        raise RunFilesError(str(exc)) from exc
     if columns["t_s"].shape[0] == 0:
         raise RunFilesError(f"{trajectory}: no ticks")
-    report = _json(folder / REPORT) if (folder / REPORT).exists() else {}
-    summary = _json(folder / SUMMARY) if (folder / SUMMARY).exists() else {}
     return Run(
         folder=folder,
         report=report,

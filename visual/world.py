@@ -7,22 +7,22 @@ GPU or X server) and the exporter and the live view the world pose of every link
 
 from __future__ import annotations
 
-import json
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
-from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 import pybullet
 
 from c5g_client.profile import RobotProfile, load_profile
+from collision.errors import SceneError
+from collision.scene import Box, Capsule, Scene, Sphere
+from collision.scene import load_scene as _load_scene
 from visual.errors import RunFilesError, VisualError
 
-__all__ = ["Camera", "LinkPose", "Obstacle", "RobotWorld", "load_scene"]
+__all__ = ["Camera", "LinkPose", "RobotWorld", "load_scene"]
 
 Uint8Array = npt.NDArray[np.uint8]
 OBSTACLE_RGBA = (0.85, 0.45, 0.10, 0.55)
@@ -31,82 +31,12 @@ FLOOR_RGBA = (0.80, 0.81, 0.84, 1.0)
 FLOOR_HALF_EXTENTS_M = (1.6, 1.6, 0.005)
 
 
-@dataclass(frozen=True, slots=True, kw_only=True)
-class Obstacle:
-    """One obstacle of a collision scene (issue 11's JSON), in the robot base frame (m)."""
-
-    name: str
-    kind: str
-    """``box``, ``sphere`` or ``capsule``."""
-    center_m: tuple[float, float, float]
-    half_extents_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    radius_m: float = 0.0
-    from_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    to_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
-
-
-def _triple(item: dict[str, Any], key: str) -> tuple[float, float, float]:
-    value = item.get(key)
-    if not isinstance(value, list) or len(value) != 3:
-        raise ValueError(f"{key} must be three numbers")
-    x, y, z = (float(v) for v in value)
-    if not all(math.isfinite(v) for v in (x, y, z)):
-        raise ValueError(f"{key} must be finite")
-    return (x, y, z)
-
-
-def load_scene(path: str | Path) -> tuple[Obstacle, ...]:
-    """The obstacles of a scene file; RunFilesError naming the obstacle and field when bad."""
+def load_scene(path: str | Path) -> Scene:
+    """The collision scene file (`collision.scene`); RunFilesError naming the bad fields."""
     try:
-        data = json.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, ValueError) as exc:
-        raise RunFilesError(f"cannot read the scene {path}: {exc}") from exc
-    items = data.get("obstacles") if isinstance(data, dict) else None
-    if not isinstance(items, list):
-        raise RunFilesError(f"{path}: no 'obstacles' list")
-    obstacles = []
-    for index, item in enumerate(items):
-        try:
-            if not isinstance(item, dict):
-                raise ValueError("not an object")
-            kind = item.get("type")
-            name = str(item.get("name", f"{kind}_{index}"))
-            if kind == "box":
-                obstacles.append(
-                    Obstacle(
-                        name=name,
-                        kind=kind,
-                        center_m=_triple(item, "center_m"),
-                        half_extents_m=_triple(item, "half_extents_m"),
-                    )
-                )
-            elif kind == "sphere":
-                obstacles.append(
-                    Obstacle(
-                        name=name,
-                        kind=kind,
-                        center_m=_triple(item, "center_m"),
-                        radius_m=float(item["radius_m"]),
-                    )
-                )
-            elif kind == "capsule":
-                a, b = _triple(item, "from_m"), _triple(item, "to_m")
-                center = tuple((p + q) / 2 for p, q in zip(a, b, strict=True))
-                obstacles.append(
-                    Obstacle(
-                        name=name,
-                        kind=kind,
-                        center_m=center,  # type: ignore[arg-type]
-                        from_m=a,
-                        to_m=b,
-                        radius_m=float(item["radius_m"]),
-                    )
-                )
-            else:
-                raise ValueError(f"unknown type {kind!r}")
-        except (ValueError, KeyError, TypeError) as exc:
-            raise RunFilesError(f"{path}: obstacle {index}: {exc}") from exc
-    return tuple(obstacles)
+        return _load_scene(path)
+    except SceneError as exc:
+        raise RunFilesError(str(exc)) from exc
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -130,31 +60,19 @@ class LinkPose:
     quaternion_xyzw: tuple[float, float, float, float]
 
 
-def _capsule_orientation(
-    a: Sequence[float], b: Sequence[float]
-) -> tuple[float, float, float, float]:
-    d = np.subtract(b, a)
-    length = float(np.linalg.norm(d))
-    if length == 0.0:
-        return (0.0, 0.0, 0.0, 1.0)
-    d /= length
-    axis = np.cross((0.0, 0.0, 1.0), d)
-    s = float(np.linalg.norm(axis))
-    angle = math.atan2(s, float(d[2]))
-    if s < 1e-12:
-        axis = np.array((1.0, 0.0, 0.0))
-    else:
-        axis /= s
-    h = math.sin(angle / 2)
-    return (float(axis[0] * h), float(axis[1] * h), float(axis[2] * h), math.cos(angle / 2))
+def _z_onto(a: Sequence[float], b: Sequence[float]) -> tuple[float, float, float, float]:
+    """The quaternion (x, y, z, w) turning +z onto the direction a → b (a capsule's axis)."""
+    import trimesh
+
+    matrix = trimesh.geometry.align_vectors((0.0, 0.0, 1.0), np.subtract(b, a))  # type: ignore[no-untyped-call]
+    w, x, y, z = trimesh.transformations.quaternion_from_matrix(matrix)  # type: ignore[no-untyped-call]
+    return (float(x), float(y), float(z), float(w))
 
 
 class RobotWorld:
     """The robot (the profile's URDF, fixed base) and the obstacles, in one DIRECT client."""
 
-    def __init__(
-        self, profile: RobotProfile | None = None, obstacles: Sequence[Obstacle] = ()
-    ) -> None:
+    def __init__(self, profile: RobotProfile | None = None, scene: Scene | None = None) -> None:
         self.profile = profile or load_profile()
         self._client = int(pybullet.connect(pybullet.DIRECT))
         if self._client < 0:
@@ -190,40 +108,36 @@ class RobotWorld:
             basePosition=(0.0, 0.0, -FLOOR_HALF_EXTENTS_M[2]),
             physicsClientId=c,
         )
-        for obstacle in obstacles:
+        for obstacle in scene.obstacles if scene is not None else ():
             self._add_obstacle(obstacle)
 
-    def _add_obstacle(self, obstacle: Obstacle) -> None:
+    def _add_obstacle(self, obstacle: Box | Sphere | Capsule) -> None:
         c = self._client
         orientation = (0.0, 0.0, 0.0, 1.0)
-        if obstacle.kind == "box":
+        colour = {"rgbaColor": OBSTACLE_RGBA, "physicsClientId": c}
+        if isinstance(obstacle, Box):
             shape = pybullet.createVisualShape(
-                pybullet.GEOM_BOX,
-                halfExtents=obstacle.half_extents_m,
-                rgbaColor=OBSTACLE_RGBA,
-                physicsClientId=c,
+                pybullet.GEOM_BOX, halfExtents=obstacle.half_extents_m, **colour
             )
-        elif obstacle.kind == "sphere":
+            center: Sequence[float] = obstacle.center_m
+        elif isinstance(obstacle, Sphere):
             shape = pybullet.createVisualShape(
-                pybullet.GEOM_SPHERE,
-                radius=obstacle.radius_m,
-                rgbaColor=OBSTACLE_RGBA,
-                physicsClientId=c,
+                pybullet.GEOM_SPHERE, radius=obstacle.radius_m, **colour
             )
+            center = obstacle.center_m
         else:
-            length = float(np.linalg.norm(np.subtract(obstacle.to_m, obstacle.from_m)))
             shape = pybullet.createVisualShape(
                 pybullet.GEOM_CAPSULE,
                 radius=obstacle.radius_m,
-                length=length,
-                rgbaColor=OBSTACLE_RGBA,
-                physicsClientId=c,
+                length=obstacle.length_m,
+                **colour,
             )
-            orientation = _capsule_orientation(obstacle.from_m, obstacle.to_m)
+            center = [(a + b) / 2 for a, b in zip(obstacle.from_m, obstacle.to_m, strict=True)]
+            orientation = _z_onto(obstacle.from_m, obstacle.to_m)
         pybullet.createMultiBody(
             baseMass=0.0,
             baseVisualShapeIndex=shape,
-            basePosition=obstacle.center_m,
+            basePosition=center,
             baseOrientation=orientation,
             physicsClientId=c,
         )

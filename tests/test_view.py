@@ -1,0 +1,172 @@
+"""`teleop-view` against a real pair (server with the synthetic operator, client with
+--state-port): it follows the state stream, poses the robot, shows the operator, and fails
+clearly on a busy port or a bad address."""
+
+from __future__ import annotations
+
+import socket
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tests.conftest import ProcessGroup, free_port
+from visual import view_cli
+
+START_TIMEOUT_S = 60.0
+PAIR_DURATION_S = 90.0
+
+
+def _wait_listening(port: int, timeout_s: float = START_TIMEOUT_S) -> None:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        try:
+            with socket.create_connection(("127.0.0.1", port), timeout=0.5):
+                return
+        except OSError:
+            time.sleep(0.1)
+    raise AssertionError(f"nothing listens on port {port} after {timeout_s} s")
+
+
+def start_pair(
+    processes: ProcessGroup, tmp: Path, *, frame_log: Path | None = None
+) -> tuple[int, int]:
+    """Server (synthetic operator) and client with a state stream; returns the server's port
+    and the client's state port."""
+    port, state_port = free_port(), free_port()
+    log = ["--frame-log", str(frame_log)] if frame_log is not None else []
+    processes.start(
+        "teleop-server",
+        "--source",
+        "synthetic",
+        "--port",
+        str(port),
+        "--log-level",
+        "WARNING",
+        *log,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    _wait_listening(port)
+    processes.start(
+        "c5g-client",
+        "--port",
+        str(port),
+        "--state-port",
+        str(state_port),
+        "--duration",
+        f"{PAIR_DURATION_S:g}",
+        "--no-realtime",
+        "--no-status",
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    _wait_listening(state_port)
+    return port, state_port
+
+
+def start_view(
+    processes: ProcessGroup, state_port: int, view_port: int, *extra: str
+) -> subprocess.Popen[bytes]:
+    view = processes.start(
+        "teleop-view",
+        "--client",
+        f"127.0.0.1:{state_port}",
+        "--port",
+        str(view_port),
+        *extra,
+        stderr=subprocess.DEVNULL,
+    )
+    _wait_listening(view_port)
+    return view
+
+
+@pytest.mark.slow
+def test_the_view_follows_the_state_stream_and_reports_its_rate(
+    processes: ProcessGroup, tmp_path: Path
+) -> None:
+    _, state_port = start_pair(processes, tmp_path)
+    view = start_view(processes, state_port, free_port(), "--duration", "4", "--rate-hz", "30")
+    out, _ = view.communicate(timeout=60)
+    assert view.returncode == 0
+    (stats,) = [line for line in out.decode().splitlines() if " updates in " in line]
+    # "teleop-view: N updates in S s (R Hz, ...); state stream: M messages, B bytes ..."
+    updates = int(stats.split("teleop-view: ", 1)[1].split(" updates", 1)[0])
+    messages = int(stats.split("state stream: ", 1)[1].split(" messages", 1)[0])
+    assert updates > 10
+    assert messages >= updates
+    assert ", 0 errors" in stats
+
+
+@pytest.mark.slow
+def test_the_scene_poses_the_robot_the_target_and_the_operator(
+    processes: ProcessGroup, tmp_path: Path
+) -> None:
+    import viser
+
+    from visual.feeds import FrameLogTail
+    from visual.view import LiveView
+
+    frame_log = tmp_path / "frames.jsonl"
+    port, state_port = start_pair(processes, tmp_path, frame_log=frame_log)
+    args = view_cli.build_parser().parse_args(
+        ["--client", f"127.0.0.1:{state_port}", "--server", f"127.0.0.1:{port}"]
+    )
+    state, packets = view_cli._feeds(args)
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    frames = FrameLogTail(frame_log).start()
+    state.start()
+    packets.start()
+    view = LiveView(server, state, rate_hz=30.0, packets=packets, frames=frames)
+    try:
+        deadline = time.monotonic() + START_TIMEOUT_S
+        flange: list[np.ndarray] = []
+        while time.monotonic() < deadline and (len(flange) < 2 or view._last_points is None):
+            view.update()
+            if state.latest is not None:
+                position = np.array(view._robot.frames["flange"].position)
+                if not flange or np.linalg.norm(position - flange[-1]) > 0.01:
+                    flange.append(position)
+            time.sleep(0.05)
+        assert len(flange) >= 2, "the flange never moved in the scene"
+        # The server's target (the translucent robot) is posed from its packets, which the
+        # view read as an ordinary client; the operator's figure from the frame log.
+        assert packets.stats().messages > 0
+        assert view._ghost is not None
+        assert np.linalg.norm(np.array(view._ghost.frames["flange"].position)) > 0.5
+        assert view._last_points is not None
+    finally:
+        view.close()
+        state.close()
+        packets.close()
+        frames.close()
+        server.stop()
+
+
+def test_a_busy_port_is_a_one_line_error(capsys: pytest.CaptureFixture[str]) -> None:
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        code = view_cli.main(["--client", "127.0.0.1:9", "--port", str(port), "--duration", "1"])
+    assert code == view_cli.EXIT_FAILURE
+    err = capsys.readouterr().err
+    assert f"cannot serve the page on 127.0.0.1:{port}" in err
+    assert len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["--client", "localhost"],
+        ["--client", "h:0"],
+        ["--client", "h:1", "--rate-hz", "500"],
+        ["--client", "h:1", "--server", "nope"],
+        ["--port", "1"],
+    ],
+)
+def test_usage_errors_exit_2(argv: list[str], capsys: pytest.CaptureFixture[str]) -> None:
+    assert view_cli.main(argv) == view_cli.EXIT_USAGE
+    assert "teleop-view: error:" in capsys.readouterr().err
