@@ -148,3 +148,17 @@ def test_ruckig_at_half_override_follows_the_full_speed_path(profile: RobotProfi
     span = np.linalg.norm(FAR - HOME)
     nearest = np.array([np.min(np.linalg.norm(fast - p, axis=1)) for p in slow[::40]])
     assert np.max(nearest) / span < 0.05
+
+
+@pytest.mark.parametrize("name", INTERPOLATOR_NAMES)
+def test_an_override_below_one_percent_is_a_stop(name: str, profile: RobotProfile) -> None:
+    """A move at a thousandth of the limits would outlast what Ruckig may plan (its error -101
+    ended a run once): below 1 % the robot stops, and goes on when the override rises."""
+    interp, _ = started(name, profile)
+    interp.set_override(0.00065)
+    stopped = run(interp, 1500)
+    v, _, _ = differences(stopped)
+    assert np.all(v[-200:] < 1e-9)
+    assert getattr(interp, "errors", 0) == 0
+    interp.set_override(1.0)
+    np.testing.assert_allclose(run(interp, 4000)[-1], FAR, atol=1e-6)
