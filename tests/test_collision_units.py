@@ -79,7 +79,9 @@ def test_every_bad_field_is_named(tmp_path: Path) -> None:
         {"type": "sphere", "center_m": [0, 0, 0], "radius_m": -1},
         {"type": "box", "center_m": [0, 0], "half_extents_m": [1, 1, 1]},
     ]})  # fmt: skip
-    message = str(pytest.raises(SceneError, load_scene, path).value)
+    with pytest.raises(SceneError) as info:
+        load_scene(path)
+    message = str(info.value)
     assert "obstacles.0.sphere.radius_m" in message
     assert "obstacles.1.box.center_m" in message
 
