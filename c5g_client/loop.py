@@ -18,16 +18,17 @@ A tick is the named steps of SPEC section 6, each a method with one job, in this
    the tick's deadline-relevant work ends here; then ``_plant``, the robot stand-in (pybullet
    for the controller and the arm, which run beside the LPC, not in its callback) takes the
    command, steps one period and gives back the measured positions, in the slack;
-   between the two, before the tick's end, ``_publish``: the state stream
-   (`c5g_client.state_server`, with ``--state-port``): the tick's state (the measured positions
-   the tick started with, its command and target) to the observers, their overrides in; a changed
-   override in force goes to the interpolator (`set_override`) for the next step;
+   then ``_publish``, in the slack too: the state stream (`c5g_client.state_server`, with
+   ``--state-port``): the tick's state to the observers, their overrides in; a changed override
+   in force goes to the interpolator (`set_override`) for the next tick. Like the plant it is
+   not the LPC's callback (an observer is served beside the control, not in its deadline), and
+   it never blocks;
 6. ``_record``: the tick's times and values into the preallocated `TickRecorder`.
 
 The parts timed (the report's ``exec_parts_us``): ``decode`` = step 1, ``ik`` = step 2 (with
 the hand-over of a new target to the interpolator), ``interp`` = steps 3, 4 and the command out,
-``state`` = the state stream, ``sim`` = the plant step, after the tick's end. Execution time is
-from the tick's start to the end of the state stream's part (SPEC 6's end of the callback): it is
+``sim`` = the plant step, after the tick's end, ``state`` = the state stream, after the plant.
+Execution time is from the tick's start to the command out (SPEC 6's end of the callback): it is
 what the real LPC runs. Then `Deadlines.account`
 counts the tick and says when the C5G timeout fault is due (N consecutive missed cycles): the loop
 holds (a smooth stop), applies no target any more, and ends the run once the robot stands (zero
@@ -228,11 +229,11 @@ class ControlLoop:
             self._watchdog(start, release)
             interpolate()
             self._command()
-            t_command = now()
-            self._publish(start, release)
             end = now()
             self._plant()
-            self._record(release, start, t_link, t_target, t_command, end, now())
+            t_plant = now()
+            self._publish(start, release)
+            self._record(release, start, t_link, t_target, end, t_plant, now())
             if deadlines.account(release, end):
                 self._raise_fault("timeout", deadlines.fault_detail, release)
             if self.faulted and self._standing():
@@ -297,11 +298,11 @@ class ControlLoop:
         sim.read_positions(self._measured_rad)
 
     def _publish(self, now_ns: int, release_ns: int) -> None:
-        """Step 5, before the tick's end: the state stream's part of the tick (never blocks),
-        then the override in force to the interpolator when it changed."""
+        """Step 5c, in the slack: the state stream's part of the tick (never blocks), then the
+        override in force to the interpolator when it changed."""
         state = self.state
-        if state is None:
-            return
+        if state is None or self.ticks % state.publish_every_ticks > 1:
+            return  # not a tick of the stream: publish and intake are the rate's first two
         flags = (
             (FLAG_HOLDING if self.holding else 0)
             | (FLAG_FAULTED if self.faulted else 0)
@@ -317,16 +318,16 @@ class ControlLoop:
             self._interp.set_override(fraction)
 
     def _record(
-        self, release: int, start: int, t_link: int, t_target: int, t_command: int, end: int,
-        t_plant: int,
+        self, release: int, start: int, t_link: int, t_target: int, end: int, t_plant: int,
+        t_state: int,
     ) -> None:  # fmt: skip
         """Step 6: the tick into the preallocated record (after its end time was taken)."""
         k = self.ticks
         self.recorder.record(
             release, start, end, self.applied_seq,
-            t_link - start, t_target - t_link, t_command - t_target, t_plant - end,
+            t_link - start, t_target - t_link, end - t_target, t_plant - end,
             self._target_rad, self._interp.position, self._measured_rad,
-            state_ns=end - t_command, override_pct=self.override.pct,
+            state_ns=t_state - t_plant, override_pct=self.override.pct,
         )  # fmt: skip
         self.wake_ring_ns[k & WAKE_RING_MASK] = start - release
         self.ticks = k + 1

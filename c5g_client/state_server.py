@@ -6,8 +6,9 @@ Polled from the tick, never blocking, with bounded work:
 - ``poll()`` is called every tick and does nothing except on the ticks of the state rate (every
   ``publish_every_ticks``-th). Its work is split over two ticks, so that no tick pays for all of
   it: on the publish tick the state is packed once (`StatePacker`, in place) and ``send`` to every
-  observer; on the tick after, a non-blocking ``accept`` (at most ``ACCEPTS_PER_POLL``) and a
-  non-blocking ``recv_into`` of each observer's override messages, then the override timeout.
+  observer; on the tick after, one zero-timeout ``poll`` of the listener and the observers, then
+  for what is ready a non-blocking ``accept`` (at most ``ACCEPTS_PER_POLL``) or ``recv_into`` of
+  the observer's override messages, then the override timeout.
 - At most ``max_observers`` observers (8): more are accepted and closed at once, counted
   ``refused``.
 - **An observer that does not read is dropped**: a send that would block or is partial (its
@@ -24,6 +25,7 @@ Opening the port (``open()``) happens before the run: a port in use or a bad hos
 
 from __future__ import annotations
 
+import select
 import socket
 from dataclasses import dataclass
 
@@ -115,6 +117,11 @@ class StateServer:
         self.max_observers = max_observers
         self._listener: socket.socket | None = None
         self._observers: list[_Observer] = []
+        self._by_fd: dict[int, _Observer] = {}
+        # One zero-timeout poll of the listener and every observer per intake: nothing pending
+        # costs one system call and no exception.
+        self._poller = select.poll()
+        self._listener_fd = -1
         self._packer = StatePacker()
         self._recv_buffer = bytearray(RECV_BYTES_PER_POLL)
         self._recv_view = memoryview(self._recv_buffer)
@@ -154,13 +161,18 @@ class StateServer:
             ) from exc
         listener.setblocking(False)
         self._listener = listener
+        self._listener_fd = listener.fileno()
+        self._poller.register(self._listener_fd, select.POLLIN)
         self.port = listener.getsockname()[1]
 
     def close(self) -> None:
         for observer in self._observers:
+            self._poller.unregister(observer.sock.fileno())
             observer.sock.close()
         self._observers.clear()
+        self._by_fd.clear()
         if self._listener is not None:
+            self._poller.unregister(self._listener_fd)
             self._listener.close()
             self._listener = None
 
@@ -215,9 +227,13 @@ class StateServer:
                 now_ns,
             )
         if phase == self._intake_phase:
-            self._accept()
-            if self._observers:
-                self._receive(now_ns)
+            for fd, _ in self._poller.poll(0):
+                if fd == self._listener_fd:
+                    self._accept()
+                else:
+                    observer = self._by_fd.get(fd)
+                    if observer is not None:
+                        self._receive(observer, now_ns)
             self.override.check(now_ns)
 
     def _publish(self, message: memoryview, now_ns: int) -> None:
@@ -255,47 +271,51 @@ class StateServer:
             sock.setblocking(False)
             sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
             sock.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, SEND_BUFFER_BYTES)
-            self._observers.append(_Observer(self._next_key, sock))
+            observer = _Observer(self._next_key, sock)
+            self._observers.append(observer)
+            self._by_fd[sock.fileno()] = observer
+            self._poller.register(sock.fileno(), select.POLLIN)
             self._next_key += 1
             self.accepted += 1
 
-    def _receive(self, now_ns: int) -> None:
+    def _receive(self, observer: _Observer, now_ns: int) -> None:
+        """Read what `observer` sent (it is readable: data, its end, or an error)."""
         view = self._recv_view
+        try:
+            n = observer.sock.recv_into(view)
+        except BlockingIOError:
+            return
+        except OSError:
+            self._drop(observer, now_ns, slow=False)
+            return
+        if n == 0:
+            self._drop(observer, now_ns, slow=False)
+            return
         override = self.override
-        observers = self._observers
-        for index in range(len(observers) - 1, -1, -1):
-            observer = observers[index]
+        reader = observer.reader
+        reader.feed(view[:n])
+        while True:
             try:
-                n = observer.sock.recv_into(view)
-            except BlockingIOError:
+                message = reader.next_message()
+            except InvalidMessageError:
+                override.reject()
                 continue
-            except OSError:
-                self._drop(observer, now_ns, slow=False)
-                continue
-            if n == 0:
-                self._drop(observer, now_ns, slow=False)
-                continue
-            reader = observer.reader
-            reader.feed(view[:n])
-            while True:
-                try:
-                    message = reader.next_message()
-                except InvalidMessageError:
-                    override.reject()
-                    continue
-                except FramingError:
-                    self.dropped_bad += 1
-                    self._drop(observer, now_ns, slow=None)
-                    break
-                if message is None:
-                    break
-                override.receive(observer.key, message.seq, message.override_pct, now_ns)
+            except FramingError:
+                self.dropped_bad += 1
+                self._drop(observer, now_ns, slow=None)
+                return
+            if message is None:
+                return
+            override.receive(observer.key, message.seq, message.override_pct, now_ns)
 
     def _drop(self, observer: _Observer, now_ns: int, *, slow: bool | None) -> None:
         """Close `observer` (counted by why: slow, gone, or None: already counted)."""
         if observer not in self._observers:
             return
         self._observers.remove(observer)
+        fd = observer.sock.fileno()
+        self._by_fd.pop(fd, None)
+        self._poller.unregister(fd)
         observer.sock.close()
         if slow is True:
             self.dropped_slow += 1

@@ -104,8 +104,7 @@ def test_an_observer_at_full_override_changes_nothing_and_sees_every_state(
     # tick's own values.
     assert [s.tick for s in states] == list(range(5, TICKS, 5))
     for s in states[::20]:
-        # The measurement the tick had: the robot's step of the tick before.
-        assert s.measured_rad == tuple(trace.meas[s.tick - 1])
+        assert s.measured_rad == tuple(trace.meas[s.tick])
         assert s.commanded_rad == tuple(trace.cmd[s.tick])
         assert s.target_rad == tuple(trace.target[s.tick])
         assert s.release_ns == int(trace.release_ns[s.tick])
@@ -144,9 +143,10 @@ def test_a_silent_override_observer_stops_the_robot_smoothly(profile: RobotProfi
     report = summarize(loop)
     trace = report.trace
     override = trace.override_pct
-    # 200 ms without a new override (the fake clock's): 0 from then on, once.
+    # 200 ms (100 ticks of the fake clock) after the override was read (the intake after the
+    # connection was taken: tick 6), checked at the intakes (every 5 ticks): 0, once.
     timeout_tick = int(np.argmax(override == 0.0))
-    assert 100 <= timeout_tick <= 110
+    assert 106 <= timeout_tick <= 112
     assert np.all(override[timeout_tick:] == 0.0)
     assert report.sections["override"]["timeouts"] == 1
     velocity = np.diff(trace.cmd, axis=0) / PERIOD_S
