@@ -1,6 +1,7 @@
 """`teleop-demo`: the server and the client as two real processes, then the run's numbers and plots.
 
     teleop-demo [--source SPEC] [--mode {joints,ik}] [--duration S] [--out DIR] [--no-realtime]
+                [--scene FILE]
 
 Starts `teleop-server` on a free port (from the bundled motion-capture recording by default,
 replayed in a loop) and `c5g-client` against it for `--duration` seconds; the client ends by its
@@ -9,6 +10,11 @@ log with the client's tick record by ``seq`` for the end-to-end latency, prints 
 and writes, into `--out` (default a new folder under ``runs/``): both processes' logs, the
 client's report and trajectory CSV, the send log, ``summary.json`` and the PNG plots.
 
+With ``--scene FILE`` a third process, ``c5g-collision`` (thesis 5.2.2), watches the client's
+state stream (``--state-port``) with that scene and sends the speed override; its JSON summary
+goes into the folder (``collision.json``, and ``summary.json``'s ``collision``) and the override's
+time course into ``override.png``.
+
 Exit codes: 0 both processes ran and exited cleanly; 1 a process failed (its stderr tail is
 printed) or the client raised a fault; 2 a usage error.
 """
@@ -16,6 +22,7 @@ printed) or the client raised a fault; 2 a usage error.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import datetime as dt
 import json
 import signal
@@ -26,7 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from measurement.errors import DemoError, MeasurementError
-from measurement.processes import ManagedProcess, console_script
+from measurement.processes import ManagedProcess, console_script, free_port
 from teleop_cli.errors import EXIT_USAGE, UsageError
 from teleop_cli.parser import ArgumentParser
 
@@ -53,6 +60,12 @@ PLOT_JOINTS = "joints.png"
 PLOT_WAKE = "wake_latency_hist.png"
 PLOT_EXEC = "exec_time_parts.png"
 PLOT_LATENCY = "end_to_end_latency_hist.png"
+PLOT_OVERRIDE = "override.png"
+MONITOR_STDOUT = "collision.stdout.log"
+MONITOR_STDERR = "collision.log"
+MONITOR_REPORT = "collision.json"
+MONITOR_STOP_TIMEOUT_S = 15.0
+"""How long the monitor may take to end once the client's stream is over."""
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -76,6 +89,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--realtime", action=argparse.BooleanOptionalAction, default=True,
                    help="the client's real-time set-up (default on; degrades without "
                    "privileges)")  # fmt: skip
+    p.add_argument("--scene", type=Path, default=None, metavar="FILE",
+                   help="run c5g-collision with this scene against the client (off)")  # fmt: skip
     p.add_argument("--no-plots", dest="plots", action="store_false", help="skip the PNG plots")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                    help="progress bar on stderr (default: when stderr is a terminal)")  # fmt: skip
@@ -117,6 +132,14 @@ def _server_command(args: argparse.Namespace, out: Path) -> list[str]:
     return command
 
 
+def _monitor_command(args: argparse.Namespace, out: Path, state_port: int) -> list[str]:
+    return [
+        *console_script("c5g-collision"),
+        "--scene", str(args.scene), "--client", f"127.0.0.1:{state_port}",
+        "--report", str(out / MONITOR_REPORT), "--no-status",
+    ]  # fmt: skip
+
+
 def _client_command(args: argparse.Namespace, out: Path, port: int) -> list[str]:
     command = [
         *console_script("c5g-client"),
@@ -128,6 +151,8 @@ def _client_command(args: argparse.Namespace, out: Path, port: int) -> list[str]
     ]  # fmt: skip
     if not args.realtime:
         command.append("--no-realtime")
+    if args.state_port is not None:
+        command += ["--state-port", str(args.state_port)]
     return command
 
 
@@ -173,15 +198,28 @@ def run_pair(
         stderr_path=out / SERVER_STDERR,
     ) as server:
         port = server.wait_for_port(STARTUP_TIMEOUT_S)
-        with ManagedProcess(
-            "c5g-client",
-            _client_command(args, out, port),
-            stdout_path=out / CLIENT_STDOUT,
-            stderr_path=out / CLIENT_STDERR,
-        ) as client:
-            before = cpu_times()
-            client_code = _wait_with_progress(client, server, args.duration, progress)
-            steal = steal_percent(before, cpu_times())
+        with contextlib.ExitStack() as monitored:
+            monitor = None
+            if args.scene is not None:
+                # Started first: it keeps trying until the client's state port opens, and the
+                # server streams only once the client is connected.
+                monitor = monitored.enter_context(ManagedProcess(
+                    "c5g-collision",
+                    _monitor_command(args, out, args.state_port),
+                    stdout_path=out / MONITOR_STDOUT,
+                    stderr_path=out / MONITOR_STDERR,
+                ))  # fmt: skip
+            with ManagedProcess(
+                "c5g-client",
+                _client_command(args, out, port),
+                stdout_path=out / CLIENT_STDOUT,
+                stderr_path=out / CLIENT_STDERR,
+            ) as client:
+                before = cpu_times()
+                client_code = _wait_with_progress(client, server, args.duration, progress)
+                steal = steal_percent(before, cpu_times())
+            if monitor is not None and monitor.wait(MONITOR_STOP_TIMEOUT_S) != 0:
+                raise monitor.failure("failed")
         server_code = server.stop(signal.SIGINT, SERVER_STOP_TIMEOUT_S)
         if server_code is None:
             raise server.failure(f"did not stop within {SERVER_STOP_TIMEOUT_S:g} s of SIGINT")
@@ -192,10 +230,23 @@ def run_pair(
     return {"teleop-server": server_code, "c5g-client": client_code}, steal
 
 
-def _write_plots(out: Path, analysis: dict[str, Any]) -> list[str]:
+def _write_plots(out: Path, analysis: dict[str, Any], scene: Path | None) -> list[str]:
     from measurement import plots
 
     traj = analysis["trajectory"]
+    extra = []
+    if scene is not None:
+        from c5g_client.report import read_trajectory
+
+        columns = read_trajectory(out / TRAJECTORY)
+        monitor = json.loads((out / MONITOR_REPORT).read_text(encoding="utf-8"))
+        extra.append(
+            plots.plot_override(
+                out / PLOT_OVERRIDE, columns["t_s"], columns["override_pct"],
+                title=f"{scene.name}: min distance {monitor.get('min_distance_m')} m "
+                f"({monitor.get('min_distance_link')} / {monitor.get('min_distance_obstacle')})",
+            )
+        )  # fmt: skip
     report = analysis["report"]
     period_us = float(report["period_s"]) * 1e6
     written = [
@@ -211,6 +262,7 @@ def _write_plots(out: Path, analysis: dict[str, Any]) -> list[str]:
             analysis["end_to_end"].latency_ns / 1000.0,
             note="t0 estimated" if analysis["t0_source"] != "report" else "",
         ),
+        *extra,
     ]
     return [p.name for p in written]
 
@@ -237,13 +289,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     previous = signal.signal(signal.SIGTERM, _interrupt_on_sigterm)
     try:
         out = _out_dir(args.out)
+        args.state_port = free_port() if args.scene is not None else None
         print(f"teleop-demo: writing to {out}", file=sys.stderr)
         codes, steal = run_pair(args, out, progress)
         analysis = analyse(out / REPORT, out / TRAJECTORY, out / SEND_LOG)
         files = sorted(p.name for p in out.iterdir())
         if args.plots:
-            files = sorted({*files, *_write_plots(out, analysis)})
+            files = sorted({*files, *_write_plots(out, analysis, args.scene)})
         summary = summary_json(args, analysis, codes, files=[*files, SUMMARY], steal_pct=steal)
+        if args.scene is not None:
+            summary["collision"] = json.loads((out / MONITOR_REPORT).read_text(encoding="utf-8"))
         (out / SUMMARY).write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
     except MeasurementError as exc:
         print(f"teleop-demo: error: {exc}", file=sys.stderr)

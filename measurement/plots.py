@@ -23,6 +23,7 @@ __all__ = [
     "plot_interpolators",
     "plot_joints",
     "plot_latency_histogram",
+    "plot_override",
     "plot_wake_histogram",
 ]
 
@@ -164,4 +165,17 @@ def plot_interpolators(path: Path, series: Sequence[JointSeries], *, joint: int 
         ax.set_ylabel("deg")
         ax.grid(alpha=0.3)
         ax.legend(loc="best", fontsize="small")
+    return _save(figure, path)
+
+
+def plot_override(path: Path, t_s: FloatArray, override_pct: FloatArray, *, title: str) -> Path:
+    """The speed override in force over the run (percent), from the CSV's ``override_pct``."""
+    figure = Figure(figsize=(9, 3))
+    ax = figure.add_subplot()
+    ax.plot(t_s, override_pct, lw=1.0)
+    ax.set_ylim(-5, 105)
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("override (%)")
+    ax.set_title(title, fontsize=9)
+    ax.grid(True, alpha=0.3)
     return _save(figure, path)

@@ -63,6 +63,27 @@ def test_a_short_demo_writes_every_file_and_the_summary(tmp_path: Path) -> None:
         assert word in done.stdout
 
 
+@pytest.mark.slow
+def test_a_demo_with_a_scene_runs_the_collision_monitor_and_plots_the_override(
+    tmp_path: Path,
+) -> None:
+    from collision.scene import BUNDLED_SCENE
+
+    out = tmp_path / "run"
+    done = _run("--source", "synthetic", "--duration", "4", "--out", str(out),
+                "--scene", str(BUNDLED_SCENE), "--no-realtime")  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    for name in (demo.MONITOR_REPORT, demo.PLOT_OVERRIDE):
+        assert (out / name).stat().st_size > 0, name
+    summary = json.loads((out / demo.SUMMARY).read_text())
+    collision = summary["collision"]
+    assert collision["cycles"] > 0
+    assert collision["end"] == "stream closed by the client"
+    report = json.loads((out / demo.REPORT).read_text())
+    assert report["state_stream"]["accepted"] == 1
+    assert report["override"]["updates"] > 0
+
+
 def test_a_bad_source_fails_with_the_server_stderr(tmp_path: Path) -> None:
     out = tmp_path / "run"
     done = _run("--source", str(tmp_path / "missing.bvh"), "--duration", "3", "--out", str(out))
