@@ -13,6 +13,10 @@ from typing import Annotated
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
+from c5g_client.feedforward import DEFAULT_LEAD as FF_DEFAULT_LEAD
+from c5g_client.feedforward import DEFAULT_OVERSHOOT_DEG as FF_DEFAULT_OVERSHOOT_DEG
+from c5g_client.feedforward import DEFAULT_WINDOW as FF_DEFAULT_WINDOW
+from c5g_client.feedforward import FeedForwardName
 from c5g_client.interpolators.protocol import InterpolatorName
 from c5g_client.timer import DEFAULT_SPIN_NS
 from teleop_cli.flags import Flag
@@ -66,6 +70,29 @@ class ClientConfig(BaseModel):
     )
     interpolator: InterpolatorName = Field(
         default=InterpolatorName.RUCKIG, description="online interpolator"
+    )
+    feedforward: FeedForwardName = Field(
+        default="none",
+        description="velocity: give Ruckig each target's velocity, estimated from the packet "
+        "stream, so that it follows a moving target (c5g_client.feedforward)",
+    )
+    feedforward_window: Annotated[int, Flag(metavar="N")] = Field(
+        default=FF_DEFAULT_WINDOW,
+        ge=1,
+        le=1000,
+        description="packet intervals the velocity estimate spans",
+    )
+    feedforward_lead: Annotated[float, Flag(metavar="INTERVALS")] = Field(
+        default=FF_DEFAULT_LEAD,
+        ge=0.0,
+        le=1000.0,
+        description="aim this many packet intervals ahead along the velocity",
+    )
+    feedforward_overshoot_deg: Annotated[float, Flag(metavar="DEG")] = Field(
+        default=FF_DEFAULT_OVERSHOOT_DEG,
+        gt=0.0,
+        le=360.0,
+        description="cap the velocity so that a target that stops is overshot by at most this",
     )
     stale_timeout_ms: Annotated[float, Flag(metavar="MS")] = Field(
         default=DEFAULT_STALE_TIMEOUT_MS,
@@ -130,6 +157,15 @@ class ClientConfig(BaseModel):
             allowed = ", ".join(f"{p:g}" for p in ALLOWED_PERIODS_MS)
             raise ValueError(f"period {value:g} ms is not one the C5G allows ({allowed})")
         return value
+
+    @model_validator(mode="after")
+    def _feedforward_needs_ruckig(self) -> ClientConfig:
+        if self.feedforward != "none" and self.interpolator is not InterpolatorName.RUCKIG:
+            raise ValueError(
+                f"--feedforward {self.feedforward} needs --interpolator ruckig "
+                f"(not {self.interpolator.value})"
+            )
+        return self
 
     @model_validator(mode="after")
     def _spin_shorter_than_the_period(self) -> ClientConfig:
