@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 import pytest
 
+from c5g_client.interpolators import make_interpolator
 from c5g_client.profile import load_profile
 from c5g_client.report import read_trajectory
 from collision.distance import CollisionWorld
@@ -28,7 +29,6 @@ START_TIMEOUT_S = 30.0
 # from 1.07 m to 0.52 m high at x = 0.8 m), then up and to the side.
 TABLE = {"name": "table", "type": "box", "center_m": [1.0, 0.0, 0.2],
          "half_extents_m": [0.3, 0.45, 0.2]}  # fmt: skip
-SETTLE_FRAMES = 45
 FAR_AWAY = {"name": "far", "type": "sphere", "center_m": [6.0, 6.0, 6.0], "radius_m": 0.1}
 
 
@@ -133,66 +133,58 @@ def test_the_monitor_keeps_the_robot_off_an_obstacle_in_the_operators_path(
     assert summary["end"] == "stream closed by the client"
 
 
-def first_ticks(columns: dict[str, np.ndarray]) -> dict[int, int]:
-    """The first tick that applied each seq."""
-    seq = columns["seq"].astype(int)
-    return {int(seq[k]): int(k) for k in np.flatnonzero(np.diff(seq, prepend=0) > 0)}
+def replay_without_monitor(columns: dict[str, np.ndarray], holds: set[int]) -> np.ndarray:
+    """The commands an unmonitored client computes for the same packets at the same ticks:
+    a fresh Ruckig interpolator seeded at the home pose, each newly applied target handed over
+    in the tick it came, the run's watchdog holds where they were (the loop's steps 2 to 4)."""
+    profile = load_profile()
+    interp = make_interpolator("ruckig", profile, PERIOD_S)
+    interp.reset(profile.home_rad.copy())
+    seq = columns["seq"]
+    targets = np.stack([columns[f"target_{i}"] for i in range(1, 7)], axis=1)
+    out = np.empty_like(targets)
+    for k in range(len(seq)):
+        if k > 0 and seq[k] != seq[k - 1]:
+            interp.set_target(targets[k])
+        if k in holds:
+            interp.hold()
+        interp.step()
+        out[k] = interp.position
+    return out
 
 
 @pytest.mark.slow
 def test_without_an_obstacle_the_run_is_the_unmonitored_one_and_killing_the_monitor_stops(
     processes: ProcessGroup, tmp_path: Path
 ) -> None:
-    monitored_dir = tmp_path / "monitored"
-    plain_dir = tmp_path / "plain"
-    monitored_dir.mkdir()
-    plain_dir.mkdir()
     state_port = free_port()
-    client, port = start_client(processes, monitored_dir, "run", 13.0, state_port=state_port)
-    monitor = start_monitor(processes, monitored_dir, state_port, [FAR_AWAY])
-    plain, plain_port = start_client(processes, plain_dir, "run", 10.0, state_port=None)
+    client, port = start_client(processes, tmp_path, "run", 10.0, state_port=state_port)
+    monitor = start_monitor(processes, tmp_path, state_port, [FAR_AWAY])
     start_server(processes, port)
-    start_server(processes, plain_port)
-    time.sleep(7.0)
+    time.sleep(6.0)
     os.killpg(monitor.pid, signal.SIGKILL)
     killed_at = time.monotonic()
     finish(client)
-    finish(plain)
     assert time.monotonic() - killed_at > 2.0  # the client ran on after the kill
 
-    columns = read_trajectory(monitored_dir / "run.csv")
-    reference = read_trajectory(plain_dir / "run.csv")
-    # Until the kill the monitor never slowed the robot, and it moved as the unmonitored one.
+    columns = read_trajectory(tmp_path / "run.csv")
+    report = json.loads((tmp_path / "run.json").read_text())
+    # Until the kill the monitor never slowed the robot...
     override = columns["override_pct"]
     kill_tick = int(np.argmax(override < 100.0))
     assert kill_tick > 0 and np.all(override[:kill_tick] == 100.0)
-    mine, theirs = first_ticks(columns), first_ticks(reference)
-    # From the operator's 46th frame on: before, the robot runs from its home pose to the
-    # operator's first one at its speed limits, where one tick of arrival time is 0.016 rad.
-    common = [
-        s for s in sorted(set(mine) & set(theirs)) if s > SETTLE_FRAMES and mine[s] < kill_tick
-    ]
-    assert len(common) > 45  # one and a half seconds of the operator at 30 Hz
-    # Same targets, same interpolation (exactly: test_override_loop); what differs between two
-    # runs is when each packet arrived, by ticks, by tens of ticks when the shared machine is
-    # loaded. So each of this run's positions is compared with the other run's within 50 ticks
-    # of the same packet.
-    q, q_ref = measured(columns), measured(reference)
-    gaps = np.array([
-        np.min(np.max(np.abs(q_ref[max(0, theirs[s] - 50) : theirs[s] + 51] - q[mine[s]]), axis=1))
-        for s in common
-    ])  # fmt: skip
-    p50, p95 = np.percentile(gaps, [50, 95])
-    print(f"{len(common)} targets; joint difference p50 {p50:.4f}, p95 {p95:.4f}, "
-          f"max {gaps.max():.4f} rad")  # fmt: skip
-    assert p50 < 0.02
-    assert p95 < 0.1
+    assert np.count_nonzero(columns["seq"][:kill_tick]) > 45  # 1.5 s of the operator at least
+    # ... and the robot moved exactly as without a monitor: the same commands for the same
+    # packets (two runs of two clients differ only by when each packet arrived, which on a
+    # loaded machine is tens of ticks; this compares like with like).
+    holds = {pm["tick"] for pm in report["post_mortem"] if pm["kind"] == "watchdog_hold"}
+    cmd = np.stack([columns[f"cmd_{i}"] for i in range(1, 7)], axis=1)
+    alone = replay_without_monitor(columns, holds)
+    np.testing.assert_allclose(cmd[:kill_tick], alone[:kill_tick], atol=1e-6)
 
     # After the kill: the fail-safe (the monitor's connection closed) and a smooth stop.
-    report = json.loads((monitored_dir / "run.json").read_text())
     assert report["override"]["disconnects"] == 1
     assert np.all(override[kill_tick:] == 0.0)
-    cmd = np.stack([columns[f"cmd_{i}"] for i in range(1, 7)], axis=1)
     velocity = np.diff(cmd[kill_tick - 2 :], axis=0) / PERIOD_S
     acceleration = np.diff(velocity, axis=0) / PERIOD_S
     profile = load_profile()
