@@ -23,7 +23,6 @@ import socket
 import ssl
 import time
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass
 from typing import Protocol
 
 from protocol import Mode, pack
@@ -31,6 +30,7 @@ from teleop_server.config import ServerConfig
 from teleop_server.errors import ServerError
 from teleop_server.fanout import ClientConnection, ClientStats
 from teleop_server.pacing import DeadlineTimer
+from teleop_server.run_summary import ServerSummary, log_summary
 from teleop_server.send_log import SendLog
 from teleop_server.skeleton import SkeletonFrame
 
@@ -59,20 +59,6 @@ class FramePipeline(Protocol):
     frame, in the order they go out; none for a frame without values."""
 
     def packets(self, frame: SkeletonFrame) -> Sequence[tuple[Mode, tuple[float, ...]]]: ...
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class ServerSummary:
-    """What a run did, for the shutdown line and for tests."""
-
-    packets: int
-    frames_without_values: int
-    clients_served: int
-    connections_refused: int
-    clients: tuple[ClientStats, ...]
-    paced_frames: int
-    mean_late_us: float
-    max_late_us: float
 
 
 class TeleopServer:
@@ -138,7 +124,7 @@ class TeleopServer:
         self._fanout = tuple(self._clients)
         stats = client.stats()
         self._history.append(stats)
-        reason = f" ({exc})" if exc is not None else ""
+        reason = f" ({exc})" if exc is not None and not _closed_by_peer(exc) else ""
         extra = (
             f", discarded {stats.discarded_bytes} bytes it sent" if stats.discarded_bytes else ""
         )
@@ -182,6 +168,12 @@ class TeleopServer:
             if producer.done():
                 producer.result()  # a SourceError mid-stream ends the run here
                 if self.config.once:
+                    if self._served == 0:
+                        logger.warning(
+                            "--once: no client connected, the %d packets went to nobody "
+                            "(--wait-clients N starts the source once N clients are connected)",
+                            self._packets,
+                        )
                     await self._drain(ONCE_DRAIN_TIMEOUT_S)
                 else:
                     logger.info(
@@ -199,7 +191,8 @@ class TeleopServer:
             for signum in handled:
                 loop.remove_signal_handler(signum)
         summary = self.summary()
-        _log_summary(summary)
+        waiting = None if self._enough_clients.is_set() else len(self._clients)
+        log_summary(summary, source=self._source.name, config=self.config, waiting=waiting)
         return summary
 
     async def _listen(self, loop: asyncio.AbstractEventLoop) -> asyncio.Server:
@@ -351,29 +344,13 @@ class TeleopServer:
         )
 
 
+def _closed_by_peer(exc: Exception) -> bool:
+    """A client that closed its end while the server was writing: its normal way to leave."""
+    return isinstance(exc, BrokenPipeError | ConnectionResetError)
+
+
 def _format_address(address: object) -> str:
     if isinstance(address, tuple):
         host = str(address[0])
         return f"[{host}]:{address[1]}" if ":" in host else f"{host}:{address[1]}"
     return str(address)
-
-
-def _log_summary(summary: ServerSummary) -> None:
-    clients = "; ".join(
-        f"{c.peer} sent {c.sent} dropped {c.dropped} unsent {c.unsent}" for c in summary.clients
-    )
-    pacing = (
-        f", pacing late mean {summary.mean_late_us:.0f} us max {summary.max_late_us:.0f} us"
-        if summary.paced_frames
-        else ""
-    )
-    logger.info(
-        "shutdown: %d packets produced (%d frames without values), %d clients served, "
-        "%d connections refused%s; clients: %s",
-        summary.packets,
-        summary.frames_without_values,
-        summary.clients_served,
-        summary.connections_refused,
-        pacing,
-        clients or "none",
-    )
