@@ -9,26 +9,36 @@ log with the client's tick record by ``seq`` for the end-to-end latency, prints 
 and writes, into `--out` (default a new folder under ``runs/``): both processes' logs, the
 client's report and trajectory CSV, the send log, ``summary.json`` and the PNG plots.
 
+SIGINT or SIGTERM during the run stops the client with a SIGINT of its own, so that it writes the
+report and CSV of what it ran; that partial run is analysed and kept like a whole one. A run that
+fails before the client wrote a report leaves no folder behind (the error shows the logs' tail).
+
 Exit codes: 0 both processes ran and exited cleanly; 1 a process failed (its stderr tail is
-printed) or the client raised a fault; 2 a usage error.
+printed) or the client raised a fault; 2 a usage error (nothing is started, no folder made);
+130 / 143 stopped by SIGINT / SIGTERM (the partial run analysed when the client had run).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import datetime as dt
 import json
+import math
 import signal
 import sys
 import time
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from measurement.errors import DemoError, MeasurementError
 from measurement.processes import ManagedProcess, console_script
 from teleop_cli.errors import EXIT_USAGE, UsageError
+from teleop_cli.output import write_stdout
 from teleop_cli.parser import ArgumentParser
+from teleop_cli.signals import interrupt_on_signals, interrupted_status, signal_name
 
 EXIT_OK = 0
 EXIT_FAILURE = 1
@@ -36,6 +46,8 @@ DEFAULT_DURATION_S = 20.0
 STARTUP_TIMEOUT_S = 60.0
 """Allowance for either process to start (imports, loading a recording, pybullet) on a busy
 machine, beyond the run's duration."""
+CLIENT_STOP_TIMEOUT_S = 30.0
+"""How long the client may take to end after SIGINT (it writes its report and its CSV)."""
 SERVER_STOP_TIMEOUT_S = 15.0
 """How long the server may take to end after SIGINT (it flushes the clients and the send log)."""
 PROGRESS_POLL_S = 0.1
@@ -158,14 +170,24 @@ def _wait_with_progress(
                 raise client.failure(f"did not finish within {duration_s + STARTUP_TIMEOUT_S:g} s")
 
 
-def run_pair(
-    args: argparse.Namespace, out: Path, progress: bool
-) -> tuple[dict[str, int], dict[str, float]]:
-    """Start the server, then the client; end the client by its duration and the server by
-    SIGINT. Returns both exit codes and the CPUs' steal time during the client's run (%); both
-    processes are gone when it returns or raises."""
+@dataclass(frozen=True, slots=True, kw_only=True)
+class PairRun:
+    """What `run_pair` did: both exit codes, the steal time, and the signal (if any) that cut
+    the client's run short (its report and CSV are then those of the partial run)."""
+
+    codes: dict[str, int]
+    steal: dict[str, float]
+    interrupted: KeyboardInterrupt | None = None
+
+
+def run_pair(args: argparse.Namespace, out: Path, progress: bool) -> PairRun:
+    """Start the server, then the client; end the client by its duration (or, on SIGINT or
+    SIGTERM, by a SIGINT of its own: it writes what it ran) and the server by SIGINT. Returns
+    both exit codes and the CPUs' steal time during the client's run (%); both processes are gone
+    when it returns or raises."""
     from measurement.steal import cpu_times, steal_percent
 
+    interrupted: KeyboardInterrupt | None = None
     with ManagedProcess(
         "teleop-server",
         _server_command(args, out),
@@ -180,7 +202,14 @@ def run_pair(
             stderr_path=out / CLIENT_STDERR,
         ) as client:
             before = cpu_times()
-            client_code = _wait_with_progress(client, server, args.duration, progress)
+            try:
+                client_code = _wait_with_progress(client, server, args.duration, progress)
+            except KeyboardInterrupt as exc:
+                interrupted = exc
+                code = client.stop(signal.SIGINT, CLIENT_STOP_TIMEOUT_S)
+                if code is None:
+                    raise client.failure("did not stop after SIGINT") from None
+                client_code = code
             steal = steal_percent(before, cpu_times())
         server_code = server.stop(signal.SIGINT, SERVER_STOP_TIMEOUT_S)
         if server_code is None:
@@ -189,7 +218,8 @@ def run_pair(
             raise client.failure("failed")
         if server_code != 0:
             raise server.failure("failed")
-    return {"teleop-server": server_code, "c5g-client": client_code}, steal
+    codes = {"teleop-server": server_code, "c5g-client": client_code}
+    return PairRun(codes=codes, steal=steal, interrupted=interrupted)
 
 
 def _write_plots(out: Path, analysis: dict[str, Any]) -> list[str]:
@@ -215,16 +245,34 @@ def _write_plots(out: Path, analysis: dict[str, Any]) -> list[str]:
     return [p.name for p in written]
 
 
-def _interrupt_on_sigterm(signum: int, frame: object) -> None:
-    raise KeyboardInterrupt
+LOG_FILES = (SERVER_STDOUT, SERVER_STDERR, CLIENT_STDOUT, CLIENT_STDERR, SEND_LOG)
+
+
+def _discard_logs_only(out: Path, created: bool) -> None:
+    """A folder this run made that holds nothing but its logs is removed (what went wrong was
+    printed with the logs' tail): only a run with a report leaves a folder."""
+    if not created or (out / REPORT).exists():
+        return
+    for name in LOG_FILES:
+        (out / name).unlink(missing_ok=True)
+    with contextlib.suppress(OSError):  # not empty: something else is in it, keep it
+        out.rmdir()
+
+
+def _check_arguments(args: argparse.Namespace) -> None:
+    from teleop_server.sources import SYNTHETIC_SPEC
+
+    if not (math.isfinite(args.duration) and args.duration > 0):
+        raise UsageError(f"--duration: must be a finite number > 0, got {args.duration:g}")
+    if args.source != SYNTHETIC_SPEC and not Path(args.source).is_file():
+        raise UsageError(f"--source {args.source}: no such file")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run `teleop-demo`; returns the exit code."""
     try:
         args = build_parser().parse_args(argv)
-        if not args.duration > 0:
-            raise UsageError("--duration must be positive")
+        _check_arguments(args)
     except UsageError as exc:
         print(f"teleop-demo: error: {exc} (see --help)", file=sys.stderr)
         return EXIT_USAGE
@@ -233,28 +281,45 @@ def main(argv: Sequence[str] | None = None) -> int:
     from measurement.run_summary import analyse, format_table, summary_json
 
     progress = sys.stderr.isatty() if args.progress is None else bool(args.progress)
-    # SIGTERM like Ctrl-C: both children are stopped on the way out, none is left behind.
-    previous = signal.signal(signal.SIGTERM, _interrupt_on_sigterm)
-    try:
-        out = _out_dir(args.out)
-        print(f"teleop-demo: writing to {out}", file=sys.stderr)
-        codes, steal = run_pair(args, out, progress)
-        analysis = analyse(out / REPORT, out / TRAJECTORY, out / SEND_LOG)
-        files = sorted(p.name for p in out.iterdir())
-        if args.plots:
-            files = sorted({*files, *_write_plots(out, analysis)})
-        summary = summary_json(args, analysis, codes, files=[*files, SUMMARY], steal_pct=steal)
-        (out / SUMMARY).write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
-    except MeasurementError as exc:
-        print(f"teleop-demo: error: {exc}", file=sys.stderr)
-        return EXIT_FAILURE
-    except KeyboardInterrupt:
-        print("teleop-demo: interrupted (both processes stopped)", file=sys.stderr)
-        return EXIT_FAILURE
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-    print(format_table(summary))
-    if codes["c5g-client"] != 0:
+    out = args.out
+    created = out is None or not out.exists()
+    # SIGINT and SIGTERM alike: the client is stopped so that it writes its partial run, which
+    # is analysed; both children are stopped on the way out, none is left behind.
+    with interrupt_on_signals():
+        try:
+            out = _out_dir(args.out)
+            print(f"teleop-demo: writing to {out}", file=sys.stderr)
+            pair = run_pair(args, out, progress)
+            analysis = analyse(out / REPORT, out / TRAJECTORY, out / SEND_LOG)
+            files = sorted(p.name for p in out.iterdir())
+            if args.plots:
+                files = sorted({*files, *_write_plots(out, analysis)})
+            summary = summary_json(
+                args, analysis, pair.codes, files=[*files, SUMMARY], steal_pct=pair.steal
+            )
+            if pair.interrupted is not None:
+                summary["interrupted_by"] = signal_name(pair.interrupted)
+            (out / SUMMARY).write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
+        except MeasurementError as exc:
+            print(f"teleop-demo: error: {exc}", file=sys.stderr)
+            if out is not None:
+                _discard_logs_only(out, created)
+            return EXIT_FAILURE
+        except KeyboardInterrupt as exc:
+            name = signal_name(exc)
+            print(f"teleop-demo: stopped by {name}; both processes stopped, nothing analysed",
+                  file=sys.stderr)  # fmt: skip
+            if out is not None:
+                _discard_logs_only(out, created)
+            return interrupted_status(exc)
+    write_stdout(format_table(summary) + "\n")
+    if pair.interrupted is not None:
+        ran_s = summary["client"].get("duration_s", 0.0)
+        print(f"teleop-demo: stopped by {signal_name(pair.interrupted)}: the partial run "
+              f"({ran_s:g} s of the client's) is analysed above and kept in {out}",
+              file=sys.stderr)  # fmt: skip
+        return interrupted_status(pair.interrupted)
+    if pair.codes["c5g-client"] != 0:
         print("teleop-demo: the client raised a fault (see faults above)", file=sys.stderr)
         return EXIT_FAILURE
     return EXIT_OK

@@ -7,7 +7,10 @@ import json
 import signal
 import socket
 import subprocess
+import time
 from pathlib import Path
+
+import pytest
 
 from measurement.processes import console_script
 from protocol import PACKET_SIZE
@@ -117,3 +120,57 @@ def test_a_client_that_leaves_is_logged_without_broken_pipe(processes: ProcessGr
     assert line.split("INFO ")[1].startswith("client 127.0.0.1:")
     assert "disconnected: sent " in line
     assert "Broken pipe" not in log and "Errno" not in log
+
+
+# -- teleop-demo -------------------------------------------------------------------------------
+def test_demo_with_a_missing_source_leaves_no_run_folder(tmp_path: Path) -> None:
+    missing = tmp_path / "missing.bvh"
+    done = run_tool("teleop-demo", "--source", str(missing), "--duration", "1", cwd=tmp_path)
+    assert done.returncode == 2
+    assert done.stderr.strip() == (
+        f"teleop-demo: error: --source {missing}: no such file (see --help)"
+    )
+    assert list(tmp_path.iterdir()) == []  # no runs/<timestamp> with only logs in it
+
+
+def test_demo_whose_server_fails_leaves_no_folder_with_only_logs(tmp_path: Path) -> None:
+    broken = tmp_path / "broken.bvh"
+    broken.write_text("not a BVH file\n")
+    out = tmp_path / "run"
+    done = run_tool("teleop-demo", "--source", str(broken), "--duration", "1", "--out", str(out))
+    assert done.returncode == 1
+    assert done.stderr.splitlines()[1].startswith("teleop-demo: error: teleop-server ")
+    assert not out.exists()
+
+
+def _wait_for_file_text(path: Path, text: str, process: subprocess.Popen[bytes]) -> None:
+    deadline = time.monotonic() + TOOL_TIMEOUT_S
+    while not (path.exists() and text in path.read_text(errors="replace")):
+        assert process.poll() is None, f"ended before {text!r} was in {path}"
+        assert time.monotonic() < deadline, f"{text!r} not in {path} within {TOOL_TIMEOUT_S} s"
+        time.sleep(0.05)
+
+
+@pytest.mark.slow
+def test_demo_interrupted_keeps_and_analyses_the_partial_run(
+    processes: ProcessGroup, tmp_path: Path
+) -> None:
+    out = tmp_path / "run"
+    demo = processes.start(
+        "teleop-demo", "--duration", "60", "--out", str(out), "--no-plots", "--no-realtime"
+    )
+    # The client is connected: the server logged it.
+    _wait_for_file_text(out / "server.log", "connected (1 connected)", demo)
+    demo.send_signal(signal.SIGINT)
+    stdout, stderr = demo.communicate(timeout=TOOL_TIMEOUT_S)
+    assert demo.returncode == 128 + signal.SIGINT, stderr.decode()
+    last = stderr.decode().splitlines()[-1]
+    assert last.startswith("teleop-demo: stopped by SIGINT: the partial run (")
+    assert last.endswith(f"s of the client's) is analysed above and kept in {out}")
+    assert b"Traceback" not in stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["interrupted_by"] == "SIGINT"
+    assert summary["exit_codes"] == {"teleop-server": 0, "c5g-client": 0}
+    assert 0 < summary["client"]["duration_s"] < 60
+    assert (out / "client_report.json").is_file() and (out / "trajectory.csv").is_file()
+    assert b"ticks" in stdout  # the table of what ran
