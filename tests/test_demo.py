@@ -6,6 +6,7 @@ Timing figures are whatever this machine gives: they are checked for presence, n
 from __future__ import annotations
 
 import json
+import signal
 import subprocess
 import time
 from pathlib import Path
@@ -63,13 +64,15 @@ def test_a_short_demo_writes_every_file_and_the_summary(tmp_path: Path) -> None:
         assert word in done.stdout
 
 
-def test_a_bad_source_fails_with_the_server_stderr(tmp_path: Path) -> None:
+def test_a_bad_source_fails_with_the_server_stderr_and_leaves_no_folder(tmp_path: Path) -> None:
+    broken = tmp_path / "broken.bvh"
+    broken.write_text("not a BVH file\n")
     out = tmp_path / "run"
-    done = _run("--source", str(tmp_path / "missing.bvh"), "--duration", "3", "--out", str(out))
+    done = _run("--source", str(broken), "--duration", "3", "--out", str(out))
     assert done.returncode == 1
     assert "teleop-server exited before listening" in done.stderr
-    assert "missing.bvh" in done.stderr  # the server's own message, from its log tail
-    assert not (out / demo.REPORT).exists()
+    assert "broken.bvh" in done.stderr  # the server's own message, from its log tail
+    assert not out.exists()  # no folder with only logs in it
 
 
 def test_usage_errors_exit_2(capsys: pytest.CaptureFixture[str]) -> None:
@@ -111,8 +114,8 @@ def test_sigterm_stops_both_processes(tmp_path: Path) -> None:
         assert len(_processes_naming(str(out))) == 2
         demo_process.terminate()
         _, stderr = demo_process.communicate(timeout=30)
-        assert demo_process.returncode == 1
-        assert "interrupted" in stderr
+        assert demo_process.returncode == 128 + signal.SIGTERM
+        assert "stopped by SIGTERM" in stderr and "Traceback" not in stderr
         assert _processes_naming(str(out)) == []
     finally:
         if demo_process.poll() is None:

@@ -133,16 +133,6 @@ def test_demo_with_a_missing_source_leaves_no_run_folder(tmp_path: Path) -> None
     assert list(tmp_path.iterdir()) == []  # no runs/<timestamp> with only logs in it
 
 
-def test_demo_whose_server_fails_leaves_no_folder_with_only_logs(tmp_path: Path) -> None:
-    broken = tmp_path / "broken.bvh"
-    broken.write_text("not a BVH file\n")
-    out = tmp_path / "run"
-    done = run_tool("teleop-demo", "--source", str(broken), "--duration", "1", "--out", str(out))
-    assert done.returncode == 1
-    assert done.stderr.splitlines()[1].startswith("teleop-demo: error: teleop-server ")
-    assert not out.exists()
-
-
 def _wait_for_file_text(path: Path, text: str, process: subprocess.Popen[bytes]) -> None:
     deadline = time.monotonic() + TOOL_TIMEOUT_S
     while not (path.exists() and text in path.read_text(errors="replace")):
