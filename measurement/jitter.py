@@ -28,7 +28,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
+import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -52,6 +54,10 @@ from measurement.jitter_rows import (
 from measurement.load import maybe_load
 from measurement.percentiles import cyclictest_command, run_cyclictest
 from measurement.steal import cpu_times, steal_and_total
+from teleop_cli.errors import EXIT_USAGE, UsageError
+from teleop_cli.output import write_stdout
+from teleop_cli.parser import ArgumentParser
+from teleop_cli.signals import interrupt_on_signals, interrupted_status, signal_name
 
 __all__ = ["ROW_NAMES", "JitterRow", "main", "merge_rows", "rows_to_json"]
 
@@ -143,7 +149,7 @@ def cyclictest_row(args: argparse.Namespace, period_ns: int, ticks: int, cpu: in
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="c5g-jitter", description=__doc__.splitlines()[0])
+    p = ArgumentParser(prog="c5g-jitter", description=__doc__.splitlines()[0])
     p.add_argument("--period-ms", type=float, default=DEFAULT_PERIOD_MS,
                    help=f"loop period (default {DEFAULT_PERIOD_MS:g})")  # fmt: skip
     p.add_argument("--duration", type=float, default=DEFAULT_DURATION_S, metavar="S",
@@ -163,15 +169,25 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    if args.period_ms <= 0 or args.duration <= 0:
-        parser.error("--period-ms and --duration must be positive")
+def _check_arguments(args: argparse.Namespace) -> None:
+    for flag, value in (("--period-ms", args.period_ms), ("--duration", args.duration)):
+        if not (math.isfinite(value) and value > 0):
+            raise UsageError(f"{flag}: must be a finite number > 0, got {value:g}")
     if args.rounds < 1:
-        parser.error("--rounds must be at least 1")
+        raise UsageError(f"--rounds: must be at least 1, got {args.rounds}")
     if not 1 <= args.priority <= 99:
-        parser.error("--priority must be in 1..99")
+        raise UsageError(f"--priority: must be in 1..99, got {args.priority}")
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    try:
+        args = build_parser().parse_args(argv)
+        _check_arguments(args)
+    except UsageError as exc:
+        print(f"c5g-jitter: error: {exc} (see --help)", file=sys.stderr)
+        return EXIT_USAGE
+    except SystemExit as exc:  # --help
+        return exc.code if isinstance(exc.code, int) else 0
     period_ns = round(args.period_ms * NS_PER_MS)
     ticks = max(1, round(args.duration * 1e9 / period_ns))
     cpu = args.cpu if args.cpu is not None else max(os.sched_getaffinity(0))
@@ -181,36 +197,59 @@ def main(argv: Sequence[str] | None = None) -> int:
     parts: dict[str, list[JitterRow]] = {name: [] for name in ROW_NAMES}
     scheduling: SchedulingReport | None = None
     steal0, total0 = steal_and_total(cpu_times())
-    with maybe_load(args.load, cpu):
-        for k in range(rounds):
-            # Split the ticks as evenly as possible: round k gets its share, the total is exact.
-            n = ticks * (k + 1) // rounds - ticks * k // rounds
-            parts["cyclictest"].append(cyclictest_row(args, period_ns, n, cpu))
-            for python_row in (naive_sleep_row, naive_asyncio_row, project_loop_row):
-                row, scheduling = in_session(settings, python_row, period_ns, n)
-                parts[row.name].append(row)
-            parts["project-client"].append(
-                client_row(period_ms=args.period_ms, duration_s=n * period_ns / 1e9,
-                           realtime=args.realtime, priority=args.priority, cpu=cpu)
-            )  # fmt: skip
+    done_ticks = 0
+    interrupted: KeyboardInterrupt | None = None
+    # SIGINT or SIGTERM: the running row's process is killed (subprocess.run does it), the
+    # load stopped, and the rounds complete so far are shown.
+    with interrupt_on_signals():
+        try:
+            with maybe_load(args.load, cpu):
+                for k in range(rounds):
+                    # Split the ticks as evenly as possible: round k gets its share.
+                    n = ticks * (k + 1) // rounds - ticks * k // rounds
+                    round_parts = [cyclictest_row(args, period_ns, n, cpu)]
+                    for python_row in (naive_sleep_row, naive_asyncio_row, project_loop_row):
+                        row, scheduling = in_session(settings, python_row, period_ns, n)
+                        round_parts.append(row)
+                    round_parts.append(
+                        client_row(period_ms=args.period_ms, duration_s=n * period_ns / 1e9,
+                                   realtime=args.realtime, priority=args.priority, cpu=cpu)
+                    )  # fmt: skip
+                    for row in round_parts:
+                        parts[row.name].append(row)
+                    done_ticks += n
+        except KeyboardInterrupt as exc:
+            interrupted = exc
+    done_rounds = len(parts["cyclictest"])
+    if interrupted is not None and done_rounds == 0:
+        print(f"c5g-jitter: stopped by {signal_name(interrupted)} in round 1 of {rounds}: "
+              "no round complete, nothing to show", file=sys.stderr)  # fmt: skip
+        return interrupted_status(interrupted)
     rows = [merge_rows(parts[name]) for name in ROW_NAMES]
     steal1, total1 = steal_and_total(cpu_times())
     steal = (steal1 - steal0) / (total1 - total0) if total1 > total0 else None
+    duration_s = done_ticks * period_ns / 1e9
 
-    print(f"# period {args.period_ms:g} ms, {args.duration:g} s per row in {rounds} round(s), "
-          f"{'under load' if args.load else 'no load'}, wake-up latency in µs")  # fmt: skip
+    load = "under load" if args.load else "no load"
+    lines = [f"# period {args.period_ms:g} ms, {duration_s:g} s per row in {done_rounds} "
+             f"round(s), {load}, wake-up latency in µs"]  # fmt: skip
     if steal is not None:
-        print(f"# hypervisor steal time during the run: {100 * steal:.1f} % of the CPUs")
+        lines.append(f"# hypervisor steal time during the run: {100 * steal:.1f} % of the CPUs")
     if scheduling is not None and scheduling.notes:
-        print("# real-time set-up, not obtained: " + "; ".join(scheduling.notes))
-    print(format_table(rows))
+        lines.append("# real-time set-up, not obtained: " + "; ".join(scheduling.notes))
+    lines.append(format_table(rows))
+    write_stdout("\n".join(lines) + "\n")
     if args.json is not None:
-        document = rows_to_json(rows, period_s=period_ns / 1e9, duration_s=args.duration,
+        document = rows_to_json(rows, period_s=period_ns / 1e9, duration_s=duration_s,
                                 load=args.load, scheduling=scheduling)  # fmt: skip
         document["steal_fraction"] = steal
         args.json.write_text(json.dumps(document, indent=2) + "\n")
     if args.plot is not None:
         plot_rows(rows, args.plot, period_ms=args.period_ms, load=args.load)
+    if interrupted is not None:
+        print(f"c5g-jitter: stopped by {signal_name(interrupted)} after {done_rounds} of "
+              f"{rounds} rounds: the table is of those", file=sys.stderr)  # fmt: skip
+        return interrupted_status(interrupted)
     return 0
 
 

@@ -164,3 +164,51 @@ def test_demo_interrupted_keeps_and_analyses_the_partial_run(
     assert 0 < summary["client"]["duration_s"] < 60
     assert (out / "client_report.json").is_file() and (out / "trajectory.csv").is_file()
     assert b"ticks" in stdout  # the table of what ran
+
+
+# -- c5g-jitter, c5g-compare-interpolators -----------------------------------------------------
+def _fake_cyclictest(tmp_path: Path) -> tuple[Path, Path]:
+    """A stand-in for cyclictest that logs each call: the first fails at once (its row is then
+    unavailable), the next ones wait (to be killed). Its log says which round has begun."""
+    calls = tmp_path / "calls"
+    script = tmp_path / "cyclictest"
+    script.write_text(
+        f"#!/bin/sh\necho call >> {calls}\n"
+        f'[ "$(wc -l < {calls})" -gt 1 ] && exec sleep 600\nexit 1\n'
+    )
+    script.chmod(0o755)
+    return script, calls
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_jitter_stopped_by_a_signal_shows_the_rounds_done(
+    processes: ProcessGroup, tmp_path: Path, sig: signal.Signals
+) -> None:
+    script, calls = _fake_cyclictest(tmp_path)
+    jitter = processes.start(
+        "c5g-jitter", "--duration", "3", "--rounds", "10", "--no-realtime",
+        "--cyclictest", str(script),
+    )  # fmt: skip
+    # Round 2 has begun (its cyclictest row waits): round 1 is complete.
+    deadline = time.monotonic() + TOOL_TIMEOUT_S
+    while not (calls.exists() and len(calls.read_text().splitlines()) >= 2):
+        assert jitter.poll() is None and time.monotonic() < deadline
+        time.sleep(0.05)
+    jitter.send_signal(sig)
+    stdout, stderr = jitter.communicate(timeout=TOOL_TIMEOUT_S)
+    assert jitter.returncode == 128 + sig, stderr.decode()
+    assert b"Traceback" not in stderr
+    assert stderr.decode().splitlines()[-1] == (
+        f"c5g-jitter: stopped by {sig.name} after 1 of 10 rounds: the table is of those"
+    )
+    assert stdout.startswith(b"# period 2 ms, 0.3 s per row in 1 round(s), no load")
+    assert b"\nnaive-sleep " in stdout  # a row of the table
+
+
+def test_jitter_infinite_duration_is_a_flag_error() -> None:
+    done = run_tool("c5g-jitter", "--duration", "inf")
+    assert done.returncode == 2
+    assert done.stderr == (
+        "c5g-jitter: error: --duration: must be a finite number > 0, got inf (see --help)\n"
+    )
