@@ -47,7 +47,9 @@ from measurement.target_stream import (
 )
 from measurement.tracking import best_lag_ticks, tracking_error
 from teleop_cli.errors import EXIT_USAGE, UsageError
+from teleop_cli.output import write_stdout
 from teleop_cli.parser import ArgumentParser
+from teleop_cli.signals import interrupt_on_signals, interrupted_status, signal_name
 
 __all__ = [
     "InterpolatorResult",
@@ -284,10 +286,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     try:
         args = build_parser().parse_args(argv)
-        if args.duration is not None and not args.duration > 0:
-            raise UsageError("--duration must be positive")
-        if not args.period_ms > 0:
-            raise UsageError("--period-ms must be positive")
+        for flag, value in (("--duration", args.duration), ("--period-ms", args.period_ms)):
+            if value is not None and not (math.isfinite(value) and value > 0):
+                raise UsageError(f"{flag}: must be a finite number > 0, got {value:g}")
     except UsageError as exc:
         print(f"c5g-compare-interpolators: error: {exc} (see --help)", file=sys.stderr)
         return EXIT_USAGE
@@ -295,17 +296,28 @@ def main(argv: Sequence[str] | None = None) -> int:
         return exc.code if isinstance(exc.code, int) else 0
     specs = args.source or [str(DEFAULT_BVH_PATH), SYNTHETIC_SPEC]
     period_s = args.period_ms / 1e3
-    try:
-        profile = load_profile()
-        studies = [
-            study(spec, duration_s=args.duration, profile=profile, period_s=period_s)
-            for spec in specs
-        ]
-    except MeasurementError as exc:
-        print(f"c5g-compare-interpolators: error: {exc}", file=sys.stderr)
-        return 1
+    studies = []
+    interrupted: KeyboardInterrupt | None = None
+    # SIGINT or SIGTERM: the sources studied so far are shown.
+    with interrupt_on_signals():
+        try:
+            profile = load_profile()
+            for spec in specs:
+                studies.append(
+                    study(spec, duration_s=args.duration, profile=profile, period_s=period_s)
+                )
+        except MeasurementError as exc:
+            print(f"c5g-compare-interpolators: error: {exc}", file=sys.stderr)
+            return 1
+        except KeyboardInterrupt as exc:
+            interrupted = exc
+    if interrupted is not None:
+        print(f"c5g-compare-interpolators: stopped by {signal_name(interrupted)} after "
+              f"{len(studies)} of {len(specs)} sources", file=sys.stderr)  # fmt: skip
+        if not studies:
+            return interrupted_status(interrupted)
     rows = [r for s in studies for r in s.results]
-    print(markdown_table(rows))
+    write_stdout(markdown_table(rows) + "\n")
     if args.json is not None:
         document = {
             "period_s": period_s,
@@ -336,4 +348,4 @@ def main(argv: Sequence[str] | None = None) -> int:
             for s in studies
         ]
         plot_interpolators(args.plot, series, joint=1)
-    return 0
+    return 0 if interrupted is None else interrupted_status(interrupted)

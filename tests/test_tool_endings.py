@@ -4,6 +4,7 @@ stdout, SIGINT and SIGTERM, warnings that say why, `teleop-faults --check`)."""
 from __future__ import annotations
 
 import json
+import os
 import signal
 import socket
 import subprocess
@@ -212,3 +213,28 @@ def test_jitter_infinite_duration_is_a_flag_error() -> None:
     assert done.stderr == (
         "c5g-jitter: error: --duration: must be a finite number > 0, got inf (see --help)\n"
     )
+
+
+@pytest.mark.slow
+def test_compare_interpolators_stopped_shows_the_sources_done(
+    processes: ProcessGroup, tmp_path: Path
+) -> None:
+    fifo = tmp_path / "operator.jsonl"
+    os.mkfifo(fifo)
+    study = processes.start(
+        "c5g-compare-interpolators", "--source", "synthetic", "--source", str(fifo),
+        "--duration", "2",
+    )  # fmt: skip
+    # Opening the FIFO returns once the tool reads it: the first source is done.
+    writer = os.open(fifo, os.O_WRONLY)
+    try:
+        study.send_signal(signal.SIGINT)
+        stdout, stderr = study.communicate(timeout=TOOL_TIMEOUT_S)
+    finally:
+        os.close(writer)
+    assert study.returncode == 128 + signal.SIGINT
+    assert stderr.decode() == (
+        "c5g-compare-interpolators: stopped by SIGINT after 1 of 2 sources\n"
+    )
+    rows = [line for line in stdout.decode().splitlines() if line.startswith("| synthetic")]
+    assert len(rows) == 3  # one per interpolator, of the source studied
