@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from c5g_client.clock import Clock
 from c5g_client.components import LinkLike, SimLike, TargetStage
 from c5g_client.config import ClientConfig, ModalityName
+from c5g_client.feedforward import with_feedforward
 from c5g_client.interpolators import Interpolator, make_interpolator
 from c5g_client.link import Link
 from c5g_client.loop import ControlLoop, LoopSettings
@@ -105,6 +106,19 @@ def make_sim(config: ClientConfig, profile: RobotProfile) -> RobotSim:
     return RobotSim(profile, config.period_s, gui=config.gui)
 
 
+def make_configured_interpolator(config: ClientConfig, profile: RobotProfile) -> Interpolator:
+    """The configured interpolator, with velocity feed-forward when `--feedforward velocity`."""
+    return with_feedforward(
+        config.feedforward,
+        make_interpolator(config.interpolator.value, profile, config.period_s),
+        profile,
+        config.period_s,
+        window=config.feedforward_window,
+        lead=config.feedforward_lead,
+        overshoot_deg=config.feedforward_overshoot_deg,
+    )
+
+
 def build_parts(
     config: ClientConfig,
     *,
@@ -123,10 +137,11 @@ def build_parts(
     (`open_loop` does it).
     """
     profile = profile if profile is not None else load_profile(config.profile_path)
+    link = link if link is not None else make_link(config)
     return LoopParts(
         profile=profile,
         timer=PeriodicTimer(config.period_ns, spin_ns=config.spin_ns, clock=clock),
-        link=link if link is not None else make_link(config),
+        link=link,
         stage=(
             stage
             if stage is not None
@@ -135,7 +150,7 @@ def build_parts(
         interpolator=(
             interpolator
             if interpolator is not None
-            else make_interpolator(config.interpolator.value, profile, config.period_s)
+            else make_configured_interpolator(config, profile)
         ),
         sim=sim if sim is not None else make_sim(config, profile),
         state=state,
@@ -147,6 +162,7 @@ def build_parts(
                 MODALITY_BY_NAME[config.modality],
                 config.interpolator.value,
                 config.period_s,
+                link=link,
             )
         ),
     )

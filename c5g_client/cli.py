@@ -197,7 +197,8 @@ def run(config: ClientConfig) -> int:
     summary = summarize(
         loop,
         scheduling=scheduling,
-        interpolator=config.interpolator.value,
+        interpolator=config.interpolator.value
+        + (f" (feed-forward {config.feedforward})" if config.feedforward != "none" else ""),
         profile=profile.name,
         notes=(verdict.message,),
     )

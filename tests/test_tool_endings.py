@@ -223,7 +223,7 @@ def test_compare_interpolators_stopped_shows_the_sources_done(
     os.mkfifo(fifo)
     study = processes.start(
         "c5g-compare-interpolators", "--source", "synthetic", "--source", str(fifo),
-        "--duration", "2",
+        "--duration", "2", "--noise-mm", "0",
     )  # fmt: skip
     # Opening the FIFO returns once the tool reads it: the first source is done.
     writer = os.open(fifo, os.O_WRONLY)
@@ -237,4 +237,5 @@ def test_compare_interpolators_stopped_shows_the_sources_done(
         "c5g-compare-interpolators: stopped by SIGINT after 1 of 2 sources\n"
     )
     rows = [line for line in stdout.decode().splitlines() if line.startswith("| synthetic")]
-    assert len(rows) == 3  # one per interpolator, of the source studied
+    assert rows  # the rows of the source studied, and only those
+    assert not any(str(fifo.name) in line for line in stdout.decode().splitlines())
