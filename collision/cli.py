@@ -27,6 +27,8 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from collision.errors import CollisionError, MonitorError
 from collision.law import DEFAULT_RISE_PCT_PER_S
 from collision.scene import BUNDLED_SCENE
+from teleop_cli.parser import ArgumentParser
+from teleop_cli.signals import interrupt_on_signals, interrupted_status, signal_name
 
 EXIT_OK = 0
 EXIT_FAILURE = 1
@@ -65,7 +67,7 @@ class _UsageError(Exception):
     pass
 
 
-class _Parser(argparse.ArgumentParser):
+class _Parser(ArgumentParser):
     def error(self, message: str) -> NoReturn:
         raise _UsageError(message)
 
@@ -205,6 +207,9 @@ def run(config: MonitorConfig) -> int:
                     config.report_path.write_text(
                         json.dumps(record.as_dict(), indent=2) + "\n", encoding="utf-8"
                     )
+        if stop[0]:
+            print(f"c5g-collision: stopped by a signal after {record.as_dict()['cycles']} cycles",
+                  file=sys.stderr)  # fmt: skip
     return EXIT_OK
 
 
@@ -212,7 +217,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     from collision.errors import SceneError
 
     try:
-        return run(parse_config(argv))
+        # Until the monitor's own handlers are in (the connect): a signal stops the start.
+        with interrupt_on_signals():
+            return run(parse_config(argv))
+    except KeyboardInterrupt as exc:
+        print(f"c5g-collision: stopped by {signal_name(exc)} before the monitor ran",
+              file=sys.stderr)  # fmt: skip
+        return interrupted_status(exc)
     except (_UsageError, SceneError) as exc:
         print(f"c5g-collision: error: {exc}", file=sys.stderr)
         return EXIT_USAGE

@@ -23,6 +23,7 @@ from pydantic import ValidationError
 
 from teleop_cli.errors import EXIT_USAGE, UsageError
 from teleop_cli.model_cli import ModelCommandLine
+from teleop_cli.output import write_stdout
 from teleop_cli.parser import ArgumentParser
 from teleop_server.config import ServerConfig
 from teleop_server.errors import TeleopServerError
@@ -210,7 +211,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _run_convert(args[1:])
         parsed = COMMAND_LINE.parse(args)
         if parsed.print_config:
-            sys.stdout.write(COMMAND_LINE.as_toml(parsed.config))
+            write_stdout(COMMAND_LINE.as_toml(parsed.config))
             return EXIT_OK
         return _run_server(parsed.config)
     except UsageError as exc:

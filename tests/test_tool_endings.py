@@ -9,13 +9,14 @@ import signal
 import socket
 import subprocess
 import time
+import tomllib
 from pathlib import Path
 
 import pytest
 
 from measurement.processes import console_script
 from protocol import PACKET_SIZE
-from tests.conftest import ProcessGroup, read_until
+from tests.conftest import REPO_ROOT, ProcessGroup, read_until
 
 TOOL_TIMEOUT_S = 120.0
 
@@ -239,3 +240,40 @@ def test_compare_interpolators_stopped_shows_the_sources_done(
     rows = [line for line in stdout.decode().splitlines() if line.startswith("| synthetic")]
     assert rows  # the rows of the source studied, and only those
     assert not any(str(fifo.name) in line for line in stdout.decode().splitlines())
+
+
+# -- a closed stdout, every tool -----------------------------------------------------------------
+def _scripts() -> list[str]:
+    with (REPO_ROOT / "pyproject.toml").open("rb") as f:
+        return sorted(tomllib.load(f)["project"]["scripts"])
+
+
+def _with_closed_stdout(processes: ProcessGroup, *args: str) -> tuple[int, bytes]:
+    process = processes.start(*args)
+    assert process.stdout is not None
+    process.stdout.close()  # the reader is gone (`| head -0`)
+    _, err = process.communicate(timeout=TOOL_TIMEOUT_S)
+    return process.returncode, err
+
+
+@pytest.mark.parametrize("script", _scripts())
+def test_help_to_a_closed_stdout_ends_quietly(processes: ProcessGroup, script: str) -> None:
+    status, err = _with_closed_stdout(processes, script, "--help")
+    assert status == 0
+    assert err == b""
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ("teleop-faults", "--list"),
+        ("teleop-server", "--print-config"),
+        ("c5g-client", "--print-config"),
+    ],
+)
+def test_output_to_a_closed_stdout_ends_quietly(
+    processes: ProcessGroup, args: tuple[str, ...]
+) -> None:
+    status, err = _with_closed_stdout(processes, *args)
+    assert status == 0
+    assert err == b""
