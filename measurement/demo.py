@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import contextlib
 import datetime as dt
 import json
 import math
