@@ -301,8 +301,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         for flag, value in (("--duration", args.duration), ("--period-ms", args.period_ms)):
             if value is not None and not (math.isfinite(value) and value > 0):
                 raise UsageError(f"{flag}: must be a finite number > 0, got {value:g}")
-        if args.noise_mm is not None and not all(s >= 0 for s in args.noise_mm):
-            raise UsageError("--noise-mm must be >= 0")
+        if args.noise_mm is not None and not all(
+            math.isfinite(s) and s >= 0 for s in args.noise_mm
+        ):
+            raise UsageError(f"--noise-mm: must be finite numbers >= 0, got {args.noise_mm}")
         settings = _filter_settings(args)
     except (UsageError, TeleopServerError) as exc:
         print(f"c5g-compare-interpolators: error: {exc} (see --help)", file=sys.stderr)

@@ -177,6 +177,8 @@ def _check_arguments(args: argparse.Namespace) -> None:
         raise UsageError(f"--rounds: must be at least 1, got {args.rounds}")
     if not 1 <= args.priority <= 99:
         raise UsageError(f"--priority: must be in 1..99, got {args.priority}")
+    if args.cpu is not None and args.cpu not in os.sched_getaffinity(0):
+        raise UsageError(f"--cpu: {args.cpu} is not one of this process's CPUs")
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import signal
+import threading
 from collections.abc import Iterator
 from types import FrameType
 
@@ -34,7 +35,11 @@ def _raise(signum: int, frame: FrameType | None) -> None:
 
 @contextlib.contextmanager
 def interrupt_on_signals() -> Iterator[None]:
-    """SIGINT and SIGTERM raise `Interrupted` inside the block."""
+    """SIGINT and SIGTERM raise `Interrupted` inside the block (in the main thread only:
+    elsewhere, where Python runs no signal handler, the block runs as it is)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
     previous = {sig: signal.signal(sig, _raise) for sig in HANDLED}
     try:
         yield

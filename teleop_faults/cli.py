@@ -12,8 +12,10 @@ without, against the summary a run wrote to ``--summary FILE``.
 
 Exit status: 0 when the scenario ran to its end and the client closed the link (and, with
 ``--check``, every count matched); 1 when it did not (interrupted, no client in time, cannot
-listen); 2 for a bad command line or scenario, or a report or summary that cannot be read (one
-line on stderr naming the file); 3 when ``--check`` found a count that differs.
+listen, or with ``--scenario --check`` no report came); 2 for a bad command line or scenario,
+or (``--check`` alone) a report or summary that cannot be read (one line on stderr naming the
+file); 3 when ``--check`` found a count that differs. SIGINT and SIGTERM stop the run: the
+summary of what was sent so far is still printed (exit 1).
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import math
 import sys
 import time
 from collections.abc import Sequence
@@ -103,8 +106,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise UsageError("--scenario is required")
         if not 0 <= args.port <= 65535:
             raise UsageError(f"--port {args.port} is not a TCP port")
-        if not (args.accept_timeout_s > 0 and args.hold_s > 0):
-            raise UsageError("--accept-timeout-s and --hold-s must be positive")
+        for flag, value in (("--accept-timeout-s", args.accept_timeout_s),
+                            ("--hold-s", args.hold_s)):  # fmt: skip
+            if not (math.isfinite(value) and value > 0):
+                raise UsageError(f"{flag}: must be a finite number > 0, got {value:g}")
         path = resolve_scenario(args.scenario)
         scenario = load_scenario(path)
     except (UsageError, ScenarioError, CheckError) as exc:

@@ -25,6 +25,7 @@ from teleop_cli.errors import EXIT_USAGE, UsageError
 from teleop_cli.model_cli import ModelCommandLine
 from teleop_cli.output import write_stdout
 from teleop_cli.parser import ArgumentParser
+from teleop_cli.signals import interrupt_on_signals, signal_name
 from teleop_server.config import ServerConfig
 from teleop_server.errors import TeleopServerError
 from teleop_server.send_log import SendLog
@@ -207,21 +208,24 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run `teleop-server`; returns the exit code."""
     args = list(sys.argv[1:] if argv is None else argv)
     try:
-        if args and args[0] == "convert-bvh":
-            return _run_convert(args[1:])
-        parsed = COMMAND_LINE.parse(args)
-        if parsed.print_config:
-            write_stdout(COMMAND_LINE.as_toml(parsed.config))
-            return EXIT_OK
-        return _run_server(parsed.config)
+        # SIGINT and SIGTERM alike, also while a recording loads: once the server runs, its
+        # event loop handles them (a clean stop, the shutdown summary, exit 0).
+        with interrupt_on_signals():
+            if args and args[0] == "convert-bvh":
+                return _run_convert(args[1:])
+            parsed = COMMAND_LINE.parse(args)
+            if parsed.print_config:
+                write_stdout(COMMAND_LINE.as_toml(parsed.config))
+                return EXIT_OK
+            return _run_server(parsed.config)
     except UsageError as exc:
         print(f"{PROG}: error: {exc} (see --help)", file=sys.stderr)
         return EXIT_USAGE
     except TeleopServerError as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return EXIT_FAILURE
-    except KeyboardInterrupt:
-        print(f"{PROG}: interrupted", file=sys.stderr)
+    except KeyboardInterrupt as exc:
+        print(f"{PROG}: stopped by {signal_name(exc)}", file=sys.stderr)
         return EXIT_OK
     except SystemExit as exc:  # --help and --version print and "exit": return instead
         return exc.code if isinstance(exc.code, int) else EXIT_OK

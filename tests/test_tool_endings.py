@@ -124,6 +124,29 @@ def test_a_client_that_leaves_is_logged_without_broken_pipe(processes: ProcessGr
     assert "Broken pipe" not in log and "Errno" not in log
 
 
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_a_server_stopped_while_it_loads_its_source_says_so(
+    processes: ProcessGroup, tmp_path: Path, sig: signal.Signals
+) -> None:
+    fifo = tmp_path / "operator.jsonl"
+    os.mkfifo(fifo)
+    server = processes.start("teleop-server", "--source", str(fifo), "--port", "0")
+    writer = os.open(fifo, os.O_WRONLY)  # returns once the server reads it: it is loading
+    try:
+        server.send_signal(sig)
+        _, err = server.communicate(timeout=TOOL_TIMEOUT_S)
+    finally:
+        os.close(writer)
+    assert server.returncode == 0
+    assert err.decode() == f"teleop-server: stopped by {sig.name}\n"
+
+
+def test_faults_infinite_hold_is_a_flag_error() -> None:
+    done = run_tool("teleop-faults", "--scenario", "silence", "--hold-s", "inf")
+    assert done.returncode == 2
+    assert done.stderr == "teleop-faults: error: --hold-s: must be a finite number > 0, got inf\n"
+
+
 # -- teleop-demo -------------------------------------------------------------------------------
 def test_demo_with_a_missing_source_leaves_no_run_folder(tmp_path: Path) -> None:
     missing = tmp_path / "missing.bvh"
