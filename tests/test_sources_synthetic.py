@@ -140,7 +140,7 @@ def test_noise_is_seeded_gaussian_of_the_given_sigma_on_every_point() -> None:
 
 
 def test_negative_noise_is_refused() -> None:
-    with pytest.raises(ValueError, match="noise_mm"):
+    with pytest.raises(SourceError, match="noise_mm"):
         SyntheticConfig(noise_mm=-1.0)
     with pytest.raises(SourceError, match="noise_mm"):
         open_source("synthetic", noise_mm=float("nan"))

@@ -100,7 +100,7 @@ def open_source(
             config = SyntheticConfig(
                 rate_hz=rate_hz, duration_s=duration_s, seed=seed, noise_mm=noise_mm
             )
-        except ValueError as exc:
+        except SourceError as exc:
             raise SourceError(f"synthetic source: {exc}") from exc
         return SyntheticSource(config)
     path = Path(spec)

@@ -38,9 +38,9 @@ class CameraPlacement:
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.distance_m) and self.distance_m > 0.0):
-            raise ValueError(f"distance_m must be positive, got {self.distance_m}")
+            raise SourceError(f"distance_m must be positive, got {self.distance_m}")
         if self.height_m is not None and not math.isfinite(self.height_m):
-            raise ValueError(f"height_m must be finite, got {self.height_m}")
+            raise SourceError(f"height_m must be finite, got {self.height_m}")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

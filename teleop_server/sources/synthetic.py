@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from teleop_server.errors import SourceError
 from teleop_server.skeleton import SkeletonFrame
 from teleop_server.sources.camera import DEFAULT_CAMERA_DISTANCE_M
 
@@ -125,17 +126,17 @@ class SyntheticConfig:
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.rate_hz) and self.rate_hz > 0.0):
-            raise ValueError(f"rate_hz must be positive, got {self.rate_hz}")
+            raise SourceError(f"rate_hz must be positive, got {self.rate_hz}")
         if self.duration_s is not None and not (
             math.isfinite(self.duration_s) and self.duration_s >= 0.0
         ):
-            raise ValueError(f"duration_s must be >= 0, got {self.duration_s}")
+            raise SourceError(f"duration_s must be >= 0, got {self.duration_s}")
         if not (math.isfinite(self.noise_mm) and self.noise_mm >= 0.0):
-            raise ValueError(f"noise_mm must be >= 0, got {self.noise_mm}")
+            raise SourceError(f"noise_mm must be >= 0, got {self.noise_mm}")
         if not (math.isfinite(self.distance_m) and self.distance_m > 0.0):
-            raise ValueError(f"distance_m must be positive, got {self.distance_m}")
+            raise SourceError(f"distance_m must be positive, got {self.distance_m}")
         if not math.isfinite(self.camera_height_m):
-            raise ValueError(f"camera_height_m must be finite, got {self.camera_height_m}")
+            raise SourceError(f"camera_height_m must be finite, got {self.camera_height_m}")
 
     @property
     def frame_count(self) -> int | None:
