@@ -10,6 +10,7 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -71,17 +72,31 @@ def _histogram(ax: object, values_us: FloatArray, label: str | None = None) -> f
     return width
 
 
+def _tick_histogram(
+    ax: Any, values_us: FloatArray, *, label: str, period_us: float, xlabel: str, title: str
+) -> None:
+    """A per-tick histogram (`_histogram`) with the period marked; ``title`` may name
+    ``{width}``, the bin width in µs."""
+    width = _histogram(ax, values_us, label)
+    ax.axvline(period_us, color="C3", ls=":", label=f"period ({period_us:g} µs)")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("ticks")
+    ax.set_title(title.format(width=width))
+    ax.legend()
+    ax.grid(alpha=0.3)
+
+
 def plot_wake_histogram(path: Path, wake_us: FloatArray, *, period_us: float) -> Path:
     """Wake-up latency histogram, log counts (like cyclictest ``-h``), with the period marked."""
     figure = Figure(figsize=(9, 5))
-    ax = figure.subplots()
-    width = _histogram(ax, wake_us, "client ticks")
-    ax.axvline(period_us, color="C3", ls=":", label=f"period ({period_us:g} µs)")
-    ax.set_xlabel("wake-up latency (µs, start of tick − release)")
-    ax.set_ylabel("ticks")
-    ax.set_title(f"Wake-up latency, {len(wake_us)} ticks, bins of {width:g} µs")
-    ax.legend()
-    ax.grid(alpha=0.3)
+    _tick_histogram(
+        figure.subplots(),
+        wake_us,
+        label="client ticks",
+        period_us=period_us,
+        xlabel="wake-up latency (µs, start of tick − release)",
+        title=f"Wake-up latency, {len(wake_us)} ticks, bins of {{width:g}} µs",
+    )
     return _save(figure, path)
 
 
@@ -96,13 +111,14 @@ def plot_exec_parts(
     timed part of the tick (from the report), log scale."""
     figure = Figure(figsize=(12, 5))
     left, right = figure.subplots(1, 2)
-    width = _histogram(left, exec_us, "tick execution")
-    left.axvline(period_us, color="C3", ls=":", label=f"period ({period_us:g} µs)")
-    left.set_xlabel("execution time (µs, start → end of the tick)")
-    left.set_ylabel("ticks")
-    left.set_title(f"Execution time, bins of {width:g} µs")
-    left.legend()
-    left.grid(alpha=0.3)
+    _tick_histogram(
+        left,
+        exec_us,
+        label="tick execution",
+        period_us=period_us,
+        xlabel="execution time (µs, start → end of the tick)",
+        title="Execution time, bins of {width:g} µs",
+    )
     names = list(parts_us)
     stats = ("p50", "p99", "max")
     x = np.arange(len(names))
