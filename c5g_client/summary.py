@@ -76,7 +76,16 @@ def summarize(
         interpolator=interpolator,
         profile=profile,
         notes=tuple(all_notes),
+        sections=_sections(loop, t0_ns + duration_ns),
     )
+
+
+def _sections(loop: ControlLoop, end_ns: int) -> dict[str, dict[str, float | int]]:
+    """The report's ``override`` section, and ``state_stream`` when it was on."""
+    sections = {"override": loop.override.summary(end_ns).as_dict()}
+    if loop.state is not None:
+        sections["state_stream"] = loop.state.summary().as_dict()
+    return sections
 
 
 def _rows_up_to(log: TickLog, tick: int) -> TickLog:
@@ -92,4 +101,5 @@ def _rows_up_to(log: TickLog, tick: int) -> TickLog:
         target=log.target[rows],
         cmd=log.cmd[rows],
         meas=log.meas[rows],
+        override_pct=log.override_pct[rows],
     )
