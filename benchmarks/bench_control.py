@@ -145,7 +145,7 @@ def _stream_batch(stream: PacketStream, data: bytes) -> None:
 
 def bench_scan(ticks: int) -> None:
     print("packet stream alone (no socket): reset, feed, take, mark")
-    for count in (1, 8, 9, 287, 1149):
+    for count in (1, 8, 24, 25, 287, 1149):
         data = _packets(1, count)
         paths = (False, True) if count <= 287 else (True,)
         for vectorised in paths:

@@ -47,9 +47,10 @@ from protocol.packet import (
     packet_of_fields,
 )
 
-# Up to this many packets a batch, one by one is cheaper than numpy's fixed overhead (measured by
-# benchmarks/bench_control.py: the two cost the same near 8 packets).
-SCALAR_BATCH_MAX = 8
+# Up to this many packets a batch, one by one is cheaper than numpy's fixed overhead (~10 µs):
+# benchmarks/bench_control.py, p50 of feed + take + mark, 8 packets 4.5 µs one by one against
+# 10.6 µs vectorised, 24 packets 11.1 against 11.0, 32 packets 14.3 against 11.0.
+SCALAR_BATCH_MAX = 24
 # Initial buffer: 16 KiB and a partial packet, what the LPC's link reads a tick at most. The
 # buffer grows when a caller feeds more before taking.
 DEFAULT_CAPACITY_BYTES = 16 * 1024 + PACKET_SIZE
