@@ -26,6 +26,7 @@ from __future__ import annotations
 import argparse
 import itertools
 import json
+import math
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -53,7 +54,9 @@ from measurement.target_stream import (
     tick_targets,
 )
 from teleop_cli.errors import EXIT_USAGE, UsageError
+from teleop_cli.output import write_stdout
 from teleop_cli.parser import ArgumentParser
+from teleop_cli.signals import interrupt_on_signals, interrupted_status, signal_name
 from teleop_server.filter import FILTER_NAMES, FilterSettings
 from teleop_server.one_euro import OneEuroParameters
 
@@ -295,12 +298,13 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     try:
         args = build_parser().parse_args(argv)
-        if args.duration is not None and not args.duration > 0:
-            raise UsageError("--duration must be positive")
-        if not args.period_ms > 0:
-            raise UsageError("--period-ms must be positive")
-        if args.noise_mm is not None and not all(s >= 0 for s in args.noise_mm):
-            raise UsageError("--noise-mm must be >= 0")
+        for flag, value in (("--duration", args.duration), ("--period-ms", args.period_ms)):
+            if value is not None and not (math.isfinite(value) and value > 0):
+                raise UsageError(f"{flag}: must be a finite number > 0, got {value:g}")
+        if args.noise_mm is not None and not all(
+            math.isfinite(s) and s >= 0 for s in args.noise_mm
+        ):
+            raise UsageError(f"--noise-mm: must be finite numbers >= 0, got {args.noise_mm}")
         settings = _filter_settings(args)
     except (UsageError, TeleopServerError) as exc:
         print(f"c5g-compare-interpolators: error: {exc} (see --help)", file=sys.stderr)
@@ -311,17 +315,29 @@ def main(argv: Sequence[str] | None = None) -> int:
     noise = DEFAULT_NOISE_MM if args.noise_mm is None else tuple(args.noise_mm)
     period_s = args.period_ms / 1e3
     combinations = _combinations(args)
-    try:
-        profile = load_profile()
-        studies = [
-            study(spec, duration_s=args.duration, noise_mm=sigma, profile=profile,
-                  period_s=period_s, combinations=combinations, filter_settings=settings)
-            for spec, sigma in _runs(specs, noise)
-        ]  # fmt: skip
-    except MeasurementError as exc:
-        print(f"c5g-compare-interpolators: error: {exc}", file=sys.stderr)
-        return 1
-    print(markdown_table([r for s in studies for r in s.results]))
+    runs = list(_runs(specs, noise))
+    studies = []
+    interrupted: KeyboardInterrupt | None = None
+    # SIGINT or SIGTERM: the sources studied so far are shown.
+    with interrupt_on_signals():
+        try:
+            profile = load_profile()
+            for spec, sigma in runs:
+                studies.append(
+                    study(spec, duration_s=args.duration, noise_mm=sigma, profile=profile,
+                          period_s=period_s, combinations=combinations, filter_settings=settings)
+                )  # fmt: skip
+        except MeasurementError as exc:
+            print(f"c5g-compare-interpolators: error: {exc}", file=sys.stderr)
+            return 1
+        except KeyboardInterrupt as exc:
+            interrupted = exc
+    if interrupted is not None:
+        print(f"c5g-compare-interpolators: stopped by {signal_name(interrupted)} after "
+              f"{len(studies)} of {len(runs)} sources", file=sys.stderr)  # fmt: skip
+        if not studies:
+            return interrupted_status(interrupted)
+    write_stdout(markdown_table([r for s in studies for r in s.results]) + "\n")
     if args.json is not None:
         document = _document(studies, period_s)
         args.json.write_text(json.dumps(document, indent=2) + "\n", encoding="utf-8")
@@ -338,4 +354,4 @@ def main(argv: Sequence[str] | None = None) -> int:
             for s in studies
         ]
         plot_interpolators(args.plot, series, joint=1)
-    return 0
+    return 0 if interrupted is None else interrupted_status(interrupted)
