@@ -15,7 +15,8 @@ Accounting (SPEC section 7), in ``counters``. Every whole packet is ``received``
 - ``stale``: its seq did not increase over the last accepted one since the last ``reset()``;
 - ``superseded``: valid and fresh, but a newer one came in the same batch;
 - the newest: returned by ``take()``. The caller ends its accounting with ``mark_applied()``,
-  ``mark_ignored()`` or ``mark_rejected()`` before the next ``take()``; then
+  ``mark_ignored()`` or ``mark_rejected()`` before the next ``take()`` (a mark without a packet
+  waiting, or a take with one unmarked, is a ``StreamUsageError``); then
   ``received = applied + superseded + stale + ignored + rejected`` holds exactly.
 
 A fresh seq more than one above the last accepted is a ``seq_gaps``; the first packet after a
