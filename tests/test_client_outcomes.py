@@ -77,6 +77,7 @@ def test_never_connected_exits_3_with_one_line_naming_the_server(
         + _stderr_lines(err)[0].split(" failed in ")[1]
     ]
     assert "last: connection refused (exit 3)" in err.decode()
+    assert b"pybullet build time" not in err  # its banner stays off the terminal
     assert report["outcome"] == "never_connected"
     assert any(note.startswith("never connected to") for note in report["notes"])
 

@@ -5,9 +5,11 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import socket
 import subprocess
+import sys
 import time
 import tomllib
 from pathlib import Path
@@ -300,3 +302,24 @@ def test_output_to_a_closed_stdout_ends_quietly(
     status, err = _with_closed_stdout(processes, *args)
     assert status == 0
     assert err == b""
+
+
+# -- packaging -----------------------------------------------------------------------------------
+@pytest.mark.slow
+def test_the_package_builds_without_a_licence_warning(tmp_path: Path) -> None:
+    """The licence is an SPDX string: setuptools builds it without its deprecation warning."""
+    source = tmp_path / "src"
+    shutil.copytree(
+        REPO_ROOT, source,
+        ignore=shutil.ignore_patterns(".venv", ".git", "runs", "build", "*.egg-info", "__pycache__",
+                                      ".*_cache", ".hypothesis", "corpus"),
+    )  # fmt: skip
+    done = subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp_path / "w"),
+         str(source)],
+        capture_output=True, text=True, timeout=TOOL_TIMEOUT_S, check=False,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert "project.license" not in done.stderr
+    assert "SPDX" not in done.stderr
+    assert len(list((tmp_path / "w").glob("comau_teleop-*.whl"))) == 1
