@@ -24,7 +24,6 @@ import argparse
 import contextlib
 import datetime as dt
 import json
-import math
 import signal
 import sys
 import time
@@ -37,7 +36,7 @@ from measurement.errors import DemoError, MeasurementError
 from measurement.processes import ManagedProcess, console_script
 from teleop_cli.errors import EXIT_USAGE, UsageError
 from teleop_cli.output import write_stdout
-from teleop_cli.parser import ArgumentParser
+from teleop_cli.parser import ArgumentParser, require_finite_positive
 from teleop_cli.signals import interrupt_on_signals, interrupted_status, signal_name
 
 EXIT_OK = 0
@@ -262,8 +261,7 @@ def _discard_logs_only(out: Path, created: bool) -> None:
 def _check_arguments(args: argparse.Namespace) -> None:
     from teleop_server.sources import SYNTHETIC_SPEC
 
-    if not (math.isfinite(args.duration) and args.duration > 0):
-        raise UsageError(f"--duration: must be a finite number > 0, got {args.duration:g}")
+    require_finite_positive("--duration", args.duration)
     if args.source != SYNTHETIC_SPEC and not Path(args.source).is_file():
         raise UsageError(f"--source {args.source}: no such file")
 

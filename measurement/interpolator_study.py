@@ -55,7 +55,7 @@ from measurement.target_stream import (
 )
 from teleop_cli.errors import EXIT_USAGE, UsageError
 from teleop_cli.output import write_stdout
-from teleop_cli.parser import ArgumentParser
+from teleop_cli.parser import ArgumentParser, require_finite_positive
 from teleop_cli.signals import interrupt_on_signals, interrupted_status, signal_name
 from teleop_server.filter import FILTER_NAMES, FilterSettings
 from teleop_server.one_euro import OneEuroParameters
@@ -298,9 +298,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     try:
         args = build_parser().parse_args(argv)
-        for flag, value in (("--duration", args.duration), ("--period-ms", args.period_ms)):
-            if value is not None and not (math.isfinite(value) and value > 0):
-                raise UsageError(f"{flag}: must be a finite number > 0, got {value:g}")
+        require_finite_positive("--duration", args.duration)
+        require_finite_positive("--period-ms", args.period_ms)
         if args.noise_mm is not None and not all(
             math.isfinite(s) and s >= 0 for s in args.noise_mm
         ):

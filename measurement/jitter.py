@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import sys
 from collections.abc import Sequence
@@ -56,7 +55,7 @@ from measurement.percentiles import cyclictest_command, run_cyclictest
 from measurement.steal import cpu_times, steal_and_total
 from teleop_cli.errors import EXIT_USAGE, UsageError
 from teleop_cli.output import write_stdout
-from teleop_cli.parser import ArgumentParser
+from teleop_cli.parser import ArgumentParser, require_finite_positive
 from teleop_cli.signals import interrupt_on_signals, interrupted_status, signal_name
 
 __all__ = ["ROW_NAMES", "JitterRow", "main", "merge_rows", "rows_to_json"]
@@ -170,9 +169,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _check_arguments(args: argparse.Namespace) -> None:
-    for flag, value in (("--period-ms", args.period_ms), ("--duration", args.duration)):
-        if not (math.isfinite(value) and value > 0):
-            raise UsageError(f"{flag}: must be a finite number > 0, got {value:g}")
+    require_finite_positive("--period-ms", args.period_ms)
+    require_finite_positive("--duration", args.duration)
     if args.rounds < 1:
         raise UsageError(f"--rounds: must be at least 1, got {args.rounds}")
     if not 1 <= args.priority <= 99:

@@ -4,6 +4,7 @@ exiting, so that every tool's `main(argv) -> int` prints one line and returns `E
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from typing import TYPE_CHECKING, NoReturn
 
@@ -26,3 +27,10 @@ class ArgumentParser(argparse.ArgumentParser):
             write_stdout(message)
         else:
             super()._print_message(message, file)
+
+
+def require_finite_positive(flag: str, value: float | None) -> None:
+    """UsageError naming `flag` unless `value` is None or a finite number > 0 (the words the
+    model-based command lines use for the same rule)."""
+    if value is not None and not (math.isfinite(value) and value > 0):
+        raise UsageError(f"{flag}: must be a finite number > 0, got {value:g}")

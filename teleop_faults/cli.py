@@ -23,7 +23,6 @@ from __future__ import annotations
 import argparse
 import json
 import logging
-import math
 import sys
 import time
 from collections.abc import Sequence
@@ -32,7 +31,7 @@ from typing import Any
 
 from teleop_cli.errors import EXIT_USAGE, UsageError
 from teleop_cli.output import write_stdout
-from teleop_cli.parser import ArgumentParser
+from teleop_cli.parser import ArgumentParser, require_finite_positive
 from teleop_cli.signals import interrupt_on_signals, signal_name
 from teleop_faults.check import compare, expected_of, load_json, wait_for_report
 from teleop_faults.errors import CheckError, FaultsError, PeerError, ScenarioError
@@ -106,10 +105,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise UsageError("--scenario is required")
         if not 0 <= args.port <= 65535:
             raise UsageError(f"--port {args.port} is not a TCP port")
-        for flag, value in (("--accept-timeout-s", args.accept_timeout_s),
-                            ("--hold-s", args.hold_s)):  # fmt: skip
-            if not (math.isfinite(value) and value > 0):
-                raise UsageError(f"{flag}: must be a finite number > 0, got {value:g}")
+        require_finite_positive("--accept-timeout-s", args.accept_timeout_s)
+        require_finite_positive("--hold-s", args.hold_s)
         path = resolve_scenario(args.scenario)
         scenario = load_scenario(path)
     except (UsageError, ScenarioError, CheckError) as exc:
