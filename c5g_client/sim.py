@@ -21,12 +21,9 @@ from types import TracebackType
 import numpy as np
 import numpy.typing as npt
 
+from c5g_client.bullet import pybullet
 from c5g_client.errors import ConfigError, ProfileError
 from c5g_client.profile import JOINT_COUNT, RobotProfile
-from c5g_client.quiet import c_stderr_silenced
-
-with c_stderr_silenced():  # its build-time banner, printed from C on every import
-    import pybullet
 
 __all__ = ["GRAVITY_M_S2", "POSITION_GAIN", "VELOCITY_GAIN", "RobotSim"]
 

@@ -15,8 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-import pybullet
 
+from c5g_client.bullet import pybullet
 from c5g_client.profile import RobotProfile
 from c5g_client.sim import RobotSim
 from collision.scene import Box, Capsule, Scene, Sphere

@@ -27,8 +27,8 @@ from typing import Protocol
 
 import numpy as np
 import numpy.typing as npt
-import pybullet
 
+from c5g_client.bullet import pybullet
 from nao_client.errors import NaoConfigError, NaoProfileError
 from nao_client.profile import ARM_JOINTS, NaoProfile
 

@@ -18,7 +18,7 @@ import pytest
 
 from measurement.processes import console_script
 from protocol import PACKET_SIZE
-from tests.conftest import REPO_ROOT, ProcessGroup, read_until
+from tests.conftest import REPO_ROOT, ProcessGroup, free_port, read_until
 
 TOOL_TIMEOUT_S = 120.0
 
@@ -265,6 +265,17 @@ def test_compare_interpolators_stopped_shows_the_sources_done(
     rows = [line for line in stdout.decode().splitlines() if line.startswith("| synthetic")]
     assert rows  # the rows of the source studied, and only those
     assert not any(str(fifo.name) in line for line in stdout.decode().splitlines())
+
+
+# -- c5g-collision -----------------------------------------------------------------------------
+def test_collision_without_a_client_is_one_line_and_no_banner() -> None:
+    port = free_port()
+    done = run_tool("c5g-collision", "--client", f"127.0.0.1:{port}", "--connect-timeout-s", "1")
+    assert done.returncode == 1
+    assert done.stderr.splitlines() == [
+        f"c5g-collision: error: cannot connect to the state stream at 127.0.0.1:{port}: "
+        "Connection refused"
+    ]
 
 
 # -- a closed stdout, every tool -----------------------------------------------------------------
