@@ -5,9 +5,11 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import socket
 import subprocess
+import sys
 import time
 import tomllib
 from pathlib import Path
@@ -16,7 +18,7 @@ import pytest
 
 from measurement.processes import console_script
 from protocol import PACKET_SIZE
-from tests.conftest import REPO_ROOT, ProcessGroup, read_until
+from tests.conftest import REPO_ROOT, ProcessGroup, free_port, read_until
 
 TOOL_TIMEOUT_S = 120.0
 
@@ -265,6 +267,17 @@ def test_compare_interpolators_stopped_shows_the_sources_done(
     assert not any(str(fifo.name) in line for line in stdout.decode().splitlines())
 
 
+# -- c5g-collision -----------------------------------------------------------------------------
+def test_collision_without_a_client_is_one_line_and_no_banner() -> None:
+    port = free_port()
+    done = run_tool("c5g-collision", "--client", f"127.0.0.1:{port}", "--connect-timeout-s", "1")
+    assert done.returncode == 1
+    assert done.stderr.splitlines() == [
+        f"c5g-collision: error: cannot connect to the state stream at 127.0.0.1:{port}: "
+        "Connection refused"
+    ]
+
+
 # -- a closed stdout, every tool -----------------------------------------------------------------
 def _scripts() -> list[str]:
     with (REPO_ROOT / "pyproject.toml").open("rb") as f:
@@ -300,3 +313,24 @@ def test_output_to_a_closed_stdout_ends_quietly(
     status, err = _with_closed_stdout(processes, *args)
     assert status == 0
     assert err == b""
+
+
+# -- packaging -----------------------------------------------------------------------------------
+@pytest.mark.slow
+def test_the_package_builds_without_a_licence_warning(tmp_path: Path) -> None:
+    """The licence is an SPDX string: setuptools builds it without its deprecation warning."""
+    source = tmp_path / "src"
+    shutil.copytree(
+        REPO_ROOT, source,
+        ignore=shutil.ignore_patterns(".venv", ".git", "runs", "build", "*.egg-info", "__pycache__",
+                                      ".*_cache", ".hypothesis", "corpus"),
+    )  # fmt: skip
+    done = subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp_path / "w"),
+         str(source)],
+        capture_output=True, text=True, timeout=TOOL_TIMEOUT_S, check=False,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert "project.license" not in done.stderr
+    assert "SPDX" not in done.stderr
+    assert len(list((tmp_path / "w").glob("comau_teleop-*.whl"))) == 1
