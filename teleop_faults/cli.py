@@ -93,6 +93,14 @@ def _check_only(report_path: Path, summary_path: Path | None) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     try:
+        return _main(argv)
+    except KeyboardInterrupt as exc:  # while starting, before the run's own handling
+        print(f"teleop-faults: stopped by {signal_name(exc)} before the run", file=sys.stderr)
+        return EXIT_INCOMPLETE
+
+
+def _main(argv: Sequence[str] | None) -> int:
+    try:
         args = build_parser().parse_args(argv)
         if args.list:
             names = bundled_names()
