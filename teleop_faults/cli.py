@@ -27,7 +27,6 @@ import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
 
 from teleop_cli.errors import EXIT_USAGE, UsageError
 from teleop_cli.output import write_stdout
@@ -73,9 +72,9 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _check(report_path: Path, summary: dict[str, Any], summary_path: Path) -> int:
+def _check(report_path: Path, expected: dict[str, int]) -> int:
     """Print the comparison, one line a key; EXIT_OK or EXIT_MISMATCH."""
-    checks = compare(load_json(report_path, "report"), expected_of(summary, summary_path))
+    checks = compare(load_json(report_path, "report"), expected)
     write_stdout("".join(c.line() + "\n" for c in checks))
     bad = [c.key for c in checks if not c.ok]
     if bad:
@@ -88,7 +87,7 @@ def _check(report_path: Path, summary: dict[str, Any], summary_path: Path) -> in
 def _check_only(report_path: Path, summary_path: Path | None) -> int:
     if summary_path is None:
         raise UsageError("--check without --scenario needs --summary FILE (a run's summary)")
-    return _check(report_path, load_json(summary_path, "summary"), summary_path)
+    return _check(report_path, expected_of(load_json(summary_path, "summary"), summary_path))
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -168,17 +167,16 @@ def _main(argv: Sequence[str] | None) -> int:
         except OSError as exc:
             print(f"teleop-faults: error: cannot write {args.summary}: {exc}", file=sys.stderr)
             return EXIT_INCOMPLETE
-    if not summary["completed"] or error is not None:
-        if args.check is None:
-            write_stdout(text)
-        return EXIT_INCOMPLETE
     if args.check is None:
         write_stdout(text)
+    if not summary["completed"] or error is not None:
+        return EXIT_INCOMPLETE
+    if args.check is None:
         return EXIT_OK
     try:
         with interrupt_on_signals():
             wait_for_report(args.check, newer_than_s=started_s, timeout_s=args.hold_s)
-        return _check(args.check, summary, args.summary or Path("summary"))
+        return _check(args.check, summary["expected"])
     except CheckError as exc:
         print(f"teleop-faults: error: {exc}", file=sys.stderr)
         return EXIT_INCOMPLETE
