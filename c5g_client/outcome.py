@@ -23,8 +23,21 @@ import enum
 from dataclasses import dataclass
 
 from c5g_client.report import Fault
+from teleop_cli.errors import EXIT_USAGE
 
-__all__ = ["EXIT_STATUS", "Outcome", "RunEnding", "classify"]
+__all__ = [
+    "EXIT_FAILED",
+    "EXIT_FAULT",
+    "EXIT_LINK_LOST",
+    "EXIT_NEVER_CONNECTED",
+    "EXIT_OK",
+    "EXIT_STATUS",
+    "EXIT_USAGE",
+    "Outcome",
+    "RunEnding",
+    "Verdict",
+    "classify",
+]
 
 
 class Outcome(enum.StrEnum):
@@ -37,7 +50,7 @@ class Outcome(enum.StrEnum):
 
 EXIT_OK = 0
 EXIT_FAULT = 1
-EXIT_USAGE = 2
+# 2 is EXIT_USAGE, every tool's: a bad flag or configuration, nothing ran.
 EXIT_NEVER_CONNECTED = 3
 EXIT_LINK_LOST = 4
 EXIT_FAILED = 5
