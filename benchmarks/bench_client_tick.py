@@ -4,23 +4,27 @@ the same minutes, variants interleaved in blocks (A/B/C/A/B/C ...).
 Variants (each block builds its own link, target stage, Ruckig and pybullet, connects to the same
 local ``teleop-server --source synthetic``, then runs ``--block-ticks`` releases):
 
-- ``before``: the tick as it was before issue 9 (``benchmarks/legacy_tick.py``, a frozen copy);
-- ``after``: the product's ``ControlLoop``;
+- ``before``: the tick as it was before issue 9 (``benchmarks/legacy_tick.py``, a frozen copy,
+  with its 100 us spin);
+- ``after``: the product's ``ControlLoop`` without its dry tick;
+- ``warm``: the product's ``ControlLoop`` as ``c5g-client`` builds it (the dry tick of
+  ``c5g_client.warm`` in the timer's 200 us spin);
 - ``bare``: Ruckig + pybullet in a plain loop on the same timer (a new target every 15 ticks, the
   synthetic operator's 30 Hz): what the two libraries cost at this period with no LPC around them.
 
-Figures per variant, over all its blocks, µs: wake-up latency, execution (the tick's
-deadline-relevant work), the LPC's own work (link, target, interpolator: what the real LPC runs)
-and the robot simulation (pybullet, which stands in for the controller and the arm), p50/p99/max;
-deadline misses and skipped releases; then each variant's per-block p50 and p99 as ratios to the
-``before`` block beside it. The hypervisor's steal time and the load average are printed for each
-round: the machine is shared, and only figures of the same round compare.
+Per variant, over its blocks, µs p50/p99/max: wake-up latency, execution (the tick's deadline
+work), the LPC's own work (link, target, interpolator) and the robot simulation (pybullet, the
+stand-in for the controller and the arm); misses (and why), skipped releases; per-block ratios to
+the ``before`` block of the same round; each round's steal time and load average.
 
     python benchmarks/bench_client_tick.py [--quick] [--period-ms 2] [--block-ticks N]
-        [--rounds N] [--variants before after bare] [--mode joints|ik] [--no-realtime] [--cpu N]
+        [--rounds N] [--variants before after warm bare] [--spin-us US] [--mode joints|ik]
+        [--no-realtime] [--cpu N]
+
+A variant may be given its own timer spin: ``after:100``.
 
 Targets (issue 9): execution p99 <= 100 us and max <= 500 us at 2 ms; at 0.4 ms, 10^5 ticks with
-at most 0.1 % deadline misses (``--period-ms 0.4 --variants after --block-ticks 100000
+at most 0.1 % deadline misses (``--period-ms 0.4 --variants warm before --block-ticks 100000
 --rounds 1``). Figures are printed, never asserted.
 """
 
@@ -83,9 +87,8 @@ class Block:
     """(ticks, 4) decode, ik, interp, sim: the loop's own parts, where it records them."""
 
     def figure(self, name: str) -> np.ndarray:
-        return {"wake": self.wake_ns, "exec": self.exec_ns, "lpc": self.lpc_ns, "sim": self.sim_ns}[
-            name
-        ]
+        """One of `FIGURES`' per-tick times (ns)."""
+        return np.asarray(getattr(self, f"{name}_ns"))
 
 
 @dataclass(slots=True, kw_only=True)
@@ -238,10 +241,6 @@ def _start_server(mode: str, cpu: int) -> tuple[subprocess.Popen[bytes], int]:
         server.wait()
         raise RuntimeError(f"teleop-server did not listen on port {port}")
     return server, port
-
-
-def _row(name: str, figures: dict[str, float]) -> str:
-    return f"{name:<8s}" + "".join(f"{figures[k]:>9.1f}" for k in KEYS)
 
 
 def _print_pooled(blocks: list[Block], variants: Sequence[str], period_ns: int) -> None:
