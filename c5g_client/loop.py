@@ -349,9 +349,13 @@ class ControlLoop:
         self._raise_fault(kind, detail, self._clock.now_ns())
 
     def _warm(self) -> None:
-        """In the timer's spin before a release: the dry tick (`c5g_client.warm`)."""
+        """In the timer's spin before a release: the dry tick (`c5g_client.warm`), then the
+        loop's own arrays of the deadline path written with what they hold (the command buffer
+        already holds the command; the candidate is scratch), so that they are in the caches."""
         if self._dry is not None:
             self._dry.run(self._newest_packet)
+        self._command_rad[:] = self._interp.position
+        self._candidate_rad[:] = self._target_rad
 
     def _standing(self) -> bool:
         """The command's velocity is zero (to round-off): the robot stands."""
