@@ -15,7 +15,8 @@ Accounting (SPEC section 7), in ``counters``. Every whole packet is ``received``
 - ``stale``: its seq did not increase over the last accepted one since the last ``reset()``;
 - ``superseded``: valid and fresh, but a newer one came in the same batch;
 - the newest: returned by ``take()``. The caller ends its accounting with ``mark_applied()``,
-  ``mark_ignored()`` or ``mark_rejected()`` before the next ``take()``; then
+  ``mark_ignored()`` or ``mark_rejected()`` before the next ``take()`` (a mark without a packet
+  waiting, or a take with one unmarked, is a ``StreamUsageError``); then
   ``received = applied + superseded + stale + ignored + rejected`` holds exactly.
 
 A fresh seq more than one above the last accepted is a ``seq_gaps``; the first packet after a
@@ -47,9 +48,10 @@ from protocol.packet import (
     packet_of_fields,
 )
 
-# Up to this many packets a batch, one by one is cheaper than numpy's fixed overhead (measured by
-# benchmarks/bench_control.py: the two cost the same near 8 packets).
-SCALAR_BATCH_MAX = 8
+# Up to this many packets a batch, one by one is cheaper than numpy's fixed overhead (~10 µs):
+# benchmarks/bench_control.py, p50 of feed + take + mark, 8 packets 4.5 µs one by one against
+# 10.6 µs vectorised, 24 packets 11.1 against 11.0, 32 packets 14.3 against 11.0.
+SCALAR_BATCH_MAX = 24
 # Initial buffer: 16 KiB and a partial packet, what the LPC's link reads a tick at most. The
 # buffer grows when a caller feeds more before taking.
 DEFAULT_CAPACITY_BYTES = 16 * 1024 + PACKET_SIZE
