@@ -24,7 +24,6 @@ import argparse
 import contextlib
 import datetime as dt
 import json
-import math
 import signal
 import sys
 import time
@@ -35,10 +34,11 @@ from typing import Any
 
 from measurement.errors import DemoError, MeasurementError
 from measurement.processes import ManagedProcess, console_script
-from teleop_cli.errors import EXIT_USAGE, UsageError
+from teleop_cli.errors import UsageError
 from teleop_cli.output import write_stdout
-from teleop_cli.parser import ArgumentParser
+from teleop_cli.parser import ArgumentParser, parse_arguments
 from teleop_cli.signals import interrupt_on_signals, interrupted_status, signal_name
+from teleop_cli.values import number
 
 EXIT_OK = 0
 EXIT_FAILURE = 1
@@ -79,7 +79,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "(default: the bundled motion capture, looped)")  # fmt: skip
     p.add_argument("--mode", choices=("joints", "ik"), default="joints",
                    help="packet mode (joints)")  # fmt: skip
-    p.add_argument("--duration", type=float, default=DEFAULT_DURATION_S, metavar="S",
+    p.add_argument("--duration", type=number(gt=0), default=DEFAULT_DURATION_S, metavar="S",
                    help=f"client run time in seconds ({DEFAULT_DURATION_S:g})")  # fmt: skip
     p.add_argument("--out", type=Path, default=None, metavar="DIR",
                    help="output folder (default: runs/<timestamp>)")  # fmt: skip
@@ -262,22 +262,15 @@ def _discard_logs_only(out: Path, created: bool) -> None:
 def _check_arguments(args: argparse.Namespace) -> None:
     from teleop_server.sources import SYNTHETIC_SPEC
 
-    if not (math.isfinite(args.duration) and args.duration > 0):
-        raise UsageError(f"--duration: must be a finite number > 0, got {args.duration:g}")
     if args.source != SYNTHETIC_SPEC and not Path(args.source).is_file():
         raise UsageError(f"--source {args.source}: no such file")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run `teleop-demo`; returns the exit code."""
-    try:
-        args = build_parser().parse_args(argv)
-        _check_arguments(args)
-    except UsageError as exc:
-        print(f"teleop-demo: error: {exc} (see --help)", file=sys.stderr)
-        return EXIT_USAGE
-    except SystemExit as exc:  # --help
-        return exc.code if isinstance(exc.code, int) else EXIT_OK
+    args = parse_arguments("teleop-demo", build_parser(), argv, _check_arguments)
+    if isinstance(args, int):
+        return args
     from measurement.run_summary import analyse, format_table, summary_json
 
     progress = sys.stderr.isatty() if args.progress is None else bool(args.progress)

@@ -26,7 +26,6 @@ from __future__ import annotations
 import argparse
 import itertools
 import json
-import math
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -53,10 +52,11 @@ from measurement.target_stream import (
     build_target_stream,
     tick_targets,
 )
-from teleop_cli.errors import EXIT_USAGE, UsageError
+from teleop_cli.errors import UsageError
 from teleop_cli.output import write_stdout
-from teleop_cli.parser import ArgumentParser
+from teleop_cli.parser import ArgumentParser, parse_arguments
 from teleop_cli.signals import interrupt_on_signals, interrupted_status, signal_name
+from teleop_cli.values import number
 from teleop_server.filter import FILTER_NAMES, FilterSettings
 from teleop_server.one_euro import OneEuroParameters
 
@@ -210,7 +210,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--source", action="append", default=None, metavar="SPEC",
                    help="synthetic, FILE.jsonl or FILE.bvh; repeatable "
                    "(default: the bundled motion capture and the synthetic operator)")  # fmt: skip
-    p.add_argument("--noise-mm", type=float, nargs="+", default=None, metavar="SIGMA",
+    p.add_argument("--noise-mm", type=number(ge=0), nargs="+", default=None, metavar="SIGMA",
                    help="the synthetic operator's sensor noise, one run each "
                    "(default: 0 10)")  # fmt: skip
     p.add_argument("--filter", action="append", choices=FILTER_NAMES, default=None,
@@ -224,10 +224,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--one-euro-min-cutoff", type=float, default=None, metavar="HZ")
     p.add_argument("--one-euro-beta", type=float, default=None, metavar="PER_RAD")
     p.add_argument("--one-euro-d-cutoff", type=float, default=None, metavar="HZ")
-    p.add_argument("--duration", type=float, default=None, metavar="S",
+    p.add_argument("--duration", type=number(gt=0), default=None, metavar="S",
                    help="seconds of each source (default: the whole recording; "
                    f"{SYNTHETIC_DEFAULT_S:g} s of the synthetic operator)")  # fmt: skip
-    p.add_argument("--period-ms", type=float, default=DEFAULT_PERIOD_S * 1e3, metavar="MS",
+    p.add_argument("--period-ms", type=number(gt=0), default=DEFAULT_PERIOD_S * 1e3, metavar="MS",
                    help=f"client period ({DEFAULT_PERIOD_S * 1e3:g})")  # fmt: skip
     p.add_argument("--json", type=Path, default=None, metavar="FILE", help="write the rows here")
     p.add_argument("--plot", type=Path, default=None, metavar="FILE.png",
@@ -296,21 +296,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     from teleop_server.errors import TeleopServerError
     from teleop_server.sources import DEFAULT_BVH_PATH, SYNTHETIC_SPEC
 
-    try:
-        args = build_parser().parse_args(argv)
-        for flag, value in (("--duration", args.duration), ("--period-ms", args.period_ms)):
-            if value is not None and not (math.isfinite(value) and value > 0):
-                raise UsageError(f"{flag}: must be a finite number > 0, got {value:g}")
-        if args.noise_mm is not None and not all(
-            math.isfinite(s) and s >= 0 for s in args.noise_mm
-        ):
-            raise UsageError(f"--noise-mm: must be finite numbers >= 0, got {args.noise_mm}")
-        settings = _filter_settings(args)
-    except (UsageError, TeleopServerError) as exc:
-        print(f"c5g-compare-interpolators: error: {exc} (see --help)", file=sys.stderr)
-        return EXIT_USAGE
-    except SystemExit as exc:  # --help
-        return exc.code if isinstance(exc.code, int) else 0
+    def check(args: argparse.Namespace) -> None:
+        try:
+            _filter_settings(args)
+        except TeleopServerError as exc:
+            raise UsageError(str(exc)) from exc
+
+    args = parse_arguments("c5g-compare-interpolators", build_parser(), argv, check)
+    if isinstance(args, int):
+        return args
+    settings = _filter_settings(args)
     specs = args.source or [str(DEFAULT_BVH_PATH), SYNTHETIC_SPEC]
     noise = DEFAULT_NOISE_MM if args.noise_mm is None else tuple(args.noise_mm)
     period_s = args.period_ms / 1e3

@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import sys
 from collections.abc import Sequence
@@ -54,10 +53,10 @@ from measurement.jitter_rows import (
 from measurement.load import maybe_load
 from measurement.percentiles import cyclictest_command, run_cyclictest
 from measurement.steal import cpu_times, steal_and_total
-from teleop_cli.errors import EXIT_USAGE, UsageError
 from teleop_cli.output import write_stdout
-from teleop_cli.parser import ArgumentParser
+from teleop_cli.parser import ArgumentParser, parse_arguments
 from teleop_cli.signals import interrupt_on_signals, interrupted_status, signal_name
+from teleop_cli.values import number
 
 __all__ = ["ROW_NAMES", "JitterRow", "main", "merge_rows", "rows_to_json"]
 
@@ -150,18 +149,20 @@ def cyclictest_row(args: argparse.Namespace, period_ns: int, ticks: int, cpu: in
 
 def build_parser() -> argparse.ArgumentParser:
     p = ArgumentParser(prog="c5g-jitter", description=__doc__.splitlines()[0])
-    p.add_argument("--period-ms", type=float, default=DEFAULT_PERIOD_MS,
+    p.add_argument("--period-ms", type=number(gt=0), default=DEFAULT_PERIOD_MS,
                    help=f"loop period (default {DEFAULT_PERIOD_MS:g})")  # fmt: skip
-    p.add_argument("--duration", type=float, default=DEFAULT_DURATION_S, metavar="S",
+    p.add_argument("--duration", type=number(gt=0), default=DEFAULT_DURATION_S, metavar="S",
                    help=f"seconds per row (default {DEFAULT_DURATION_S:g})")  # fmt: skip
     p.add_argument("--json", type=Path, metavar="FILE", help="write the rows as JSON")
     p.add_argument("--plot", type=Path, metavar="FILE.png", help="histograms overlaid")
     p.add_argument("--load", action="store_true", help="CPU hog on the other core + UDP flood")
     p.add_argument("--realtime", action=argparse.BooleanOptionalAction, default=True,
                    help="SCHED_FIFO, mlockall, affinity, cpu_dma_latency (default on)")  # fmt: skip
-    p.add_argument("--priority", type=int, default=DEFAULT_PRIORITY, help="SCHED_FIFO priority")
-    p.add_argument("--cpu", type=int, default=None, help="pin to this CPU (default: the last)")
-    p.add_argument("--rounds", type=int, default=1, metavar="N",
+    p.add_argument("--priority", type=number(integer=True, ge=1, le=99), default=DEFAULT_PRIORITY,
+                   help="SCHED_FIFO priority")  # fmt: skip
+    p.add_argument("--cpu", type=number(integer=True, ge=0), default=None,
+                   help="pin to this CPU (default: the last)")  # fmt: skip
+    p.add_argument("--rounds", type=number(integer=True, ge=1), default=1, metavar="N",
                    help="split each row into N parts run in turn (default 1: one after the "
                         "other); on a shared VM, whose load changes over seconds, N > 1 "
                         "lets every row see the same machine")  # fmt: skip
@@ -169,27 +170,10 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _check_arguments(args: argparse.Namespace) -> None:
-    for flag, value in (("--period-ms", args.period_ms), ("--duration", args.duration)):
-        if not (math.isfinite(value) and value > 0):
-            raise UsageError(f"{flag}: must be a finite number > 0, got {value:g}")
-    if args.rounds < 1:
-        raise UsageError(f"--rounds: must be at least 1, got {args.rounds}")
-    if not 1 <= args.priority <= 99:
-        raise UsageError(f"--priority: must be in 1..99, got {args.priority}")
-    if args.cpu is not None and args.cpu not in os.sched_getaffinity(0):
-        raise UsageError(f"--cpu: {args.cpu} is not one of this process's CPUs")
-
-
 def main(argv: Sequence[str] | None = None) -> int:
-    try:
-        args = build_parser().parse_args(argv)
-        _check_arguments(args)
-    except UsageError as exc:
-        print(f"c5g-jitter: error: {exc} (see --help)", file=sys.stderr)
-        return EXIT_USAGE
-    except SystemExit as exc:  # --help
-        return exc.code if isinstance(exc.code, int) else 0
+    args = parse_arguments("c5g-jitter", build_parser(), argv)
+    if isinstance(args, int):
+        return args
     period_ns = round(args.period_ms * NS_PER_MS)
     ticks = max(1, round(args.duration * 1e9 / period_ns))
     cpu = args.cpu if args.cpu is not None else max(os.sched_getaffinity(0))

@@ -33,6 +33,8 @@ import annotated_types
 from pydantic.fields import FieldInfo
 from pydantic_core import PydanticUndefined
 
+from teleop_cli.values import bounds_phrase
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Flag:
@@ -144,21 +146,17 @@ def range_phrase(info: FieldInfo) -> str | None:
         annotation = _unwrapped(typing.get_args(annotation)[0])
     if annotation not in (int, float):
         return None
-    what = "an integer" if annotation is int else "a finite number"
-    low = high = None
+    bounds: dict[str, float] = {}
     for item in info.metadata:
-        if isinstance(item, annotated_types.Gt):
-            low = f"> {_shown(item.gt)}"
-        elif isinstance(item, annotated_types.Ge):
-            low = f">= {_shown(item.ge)}"
-        elif isinstance(item, annotated_types.Lt):
-            high = f"< {_shown(item.lt)}"
-        elif isinstance(item, annotated_types.Le):
-            high = f"<= {_shown(item.le)}"
-    if low is not None and high is not None and low.startswith(">=") and high.startswith("<="):
-        return f"{what} from {low[3:]} to {high[3:]}"
-    bounds = [bound for bound in (low, high) if bound is not None]
-    return f"{what} {' and '.join(bounds)}" if bounds else what
+        for kind, cls in (
+            ("gt", annotated_types.Gt),
+            ("ge", annotated_types.Ge),
+            ("lt", annotated_types.Lt),
+            ("le", annotated_types.Le),
+        ):
+            if isinstance(item, cls):
+                bounds[kind] = float(getattr(item, kind))
+    return bounds_phrase(integer=annotation is int, **bounds)
 
 
 def is_number_error(error_type: str) -> bool:

@@ -3,6 +3,7 @@ and on the two programs' real models."""
 
 from __future__ import annotations
 
+import argparse
 import enum
 import re
 import tomllib
@@ -13,10 +14,11 @@ import pytest
 from pydantic import BaseModel, ConfigDict, Field
 
 from c5g_client.config import ClientConfig
-from teleop_cli.errors import UsageError
+from teleop_cli.errors import EXIT_USAGE, UsageError
 from teleop_cli.flags import Flag
 from teleop_cli.model_cli import ModelCommandLine
-from teleop_cli.parser import ArgumentParser
+from teleop_cli.parser import ArgumentParser, parse_arguments
+from teleop_cli.values import number
 from teleop_server.config import ServerConfig
 
 
@@ -181,3 +183,43 @@ def test_the_readme_examples_are_valid_configuration_files() -> None:
     assert len(blocks) == 2
     for model, text in zip((ServerConfig, ClientConfig), blocks, strict=True):
         model.model_validate(tomllib.loads(text))
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("inf", "--n: must be a finite number > 0, got inf"),
+        ("nan", "--n: must be a finite number > 0, got nan"),
+        ("-1", "--n: must be a finite number > 0, got -1"),
+        ("x", "--n: must be a finite number > 0, got 'x'"),
+    ],
+)
+def test_a_number_flag_refuses_what_is_outside_its_bounds_naming_the_flag(
+    text: str, message: str
+) -> None:
+    parser = ArgumentParser(prog="p")
+    parser.add_argument("--n", type=number(gt=0))
+    parser.add_argument("--k", type=number(integer=True, ge=1, le=99))
+    with pytest.raises(UsageError) as caught:
+        parser.parse_args(["--n", text])
+    assert str(caught.value) == message
+    with pytest.raises(UsageError, match="--k: must be an integer from 1 to 99, got 100"):
+        parser.parse_args(["--k", "100"])
+    assert parser.parse_args(["--n", "0.5", "--k", "7"]) == argparse.Namespace(n=0.5, k=7)
+
+
+def test_parse_arguments_returns_the_status_of_a_usage_error_or_of_help(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    parser = ArgumentParser(prog="p")
+    parser.add_argument("--n", type=number(gt=0), default=1.0)
+
+    def check(args: argparse.Namespace) -> None:
+        if args.n > 10:
+            raise UsageError("--n: too many")
+
+    assert parse_arguments("p", parser, ["--n", "2"], check) == argparse.Namespace(n=2.0)
+    assert parse_arguments("p", parser, ["--n", "20"], check) == EXIT_USAGE
+    assert capsys.readouterr().err == "p: error: --n: too many (see --help)\n"
+    assert parse_arguments("p", parser, ["--help"], check) == 0
+    assert "--n" in capsys.readouterr().out
