@@ -78,7 +78,10 @@ def wrist_quaternion(direction: tuple[float, float, float]) -> Quaternion | None
     cos_half = math.cos(half_angle)
     if axis_norm == 0.0:
         return (sin_half, 0.0, 0.0, cos_half)  # d = ±z: axis x (SPEC section 4)
-    return (-dy / axis_norm * sin_half, dx / axis_norm * sin_half, 0.0, cos_half)
+    ax, ay = -dy / axis_norm, dx / axis_norm
+    # A unit vector, except where |z × d| is subnormal and the quotients round (5e-324 / 5e-324).
+    unit = math.hypot(ax, ay)
+    return (ax / unit * sin_half, ay / unit * sin_half, 0.0, cos_half)
 
 
 def principal_direction(
