@@ -53,6 +53,7 @@ from measurement.jitter_rows import (
 from measurement.load import maybe_load
 from measurement.percentiles import cyclictest_command, run_cyclictest
 from measurement.steal import cpu_times, steal_and_total
+from teleop_cli.errors import UsageError
 from teleop_cli.output import write_stdout
 from teleop_cli.parser import ArgumentParser, parse_arguments
 from teleop_cli.signals import interrupt_on_signals, interrupted_status, signal_name
@@ -170,8 +171,13 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _check_arguments(args: argparse.Namespace) -> None:
+    if args.cpu is not None and args.cpu not in os.sched_getaffinity(0):
+        raise UsageError(f"--cpu: {args.cpu} is not one of this process's CPUs")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    args = parse_arguments("c5g-jitter", build_parser(), argv)
+    args = parse_arguments("c5g-jitter", build_parser(), argv, _check_arguments)
     if isinstance(args, int):
         return args
     period_ns = round(args.period_ms * NS_PER_MS)
