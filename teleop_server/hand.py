@@ -78,7 +78,12 @@ def wrist_quaternion(direction: tuple[float, float, float]) -> Quaternion | None
     cos_half = math.cos(half_angle)
     if axis_norm == 0.0:
         return (sin_half, 0.0, 0.0, cos_half)  # d = ±z: axis x (SPEC section 4)
-    return (-dy / axis_norm * sin_half, dx / axis_norm * sin_half, 0.0, cos_half)
+    # The axis normalised from components scaled to 1 first: for subnormal d_x, d_y (a hand a
+    # hair off ±z) their quotient by |z × d| rounds to a vector of length up to sqrt(2).
+    scale = max(abs(dx), abs(dy))
+    ux, uy = dx / scale, dy / scale
+    unit = math.hypot(ux, uy)
+    return (-uy / unit * sin_half, ux / unit * sin_half, 0.0, cos_half)
 
 
 def principal_direction(

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import numpy.typing as npt
 import pytest
-from hypothesis import assume, given
+from hypothesis import assume, example, given
 from hypothesis import strategies as st
 
 from teleop_server.errors import RetargetError
@@ -38,6 +38,7 @@ component = st.floats(min_value=-1.0, max_value=1.0, allow_nan=False)
 
 
 @given(component, component, component)
+@example(5e-324, 5e-324, -1.0)  # subnormal tilt off -z: the axis once came out of length sqrt(2)
 def test_wrist_quaternion_takes_camera_z_onto_the_direction(x: float, y: float, z: float) -> None:
     norm = math.sqrt(x * x + y * y + z * z)
     assume(norm > 1e-3)
