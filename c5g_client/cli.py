@@ -159,6 +159,7 @@ def run(config: ClientConfig) -> int:
     """One run of the client with `config`; returns the exit status."""
     # Imported here: pybullet and Ruckig load in a few hundred ms, not needed for --help.
     from c5g_client.assembly import open_loop
+    from c5g_client.feedforward import feedforward_in_effect
     from c5g_client.realtime import RealtimeSettings, realtime_session
     from c5g_client.status import StatusLine
     from c5g_client.summary import summarize
@@ -198,7 +199,11 @@ def run(config: ClientConfig) -> int:
         loop,
         scheduling=scheduling,
         interpolator=config.interpolator.value
-        + (f" (feed-forward {config.feedforward})" if config.feedforward != "none" else ""),
+        + (
+            " (feed-forward velocity)"
+            if feedforward_in_effect(config.feedforward, config.interpolator.value) == "velocity"
+            else ""
+        ),
         profile=profile.name,
         notes=(verdict.message,),
     )

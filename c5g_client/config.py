@@ -72,9 +72,10 @@ class ClientConfig(BaseModel):
         default=InterpolatorName.RUCKIG, description="online interpolator"
     )
     feedforward: FeedForwardName = Field(
-        default="none",
+        default="auto",
         description="velocity: give Ruckig each target's velocity, estimated from the packet "
-        "stream, so that it follows a moving target (c5g_client.feedforward)",
+        "stream, so that it follows a moving target (c5g_client.feedforward); auto: velocity "
+        "with --interpolator ruckig, none with the others; none: the thesis's behaviour",
     )
     feedforward_window: Annotated[int, Flag(metavar="N")] = Field(
         default=FF_DEFAULT_WINDOW,
@@ -160,7 +161,7 @@ class ClientConfig(BaseModel):
 
     @model_validator(mode="after")
     def _feedforward_needs_ruckig(self) -> ClientConfig:
-        if self.feedforward != "none" and self.interpolator is not InterpolatorName.RUCKIG:
+        if self.feedforward == "velocity" and self.interpolator is not InterpolatorName.RUCKIG:
             raise ValueError(
                 f"--feedforward {self.feedforward} needs --interpolator ruckig "
                 f"(not {self.interpolator.value})"

@@ -45,22 +45,31 @@ from c5g_client.interpolators.ruckig_online import RuckigInterpolator
 from c5g_client.limits import JointLimits
 from c5g_client.override import limit_scales
 
-FeedForwardName = Literal["none", "velocity"]
-FEEDFORWARD_NAMES: tuple[FeedForwardName, ...] = ("none", "velocity")
+FeedForwardName = Literal["auto", "none", "velocity"]
+FEEDFORWARD_NAMES: tuple[FeedForwardName, ...] = ("auto", "none", "velocity")
+"""`auto` (the client's default): velocity with the Ruckig interpolator, none with the others."""
+
+
+def feedforward_in_effect(name: str, interpolator: str) -> str:
+    """What `name` means with `interpolator`: "velocity" or "none" ("auto" resolved)."""
+    if name == "auto":
+        return "velocity" if interpolator == "ruckig" else "none"
+    return name
+
 
 STALL_INTERVALS = 2.0
 """No packet for this many of the stream's intervals (67 ms at 30 Hz): the target has stopped
 coming; stop at the last one."""
 MAX_STALL_S = 0.1
 """The stall time is never longer than this, whatever the interval."""
-DEFAULT_WINDOW = 4
-"""Intervals the slope spans (4: about 133 ms at 30 Hz, smoothing the estimate of a noisy
+DEFAULT_WINDOW = 8
+"""Intervals the slope spans (8: about 267 ms at 30 Hz, smoothing the estimate of a noisy
 stream; chosen from the interpolator study)."""
 DEFAULT_LEAD = 6.0
 """The target is given this many intervals ahead along its velocity (chosen from the study):
-the delays behind the operator that a constant velocity explains, the server's filter (about two
-frames for the default One Euro filter), the estimate's own (half its window) and the robot's
-catch-up under its jerk limit (about two), are predicted away."""
+the delays behind the operator that a constant velocity explains, the server's filter (about one
+frame for the default One Euro filter at speed), the estimate's own (half its window) and the
+robot's catch-up under its jerk limit (about two frames), are predicted away."""
 DEFAULT_OVERSHOOT_DEG = 10.0
 """How far past a target that stops the feed-forward may carry the robot (per joint)."""
 
@@ -303,7 +312,10 @@ def with_feedforward(
     overshoot_deg: float = DEFAULT_OVERSHOOT_DEG,
 ) -> Interpolator:
     """`interpolator` as it is ("none"), or wrapped in `VelocityFeedForward` ("velocity", Ruckig
-    only: ConfigError for another interpolator or an unknown name)."""
+    only: ConfigError for another interpolator or an unknown name); "auto" is "velocity" for a
+    `RuckigInterpolator` and "none" for the others."""
+    if name == "auto":
+        name = "velocity" if isinstance(interpolator, RuckigInterpolator) else "none"
     if name == "none":
         return interpolator
     if name != "velocity":

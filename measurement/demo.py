@@ -1,13 +1,20 @@
 """`teleop-demo`: the server and the client as two real processes, then the run's numbers and plots.
 
-    teleop-demo [--source SPEC] [--mode {joints,ik}] [--duration S] [--out DIR] [--no-realtime]
+    teleop-demo [--source SPEC] [--noise-mm SIGMA] [--mode {joints,ik}] [--thesis]
+                [--duration S] [--out DIR] [--no-realtime]
 
-Starts `teleop-server` on a free port (from the bundled motion-capture recording by default,
-replayed in a loop) and `c5g-client` against it for `--duration` seconds; the client ends by its
-duration, the server by SIGINT, and both exit codes are checked. Then it joins the server's send
-log with the client's tick record by ``seq`` for the end-to-end latency, prints a summary table
-and writes, into `--out` (default a new folder under ``runs/``): both processes' logs, the
-client's report and trajectory CSV, the send log, ``summary.json`` and the PNG plots.
+Starts `teleop-server` on a free port (the synthetic operator by default, whose arms move
+deliberately; the bundled motion capture, a squat with little arm motion, with `--source
+bundled-mocap` or its path; a recording is replayed in a loop) and `c5g-client` against it for
+`--duration` seconds; the client ends by its duration, the server by SIGINT, and both exit codes
+are checked. Then it joins the server's send log with the client's tick record by ``seq`` for the
+end-to-end latency, prints a summary table and writes, into `--out` (default a new folder under
+``runs/``): both processes' logs, the client's report and trajectory CSV, the send log,
+``summary.json`` and the PNG plots. In joints mode it also measures the operator-to-robot lag:
+the operator's unfiltered joints of each packet's frame are recomputed from the same source
+(`measurement.operator_reference`) and aligned with the measured joints. Both processes run with
+their defaults (the One Euro filter and velocity feed-forward); `--thesis` runs the thesis's
+settings instead (the moving average of eq. 4.13 on the server, no feed-forward on the client).
 
 Exit codes: 0 both processes ran and exited cleanly; 1 a process failed (its stderr tail is
 printed) or the client raised a fault; 2 a usage error.
@@ -56,15 +63,18 @@ PLOT_LATENCY = "end_to_end_latency_hist.png"
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from teleop_server.sources import DEFAULT_BVH_PATH
-
     p = ArgumentParser(
         prog="teleop-demo",
         description="Run teleop-server and c5g-client as two processes and summarise the run.",
     )
-    p.add_argument("--source", default=str(DEFAULT_BVH_PATH),
-                   help="skeleton source: synthetic, FILE.jsonl or FILE.bvh "
-                   "(default: the bundled motion capture, looped)")  # fmt: skip
+    p.add_argument("--source", default="synthetic",
+                   help="skeleton source: synthetic, FILE.jsonl, FILE.bvh or bundled-mocap "
+                   "(the bundled motion capture; default: synthetic)")  # fmt: skip
+    p.add_argument("--noise-mm", type=float, default=0.0, metavar="SIGMA",
+                   help="the synthetic operator's sensor noise (0)")  # fmt: skip
+    p.add_argument("--thesis", action="store_true",
+                   help="the thesis's settings: --filter moving-average on the server, "
+                   "--feedforward none on the client")  # fmt: skip
     p.add_argument("--mode", choices=("joints", "ik"), default="joints",
                    help="packet mode (joints)")  # fmt: skip
     p.add_argument("--duration", type=float, default=DEFAULT_DURATION_S, metavar="S",
@@ -104,16 +114,31 @@ def _out_dir(requested: Path | None) -> Path:
 DEMO_IK_OFFSET_MM = ("3000", "0", "1000")
 
 
+BUNDLED_MOCAP = "bundled-mocap"
+"""`--source` name of the bundled motion capture."""
+
+
+def source_spec(source: str) -> str:
+    """The server's `--source` for the demo's (`bundled-mocap` is the bundled recording)."""
+    from teleop_server.sources import DEFAULT_BVH_PATH
+
+    return str(DEFAULT_BVH_PATH) if source == BUNDLED_MOCAP else source
+
+
 def _server_command(args: argparse.Namespace, out: Path) -> list[str]:
     command = [
         *console_script("teleop-server"),
-        "--source", args.source, "--mode", args.mode,
+        "--source", source_spec(args.source), "--mode", args.mode,
         "--host", "127.0.0.1", "--port", "0",
         "--wait-clients", "1", "--loop-source",
         "--send-log", str(out / SEND_LOG),
     ]  # fmt: skip
     if args.mode == "ik":
         command += ["--ik-offset-mm", *DEMO_IK_OFFSET_MM]
+    if args.noise_mm:
+        command += ["--noise-mm", f"{args.noise_mm:g}"]
+    if args.thesis:
+        command += ["--filter", "moving-average"]
     return command
 
 
@@ -128,6 +153,8 @@ def _client_command(args: argparse.Namespace, out: Path, port: int) -> list[str]
     ]  # fmt: skip
     if not args.realtime:
         command.append("--no-realtime")
+    if args.thesis:
+        command += ["--feedforward", "none"]
     return command
 
 
@@ -215,6 +242,21 @@ def _write_plots(out: Path, analysis: dict[str, Any]) -> list[str]:
     return [p.name for p in written]
 
 
+def _operator(args: argparse.Namespace, out: Path) -> tuple[Any, Any]:
+    """The operator's joints of every packet sent (joints mode), and the robot's limits."""
+    if args.mode != "joints":
+        return None, None
+    from c5g_client.profile import load_profile
+    from measurement.latency import read_send_log
+    from measurement.operator_reference import operator_joints
+
+    send = read_send_log(out / SEND_LOG)
+    if not len(send):
+        return None, None
+    count = int(send.seq[-1])
+    return operator_joints(source_spec(args.source), count, noise_mm=args.noise_mm), load_profile()
+
+
 def _interrupt_on_sigterm(signum: int, frame: object) -> None:
     raise KeyboardInterrupt
 
@@ -225,6 +267,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = build_parser().parse_args(argv)
         if not args.duration > 0:
             raise UsageError("--duration must be positive")
+        if not args.noise_mm >= 0:
+            raise UsageError("--noise-mm must be >= 0")
     except UsageError as exc:
         print(f"teleop-demo: error: {exc} (see --help)", file=sys.stderr)
         return EXIT_USAGE
@@ -239,7 +283,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         out = _out_dir(args.out)
         print(f"teleop-demo: writing to {out}", file=sys.stderr)
         codes, steal = run_pair(args, out, progress)
-        analysis = analyse(out / REPORT, out / TRAJECTORY, out / SEND_LOG)
+        operator, limits = _operator(args, out)
+        analysis = analyse(
+            out / REPORT, out / TRAJECTORY, out / SEND_LOG, operator=operator, limits=limits
+        )
         files = sorted(p.name for p in out.iterdir())
         if args.plots:
             files = sorted({*files, *_write_plots(out, analysis)})

@@ -35,7 +35,6 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from c5g_client.feedforward import FEEDFORWARD_NAMES
 from c5g_client.interpolators import INTERPOLATOR_NAMES
 from c5g_client.profile import RobotProfile, load_profile
 from measurement.errors import MeasurementError
@@ -78,6 +77,9 @@ DEFAULT_PERIOD_S = 0.002
 SETTLE_RUN_S = 10.0
 """Ticks run after the last target arrived, to measure the settling (all of them settle sooner)."""
 DEFAULT_NOISE_MM = (0.0, 10.0)
+STUDY_FEEDFORWARD = ("none", "velocity")
+"""The client's feed-forward choices that say what they do (its default "auto" is "velocity"
+with Ruckig)."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -214,7 +216,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="filters to combine (repeatable)")  # fmt: skip
     p.add_argument("--interpolator", action="append", choices=INTERPOLATOR_NAMES, default=None,
                    help="interpolators to combine (repeatable)")  # fmt: skip
-    p.add_argument("--feedforward", action="append", choices=FEEDFORWARD_NAMES, default=None,
+    p.add_argument("--feedforward", action="append", choices=STUDY_FEEDFORWARD, default=None,
                    help="feed-forward to combine (repeatable; Ruckig only)")  # fmt: skip
     p.add_argument("--filter-window", type=int, default=None, metavar="N",
                    help="the moving average's n (20)")  # fmt: skip
@@ -238,7 +240,7 @@ def _combinations(args: argparse.Namespace) -> tuple[Combination, ...]:
     product = itertools.product(
         args.filter or ["moving-average", "one-euro"],
         args.interpolator or list(INTERPOLATOR_NAMES),
-        args.feedforward or list(FEEDFORWARD_NAMES),
+        args.feedforward or list(STUDY_FEEDFORWARD),
     )
     return tuple(
         Combination(filter=f, interpolator=i, feedforward=ff)

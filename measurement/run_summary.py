@@ -10,7 +10,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
+from c5g_client.limits import JointLimits
 from c5g_client.report import PACKET_KEYS, read_trajectory
 from measurement.errors import LogError
 from measurement.latency import (
@@ -20,8 +22,10 @@ from measurement.latency import (
     read_send_log,
     tick_start_ns,
 )
-from measurement.tracking import tracking_error
+from measurement.operator_reference import operator_at_ticks
+from measurement.tracking import LAG_START_S, MAX_LAG_S, operator_lag, tracking_error
 
+FloatArray = npt.NDArray[np.float64]
 JOINTS = 6
 # The report keys copied into the summary as they are.
 CLIENT_KEYS = (
@@ -61,8 +65,17 @@ def _read_csv(path: Path) -> dict[str, Any]:
         raise LogError(f"{path}: missing column {exc}") from exc
 
 
-def analyse(report_path: Path, trajectory_path: Path, send_log_path: Path) -> dict[str, Any]:
-    """Everything the summary needs: the report, the trajectory arrays, the end-to-end join."""
+def analyse(
+    report_path: Path,
+    trajectory_path: Path,
+    send_log_path: Path,
+    *,
+    operator: FloatArray | None = None,
+    limits: JointLimits | None = None,
+) -> dict[str, Any]:
+    """Everything the summary needs: the report, the trajectory arrays, the end-to-end join, and
+    with `operator` (the operator's joints by ``seq``, `operator_reference.operator_joints`) and
+    `limits` the operator-to-robot lag of the measured joints."""
     report = _read_report(report_path)
     traj = _read_csv(trajectory_path)
     send = read_send_log(send_log_path)
@@ -82,7 +95,19 @@ def analyse(report_path: Path, trajectory_path: Path, send_log_path: Path) -> di
     # Tracking from the first applied target on (before it, target = command = the start pose).
     changed = np.flatnonzero(traj["seq"] != 0)
     first = int(changed[0]) if changed.size else traj["seq"].shape[0]
+    lag = None
+    period_s = float(report.get("period_s") or 0.002)
+    caught_up = min(first + round(LAG_START_S / period_s), traj["seq"].shape[0] // 2)
+    if operator is not None and limits is not None and t0_source != "none" and len(send):
+        reference = operator_at_ticks(send, operator, rel_ns + t0, limits)
+        ticks = traj["meas"].shape[0] - caught_up
+        lag = operator_lag(
+            traj["meas"][caught_up:], reference[caught_up:], period_s,
+            min(round(MAX_LAG_S / period_s), ticks // 2),
+        )  # fmt: skip
     return {
+        "operator_lag": lag,
+        "operator_lag_from_tick": caught_up,
         "report": report,
         "trajectory": traj,
         "end_to_end": joined,
@@ -121,6 +146,12 @@ def summary_json(
             "received_equals_sum": int(packets.get("received", 0)) == accounted,
         },
         "end_to_end": e2e,
+        "operator_lag": None
+        if analysis.get("operator_lag") is None
+        else {
+            **analysis["operator_lag"].as_dict(),
+            "from_s": analysis["operator_lag_from_tick"] * float(report.get("period_s") or 0),
+        },
         "tracking_error_deg": {
             "ticks": analysis["tracked_ticks"],
             "cmd_vs_target": analysis["cmd_vs_target"].as_dict(),
@@ -190,8 +221,38 @@ def format_table(summary: Mapping[str, Any]) -> str:
         f"    cmd-target max     {_joints(te['cmd_vs_target']['max_deg'])}",
         f"    meas-cmd RMS       {_joints(te['meas_vs_cmd']['rms_deg'], '{:7.1e}')}",
         f"    meas-cmd max       {_joints(te['meas_vs_cmd']['max_deg'], '{:7.1e}')}",
+        "    (cmd-target: the interpolator against the target in force, which it trails, or with",
+        "    feed-forward leads along the target's velocity; meas-cmd: pybullet against the",
+        "    command. Neither is the robot against the operator: that is the lag above.)",
     ]
+    lag = summary.get("operator_lag")
+    position = next(i for i, line in enumerate(lines) if line.startswith("  tracking deg"))
+    lines[position:position] = _operator_lines(lag)
     faults = c.get("faults") or []
     if faults:
         lines.append(f"  faults               {faults}")
     return "\n".join(lines)
+
+
+def _ms(value: float | None) -> str:
+    return "n/a" if value is None else f"{value:.0f}"
+
+
+def _operator_lines(lag: Mapping[str, Any] | None) -> list[str]:
+    """The operator-to-robot lag block of the table."""
+    if lag is None:
+        return ["  operator -> robot    n/a (ik mode, or no send log to join)"]
+    joints = ", ".join(str(j) for j in lag["lag_joints"]) or "none"
+    per_joint = " ".join(f"{_ms(v):>7}" for v in lag["joint_lag_ms"])
+    return [
+        f"  operator -> robot    lag {_ms(lag['operator_lag_ms'])} ms over joints {joints}: "
+        "the delay that best aligns the measured joints",
+        "    with the operator's unfiltered joints (cross-correlation; filter, link, tick and "
+        "interpolator together),",
+        f"    from {float(lag.get('from_s') or 0.0):.2f} s on (after the approach from the start "
+        "pose and the operator's start at rest)",
+        f"    RMS err deg        {lag['rms_err_deg']:.2f} at zero delay, "
+        f"{lag['rms_err_at_lag_deg']:.2f} at the lag",
+        f"    per joint lag ms   {per_joint}",
+        f"    per joint RMS deg  {_joints(lag['joint_rms_err_deg'])}",
+    ]

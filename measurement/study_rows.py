@@ -5,8 +5,9 @@ Figures, per row:
 
 - against the operator (`measurement.tracking.operator_lag`): the operator-to-robot lag (the delay
   that best aligns the command with the operator's unfiltered, continuous joints, clamped to the
-  limits, over joints 1-3 that move, and per joint), the RMS error at zero delay and at the lag;
-  it includes the filter's delay, the tick and the interpolator (offline there is no link);
+  limits, over joints 1-3 that move, and per joint, from `LAG_START_S` on), the RMS error at
+  zero delay and at the lag; it includes the filter's delay, the tick and the interpolator
+  (offline there is no link);
 - against the target in force: RMS and max error (worst joint), the lag (as above, all joints),
   the time to settle within `SETTLE_TOLERANCE_DEG` of the last target, the stops;
 - the command itself (finite differences): the peak velocity, acceleration and jerk as a fraction
@@ -29,6 +30,8 @@ from c5g_client.limits import DEFAULT_RELATIVE_TOLERANCE, JointLimits
 from c5g_client.profile import RobotProfile
 from measurement.target_stream import TickTargets
 from measurement.tracking import (
+    LAG_START_S,
+    MAX_LAG_S,
     OperatorLag,
     best_lag_ticks,
     operator_lag,
@@ -42,8 +45,6 @@ SETTLE_TOLERANCE_DEG = 0.1
 operator can see, well above round-off)."""
 STANDSTILL_RAD_S = 1e-3
 """Below this speed on every joint (0.06 °/s) the commanded robot stands still."""
-MAX_LAG_S = 3.0
-"""The longest lag searched (a stop-and-go robot at 30 Hz targets can trail by seconds)."""
 FOLLOW_RATIO = 0.8
 """A lag behind the target is reported only if shifting the command by it removes at least a
 fifth of the RMS error; otherwise the command does not follow the target and no delay
@@ -165,7 +166,10 @@ def evaluate(
     """The table row of one command against the ticks' targets and the operator."""
     end = ticks.last_arrival_tick + 1
     max_lag = min(round(MAX_LAG_S / period_s), end // 2)
-    operator = operator_lag(cmd[:end], ticks.operator[:end], period_s, max_lag)
+    start = min(round(LAG_START_S / period_s), end // 2)
+    operator = operator_lag(
+        cmd[start:end], ticks.operator[start:end], period_s, min(max_lag, (end - start) // 2)
+    )
     error = tracking_error(cmd[:end], ticks.target[:end])
     lag = best_lag_ticks(cmd[:end], ticks.target[:end], max_lag)
     aligned = tracking_error(cmd[lag:end], ticks.target[: end - lag])

@@ -110,6 +110,14 @@ def best_lag_ticks(follower: npt.ArrayLike, reference: npt.ArrayLike, max_lag_ti
     return int(np.argmin(lag_costs(follower, reference, max_lag_ticks).sum(axis=1)))
 
 
+LAG_START_S = 3.0
+"""The operator-to-robot lag is measured from this long after the first target on (the study and
+the demo alike): the robot's approach from its start pose is no delay of the chain, and an
+operator who starts at rest with the hand hanging below the neck (the synthetic operator's first
+2 s) has a joint 1 that is the bearing of a nearly vertical vector, which sensor noise swings by
+tens of degrees faster than any robot follows."""
+MAX_LAG_S = 3.0
+"""The longest lag searched (a stop-and-go robot at 30 Hz targets can trail by seconds)."""
 MOVING_RANGE_DEG = 2.0
 """A joint moves when its reference spans more than this (peak to peak): joint 6 (always 0) and a
 joint held still give no lag and no weight."""

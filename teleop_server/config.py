@@ -79,7 +79,7 @@ class ServerConfig(BaseModel):
         default=DEFAULT_FILTER_WINDOW, ge=1, le=10_000, description="moving-average window, 1 = off"
     )
     filter: FilterName = Field(
-        default="moving-average",
+        default="one-euro",
         description="filter after retargeting: eq. 4.13's moving average (--filter-window), the "
         "One Euro filter of Casiez et al. 2012 (--one-euro-*), or none",
     )

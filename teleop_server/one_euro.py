@@ -29,11 +29,13 @@ from dataclasses import dataclass
 
 from teleop_server.errors import RetargetError
 
-DEFAULT_MIN_CUTOFF_HZ = 2.0
-"""Cutoff of a still value: chosen from the interpolator study (README) on 10 mm of sensor noise
-(Casiez et al. suggest starting at 1 Hz and raising it until the lag is acceptable)."""
-DEFAULT_BETA = 0.5
-"""Speed coefficient (1/rad for joint angles): chosen from the interpolator study (README)."""
+DEFAULT_MIN_CUTOFF_HZ = 1.0
+"""Cutoff of a still value (Hz): Casiez et al.'s starting point, kept by the interpolator study
+(README) on 10 mm of sensor noise."""
+DEFAULT_BETA = 3.0
+"""Speed coefficient (Hz of cutoff per rad/s of a joint; per m/s of the hand in ik mode, see
+`teleop_server.pipeline`): chosen from the interpolator study (README): a joint moving at
+1 rad/s gets a 4 Hz cutoff (40 ms of lag)."""
 DEFAULT_D_CUTOFF_HZ = 1.0
 """Cutoff of the speed estimate; the paper keeps it at 1 Hz."""
 DEFAULT_RATE_HZ = 30.0

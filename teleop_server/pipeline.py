@@ -3,17 +3,32 @@
 In joints mode the raw joint values are made continuous along time (`ContinuousAngles`, SPEC
 section 4) before the filter, so that no filter averages across atan2's jump from +pi to -pi.
 In ik mode the values (mm and fixed degrees) go to the filter as they are. The filter is the
-moving average of eq. 4.13 by default (`FilterSettings`). The server assigns `seq`. An invalid
+moving average of eq. 4.13 unless `filter` says otherwise (`FilterSettings`; the server's default
+is the One Euro filter, `teleop_server.config`). The server assigns `seq`. An invalid
 frame (SPEC section 3) yields None and enters neither the unwrapping nor the filter.
 """
 
 from __future__ import annotations
+
+import dataclasses
 
 from protocol import Mode
 from teleop_server.continuous import ContinuousAngles
 from teleop_server.filter import DEFAULT_WINDOW, FilterSettings, make_filter
 from teleop_server.retarget import RetargetConfig, Retargeter
 from teleop_server.skeleton import SkeletonFrame
+
+
+def _in_packet_units(settings: FilterSettings, config: RetargetConfig) -> FilterSettings:
+    """The filter for the packet's values. The One Euro filter's `beta` is per rad/s of a joint
+    in joints mode and per m/s of the operator's hand in ik mode: there the values are the hand's
+    position scaled to millimetres (eq. 4.14), so `beta` is divided by that scale. Then the
+    filtered IK target is eq. 4.14 of the filtered hand whatever the scale and offsets."""
+    if config.mode != "ik" or settings.kind != "one-euro":
+        return settings
+    p = settings.one_euro
+    beta = p.beta / config.ik_scale_mm_per_m
+    return dataclasses.replace(settings, one_euro=dataclasses.replace(p, beta=beta))
 
 
 class TargetPipeline:
@@ -34,7 +49,7 @@ class TargetPipeline:
     ) -> None:
         self._retargeter = Retargeter(config)
         self._settings = filter or FilterSettings(window=filter_window)
-        self._filter = make_filter(self._settings)
+        self._filter = make_filter(_in_packet_units(self._settings, config))
         self._unwrap = ContinuousAngles() if config.mode == "joints" else None
         self._mode = Mode.JOINTS if config.mode == "joints" else Mode.CARTESIAN
 

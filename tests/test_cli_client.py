@@ -115,6 +115,14 @@ def test_unwritable_report_is_refused_before_the_run(
     assert "trajectory" in capsys.readouterr().err
 
 
+def test_feedforward_defaults_to_velocity_with_ruckig_only() -> None:
+    from c5g_client.cli import parse_config
+
+    assert parse_config([]).feedforward == "auto"
+    assert parse_config(["--interpolator", "pid"]).interpolator == "pid"  # no feed-forward then
+    assert parse_config(["--feedforward", "none"]).feedforward == "none"
+
+
 def test_parser_has_every_documented_flag() -> None:
     text = build_parser().format_help()
     for flag in (

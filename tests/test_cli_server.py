@@ -126,7 +126,7 @@ def test_defaults_are_the_documented_ones() -> None:
     )
     assert (config.pace, config.rate_hz, config.filter_window) == ("realtime", 30.0, 20)
     assert (config.wait_clients, config.once, config.send_log) == (0, False, None)
-    assert (config.filter, config.noise_mm) == ("moving-average", 0.0)
+    assert (config.filter, config.noise_mm) == ("one-euro", 0.0)
 
 
 def test_filter_flags_choose_the_filter_and_its_parameters() -> None:
@@ -138,7 +138,9 @@ def test_filter_flags_choose_the_filter_and_its_parameters() -> None:
     assert settings.kind == "one-euro"
     p = settings.one_euro
     assert (p.min_cutoff_hz, p.beta, p.d_cutoff_hz) == (0.5, 2.0, 3.0)
-    window = COMMAND_LINE.parse(["--filter-window", "7"]).config.filter_settings
+    window = COMMAND_LINE.parse(
+        ["--filter", "moving-average", "--filter-window", "7"]
+    ).config.filter_settings
     assert (window.kind, window.window) == ("moving-average", 7)
 
 

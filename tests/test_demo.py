@@ -10,6 +10,7 @@ import subprocess
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from c5g_client.report import PERCENTILE_KEYS
@@ -58,8 +59,14 @@ def test_a_short_demo_writes_every_file_and_the_summary(tmp_path: Path) -> None:
     for key in ("cmd_vs_target", "meas_vs_cmd"):
         assert len(tracking[key]["rms_deg"]) == 6
         assert len(tracking[key]["max_deg"]) == 6
+    lag = summary["operator_lag"]
+    assert lag is not None
+    assert lag["lag_joints"] == [1, 2, 3]  # the synthetic operator moves all three
+    assert len(lag["joint_lag_ms"]) == 6
+    assert lag["rms_err_at_lag_deg"] <= lag["rms_err_deg"]
     # The printed table names every block of the summary.
-    for word in ("ticks", "deadline misses", "wake-up latency", "end-to-end", "tracking"):
+    for word in ("ticks", "deadline misses", "wake-up latency", "end-to-end", "tracking",
+                 "operator -> robot"):  # fmt: skip
         assert word in done.stdout
 
 
@@ -222,3 +229,35 @@ def test_ik_mode_moves_the_offsets_for_the_virtual_camera_and_the_recording_is_r
         q = solution
         frames += 1
     assert frames == 455
+
+
+def test_operator_reference_holds_the_newest_frame_at_each_tick_clamped() -> None:
+    """Packets 1..3 entered at 10, 20, 30 ns: a tick at 25 ns sees packet 2's frame, one before
+    10 ns the first; a value beyond a limit is clamped; more packets than frames is an error."""
+    from c5g_client.profile import load_profile
+    from measurement.errors import LogError
+    from measurement.latency import SendRecords
+    from measurement.operator_reference import operator_at_ticks
+
+    profile = load_profile()
+    send = SendRecords(
+        seq=np.array([1, 2, 3]), frame_ns=np.array([10, 20, 30]), sent_ns=np.array([11, 21, 31])
+    )
+    joints = np.zeros((3, 6))
+    joints[:, 0] = [0.1, 0.2, 10.0]
+    ticks = np.array([5, 10, 25, 40])
+    reference = operator_at_ticks(send, joints, ticks, profile)
+    assert reference[:, 0].tolist() == pytest.approx([0.1, 0.1, 0.2, profile.position_max_rad[0]])
+    with pytest.raises(LogError):
+        operator_at_ticks(send, joints[:2], ticks, profile)
+
+
+def test_operator_joints_loop_the_recording_as_the_server_does(tmp_path: Path) -> None:
+    from measurement.operator_reference import operator_joints
+    from tests.test_server import write_recording
+
+    recording = write_recording(tmp_path / "rec.jsonl", 4, invalid=(2,))
+    rows = operator_joints(str(recording), 7)
+    assert rows.shape == (7, 6)
+    np.testing.assert_allclose(rows[3], rows[0])  # 3 valid frames, then the loop
+    np.testing.assert_allclose(rows[6], rows[0])

@@ -12,6 +12,7 @@ from c5g_client.errors import ConfigError
 from c5g_client.feedforward import (
     DEFAULT_OVERSHOOT_DEG,
     VelocityFeedForward,
+    feedforward_in_effect,
     speed_for_distance,
     stopping_distance_rad,
     with_feedforward,
@@ -158,6 +159,31 @@ def test_with_feedforward_by_name() -> None:
         with_feedforward("velocity", PidInterpolator(PROFILE, PERIOD_S), PROFILE, PERIOD_S)
     with pytest.raises(ConfigError, match="unknown"):
         with_feedforward("kalman", ruckig, PROFILE, PERIOD_S)
+
+
+def test_auto_is_velocity_with_ruckig_and_none_with_the_others() -> None:
+    ruckig = RuckigInterpolator(PROFILE, PERIOD_S)
+    pid = PidInterpolator(PROFILE, PERIOD_S)
+    assert isinstance(with_feedforward("auto", ruckig, PROFILE, PERIOD_S), VelocityFeedForward)
+    assert with_feedforward("auto", pid, PROFILE, PERIOD_S) is pid
+    assert feedforward_in_effect("auto", "ruckig") == "velocity"
+    assert feedforward_in_effect("auto", "stop-and-go") == "none"
+    assert feedforward_in_effect("none", "ruckig") == "none"
+
+
+def test_the_override_scales_the_velocity_given() -> None:
+    """At a 10 % override the target velocity is at most 10 % of the limit, and at 0 % none."""
+    stream = ramp(120.0)
+    ticks = tick_targets(stream, PROFILE, PERIOD_S, extra_ticks=0)
+    inner = RuckigInterpolator(PROFILE, PERIOD_S)
+    ff = VelocityFeedForward(inner, PROFILE, PERIOD_S)
+    ff.reset(ticks.target[0].copy())
+    ff.set_override(0.1)
+    for k in range(round(1.8 / PERIOD_S)):
+        if ticks.new[k]:
+            ff.set_target(ticks.target[k])
+        ff.step()
+        assert abs(ff.velocity[0]) <= 0.1 * PROFILE.max_velocity_rad_s[0] * (1 + 1e-6)
 
 
 @pytest.mark.parametrize(

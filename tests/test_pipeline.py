@@ -141,3 +141,21 @@ def test_reset_forgets_the_unwrapping() -> None:
     result = pipeline.process(behind_the_neck(190.0))
     assert result is not None
     assert math.degrees(result[1][0]) == pytest.approx(-170.0)
+
+
+def test_ik_mode_one_euro_filters_the_hand_whatever_the_scale() -> None:
+    """In ik mode the One Euro's beta is per m/s of the hand: the filtered target at scale 500
+    is eq. 4.14's affine image of the one at scale 1000 (the filter sees the same hand)."""
+    outputs = {}
+    for scale in (1000.0, 500.0):
+        config = RetargetConfig(mode="ik", ik_scale_mm_per_m=scale, ik_offset_mm=(0.0, 0.0, 0.0))
+        pipeline = TargetPipeline(config, filter=FilterSettings(kind="one-euro"))
+        rows = []
+        for k in range(30):
+            frame = pose(t_s=k / 30.0, left_hand=(0.3 + 0.02 * k, 0.2, 0.01 * k * k))
+            result = pipeline.process(frame)
+            assert result is not None
+            rows.append(result[1][:3])
+        outputs[scale] = rows
+    for full, half in zip(outputs[1000.0], outputs[500.0], strict=True):
+        assert half == pytest.approx(tuple(0.5 * v for v in full))

@@ -14,6 +14,7 @@ from pathlib import Path
 import pytest
 
 from protocol import PACKET_SIZE, PACKET_STRUCT, Mode, Packet, decode
+from teleop_server.config import ServerConfig
 from teleop_server.pipeline import TargetPipeline
 from teleop_server.retarget import RetargetConfig
 from teleop_server.sources import open_source
@@ -128,9 +129,10 @@ def write_recording(path: Path, frames: int, *, invalid: Sequence[int] = ()) -> 
     return path
 
 
-def expected_packets(recording: Path, mode: str, *, filter_window: int = 20) -> list[bytes]:
-    """What the server must send for `recording`, computed in-process by the same pipeline."""
-    pipeline = TargetPipeline(RetargetConfig(mode=mode), filter_window=filter_window)  # type: ignore[arg-type]
+def expected_packets(recording: Path, mode: str) -> list[bytes]:
+    """What the server must send for `recording`, computed in-process by the same pipeline with
+    the server's default filter."""
+    pipeline = TargetPipeline(RetargetConfig(mode=mode), filter=ServerConfig().filter_settings)  # type: ignore[arg-type]
     out: list[bytes] = []
     for frame in open_source(str(recording)).frames():
         result = pipeline.process(frame)
