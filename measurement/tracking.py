@@ -118,6 +118,9 @@ operator who starts at rest with the hand hanging below the neck (the synthetic 
 tens of degrees faster than any robot follows."""
 MAX_LAG_S = 3.0
 """The longest lag searched (a stop-and-go robot at 30 Hz targets can trail by seconds)."""
+MAX_LEAD_S = 0.5
+"""The longest lead searched: a robot that predicts its target (feed-forward) may run ahead of
+the operator; that is a negative lag."""
 MOVING_RANGE_DEG = 2.0
 """A joint moves when its reference spans more than this (peak to peak): joint 6 (always 0) and a
 joint held still give no lag and no weight."""
@@ -138,9 +141,10 @@ class OperatorLag:
     their mean square differences: a joint weighs by how much it moves) that move;
     `joint_lag_ms` the best delay of each moving
     joint alone (None for a joint that does not move). RMS errors in degrees over `lag_joints`
-    pooled, at zero delay and at `lag_ms`; per joint at zero delay and at its own lag. `lag_ms`
-    is None when no joint counts, or the best delay is the longest searched (no delay describes
-    the signal).
+    pooled, at zero delay and at `lag_ms`; per joint at zero delay and at its own lag. A negative
+    lag is a lead: the follower runs ahead of the reference (a prediction overshooting it). `lag_ms`
+    is None when no joint counts, or the best delay is at either end of the search (no delay
+    describes the signal).
     """
 
     moving_joints: tuple[int, ...]
@@ -178,17 +182,27 @@ def operator_lag(
     `lag_joints` are the joints of the one figure (None: every moving joint)."""
     f = _two_d(follower)
     r = _two_d(reference)
-    costs = lag_costs(f, r, max_lag_ticks)
-    limit = costs.shape[0] - 1
+    behind = lag_costs(f, r, max_lag_ticks)
+    # A follower ahead of the reference (a prediction) gives a negative lag: the same search
+    # with the roles swapped, over a shorter range.
+    ahead = lag_costs(r, f, min(max_lag_ticks, round(MAX_LEAD_S / period_s)))
+    costs = np.vstack((ahead[:0:-1], behind))
+    zero = ahead.shape[0] - 1
+    last = costs.shape[0] - 1
     span = np.ptp(r, axis=0) if r.shape[0] else np.zeros(r.shape[1])
     moving = tuple(int(j) for j in np.flatnonzero(span > math.radians(moving_range_deg)))
     to_deg = math.degrees
-    joint_rms = tuple(to_deg(math.sqrt(c)) for c in costs[0])
+
+    def delay_ms(index: int) -> float | None:
+        inside = 0 < index < last or (index == 0 and zero == 0)
+        return (index - zero) * period_s * 1e3 if inside else None
+
+    joint_rms = tuple(to_deg(math.sqrt(c)) for c in costs[zero])
     joint_lag: list[float | None] = [None] * r.shape[1]
     joint_at_lag: list[float | None] = [None] * r.shape[1]
     for j in moving:
         best = int(np.argmin(costs[:, j]))
-        joint_lag[j] = best * period_s * 1e3 if best < limit else None
+        joint_lag[j] = delay_ms(best)
         joint_at_lag[j] = to_deg(math.sqrt(costs[best, j]))
     lag_joints = moving if lag_joints is None else tuple(j for j in moving if j in lag_joints)
     if not lag_joints:
@@ -201,8 +215,8 @@ def operator_lag(
     return OperatorLag(
         moving_joints=moving,
         lag_joints=lag_joints,
-        lag_ms=best * period_s * 1e3 if best < limit else None,
-        rms_err_deg=to_deg(math.sqrt(pooled[0])),
+        lag_ms=delay_ms(best),
+        rms_err_deg=to_deg(math.sqrt(pooled[zero])),
         rms_err_at_lag_deg=to_deg(math.sqrt(pooled[best])),
         joint_lag_ms=tuple(joint_lag),
         joint_rms_err_deg=joint_rms,

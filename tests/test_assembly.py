@@ -13,6 +13,7 @@ import pytest
 from c5g_client.assembly import build_loop, build_parts, open_loop
 from c5g_client.clock import FakeClock
 from c5g_client.config import ClientConfig, ModalityName
+from c5g_client.feedforward import VelocityFeedForward
 from c5g_client.interpolators import (
     InterpolatorName,
     PidInterpolator,
@@ -44,13 +45,26 @@ def test_the_configured_interpolator_is_built(
     clock = FakeClock(start_ns=0)
     sim = TimedSim(clock, lambda tick: 0, profile.home_rad)
     parts = build_parts(
-        ClientConfig(interpolator=name),
+        ClientConfig(interpolator=name, feedforward="none"),
         profile=profile,
         clock=clock,
         link=ScriptedLink(lambda tick: []),
         sim=sim,
     )
     assert isinstance(parts.interpolator, kind)
+
+
+def test_ruckig_gets_the_velocity_feedforward_by_default(profile: RobotProfile) -> None:
+    clock = FakeClock(start_ns=0)
+    parts = build_parts(
+        ClientConfig(),
+        profile=profile,
+        clock=clock,
+        link=ScriptedLink(lambda tick: []),
+        sim=TimedSim(clock, lambda tick: 0, profile.home_rad),
+    )
+    assert isinstance(parts.interpolator, VelocityFeedForward)
+    assert isinstance(parts.interpolator.inner, RuckigInterpolator)
 
 
 def test_the_configured_modality_is_entered_at_start(profile: RobotProfile) -> None:
