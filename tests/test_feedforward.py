@@ -192,3 +192,21 @@ def test_the_override_scales_the_velocity_given() -> None:
 def test_bad_options_are_refused(options: dict[str, float]) -> None:
     with pytest.raises(ConfigError):
         VelocityFeedForward(RuckigInterpolator(PROFILE, PERIOD_S), PROFILE, PERIOD_S, **options)  # type: ignore[arg-type]
+
+
+def test_an_override_below_the_target_velocity_keeps_ruckig_within_the_new_limits() -> None:
+    """A target given 0.5 rad/s, then the override drops to 10 % (0.24 rad/s on joint 1): the
+    target velocity follows the new limit, Ruckig takes it, no error."""
+    ruckig = RuckigInterpolator(PROFILE, PERIOD_S)
+    ruckig.reset(START.copy())
+    target = START.copy()
+    target[0] += 0.5
+    ruckig.set_target(target, [0.5, 0.0, 0.0, 0.0, 0.0, 0.0])
+    for _ in range(50):
+        ruckig.step()
+    ruckig.set_override(0.1)
+    for _ in range(500):
+        ruckig.step()
+        assert abs(ruckig.velocity[0]) <= PROFILE.max_velocity_rad_s[0] * (1 + 1e-6)
+    assert ruckig.errors == 0
+    assert abs(ruckig.velocity[0]) <= 0.1 * PROFILE.max_velocity_rad_s[0] * (1 + 1e-6)

@@ -94,6 +94,13 @@ class RuckigCore(InterpolatorBase):
         inp.max_velocity = [v * velocity_scale for v in self._vmax_full]
         inp.max_acceleration = [a * accel_scale for a in self._amax_full]
         inp.max_jerk = [j * accel_scale for j in self._jmax_full]
+        if self._target_velocity is not self._zeros:
+            # A feed-forward target velocity stays within the new velocity limits.
+            vmax = inp.max_velocity
+            self._target_velocity = [min(max(v, -vmax[j]), vmax[j])
+                                     for j, v in enumerate(self._target_velocity)]  # fmt: skip
+            if self._moving_to_target:
+                inp.target_velocity = self._target_velocity
         if velocity_scale == 0.0:
             if self._moving_to_target:
                 self._brake()
