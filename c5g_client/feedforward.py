@@ -7,28 +7,32 @@ new target a target velocity, so that Ruckig arrives at it moving as the target 
 on at that velocity (Ruckig extrapolates a finished trajectory at its final velocity) until the
 next packet comes.
 
-The estimate. Packets carry no time: a target's time is the tick at which the loop applied it
-(counted by `step`, one per period; a skipped release is not counted, so after an overrun the
-estimate is a little high, and the caps below still hold). The velocity is the slope from the
-oldest to the newest of the last `window` + 1 targets, per joint.
+The estimate. Packets carry no time. A packet's arrival is the tick at which the loop applied it
+(counted by `step`, one per period); the stream's interval is the running mean of the arrival
+intervals, and each packet's frame number is the previous one's plus the elapsed ticks over that
+mean, rounded (a frame that gave no packet counts). The velocity is the slope over the last
+`window` + 1 targets against their frame numbers times the mean interval, per joint: a packet a
+few ticks late (a loaded machine) moves it by little. The target is given `lead` intervals ahead
+along it (`DEFAULT_LEAD`).
 
 Its bounds, in this order, per joint:
 
-1. the velocity limit (Ruckig is given nothing it may not reach);
-2. a stop within `overshoot_rad`: a target that stops is overshot by the distance travelled while
-   the robot still extrapolates (at most the stall time, `STALL_S`, after the last packet) plus
-   the jerk-limited braking distance; the estimate is capped to the speed at which that sum is
-   `overshoot_rad` (`stopping_distance_rad`);
+1. the velocity limit (Ruckig is given nothing it may not reach; under the speed override, the
+   scaled limits);
+2. a stop within `overshoot_deg`: a target that stops is passed by the distance covered while the
+   robot still extrapolates (the lead and the stall time) plus the jerk-limited braking distance
+   (`stopping_distance_rad`, an upper bound); the estimate is capped to the speed at which that
+   sum is `overshoot_deg` (`speed_for_distance`);
 3. the joint limits: a velocity towards a limit from which that same distance would pass the
    limit is dropped to zero (the command must stay inside the limits).
 
-Degrading to no feed-forward: a target that moved faster than the joint's velocity limit since the
-previous one (a jump: a new operator, a restarted server, a lost frame of a fast motion), or that
-came more than `STALL_S` after the previous one, starts the estimate again (zero velocity until
-the next packet); `STALL_S` after the last packet without a new one, the last target is given
-again with zero velocity (the plain interpolator's stop at it); `hold` and `reset` forget the
-history. The tick's work is a few float operations per joint on preallocated lists (no numpy
-call, no allocation beyond Python floats).
+Degrading to no feed-forward: a joint whose slope is beyond its velocity limit (a jump: a new
+operator, a restarted server, eq. 4.10's sign switch) gets no velocity; a packet more than
+`STALL_INTERVALS` mean intervals (at most `MAX_STALL_S`) after the previous one starts the
+estimate again (zero velocity until the next packet); that long after the last packet without a
+new one, the last target is given again with zero velocity (the plain interpolator's stop at it);
+`hold` and `reset` forget the history. A packet's work is a few float operations per joint on
+preallocated lists (no numpy call); a tick without one adds a counter to Ruckig's step.
 """
 
 from __future__ import annotations
@@ -60,6 +64,8 @@ def feedforward_in_effect(name: str, interpolator: str) -> str:
 STALL_INTERVALS = 2.0
 """No packet for this many of the stream's intervals (67 ms at 30 Hz): the target has stopped
 coming; stop at the last one."""
+INTERVAL_SMOOTHING = 0.05
+"""Weight of each new arrival interval in the stream's mean interval (about the last 20)."""
 MAX_STALL_S = 0.1
 """The stall time is never longer than this, whatever the interval."""
 DEFAULT_WINDOW = 8
@@ -108,9 +114,10 @@ class VelocityFeedForward:
         "_aimed",
         "_count",
         "_head",
-        "_history_tick",
+        "_history_frame",
         "_history_values",
         "_inner",
+        "_interval_ticks",
         "_jerk_max",
         "_last_target",
         "_last_tick",
@@ -164,7 +171,7 @@ class VelocityFeedForward:
         self._stall_ticks = self._max_stall_ticks
         # A ring of the last window + 1 targets (values and the tick they came at).
         self._history_values = [[0.0] * JOINT_COUNT for _ in range(window + 1)]
-        self._history_tick = [0] * (window + 1)
+        self._history_frame = [0] * (window + 1)
         self._head = 0
         self._count = 0
         self._velocity = [0.0] * JOINT_COUNT
@@ -173,6 +180,7 @@ class VelocityFeedForward:
         self._moving = False  # the last target was given a non-zero velocity
         self._tick = 0
         self._last_tick = 0
+        self._interval_ticks = 0.0
         self._velocity_scale = 1.0
         self._accel_scale = 1.0
         self.estimates = 0
@@ -238,34 +246,34 @@ class VelocityFeedForward:
             return  # never used: the link rejects non-finite packets first
         size = self._window + 1
         head, count = self._head, self._count
+        frame = 0
         if count:
-            elapsed = tick - self._history_tick[head]
+            elapsed = tick - self._last_tick
             if elapsed <= 0:  # a second target in the same tick replaces the first
                 head = (head - 1) % size
                 count -= 1
+                frame = self._history_frame[(head + 1) % size]
             elif elapsed > self._stall_ticks:
                 self.restarts += 1
                 count = 0
+            else:
+                frame = self._history_frame[head] + self._frames_since(elapsed)
         head = (head + 1) % size
         self._history_values[head][:] = values
         self._last_target[:] = values
-        self._history_tick[head] = tick
+        self._history_frame[head] = frame
         count = min(count + 1, size)
         self._head, self._count = head, count
         self._last_tick = tick
-        if count < 2:
+        if count < 2 or self._interval_ticks <= 0.0:
             self._moving = False
             self._inner.set_target(position)
             return
-        span = min(count - 1, self._window)
-        oldest = (head - span) % size
-        ticks = tick - self._history_tick[oldest]
-        interval_s = ticks * self._period_s / span
-        stall_ticks = min(self._max_stall_ticks, max(2, round(STALL_INTERVALS * ticks / span)))
-        self._stall_ticks = stall_ticks
+        oldest = (head - min(count - 1, self._window)) % size
+        interval_s = self._interval_ticks * self._period_s
         coast_s = (self._lead + STALL_INTERVALS) * interval_s
         lead_s = self._lead * interval_s
-        dt = ticks * self._period_s
+        dt = (frame - self._history_frame[oldest]) * interval_s
         old = self._history_values[oldest]
         velocity, aimed = self._velocity, self._aimed
         overshoot = self._overshoot_rad
@@ -299,6 +307,21 @@ class VelocityFeedForward:
             return
         self.estimates += 1
         self._inner.set_target(aimed, velocity)
+
+    def _frames_since(self, elapsed_ticks: int) -> int:
+        """Frames since the previous packet, from the arrival ticks: the elapsed ticks over the
+        stream's mean interval, rounded (2 when one frame gave no packet). The mean interval is
+        an average of the arrivals (`INTERVAL_SMOOTHING`), so that a packet a few ticks late,
+        as a loaded machine delivers them, moves the estimate by little; it sets the stall time
+        too."""
+        mean = self._interval_ticks
+        if mean <= 0.0:
+            mean = float(elapsed_ticks)
+        frames = max(1, round(elapsed_ticks / mean))
+        mean += INTERVAL_SMOOTHING * (elapsed_ticks / frames - mean)
+        self._interval_ticks = mean
+        self._stall_ticks = min(self._max_stall_ticks, max(2, round(STALL_INTERVALS * mean)))
+        return frames
 
 
 def with_feedforward(
