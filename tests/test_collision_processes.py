@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 import pytest
 
+from c5g_client.feedforward import with_feedforward
 from c5g_client.interpolators import make_interpolator
 from c5g_client.profile import load_profile
 from c5g_client.report import read_trajectory
@@ -138,7 +139,10 @@ def replay_without_monitor(columns: dict[str, np.ndarray], holds: set[int]) -> n
     a fresh Ruckig interpolator seeded at the home pose, each newly applied target handed over
     in the tick it came, the run's watchdog holds where they were (the loop's steps 2 to 4)."""
     profile = load_profile()
-    interp = make_interpolator("ruckig", profile, PERIOD_S)
+    # The client's default: Ruckig with its velocity feed-forward (which counts ticks as the
+    # loop steps it, so the replay is exact).
+    interp = with_feedforward("auto", make_interpolator("ruckig", profile, PERIOD_S), profile,
+                              PERIOD_S)  # fmt: skip
     interp.reset(profile.home_rad.copy())
     seq = columns["seq"]
     targets = np.stack([columns[f"target_{i}"] for i in range(1, 7)], axis=1)
