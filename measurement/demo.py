@@ -36,7 +36,6 @@ import argparse
 import contextlib
 import datetime as dt
 import json
-import math
 import signal
 import sys
 import time
@@ -49,7 +48,7 @@ from measurement.errors import DemoError, MeasurementError
 from measurement.processes import ManagedProcess, console_script, free_port
 from teleop_cli.errors import EXIT_USAGE, UsageError
 from teleop_cli.output import write_stdout
-from teleop_cli.parser import ArgumentParser
+from teleop_cli.parser import ArgumentParser, require_finite_positive
 from teleop_cli.signals import interrupt_on_signals, interrupted_status, signal_name
 
 EXIT_OK = 0
@@ -357,11 +356,10 @@ def _operator(args: argparse.Namespace, out: Path) -> tuple[Any, Any]:
 def _check_arguments(args: argparse.Namespace) -> None:
     from teleop_server.sources import SYNTHETIC_SPEC
 
-    if not (math.isfinite(args.duration) and args.duration > 0):
-        raise UsageError(f"--duration: must be a finite number > 0, got {args.duration:g}")
+    require_finite_positive("--duration", args.duration)
     if args.source != SYNTHETIC_SPEC and not Path(source_spec(args.source)).is_file():
         raise UsageError(f"--source {args.source}: no such file")
-    if not (math.isfinite(args.noise_mm) and args.noise_mm >= 0):
+    if not args.noise_mm >= 0 or args.noise_mm == float("inf"):
         raise UsageError(f"--noise-mm: must be a finite number >= 0, got {args.noise_mm:g}")
     if args.scene is not None and not args.scene.is_file():
         raise UsageError(f"--scene {args.scene}: no such file")
