@@ -38,7 +38,7 @@ component = st.floats(min_value=-1.0, max_value=1.0, allow_nan=False)
 
 
 @given(component, component, component)
-@example(5e-324, 5e-324, -1.0)  # a subnormal |z x d|: the axis quotients round to (-1, 1)
+@example(5e-324, 5e-324, -1.0)  # subnormal tilt off -z: the axis once came out of length sqrt(2)
 def test_wrist_quaternion_takes_camera_z_onto_the_direction(x: float, y: float, z: float) -> None:
     norm = math.sqrt(x * x + y * y + z * z)
     assume(norm > 1e-3)
