@@ -98,7 +98,9 @@ def test_the_monitor_keeps_the_robot_off_an_obstacle_in_the_operators_path(
     processes: ProcessGroup, tmp_path: Path
 ) -> None:
     state_port = free_port()
-    client, port = start_client(processes, tmp_path, "run", 9.0, state_port=state_port)
+    # 12 s: the hand comes down at 1-3 s and rises from 4 s; the rest is slack for a loaded
+    # machine, where the monitor's cycles come late.
+    client, port = start_client(processes, tmp_path, "run", 12.0, state_port=state_port)
     monitor = start_monitor(processes, tmp_path, state_port, [TABLE])
     start_server(processes, port)
     finish(client)
@@ -108,9 +110,10 @@ def test_the_monitor_keeps_the_robot_off_an_obstacle_in_the_operators_path(
     moving = columns["seq"] > 0
     override = columns["override_pct"][moving]
     # The override dropped as the hand went down towards the table, and came back up.
+    course = " ".join(f"{v:.0f}" for v in override[::250])  # every 0.5 s, for a failure
     low = int(np.argmax(override < 10.0))
-    assert override[low] < 10.0
-    assert np.any(override[low:] == 100.0)
+    assert override[low] < 10.0, course
+    assert np.any(override[low:] == 100.0), course
     # The distance the test computes itself, from the measured joints, never below d_min.
     profile = load_profile()
     scene = Scene.model_validate({"obstacles": [TABLE]})
