@@ -50,12 +50,19 @@ def wait_for_line(process: subprocess.Popen[bytes], text: str, timeout_s: float)
 
 
 def start_client(
-    processes: ProcessGroup, tmp: Path, name: str, duration_s: float, *, state_port: int | None
+    processes: ProcessGroup,
+    tmp: Path,
+    name: str,
+    duration_s: float | None,
+    *,
+    state_port: int | None,
 ) -> tuple[subprocess.Popen[bytes], int]:
+    """A client on a free server port; `duration_s` None: until SIGINT."""
     port = free_port()
     state = ["--state-port", str(state_port)] if state_port is not None else []
+    duration = ["--duration", str(duration_s)] if duration_s is not None else []
     client = processes.start(
-        "c5g-client", "--port", str(port), "--duration", str(duration_s), "--no-realtime",
+        "c5g-client", "--port", str(port), *duration, "--no-realtime",
         "--report", str(tmp / f"{name}.json"), "--trajectory", str(tmp / f"{name}.csv"), *state,
         stdout=subprocess.DEVNULL,
     )  # fmt: skip
@@ -161,14 +168,14 @@ def test_without_an_obstacle_the_run_is_the_unmonitored_one_and_killing_the_moni
     processes: ProcessGroup, tmp_path: Path
 ) -> None:
     state_port = free_port()
-    client, port = start_client(processes, tmp_path, "run", 10.0, state_port=state_port)
+    client, port = start_client(processes, tmp_path, "run", None, state_port=state_port)
     monitor = start_monitor(processes, tmp_path, state_port, [FAR_AWAY])
     start_server(processes, port)
     time.sleep(6.0)
     os.killpg(monitor.pid, signal.SIGKILL)
-    killed_at = time.monotonic()
+    time.sleep(3.0)  # the client runs on: the fail-safe, the stop
+    client.send_signal(signal.SIGINT)  # the end of its run: it writes the report and the CSV
     finish(client)
-    assert time.monotonic() - killed_at > 2.0  # the client ran on after the kill
 
     columns = read_trajectory(tmp_path / "run.csv")
     report = json.loads((tmp_path / "run.json").read_text())
