@@ -4,14 +4,12 @@ exiting, so that every tool's `main(argv) -> int` prints one line and returns `E
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, NoReturn
 
 from teleop_cli.errors import EXIT_USAGE, UsageError
 from teleop_cli.output import write_stdout
-from teleop_cli.values import bounds_phrase
 
 if TYPE_CHECKING:
     from _typeshed import SupportsWrite
@@ -50,10 +48,3 @@ def parse_arguments(
     except SystemExit as exc:  # --help and --version print and "exit": return instead
         return exc.code if isinstance(exc.code, int) else 0
     return args
-
-
-def require_finite_positive(flag: str, value: float | None) -> None:
-    """UsageError naming `flag` unless `value` is None or a finite number > 0 (the words the
-    model-based command lines use for the same rule)."""
-    if value is not None and not (math.isfinite(value) and value > 0):
-        raise UsageError(f"{flag}: must be {bounds_phrase(integer=False, gt=0)}, got {value:g}")

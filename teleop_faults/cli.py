@@ -30,8 +30,9 @@ from pathlib import Path
 
 from teleop_cli.errors import EXIT_USAGE, UsageError
 from teleop_cli.output import write_stdout
-from teleop_cli.parser import ArgumentParser, require_finite_positive
+from teleop_cli.parser import ArgumentParser
 from teleop_cli.signals import interrupt_on_signals, signal_name
+from teleop_cli.values import number
 from teleop_faults.check import compare, expected_of, load_json, wait_for_report
 from teleop_faults.errors import CheckError, FaultsError, PeerError, ScenarioError
 from teleop_faults.peer import DEFAULT_ACCEPT_TIMEOUT_S, DEFAULT_HOLD_S, FaultPeer
@@ -63,9 +64,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--check", type=Path, default=None, metavar="REPORT",
                    help="compare this c5g-client report with what was sent; exit 3 on a "
                    "mismatch")  # fmt: skip
-    p.add_argument("--accept-timeout-s", type=float, default=DEFAULT_ACCEPT_TIMEOUT_S,
+    p.add_argument("--accept-timeout-s", type=number(gt=0), default=DEFAULT_ACCEPT_TIMEOUT_S,
                    help="give up if no client connects within this time")  # fmt: skip
-    p.add_argument("--hold-s", type=float, default=DEFAULT_HOLD_S,
+    p.add_argument("--hold-s", type=number(gt=0), default=DEFAULT_HOLD_S,
                    help="after the last step, wait at most this long for the client")  # fmt: skip
     p.add_argument("--log-level", default="INFO",
                    choices=["DEBUG", "INFO", "WARNING", "ERROR"], help="default INFO")  # fmt: skip
@@ -112,8 +113,6 @@ def _main(argv: Sequence[str] | None) -> int:
             raise UsageError("--scenario is required")
         if not 0 <= args.port <= 65535:
             raise UsageError(f"--port {args.port} is not a TCP port")
-        require_finite_positive("--accept-timeout-s", args.accept_timeout_s)
-        require_finite_positive("--hold-s", args.hold_s)
         path = resolve_scenario(args.scenario)
         scenario = load_scenario(path)
     except (UsageError, ScenarioError, CheckError) as exc:
