@@ -3,9 +3,12 @@ cycle, and the command's errors."""
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import socket
+import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +22,7 @@ from collision.law import LawSettings, Trend, next_override, trend_of
 from collision.lookahead import LookAhead
 from collision.monitor import OverrideMonitor
 from collision.scene import BUNDLED_SCENE, Scene, load_scene
-from protocol.state import StateMessage, StateModality
+from protocol.state import OVERRIDE_SIZE, StateMessage, StateModality, encode_state
 from tests.conftest import free_port
 
 LAW = LawSettings(d_min_m=0.05, d_max_m=0.30)
@@ -267,7 +270,6 @@ def test_a_peer_that_is_not_a_state_stream_is_a_one_line_failure(
         listener.bind(("127.0.0.1", 0))
         listener.listen(1)
         port = listener.getsockname()[1]
-        import threading
 
         def talk() -> None:
             peer, _ = listener.accept()
@@ -283,3 +285,43 @@ def test_a_peer_that_is_not_a_state_stream_is_a_one_line_failure(
     assert code == 1
     assert "not a state stream" in capsys.readouterr().err
     assert json.loads((tmp_path / "r.json").read_text())["cycles"] == 0
+
+
+def test_the_live_line_and_the_report_of_a_short_stream(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    """A peer streams 40 states (0.4 s at 100 Hz) of a robot standing at home, reads the
+    overrides, then closes: the monitor shows its live line, ends normally and reports."""
+    profile = load_profile()
+    home = profile.home_rad
+    received = bytearray()
+    with socket.socket() as listener:
+        listener.bind(("127.0.0.1", 0))
+        listener.listen(1)
+        port = listener.getsockname()[1]
+
+        def stream() -> None:
+            peer, _ = listener.accept()
+            with peer:
+                peer.settimeout(0.005)
+                for k in range(40):
+                    peer.sendall(encode_state(state(home, np.zeros(6), home, k * 5)))
+                    time.sleep(0.01)
+                    with contextlib.suppress(TimeoutError):
+                        received.extend(peer.recv(4096))
+
+        thread = threading.Thread(target=stream, daemon=True)
+        thread.start()
+        code = main(["--client", f"127.0.0.1:{port}", "--status",
+                     "--report", str(tmp_path / "r.json")])  # fmt: skip
+        thread.join(timeout=5)
+    assert code == 0
+    err = capsys.readouterr().err
+    assert "override 100.0 %" in err
+    report = json.loads((tmp_path / "r.json").read_text())
+    assert report["states"] == 40
+    assert report["cycles"] > 5
+    assert report["end"] == "stream closed by the client"
+    assert report["time_below_100_s"] == 0.0
+    assert set(report["cycle_time_us"]) >= {"p50", "p99"}
+    assert len(received) >= OVERRIDE_SIZE and len(received) % OVERRIDE_SIZE == 0
