@@ -46,10 +46,11 @@ from typing import Any
 
 from measurement.errors import DemoError, MeasurementError
 from measurement.processes import ManagedProcess, console_script, free_port
-from teleop_cli.errors import EXIT_USAGE, UsageError
+from teleop_cli.errors import UsageError
 from teleop_cli.output import write_stdout
-from teleop_cli.parser import ArgumentParser, require_finite_positive
+from teleop_cli.parser import ArgumentParser, parse_arguments
 from teleop_cli.signals import interrupt_on_signals, interrupted_status, signal_name
+from teleop_cli.values import number
 
 EXIT_OK = 0
 EXIT_FAILURE = 1
@@ -99,7 +100,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "--feedforward none on the client")  # fmt: skip
     p.add_argument("--mode", choices=("joints", "ik"), default="joints",
                    help="packet mode (joints)")  # fmt: skip
-    p.add_argument("--duration", type=float, default=DEFAULT_DURATION_S, metavar="S",
+    p.add_argument("--duration", type=number(gt=0), default=DEFAULT_DURATION_S, metavar="S",
                    help=f"client run time in seconds ({DEFAULT_DURATION_S:g})")  # fmt: skip
     p.add_argument("--out", type=Path, default=None, metavar="DIR",
                    help="output folder (default: runs/<timestamp>)")  # fmt: skip
@@ -356,7 +357,6 @@ def _operator(args: argparse.Namespace, out: Path) -> tuple[Any, Any]:
 def _check_arguments(args: argparse.Namespace) -> None:
     from teleop_server.sources import SYNTHETIC_SPEC
 
-    require_finite_positive("--duration", args.duration)
     if args.source != SYNTHETIC_SPEC and not Path(source_spec(args.source)).is_file():
         raise UsageError(f"--source {args.source}: no such file")
     if not args.noise_mm >= 0 or args.noise_mm == float("inf"):
@@ -367,14 +367,9 @@ def _check_arguments(args: argparse.Namespace) -> None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run `teleop-demo`; returns the exit code."""
-    try:
-        args = build_parser().parse_args(argv)
-        _check_arguments(args)
-    except UsageError as exc:
-        print(f"teleop-demo: error: {exc} (see --help)", file=sys.stderr)
-        return EXIT_USAGE
-    except SystemExit as exc:  # --help
-        return exc.code if isinstance(exc.code, int) else EXIT_OK
+    args = parse_arguments("teleop-demo", build_parser(), argv, _check_arguments)
+    if isinstance(args, int):
+        return args
     from measurement.run_summary import analyse, format_table, summary_json
 
     progress = sys.stderr.isatty() if args.progress is None else bool(args.progress)
