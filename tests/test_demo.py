@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from c5g_client.report import PERCENTILE_KEYS
-from measurement import demo
+from measurement import demo, demo_pair
 from measurement.processes import console_script
 
 DEMO = console_script("teleop-demo")
@@ -234,11 +234,11 @@ def test_ik_mode_moves_the_offsets_for_the_virtual_camera_and_the_recording_is_r
     from teleop_server.sources import DEFAULT_BVH_PATH, open_source
 
     args = demo.build_parser().parse_args(["--mode", "ik"])
-    command = demo._server_command(args, tmp_path)
+    command = demo_pair._server_command(args, tmp_path)
     at = command.index("--ik-offset-mm")
     offset = tuple(float(v) for v in command[at + 1 : at + 4])
     assert offset == (3000.0, 0.0, 1000.0)
-    assert "--ik-offset-mm" not in demo._server_command(
+    assert "--ik-offset-mm" not in demo_pair._server_command(
         demo.build_parser().parse_args([]), tmp_path
     )
     profile = load_profile()
