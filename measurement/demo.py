@@ -1,16 +1,23 @@
 """`teleop-demo`: the server and the client as two real processes, then the run's numbers and plots.
 
-    teleop-demo [--source SPEC] [--mode {joints,ik}] [--duration S] [--out DIR] [--no-realtime]
-                [--scene FILE] [--no-plots] [--no-video]
+    teleop-demo [--source SPEC] [--noise-mm SIGMA] [--mode {joints,ik}] [--thesis]
+                [--duration S] [--out DIR] [--no-realtime] [--scene FILE] [--no-plots]
+                [--no-video]
 
-Starts `teleop-server` on a free port (from the bundled motion-capture recording by default,
-replayed in a loop) and `c5g-client` against it for `--duration` seconds; the client ends by its
-duration, the server by SIGINT, and both exit codes are checked. Then it joins the server's send
-log with the client's tick record by ``seq`` for the end-to-end latency, prints a summary table
-and writes, into `--out` (default a new folder under ``runs/``): both processes' logs, the
-client's report and trajectory CSV, the send and frame logs, ``summary.json``, the PNG plots,
-``run.mcap`` (ROS 2 messages, `visual.mcap_export`) and ``run.mp4`` (`teleop-render` of the first
-seconds; ``--no-video`` skips it). It ends by listing the files it wrote, the video first.
+Starts `teleop-server` on a free port (the synthetic operator by default, whose arms move
+deliberately; the bundled motion capture, a squat with little arm motion, with `--source
+bundled-mocap` or its path; a recording is replayed in a loop) and `c5g-client` against it for
+`--duration` seconds; the client ends by its duration, the server by SIGINT, and both exit codes
+are checked. Then it joins the server's send log with the client's tick record by ``seq`` for the
+end-to-end latency, prints a summary table and writes, into `--out` (default a new folder under
+``runs/``): both processes' logs, the client's report and trajectory CSV, the send and frame
+logs, ``summary.json``, the PNG plots, ``run.mcap`` (ROS 2 messages, `visual.mcap_export`) and
+``run.mp4`` (`teleop-render` of the first seconds; ``--no-video`` skips it); it ends by listing
+the files it wrote, the video first. In joints mode it also measures the operator-to-robot lag:
+the operator's unfiltered joints of each packet's frame are recomputed from the same source
+(`measurement.operator_reference`) and aligned with the measured joints. Both processes run with
+their defaults (the One Euro filter and velocity feed-forward); `--thesis` runs the thesis's
+settings instead (the moving average of eq. 4.13 on the server, no feed-forward on the client).
 
 With ``--scene FILE`` a third process, ``c5g-collision`` (thesis 5.2.2), watches the client's
 state stream (``--state-port``) with that scene and sends the speed override; its JSON summary
@@ -32,74 +39,71 @@ import argparse
 import contextlib
 import datetime as dt
 import json
-import signal
 import sys
-import time
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from measurement.demo_pair import (
+    CLIENT_STDERR,
+    CLIENT_STDOUT,
+    FRAME_LOG,
+    MONITOR_REPORT,
+    MONITOR_STDERR,
+    MONITOR_STDOUT,
+    PLOT_OVERRIDE,
+    REPORT,
+    SEND_LOG,
+    SERVER_STDERR,
+    SERVER_STDOUT,
+    SUMMARY,
+    TRAJECTORY,
+    run_pair,
+    source_spec,
+)
 from measurement.errors import DemoError, MeasurementError
-from measurement.processes import ManagedProcess, console_script, free_port
-from measurement.run_plots import PLOT_CARTESIAN as PLOT_CARTESIAN
+from measurement.processes import free_port
+from measurement.run_plots import (  # the plots' file names, as the demo's
+    PLOT_CARTESIAN as PLOT_CARTESIAN,
+)
 from measurement.run_plots import PLOT_EXEC as PLOT_EXEC
 from measurement.run_plots import PLOT_JOINTS as PLOT_JOINTS
 from measurement.run_plots import PLOT_LATENCY as PLOT_LATENCY
 from measurement.run_plots import PLOT_WAKE as PLOT_WAKE
-from teleop_cli.errors import EXIT_USAGE, UsageError
+from teleop_cli.errors import UsageError
 from teleop_cli.output import write_stdout
-from teleop_cli.parser import ArgumentParser, require_finite_positive
+from teleop_cli.parser import ArgumentParser, parse_arguments
 from teleop_cli.signals import interrupt_on_signals, interrupted_status, signal_name
+from teleop_cli.values import number
 
 EXIT_OK = 0
 EXIT_FAILURE = 1
 DEFAULT_DURATION_S = 20.0
-STARTUP_TIMEOUT_S = 60.0
-"""Allowance for either process to start (imports, loading a recording, pybullet) on a busy
-machine, beyond the run's duration."""
-CLIENT_STOP_TIMEOUT_S = 30.0
-"""How long the client may take to end after SIGINT (it writes its report and its CSV)."""
-SERVER_STOP_TIMEOUT_S = 15.0
-"""How long the server may take to end after SIGINT (it flushes the clients and the send log)."""
-PROGRESS_POLL_S = 0.1
 
-# The files of a run, in the --out folder.
-SERVER_STDOUT = "server.stdout.log"
-SERVER_STDERR = "server.log"
-CLIENT_STDOUT = "client.stdout.log"
-CLIENT_STDERR = "client.log"
-REPORT = "client_report.json"
-TRAJECTORY = "trajectory.csv"
-SEND_LOG = "send_log.txt"
-SUMMARY = "summary.json"
-FRAME_LOG = "frames.jsonl"
+
 VIDEO = "run.mp4"
 MCAP = "run.mcap"
 VIDEO_S = 10.0
 """The demo's video: the run's first seconds (the whole run when shorter), at teleop-render's
 defaults; `teleop-render` makes any other."""
-PLOT_OVERRIDE = "override.png"
-MONITOR_STDOUT = "collision.stdout.log"
-MONITOR_STDERR = "collision.log"
-MONITOR_REPORT = "collision.json"
-MONITOR_STOP_TIMEOUT_S = 15.0
-"""How long the monitor may take to end once the client's stream is over."""
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from teleop_server.sources import DEFAULT_BVH_PATH
-
     p = ArgumentParser(
         prog="teleop-demo",
         description="Run teleop-server and c5g-client as two processes and summarise the run.",
     )
-    p.add_argument("--source", default=str(DEFAULT_BVH_PATH),
-                   help="skeleton source: synthetic, FILE.jsonl or FILE.bvh "
-                   "(default: the bundled motion capture, looped)")  # fmt: skip
+    p.add_argument("--source", default="synthetic",
+                   help="skeleton source: synthetic, FILE.jsonl, FILE.bvh or bundled-mocap "
+                   "(the bundled motion capture; default: synthetic)")  # fmt: skip
+    p.add_argument("--noise-mm", type=float, default=0.0, metavar="SIGMA",
+                   help="the synthetic operator's sensor noise (0)")  # fmt: skip
+    p.add_argument("--thesis", action="store_true",
+                   help="the thesis's settings: --filter moving-average on the server, "
+                   "--feedforward none on the client")  # fmt: skip
     p.add_argument("--mode", choices=("joints", "ik"), default="joints",
                    help="packet mode (joints)")  # fmt: skip
-    p.add_argument("--duration", type=float, default=DEFAULT_DURATION_S, metavar="S",
+    p.add_argument("--duration", type=number(gt=0), default=DEFAULT_DURATION_S, metavar="S",
                    help=f"client run time in seconds ({DEFAULT_DURATION_S:g})")  # fmt: skip
     p.add_argument("--out", type=Path, default=None, metavar="DIR",
                    help="output folder (default: runs/<timestamp>)")  # fmt: skip
@@ -133,144 +137,8 @@ def _out_dir(requested: Path | None) -> Path:
     return requested
 
 
-# ik mode: eq. 4.14's x offset (2000 mm) puts the base of the robot in front of an operator who
-# stands about 1.5 m from the Kinect. The sources' virtual camera stands 2.5 m away, which would
-# put the hand behind the robot's base, so the demo adds that metre (and lowers z by 0.2 m for a
-# camera at chest height): the bundled recording is then reachable at every frame.
-DEMO_IK_OFFSET_MM = ("3000", "0", "1000")
-
-
-def _server_command(args: argparse.Namespace, out: Path) -> list[str]:
-    command = [
-        *console_script("teleop-server"),
-        "--source", args.source, "--mode", args.mode,
-        "--host", "127.0.0.1", "--port", "0",
-        "--wait-clients", "1", "--loop-source",
-        "--send-log", str(out / SEND_LOG), "--frame-log", str(out / FRAME_LOG),
-    ]  # fmt: skip
-    if args.mode == "ik":
-        command += ["--ik-offset-mm", *DEMO_IK_OFFSET_MM]
-    return command
-
-
-def _monitor_command(args: argparse.Namespace, out: Path, state_port: int) -> list[str]:
-    return [
-        *console_script("c5g-collision"),
-        "--scene", str(args.scene), "--client", f"127.0.0.1:{state_port}",
-        "--report", str(out / MONITOR_REPORT), "--no-status",
-    ]  # fmt: skip
-
-
-def _client_command(args: argparse.Namespace, out: Path, port: int) -> list[str]:
-    command = [
-        *console_script("c5g-client"),
-        "--host", "127.0.0.1", "--port", str(port),
-        "--duration", f"{args.duration:g}",
-        "--interpolator", args.interpolator,
-        "--report", str(out / REPORT), "--trajectory", str(out / TRAJECTORY),
-        "--no-status",
-    ]  # fmt: skip
-    if not args.realtime:
-        command.append("--no-realtime")
-    if args.state_port is not None:
-        command += ["--state-port", str(args.state_port)]
-    return command
-
-
-def _wait_with_progress(
-    client: ManagedProcess, server: ManagedProcess, duration_s: float, progress: bool
-) -> int:
-    """Wait for the client to end by its duration; DemoError if it or the server fails first."""
-    from tqdm import tqdm
-
-    started = time.monotonic()
-    deadline = started + duration_s + STARTUP_TIMEOUT_S
-    with tqdm(
-        total=round(duration_s, 1),
-        unit="s",
-        desc="teleop-demo",
-        disable=not progress,
-        file=sys.stderr,
-        bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} s",
-    ) as bar:
-        while True:
-            code = client.wait(PROGRESS_POLL_S)
-            bar.update(round(min(time.monotonic() - started, duration_s), 1) - bar.n)
-            if code is not None:
-                return code
-            if server.returncode is not None:
-                raise server.failure("exited during the run")
-            if time.monotonic() > deadline:
-                raise client.failure(f"did not finish within {duration_s + STARTUP_TIMEOUT_S:g} s")
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class PairRun:
-    """What `run_pair` did: both exit codes, the steal time, and the signal (if any) that cut
-    the client's run short (its report and CSV are then those of the partial run)."""
-
-    codes: dict[str, int]
-    steal: dict[str, float]
-    interrupted: KeyboardInterrupt | None = None
-
-
-def run_pair(args: argparse.Namespace, out: Path, progress: bool) -> PairRun:
-    """Start the server, then the client; end the client by its duration (or, on SIGINT or
-    SIGTERM, by a SIGINT of its own: it writes what it ran) and the server by SIGINT. Returns
-    both exit codes and the CPUs' steal time during the client's run (%); both processes are gone
-    when it returns or raises."""
-    from measurement.steal import cpu_times, steal_percent
-
-    interrupted: KeyboardInterrupt | None = None
-    with ManagedProcess(
-        "teleop-server",
-        _server_command(args, out),
-        stdout_path=out / SERVER_STDOUT,
-        stderr_path=out / SERVER_STDERR,
-    ) as server:
-        port = server.wait_for_port(STARTUP_TIMEOUT_S)
-        with contextlib.ExitStack() as monitored:
-            monitor = None
-            if args.scene is not None:
-                # Started first: it keeps trying until the client's state port opens, and the
-                # server streams only once the client is connected.
-                monitor = monitored.enter_context(ManagedProcess(
-                    "c5g-collision",
-                    _monitor_command(args, out, args.state_port),
-                    stdout_path=out / MONITOR_STDOUT,
-                    stderr_path=out / MONITOR_STDERR,
-                ))  # fmt: skip
-            with ManagedProcess(
-                "c5g-client",
-                _client_command(args, out, port),
-                stdout_path=out / CLIENT_STDOUT,
-                stderr_path=out / CLIENT_STDERR,
-            ) as client:
-                before = cpu_times()
-                try:
-                    client_code = _wait_with_progress(client, server, args.duration, progress)
-                except KeyboardInterrupt as exc:
-                    interrupted = exc
-                    code = client.stop(signal.SIGINT, CLIENT_STOP_TIMEOUT_S)
-                    if code is None:
-                        raise client.failure("did not stop after SIGINT") from None
-                    client_code = code
-                steal = steal_percent(before, cpu_times())
-            if monitor is not None and monitor.wait(MONITOR_STOP_TIMEOUT_S) != 0:
-                raise monitor.failure("failed")
-        server_code = server.stop(signal.SIGINT, SERVER_STOP_TIMEOUT_S)
-        if server_code is None:
-            raise server.failure(f"did not stop within {SERVER_STOP_TIMEOUT_S:g} s of SIGINT")
-        if client_code not in (0, 1) or not (out / REPORT).exists():
-            raise client.failure("failed")
-        if server_code != 0:
-            raise server.failure("failed")
-    codes = {"teleop-server": server_code, "c5g-client": client_code}
-    return PairRun(codes=codes, steal=steal, interrupted=interrupted)
-
-
 def _write_plots(out: Path, analysis: dict[str, Any], scene: Path | None, mode: str) -> list[str]:
-    from measurement import plots
+    from measurement import plots, run_plots
 
     extra = []
     if scene is not None:
@@ -285,8 +153,6 @@ def _write_plots(out: Path, analysis: dict[str, Any], scene: Path | None, mode: 
                 f"({monitor.get('min_distance_link')} / {monitor.get('min_distance_obstacle')})",
             )
         )  # fmt: skip
-    from measurement import run_plots
-
     written = run_plots.write(out, analysis, mode=mode)
     return [*written, *(p.name for p in extra)]
 
@@ -328,26 +194,37 @@ def _discard_logs_only(out: Path, created: bool) -> None:
         out.rmdir()
 
 
+def _operator(args: argparse.Namespace, out: Path) -> tuple[Any, Any]:
+    """The operator's joints of every packet sent (joints mode), and the robot's limits."""
+    if args.mode != "joints":
+        return None, None
+    from c5g_client.profile import load_profile
+    from measurement.latency import read_send_log
+    from measurement.operator_reference import operator_joints
+
+    send = read_send_log(out / SEND_LOG)
+    if not len(send):
+        return None, None
+    count = int(send.seq[-1])
+    return operator_joints(source_spec(args.source), count, noise_mm=args.noise_mm), load_profile()
+
+
 def _check_arguments(args: argparse.Namespace) -> None:
     from teleop_server.sources import SYNTHETIC_SPEC
 
-    require_finite_positive("--duration", args.duration)
-    if args.source != SYNTHETIC_SPEC and not Path(args.source).is_file():
+    if args.source != SYNTHETIC_SPEC and not Path(source_spec(args.source)).is_file():
         raise UsageError(f"--source {args.source}: no such file")
+    if not args.noise_mm >= 0 or args.noise_mm == float("inf"):
+        raise UsageError(f"--noise-mm: must be a finite number >= 0, got {args.noise_mm:g}")
     if args.scene is not None and not args.scene.is_file():
         raise UsageError(f"--scene {args.scene}: no such file")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run `teleop-demo`; returns the exit code."""
-    try:
-        args = build_parser().parse_args(argv)
-        _check_arguments(args)
-    except UsageError as exc:
-        print(f"teleop-demo: error: {exc} (see --help)", file=sys.stderr)
-        return EXIT_USAGE
-    except SystemExit as exc:  # --help
-        return exc.code if isinstance(exc.code, int) else EXIT_OK
+    args = parse_arguments("teleop-demo", build_parser(), argv, _check_arguments)
+    if isinstance(args, int):
+        return args
     from measurement.run_summary import analyse, format_table, summary_json
 
     progress = sys.stderr.isatty() if args.progress is None else bool(args.progress)
@@ -361,7 +238,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             args.state_port = free_port() if args.scene is not None else None
             print(f"teleop-demo: writing to {out}", file=sys.stderr)
             pair = run_pair(args, out, progress)
-            analysis = analyse(out / REPORT, out / TRAJECTORY, out / SEND_LOG)
+            operator, limits = _operator(args, out)
+            analysis = analyse(
+                out / REPORT, out / TRAJECTORY, out / SEND_LOG, operator=operator, limits=limits
+            )
             files = {p.name for p in out.iterdir()}
             if args.plots:
                 files.update(_write_plots(out, analysis, args.scene, args.mode))

@@ -9,10 +9,8 @@ import numpy as np
 
 __all__ = ["PLOT_CARTESIAN", "PLOT_EXEC", "PLOT_JOINTS", "PLOT_LATENCY", "PLOT_WAKE", "write"]
 
-PLOT_JOINTS = "joints.png"
-PLOT_WAKE = "wake_latency_hist.png"
-PLOT_EXEC = "exec_time_parts.png"
-PLOT_LATENCY = "end_to_end_latency_hist.png"
+from measurement.demo_pair import PLOT_EXEC, PLOT_JOINTS, PLOT_LATENCY, PLOT_WAKE
+
 PLOT_CARTESIAN = "cartesian.png"
 """ik mode only: the flange's target vs reached position."""
 

@@ -4,11 +4,11 @@ exiting, so that every tool's `main(argv) -> int` prints one line and returns `E
 from __future__ import annotations
 
 import argparse
-import math
 import sys
+from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, NoReturn
 
-from teleop_cli.errors import UsageError
+from teleop_cli.errors import EXIT_USAGE, UsageError
 from teleop_cli.output import write_stdout
 
 if TYPE_CHECKING:
@@ -20,7 +20,8 @@ class ArgumentParser(argparse.ArgumentParser):
     and whose ``--help`` to a reader that is gone (``--help | head -0``) ends quietly."""
 
     def error(self, message: str) -> NoReturn:
-        raise UsageError(message)
+        # "argument --port: ..." becomes "--port: ...", as a configuration model's errors read.
+        raise UsageError(message.removeprefix("argument "))
 
     def _print_message(self, message: str, file: SupportsWrite[str] | None = None) -> None:
         if message and (file is None or file is sys.stdout):
@@ -29,8 +30,21 @@ class ArgumentParser(argparse.ArgumentParser):
             super()._print_message(message, file)
 
 
-def require_finite_positive(flag: str, value: float | None) -> None:
-    """UsageError naming `flag` unless `value` is None or a finite number > 0 (the words the
-    model-based command lines use for the same rule)."""
-    if value is not None and not (math.isfinite(value) and value > 0):
-        raise UsageError(f"{flag}: must be a finite number > 0, got {value:g}")
+def parse_arguments(
+    prog: str,
+    parser: argparse.ArgumentParser,
+    argv: Sequence[str] | None,
+    check: Callable[[argparse.Namespace], None] | None = None,
+) -> argparse.Namespace | int:
+    """The parsed command line, or the exit status to return: `EXIT_USAGE` after the one-line
+    error on stderr (a `UsageError` of the parser or of ``check``), the status of ``--help``."""
+    try:
+        args = parser.parse_args(argv)
+        if check is not None:
+            check(args)
+    except UsageError as exc:
+        print(f"{prog}: error: {exc} (see --help)", file=sys.stderr)
+        return EXIT_USAGE
+    except SystemExit as exc:  # --help and --version print and "exit": return instead
+        return exc.code if isinstance(exc.code, int) else 0
+    return args

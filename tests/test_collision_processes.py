@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 import pytest
 
+from c5g_client.feedforward import with_feedforward
 from c5g_client.interpolators import make_interpolator
 from c5g_client.profile import load_profile
 from c5g_client.report import read_trajectory
@@ -50,12 +51,19 @@ def wait_for_line(process: subprocess.Popen[bytes], text: str, timeout_s: float)
 
 
 def start_client(
-    processes: ProcessGroup, tmp: Path, name: str, duration_s: float, *, state_port: int | None
+    processes: ProcessGroup,
+    tmp: Path,
+    name: str,
+    duration_s: float | None,
+    *,
+    state_port: int | None,
 ) -> tuple[subprocess.Popen[bytes], int]:
+    """A client on a free server port; `duration_s` None: until SIGINT."""
     port = free_port()
     state = ["--state-port", str(state_port)] if state_port is not None else []
+    duration = ["--duration", str(duration_s)] if duration_s is not None else []
     client = processes.start(
-        "c5g-client", "--port", str(port), "--duration", str(duration_s), "--no-realtime",
+        "c5g-client", "--port", str(port), *duration, "--no-realtime",
         "--report", str(tmp / f"{name}.json"), "--trajectory", str(tmp / f"{name}.csv"), *state,
         stdout=subprocess.DEVNULL,
     )  # fmt: skip
@@ -98,7 +106,9 @@ def test_the_monitor_keeps_the_robot_off_an_obstacle_in_the_operators_path(
     processes: ProcessGroup, tmp_path: Path
 ) -> None:
     state_port = free_port()
-    client, port = start_client(processes, tmp_path, "run", 9.0, state_port=state_port)
+    # 12 s: the hand comes down at 1-3 s and rises from 4 s; the rest is slack for a loaded
+    # machine, where the monitor's cycles come late.
+    client, port = start_client(processes, tmp_path, "run", 12.0, state_port=state_port)
     monitor = start_monitor(processes, tmp_path, state_port, [TABLE])
     start_server(processes, port)
     finish(client)
@@ -108,9 +118,10 @@ def test_the_monitor_keeps_the_robot_off_an_obstacle_in_the_operators_path(
     moving = columns["seq"] > 0
     override = columns["override_pct"][moving]
     # The override dropped as the hand went down towards the table, and came back up.
+    course = " ".join(f"{v:.0f}" for v in override[::250])  # every 0.5 s, for a failure
     low = int(np.argmax(override < 10.0))
-    assert override[low] < 10.0
-    assert np.any(override[low:] == 100.0)
+    assert override[low] < 10.0, course
+    assert np.any(override[low:] == 100.0), course
     # The distance the test computes itself, from the measured joints, never below d_min.
     profile = load_profile()
     scene = Scene.model_validate({"obstacles": [TABLE]})
@@ -138,7 +149,10 @@ def replay_without_monitor(columns: dict[str, np.ndarray], holds: set[int]) -> n
     a fresh Ruckig interpolator seeded at the home pose, each newly applied target handed over
     in the tick it came, the run's watchdog holds where they were (the loop's steps 2 to 4)."""
     profile = load_profile()
-    interp = make_interpolator("ruckig", profile, PERIOD_S)
+    # The client's default: Ruckig with its velocity feed-forward (which counts ticks as the
+    # loop steps it, so the replay is exact).
+    interp = with_feedforward("auto", make_interpolator("ruckig", profile, PERIOD_S), profile,
+                              PERIOD_S)  # fmt: skip
     interp.reset(profile.home_rad.copy())
     seq = columns["seq"]
     targets = np.stack([columns[f"target_{i}"] for i in range(1, 7)], axis=1)
@@ -158,14 +172,14 @@ def test_without_an_obstacle_the_run_is_the_unmonitored_one_and_killing_the_moni
     processes: ProcessGroup, tmp_path: Path
 ) -> None:
     state_port = free_port()
-    client, port = start_client(processes, tmp_path, "run", 10.0, state_port=state_port)
+    client, port = start_client(processes, tmp_path, "run", None, state_port=state_port)
     monitor = start_monitor(processes, tmp_path, state_port, [FAR_AWAY])
     start_server(processes, port)
     time.sleep(6.0)
     os.killpg(monitor.pid, signal.SIGKILL)
-    killed_at = time.monotonic()
+    time.sleep(3.0)  # the client runs on: the fail-safe, the stop
+    client.send_signal(signal.SIGINT)  # the end of its run: it writes the report and the CSV
     finish(client)
-    assert time.monotonic() - killed_at > 2.0  # the client ran on after the kill
 
     columns = read_trajectory(tmp_path / "run.csv")
     report = json.loads((tmp_path / "run.json").read_text())
