@@ -9,6 +9,7 @@ Error tree::
     ├── ConfigError           a client configuration (flags) that cannot work
     ├── ModalityError         a modality change the C5G does not allow (only from LISTEN)
     ├── LimitsError           commands that cannot be checked against the limits (their shape)
+    ├── ReportError           a run's record that cannot make a report (a fault without a kind)
     └── RealtimeError         a real-time set-up step failed in a way that cannot be run past
 """
 
@@ -31,6 +32,11 @@ class ModalityError(C5GClientError):
 
 class LimitsError(C5GClientError, ValueError):
     """A sequence of commands that cannot be checked against the joint limits (its shape)."""
+
+
+class ReportError(C5GClientError, ValueError):
+    """A value of a run's record that cannot go into the report (a fault without a kind, a
+    post-mortem of an unknown kind, counters that miss a key)."""
 
 
 class RealtimeError(C5GClientError):

@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from c5g_client.errors import ConfigError
+from c5g_client.errors import ConfigError, ReportError
 from c5g_client.stats import PARTS, TickLog, percentiles_us
 
 JOINTS = 6
@@ -80,9 +80,9 @@ class Fault:
 
     def __post_init__(self) -> None:
         if not self.kind:
-            raise ValueError("a fault needs a kind")
+            raise ReportError("a fault needs a kind")
         if self.tick < 0:
-            raise ValueError(f"a fault's tick cannot be negative, got {self.tick}")
+            raise ReportError(f"a fault's tick cannot be negative, got {self.tick}")
 
     def as_dict(self) -> dict[str, Any]:
         return {"kind": self.kind, "tick": self.tick, "t_s": self.t_s, "detail": self.detail}
@@ -101,9 +101,9 @@ class PostMortem:
 
     def __post_init__(self) -> None:
         if self.kind not in POST_MORTEM_KINDS:
-            raise ValueError(f"unknown post-mortem kind {self.kind!r}")
+            raise ReportError(f"unknown post-mortem kind {self.kind!r}")
         if len(self.ticks) > POST_MORTEM_TICKS:
-            raise ValueError(f"a post-mortem keeps at most {POST_MORTEM_TICKS} ticks")
+            raise ReportError(f"a post-mortem keeps at most {POST_MORTEM_TICKS} ticks")
 
     def as_dict(self) -> dict[str, Any]:
         tr = self.ticks
@@ -144,10 +144,10 @@ class RunSummary:
     def __post_init__(self) -> None:
         for key in PACKET_KEYS:
             if key not in self.packets:
-                raise ValueError(f"packets misses {key!r}")
+                raise ReportError(f"packets misses {key!r}")
         for key in LINK_KEYS:
             if key not in self.link:
-                raise ValueError(f"link misses {key!r}")
+                raise ReportError(f"link misses {key!r}")
 
 
 def build_report(summary: RunSummary) -> dict[str, Any]:
