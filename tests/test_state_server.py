@@ -211,3 +211,13 @@ def test_a_bad_state_host_is_a_config_error() -> None:
     )  # fmt: skip
     with pytest.raises(ConfigError, match="does not resolve"):
         srv.open()
+
+
+def test_the_client_with_a_state_port_in_use_exits_2_with_one_line(
+    capsys: pytest.CaptureFixture[str], server: StateServer
+) -> None:
+    from c5g_client.cli import main
+
+    assert main(["--state-port", str(server.port), "--duration", "1", "--no-realtime"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1].startswith("c5g-client: error: cannot listen for observers on 127.0.0.1:")
