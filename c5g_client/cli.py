@@ -12,13 +12,8 @@ a profile or TLS CA file that does not load).
 from __future__ import annotations
 
 import argparse
-import contextlib
-import gc
-import json
-import signal
 import sys
-from collections.abc import Iterator, Sequence
-from types import FrameType
+from collections.abc import Sequence
 
 from c5g_client.config import ClientConfig, ModalityName
 from c5g_client.errors import C5GClientError, ConfigError, ProfileError
@@ -26,8 +21,6 @@ from c5g_client.report import (
     RunSummary,
     build_report,
     check_writable,
-    write_report,
-    write_trajectory,
 )
 from teleop_cli.errors import EXIT_USAGE, UsageError
 from teleop_cli.model_cli import ModelCommandLine, Parsed
@@ -75,60 +68,23 @@ def parse_config(argv: Sequence[str] | None) -> ClientConfig:
     return _parse(argv).config
 
 
-@contextlib.contextmanager
-def _gc_off() -> Iterator[None]:
-    """The GC frozen and disabled for the run even without the real-time set-up."""
-    was_enabled = gc.isenabled()
-    gc.collect()
-    gc.freeze()
-    gc.disable()
-    try:
-        yield
-    finally:
-        gc.unfreeze()
-        if was_enabled:
-            gc.enable()
-
-
-@contextlib.contextmanager
-def _stop_on_signals(stop: object) -> Iterator[None]:
-    """SIGINT and SIGTERM set the loop's stop flag; the loop ends its tick and reports."""
-
-    def handler(signum: int, frame: FrameType | None) -> None:
-        stop()  # type: ignore[operator]
-
-    previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        yield
-    finally:
-        for sig, old in previous.items():
-            signal.signal(sig, old)
-
-
 def run(config: ClientConfig) -> int:
     """One run of the client with `config`; returns the exit status."""
     # Imported here: pybullet and Ruckig load in a few hundred ms, not needed for --help.
     from c5g_client.interpolators import make_interpolator
     from c5g_client.link import Link
-    from c5g_client.loop import ControlLoop, LoopSettings
+    from c5g_client.loop import ControlLoop
     from c5g_client.modality import Modality
     from c5g_client.profile import load_profile
-    from c5g_client.realtime import RealtimeSettings, realtime_session
+    from c5g_client.session import run_loop, write_outputs
     from c5g_client.sim import RobotSim
-    from c5g_client.status import StatusLine
     from c5g_client.summary import summarize
     from c5g_client.target import JointTargetStage
     from c5g_client.timer import PeriodicTimer
 
     profile = load_profile(config.profile_path)
     period_s = config.period_s
-    settings = LoopSettings(
-        stale_timeout_ns=config.stale_timeout_ns,
-        duration_ns=round(config.duration_s * 1e9) if config.duration_s is not None else None,
-        fault_after_misses=config.fault_after_misses,
-    )
     timer = PeriodicTimer(config.period_ns, spin_ns=config.spin_ns)
-    crash: Exception | None = None
     with RobotSim(profile, period_s, gui=config.gui) as sim:
         link = Link(
             config.host,
@@ -138,7 +94,7 @@ def run(config: ClientConfig) -> int:
         )
         try:
             loop = ControlLoop(
-                settings=settings,
+                settings=config.loop_settings(),
                 clock=timer.clock,
                 timer=timer,
                 link=link,
@@ -146,35 +102,15 @@ def run(config: ClientConfig) -> int:
                 interpolator=make_interpolator(config.interpolator.value, profile, period_s),
                 sim=sim,
             )
-            status = StatusLine(loop, period_s=period_s, stream=sys.stderr, enabled=config.status)
-            rt = RealtimeSettings(
-                realtime=config.realtime,
-                priority=config.priority,
-                cpu=config.cpu,
-                mlock=config.mlock,
-                dma_latency=config.dma_latency,
+            scheduling, crash = run_loop(
+                loop,
+                realtime=config.realtime_settings(),
+                period_s=period_s,
+                status=config.status,
+                prog="c5g-client",
             )
-            # The status thread starts before the real-time set-up: it stays at normal priority.
-            with status, _stop_on_signals(loop.request_stop), realtime_session(rt) as sched:
-                if sched.notes:
-                    # Said once, then the run goes on with what was obtained.
-                    print(
-                        "c5g-client: real-time set-up incomplete, running on: "
-                        + "; ".join(sched.notes),
-                        file=sys.stderr,
-                    )
-                gc_guard = contextlib.nullcontext() if sched.gc_frozen else _gc_off()
-                with gc_guard:
-                    try:
-                        loop.run()
-                    except Exception as exc:  # a bug must not lose the record of the run
-                        crash = exc
-                        loop.add_fault("internal_error", f"{type(exc).__name__}: {exc}")
         finally:
             link.close()
-    scheduling = sched.as_dict()
-    if not sched.gc_frozen:
-        scheduling["gc_frozen"] = True
     summary = summarize(
         loop,
         scheduling=scheduling,
@@ -182,13 +118,12 @@ def run(config: ClientConfig) -> int:
         profile=profile.name,
     )
     report = build_report(summary)
-    if config.report_path is not None:
-        write_report(config.report_path, report)
-    else:
-        json.dump(report, sys.stdout, indent=2)
-        sys.stdout.write("\n")
-    if config.trajectory_path is not None:
-        write_trajectory(config.trajectory_path, summary)
+    write_outputs(
+        report,
+        summary,
+        report_path=config.report_path,
+        trajectory_path=config.trajectory_path,
+    )
     if crash is not None:
         raise crash
     return exit_status(summary)

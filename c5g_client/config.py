@@ -9,13 +9,17 @@ from __future__ import annotations
 
 import enum
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from c5g_client.interpolators.protocol import InterpolatorName
 from c5g_client.timer import DEFAULT_SPIN_NS
 from teleop_cli.flags import Flag
+
+if TYPE_CHECKING:
+    from c5g_client.loop import LoopSettings
+    from c5g_client.realtime import RealtimeSettings
 
 # The periods the C5G Open (eORL) allows for the external PC callback, in milliseconds.
 ALLOWED_PERIODS_MS = (0.4, 2.0, 4.0, 8.0, 16.0)
@@ -35,8 +39,9 @@ class ModalityName(enum.StrEnum):
     ADDITIVE = "additive"
 
 
-class ClientConfig(BaseModel):
-    """Validated configuration of one client run: the `c5g-client` flags and its `--config` file.
+class LoopClientConfig(BaseModel):
+    """What every client of the link and the loop takes (`c5g-client`, `nao-client`): the flags
+    and the keys of its `--config` file. A robot's client adds its own fields and its periods.
 
     To add a flag, add a field here: one line with its type, default, constraints and a
     ``description`` (the `--help` text). The flag is the field's name with dashes
@@ -49,8 +54,8 @@ class ClientConfig(BaseModel):
 
     host: str = Field(default="127.0.0.1", min_length=1, description="server address")
     port: int = Field(default=DEFAULT_PORT, ge=1, le=65535, description="server port")
-    period_ms: Annotated[float, Flag(choices=ALLOWED_PERIODS_MS, metavar="{0.4,2,4,8,16}")] = Field(
-        default=2.0, description="loop period"
+    period_ms: Annotated[float, Flag(metavar="MS")] = Field(
+        default=2.0, gt=0.0, description="loop period"
     )
     duration_s: Annotated[float | None, Flag(name="--duration", metavar="S")] = Field(
         default=None, gt=0.0, description="run this many seconds (default: until SIGINT/SIGTERM)"
@@ -60,12 +65,6 @@ class ClientConfig(BaseModel):
     )
     trajectory_path: Annotated[Path | None, Flag(name="--trajectory", metavar="FILE")] = Field(
         default=None, description="write the per-tick CSV here"
-    )
-    modality: ModalityName = Field(
-        default=ModalityName.ABSOLUTE, description="position modality entered from LISTEN at start"
-    )
-    interpolator: InterpolatorName = Field(
-        default=InterpolatorName.RUCKIG, description="online interpolator"
     )
     stale_timeout_ms: Annotated[float, Flag(metavar="MS")] = Field(
         default=DEFAULT_STALE_TIMEOUT_MS,
@@ -89,9 +88,6 @@ class ClientConfig(BaseModel):
         default=True, description="do not hold /dev/cpu_dma_latency at 0"
     )
     gui: bool = Field(default=False, description="open the pybullet window")
-    profile_path: Annotated[Path | None, Flag(name="--profile", metavar="FILE")] = Field(
-        default=None, description="robot profile JSON (default: the bundled Smart5 SiX)"
-    )
     tls_ca: Annotated[Path | None, Flag(metavar="PEM")] = Field(
         default=None,
         description="run the link over TLS, trusting this CA file (default off: the real LPC "
@@ -109,16 +105,8 @@ class ClientConfig(BaseModel):
         default=None, description="live status line (default: on when stderr is a terminal)"
     )
 
-    @field_validator("period_ms")
-    @classmethod
-    def _period_is_allowed(cls, value: float) -> float:
-        if not any(abs(value - allowed) < 1e-9 for allowed in ALLOWED_PERIODS_MS):
-            allowed = ", ".join(f"{p:g}" for p in ALLOWED_PERIODS_MS)
-            raise ValueError(f"period {value:g} ms is not one the C5G allows ({allowed})")
-        return value
-
     @model_validator(mode="after")
-    def _spin_shorter_than_the_period(self) -> ClientConfig:
+    def _spin_shorter_than_the_period(self) -> LoopClientConfig:
         if self.spin_us * 1000.0 >= self.period_ms * 1_000_000.0:
             raise ValueError(
                 f"--spin-us {self.spin_us:g} must be shorter than the period "
@@ -141,3 +129,52 @@ class ClientConfig(BaseModel):
     @property
     def stale_timeout_ns(self) -> int:
         return round(self.stale_timeout_ms * 1_000_000)
+
+    def loop_settings(self) -> LoopSettings:
+        """What the control loop takes of this configuration."""
+        from c5g_client.loop import LoopSettings
+
+        duration_ns = round(self.duration_s * 1e9) if self.duration_s is not None else None
+        return LoopSettings(
+            stale_timeout_ns=self.stale_timeout_ns,
+            duration_ns=duration_ns,
+            fault_after_misses=self.fault_after_misses,
+        )
+
+    def realtime_settings(self) -> RealtimeSettings:
+        """What the real-time set-up takes of this configuration."""
+        from c5g_client.realtime import RealtimeSettings
+
+        return RealtimeSettings(
+            realtime=self.realtime,
+            priority=self.priority,
+            cpu=self.cpu,
+            mlock=self.mlock,
+            dma_latency=self.dma_latency,
+        )
+
+
+class ClientConfig(LoopClientConfig):
+    """Validated configuration of one `c5g-client` run: the loop's options at the periods the
+    C5G allows, the modality, the interpolator and the robot profile."""
+
+    period_ms: Annotated[float, Flag(choices=ALLOWED_PERIODS_MS, metavar="{0.4,2,4,8,16}")] = Field(
+        default=2.0, description="loop period"
+    )
+    modality: ModalityName = Field(
+        default=ModalityName.ABSOLUTE, description="position modality entered from LISTEN at start"
+    )
+    interpolator: InterpolatorName = Field(
+        default=InterpolatorName.RUCKIG, description="online interpolator"
+    )
+    profile_path: Annotated[Path | None, Flag(name="--profile", metavar="FILE")] = Field(
+        default=None, description="robot profile JSON (default: the bundled Smart5 SiX)"
+    )
+
+    @field_validator("period_ms")
+    @classmethod
+    def _period_is_allowed(cls, value: float) -> float:
+        if not any(abs(value - allowed) < 1e-9 for allowed in ALLOWED_PERIODS_MS):
+            allowed = ", ".join(f"{p:g}" for p in ALLOWED_PERIODS_MS)
+            raise ValueError(f"period {value:g} ms is not one the C5G allows ({allowed})")
+        return value

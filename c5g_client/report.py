@@ -209,18 +209,27 @@ def write_report(path: Path, report: Mapping[str, Any]) -> None:
     tmp.replace(path)
 
 
-def write_trajectory(path: Path, summary: RunSummary) -> None:
-    """Write the per-tick CSV: header `CSV_HEADER`, one row per recorded tick, radians."""
+def write_trajectory(
+    path: Path, summary: RunSummary, *, extra_columns: Mapping[str, FloatArray] | None = None
+) -> None:
+    """Write the per-tick CSV: header `CSV_HEADER`, one row per recorded tick, radians; then the
+    `extra_columns` a robot's client adds (one value per recorded tick each), in their order."""
     tr = summary.trace
     t_s = (tr.release_ns - summary.t0_ns).astype(np.float64) / 1e9
     wake_us = (tr.start_ns - tr.release_ns).astype(np.float64) / 1000.0
     exec_us = (tr.end_ns - tr.start_ns).astype(np.float64) / 1000.0
+    extra = dict(extra_columns or {})
+    for name, column in extra.items():
+        if column.shape != (len(tr),):
+            raise ValueError(f"column {name} has shape {column.shape}, not ({len(tr)},)")
     table = np.column_stack(
-        [t_s, tr.seq.astype(np.float64), tr.target, tr.cmd, tr.meas, wake_us, exec_us]
-    )
-    formats = ["%.6f", "%d"] + ["%.9f"] * (3 * JOINTS) + ["%.3f", "%.3f"]
+        [t_s, tr.seq.astype(np.float64), tr.target, tr.cmd, tr.meas, wake_us, exec_us,
+         *extra.values()]
+    )  # fmt: skip
+    formats = ["%.6f", "%d"] + ["%.9f"] * (3 * JOINTS) + ["%.3f", "%.3f"] + ["%.9g"] * len(extra)
+    header = ",".join((CSV_HEADER, *extra)) if extra else CSV_HEADER
     with path.open("w", encoding="ascii", newline="") as out:
-        np.savetxt(out, table, delimiter=",", fmt=formats, header=CSV_HEADER, comments="")
+        np.savetxt(out, table, delimiter=",", fmt=formats, header=header, comments="")
 
 
 def read_trajectory(path: Path) -> dict[str, FloatArray]:
