@@ -1,0 +1,157 @@
+"""`nao-client`: the NAO side of the link. Connects to a `teleop-server --robot nao`, runs the
+LPC's periodic loop (`c5g_client.loop`, `c5g_client.link`, the same report and CSV) at NAO's
+period into the pybullet NAO, and writes the JSON report (and the per-tick CSV on request).
+
+    nao-client [--config FILE.toml] [flags that override it] [--print-config]
+
+The link accepts only NAO's modes (``a``, ``w``): a Comau stream is a bad mode and drops the
+link. It reads at most one packet a tick, so every packet is applied in turn: with the LPC's
+newest-wins rule an ``a`` of the next frame could supersede a ``w`` read in the same tick and lose
+a walk command. The CSV's ``target/cmd/meas_1..6`` are the six arm joints of the ``a`` packet,
+followed by the walk command in force and the base's pose on the floor (`BASE_COLUMNS`).
+
+Exit status: 0 after a normal run, 1 when the run failed, 2 for a usage or configuration error
+(one line on stderr, before the run starts).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from typing import Any
+
+from c5g_client.errors import C5GClientError, ConfigError, ProfileError
+from c5g_client.report import build_report, check_writable
+from nao_client.config import NaoClientConfig
+from nao_client.errors import NaoConfigError, NaoProfileError
+from protocol import NAO_MODES, PACKET_SIZE
+from teleop_cli.errors import EXIT_USAGE, UsageError
+from teleop_cli.model_cli import ModelCommandLine, Parsed
+
+PROG = "nao-client"
+EXIT_OK = 0
+EXIT_FAILURE = 1
+INTERPOLATOR = "constant-speed"
+
+COMMAND_LINE = ModelCommandLine(
+    NaoClientConfig,
+    prog=PROG,
+    description="The NAO side: the LPC's periodic loop driving a pybullet NAO from the arm "
+    "and walk packets a teleop-server --robot nao streams. Every flag is a key of the --config "
+    "file.",
+)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    return COMMAND_LINE.build_parser()
+
+
+def _parse(argv: Sequence[str] | None) -> Parsed[NaoClientConfig]:
+    parsed = COMMAND_LINE.parse(argv)
+    if not parsed.print_config:
+        config = parsed.config
+        for path, flag in (
+            (config.report_path, "--report"),
+            (config.trajectory_path, "--trajectory"),
+        ):
+            if path is not None:
+                check_writable(path, flag)
+    return parsed
+
+
+def run(config: NaoClientConfig) -> int:
+    """One run with `config`; returns the exit status."""
+    from c5g_client.link import Link
+    from c5g_client.loop import ControlLoop
+    from c5g_client.session import run_loop, write_outputs
+    from c5g_client.summary import summarize
+    from c5g_client.timer import PeriodicTimer
+    from nao_client.motion import ConstantSpeedInterpolator
+    from nao_client.profile import load_nao_profile
+    from nao_client.sim import NaoSim
+    from nao_client.target import NaoTargetStage
+
+    profile = load_nao_profile(config.profile_path)
+    period_s = config.period_s
+    lower, upper = profile.arm_limits_rad()
+    timer = PeriodicTimer(config.period_ns, spin_ns=config.spin_ns)
+    link = Link(
+        config.host,
+        config.port,
+        tls_ca=config.tls_ca,
+        tls_server_hostname=config.tls_server_name,
+        modes=NAO_MODES,
+        max_bytes_per_tick=PACKET_SIZE,
+    )
+    try:
+        with NaoSim(
+            profile, period_s, gui=config.gui, walk_timeout_s=config.walk_timeout_s, link=link
+        ) as sim:
+            stage = NaoTargetStage(profile, sim)
+            loop = ControlLoop(
+                settings=config.loop_settings(),
+                clock=timer.clock,
+                timer=timer,
+                link=link,
+                stage=stage,
+                interpolator=ConstantSpeedInterpolator(
+                    speed_rad_s=profile.arm_speed_rad_s(),
+                    lower_rad=lower,
+                    upper_rad=upper,
+                    period_s=period_s,
+                ),
+                sim=sim,
+            )
+            scheduling, crash = run_loop(
+                loop,
+                realtime=config.realtime_settings(),
+                period_s=period_s,
+                status=config.status,
+                prog=PROG,
+            )
+            base = sim.base_record()
+            nao: dict[str, Any] = {
+                "walk_timeouts": sim.walk_timeouts,
+                "standing": sim.standing,
+                "base_final": {"x_m": sim.x_m, "y_m": sim.y_m, "yaw_rad": sim.yaw_rad},
+                "arm_speed_rad_s": [float(v) for v in profile.arm_speed_rad_s()],
+            }
+    finally:
+        link.close()
+    summary = summarize(
+        loop, scheduling=scheduling, interpolator=INTERPOLATOR, profile=profile.name
+    )
+    report = build_report(summary)
+    report["packets"]["walk_rejected"] = stage.walk_rejected
+    report["nao"] = nao
+    ticks = len(summary.trace)
+    write_outputs(
+        report,
+        summary,
+        report_path=config.report_path,
+        trajectory_path=config.trajectory_path,
+        extra_columns={name: column[:ticks] for name, column in base.columns.items()},
+    )
+    if crash is not None:
+        raise crash
+    return EXIT_FAILURE if summary.faults else EXIT_OK
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    try:
+        parsed = _parse(argv)
+    except (UsageError, ConfigError) as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    if parsed.print_config:
+        sys.stdout.write(COMMAND_LINE.as_toml(parsed.config))
+        return EXIT_OK
+    try:
+        return run(parsed.config)
+    except (ConfigError, ProfileError, NaoConfigError, NaoProfileError) as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except C5GClientError as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return EXIT_FAILURE
