@@ -1,6 +1,11 @@
 """`teleop-demo`: the server and the client as two real processes, then the run's numbers and plots.
 
-    teleop-demo [--source SPEC] [--mode {joints,ik}] [--duration S] [--out DIR] [--no-realtime]
+    teleop-demo [--robot {comau,nao}] [--source SPEC] [--mode {joints,ik}] [--filter NAME]
+                [--duration S] [--out DIR] [--no-realtime]
+
+With ``--robot nao`` the pair is `teleop-server --robot nao` (with the bundled spoken script) and
+`nao-client`; the summary adds the imitation's lag and the walk, the plots the walk commands and
+the base's path (`measurement.nao_run`).
 
 Starts `teleop-server` on a free port (from the bundled motion-capture recording by default,
 replayed in a loop) and `c5g-client` against it for `--duration` seconds; the client ends by its
@@ -52,6 +57,8 @@ PLOT_JOINTS = "joints.png"
 PLOT_WAKE = "wake_latency_hist.png"
 PLOT_EXEC = "exec_time_parts.png"
 PLOT_LATENCY = "end_to_end_latency_hist.png"
+PLOT_WALK = "walk.png"
+CLIENT_OF_ROBOT = {"comau": "c5g-client", "nao": "nao-client"}
 
 
 class _UsageError(Exception):
@@ -70,11 +77,17 @@ def build_parser() -> argparse.ArgumentParser:
         prog="teleop-demo",
         description="Run teleop-server and c5g-client as two processes and summarise the run.",
     )
+    p.add_argument("--robot", choices=tuple(CLIENT_OF_ROBOT), default="comau",
+                   help="comau: teleop-server and c5g-client; nao: teleop-server --robot nao "
+                   "and nao-client (comau)")  # fmt: skip
     p.add_argument("--source", default=str(DEFAULT_BVH_PATH),
                    help="skeleton source: synthetic, FILE.jsonl or FILE.bvh "
                    "(default: the bundled motion capture, looped)")  # fmt: skip
     p.add_argument("--mode", choices=("joints", "ik"), default="joints",
                    help="packet mode (joints)")  # fmt: skip
+    p.add_argument("--filter", choices=("moving-average", "one-euro", "none"),
+                   default="moving-average",
+                   help="the server's filter after retargeting (moving-average)")  # fmt: skip
     p.add_argument("--duration", type=float, default=DEFAULT_DURATION_S, metavar="S",
                    help=f"client run time in seconds ({DEFAULT_DURATION_S:g})")  # fmt: skip
     p.add_argument("--out", type=Path, default=None, metavar="DIR",
@@ -118,8 +131,12 @@ def _server_command(args: argparse.Namespace, out: Path) -> list[str]:
         "--source", args.source, "--mode", args.mode,
         "--host", "127.0.0.1", "--port", "0",
         "--wait-clients", "1", "--loop-source",
-        "--send-log", str(out / SEND_LOG),
+        "--send-log", str(out / SEND_LOG), "--filter", args.filter,
     ]  # fmt: skip
+    if args.robot == "nao":
+        from measurement.nao_run import server_args
+
+        command += server_args()
     if args.mode == "ik":
         command += ["--ik-offset-mm", *DEMO_IK_OFFSET_MM]
     return command
@@ -127,13 +144,14 @@ def _server_command(args: argparse.Namespace, out: Path) -> list[str]:
 
 def _client_command(args: argparse.Namespace, out: Path, port: int) -> list[str]:
     command = [
-        *console_script("c5g-client"),
+        *console_script(CLIENT_OF_ROBOT[args.robot]),
         "--host", "127.0.0.1", "--port", str(port),
         "--duration", f"{args.duration:g}",
-        "--interpolator", args.interpolator,
         "--report", str(out / REPORT), "--trajectory", str(out / TRAJECTORY),
         "--no-status",
     ]  # fmt: skip
+    if args.robot == "comau":
+        command += ["--interpolator", args.interpolator]
     if not args.realtime:
         command.append("--no-realtime")
     return command
@@ -182,7 +200,7 @@ def run_pair(
     ) as server:
         port = server.wait_for_port(STARTUP_TIMEOUT_S)
         with ManagedProcess(
-            "c5g-client",
+            CLIENT_OF_ROBOT[args.robot],
             _client_command(args, out, port),
             stdout_path=out / CLIENT_STDOUT,
             stderr_path=out / CLIENT_STDERR,
@@ -197,7 +215,7 @@ def run_pair(
             raise client.failure("failed")
         if server_code != 0:
             raise server.failure("failed")
-    return {"teleop-server": server_code, "c5g-client": client_code}, steal
+    return {"teleop-server": server_code, CLIENT_OF_ROBOT[args.robot]: client_code}, steal
 
 
 def _write_plots(out: Path, analysis: dict[str, Any]) -> list[str]:
@@ -206,9 +224,14 @@ def _write_plots(out: Path, analysis: dict[str, Any]) -> list[str]:
     traj = analysis["trajectory"]
     report = analysis["report"]
     period_us = float(report["period_s"]) * 1e6
+    names = None
+    if "walk" in analysis:
+        from nao_client.profile import ARM_JOINTS
+
+        names = ARM_JOINTS
     written = [
         plots.plot_joints(
-            out / PLOT_JOINTS, traj["t_s"], traj["target"], traj["cmd"], traj["meas"]
+            out / PLOT_JOINTS, traj["t_s"], traj["target"], traj["cmd"], traj["meas"], names=names
         ),
         plots.plot_wake_histogram(out / PLOT_WAKE, traj["wake_us"], period_us=period_us),
         plots.plot_exec_parts(
@@ -220,6 +243,8 @@ def _write_plots(out: Path, analysis: dict[str, Any]) -> list[str]:
             note="t0 estimated" if analysis["t0_source"] != "report" else "",
         ),
     ]
+    if "walk" in analysis:
+        written.append(plots.plot_walk(out / PLOT_WALK, traj["t_s"], analysis["walk"]))
     return [p.name for p in written]
 
 
@@ -233,6 +258,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = build_parser().parse_args(argv)
         if not args.duration > 0:
             raise _UsageError("--duration must be positive")
+        if args.robot == "nao" and args.mode != "joints":
+            raise _UsageError("--robot nao streams arm angles: --mode does not apply")
     except _UsageError as exc:
         print(f"teleop-demo: error: {exc} (see --help)", file=sys.stderr)
         return EXIT_USAGE
@@ -248,10 +275,17 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"teleop-demo: writing to {out}", file=sys.stderr)
         codes, steal = run_pair(args, out, progress)
         analysis = analyse(out / REPORT, out / TRAJECTORY, out / SEND_LOG)
+        if args.robot == "nao":
+            from measurement.nao_run import nao_analysis
+
+            analysis["walk"], nao = nao_analysis(args.source, out, analysis)
         files = sorted(p.name for p in out.iterdir())
         if args.plots:
             files = sorted({*files, *_write_plots(out, analysis)})
         summary = summary_json(args, analysis, codes, files=[*files, SUMMARY], steal_pct=steal)
+        summary["robot"] = args.robot
+        if args.robot == "nao":
+            summary["nao"] = nao
         (out / SUMMARY).write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
     except MeasurementError as exc:
         print(f"teleop-demo: error: {exc}", file=sys.stderr)
@@ -262,7 +296,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:
         signal.signal(signal.SIGTERM, previous)
     print(format_table(summary))
-    if codes["c5g-client"] != 0:
+    if args.robot == "nao":
+        from measurement.nao_run import format_nao
+
+        print(format_nao(summary["nao"]))
+    if codes[CLIENT_OF_ROBOT[args.robot]] != 0:
         print("teleop-demo: the client raised a fault (see faults above)", file=sys.stderr)
         return EXIT_FAILURE
     return EXIT_OK

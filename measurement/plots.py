@@ -22,6 +22,7 @@ __all__ = [
     "plot_joints",
     "plot_latency_histogram",
     "plot_wake_histogram",
+    "plot_walk",
 ]
 
 FloatArray = npt.NDArray[np.float64]
@@ -38,16 +39,23 @@ def _save(figure: Figure, path: Path) -> Path:
 
 
 def plot_joints(
-    path: Path, t_s: FloatArray, target: FloatArray, cmd: FloatArray, meas: FloatArray
+    path: Path,
+    t_s: FloatArray,
+    target: FloatArray,
+    cmd: FloatArray,
+    meas: FloatArray,
+    *,
+    names: Sequence[str] | None = None,
 ) -> Path:
-    """Six subplots, one per joint: target, command and measured position (degrees) over time."""
+    """Six subplots, one per joint: target, command and measured position (degrees) over time;
+    `names` titles them (default "joint 1" .. "joint 6")."""
     figure = Figure(figsize=(12, 9))
     axes = figure.subplots(3, 2, sharex=True)
     for joint, ax in enumerate(axes.flat):
         ax.plot(t_s, np.degrees(target[:, joint]), lw=1.0, label="target", color="0.55")
         ax.plot(t_s, np.degrees(cmd[:, joint]), lw=1.0, label="command", color="C0")
         ax.plot(t_s, np.degrees(meas[:, joint]), lw=0.8, ls="--", label="measured", color="C3")
-        ax.set_title(f"joint {joint + 1}")
+        ax.set_title(names[joint] if names is not None else f"joint {joint + 1}")
         ax.set_ylabel("deg")
         ax.grid(alpha=0.3)
     for ax in axes[-1]:
@@ -162,4 +170,38 @@ def plot_interpolators(path: Path, series: Sequence[JointSeries], *, joint: int 
         ax.set_ylabel("deg")
         ax.grid(alpha=0.3)
         ax.legend(loc="best", fontsize="small")
+    return _save(figure, path)
+
+
+def plot_walk(
+    path: Path,
+    t_s: FloatArray,
+    walk: Mapping[str, FloatArray],
+) -> Path:
+    """A walking robot's run: its walk commands over time (vx, vy, omega and the posture) and
+    its base's path on the floor. `walk` holds the columns ``walk_vx``, ``walk_vy``,
+    ``walk_omega``, ``posture``, ``base_x``, ``base_y``."""
+    figure = Figure(figsize=(13, 5.5))
+    command, floor = figure.subplots(1, 2, gridspec_kw={"width_ratios": [1.6, 1.0]})
+    command.step(t_s, walk["walk_vx"], where="post", label="vx (m/s)", color="C0")
+    command.step(t_s, walk["walk_vy"], where="post", label="vy (m/s)", color="C1")
+    command.step(t_s, walk["walk_omega"], where="post", label="omega (rad/s)", color="C2")
+    command.step(t_s, 0.1 * walk["posture"], where="post", label="standing (x0.1)", color="0.5",
+                 ls="--")  # fmt: skip
+    command.set_xlabel("time since the first tick (s)")
+    command.set_title("Walk commands in force")
+    command.grid(alpha=0.3)
+    command.legend(loc="best", fontsize="small")
+    x, y = walk["base_x"], walk["base_y"]
+    floor.plot(x, y, color="C0", lw=1.2)
+    if x.size:
+        floor.plot(x[:1], y[:1], "o", color="C2", label="start")
+        floor.plot(x[-1:], y[-1:], "s", color="C3", label="end")
+        floor.legend(loc="best", fontsize="small")
+    floor.set_aspect("equal", adjustable="datalim")
+    floor.locator_params(nbins=5)
+    floor.set_xlabel("x (m)")
+    floor.set_ylabel("y (m)")
+    floor.set_title("The base's path on the floor")
+    floor.grid(alpha=0.3)
     return _save(figure, path)

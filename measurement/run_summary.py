@@ -190,7 +190,8 @@ def format_table(summary: Mapping[str, Any]) -> str:
         f"teleop-demo: {summary['source']} ({summary['mode']}), "
         f"{c.get('interpolator')} interpolator, period {float(c.get('period_s') or 0) * 1e3:g} ms",
         f"  exit codes           server {summary['exit_codes'].get('teleop-server')}, "
-        f"client {summary['exit_codes'].get('c5g-client')}",
+        "client "
+        + ", ".join(f"{v}" for k, v in summary["exit_codes"].items() if k != "teleop-server"),
         f"  scheduling           {sched.get('policy')} prio {sched.get('priority')}, "
         f"mlockall {sched.get('mlockall')}, cpu {sched.get('cpu_affinity')}",
         "  cpu steal (hypervisor) "
