@@ -15,7 +15,7 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from c5g_client.config import ClientConfig, ModalityName
+from c5g_client.config import ClientConfig
 from c5g_client.errors import C5GClientError, ConfigError, ProfileError
 from c5g_client.report import (
     RunSummary,
@@ -29,12 +29,6 @@ EXIT_OK = 0
 EXIT_FAULT = 1
 EXIT_FAILURE = 1
 """A runtime error that is not a fault (one line on stderr); never the usage status."""
-
-_MODALITY_BY_NAME = {
-    ModalityName.ABSOLUTE: "CRCOPEN_POS_ABSOLUTE",
-    ModalityName.RELATIVE: "CRCOPEN_POS_RELATIVE",
-    ModalityName.ADDITIVE: "CRCOPEN_POS_ADDITIVE",
-}
 
 
 COMMAND_LINE = ModelCommandLine(
@@ -71,55 +65,27 @@ def parse_config(argv: Sequence[str] | None) -> ClientConfig:
 def run(config: ClientConfig) -> int:
     """One run of the client with `config`; returns the exit status."""
     # Imported here: pybullet and Ruckig load in a few hundred ms, not needed for --help.
-    from c5g_client.interpolators import make_interpolator
-    from c5g_client.link import Link
-    from c5g_client.loop import ControlLoop
-    from c5g_client.modality import Modality
-    from c5g_client.profile import load_profile
+    from c5g_client.assembly import open_loop
     from c5g_client.session import run_loop, write_outputs
-    from c5g_client.sim import RobotSim
     from c5g_client.summary import summarize
-    from c5g_client.target import JointTargetStage
-    from c5g_client.timer import PeriodicTimer
 
-    profile = load_profile(config.profile_path)
-    period_s = config.period_s
-    timer = PeriodicTimer(config.period_ns, spin_ns=config.spin_ns)
-    with RobotSim(profile, period_s, gui=config.gui) as sim:
-        link = Link(
-            config.host,
-            config.port,
-            tls_ca=config.tls_ca,
-            tls_server_hostname=config.tls_server_name,
+    with open_loop(config) as assembled:
+        loop, profile = assembled.loop, assembled.parts.profile
+        scheduling, crash = run_loop(
+            loop,
+            realtime=config.realtime_settings(),
+            period_s=config.period_s,
+            status=config.status,
+            prog="c5g-client",
         )
-        try:
-            loop = ControlLoop(
-                settings=config.loop_settings(),
-                clock=timer.clock,
-                timer=timer,
-                link=link,
-                stage=JointTargetStage(profile, Modality(_MODALITY_BY_NAME[config.modality])),
-                interpolator=make_interpolator(config.interpolator.value, profile, period_s),
-                sim=sim,
-            )
-            scheduling, crash = run_loop(
-                loop,
-                realtime=config.realtime_settings(),
-                period_s=period_s,
-                status=config.status,
-                prog="c5g-client",
-            )
-        finally:
-            link.close()
     summary = summarize(
         loop,
         scheduling=scheduling,
         interpolator=config.interpolator.value,
         profile=profile.name,
     )
-    report = build_report(summary)
     write_outputs(
-        report,
+        build_report(summary),
         summary,
         report_path=config.report_path,
         trajectory_path=config.trajectory_path,

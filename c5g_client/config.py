@@ -18,7 +18,6 @@ from c5g_client.timer import DEFAULT_SPIN_NS
 from teleop_cli.flags import Flag
 
 if TYPE_CHECKING:
-    from c5g_client.loop import LoopSettings
     from c5g_client.realtime import RealtimeSettings
 
 # The periods the C5G Open (eORL) allows for the external PC callback, in milliseconds.
@@ -129,17 +128,6 @@ class LoopClientConfig(BaseModel):
     @property
     def stale_timeout_ns(self) -> int:
         return round(self.stale_timeout_ms * 1_000_000)
-
-    def loop_settings(self) -> LoopSettings:
-        """What the control loop takes of this configuration."""
-        from c5g_client.loop import LoopSettings
-
-        duration_ns = round(self.duration_s * 1e9) if self.duration_s is not None else None
-        return LoopSettings(
-            stale_timeout_ns=self.stale_timeout_ns,
-            duration_ns=duration_ns,
-            fault_after_misses=self.fault_after_misses,
-        )
 
     def realtime_settings(self) -> RealtimeSettings:
         """What the real-time set-up takes of this configuration."""

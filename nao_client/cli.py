@@ -62,6 +62,7 @@ def _parse(argv: Sequence[str] | None) -> Parsed[NaoClientConfig]:
 
 def run(config: NaoClientConfig) -> int:
     """One run with `config`; returns the exit status."""
+    from c5g_client.assembly import loop_settings
     from c5g_client.link import Link
     from c5g_client.loop import ControlLoop
     from c5g_client.session import run_loop, write_outputs
@@ -90,7 +91,7 @@ def run(config: NaoClientConfig) -> int:
         ) as sim:
             stage = NaoTargetStage(profile, sim)
             loop = ControlLoop(
-                settings=config.loop_settings(),
+                settings=loop_settings(config),
                 clock=timer.clock,
                 timer=timer,
                 link=link,
