@@ -12,17 +12,12 @@ a profile or TLS CA file that does not load).
 from __future__ import annotations
 
 import argparse
-import sys
 from collections.abc import Sequence
 
 from c5g_client.config import ClientConfig
-from c5g_client.errors import C5GClientError, ConfigError, ProfileError
-from c5g_client.report import (
-    RunSummary,
-    build_report,
-    check_writable,
-)
-from teleop_cli.errors import EXIT_USAGE, UsageError
+from c5g_client.report import RunSummary, build_report
+from c5g_client.session import client_main, parse_checked
+from teleop_cli.errors import EXIT_USAGE as EXIT_USAGE
 from teleop_cli.model_cli import ModelCommandLine, Parsed
 
 EXIT_OK = 0
@@ -45,16 +40,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _parse(argv: Sequence[str] | None) -> Parsed[ClientConfig]:
-    parsed = COMMAND_LINE.parse(argv)
-    if not parsed.print_config:
-        config = parsed.config
-        for path, flag in (
-            (config.report_path, "--report"),
-            (config.trajectory_path, "--trajectory"),
-        ):
-            if path is not None:
-                check_writable(path, flag)
-    return parsed
+    return parse_checked(COMMAND_LINE, argv)
 
 
 def parse_config(argv: Sequence[str] | None) -> ClientConfig:
@@ -101,19 +87,4 @@ def exit_status(summary: RunSummary) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    try:
-        parsed = _parse(argv)
-    except (UsageError, ConfigError) as exc:
-        print(f"c5g-client: error: {exc}", file=sys.stderr)
-        return EXIT_USAGE
-    if parsed.print_config:
-        sys.stdout.write(COMMAND_LINE.as_toml(parsed.config))
-        return EXIT_OK
-    try:
-        return run(parsed.config)
-    except (ConfigError, ProfileError) as exc:  # a file or value given that cannot work
-        print(f"c5g-client: error: {exc}", file=sys.stderr)
-        return EXIT_USAGE
-    except C5GClientError as exc:
-        print(f"c5g-client: error: {exc}", file=sys.stderr)
-        return EXIT_FAILURE
+    return client_main(COMMAND_LINE, run, argv)

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import enum
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated
+from typing import TYPE_CHECKING, Annotated, ClassVar
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
@@ -50,6 +50,11 @@ class LoopClientConfig(BaseModel):
     """
 
     model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
+
+    allowed_periods_ms: ClassVar[tuple[float, ...]] = ()
+    """The periods this robot's controller offers (empty: any positive period)."""
+    periods_of: ClassVar[str] = ""
+    """Whose periods they are, for the error message ("the C5G allows")."""
 
     host: str = Field(default="127.0.0.1", min_length=1, description="server address")
     port: int = Field(default=DEFAULT_PORT, ge=1, le=65535, description="server port")
@@ -104,6 +109,15 @@ class LoopClientConfig(BaseModel):
         default=None, description="live status line (default: on when stderr is a terminal)"
     )
 
+    @field_validator("period_ms")
+    @classmethod
+    def _period_is_allowed(cls, value: float) -> float:
+        periods = cls.allowed_periods_ms
+        if periods and not any(abs(value - allowed) < 1e-9 for allowed in periods):
+            allowed = ", ".join(f"{p:g}" for p in periods)
+            raise ValueError(f"period {value:g} ms is not one {cls.periods_of} ({allowed})")
+        return value
+
     @model_validator(mode="after")
     def _spin_shorter_than_the_period(self) -> LoopClientConfig:
         if self.spin_us * 1000.0 >= self.period_ms * 1_000_000.0:
@@ -146,6 +160,9 @@ class ClientConfig(LoopClientConfig):
     """Validated configuration of one `c5g-client` run: the loop's options at the periods the
     C5G allows, the modality, the interpolator and the robot profile."""
 
+    allowed_periods_ms: ClassVar[tuple[float, ...]] = ALLOWED_PERIODS_MS
+    periods_of: ClassVar[str] = "the C5G allows"
+
     period_ms: Annotated[float, Flag(choices=ALLOWED_PERIODS_MS, metavar="{0.4,2,4,8,16}")] = Field(
         default=2.0, description="loop period"
     )
@@ -158,11 +175,26 @@ class ClientConfig(LoopClientConfig):
     profile_path: Annotated[Path | None, Flag(name="--profile", metavar="FILE")] = Field(
         default=None, description="robot profile JSON (default: the bundled Smart5 SiX)"
     )
+    state_port: Annotated[int | None, Flag(metavar="N")] = Field(
+        default=None, ge=1, le=65535, description="stream the state to observers on this port (off)"
+    )
+    state_host: str = Field(
+        default="127.0.0.1", min_length=1, description="address the state stream listens on"
+    )
+    state_rate_hz: float = Field(
+        default=100.0, gt=0.0, description="state messages per second to each observer"
+    )
+    override_timeout_ms: Annotated[float, Flag(metavar="MS")] = Field(
+        default=200.0,
+        gt=0.0,
+        description="an observer that sent overrides and is silent this long: override 0",
+    )
 
-    @field_validator("period_ms")
-    @classmethod
-    def _period_is_allowed(cls, value: float) -> float:
-        if not any(abs(value - allowed) < 1e-9 for allowed in ALLOWED_PERIODS_MS):
-            allowed = ", ".join(f"{p:g}" for p in ALLOWED_PERIODS_MS)
-            raise ValueError(f"period {value:g} ms is not one the C5G allows ({allowed})")
-        return value
+    @model_validator(mode="after")
+    def _state_rate_at_most_the_tick_rate(self) -> ClientConfig:
+        if self.state_rate_hz > 1000.0 / self.period_ms + 1e-9:
+            raise ValueError(
+                f"--state-rate-hz {self.state_rate_hz:g} is above the loop's "
+                f"{1000.0 / self.period_ms:g} Hz (--period-ms {self.period_ms:g})"
+            )
+        return self

@@ -11,18 +11,26 @@ import gc
 import json
 import signal
 import sys
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
 from types import FrameType
-from typing import Any
+from typing import Any, TypeVar
 
 from c5g_client.components import FloatArray
+from c5g_client.config import LoopClientConfig
+from c5g_client.errors import C5GClientError, ConfigError, ProfileError
 from c5g_client.loop import ControlLoop
 from c5g_client.realtime import RealtimeSettings, realtime_session
-from c5g_client.report import RunSummary, write_report, write_trajectory
+from c5g_client.report import RunSummary, check_writable, write_report, write_trajectory
 from c5g_client.status import StatusLine
+from teleop_cli.errors import EXIT_USAGE, UsageError
+from teleop_cli.model_cli import ModelCommandLine, Parsed
 
-__all__ = ["run_loop", "write_outputs"]
+__all__ = ["client_main", "parse_checked", "run_loop", "write_outputs"]
+
+ConfigT = TypeVar("ConfigT", bound=LoopClientConfig)
+EXIT_OK = 0
+EXIT_FAILURE = 1
 
 
 @contextlib.contextmanager
@@ -104,3 +112,47 @@ def write_outputs(
         sys.stdout.write("\n")
     if trajectory_path is not None:
         write_trajectory(trajectory_path, summary, extra_columns=extra_columns)
+
+
+def parse_checked(
+    command_line: ModelCommandLine[ConfigT], argv: Sequence[str] | None
+) -> Parsed[ConfigT]:
+    """The parsed command line; the report and CSV paths are checked now, before a run starts,
+    so that a run is never lost to a path that cannot be written at its end."""
+    parsed = command_line.parse(argv)
+    if not parsed.print_config:
+        config = parsed.config
+        for path, flag in (
+            (config.report_path, "--report"),
+            (config.trajectory_path, "--trajectory"),
+        ):
+            if path is not None:
+                check_writable(path, flag)
+    return parsed
+
+
+def client_main(
+    command_line: ModelCommandLine[ConfigT],
+    run: Callable[[ConfigT], int],
+    argv: Sequence[str] | None,
+) -> int:
+    """A client's `main`: 2 and one line for a usage or configuration error (before the run, or
+    a file or value given that cannot work), 1 and one line for a run that failed, else `run`'s
+    status; ``--print-config`` prints the effective configuration."""
+    prog = command_line.prog
+    try:
+        parsed = parse_checked(command_line, argv)
+    except (UsageError, ConfigError) as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    if parsed.print_config:
+        sys.stdout.write(command_line.as_toml(parsed.config))
+        return EXIT_OK
+    try:
+        return run(parsed.config)
+    except (ConfigError, ProfileError) as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except C5GClientError as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return EXIT_FAILURE

@@ -17,17 +17,14 @@ Exit status: 0 after a normal run, 1 when the run failed, 2 for a usage or confi
 from __future__ import annotations
 
 import argparse
-import sys
 from collections.abc import Sequence
 from typing import Any
 
-from c5g_client.errors import C5GClientError, ConfigError, ProfileError
-from c5g_client.report import build_report, check_writable
+from c5g_client.report import build_report
+from c5g_client.session import client_main
 from nao_client.config import NaoClientConfig
-from nao_client.errors import NaoConfigError, NaoProfileError
 from protocol import NAO_MODES, PACKET_SIZE
-from teleop_cli.errors import EXIT_USAGE, UsageError
-from teleop_cli.model_cli import ModelCommandLine, Parsed
+from teleop_cli.model_cli import ModelCommandLine
 
 PROG = "nao-client"
 EXIT_OK = 0
@@ -45,19 +42,6 @@ COMMAND_LINE = ModelCommandLine(
 
 def build_parser() -> argparse.ArgumentParser:
     return COMMAND_LINE.build_parser()
-
-
-def _parse(argv: Sequence[str] | None) -> Parsed[NaoClientConfig]:
-    parsed = COMMAND_LINE.parse(argv)
-    if not parsed.print_config:
-        config = parsed.config
-        for path, flag in (
-            (config.report_path, "--report"),
-            (config.trajectory_path, "--trajectory"),
-        ):
-            if path is not None:
-                check_writable(path, flag)
-    return parsed
 
 
 def run(config: NaoClientConfig) -> int:
@@ -140,19 +124,4 @@ def run(config: NaoClientConfig) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    try:
-        parsed = _parse(argv)
-    except (UsageError, ConfigError) as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
-        return EXIT_USAGE
-    if parsed.print_config:
-        sys.stdout.write(COMMAND_LINE.as_toml(parsed.config))
-        return EXIT_OK
-    try:
-        return run(parsed.config)
-    except (ConfigError, ProfileError, NaoConfigError, NaoProfileError) as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
-        return EXIT_USAGE
-    except C5GClientError as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
-        return EXIT_FAILURE
+    return client_main(COMMAND_LINE, run, argv)

@@ -9,9 +9,9 @@ packets a second, three times a 30 Hz skeleton stream and its walk packets.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, ClassVar
 
-from pydantic import Field, field_validator
+from pydantic import Field
 
 from c5g_client.config import LoopClientConfig
 from nao_client.sim import DEFAULT_WALK_TIMEOUT_S
@@ -23,6 +23,9 @@ ALLOWED_PERIODS_MS = (10.0, 20.0)
 
 class NaoClientConfig(LoopClientConfig):
     """Validated configuration of one `nao-client` run."""
+
+    allowed_periods_ms: ClassVar[tuple[float, ...]] = ALLOWED_PERIODS_MS
+    periods_of: ClassVar[str] = "of NAO's"
 
     period_ms: Annotated[float, Flag(choices=ALLOWED_PERIODS_MS, metavar="{10,20}")] = Field(
         default=10.0, description="loop period"
@@ -36,11 +39,3 @@ class NaoClientConfig(LoopClientConfig):
         le=60.0,
         description="stop walking after this long without a walk packet",
     )
-
-    @field_validator("period_ms")
-    @classmethod
-    def _period_is_allowed(cls, value: float) -> float:
-        if not any(abs(value - allowed) < 1e-9 for allowed in ALLOWED_PERIODS_MS):
-            allowed = ", ".join(f"{p:g}" for p in ALLOWED_PERIODS_MS)
-            raise ValueError(f"period {value:g} ms is not one of NAO's ({allowed})")
-        return value

@@ -4,19 +4,21 @@ Error tree::
 
     NaoClientError            root (a `c5g_client.errors.C5GClientError`: one CLI handler)
     ├── NaoProfileError       the NAO profile or URDF cannot be loaded or is inconsistent
+    │                         (also a `c5g_client.errors.ProfileError`)
     └── NaoConfigError        a `nao-client` configuration (flags) that cannot work
+                              (also a `c5g_client.errors.ConfigError`)
 """
 
-from c5g_client.errors import C5GClientError
+from c5g_client.errors import C5GClientError, ConfigError, ProfileError
 
 
 class NaoClientError(C5GClientError):
     """Root of every error of nao_client."""
 
 
-class NaoProfileError(NaoClientError):
+class NaoProfileError(NaoClientError, ProfileError):
     """The NAO profile or its URDF cannot be loaded or is inconsistent."""
 
 
-class NaoConfigError(NaoClientError):
+class NaoConfigError(NaoClientError, ConfigError):
     """A `nao-client` configuration that cannot work."""
