@@ -259,15 +259,31 @@ def _print_pooled(blocks: list[Block], variants: Sequence[str], period_ns: int) 
         misses = sum(b.misses for b in mine)
         skipped = sum(b.skipped for b in mine)
         print(f"{v:<8s}{ticks:>8d}{misses:>8d}{skipped:>8d}{cells}")
-        if v == "after":
+        if v in ("after", "warm"):
             exec_us = percentiles_us(np.concatenate([b.exec_ns for b in mine]))
             met = exec_us["p99"] <= EXEC_P99_TARGET_US and exec_us["max"] <= EXEC_MAX_TARGET_US
             share = 100.0 * misses / max(1, ticks + skipped)
             print(
-                f"  after: execution target (p99 <= {EXEC_P99_TARGET_US:g}, max <= "
+                f"  {v}: execution target (p99 <= {EXEC_P99_TARGET_US:g}, max <= "
                 f"{EXEC_MAX_TARGET_US:g} us) {'met' if met else 'NOT met'}; "
                 f"misses {share:.3f} % of {ticks + skipped} releases at {period_ns / 1e6:g} ms"
             )
+        print("  " + _miss_causes(mine, period_ns))
+
+
+def _miss_causes(blocks: list[Block], period_ns: int) -> str:
+    """Why ticks missed: their own execution took more than half a period, or they started more
+    than half a period late (a stall of the machine, or the slack work of the tick before)."""
+    wake = np.concatenate([b.wake_ns for b in blocks])
+    exec_ns = np.concatenate([b.exec_ns for b in blocks])
+    missed = wake + exec_ns > period_ns
+    long_exec = int(np.count_nonzero(missed & (exec_ns > period_ns // 2)))
+    late = int(np.count_nonzero(missed & (wake > period_ns // 2)))
+    stalls = int(np.count_nonzero(wake > 10 * period_ns))
+    return (
+        f"misses: {int(np.count_nonzero(missed))}, of which execution > period/2: {long_exec}, "
+        f"started > period/2 late: {late}; starts > 10 periods late (stalls): {stalls}"
+    )
 
 
 def _print_parts(blocks: list[Block], variants: Sequence[str]) -> None:

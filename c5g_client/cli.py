@@ -3,10 +3,13 @@ Smart5 SiX and writes the JSON report (and the per-tick CSV on request).
 
     c5g-client [--config FILE.toml] [flags that override it] [--print-config]
 
-Exit status: 0 after a normal run, 1 when a fault was raised during the run (the C5G timeout
-after consecutive misses) or the run failed, 2 for a usage or configuration error only (one line
-on stderr, before the run starts: bad flags, a bad configuration file, an unwritable report path,
-a profile or TLS CA file that does not load).
+Exit status (`c5g_client.outcome`): 0 the link was up at the end and no fault was raised; 1 a
+fault (the C5G timeout after N consecutive missed cycles: the run ends once the robot stands);
+2 a usage or configuration error (one line on stderr, before the run starts: bad flags, a bad
+configuration file, an unwritable report path, a profile or TLS CA file that does not load); 3
+never connected to the server; 4 the link was lost and not back at the end; 5 the run stopped
+on an internal error. Every outcome but 0 says so in one stderr line; the report's ``outcome``
+and ``notes`` say it too. SIGINT and SIGTERM end the run after the current tick, with the report.
 """
 
 from __future__ import annotations
@@ -15,22 +18,28 @@ import argparse
 from collections.abc import Sequence
 
 from c5g_client.config import ClientConfig
+from c5g_client.outcome import EXIT_FAILED, EXIT_FAULT, EXIT_OK
 from c5g_client.report import RunSummary, build_report
 from c5g_client.session import client_main, parse_checked
-from teleop_cli.errors import EXIT_USAGE as EXIT_USAGE
+from teleop_cli.errors import EXIT_USAGE
 from teleop_cli.model_cli import ModelCommandLine, Parsed
 
-EXIT_OK = 0
-EXIT_FAULT = 1
-EXIT_FAILURE = 1
+EXIT_FAILURE = EXIT_FAILED
 """A runtime error that is not a fault (one line on stderr); never the usage status."""
+__all__ = ["EXIT_FAILURE", "EXIT_FAULT", "EXIT_OK", "EXIT_USAGE", "build_parser", "main", "run"]
 
 
+PROG = "c5g-client"
 COMMAND_LINE = ModelCommandLine(
     ClientConfig,
-    prog="c5g-client",
+    prog=PROG,
     description="The LPC: a periodic control loop driving a pybullet Comau Smart5 SiX from "
     "the targets a teleop-server streams. Every flag is a key of the --config file.",
+    epilog="Exit status: 0 the link was up at the end and no fault was raised; 1 a fault (the "
+    "C5G timeout after --fault-after-misses N missed cycles; the run ends once the robot "
+    "stands); 2 a usage or configuration error; 3 never connected to --host:--port; 4 the link "
+    "was lost and not back at the end; 5 an internal error. Every status but 0 comes with one "
+    "line on stderr; the report's 'outcome' and 'notes' say the same.",
 )
 
 
@@ -52,37 +61,26 @@ def run(config: ClientConfig) -> int:
     """One run of the client with `config`; returns the exit status."""
     # Imported here: pybullet and Ruckig load in a few hundred ms, not needed for --help.
     from c5g_client.assembly import open_loop
-    from c5g_client.session import run_loop, write_outputs
+    from c5g_client.session import finish_run, run_loop
     from c5g_client.summary import summarize
 
     with open_loop(config) as assembled:
         loop, profile = assembled.loop, assembled.parts.profile
-        scheduling, crash = run_loop(
-            loop,
-            realtime=config.realtime_settings(),
-            period_s=config.period_s,
-            status=config.status,
-            prog="c5g-client",
-        )
+        ran = run_loop(loop, config, now_ns=assembled.parts.timer.clock.now_ns, prog=PROG)
     summary = summarize(
         loop,
-        scheduling=scheduling,
-        interpolator=config.interpolator.value,
+        scheduling=ran.scheduling,
+        interpolator=config.interpolator.value
+        + (f" (feed-forward {config.feedforward})" if config.feedforward != "none" else ""),
         profile=profile.name,
+        notes=(ran.verdict.message,),
     )
-    write_outputs(
-        build_report(summary),
-        summary,
-        report_path=config.report_path,
-        trajectory_path=config.trajectory_path,
-    )
-    if crash is not None:
-        raise crash
-    return exit_status(summary)
+    return finish_run(ran, summary, build_report(summary), config, prog=PROG)
 
 
 def exit_status(summary: RunSummary) -> int:
-    """1 when the run raised a fault (the C5G would need a reset), else 0."""
+    """The fault status when the run raised a fault (the C5G would need a reset), else 0: the
+    part of the outcome a summary alone tells (the link's state at the end is `classify`'s)."""
     return EXIT_FAULT if summary.faults else EXIT_OK
 
 

@@ -5,8 +5,9 @@ the gestures) and `nao-client`. On top of the common summary (ticks, deadlines, 
 end-to-end latency, tracking) a NAO run gives:
 
 - **the imitation's lag**: the delay that best aligns the measured arm joints with the
-  *unfiltered* retargeted angles (`measurement.tracking.best_lag_ticks`, as for the Comau's
-  interpolators), so it counts the filter, the link and the arms' constant speed. The reference is
+  *unfiltered* retargeted angles (`measurement.tracking.operator_lag`, the Comau's operator-to-
+  robot lag; every arm joint that moves counts), so it counts the filter, the link and the arms'
+  constant speed. The reference is
   rebuilt offline: the run's frames are the source's, in order (a looped source starts again),
   each entered the pipeline at its ``frame_ns`` of the server's send log (the frame's `a` and `w`
   share it); their raw angles (`ArmRetargeter`, clamped into NAO's limits as the client clamps its
@@ -24,7 +25,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from measurement.tracking import best_lag_ticks
+from measurement.tracking import OperatorLag, operator_lag
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -82,16 +83,16 @@ def reference_angles(source: str, frames: int) -> FloatArray:
     return np.clip(out[:k], lower, upper)
 
 
-def imitation_lag_ms(
+def imitation_lag(
     *,
     source: str,
     frame_ns: npt.NDArray[np.int64],
     tick_ns: npt.NDArray[np.int64],
     meas: FloatArray,
     period_s: float,
-) -> float | None:
-    """The delay (ms) from the unfiltered retargeted arm angles to the measured arm joints;
-    None when the run has too few ticks after the first frame."""
+) -> OperatorLag | None:
+    """How far the measured arm joints are behind the unfiltered retargeted arm angles; None
+    when the run has too few ticks after the first frame."""
     frame_times = np.unique(frame_ns)
     reference = reference_angles(source, int(frame_times.size))
     frame_times = frame_times[: reference.shape[0]]
@@ -99,10 +100,13 @@ def imitation_lag_ms(
     valid = index >= 0
     if np.count_nonzero(valid) < 4:
         return None
-    ref = reference[index[valid]]
-    follower = meas[valid]
-    lag = best_lag_ticks(follower, ref, round(MAX_LAG_S / period_s))
-    return 1000.0 * lag * period_s
+    return operator_lag(
+        meas[valid],
+        reference[index[valid]],
+        period_s,
+        round(MAX_LAG_S / period_s),
+        lag_joints=None,
+    )
 
 
 def walk_summary(t_s: FloatArray, walk: Mapping[str, FloatArray]) -> dict[str, Any]:
@@ -150,7 +154,7 @@ def nao_analysis(
     t0_ns = int(report.get("t0_ns") or 0)
     tick_ns = (t0_ns + np.round(traj["t_s"] * 1e9)).astype(np.int64)
     send = read_send_log(out / SEND_LOG)
-    lag_ms = imitation_lag_ms(
+    lag = imitation_lag(
         source=source,
         frame_ns=send.frame_ns,
         tick_ns=tick_ns,
@@ -159,7 +163,8 @@ def nao_analysis(
     )
     server_log = (out / SERVER_STDERR).read_text(encoding="utf-8", errors="replace")
     nao = {
-        "imitation_lag_ms": lag_ms,
+        "imitation_lag_ms": lag.lag_ms if lag is not None else None,
+        "imitation_lag": lag.as_dict() if lag is not None else None,
         "walk": walk_summary(traj["t_s"], walk),
         "spoken": spoken_counts(server_log),
         "client": report.get("nao", {}),

@@ -10,8 +10,9 @@ newest-wins rule an ``a`` of the next frame could supersede a ``w`` read in the 
 a walk command. The CSV's ``target/cmd/meas_1..6`` are the six arm joints of the ``a`` packet,
 followed by the walk command in force and the base's pose on the floor (`BASE_COLUMNS`).
 
-Exit status: 0 after a normal run, 1 when the run failed, 2 for a usage or configuration error
-(one line on stderr, before the run starts).
+Exit status: the LPC's (`c5g_client.outcome`): 0 the link was up at the end, 2 a usage or
+configuration error (one line on stderr, before the run starts), 3 never connected, 4 the link
+lost and not back at the end, 5 an internal error.
 """
 
 from __future__ import annotations
@@ -27,8 +28,6 @@ from protocol import NAO_MODES, PACKET_SIZE
 from teleop_cli.model_cli import ModelCommandLine
 
 PROG = "nao-client"
-EXIT_OK = 0
-EXIT_FAILURE = 1
 INTERPOLATOR = "constant-speed"
 
 COMMAND_LINE = ModelCommandLine(
@@ -49,7 +48,7 @@ def run(config: NaoClientConfig) -> int:
     from c5g_client.assembly import loop_settings
     from c5g_client.link import Link
     from c5g_client.loop import ControlLoop
-    from c5g_client.session import run_loop, write_outputs
+    from c5g_client.session import finish_run, run_loop
     from c5g_client.summary import summarize
     from c5g_client.timer import PeriodicTimer
     from nao_client.motion import ConstantSpeedInterpolator
@@ -88,13 +87,7 @@ def run(config: NaoClientConfig) -> int:
                 ),
                 sim=sim,
             )
-            scheduling, crash = run_loop(
-                loop,
-                realtime=config.realtime_settings(),
-                period_s=period_s,
-                status=config.status,
-                prog=PROG,
-            )
+            ran = run_loop(loop, config, now_ns=timer.clock.now_ns, prog=PROG)
             base = sim.base_record()
             nao: dict[str, Any] = {
                 "walk_timeouts": sim.walk_timeouts,
@@ -105,22 +98,18 @@ def run(config: NaoClientConfig) -> int:
     finally:
         link.close()
     summary = summarize(
-        loop, scheduling=scheduling, interpolator=INTERPOLATOR, profile=profile.name
+        loop,
+        scheduling=ran.scheduling,
+        interpolator=INTERPOLATOR,
+        profile=profile.name,
+        notes=(ran.verdict.message,),
     )
     report = build_report(summary)
     report["packets"]["walk_rejected"] = stage.walk_rejected
     report["nao"] = nao
     ticks = len(summary.trace)
-    write_outputs(
-        report,
-        summary,
-        report_path=config.report_path,
-        trajectory_path=config.trajectory_path,
-        extra_columns={name: column[:ticks] for name, column in base.columns.items()},
-    )
-    if crash is not None:
-        raise crash
-    return EXIT_FAILURE if summary.faults else EXIT_OK
+    columns = {name: column[:ticks] for name, column in base.columns.items()}
+    return finish_run(ran, summary, report, config, prog=PROG, extra_columns=columns)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

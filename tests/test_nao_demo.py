@@ -11,7 +11,7 @@ import pytest
 from measurement import demo
 from measurement.nao_run import (
     NAO_DEMO_COMMANDS,
-    imitation_lag_ms,
+    imitation_lag,
     reference_angles,
     spoken_counts,
     walk_summary,
@@ -61,10 +61,10 @@ def test_lag_of_a_delayed_copy_is_its_delay() -> None:
     tick_ns = (np.arange(300) * 10_000_000).astype(np.int64)
     index = np.searchsorted(frame_ns, tick_ns - 150_000_000, side="right") - 1
     meas = ref[np.clip(index, 0, None)]
-    lag = imitation_lag_ms(
+    lag = imitation_lag(
         source=MOCAP, frame_ns=frame_ns, tick_ns=tick_ns, meas=meas, period_s=period_s
     )
-    assert lag == pytest.approx(150.0, abs=10.0)
+    assert lag is not None and lag.lag_ms == pytest.approx(150.0, abs=10.0)
 
 
 def test_walk_summary_and_spoken_counts() -> None:

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from c5g_client.outcome import EXIT_LINK_LOST, EXIT_OK
 from c5g_client.report import read_trajectory
 from nao_client.profile import ARM_JOINTS, load_nao_profile
 from tests.conftest import ProcessGroup
@@ -106,7 +107,8 @@ def test_a_comau_client_on_a_nao_stream_drops_the_link_and_never_moves(
         "--report", str(report_path), "--trajectory", str(csv_path),
     )  # fmt: skip
     _, err = client.communicate(timeout=60)
-    assert client.returncode == 0, err.decode()
+    # Every connection ends at the first packet: the run ends with the link lost, or just back.
+    assert client.returncode in (EXIT_OK, EXIT_LINK_LOST), err.decode()
     server.send_signal(signal.SIGINT)
     server.communicate(timeout=30)
 
