@@ -14,9 +14,10 @@ from typing import Annotated, ClassVar
 from pydantic import Field
 
 from c5g_client.config import LoopClientConfig
-from nao_client.sim import DEFAULT_WALK_TIMEOUT_S
 from teleop_cli.flags import Flag
 
+DEFAULT_WALK_TIMEOUT_S = 2.5
+"""No `w` packet for this long stops the walk: the server repeats it at least once a second."""
 ALLOWED_PERIODS_MS = (10.0, 20.0)
 """NAO's DCM cycle and its motion cycle."""
 

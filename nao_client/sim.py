@@ -29,6 +29,7 @@ import numpy as np
 import numpy.typing as npt
 import pybullet
 
+from nao_client.config import DEFAULT_WALK_TIMEOUT_S
 from nao_client.errors import NaoConfigError, NaoProfileError
 from nao_client.profile import ARM_JOINTS, NaoProfile
 
@@ -41,8 +42,6 @@ GRAVITY_M_S2 = 9.81
 POSITION_GAIN = 1.0
 VELOCITY_GAIN = 1.0
 PEAK_EFFORT_FACTOR = 3.0
-DEFAULT_WALK_TIMEOUT_S = 2.5
-"""No `w` packet for this long stops the walk: the server repeats it at least once a second."""
 POSTURE_REACHED_RAD = 1e-3
 """Legs within this of the stand posture count as standing (walking may start)."""
 RECORD_GROWTH_TICKS = 4096
