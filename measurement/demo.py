@@ -1,18 +1,24 @@
 """`teleop-demo`: the server and the client as two real processes, then the run's numbers and plots.
 
-    teleop-demo [--robot {comau,nao}] [--source SPEC] [--mode {joints,ik}] [--filter NAME]
-                [--duration S] [--out DIR] [--no-realtime] [--scene FILE]
+    teleop-demo [--robot {comau,nao}] [--source SPEC] [--noise-mm SIGMA] [--mode {joints,ik}]
+                [--thesis] [--filter NAME] [--duration S] [--out DIR] [--no-realtime] [--scene FILE]
 
 With ``--robot nao`` the pair is `teleop-server --robot nao` (with the bundled spoken script) and
 `nao-client`; the summary adds the imitation's lag and the walk, the plots the walk commands and
 the base's path (`measurement.nao_run`).
 
-Starts `teleop-server` on a free port (from the bundled motion-capture recording by default,
-replayed in a loop) and `c5g-client` against it for `--duration` seconds; the client ends by its
-duration, the server by SIGINT, and both exit codes are checked. Then it joins the server's send
-log with the client's tick record by ``seq`` for the end-to-end latency, prints a summary table
-and writes, into `--out` (default a new folder under ``runs/``): both processes' logs, the
-client's report and trajectory CSV, the send log, ``summary.json`` and the PNG plots.
+Starts `teleop-server` on a free port (the synthetic operator by default, whose arms move
+deliberately; the bundled motion capture, a squat with little arm motion, with `--source
+bundled-mocap` or its path; a recording is replayed in a loop) and `c5g-client` against it for
+`--duration` seconds; the client ends by its duration, the server by SIGINT, and both exit codes
+are checked. Then it joins the server's send log with the client's tick record by ``seq`` for the
+end-to-end latency, prints a summary table and writes, into `--out` (default a new folder under
+``runs/``): both processes' logs, the client's report and trajectory CSV, the send log,
+``summary.json`` and the PNG plots. In joints mode it also measures the operator-to-robot lag:
+the operator's unfiltered joints of each packet's frame are recomputed from the same source
+(`measurement.operator_reference`) and aligned with the measured joints. Both processes run with
+their defaults (the One Euro filter and velocity feed-forward); `--thesis` runs the thesis's
+settings instead (the moving average of eq. 4.13 on the server, no feed-forward on the client).
 
 With ``--scene FILE`` a third process, ``c5g-collision`` (thesis 5.2.2), watches the client's
 state stream (``--state-port``) with that scene and sends the speed override; its JSON summary
@@ -85,8 +91,6 @@ MONITOR_STOP_TIMEOUT_S = 15.0
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from teleop_server.sources import DEFAULT_BVH_PATH
-
     p = ArgumentParser(
         prog="teleop-demo",
         description="Run teleop-server and c5g-client as two processes and summarise the run.",
@@ -94,14 +98,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--robot", choices=tuple(CLIENT_OF_ROBOT), default="comau",
                    help="comau: teleop-server and c5g-client; nao: teleop-server --robot nao "
                    "and nao-client (comau)")  # fmt: skip
-    p.add_argument("--source", default=str(DEFAULT_BVH_PATH),
-                   help="skeleton source: synthetic, FILE.jsonl or FILE.bvh "
-                   "(default: the bundled motion capture, looped)")  # fmt: skip
+    p.add_argument("--source", default="synthetic",
+                   help="skeleton source: synthetic, FILE.jsonl, FILE.bvh or bundled-mocap "
+                   "(the bundled motion capture; default: synthetic)")  # fmt: skip
+    p.add_argument("--noise-mm", type=float, default=0.0, metavar="SIGMA",
+                   help="the synthetic operator's sensor noise (0)")  # fmt: skip
+    p.add_argument("--thesis", action="store_true",
+                   help="the thesis's settings: --filter moving-average on the server, "
+                   "--feedforward none on the client")  # fmt: skip
     p.add_argument("--mode", choices=("joints", "ik"), default="joints",
                    help="packet mode (joints)")  # fmt: skip
-    p.add_argument("--filter", choices=("moving-average", "one-euro", "none"),
-                   default="moving-average",
-                   help="the server's filter after retargeting (moving-average)")  # fmt: skip
+    p.add_argument("--filter", choices=("moving-average", "one-euro", "none"), default=None,
+                   help="the server's filter (default: the server's own)")  # fmt: skip
     p.add_argument("--duration", type=float, default=DEFAULT_DURATION_S, metavar="S",
                    help=f"client run time in seconds ({DEFAULT_DURATION_S:g})")  # fmt: skip
     p.add_argument("--out", type=Path, default=None, metavar="DIR",
@@ -141,20 +149,37 @@ def _out_dir(requested: Path | None) -> Path:
 DEMO_IK_OFFSET_MM = ("3000", "0", "1000")
 
 
+BUNDLED_MOCAP = "bundled-mocap"
+"""`--source` name of the bundled motion capture."""
+
+
+def source_spec(source: str) -> str:
+    """The server's `--source` for the demo's (`bundled-mocap` is the bundled recording)."""
+    from teleop_server.sources import DEFAULT_BVH_PATH
+
+    return str(DEFAULT_BVH_PATH) if source == BUNDLED_MOCAP else source
+
+
 def _server_command(args: argparse.Namespace, out: Path) -> list[str]:
     command = [
         *console_script("teleop-server"),
-        "--source", args.source, "--mode", args.mode,
+        "--source", source_spec(args.source), "--mode", args.mode,
         "--host", "127.0.0.1", "--port", "0",
         "--wait-clients", "1", "--loop-source",
-        "--send-log", str(out / SEND_LOG), "--filter", args.filter,
+        "--send-log", str(out / SEND_LOG),
     ]  # fmt: skip
+    if args.filter is not None:
+        command += ["--filter", args.filter]
     if args.robot == "nao":
         from measurement.nao_run import server_args
 
         command += server_args()
     if args.mode == "ik":
         command += ["--ik-offset-mm", *DEMO_IK_OFFSET_MM]
+    if args.noise_mm:
+        command += ["--noise-mm", f"{args.noise_mm:g}"]
+    if args.thesis:
+        command += ["--filter", "moving-average"]
     return command
 
 
@@ -178,6 +203,8 @@ def _client_command(args: argparse.Namespace, out: Path, port: int) -> list[str]
         command += ["--interpolator", args.interpolator]
     if not args.realtime:
         command.append("--no-realtime")
+    if args.thesis:
+        command += ["--feedforward", "none"]
     if args.state_port is not None:
         command += ["--state-port", str(args.state_port)]
     return command
@@ -336,16 +363,36 @@ def _discard_logs_only(out: Path, created: bool) -> None:
         out.rmdir()
 
 
+def _operator(args: argparse.Namespace, out: Path) -> tuple[Any, Any]:
+    """The operator's joints of every packet sent (the Comau in joints mode), and the robot's
+    limits (a NAO run has its own reference: `measurement.nao_run`)."""
+    if args.mode != "joints" or args.robot != "comau":
+        return None, None
+    from c5g_client.profile import load_profile
+    from measurement.latency import read_send_log
+    from measurement.operator_reference import operator_joints
+
+    send = read_send_log(out / SEND_LOG)
+    if not len(send):
+        return None, None
+    count = int(send.seq[-1])
+    return operator_joints(source_spec(args.source), count, noise_mm=args.noise_mm), load_profile()
+
+
 def _check_arguments(args: argparse.Namespace) -> None:
     from teleop_server.sources import SYNTHETIC_SPEC
 
     require_finite_positive("--duration", args.duration)
-    if args.source != SYNTHETIC_SPEC and not Path(args.source).is_file():
+    if args.source != SYNTHETIC_SPEC and not Path(source_spec(args.source)).is_file():
         raise UsageError(f"--source {args.source}: no such file")
     if args.robot == "nao" and args.mode != "joints":
         raise UsageError("--robot nao streams arm angles: --mode does not apply")
     if args.robot == "nao" and args.scene is not None:
         raise UsageError("--scene watches the Comau: it does not apply to --robot nao")
+    if args.thesis and args.filter is not None:
+        raise UsageError("--thesis sets the filter (the moving average): drop --filter")
+    if not args.noise_mm >= 0 or args.noise_mm == float("inf"):
+        raise UsageError(f"--noise-mm: must be a finite number >= 0, got {args.noise_mm:g}")
     if args.scene is not None and not args.scene.is_file():
         raise UsageError(f"--scene {args.scene}: no such file")
 
@@ -373,11 +420,16 @@ def main(argv: Sequence[str] | None = None) -> int:
             args.state_port = free_port() if args.scene is not None else None
             print(f"teleop-demo: writing to {out}", file=sys.stderr)
             pair = run_pair(args, out, progress)
-            analysis = analyse(out / REPORT, out / TRAJECTORY, out / SEND_LOG)
+            operator, limits = _operator(args, out)
+            analysis = analyse(
+                out / REPORT, out / TRAJECTORY, out / SEND_LOG, operator=operator, limits=limits
+            )
             if args.robot == "nao":
                 from measurement.nao_run import nao_analysis
 
-                analysis["walk"], nao = nao_analysis(args.source, out, analysis)
+                analysis["walk"], nao = nao_analysis(
+                    source_spec(args.source), out, analysis, noise_mm=args.noise_mm
+                )
             files = sorted(p.name for p in out.iterdir())
             if args.plots:
                 files = sorted({*files, *_write_plots(out, analysis, args.scene)})

@@ -50,20 +50,20 @@ def read_walk(path: Path) -> dict[str, FloatArray]:
     return {name: columns[name] for name in WALK_COLUMNS}
 
 
-def _frames(source: str) -> Iterator[Any]:
+def _frames(source: str, noise_mm: float) -> Iterator[Any]:
     """The source's frames in order, forever (the server replays it: --loop-source)."""
     from teleop_server.sources import open_source
 
     while True:
         count = 0
-        for frame in open_source(source).frames():
+        for frame in open_source(source, noise_mm=noise_mm).frames():
             count += 1
             yield frame
         if count == 0:
             return
 
 
-def reference_angles(source: str, frames: int) -> FloatArray:
+def reference_angles(source: str, frames: int, *, noise_mm: float = 0.0) -> FloatArray:
     """The raw arm angles of the source's first `frames` frames that have both shoulders,
     clamped into NAO's limits: (frames, 6)."""
     from nao_client.profile import load_nao_profile
@@ -73,7 +73,7 @@ def reference_angles(source: str, frames: int) -> FloatArray:
     arms = ArmRetargeter()
     out = np.zeros((frames, 6))
     k = 0
-    for frame in _frames(source):
+    for frame in _frames(source, noise_mm):
         if k == frames:
             break
         values = arms.step(frame)
@@ -90,11 +90,12 @@ def imitation_lag(
     tick_ns: npt.NDArray[np.int64],
     meas: FloatArray,
     period_s: float,
+    noise_mm: float = 0.0,
 ) -> OperatorLag | None:
     """How far the measured arm joints are behind the unfiltered retargeted arm angles; None
     when the run has too few ticks after the first frame."""
     frame_times = np.unique(frame_ns)
-    reference = reference_angles(source, int(frame_times.size))
+    reference = reference_angles(source, int(frame_times.size), noise_mm=noise_mm)
     frame_times = frame_times[: reference.shape[0]]
     index = np.searchsorted(frame_times, tick_ns, side="right") - 1
     valid = index >= 0
@@ -141,7 +142,7 @@ def spoken_counts(server_log: str) -> dict[str, int]:
 
 
 def nao_analysis(
-    source: str, out: Path, analysis: Mapping[str, Any]
+    source: str, out: Path, analysis: Mapping[str, Any], *, noise_mm: float = 0.0
 ) -> tuple[dict[str, FloatArray], dict[str, Any]]:
     """The walk columns and the ``nao`` part of ``summary.json`` of a run written to `out`."""
     from measurement.demo import SEND_LOG, SERVER_STDERR, TRAJECTORY
@@ -160,6 +161,7 @@ def nao_analysis(
         tick_ns=tick_ns,
         meas=traj["meas"],
         period_s=period_s,
+        noise_mm=noise_mm,
     )
     server_log = (out / SERVER_STDERR).read_text(encoding="utf-8", errors="replace")
     nao = {

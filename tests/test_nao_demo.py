@@ -19,7 +19,7 @@ from measurement.nao_run import (
 from teleop_server.nao.commands import load_commands
 from tests.test_demo import _run
 
-MOCAP = demo.build_parser().get_default("source")
+MOCAP = demo.source_spec(demo.BUNDLED_MOCAP)
 
 
 @pytest.mark.slow
