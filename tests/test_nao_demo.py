@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from measurement import demo
+from measurement import demo, demo_pair
 from measurement.nao_run import (
     NAO_DEMO_COMMANDS,
     imitation_lag,
@@ -19,7 +19,7 @@ from measurement.nao_run import (
 from teleop_server.nao.commands import load_commands
 from tests.test_demo import _run
 
-MOCAP = demo.source_spec(demo.BUNDLED_MOCAP)
+MOCAP = demo_pair.source_spec(demo_pair.BUNDLED_MOCAP)
 
 
 @pytest.mark.slow
