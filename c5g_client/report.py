@@ -226,7 +226,7 @@ def write_trajectory(
     extra = dict(extra_columns or {})
     for name, column in extra.items():
         if column.shape != (len(tr),):
-            raise ValueError(f"column {name} has shape {column.shape}, not ({len(tr)},)")
+            raise ReportError(f"column {name} has shape {column.shape}, not ({len(tr)},)")
     table = np.column_stack(
         [t_s, tr.seq.astype(np.float64), tr.target, tr.cmd, tr.meas, wake_us, exec_us,
          tr.override_pct, *extra.values()]
