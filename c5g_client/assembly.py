@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 from c5g_client.clock import Clock
 from c5g_client.components import LinkLike, SimLike, TargetStage
-from c5g_client.config import ClientConfig, ModalityName
+from c5g_client.config import ClientConfig, LoopClientConfig, ModalityName
 from c5g_client.feedforward import with_feedforward
 from c5g_client.interpolators import Interpolator, make_interpolator
 from c5g_client.link import Link
@@ -68,7 +68,7 @@ class Assembled:
     parts: LoopParts
 
 
-def loop_settings(config: ClientConfig, *, capacity_ticks: int | None = None) -> LoopSettings:
+def loop_settings(config: LoopClientConfig, *, capacity_ticks: int | None = None) -> LoopSettings:
     """What the loop takes of the configuration, in integer nanoseconds."""
     return LoopSettings(
         stale_timeout_ns=config.stale_timeout_ns,

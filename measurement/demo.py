@@ -1,8 +1,12 @@
 """`teleop-demo`: the server and the client as two real processes, then the run's numbers and plots.
 
-    teleop-demo [--source SPEC] [--noise-mm SIGMA] [--mode {joints,ik}] [--thesis]
-                [--duration S] [--out DIR] [--no-realtime] [--scene FILE] [--no-plots]
-                [--no-video]
+    teleop-demo [--robot {comau,nao}] [--source SPEC] [--noise-mm SIGMA] [--mode {joints,ik}]
+                [--thesis] [--filter NAME] [--duration S] [--out DIR] [--no-realtime] [--scene FILE]
+                [--no-plots] [--no-video]
+
+With ``--robot nao`` the pair is `teleop-server --robot nao` (with the bundled spoken script) and
+`nao-client`; the summary adds the imitation's lag and the walk, the plots the walk commands and
+the base's path (`measurement.nao_run`); the video and the MCAP file are the Comau's only.
 
 Starts `teleop-server` on a free port (the synthetic operator by default, whose arms move
 deliberately; the bundled motion capture, a squat with little arm motion, with `--source
@@ -45,6 +49,7 @@ from pathlib import Path
 from typing import Any
 
 from measurement.demo_pair import (
+    CLIENT_OF_ROBOT,
     CLIENT_STDERR,
     CLIENT_STDOUT,
     FRAME_LOG,
@@ -52,6 +57,7 @@ from measurement.demo_pair import (
     MONITOR_STDERR,
     MONITOR_STDOUT,
     PLOT_OVERRIDE,
+    PLOT_WALK,
     REPORT,
     SEND_LOG,
     SERVER_STDERR,
@@ -93,6 +99,9 @@ def build_parser() -> argparse.ArgumentParser:
         prog="teleop-demo",
         description="Run teleop-server and c5g-client as two processes and summarise the run.",
     )
+    p.add_argument("--robot", choices=tuple(CLIENT_OF_ROBOT), default="comau",
+                   help="comau: teleop-server and c5g-client; nao: teleop-server --robot nao "
+                   "and nao-client (comau)")  # fmt: skip
     p.add_argument("--source", default="synthetic",
                    help="skeleton source: synthetic, FILE.jsonl, FILE.bvh or bundled-mocap "
                    "(the bundled motion capture; default: synthetic)")  # fmt: skip
@@ -103,6 +112,8 @@ def build_parser() -> argparse.ArgumentParser:
                    "--feedforward none on the client")  # fmt: skip
     p.add_argument("--mode", choices=("joints", "ik"), default="joints",
                    help="packet mode (joints)")  # fmt: skip
+    p.add_argument("--filter", choices=("moving-average", "one-euro", "none"), default=None,
+                   help="the server's filter (default: the server's own)")  # fmt: skip
     p.add_argument("--duration", type=number(gt=0), default=DEFAULT_DURATION_S, metavar="S",
                    help=f"client run time in seconds ({DEFAULT_DURATION_S:g})")  # fmt: skip
     p.add_argument("--out", type=Path, default=None, metavar="DIR",
@@ -153,7 +164,14 @@ def _write_plots(out: Path, analysis: dict[str, Any], scene: Path | None, mode: 
                 f"({monitor.get('min_distance_link')} / {monitor.get('min_distance_obstacle')})",
             )
         )  # fmt: skip
-    written = run_plots.write(out, analysis, mode=mode)
+    if "walk" in analysis:
+        from nao_client.profile import ARM_JOINTS
+
+        extra.append(plots.plot_walk(out / PLOT_WALK, analysis["trajectory"]["t_s"],
+                                     analysis["walk"]))  # fmt: skip
+        written = run_plots.write(out, analysis, mode=mode, names=ARM_JOINTS)
+    else:
+        written = run_plots.write(out, analysis, mode=mode)
     return [*written, *(p.name for p in extra)]
 
 
@@ -195,8 +213,9 @@ def _discard_logs_only(out: Path, created: bool) -> None:
 
 
 def _operator(args: argparse.Namespace, out: Path) -> tuple[Any, Any]:
-    """The operator's joints of every packet sent (joints mode), and the robot's limits."""
-    if args.mode != "joints":
+    """The operator's joints of every packet sent (the Comau in joints mode), and the robot's
+    limits (a NAO run has its own reference: `measurement.nao_run`)."""
+    if args.mode != "joints" or args.robot != "comau":
         return None, None
     from c5g_client.profile import load_profile
     from measurement.latency import read_send_log
@@ -218,6 +237,12 @@ def _check_arguments(args: argparse.Namespace) -> None:
         raise UsageError(f"--noise-mm: must be a finite number >= 0, got {args.noise_mm:g}")
     if args.scene is not None and not args.scene.is_file():
         raise UsageError(f"--scene {args.scene}: no such file")
+    if args.robot == "nao" and args.mode != "joints":
+        raise UsageError("--robot nao streams arm angles: --mode does not apply")
+    if args.robot == "nao" and args.scene is not None:
+        raise UsageError("--scene watches the Comau: it does not apply to --robot nao")
+    if args.thesis and args.filter is not None:
+        raise UsageError("--thesis sets the filter (the moving average): drop --filter")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -242,18 +267,30 @@ def main(argv: Sequence[str] | None = None) -> int:
             analysis = analyse(
                 out / REPORT, out / TRAJECTORY, out / SEND_LOG, operator=operator, limits=limits
             )
+            if args.robot == "nao":
+                from measurement.nao_run import nao_analysis
+
+                analysis["walk"], nao = nao_analysis(
+                    source_spec(args.source), out, analysis, noise_mm=args.noise_mm
+                )
             files = {p.name for p in out.iterdir()}
             if args.plots:
                 files.update(_write_plots(out, analysis, args.scene, args.mode))
-            listed = _listing(files | {SUMMARY, MCAP} | ({VIDEO} if args.video else set()))
+            visuals = args.robot == "comau"
+            files |= {MCAP, *([VIDEO] if args.video else [])} if visuals else set()
+            listed = _listing(files | {SUMMARY})
             summary = summary_json(args, analysis, pair.codes, files=listed, steal_pct=pair.steal)
+            summary["robot"] = args.robot
+            if args.robot == "nao":
+                summary["nao"] = nao
             if pair.interrupted is not None:
                 summary["interrupted_by"] = signal_name(pair.interrupted)
             if args.scene is not None:
                 monitor_report = out / MONITOR_REPORT
                 summary["collision"] = json.loads(monitor_report.read_text(encoding="utf-8"))
             (out / SUMMARY).write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
-            _write_visuals(out, video=args.video, progress=progress)
+            if visuals:
+                _write_visuals(out, video=args.video, progress=progress)
         except MeasurementError as exc:
             print(f"teleop-demo: error: {exc}", file=sys.stderr)
             if out is not None:
@@ -267,6 +304,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                 _discard_logs_only(out, created)
             return interrupted_status(exc)
     write_stdout(format_table(summary) + "\n")
+    if args.robot == "nao":
+        from measurement.nao_run import format_nao
+
+        write_stdout(format_nao(summary["nao"]) + "\n")
     write_stdout(f"teleop-demo: wrote {len(listed)} files in {out}:\n")
     write_stdout("".join(f"  {out / name}\n" for name in listed))
     if pair.interrupted is not None:
@@ -275,7 +316,7 @@ def main(argv: Sequence[str] | None = None) -> int:
               f"({ran_s:g} s of the client's) is analysed above and kept in {out}",
               file=sys.stderr)  # fmt: skip
         return interrupted_status(pair.interrupted)
-    if pair.codes["c5g-client"] != 0:
+    if pair.codes[CLIENT_OF_ROBOT[args.robot]] != 0:
         print("teleop-demo: the client raised a fault (see faults above)", file=sys.stderr)
         return EXIT_FAILURE
     return EXIT_OK

@@ -37,6 +37,7 @@ PLOT_WAKE = "wake_latency_hist.png"
 PLOT_EXEC = "exec_time_parts.png"
 PLOT_LATENCY = "end_to_end_latency_hist.png"
 PLOT_OVERRIDE = "override.png"
+PLOT_WALK = "walk.png"
 MONITOR_STDOUT = "collision.stdout.log"
 MONITOR_STDERR = "collision.log"
 MONITOR_REPORT = "collision.json"
@@ -49,6 +50,9 @@ MONITOR_STOP_TIMEOUT_S = 15.0
 # camera at chest height): the bundled recording is then reachable at every frame.
 DEMO_IK_OFFSET_MM = ("3000", "0", "1000")
 
+
+CLIENT_OF_ROBOT = {"comau": "c5g-client", "nao": "nao-client"}
+"""The client each `--robot` runs against the server."""
 
 BUNDLED_MOCAP = "bundled-mocap"
 """`--source` name of the bundled motion capture."""
@@ -69,6 +73,12 @@ def _server_command(args: argparse.Namespace, out: Path) -> list[str]:
         "--wait-clients", "1", "--loop-source",
         "--send-log", str(out / SEND_LOG), "--frame-log", str(out / FRAME_LOG),
     ]  # fmt: skip
+    if args.filter is not None:
+        command += ["--filter", args.filter]
+    if args.robot == "nao":
+        from measurement.nao_run import server_args
+
+        command += server_args()
     if args.mode == "ik":
         command += ["--ik-offset-mm", *DEMO_IK_OFFSET_MM]
     if args.noise_mm:
@@ -88,16 +98,17 @@ def _monitor_command(args: argparse.Namespace, out: Path, state_port: int) -> li
 
 def _client_command(args: argparse.Namespace, out: Path, port: int) -> list[str]:
     command = [
-        *console_script("c5g-client"),
+        *console_script(CLIENT_OF_ROBOT[args.robot]),
         "--host", "127.0.0.1", "--port", str(port),
         "--duration", f"{args.duration:g}",
-        "--interpolator", args.interpolator,
         "--report", str(out / REPORT), "--trajectory", str(out / TRAJECTORY),
         "--no-status",
     ]  # fmt: skip
+    if args.robot == "comau":
+        command += ["--interpolator", args.interpolator]
     if not args.realtime:
         command.append("--no-realtime")
-    if args.thesis:
+    if args.thesis and args.robot == "comau":
         command += ["--feedforward", "none"]
     if args.state_port is not None:
         command += ["--state-port", str(args.state_port)]
@@ -168,7 +179,7 @@ def run_pair(args: argparse.Namespace, out: Path, progress: bool) -> PairRun:
                     stderr_path=out / MONITOR_STDERR,
                 ))  # fmt: skip
             with ManagedProcess(
-                "c5g-client",
+                CLIENT_OF_ROBOT[args.robot],
                 _client_command(args, out, port),
                 stdout_path=out / CLIENT_STDOUT,
                 stderr_path=out / CLIENT_STDERR,
@@ -192,5 +203,5 @@ def run_pair(args: argparse.Namespace, out: Path, progress: bool) -> PairRun:
             raise client.failure("failed")
         if server_code != 0:
             raise server.failure("failed")
-    codes = {"teleop-server": server_code, "c5g-client": client_code}
+    codes = {"teleop-server": server_code, CLIENT_OF_ROBOT[args.robot]: client_code}
     return PairRun(codes=codes, steal=steal, interrupted=interrupted)

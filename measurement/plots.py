@@ -30,6 +30,7 @@ __all__ = [
     "plot_latency_histogram",
     "plot_override",
     "plot_wake_histogram",
+    "plot_walk",
 ]
 
 FloatArray = npt.NDArray[np.float64]
@@ -73,9 +74,11 @@ def plot_joints(
     *series: FloatArray,
     low_rad: FloatArray | None = None,
     high_rad: FloatArray | None = None,
+    names: Sequence[str] | None = None,
 ) -> Path:
     """`joints_figure(t_s, target, cmd, meas, ...)` written to `path`."""
-    return _save(joints_figure(*series, low_rad=low_rad, high_rad=high_rad), path)
+    figure = joints_figure(*series, low_rad=low_rad, high_rad=high_rad, names=names)
+    return _save(figure, path)
 
 
 def joints_figure(
@@ -86,10 +89,12 @@ def joints_figure(
     *,
     low_rad: FloatArray | None = None,
     high_rad: FloatArray | None = None,
+    names: Sequence[str] | None = None,
 ) -> Figure:
     """Per joint: target (steps), command and measured position (degrees) with the limits as
     lines and the clamped spans shaded; beside it, the measured tracking error (measured −
-    command), which is too small to see on the position scale."""
+    command), which is too small to see on the position scale. `names` titles the joints
+    (default "joint 1" .. "joint 6")."""
     figure = Figure(figsize=(14, 13))
     grid = figure.add_gridspec(JOINTS, 2, width_ratios=(3, 1))
     t = np.asarray(t_s, dtype=np.float64)
@@ -131,7 +136,8 @@ def joints_figure(
         ax.plot(t, np.degrees(meas[:, joint]), lw=0.9, ls="--", label="measured", color="C3")
         ax.set_ylim(*view)
         ax.ticklabel_format(axis="y", useOffset=False)
-        title = f"joint {joint + 1}"
+        name = names[joint] if names is not None else f"joint {joint + 1}"
+        title = name
         if off_scale:
             title += f" (limits {', '.join(off_scale)} off the scale)"
         ax.set_title(title, fontsize="medium")
@@ -139,7 +145,7 @@ def joints_figure(
         ax.grid(alpha=0.3)
         ax.legend(loc="upper right", fontsize="x-small", ncol=5)
         err_ax.plot(t, np.degrees(meas[:, joint] - cmd[:, joint]), lw=0.8, color="C3")
-        err_ax.set_title(f"joint {joint + 1}: measured − command", fontsize="medium")
+        err_ax.set_title(f"{name}: measured − command", fontsize="medium")
         err_ax.set_ylabel("deg")
         err_ax.grid(alpha=0.3)
         if joint == JOINTS - 1:
@@ -382,6 +388,40 @@ def plot_interpolators(path: Path, series: Sequence[JointSeries], *, joint: int 
         ax.set_ylabel("deg")
         ax.grid(alpha=0.3)
         ax.legend(loc="best", fontsize="small")
+    return _save(figure, path)
+
+
+def plot_walk(
+    path: Path,
+    t_s: FloatArray,
+    walk: Mapping[str, FloatArray],
+) -> Path:
+    """A walking robot's run: its walk commands over time (vx, vy, omega and the posture) and
+    its base's path on the floor. `walk` holds the columns ``walk_vx``, ``walk_vy``,
+    ``walk_omega``, ``posture``, ``base_x``, ``base_y``."""
+    figure = Figure(figsize=(13, 5.5))
+    command, floor = figure.subplots(1, 2, gridspec_kw={"width_ratios": [1.6, 1.0]})
+    command.step(t_s, walk["walk_vx"], where="post", label="vx (m/s)", color="C0")
+    command.step(t_s, walk["walk_vy"], where="post", label="vy (m/s)", color="C1")
+    command.step(t_s, walk["walk_omega"], where="post", label="omega (rad/s)", color="C2")
+    command.step(t_s, 0.1 * walk["posture"], where="post", label="standing (x0.1)", color="0.5",
+                 ls="--")  # fmt: skip
+    command.set_xlabel("time since the first tick (s)")
+    command.set_title("Walk commands in force")
+    command.grid(alpha=0.3)
+    command.legend(loc="best", fontsize="small")
+    x, y = walk["base_x"], walk["base_y"]
+    floor.plot(x, y, color="C0", lw=1.2)
+    if x.size:
+        floor.plot(x[:1], y[:1], "o", color="C2", label="start")
+        floor.plot(x[-1:], y[-1:], "s", color="C3", label="end")
+        floor.legend(loc="best", fontsize="small")
+    floor.set_aspect("equal", adjustable="datalim")
+    floor.locator_params(nbins=5)
+    floor.set_xlabel("x (m)")
+    floor.set_ylabel("y (m)")
+    floor.set_title("The base's path on the floor")
+    floor.grid(alpha=0.3)
     return _save(figure, path)
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -23,8 +24,15 @@ def _flange_positions(joints: np.ndarray[Any, Any]) -> np.ndarray[Any, Any]:
     return np.array([forward(q, geometry)[0] for q in joints])
 
 
-def write(out: Path, analysis: dict[str, Any], *, mode: str = "joints") -> list[str]:
-    """Write the run's plots into `out`; returns their file names."""
+def write(
+    out: Path,
+    analysis: dict[str, Any],
+    *,
+    mode: str = "joints",
+    names: Sequence[str] | None = None,
+) -> list[str]:
+    """Write the run's plots into `out`; returns their file names. `names` (another robot's
+    joints) titles the joint plot, without the Comau's limits and Cartesian plot."""
     from c5g_client.profile import load_profile
     from measurement import plots
 
@@ -42,8 +50,9 @@ def write(out: Path, analysis: dict[str, Any], *, mode: str = "joints") -> list[
             traj["target"],
             traj["cmd"],
             traj["meas"],
-            low_rad=profile.position_min_rad,
-            high_rad=profile.position_max_rad,
+            low_rad=None if names else profile.position_min_rad,
+            high_rad=None if names else profile.position_max_rad,
+            names=names,
         ),
         plots.plot_wake_histogram(
             out / PLOT_WAKE,
@@ -63,7 +72,7 @@ def write(out: Path, analysis: dict[str, Any], *, mode: str = "joints") -> list[
             period_us=period_us,
         ),
     ]
-    if mode == "ik":
+    if mode == "ik" and not names:
         written.append(
             plots.plot_cartesian(
                 out / PLOT_CARTESIAN,

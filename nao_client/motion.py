@@ -24,6 +24,7 @@ class ConstantSpeedInterpolator:
     __slots__ = (
         "_acceleration",
         "_delta",
+        "_full_step",
         "_lower",
         "_max_step",
         "_period_s",
@@ -54,7 +55,8 @@ class ConstantSpeedInterpolator:
         if not period_s > 0.0:
             raise NaoConfigError(f"period must be positive, got {period_s}")
         self._period_s = period_s
-        self._max_step = speed * period_s
+        self._full_step = speed * period_s
+        self._max_step = self._full_step.copy()
         self._position = np.clip(np.zeros(shape), self._lower, self._upper)
         self._target = self._position.copy()
         self._velocity = np.zeros(shape)
@@ -91,6 +93,11 @@ class ConstantSpeedInterpolator:
 
     def set_target(self, position: FloatArray) -> None:
         np.clip(position, self._lower, self._upper, out=self._target)
+
+    def set_override(self, fraction: float) -> None:
+        """The speed override (0..1): the constant speeds scaled by it; 0 stops where the arm is
+        and keeps the target."""
+        np.multiply(self._full_step, min(max(fraction, 0.0), 1.0), out=self._max_step)
 
     def hold(self) -> None:
         """Stop where the arm is."""
