@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from c5g_client.errors import ConfigError
+from c5g_client.errors import ConfigError, ReportError
 from c5g_client.profile import RobotProfile, load_profile
 from c5g_client.report import (
     build_report,
@@ -112,6 +112,22 @@ def test_trajectory_csv_has_the_spec_header_and_one_row_per_tick(
     assert columns["seq"][-1] == 10
     assert np.allclose(columns["cmd_1"], summary.trace.cmd[:, 0], atol=1e-9)
     assert columns["wake_us"][22] == pytest.approx(600.0)
+
+
+def test_a_robots_extra_columns_follow_the_spec_columns(
+    profile: RobotProfile, tmp_path: Path
+) -> None:
+    summary = _summary(profile)
+    path = tmp_path / "trajectory.csv"
+    ticks = len(summary.trace)
+    extra = {"base_x": np.linspace(0.0, 0.5, ticks), "posture": np.ones(ticks)}
+    write_trajectory(path, summary, extra_columns=extra)
+    assert path.read_text().splitlines()[0] == SPEC_CSV_HEADER + ",base_x,posture"
+    columns = read_trajectory(path)
+    assert columns["base_x"] == pytest.approx(extra["base_x"])
+    assert columns["cmd_1"] == pytest.approx(summary.trace.cmd[:, 0], abs=1e-9)
+    with pytest.raises(ReportError, match="column posture has shape"):
+        write_trajectory(path, summary, extra_columns={"posture": np.ones(ticks + 1)})
 
 
 def test_report_json_is_standard_even_with_non_finite_numbers(tmp_path: Path) -> None:
