@@ -214,3 +214,21 @@ def test_help_documents_every_exit_status(processes: ProcessGroup) -> None:
     for status in ("0 the link was up", "1 a fault", "2 a usage", "3 never connected",
                    "4 the link was lost", "5 an internal error"):  # fmt: skip
         assert status in text
+
+
+def test_nao_client_never_connected_exits_3_with_the_same_line(
+    processes: ProcessGroup, tmp_path: Path
+) -> None:
+    port = free_port()
+    report_path = tmp_path / "r.json"
+    client = processes.start(
+        "nao-client", "--port", str(port), "--duration", "0.5", "--report", str(report_path)
+    )
+    _, err = client.communicate(timeout=PROCESS_TIMEOUT_S)
+    assert client.returncode == EXIT_NEVER_CONNECTED
+    lines = _stderr_lines(err)
+    assert len(lines) == 1  # no banner, no traceback
+    assert lines[0].startswith(f"nao-client: never connected to 127.0.0.1:{port}: ")
+    report = _report(report_path)
+    assert report["outcome"] == "never_connected"
+    assert report["link"]["connect_failures"] >= 1
