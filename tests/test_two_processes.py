@@ -41,9 +41,12 @@ def wait_for_listener(port: int, timeout_s: float) -> None:
 def test_server_and_client_as_two_processes(
     processes: ProcessGroup, port: int, tmp_path: Path, mode: str
 ) -> None:
+    # The stream starts when a client is there, so every run sees the operator's first seconds,
+    # whose ik poses are mostly reachable (later in the cycle many are not: a client that joined
+    # a few seconds late on a loaded machine could see no reachable pose in its 3 s).
     server = processes.start(
         "teleop-server", "--source", "synthetic", "--pace", "realtime", "--mode", mode,
-        "--port", str(port),
+        "--port", str(port), "--wait-clients", "1",
     )  # fmt: skip
     wait_for_listener(port, SERVER_START_TIMEOUT_S)
     report_path = tmp_path / "report.json"
