@@ -16,12 +16,11 @@ from __future__ import annotations
 import math
 import os
 import sys
-from types import TracebackType
 
 import numpy as np
 import numpy.typing as npt
 
-from c5g_client.bullet import pybullet
+from c5g_client.bullet import PhysicsClientOwner, pybullet
 from c5g_client.errors import ConfigError, ProfileError
 from c5g_client.profile import JOINT_COUNT, RobotProfile
 
@@ -46,7 +45,7 @@ GUI_CAMERA_TARGET_M = (0.3, 0.0, 0.8)
 PEAK_EFFORT_FACTOR = 3.0
 
 
-class RobotSim:
+class RobotSim(PhysicsClientOwner):
     """One pybullet world holding one position-controlled robot."""
 
     __slots__ = (
@@ -188,20 +187,3 @@ class RobotSim:
         for axis in range(JOINT_COUNT):
             out[axis] = states[axis][1]
         return out
-
-    def close(self) -> None:
-        """Disconnect the physics client; calling it again does nothing."""
-        if self._client >= 0:
-            client, self._client = self._client, -1
-            pybullet.disconnect(physicsClientId=client)
-
-    def __enter__(self) -> RobotSim:
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        traceback: TracebackType | None,
-    ) -> None:
-        self.close()

@@ -22,13 +22,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from types import TracebackType
 from typing import Protocol
 
 import numpy as np
 import numpy.typing as npt
 
-from c5g_client.bullet import pybullet
+from c5g_client.bullet import PhysicsClientOwner, pybullet
 from nao_client.config import DEFAULT_WALK_TIMEOUT_S
 from nao_client.errors import NaoConfigError, NaoProfileError
 from nao_client.profile import ARM_JOINTS, NaoProfile
@@ -62,7 +61,7 @@ class BaseRecord:
     columns: dict[str, FloatArray]
 
 
-class NaoSim:
+class NaoSim(PhysicsClientOwner):
     """One pybullet world holding one NAO."""
 
     def __init__(
@@ -271,19 +270,3 @@ class NaoSim:
     @property
     def body_id(self) -> int:
         return self._body
-
-    def close(self) -> None:
-        if self._client >= 0:
-            client, self._client = self._client, -1
-            pybullet.disconnect(physicsClientId=client)
-
-    def __enter__(self) -> NaoSim:
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        traceback: TracebackType | None,
-    ) -> None:
-        self.close()

@@ -27,8 +27,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pybullet
 
+from c5g_client.bullet import pybullet
 from visual.errors import VisualError
 from visual.run_files import SUMMARY, Points, Run
 from visual.skeleton import bone_segments, robot_aligned

@@ -10,12 +10,11 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from types import TracebackType
 
 import numpy as np
 import numpy.typing as npt
-import pybullet
 
+from c5g_client.bullet import PhysicsClientOwner, pybullet
 from c5g_client.profile import RobotProfile, load_profile
 from collision.errors import SceneError
 from collision.scene import Box, Capsule, Scene, Sphere
@@ -69,7 +68,7 @@ def _z_onto(a: Sequence[float], b: Sequence[float]) -> tuple[float, float, float
     return (float(x), float(y), float(z), float(w))
 
 
-class RobotWorld:
+class RobotWorld(PhysicsClientOwner):
     """The robot (the profile's URDF, fixed base) and the obstacles, in one DIRECT client."""
 
     def __init__(self, profile: RobotProfile | None = None, scene: Scene | None = None) -> None:
@@ -198,19 +197,3 @@ class RobotWorld:
         )
         image = np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3].copy()
         return image
-
-    def close(self) -> None:
-        if self._client >= 0:
-            client, self._client = self._client, -1
-            pybullet.disconnect(physicsClientId=client)
-
-    def __enter__(self) -> RobotWorld:
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()
