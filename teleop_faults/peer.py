@@ -1,15 +1,11 @@
 """The scripted ROS-PC: a TCP listener that runs a `Scenario` against the client that connects.
 
 Plain blocking sockets, one thread: the peer is a test instrument, and exactness matters more than
-throughput. Every packet is counted when ``sendall`` returned, and the peer keeps a model of the
-client's accounting (SPEC section 7, ``teleop_faults.accounting``) from what it wrote: per
-connection, a packet with a bad mode byte is ``rejected`` and ends the connection's framing, a
-non-finite one is ``rejected``, one whose seq does not increase over the last accepted is
-``stale``, any other is accepted (``applied``, ``superseded`` or ``ignored`` at the client,
-depending on the ticks it falls in), and a fresh seq more than one above the last accepted is a
-gap. A new connection starts a new sequence. So after a run, ``expected.received`` must equal the
-client's ``received`` and so on, exactly, provided the client read everything: the peer ends every
-scenario with the link open and silent until the client closes it.
+throughput. Every packet is counted when ``sendall`` returned, and what the client must have
+counted comes from feeding the bytes delivered on each connection to the client's own
+`protocol.PacketStream` (``teleop_faults.accounting``), so the accounting rules exist once. That
+holds provided the client read everything: the peer ends every scenario with the link open and
+silent until the client closes it.
 
 Seqs increase by one per packet sent over the whole run (not reset by a reconnect) except where a
 step says otherwise (``seq_backwards``, ``seq_jump``).
