@@ -34,7 +34,7 @@ def write(
     """Write the run's plots into `out`; returns their file names. `names` (another robot's
     joints) titles the joint plot, without the Comau's limits and Cartesian plot."""
     from c5g_client.profile import load_profile
-    from measurement import plots
+    from measurement import plots, timing_plots
 
     traj = analysis["trajectory"]
     report = analysis["report"]
@@ -54,17 +54,17 @@ def write(
             high_rad=None if names else profile.position_max_rad,
             names=names,
         ),
-        plots.plot_wake_histogram(
+        timing_plots.plot_wake_histogram(
             out / PLOT_WAKE,
             traj["wake_us"],
             period_us=period_us,
             t_s=traj["t_s"],
             exec_us=traj["exec_us"],
         ),
-        plots.plot_exec_parts(
+        timing_plots.plot_exec_parts(
             out / PLOT_EXEC, traj["exec_us"], report.get("exec_parts_us", {}), period_us=period_us
         ),
-        plots.plot_latency_histogram(
+        timing_plots.plot_latency_histogram(
             out / PLOT_LATENCY,
             e2e.latency_ns / 1000.0,
             note="t0 estimated" if analysis["t0_source"] != "report" else "",

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from measurement import plots
+from measurement import plots, timing_plots
 from measurement.errors import InputError
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -25,20 +25,20 @@ def test_run_plots(tmp_path: Path) -> None:
     wake_us = rng.exponential(20.0, n)
     written = [
         plots.plot_joints(tmp_path / "j.png", t_s, target, target * 0.9, target * 0.89),
-        plots.plot_wake_histogram(tmp_path / "w.png", wake_us, period_us=2000.0),
-        plots.plot_exec_parts(
+        timing_plots.plot_wake_histogram(tmp_path / "w.png", wake_us, period_us=2000.0),
+        timing_plots.plot_exec_parts(
             tmp_path / "e.png",
             rng.exponential(150.0, n),
             {"decode": {"p50": 10.0, "p99": 50.0, "max": 90.0}, "sim": {"p50": 100.0}},
             period_us=2000.0,
         ),
-        plots.plot_latency_histogram(tmp_path / "l.png", rng.exponential(900.0, 60)),
+        timing_plots.plot_latency_histogram(tmp_path / "l.png", rng.exponential(900.0, 60)),
     ]
     assert all(_is_png(p) for p in written)
 
 
 def test_histograms_of_no_samples_still_write_a_file(tmp_path: Path) -> None:
-    path = plots.plot_latency_histogram(tmp_path / "empty.png", np.zeros(0))
+    path = timing_plots.plot_latency_histogram(tmp_path / "empty.png", np.zeros(0))
     assert _is_png(path)
 
 
@@ -91,9 +91,14 @@ def test_joints_plot_shades_clamped_spans_draws_near_limits_and_keeps_noise_flat
 def test_deadline_misses_are_ticks_ending_after_the_next_release(tmp_path: Path) -> None:
     wake = np.array([5.0, 1900.0, 10.0, 2500.0])
     execute = np.array([100.0, 150.0, 100.0, 10.0])
-    assert plots.deadline_misses(wake, execute, 2000.0).tolist() == [False, True, False, True]
+    assert timing_plots.deadline_misses(wake, execute, 2000.0).tolist() == [
+        False,
+        True,
+        False,
+        True,
+    ]
     t_s = np.arange(4) * 0.002
-    path = plots.plot_wake_histogram(tmp_path / "w.png", wake, period_us=2000.0, t_s=t_s,
+    path = timing_plots.plot_wake_histogram(tmp_path / "w.png", wake, period_us=2000.0, t_s=t_s,
                                      exec_us=execute)  # fmt: skip
     assert _is_png(path)
 
@@ -102,7 +107,7 @@ def test_latency_plot_with_phases_and_the_cartesian_plot_write_files(tmp_path: P
     rng = np.random.default_rng(2)
     phase = rng.uniform(0.0, 2000.0, 200)
     latency = (150.0 - phase) % 2000.0 + 100.0
-    path = plots.plot_latency_histogram(tmp_path / "l.png", latency, phase_us=phase,
+    path = timing_plots.plot_latency_histogram(tmp_path / "l.png", latency, phase_us=phase,
                                         period_us=2000.0)  # fmt: skip
     assert _is_png(path)
     t_s = np.arange(50) * 0.002
