@@ -1,9 +1,17 @@
 """What every interpolator shares: the preallocated command arrays and their read-only views, and
-the target's validation (finite, clamped into the joint limits)."""
+the target's validation (finite, clamped into the joint limits).
+
+The tick writes the command arrays with ``struct.pack_into`` from the Python floats it has, not by
+numpy slice assignment from a list: numpy first discovers the list's dtype and shape, about 3,400
+instructions a write against about 500 (``docs/tick.md``).
+"""
 
 from __future__ import annotations
 
 import math
+import operator
+import struct
+from collections.abc import Callable, Sequence
 
 import numpy as np
 import numpy.typing as npt
@@ -15,15 +23,49 @@ FloatArray = npt.NDArray[np.float64]
 JOINT_COUNT = 6
 
 
-class CommandState:
-    """Preallocated command arrays and their read-only views (no allocation per period)."""
+PACK_JOINTS: Callable[..., None] = struct.Struct(f"{JOINT_COUNT}d").pack_into
+"""``PACK_JOINTS(array, 0, *six_floats)``: one joint vector into a float64 array."""
+PACK_STATE: Callable[..., None] = struct.Struct(f"{3 * JOINT_COUNT}d").pack_into
+"""``PACK_STATE(CommandState.state, 0, *pos, *vel, *acc)``: the command's state in one write."""
 
-    __slots__ = ("acc", "acc_view", "pos", "pos_view", "target", "target_view", "vel", "vel_view")
+
+_LE = operator.le
+
+
+def clamped(values: list[float], lower: list[float], upper: list[float]) -> list[float]:
+    """`values` clamped into ``[lower, upper]`` joint by joint; the same list when every value is
+    inside (the usual case, told by two passes in C rather than a Python loop)."""
+    if all(map(_LE, lower, values)) and all(map(_LE, values, upper)):
+        return values
+    return [
+        lo if v < lo else hi if v > hi else v
+        for v, lo, hi in zip(values, lower, upper, strict=True)
+    ]
+
+
+class CommandState:
+    """Preallocated command arrays and their read-only views (no allocation per period).
+
+    ``pos``, ``vel`` and ``acc`` are the rows of one (3, 6) array, ``state``, so that a step
+    writes all three at once (`PACK_STATE`)."""
+
+    __slots__ = (
+        "acc",
+        "acc_view",
+        "pos",
+        "pos_view",
+        "state",
+        "target",
+        "target_view",
+        "vel",
+        "vel_view",
+    )
 
     def __init__(self) -> None:
-        self.pos = np.zeros(JOINT_COUNT)
-        self.vel = np.zeros(JOINT_COUNT)
-        self.acc = np.zeros(JOINT_COUNT)
+        self.state = np.zeros((3, JOINT_COUNT))
+        self.pos = self.state[0]
+        self.vel = self.state[1]
+        self.acc = self.state[2]
         self.target = np.zeros(JOINT_COUNT)
         self.pos_view = _read_only(self.pos)
         self.vel_view = _read_only(self.vel)
@@ -71,26 +113,19 @@ class InterpolatorBase:
         """The target in force, clamped into the joint limits."""
         return self._s.target_view
 
-    def _take_target(self, position: FloatArray) -> list[float] | None:
+    def _take_target(self, position: FloatArray | Sequence[float]) -> list[float] | None:
         """``position`` clamped into the joint limits, as floats; None when not finite (never
         used: the link rejects such packets first)."""
-        raw = position.tolist() if isinstance(position, np.ndarray) else position
-        values: list[float] = [float(x) for x in raw]
-        isfinite = math.isfinite
-        if not all(isfinite(v) for v in values):
+        values: list[float] = (
+            position.tolist() if isinstance(position, np.ndarray) else list(map(float, position))
+        )
+        if not all(map(math.isfinite, values)):
             return None
-        lower, upper = self._lower, self._upper
-        for j in range(JOINT_COUNT):
-            v = values[j]
-            if v < lower[j]:
-                values[j] = lower[j]
-            elif v > upper[j]:
-                values[j] = upper[j]
-        return values
+        return clamped(values, self._lower, self._upper)
 
     def _set_target_values(self, values: list[float]) -> None:
         self._target_list = values
-        self._s.target[:] = values
+        PACK_JOINTS(self._s.target, 0, *values)
 
     def _seed(
         self, position: FloatArray, velocity: FloatArray | None, acceleration: FloatArray | None

@@ -27,12 +27,24 @@ from ruckig import (
     Synchronization,
 )
 
-from c5g_client.interpolators.base import JOINT_COUNT, FloatArray, InterpolatorBase
+from c5g_client.interpolators.base import (
+    JOINT_COUNT,
+    PACK_STATE,
+    FloatArray,
+    InterpolatorBase,
+    clamped,
+)
 from c5g_client.limits import JointLimits
 from c5g_client.override import limit_scales
 
 # Slack on the position-limit check of a Ruckig trajectory (rad): round-off only.
 _LIMIT_SLACK_RAD = 1e-9
+# Ruckig's enum members, looked up once: each lookup through the binding's class costs about as
+# much as a setter.
+_POSITION = ControlInterface.Position
+_VELOCITY = ControlInterface.Velocity
+_SYNC_TIME = Synchronization.Time
+_SYNC_NONE = Synchronization.No
 
 
 class RuckigCore(InterpolatorBase):
@@ -50,9 +62,20 @@ class RuckigCore(InterpolatorBase):
         inp.max_velocity = self._vmax_full
         inp.max_acceleration = self._amax_full
         inp.max_jerk = self._jmax_full
+        # The position limits with the guard's slack (`_leaves_limits`).
+        self._guard_lower = [x - _LIMIT_SLACK_RAD for x in self._lower]
+        self._guard_upper = [x + _LIMIT_SLACK_RAD for x in self._upper]
+        self._vmax = self._vmax_full
+        """Ruckig's velocity limits in force (the override's), kept here: reading them back from
+        Ruckig builds a new list each time."""
+        self._vmin = [-v for v in self._vmax]
         self._zeros = [0.0] * JOINT_COUNT
         self._target_velocity = self._zeros
         self._moving_to_target = False
+        # What Ruckig's input holds, kept here: a setter converts a list, so set only changes.
+        self._interface = inp.control_interface
+        self._synchronization = inp.synchronization
+        self._target_acceleration_set = False
         self._override = 1.0
         self._paused = False
         """The override is 0: braking or standing, the target kept for when it rises."""
@@ -91,14 +114,14 @@ class RuckigCore(InterpolatorBase):
         self._override = fraction
         velocity_scale, accel_scale = limit_scales(fraction)
         inp = self._inp
-        inp.max_velocity = [v * velocity_scale for v in self._vmax_full]
+        inp.max_velocity = self._vmax = [v * velocity_scale for v in self._vmax_full]
+        self._vmin = [-v for v in self._vmax]
         inp.max_acceleration = [a * accel_scale for a in self._amax_full]
         inp.max_jerk = [j * accel_scale for j in self._jmax_full]
         if self._target_velocity is not self._zeros:
             # A feed-forward target velocity stays within the new velocity limits.
-            vmax = inp.max_velocity
-            self._target_velocity = [min(max(v, -vmax[j]), vmax[j])
-                                     for j, v in enumerate(self._target_velocity)]  # fmt: skip
+            vmax = self._vmax
+            self._target_velocity = clamped(list(self._target_velocity), self._vmin, vmax)
             if self._moving_to_target:
                 inp.target_velocity = self._target_velocity
         if velocity_scale == 0.0:
@@ -116,41 +139,45 @@ class RuckigCore(InterpolatorBase):
         """Take the kept target up again after a pause at 0 %."""
         self._move()
 
-    def _brake(self) -> None:
+    def _set_mode(self, interface: ControlInterface, synchronization: Synchronization) -> None:
+        """Ruckig's control interface and synchronisation, each set only when it changes."""
         inp = self._inp
-        inp.control_interface = ControlInterface.Velocity
-        inp.synchronization = Synchronization.No
-        inp.target_velocity = self._zeros
-        inp.target_acceleration = self._zeros
+        if interface is not self._interface:
+            inp.control_interface = self._interface = interface
+        if synchronization is not self._synchronization:
+            inp.synchronization = self._synchronization = synchronization
+        if not self._target_acceleration_set:
+            inp.target_acceleration = self._zeros  # always zero: set once
+            self._target_acceleration_set = True
+
+    def _brake(self) -> None:
+        self._set_mode(_VELOCITY, _SYNC_NONE)
+        self._inp.target_velocity = self._zeros
         self._moving_to_target = False
 
     def _move(self) -> None:
-        inp = self._inp
-        inp.control_interface = ControlInterface.Position
         # A target with a velocity (feed-forward) is followed per joint time-optimally.
-        inp.synchronization = (
-            Synchronization.Time if self._target_velocity is self._zeros else Synchronization.No
-        )
+        sync = _SYNC_TIME if self._target_velocity is self._zeros else _SYNC_NONE
+        self._set_mode(_POSITION, sync)
+        inp = self._inp
         inp.target_position = self._target_list
         inp.target_velocity = self._target_velocity
-        inp.target_acceleration = self._zeros
         self._moving_to_target = True
 
     def _leaves_limits(self) -> bool:
-        extrema = self._out.trajectory.position_extrema
-        lower, upper = self._lower, self._upper
-        for j in range(JOINT_COUNT):
-            e = extrema[j]
-            if e.min < lower[j] - _LIMIT_SLACK_RAD or e.max > upper[j] + _LIMIT_SLACK_RAD:
+        for e, lower, upper in zip(
+            self._out.trajectory.position_extrema, self._guard_lower, self._guard_upper, strict=True
+        ):
+            if e.min < lower or e.max > upper:
                 return True
         return False
 
     def _update(self) -> Result:
         otg, inp, out = self._otg, self._inp, self._out
         result = otg.update(inp, out)
-        if out.new_calculation and self._moving_to_target and self._leaves_limits():
+        if self._moving_to_target and out.new_calculation and self._leaves_limits():
             self.limit_guards += 1
-            inp.synchronization = Synchronization.No
+            inp.synchronization = self._synchronization = _SYNC_NONE
             result = otg.update(inp, out)
             if self._leaves_limits():
                 self._brake()
@@ -159,17 +186,16 @@ class RuckigCore(InterpolatorBase):
             self.errors += 1
             return result
         out.pass_to_input(inp)
-        s = self._s
-        s.pos[:] = out.new_position
-        s.vel[:] = out.new_velocity
-        s.acc[:] = out.new_acceleration
+        PACK_STATE(self._s.state, 0, *out.new_position, *out.new_velocity, *out.new_acceleration)
         return result
 
 
 class RuckigInterpolator(RuckigCore):
     """Ruckig online trajectory generation: a changed target is taken at once, while moving."""
 
-    def set_target(self, position: FloatArray, velocity: Sequence[float] | None = None) -> None:
+    def set_target(
+        self, position: FloatArray | Sequence[float], velocity: Sequence[float] | None = None
+    ) -> None:
         """Hand a new target to Ruckig from the current state; an unchanged one costs nothing.
 
         `velocity` (rad/s, default zero) is the velocity to arrive with (feed-forward,
@@ -182,9 +208,7 @@ class RuckigInterpolator(RuckigCore):
             return
         target_velocity = self._zeros
         if velocity is not None:
-            vmax = self._inp.max_velocity
-            target_velocity = [min(max(float(velocity[j]), -vmax[j]), vmax[j])
-                               for j in range(JOINT_COUNT)]  # fmt: skip
+            target_velocity = clamped(list(map(float, velocity)), self._vmin, self._vmax)
         if (
             self._moving_to_target
             and values == self._target_list
