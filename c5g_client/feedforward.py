@@ -38,6 +38,7 @@ preallocated lists (no numpy call); a tick without one adds a counter to Ruckig'
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Literal
 
 import numpy as np
@@ -109,30 +110,25 @@ class VelocityFeedForward:
     """
 
     __slots__ = (
-        "_acc_max",
-        "_accel_scale",
-        "_aimed",
+        "_bounds",
         "_count",
         "_head",
         "_history_frame",
         "_history_values",
         "_inner",
         "_interval_ticks",
-        "_jerk_max",
         "_last_target",
         "_last_tick",
         "_lead",
-        "_lower",
+        "_limits",
         "_max_stall_ticks",
         "_moving",
         "_overshoot_rad",
         "_period_s",
         "_stall_ticks",
         "_tick",
-        "_upper",
         "_velocity",
         "_velocity_scale",
-        "_vmax",
         "_window",
         "estimates",
         "restarts",
@@ -160,13 +156,20 @@ class VelocityFeedForward:
         self._inner = inner
         self._period_s = period_s
         self._window = window
-        self._vmax = [float(x) for x in limits.max_velocity_rad_s]
-        self._acc_max = [float(x) for x in limits.max_acceleration_rad_s2]
-        self._jerk_max = [float(x) for x in limits.max_jerk_rad_s3]
-        self._lower = [float(x) for x in limits.position_min_rad]
-        self._upper = [float(x) for x in limits.position_max_rad]
+        self._limits = tuple(
+            zip(
+                [float(x) for x in limits.max_velocity_rad_s],
+                [float(x) for x in limits.max_acceleration_rad_s2],
+                [float(x) for x in limits.max_jerk_rad_s3],
+                [float(x) for x in limits.position_min_rad],
+                [float(x) for x in limits.position_max_rad],
+                strict=True,
+            )
+        )
+        """Per joint: (velocity, acceleration, jerk limit, lower, upper position limit)."""
         self._lead = float(lead)
         self._overshoot_rad = math.radians(overshoot_deg)
+        self._bounds: tuple[tuple[float, ...], ...] = ()
         self._max_stall_ticks = max(2, round(MAX_STALL_S / period_s))
         self._stall_ticks = self._max_stall_ticks
         # A ring of the last window + 1 targets (values and the tick they came at).
@@ -175,17 +178,33 @@ class VelocityFeedForward:
         self._head = 0
         self._count = 0
         self._velocity = [0.0] * JOINT_COUNT
-        self._aimed = np.zeros(JOINT_COUNT)
-        self._last_target = np.zeros(JOINT_COUNT)
+        self._last_target = [0.0] * JOINT_COUNT
         self._moving = False  # the last target was given a non-zero velocity
         self._tick = 0
         self._last_tick = 0
         self._interval_ticks = 0.0
         self._velocity_scale = 1.0
-        self._accel_scale = 1.0
+        self._scale_bounds(1.0, 1.0)
         self.estimates = 0
         self.restarts = 0
         self.stall_stops = 0
+
+    def _scale_bounds(self, velocity_scale: float, accel_scale: float) -> None:
+        """The per-joint terms of the estimate's bounds under the override's scales, computed
+        once here rather than for each packet (each the same expression as in
+        `stopping_distance_rad` and `speed_for_distance`, so the same floats): the velocity
+        limit and its scaled value, the scaled acceleration, ``a / (2 j)``, ``2 d / a`` (d the
+        overshoot bound), ``2 a``, ``2 j`` and the position limits."""
+        overshoot = self._overshoot_rad
+        bounds = []
+        for vmax, acc_max, jerk_max, lower, upper in self._limits:
+            a_max, j_max = acc_max * accel_scale, jerk_max * accel_scale
+            bounds.append((
+                vmax, vmax * velocity_scale, a_max, a_max / (2.0 * j_max),
+                2.0 * overshoot / a_max, 2.0 * a_max, 2.0 * j_max, lower, upper,
+            ))  # fmt: skip
+        self._bounds = tuple(bounds)
+        self._velocity_scale = velocity_scale
 
     @property
     def inner(self) -> RuckigInterpolator:
@@ -222,7 +241,7 @@ class VelocityFeedForward:
         (the velocity limit by the velocity scale, the stopping distance's acceleration and
         jerk by theirs)."""
         self._inner.set_override(fraction)
-        self._velocity_scale, self._accel_scale = limit_scales(fraction)
+        self._scale_bounds(*limit_scales(fraction))
 
     def hold(self) -> None:
         self._inner.hold()
@@ -239,9 +258,11 @@ class VelocityFeedForward:
             self._inner.set_target(self._last_target)
         self._inner.step()
 
-    def set_target(self, position: FloatArray) -> None:
+    def set_target(self, position: FloatArray | Sequence[float]) -> None:
         tick = self._tick
-        values = position.tolist() if isinstance(position, np.ndarray) else list(position)
+        values = (
+            position.tolist() if isinstance(position, np.ndarray) else list(map(float, position))
+        )
         if not all(map(math.isfinite, values)):
             return  # never used: the link rejects non-finite packets first
         size = self._window + 1
@@ -259,8 +280,8 @@ class VelocityFeedForward:
             else:
                 frame = self._history_frame[head] + self._frames_since(elapsed)
         head = (head + 1) % size
-        self._history_values[head][:] = values
-        self._last_target[:] = values
+        self._history_values[head] = values
+        self._last_target = values
         self._history_frame[head] = frame
         count = min(count + 1, size)
         self._head, self._count = head, count
@@ -274,33 +295,35 @@ class VelocityFeedForward:
         coast_s = (self._lead + STALL_INTERVALS) * interval_s
         lead_s = self._lead * interval_s
         dt = (frame - self._history_frame[oldest]) * interval_s
-        old = self._history_values[oldest]
-        velocity, aimed = self._velocity, self._aimed
-        overshoot = self._overshoot_rad
+        velocity = self._velocity
+        aimed = []
         moving = False
-        velocity_scale, accel_scale = self._velocity_scale, self._accel_scale
-        for j in range(JOINT_COUNT):
-            p = values[j]
-            v = (p - old[j]) / dt
-            a_max, j_max = self._acc_max[j] * accel_scale, self._jerk_max[j] * accel_scale
-            if abs(v) > self._vmax[j]:
+        sqrt = math.sqrt
+        # The bounds of the module docstring, per joint, inlined (`speed_for_distance`,
+        # `stopping_distance_rad`) on the terms `_scale_bounds` keeps: one packet's estimate is
+        # the tick's largest Python work, and its cost is on the deadline path.
+        for j, (p, o, bound) in enumerate(
+            zip(values, self._history_values[oldest], self._bounds, strict=True)
+        ):
+            vmax, vcap, a_max, a_over_2j, two_d_over_a, two_a, two_j, lower, upper = bound
+            v = (p - o) / dt
+            if abs(v) > vmax:
                 v = 0.0  # faster than the robot can go: a jump, not a motion to follow
             else:
-                cap = min(
-                    speed_for_distance(overshoot, a_max, j_max, coast_s),
-                    self._vmax[j] * velocity_scale,
-                )
+                b = coast_s + a_over_2j
+                cap = a_max * (sqrt(b * b + two_d_over_a) - b)
+                if vcap < cap:
+                    cap = vcap
                 v = cap if v > cap else -cap if v < -cap else v
             if v != 0.0:
-                reach = stopping_distance_rad(v, a_max, j_max, coast_s)
-                if (v > 0.0 and p + reach > self._upper[j]) or (
-                    v < 0.0 and p - reach < self._lower[j]
-                ):
+                speed = abs(v)
+                reach = speed * coast_s + speed * speed / two_a + speed * a_max / two_j
+                if (v > 0.0 and p + reach > upper) or (v < 0.0 and p - reach < lower):
                     v = 0.0  # it could not stop inside the joint limits
                 else:
                     moving = True
             velocity[j] = v
-            aimed[j] = p + v * lead_s
+            aimed.append(p + v * lead_s)
         self._moving = moving
         if not moving:
             self._inner.set_target(position)
