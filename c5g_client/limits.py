@@ -9,7 +9,9 @@ commands against all three by finite differences, for tests and post-run checks.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import operator
+import struct
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -42,20 +44,29 @@ class JointLimits(Protocol):
     def max_jerk_rad_s3(self) -> FloatArray: ...
 
 
+_LE = operator.le
+
+
 class JointClamp:
     """The clamp for one set of limits, its bounds held as Python floats (cheapest per call)."""
 
-    __slots__ = ("_lower", "_upper", "limits")
+    __slots__ = ("_lower", "_pack", "_upper", "limits")
 
     def __init__(self, limits: JointLimits) -> None:
         self.limits = limits
         self._lower = [float(x) for x in limits.position_min_rad]
         self._upper = [float(x) for x in limits.position_max_rad]
+        self._pack: Callable[..., None] = struct.Struct(f"{len(self._lower)}d").pack_into
 
     def __call__(self, target: FloatArray, out: FloatArray) -> bool:
         """Write ``target`` clamped to ``out`` (which may be ``target``); True if clamped."""
         values = target.tolist()
         lower, upper = self._lower, self._upper
+        # The usual target is inside: told by two passes in C, not a Python loop.
+        if all(map(_LE, lower, values)) and all(map(_LE, values, upper)):
+            if out is not target:
+                self._pack(out, 0, *values)
+            return False
         clamped = False
         for joint in range(len(lower)):
             value = values[joint]

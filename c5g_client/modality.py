@@ -14,6 +14,9 @@ How a packet's six values become the joint target, per modality:
 from __future__ import annotations
 
 import enum
+import operator
+import struct
+from collections.abc import Callable
 
 import numpy as np
 import numpy.typing as npt
@@ -22,6 +25,10 @@ from c5g_client.errors import ModalityError
 
 FloatArray = npt.NDArray[np.float64]
 JOINT_COUNT = 6
+# One joint vector into a float64 array from Python floats: cheaper than numpy's element or slice
+# assignment from a tuple, which it does on every packet (docs/tick.md).
+_PACK_JOINTS: Callable[..., None] = struct.Struct(f"{JOINT_COUNT}d").pack_into
+_ADD = operator.add
 
 
 class Modality(enum.StrEnum):
@@ -40,11 +47,12 @@ class Modality(enum.StrEnum):
 class ModalityMachine:
     """The modality state and the target arithmetic; ``target()`` allocates nothing."""
 
-    __slots__ = ("_held", "_modality")
+    __slots__ = ("_held", "_held_list", "_modality")
 
     def __init__(self) -> None:
         self._modality = Modality.CRCOPEN_LISTEN
         self._held = np.zeros(JOINT_COUNT, dtype=np.float64)
+        self._held_list = [0.0] * JOINT_COUNT
 
     @property
     def modality(self) -> Modality:
@@ -72,6 +80,7 @@ class ModalityMachine:
         if held.shape != (JOINT_COUNT,) or not np.isfinite(held).all():
             raise ModalityError(f"held position must be 6 finite values, got {held_position!r}")
         self._held[:] = held
+        self._held_list = self._held.tolist()
         self._modality = wanted
 
     def to_listen(self) -> None:
@@ -91,15 +100,14 @@ class ModalityMachine:
         """
         modality = self._modality
         if modality is Modality.CRCOPEN_POS_ABSOLUTE:
-            for joint in range(JOINT_COUNT):
-                out[joint] = values[joint]
+            if isinstance(values, np.ndarray):
+                out[:] = values
+            else:
+                _PACK_JOINTS(out, 0, *values)
         elif modality is Modality.CRCOPEN_POS_RELATIVE:
-            held = self._held
-            for joint in range(JOINT_COUNT):
-                out[joint] = held[joint] + values[joint]
+            _PACK_JOINTS(out, 0, *map(_ADD, self._held_list, values))
         elif modality is Modality.CRCOPEN_POS_ADDITIVE:
-            for joint in range(JOINT_COUNT):
-                out[joint] = current_target[joint] + values[joint]
+            _PACK_JOINTS(out, 0, *map(_ADD, current_target.tolist(), values))
         else:
             return False
         return True
