@@ -129,6 +129,8 @@ def _pipeline(config: ServerConfig) -> FramePipeline:
         RetargetConfig(
             mode=config.mode,
             arm=config.arm,
+            wrist=config.wrist,
+            wrist_singular_deg=config.wrist_singular_deg,
             hand_length_m=config.hand_length_m,
             ik_scale_mm_per_m=config.ik_scale,
             ik_offset_mm=config.ik_offset_mm,

@@ -33,6 +33,7 @@ from teleop_server.one_euro import (
     DEFAULT_MIN_CUTOFF_HZ,
     OneEuroParameters,
 )
+from teleop_server.wrist import DEFAULT_SINGULAR_BAND_DEG, MAX_SINGULAR_BAND_DEG
 
 DEFAULT_HOST = "127.0.0.1"
 """Loopback by default: the link is plain TCP, exposing it is the user's explicit choice."""
@@ -75,6 +76,18 @@ class ServerConfig(BaseModel):
     )
     mode: Literal["joints", "ik"] = Field(default="joints", description="packet mode")
     arm: Literal["left", "right"] = Field(default="left", description="driving arm")
+    # The wrist of joints mode (SPEC 4, `teleop_server.wrist`).
+    wrist: Literal["continuous", "thesis"] = Field(
+        default="continuous",
+        description="joints 4-5: the hand's spherical-wrist angles in the forearm frame, "
+        "continuous and within the limits (continuous), or eqs. 4.9-4.12 (thesis)",
+    )
+    wrist_singular_deg: Annotated[float, Flag(metavar="DEG")] = Field(
+        default=DEFAULT_SINGULAR_BAND_DEG,
+        ge=0.0,
+        le=MAX_SINGULAR_BAND_DEG,
+        description="continuous wrist: within DEG of a straight wrist joint 4 holds",
+    )
     filter_window: Annotated[int, Flag(metavar="N")] = Field(
         default=DEFAULT_FILTER_WINDOW, ge=1, le=10_000, description="moving-average window, 1 = off"
     )

@@ -63,6 +63,11 @@ class TargetPipeline:
         return self._retargeter.config
 
     @property
+    def retargeter(self) -> Retargeter:
+        """The retargeter (its last frame's `forearm_u`, its continuous wrist's counters)."""
+        return self._retargeter
+
+    @property
     def filter_settings(self) -> FilterSettings:
         return self._settings
 

@@ -18,9 +18,15 @@ degenerate (shorter than `DEGENERATE_NORM_M`) keeps its previous value, 0 before
 Continuity. These are the raw values of one frame; `teleop_server.continuous` unwraps them along
 time before the filter (the pipeline does it).
 
+Wrist. Joints 4 and 5 are the continuous wrist of `teleop_server.wrist` by default (`wrist =
+"continuous"`: the spherical-wrist angles of the hand in the forearm frame, continuous along time
+and inside joints 4 and 5's limits, with a singular band); `wrist = "thesis"` keeps eqs.
+4.9-4.12 exactly (`joint4_rad`, `joint5_rad`).
+
 Ranges of the raw joint values: q1 in [-pi, pi], q2 in [-pi/2, pi/2], q3 in [-3pi/2, pi/2] (not
 wrapped: joint 3's range, -170°..0°, is centred near -90°, and wrapping near -pi would flip a
-raised-arm target from one limit to the other), q4 in [-pi/2, pi/2], q5 in [-pi, pi], q6 = 0.
+raised-arm target from one limit to the other), q6 = 0; the thesis wrist's q4 in [-pi/2, pi/2],
+q5 in [-pi, pi]; the continuous wrist's inside joints 4 and 5's limits.
 """
 
 from __future__ import annotations
@@ -35,6 +41,13 @@ from pydantic import BaseModel, ConfigDict, Field, FiniteFloat
 from teleop_server.errors import RetargetError
 from teleop_server.hand import DEGENERATE_NORM_M, hand_segment_from_cloud, wrist_quaternion
 from teleop_server.skeleton import SkeletonFrame
+from teleop_server.wrist import (
+    DEFAULT_SINGULAR_BAND_DEG,
+    MAX_SINGULAR_BAND_DEG,
+    ContinuousWrist,
+    comau_wrist_limits,
+    hand_in_forearm,
+)
 
 Vec3 = tuple[float, float, float]
 
@@ -54,6 +67,12 @@ class RetargetConfig(BaseModel):
     """Direct joint remapping ("joints", radians) or the IK flange pose ("ik", mm, ZYZ deg)."""
     arm: Literal["left", "right"] = "left"
     """The operator's arm that drives the robot (anatomical side)."""
+    wrist: Literal["continuous", "thesis"] = "continuous"
+    """Joints 4 and 5: the continuous wrist of SPEC 4 (`teleop_server.wrist`) or eqs. 4.9-4.12."""
+    wrist_singular_deg: FiniteFloat = Field(
+        default=DEFAULT_SINGULAR_BAND_DEG, ge=0.0, le=MAX_SINGULAR_BAND_DEG
+    )
+    """The continuous wrist's singular band: within it of a straight wrist joint 4 holds."""
     hand_length_m: FiniteFloat = Field(default=0.18, gt=0.0)
     """Wrist-to-fingertip length L used with a hand point cloud (thesis 4.2.1 step 5)."""
     axis2_length_m: FiniteFloat = Field(default=0.59, gt=0.0)
@@ -219,6 +238,8 @@ class Retargeter:
         "_shoulder",
         "_side",
         "_wrist",
+        "_wrist_model",
+        "forearm_u",
     )
 
     def __init__(self, config: RetargetConfig) -> None:
@@ -233,15 +254,32 @@ class Retargeter:
         self._ik = config.mode == "ik"
         self._held = [0.0] * 6
         self._neck_0: Vec3 | None = None
+        self._wrist_model: ContinuousWrist | None = None
+        if config.wrist == "continuous" and not self._ik:
+            self._wrist_model = ContinuousWrist(
+                singular_band_rad=math.radians(config.wrist_singular_deg),
+                limits=comau_wrist_limits(),
+            )
+        self.forearm_u: Vec3 | None = None
+        """The continuous wrist's `u` of the last valid frame (None: thesis wrist, no wrist
+        points, or a degenerate forearm frame): what the wrist error is measured against."""
 
     @property
     def config(self) -> RetargetConfig:
         return self._config
 
+    @property
+    def continuous_wrist(self) -> ContinuousWrist | None:
+        """The continuous wrist's state and counters (None with the thesis wrist or in ik mode)."""
+        return self._wrist_model
+
     def reset(self) -> None:
         """Forget the calibration neck and the held values (a new run)."""
         self._held = [0.0] * 6
         self._neck_0 = None
+        self.forearm_u = None
+        if self._wrist_model is not None:
+            self._wrist_model.reset()
 
     def step(self, frame: SkeletonFrame) -> tuple[float, ...] | None:
         """The raw 6 target values of one frame, or None when the frame is invalid (SPEC 3)."""
@@ -277,24 +315,39 @@ class Retargeter:
             held[2] = joint3_rad(held[1], elevation)
 
         ends = self._wrist_and_fingertip(frame)
+        self.forearm_u = None
         if ends is not None:
             wrist_c, fingertip_c = ends
-            quaternion = wrist_quaternion(
-                (
-                    fingertip_c[0] - wrist_c[0],
-                    fingertip_c[1] - wrist_c[1],
-                    fingertip_c[2] - wrist_c[2],
-                )
-            )
-            if quaternion is not None:
-                held[3] = joint4_rad(quaternion)
             wrist = (-wrist_c[2], wrist_c[0], -wrist_c[1])
             fingertip = (-fingertip_c[2], fingertip_c[0], -fingertip_c[1])
-            q5 = joint5_rad(_sub(wrist, shoulder), shoulder_line, _sub(fingertip, wrist))
-            if q5 is not None:
-                held[4] = q5
+            arm, hand_vector = _sub(wrist, shoulder), _sub(fingertip, wrist)
+            u = self.forearm_u = hand_in_forearm(arm, shoulder_line, hand_vector)
+            if self._wrist_model is not None:
+                if u is not None:
+                    held[3], held[4] = self._wrist_model.step(u)
+            else:
+                self._thesis_wrist(wrist_c, fingertip_c, arm, shoulder_line, hand_vector)
         held[5] = 0.0  # joint 6 is not remapped (thesis 4.2.3.1)
         return (held[0], held[1], held[2], held[3], held[4], held[5])
+
+    def _thesis_wrist(
+        self, wrist_c: Vec3, fingertip_c: Vec3, arm: Vec3, shoulder_line: Vec3, hand: Vec3
+    ) -> None:
+        """Eqs. 4.9-4.12: joint 4 from the camera-frame wrist quaternion, joint 5 from the
+        robot-aligned vectors; each holds on its own when its vectors are degenerate."""
+        held = self._held
+        quaternion = wrist_quaternion(
+            (
+                fingertip_c[0] - wrist_c[0],
+                fingertip_c[1] - wrist_c[1],
+                fingertip_c[2] - wrist_c[2],
+            )
+        )
+        if quaternion is not None:
+            held[3] = joint4_rad(quaternion)
+        q5 = joint5_rad(arm, shoulder_line, hand)
+        if q5 is not None:
+            held[4] = q5
 
     def _wrist_and_fingertip(self, frame: SkeletonFrame) -> tuple[Vec3, Vec3] | None:
         """Camera-frame wrist and fingertip: from the hand cloud when the frame has one and it

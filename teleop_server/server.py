@@ -228,7 +228,7 @@ class TeleopServer:
         addresses = ", ".join(_format_address(s.getsockname()) for s in server.sockets)
         source = self._source.name
         logger.info(
-            "listening on %s%s (loop %s); robot %s, source %s, mode %s, arm %s, filter %s, "
+            "listening on %s%s (loop %s); robot %s, source %s, mode %s, arm %s%s, filter %s, "
             "pace %s%s%s",
             addresses,
             " over TLS" if tls is not None else "",
@@ -237,6 +237,7 @@ class TeleopServer:
             source,
             self.config.mode,
             self.config.arm,
+            _wrist_phrase(self.config),
             self.config.filter_settings.describe(),
             self.config.pace,
             f" ({self._timer.kind})"
@@ -352,6 +353,15 @@ class TeleopServer:
 def _closed_by_peer(exc: Exception) -> bool:
     """A client that closed its end while the server was writing: its normal way to leave."""
     return isinstance(exc, BrokenPipeError | ConnectionResetError)
+
+
+def _wrist_phrase(config: ServerConfig) -> str:
+    """The start line's wrist: the Comau's joints mode only (the NAO's arms have their own)."""
+    if config.robot != "comau" or config.mode != "joints":
+        return ""
+    if config.wrist == "thesis":
+        return ", wrist thesis (eqs. 4.9-4.12)"
+    return f", wrist continuous (band {config.wrist_singular_deg:g}°)"
 
 
 def _format_address(address: object) -> str:

@@ -14,7 +14,9 @@ from teleop_server.retarget import RetargetConfig, Retargeter, joint1_rad, joint
 from tests.test_retarget import pose
 
 HALF_PI = math.pi / 2
-JOINTS = RetargetConfig(mode="joints")
+JOINTS = RetargetConfig(mode="joints", wrist="thesis")
+"""The thesis wrist, whose values these cases work out by hand (the continuous wrist's degenerate
+frames: `tests/test_wrist_continuous.py`)."""
 
 SIDE = {"left_hand": (0.0, 0.8, 0.0)}
 SIDE_HAND_UP = {

@@ -2,8 +2,9 @@
 
 Whatever the operator does, every output value is finite and inside the range its formula gives:
 q1 = atan2 in [-pi, pi]; q2 = pi/2 - acos in [-pi/2, pi/2]; q3 = q2 - pi/2 - phi' in
-[-3pi/2, pi/2] (phi' in [-pi/2, pi/2]; not wrapped, see `teleop_server.retarget`); q4 = ±asin in
-[-pi/2, pi/2]; q5 = ±acos in [-pi, pi]; q6 = 0. Coordinates are drawn partly from a small grid
+[-3pi/2, pi/2] (phi' in [-pi/2, pi/2]; not wrapped, see `teleop_server.retarget`); the thesis
+wrist's q4 = ±asin in [-pi/2, pi/2] and q5 = ±acos in [-pi, pi]; the continuous wrist's inside
+joints 4 and 5's limits (±210°, ±130°); q6 = 0. Coordinates are drawn partly from a small grid
 so that coincident points (degenerate vectors) come up often.
 """
 
@@ -43,26 +44,32 @@ def valid_frames(draw: st.DrawFn) -> SkeletonFrame:
 
 
 ARMS: tuple[Literal["left", "right"], ...] = ("left", "right")
-JOINT_RANGES = (
-    (-math.pi, math.pi),
-    (-math.pi / 2, math.pi / 2),
-    (-3 * math.pi / 2, math.pi / 2),
-    (-math.pi / 2, math.pi / 2),
-    (-math.pi, math.pi),
-    (0.0, 0.0),
-)
+WRISTS: tuple[Literal["continuous", "thesis"], ...] = ("continuous", "thesis")
+ARM_RANGES = ((-math.pi, math.pi), (-math.pi / 2, math.pi / 2), (-3 * math.pi / 2, math.pi / 2))
+WRIST_RANGES = {
+    "thesis": ((-math.pi / 2, math.pi / 2), (-math.pi, math.pi)),
+    "continuous": (
+        (-math.radians(210), math.radians(210)),
+        (-math.radians(130), math.radians(130)),
+    ),
+}
 
 
 @settings(max_examples=120, deadline=None)
-@given(st.lists(valid_frames(), min_size=1, max_size=5), st.sampled_from(ARMS))
+@given(
+    st.lists(valid_frames(), min_size=1, max_size=5), st.sampled_from(ARMS), st.sampled_from(WRISTS)
+)
 def test_joint_outputs_are_finite_and_in_their_ranges(
-    frames: list[SkeletonFrame], arm: Literal["left", "right"]
+    frames: list[SkeletonFrame],
+    arm: Literal["left", "right"],
+    wrist: Literal["continuous", "thesis"],
 ) -> None:
-    retargeter = Retargeter(RetargetConfig(mode="joints", arm=arm))
+    retargeter = Retargeter(RetargetConfig(mode="joints", arm=arm, wrist=wrist))
+    ranges = (*ARM_RANGES, *WRIST_RANGES[wrist], (0.0, 0.0))
     for frame in frames:
         q = retargeter.step(frame)
         assert q is not None and len(q) == 6
-        for value, (low, high) in zip(q, JOINT_RANGES, strict=True):
+        for value, (low, high) in zip(q, ranges, strict=True):
             assert math.isfinite(value)
             assert low <= value <= high
 

@@ -1,4 +1,5 @@
-"""Joints 4 and 5 from the wrist and fingertip points, on hand poses worked out by hand.
+"""The thesis wrist (eqs. 4.9-4.12, `--wrist thesis`): joints 4 and 5 from the wrist and fingertip
+points, on hand poses worked out by hand.
 
 Arm straight forward: shoulder at neck + (0, 0.2, 0), wrist 0.52 m in front of it, so
 a = wrist - shoulder = (0.52, 0, 0); the shoulder line s = (0, 0.4, 0); a × s = (0, 0, 0.208) points
@@ -44,7 +45,7 @@ def wrist_q(
             f"{arm}_fingertip": tuple(fingertip),
         }
     )
-    q = Retargeter(RetargetConfig(mode="joints", arm=arm)).step(frame)
+    q = Retargeter(RetargetConfig(mode="joints", arm=arm, wrist="thesis")).step(frame)
     assert q is not None
     return q[3], q[4]
 

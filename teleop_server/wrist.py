@@ -1,0 +1,245 @@
+"""The continuous wrist (SPEC section 4): joints 4 and 5 as the spherical-wrist angles of the hand
+in the forearm frame, continuous along time and inside the joints' limits.
+
+Geometry (robot-aligned frame, SPEC section 4). `a = wrist - shoulder` (eq. 4.11's arm), `s` the
+shoulder line (`left_shoulder - right_shoulder`), `h = fingertip - wrist`. The forearm frame is
+`(n, m, â)`: `â = a/|a|`, `n = (a × s)/|a × s|`, `m = â × n`; the hand in it is
+`u = (ĥ·n, ĥ·m, ĥ·â)`. A wrist `(q4, q5)` points the hand along
+`w(q4, q5) = (sin q5 cos q4, sin q5 sin q4, cos q5)`: `q5 = ±ψ'` (eq. 4.11's bend, `ψ' = acos u_z`)
+and `q4` the hand's azimuth about the forearm. With `q4 = 0`, `q5 > 0` bends towards `n`, as
+eq. 4.12's sign does.
+
+Every direction of the hand has two wrists, `(q4, q5)` and `(q4 ± π, −q5)` (the branches), each
+up to a multiple of 2π; joint 4's range (±210° on the Smart5 SiX) holds one turn and a sixth.
+`ContinuousWrist.step` chooses, frame by frame:
+
+- **Outside the singular band** (`ψ' ≥ band`): the wrist that points the hand exactly the
+  operator's way, inside joint 4's limits, nearest the previous one (Euclidean distance in
+  `(q4, q5)`): the wrist is continuous whenever the hand is. Joint 5 is clamped to its limits (a
+  hand bent further than joint 5 reaches is followed as far as it goes).
+- **Inside the band** (`ψ' < band`, a nearly straight wrist, where the azimuth is undefined and
+  swings with the tracker's noise): joint 4 holds its value; joint 5 is the signed bend of the
+  hand in joint 4's plane, `q5 = atan2(u·(cos q4, sin q4, 0), u_z)`, so that a hand passing
+  straight through the singularity comes out on the other branch with joint 4 where it was.
+- **Branch changes.** A hand that keeps circling its forearm (or a forearm frame that turns under
+  a still hand, when the arm passes near the shoulder line and `a × s` swings) winds joint 4 past
+  its limit, so now and then joint 4 must change branch. Where it costs least is inside the band:
+  a hand that passes through the straight wrist comes out on the other branch with joint 4 where
+  it was, at no cost at all (the hold above does it). When the nearest exact wrist would take
+  joint 4 past its limit elsewhere, the wrist changes branch at once, `(q4 ∓ π, −q5)`: a flip of
+  180° through the straight wrist, half the travel of a 2π turn of joint 4 at the same bend and
+  half its largest error on the way; it is counted in `forced`. Changing branch earlier near the
+  band in anticipation (re-centring joint 4 when it is far from the middle, or giving it the most
+  stroke in the direction the hand turns) was measured and made more branch changes, not fewer,
+  on the synthetic operator and the bundled motion capture: `docs/wrist.md`.
+
+Every step of joint 4 is at most π (each branch's candidate is the multiple of 2π nearest the
+previous joint 4), so the server's unwrapping (`teleop_server.continuous`, numpy.unwrap) leaves
+the values as they are, and the filter then smooths them like every joint.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from importlib import resources
+
+from teleop_server.errors import RetargetError
+from teleop_server.hand import DEGENERATE_NORM_M
+
+Vec3 = tuple[float, float, float]
+
+PI = math.pi
+TWO_PI = 2.0 * math.pi
+
+DEFAULT_SINGULAR_BAND_DEG = 10.0
+"""The singular band of SPEC 4: within 10° of a straight wrist a tracker's hand direction (a few
+centimetres of wrist-to-fingertip, a few millimetres of noise) gives no azimuth to speak of."""
+MAX_SINGULAR_BAND_DEG = 45.0
+"""A wider band would hold joint 4 through deliberate bends of the hand."""
+
+PROFILE_PACKAGE = "c5g_client"
+PROFILE_FILE = ("robots", "smart5_six.json")
+"""The Comau profile, read as data (its JSON file, no client code): joints 4 and 5's limits."""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class WristLimits:
+    """Joints 4 and 5's position limits, radians (the robot profile's)."""
+
+    q4_min_rad: float
+    q4_max_rad: float
+    q5_min_rad: float
+    q5_max_rad: float
+
+    def __post_init__(self) -> None:
+        values = (self.q4_min_rad, self.q4_max_rad, self.q5_min_rad, self.q5_max_rad)
+        if not all(math.isfinite(v) for v in values):
+            raise RetargetError(f"wrist limits must be finite, got {values}")
+        if self.q4_max_rad - self.q4_min_rad < PI:
+            raise RetargetError(
+                "joint 4 needs a stroke of at least 180° to point the wrist every way, got "
+                f"{math.degrees(self.q4_max_rad - self.q4_min_rad):g}°"
+            )
+        if not self.q5_min_rad < 0.0 < self.q5_max_rad:
+            raise RetargetError("joint 5's range must hold the straight wrist (0)")
+
+
+def comau_wrist_limits() -> WristLimits:
+    """Joints 4 and 5's limits from the bundled Comau profile's data file (degrees there)."""
+    try:
+        text = resources.files(PROFILE_PACKAGE).joinpath(*PROFILE_FILE).read_text("utf-8")
+        data = json.loads(text)
+        low = [float(v) for v in data["position_min_deg"]]
+        high = [float(v) for v in data["position_max_deg"]]
+        return WristLimits(
+            q4_min_rad=math.radians(low[3]),
+            q4_max_rad=math.radians(high[3]),
+            q5_min_rad=math.radians(low[4]),
+            q5_max_rad=math.radians(high[4]),
+        )
+    except (OSError, ValueError, KeyError, IndexError, TypeError) as exc:
+        raise RetargetError(f"cannot read the wrist limits of the Comau profile: {exc}") from exc
+
+
+def hand_in_forearm(arm: Vec3, shoulder_line: Vec3, hand: Vec3) -> Vec3 | None:
+    """`u = (ĥ·n, ĥ·m, ĥ·â)`: the unit hand direction in the forearm frame (SPEC 4).
+
+    None (hold) when `a` or `h` is shorter than `DEGENERATE_NORM_M`, or `a` is parallel to the
+    shoulder line to within that (its part across `s` shorter than it: no `n`).
+    """
+    ax, ay, az = arm
+    sx, sy, sz = shoulder_line
+    hx, hy, hz = hand
+    a_len = math.sqrt(ax * ax + ay * ay + az * az)
+    h_len = math.sqrt(hx * hx + hy * hy + hz * hz)
+    s_len = math.sqrt(sx * sx + sy * sy + sz * sz)
+    if a_len < DEGENERATE_NORM_M or h_len < DEGENERATE_NORM_M or s_len < DEGENERATE_NORM_M:
+        return None
+    nx, ny, nz = ay * sz - az * sy, az * sx - ax * sz, ax * sy - ay * sx  # a × s
+    n_len = math.sqrt(nx * nx + ny * ny + nz * nz)
+    if n_len < DEGENERATE_NORM_M * s_len:
+        return None
+    nx, ny, nz = nx / n_len, ny / n_len, nz / n_len
+    ax, ay, az = ax / a_len, ay / a_len, az / a_len
+    mx, my, mz = ay * nz - az * ny, az * nx - ax * nz, ax * ny - ay * nx  # â × n
+    hx, hy, hz = hx / h_len, hy / h_len, hz / h_len
+    return (
+        hx * nx + hy * ny + hz * nz,
+        hx * mx + hy * my + hz * mz,
+        hx * ax + hy * ay + hz * az,
+    )
+
+
+def wrist_direction(q4_rad: float, q5_rad: float) -> Vec3:
+    """`w(q4, q5) = (sin q5 cos q4, sin q5 sin q4, cos q5)`: where the wrist points the hand."""
+    s5 = math.sin(q5_rad)
+    return (s5 * math.cos(q4_rad), s5 * math.sin(q4_rad), math.cos(q5_rad))
+
+
+def bend_rad(u: Vec3) -> float:
+    """`ψ'` (eq. 4.11): the angle between the hand and the forearm, from `u`, in [0, π]."""
+    return math.atan2(math.hypot(u[0], u[1]), u[2])
+
+
+def angle_between_rad(p: Vec3, q: Vec3) -> float:
+    """The angle between two unit vectors (well-conditioned near 0 and π)."""
+    cx = p[1] * q[2] - p[2] * q[1]
+    cy = p[2] * q[0] - p[0] * q[2]
+    cz = p[0] * q[1] - p[1] * q[0]
+    return math.atan2(
+        math.sqrt(cx * cx + cy * cy + cz * cz), p[0] * q[0] + p[1] * q[1] + p[2] * q[2]
+    )
+
+
+TIE_RAD = math.radians(30.0)
+"""Two branches whose joint travel from the previous wrist differs by less than this are a tie,
+decided by the middle of joint 4's stroke: leaving the band after the hand turned about 90° about
+its forearm, nearest-first would keep the branch that winds joint 4 towards its limit half the
+time."""
+
+
+class ContinuousWrist:
+    """Joints 4 and 5 from the hand in the forearm frame, one frame at a time (module docstring).
+
+    `step(u)` returns (q4, q5) in radians; the first frame after construction or `reset()`
+    starts from the straight wrist (0, 0). Plain floats, no allocation beyond the result.
+    """
+
+    __slots__ = ("_band", "_limits", "_q4", "_q5", "forced")
+
+    def __init__(self, *, singular_band_rad: float, limits: WristLimits) -> None:
+        if not (math.isfinite(singular_band_rad) and 0.0 <= singular_band_rad < 0.5 * PI):
+            raise RetargetError(
+                f"the singular band must be in [0°, 90°), got {math.degrees(singular_band_rad)}°"
+            )
+        self._band = singular_band_rad
+        self._limits = limits
+        self._q4 = 0.0
+        self._q5 = 0.0
+        self.forced = 0
+        """Branch changes forced by joint 4's limit (the nearest exact wrist was past it)."""
+
+    @property
+    def singular_band_rad(self) -> float:
+        return self._band
+
+    @property
+    def limits(self) -> WristLimits:
+        return self._limits
+
+    @property
+    def value(self) -> tuple[float, float]:
+        """The last (q4, q5) returned, (0, 0) before any."""
+        return self._q4, self._q5
+
+    def reset(self) -> None:
+        """A new run: the straight wrist again (the counter is kept)."""
+        self._q4 = 0.0
+        self._q5 = 0.0
+
+    def step(self, u: Vec3) -> tuple[float, float]:
+        """The wrist (q4, q5) for the hand direction `u` in the forearm frame (unit)."""
+        ux, uy, uz = u
+        bend = math.atan2(math.hypot(ux, uy), uz)
+        limits = self._limits
+        if bend < self._band:
+            q4 = self._q4
+            q5 = math.atan2(ux * math.cos(q4) + uy * math.sin(q4), uz)
+        else:
+            q4, q5 = self._nearest_exact(math.atan2(uy, ux), bend)
+        q5 = min(max(q5, limits.q5_min_rad), limits.q5_max_rad)
+        self._q4, self._q5 = q4, q5
+        return q4, q5
+
+    def _nearest_exact(self, azimuth: float, bend: float) -> tuple[float, float]:
+        """The exact wrist inside joint 4's limits nearest the previous one, joint 4 within pi
+        of where it was (so that numpy.unwrap leaves it); a branch change when the nearest of
+        the two (limits ignored) is past them, counted in `forced`. Two wrists that cost about
+        the same to reach (within `TIE_RAD`: a hand that turned about 90° about its forearm
+        while nearly straight) go to the one nearer the middle of joint 4's stroke.
+
+        Each branch's candidate is its multiple of 2 pi nearest the previous joint 4. Joint 4's
+        stroke being at least pi, one of the two is inside the limits."""
+        low, high = self._limits.q4_min_rad, self._limits.q4_max_rad
+        middle = 0.5 * (low + high)
+        q4_prev, q5_prev = self._q4, self._q5
+        best_q4 = best_q5 = other_q4 = 0.0
+        best = other = free = math.inf
+        for base, q5 in ((azimuth, bend), (azimuth + PI, -bend)):
+            q4 = base + TWO_PI * round((q4_prev - base) / TWO_PI)
+            d = math.hypot(q4 - q4_prev, q5 - q5_prev)
+            free = min(free, d)
+            if not low <= q4 <= high:
+                continue
+            if d < best:
+                other, other_q4 = best, best_q4
+                best, best_q4, best_q5 = d, q4, q5
+            else:
+                other, other_q4 = d, q4
+        if best > free:
+            self.forced += 1
+        elif other - best < TIE_RAD and abs(other_q4 - middle) < abs(best_q4 - middle):
+            return other_q4, -best_q5
+        return best_q4, best_q5
