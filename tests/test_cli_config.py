@@ -176,13 +176,17 @@ def test_the_programs_defaults_print_and_read_back(model: type[BaseModel], tmp_p
     assert cli.parse(["--config", str(path)]).config == model()
 
 
-def test_the_readme_examples_are_valid_configuration_files() -> None:
-    """The TOML examples of the server and client sections, in that order, load."""
-    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
-    blocks = re.findall(r"```toml\n(.*?)```", readme, flags=re.S)
-    assert len(blocks) == 2
-    for model, text in zip((ServerConfig, ClientConfig), blocks, strict=True):
-        model.model_validate(tomllib.loads(text))
+@pytest.mark.parametrize(
+    ("model", "page"), [(ServerConfig, "server.md"), (ClientConfig, "client.md")]
+)
+def test_the_documented_examples_are_valid_configuration_files(
+    model: type[BaseModel], page: str
+) -> None:
+    """The TOML example of the server's and of the client's page in docs/ loads."""
+    text = (Path(__file__).resolve().parents[1] / "docs" / page).read_text(encoding="utf-8")
+    blocks = re.findall(r"```toml\n(.*?)```", text, flags=re.S)
+    assert len(blocks) == 1
+    model.model_validate(tomllib.loads(blocks[0]))
 
 
 @pytest.mark.parametrize(
