@@ -1,7 +1,9 @@
 """Figures for the robot side of the tick: inverse kinematics and the pybullet stand-in.
 
 Prints per-call times (p50/p99/p999/max, microseconds) of ``forward``, ``inverse_nearest``
-(alone and with the ``i``-packet conversion in front), and of one ``RobotSim`` period
+(alone and with the ``i``-packet conversion in front), of ``nearest_reachable_values`` (the
+loop's: reachable poses, and the same poses pushed 0.5 m beyond the workspace's edge, brought
+back), and of one ``RobotSim`` period
 (command + step + read), and the tracking error of the simulated servo on a smooth in-limit
 trajectory. Figures, not assertions: the machine is shared and noisy.
 
@@ -27,6 +29,7 @@ from c5g_client.kinematics import (
     pose_from_cartesian_values,
     pose_to_cartesian_values,
 )
+from c5g_client.kinematics.reach import nearest_reachable_values
 from c5g_client.profile import RobotProfile, load_profile
 from c5g_client.sim import RobotSim
 
@@ -95,6 +98,16 @@ def bench_kinematics(profile: RobotProfile, count: int, rng: np.random.Generator
     def fk(i: int) -> object:
         return forward(joints[i], profile.geometry)
 
+    def reachable(i: int) -> object:
+        return nearest_reachable_values(values[i], currents[i], profile, out)
+
+    far = [v.copy() for v in values]
+    for v in far:
+        v[:3] += 500.0 * v[:3] / np.linalg.norm(v[:3])  # 0.5 m further out from the base
+
+    def brought_back(i: int) -> object:
+        return nearest_reachable_values(far[i], currents[i], profile, out)
+
     print(f"kinematics, {count} random reachable poses (FK of random in-limit joints)")
     for label, function in (
         ("forward", fk),
@@ -102,6 +115,8 @@ def bench_kinematics(profile: RobotProfile, count: int, rng: np.random.Generator
         ("inverse_nearest (seed = home)", from_home),
         ("pose_from_cartesian + nearest", from_values),
         ("inverse_nearest_values", from_values_scalar),
+        ("nearest_reachable_values", reachable),
+        ("  ... 0.5 m out of reach", brought_back),
     ):
         samples, cpu_us = _time_calls(function, count)
         print(f"  {label:<32}{_percentiles_us(samples)}  cpu mean {cpu_us:6.2f} us")

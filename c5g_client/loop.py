@@ -8,8 +8,9 @@ A tick is the named steps of SPEC section 6, each a method with one job, in this
 2. ``_target``: the modality gate first (LISTEN, or after a fault: the packet is ``ignored``, no
    inverse kinematics is computed for it); then the target stage (IK of an ``i`` pose nearest the
    current command, modality, limits clamp); a new target goes to the interpolator at once, from
-   its current state (no stop between); a pose with no solution is ``rejected`` (the stage counts
-   it in ``ik_unreachable``) and the last target is kept;
+   its current state (no stop between); a packet with no target (an ``i`` pose in a relative or
+   additive modality: the stage counts it in ``ik_unreachable``) is ``rejected`` and the last
+   target is kept (an unreachable pose is not: the stage brings it back into the workspace);
 3. ``_watchdog``: no valid packet for the stale timeout, or no link, turns the target into a
    smooth stop (``hold``), once per hold episode (``watchdog_holds``); a packet that comes back
    continues from the current state, so there is no jump;

@@ -4,12 +4,14 @@ post-mortems. Written after the run, never from inside a tick.
 The report's keys are a contract (`REPORT_KEYS`, `PACKET_KEYS`, `LINK_KEYS`); extra keys are
 added beside them: ``packets.ik_unreachable`` and ``packets.clamped`` (sub-counts, see below),
 ``exec_parts_us`` (per-part execution time), ``post_mortem``, ``interpolator``, ``profile``,
-``tracking_error_rad``, ``notes``, ``link.connect_failures`` (connect attempts that failed).
+``tracking_error_rad``, ``notes``, ``link.connect_failures`` (connect attempts that failed), and
+for the Comau ``packets.ik_brought_back`` with the ``ik_brought_back`` section (poses brought
+back into the workspace, counted by distance: `c5g_client.target`).
 
 Packet accounting as the loop keeps it: ``received = applied + superseded + stale + ignored +
-rejected``. A packet whose pose has no inverse-kinematics solution within the limits is counted in
-``rejected`` (it failed validation, its target is not applied: the last target is kept) and also in
-``ik_unreachable``; a target clamped to the joint limits is ``applied`` and also counted in
+rejected``. An ``i`` packet that has no target (a pose in a relative or additive modality) is
+counted in ``rejected`` (the last target is kept) and also in ``ik_unreachable``; a target clamped
+to the joint limits, or a pose brought back into the workspace, is ``applied`` and also counted in
 ``clamped``. A packet that arrives while the modality is LISTEN, or after a timeout fault when no
 target is applied any more, is ``ignored``.
 """

@@ -53,6 +53,9 @@ def summarize(
     packets = {key: counters[key] for key in PACKET_KEYS}
     packets["ik_unreachable"] = loop.stage.ik_unreachable
     packets["clamped"] = loop.stage.clamped
+    brought_back = getattr(loop.stage, "brought_back", None)  # the Comau's ik stage
+    if brought_back is not None:
+        packets["ik_brought_back"] = brought_back
     packets.update({key: counters[key] for key in _LINK_DETAIL_KEYS if key in counters})
     return RunSummary(
         period_s=deadlines.period_ns / 1e9,
@@ -86,6 +89,9 @@ def summarize(
 def _sections(loop: ControlLoop, end_ns: int) -> dict[str, dict[str, float | int]]:
     """The report's ``override`` section, and ``state_stream`` when it was on."""
     sections = {"override": loop.override.summary(end_ns).as_dict()}
+    report_section = getattr(loop.stage, "report_section", None)  # the Comau's ik stage
+    if report_section is not None:
+        sections["ik_brought_back"] = report_section()
     if loop.state is not None:
         sections["state_stream"] = loop.state.summary().as_dict()
     return sections

@@ -8,6 +8,7 @@ takes a scripted time on the fake clock, so every late tick and overrun is place
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -368,8 +369,9 @@ def cartesian(seq: int, values: list[float]) -> Packet:
 
 
 def test_ik_targets_and_unreachable_poses_are_accounted(profile: RobotProfile) -> None:
-    """An ``i`` packet's pose becomes the nearest joint solution; a pose out of reach is counted
-    rejected (and ik_unreachable) and the last target is kept."""
+    """An ``i`` packet's pose becomes the nearest joint solution; a pose out of reach becomes the
+    nearest reachable one (SPEC 6 step 2): applied, counted in clamped and ik_brought_back, its
+    wrist centre brought back along the line to the shoulder, its orientation kept."""
     reachable = [700.0, 100.0, 1000.0, 0.0, 180.0, 0.0]
     out_of_reach = [5000.0, 0.0, 0.0, 0.0, 180.0, 0.0]
 
@@ -379,13 +381,26 @@ def test_ik_targets_and_unreachable_poses_are_accounted(profile: RobotProfile) -
     loop, _ = make_loop(profile, ticks=400, packets=packets)
     summary = run(loop)
     p = summary.packets
-    assert p["ik_unreachable"] == 100
-    assert p["rejected"] == 100
-    assert p["applied"] == 300
+    assert (p["ik_unreachable"], p["rejected"], p["applied"]) == (0, 0, 400)
+    assert p["clamped"] == p["ik_brought_back"] == 100
     assert identity_holds(summary)
-    position_m, rotation = forward(summary.trace.target[-1], profile.geometry)
+    down = zyz_deg_to_matrix(0.0, 180.0, 0.0)
+    position_m, rotation = forward(summary.trace.target[-2], profile.geometry)
     assert np.allclose(position_m * 1000.0, reachable[:3], atol=1e-6)
-    assert np.allclose(rotation, zyz_deg_to_matrix(0.0, 180.0, 0.0), atol=1e-9)
+    assert np.allclose(rotation, down, atol=1e-9)
+    position_m, rotation = forward(summary.trace.target[-1], profile.geometry)
+    assert np.allclose(rotation, down, atol=1e-9)
+    wrist = position_m - profile.geometry.c4_m * rotation[:, 2]
+    asked = np.array(out_of_reach[:3]) / 1000.0 - profile.geometry.c4_m * down[:, 2]
+    shoulder = np.array([profile.geometry.a1_m, 0.0, profile.geometry.c1_m])
+    reach = profile.geometry.c2_m + math.hypot(profile.geometry.a2_m, profile.geometry.c3_m)
+    assert np.linalg.norm(wrist - shoulder) == pytest.approx(reach - 1e-3, abs=1e-9)
+    towards = (asked - shoulder) / np.linalg.norm(asked - shoulder)
+    assert np.allclose((wrist - shoulder) / np.linalg.norm(wrist - shoulder), towards, atol=1e-9)
+    section = summary.sections["ik_brought_back"]
+    brought_back_mm = 1000.0 * float(np.linalg.norm(asked - wrist))
+    assert section["max_mm"] == pytest.approx(brought_back_mm, rel=1e-9)
+    assert section["count_by_mm"][">=1000"] == 100
 
 
 def test_the_trajectory_csv_never_leaves_the_limits(profile: RobotProfile, tmp_path: Path) -> None:

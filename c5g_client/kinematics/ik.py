@@ -22,6 +22,11 @@ from c5g_client.kinematics.geometry import (
     opw_constants,
 )
 from c5g_client.kinematics.rotations import SINGULAR_SIN, FloatArray, floats, zyz
+from c5g_client.kinematics.singular import (
+    WRIST_FOLLOW_SIN,
+    shoulder_plane,
+    wrist_near_singularity,
+)
 
 
 class LimitedArm(Protocol):
@@ -66,18 +71,26 @@ def _acos(x: float) -> float:
 
 
 def _arms(
-    k: OpwConstants, cx: float, cy: float, cz: float, t1_hint: float
+    k: OpwConstants, cx: float, cy: float, cz: float, t1_hint: float, follow: bool = False
 ) -> list[tuple[float, float, float]]:
-    """The arm angles (theta1, theta2, theta3) for a wrist centre: up to four (none: too far)."""
-    radial_sq = cx * cx + cy * cy - k.b * k.b
-    if radial_sq < 0.0:
-        return []
-    nx1 = math.sqrt(radial_sq) - k.a1
-    tmp2 = math.atan2(k.b, nx1 + k.a1)
-    on_axis = cx * cx + cy * cy < SHOULDER_SINGULAR_M * SHOULDER_SINGULAR_M
-    tmp1 = t1_hint + tmp2 if on_axis else math.atan2(cy, cx)
-    t1_i = tmp1 - tmp2
-    t1_ii = tmp1 + tmp2 - math.pi
+    """The arm angles (theta1, theta2, theta3) for a wrist centre: up to four (none: too far).
+
+    ``follow``: near axis 1 (an arm with no lateral offset), the plane blended from ``t1_hint``
+    (`singular.shoulder_plane`), the wrist centre reached in it."""
+    plane = shoulder_plane(cx, cy, t1_hint) if follow and k.b == 0.0 else None
+    if plane is not None:
+        nx1 = cx * math.cos(plane) + cy * math.sin(plane) - k.a1  # signed: either side of axis 1
+        t1_i, t1_ii = plane, plane - math.pi
+    else:
+        radial_sq = cx * cx + cy * cy - k.b * k.b
+        if radial_sq < 0.0:
+            return []
+        nx1 = math.sqrt(radial_sq) - k.a1
+        tmp2 = math.atan2(k.b, nx1 + k.a1)
+        on_axis = cx * cx + cy * cy < SHOULDER_SINGULAR_M * SHOULDER_SINGULAR_M
+        tmp1 = t1_hint + tmp2 if on_axis else math.atan2(cy, cx)
+        t1_i = tmp1 - tmp2
+        t1_ii = tmp1 + tmp2 - math.pi
     tmp3 = cz - k.c1
     tmp4 = nx1 + 2.0 * k.a1
     s1_sq = nx1 * nx1 + tmp3 * tmp3
@@ -102,9 +115,12 @@ def _arms(
 
 
 def _wrists(
-    t1: float, t23: float, r: Sequence[float], t4_hint: float
+    t1: float, t23: float, r: Sequence[float], t4_hint: float, follow: bool = False
 ) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
-    """The two wrist solutions (theta4, theta5, theta6) for an arm solution."""
+    """The two wrist solutions (theta4, theta5, theta6) for an arm solution.
+
+    ``follow``: near the wrist singularity, joint 4 held at (or blended from) ``t4_hint`` and
+    joints 5 and 6 fitted to it (`singular.wrist_near_singularity`)."""
     s1, c1, s23, c23 = math.sin(t1), math.cos(t1), math.sin(t23), math.cos(t23)
     # R_ce = R_0c^T @ R, only the elements that are needed.
     u, v, w = c1 * c23, s1 * c23, -s23
@@ -113,6 +129,14 @@ def _wrists(
     e23 = -s1 * r[2] + c1 * r[5]
     e33 = x * r[2] + y * r[5] + z * r[8]
     sin5 = math.hypot(e13, e23)
+    if follow and sin5 < WRIST_FOLLOW_SIN:
+        rce = (
+            u * r[0] + v * r[3] + w * r[6], u * r[1] + v * r[4] + w * r[7], e13,
+            -s1 * r[0] + c1 * r[3], -s1 * r[1] + c1 * r[4], e23,
+            0.0, 0.0, e33,
+        )  # fmt: skip
+        t4, t5, t6 = near = wrist_near_singularity(sin5, rce, t4_hint)
+        return near, (t4 + math.pi, -t5, t6 - math.pi)
     t5 = math.atan2(sin5, e33)
     if sin5 >= SINGULAR_SIN:
         e31 = x * r[0] + y * r[3] + z * r[6]
@@ -221,13 +245,40 @@ def inverse_nearest_values(
     return _nearest(position, rotation, floats(q_current_rad, 6), profile, out)
 
 
-def _nearest(
+def _fit_or_clamp(q: float, current: float, low: float, high: float) -> tuple[float, float]:
+    """`_fit`, or when no equivalent is inside [low, high]: the equivalent nearest the limits,
+    clamped; returns (value, how far it was clamped)."""
+    fitted = _fit(q, current, low, high)
+    if fitted == fitted:
+        return fitted, 0.0
+    q0 = q + TWO_PI * round((current - q) / TWO_PI)
+    best_value, best_excess = q0, math.inf
+    for candidate in (q0, q0 - TWO_PI, q0 + TWO_PI):
+        value = min(max(candidate, low), high)
+        excess = abs(candidate - value)
+        if excess < best_excess:
+            best_value, best_excess = value, excess
+    return best_value, best_excess
+
+
+CLAMP_WEIGHT = 1e6
+"""With `clamp`, a radian clamped costs as much as a thousand radians of joint travel: the
+solution that needs the least clamping wins, then the nearest."""
+
+
+def solve_nearest(
     p: Sequence[float],
     r: Sequence[float],
     cur: Sequence[float],
     profile: LimitedArm,
-    out: FloatArray | None,
-) -> FloatArray | None:
+    *,
+    follow: bool = False,
+    clamp: bool = False,
+) -> tuple[float, ...] | None:
+    """The solution nearest ``cur``: exact and inside the limits (None if there is none); with
+    ``follow`` continuous near the wrist and shoulder singularities (`singular`); with ``clamp``
+    the joints that have no equivalent inside their limits are clamped (the arm first, then the
+    wrist solved for the clamped arm), so that any pose the arm's geometry reaches has one."""
     k = opw_constants(profile.geometry)
     low, high = _limits(profile)
     if not math.isfinite(sum(p) + sum(r) + sum(cur)):  # a nan or an inf anywhere
@@ -241,26 +292,57 @@ def _nearest(
     best: tuple[float, ...] | None = None
     best_cost = math.inf
     c1, c2, c3, c4, c5, c6 = cur
-    for t1, t2, t3 in _arms(k, cx, cy, cz, t1_hint):
+    for t1, t2, t3 in _arms(k, cx, cy, cz, t1_hint, follow):
         # The arm joints first, the elbow (the most often out of its limits) before the others:
         # a wrist is only solved for an arm inside its limits. nan compares false: out.
-        q3 = _fit((t3 - offsets[2]) * signs[2], c3, low[2], high[2])
-        if q3 != q3:
-            continue
-        q2 = _fit((t2 - offsets[1]) * signs[1], c2, low[1], high[1])
-        q1 = _fit((t1 - offsets[0]) * signs[0], c1, low[0], high[0])
+        if clamp:
+            (q3, x3), (q2, x2), (q1, x1) = (
+                _fit_or_clamp((t - offsets[j]) * signs[j], cur[j], low[j], high[j])
+                for j, t in ((2, t3), (1, t2), (0, t1))
+            )
+            excess = x1 * x1 + x2 * x2 + x3 * x3
+            if excess:  # the wrist of the arm that is there
+                t1 = signs[0] * q1 + offsets[0]
+                t2 = signs[1] * q2 + offsets[1]
+                t3 = signs[2] * q3 + offsets[2]
+        else:
+            q3 = _fit((t3 - offsets[2]) * signs[2], c3, low[2], high[2])
+            if q3 != q3:
+                continue
+            q2 = _fit((t2 - offsets[1]) * signs[1], c2, low[1], high[1])
+            q1 = _fit((t1 - offsets[0]) * signs[0], c1, low[0], high[0])
+            excess = 0.0
         d1, d2, d3 = q1 - c1, q2 - c2, q3 - c3
-        arm_cost = d1 * d1 + d2 * d2 + d3 * d3
+        arm_cost = d1 * d1 + d2 * d2 + d3 * d3 + CLAMP_WEIGHT * excess
         if not arm_cost < best_cost:
             continue
-        for t4, t5, t6 in _wrists(t1, t2 + t3, r, t4_hint):
-            q4 = _fit((t4 - offsets[3]) * signs[3], c4, low[3], high[3])
-            q5 = _fit((t5 - offsets[4]) * signs[4], c5, low[4], high[4])
-            q6 = _fit((t6 - offsets[5]) * signs[5], c6, low[5], high[5])
+        for t4, t5, t6 in _wrists(t1, t2 + t3, r, t4_hint, follow):
+            if clamp:
+                (q4, x4), (q5, x5), (q6, x6) = (
+                    _fit_or_clamp((t - offsets[j]) * signs[j], cur[j], low[j], high[j])
+                    for j, t in ((3, t4), (4, t5), (5, t6))
+                )
+                wrist_excess = x4 * x4 + x5 * x5 + x6 * x6
+            else:
+                q4 = _fit((t4 - offsets[3]) * signs[3], c4, low[3], high[3])
+                q5 = _fit((t5 - offsets[4]) * signs[4], c5, low[4], high[4])
+                q6 = _fit((t6 - offsets[5]) * signs[5], c6, low[5], high[5])
+                wrist_excess = 0.0
             d4, d5, d6 = q4 - c4, q5 - c5, q6 - c6
-            cost = arm_cost + d4 * d4 + d5 * d5 + d6 * d6
+            cost = arm_cost + d4 * d4 + d5 * d5 + d6 * d6 + CLAMP_WEIGHT * wrist_excess
             if cost < best_cost:
                 best, best_cost = (q1, q2, q3, q4, q5, q6), cost
+    return best
+
+
+def _nearest(
+    p: Sequence[float],
+    r: Sequence[float],
+    cur: Sequence[float],
+    profile: LimitedArm,
+    out: FloatArray | None,
+) -> FloatArray | None:
+    best = solve_nearest(p, r, cur, profile)
     if best is None:
         return None
     if out is None:
