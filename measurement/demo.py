@@ -1,8 +1,8 @@
 """`teleop-demo`: the server and the client as two real processes, then the run's numbers and plots.
 
     teleop-demo [--robot {comau,nao}] [--source SPEC] [--noise-mm SIGMA] [--mode {joints,ik}]
-                [--thesis] [--filter NAME] [--duration S] [--out DIR] [--no-realtime] [--scene FILE]
-                [--no-plots] [--no-video]
+                [--thesis] [--filter NAME] [--wrist NAME] [--duration S] [--out DIR]
+                [--no-realtime] [--scene FILE] [--no-plots] [--no-video]
 
 With ``--robot nao`` the pair is `teleop-server --robot nao` (with the bundled spoken script) and
 `nao-client`; the summary adds the imitation's lag and the walk, the plots the walk commands and
@@ -19,7 +19,10 @@ logs, ``summary.json``, the PNG plots, ``run.mcap`` (ROS 2 messages, `visual.mca
 ``run.mp4`` (`teleop-render` of the first seconds; ``--no-video`` skips it); it ends by listing
 the files it wrote, the video first. In joints mode it also measures the operator-to-robot lag:
 the operator's unfiltered joints of each packet's frame are recomputed from the same source
-(`measurement.operator_reference`) and aligned with the measured joints. Both processes run with
+(`measurement.operator_reference`) and aligned with the measured joints, and the wrist's jumps and
+wrist error are given (`run_summary.wrist_figures`); in ik mode the flange's lag behind the
+operator's unfiltered targets, in mm, and the longest stretch without a new target
+(`measurement.ik_run`). Both processes run with
 their defaults (the One Euro filter and velocity feed-forward); `--thesis` runs the thesis's
 settings instead (the moving average of eq. 4.13 on the server, no feed-forward on the client).
 
@@ -114,6 +117,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="packet mode (joints)")  # fmt: skip
     p.add_argument("--filter", choices=("moving-average", "one-euro", "none"), default=None,
                    help="the server's filter (default: the server's own)")  # fmt: skip
+    p.add_argument("--wrist", choices=("continuous", "thesis"), default=None,
+                   help="the server's wrist, joints mode (default: the server's own)")  # fmt: skip
     p.add_argument("--duration", type=number(gt=0), default=DEFAULT_DURATION_S, metavar="S",
                    help=f"client run time in seconds ({DEFAULT_DURATION_S:g})")  # fmt: skip
     p.add_argument("--out", type=Path, default=None, metavar="DIR",
@@ -212,20 +217,35 @@ def _discard_logs_only(out: Path, created: bool) -> None:
         out.rmdir()
 
 
-def _operator(args: argparse.Namespace, out: Path) -> tuple[Any, Any]:
-    """The operator's joints of every packet sent (the Comau in joints mode), and the robot's
-    limits (a NAO run has its own reference: `measurement.nao_run`)."""
-    if args.mode != "joints" or args.robot != "comau":
-        return None, None
+def _operator(args: argparse.Namespace, out: Path) -> dict[str, Any]:
+    """The operator's side of the lag (the Comau's; a NAO run has its own reference:
+    `measurement.nao_run`), as `run_summary.analyse`'s keywords: in joints mode the operator's
+    joints and hand of every packet sent and the robot's limits; in ik mode the operator's
+    unfiltered targets and the robot's geometry."""
+    if args.robot != "comau":
+        return {}
     from c5g_client.profile import load_profile
     from measurement.latency import read_send_log
-    from measurement.operator_reference import operator_joints
 
     send = read_send_log(out / SEND_LOG)
     if not len(send):
-        return None, None
+        return {}
     count = int(send.seq[-1])
-    return operator_joints(source_spec(args.source), count, noise_mm=args.noise_mm), load_profile()
+    spec = source_spec(args.source)
+    profile = load_profile()
+    if args.mode == "ik":
+        from measurement.demo_pair import DEMO_IK_OFFSET_MM
+        from measurement.ik_run import operator_targets_mm
+
+        x, y, z = (float(v) for v in DEMO_IK_OFFSET_MM)
+        targets = operator_targets_mm(spec, count, noise_mm=args.noise_mm, ik_offset_mm=(x, y, z))
+        return {"ik_targets": targets, "geometry": profile.geometry}
+    from measurement.operator_reference import operator_joints_and_hands
+
+    joints, hands = operator_joints_and_hands(
+        spec, count, noise_mm=args.noise_mm, wrist=args.wrist or "continuous"
+    )
+    return {"operator": joints, "limits": profile, "hands": hands}
 
 
 def _check_arguments(args: argparse.Namespace) -> None:
@@ -243,6 +263,8 @@ def _check_arguments(args: argparse.Namespace) -> None:
         raise UsageError("--scene watches the Comau: it does not apply to --robot nao")
     if args.thesis and args.filter is not None:
         raise UsageError("--thesis sets the filter (the moving average): drop --filter")
+    if args.wrist is not None and (args.mode != "joints" or args.robot != "comau"):
+        raise UsageError("--wrist is the Comau's joints mode's: it does not apply here")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -263,9 +285,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             args.state_port = free_port() if args.scene is not None else None
             print(f"teleop-demo: writing to {out}", file=sys.stderr)
             pair = run_pair(args, out, progress)
-            operator, limits = _operator(args, out)
             analysis = analyse(
-                out / REPORT, out / TRAJECTORY, out / SEND_LOG, operator=operator, limits=limits
+                out / REPORT, out / TRAJECTORY, out / SEND_LOG, **_operator(args, out)
             )
             if args.robot == "nao":
                 from measurement.nao_run import nao_analysis

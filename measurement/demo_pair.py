@@ -75,6 +75,8 @@ def _server_command(args: argparse.Namespace, out: Path) -> list[str]:
     ]  # fmt: skip
     if args.filter is not None:
         command += ["--filter", args.filter]
+    if getattr(args, "wrist", None) is not None:
+        command += ["--wrist", args.wrist]
     if args.robot == "nao":
         from measurement.nao_run import server_args
 

@@ -18,7 +18,9 @@ Rows: one per source and combination of filter, interpolator and feed-forward (`
 by default: the thesis's settings, the two other interpolators, and the new parts one by one);
 ``--filter``, ``--interpolator`` or ``--feedforward`` ask for every combination of the values
 given instead (feed-forward applies to Ruckig only). The synthetic operator runs once per
-``--noise-mm`` (default 0 and 10 mm). The figures of a row: `measurement.study_rows`.
+``--noise-mm`` (default 0 and 10 mm). ``--wrist`` is the server's (the continuous wrist by
+default, ``thesis`` for eqs. 4.9-4.12). The figures of a row: `measurement.study_rows`, the
+wrist's among them (jumps and wrist error of the targets sent, joints 4 and 5's lag).
 """
 
 from __future__ import annotations
@@ -51,6 +53,7 @@ from measurement.target_stream import (
     build_target_stream,
     tick_targets,
 )
+from measurement.wrist import WristFigures, figures_of
 from teleop_cli.errors import UsageError
 from teleop_cli.output import write_stdout
 from teleop_cli.parser import ArgumentParser, parse_arguments
@@ -129,9 +132,11 @@ def study(
     period_s: float = DEFAULT_PERIOD_S,
     combinations: Sequence[Combination] = COMBINATIONS,
     filter_settings: dict[str, FilterSettings] | None = None,
+    wrist: str = "continuous",
+    wrist_singular_deg: float = 10.0,
 ) -> SourceStudy:
     """Every combination on one source (`filter_settings` gives the parameters of a filter name;
-    default: each filter's defaults)."""
+    default: each filter's defaults; `wrist` and `wrist_singular_deg` the server's wrist)."""
     profile = profile or load_profile()
     settings = filter_settings or {}
     streams: dict[str, tuple[TargetStream, TickTargets]] = {}
@@ -143,10 +148,12 @@ def study(
         label = chosen.describe()
         if label not in streams:
             stream = build_target_stream(
-                spec, duration_s=duration_s, filter=chosen, noise_mm=noise_mm
-            )
+                spec, duration_s=duration_s, filter=chosen, noise_mm=noise_mm, wrist=wrist,
+                wrist_singular_deg=wrist_singular_deg,
+            )  # fmt: skip
             streams[label] = (stream, tick_targets(stream, profile, period_s, extra_ticks=extra))
         stream, ticks = streams[label]
+        sent = _wrist_sent(stream, wrist_singular_deg)
         cmd = run_interpolator(
             combo.interpolator, profile, period_s, ticks, feedforward=combo.feedforward
         )
@@ -161,6 +168,8 @@ def study(
                 ticks=ticks,
                 profile=profile,
                 period_s=period_s,
+                wrist_sent=sent,
+                band_deg=wrist_singular_deg,
             )
         )
     first_stream, first_ticks = next(iter(streams.values()))
@@ -173,6 +182,15 @@ def study(
     )
 
 
+def _wrist_sent(stream: TargetStream, band_deg: float) -> WristFigures | None:
+    """The wrist figures of the targets sent (jumps, wrist error), None without the hand."""
+    if stream.hand_u is None:
+        return None
+    t = stream.arrival_s
+    period = float(np.median(np.diff(t))) if t.shape[0] > 1 else 0.0
+    return figures_of(stream.values, stream.hand_u, duration_s=float(t[-1]) + period, band_deg=10.0)
+
+
 def _fmt(value: float | None, spec: str) -> str:
     return "n/a" if value is None else format(value, spec)
 
@@ -182,7 +200,8 @@ def markdown_table(results: Sequence[InterpolatorResult]) -> str:
     header = (
         "| source | filter | interpolator | feed-forward | operator lag (ms) | RMS err (deg) "
         "| RMS at lag (deg) | RMS jerk (deg/s³) | peak v/vmax | peak a/amax | peak j/jmax "
-        "| violations (p/v/a/j) | lag behind target (ms) | stops |"
+        "| violations (p/v/a/j) | lag behind target (ms) | stops "
+        "| wrist jumps/min | wrist err p50/p99 (deg) | lag j4/j5 (ms) | RMS j4/j5 (deg) |"
     )
     separator = "|" + "---|" * (header.count("|") - 1)
     lines = [header, separator]
@@ -197,9 +216,21 @@ def markdown_table(results: Sequence[InterpolatorResult]) -> str:
             f"| {r.peak_velocity_ratio:.2f} | {r.peak_acceleration_ratio:.2f} "
             f"| {_fmt(r.peak_jerk_ratio, '.2f')} "
             f"| {v['position']}/{v['velocity']}/{v['acceleration']}/{v['jerk']} "
-            f"| {_fmt(target_lag, '.0f')} | {r.stops} |"
+            f"| {_fmt(target_lag, '.0f')} | {r.stops} | {_wrist_cells(r)} |"
         )
     return "\n".join(lines)
+
+
+def _wrist_cells(r: InterpolatorResult) -> str:
+    sent = r.wrist_sent
+    lag4, lag5 = r.wrist_lag_ms
+    rms4, rms5 = r.wrist_rms_deg
+    if sent is None:
+        jumps, error = "n/a", "n/a"
+    else:
+        jumps = f"{sent.jumps_per_min:.1f}"
+        error = f"{_fmt(sent.error_p50_deg, '.2f')}/{_fmt(sent.error_p99_deg, '.2f')}"
+    return f"{jumps} | {error} | {_fmt(lag4, '.0f')}/{_fmt(lag5, '.0f')} | {rms4:.1f}/{rms5:.1f}"
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -221,6 +252,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="interpolators to combine (repeatable)")  # fmt: skip
     p.add_argument("--feedforward", action="append", choices=STUDY_FEEDFORWARD, default=None,
                    help="feed-forward to combine (repeatable; Ruckig only)")  # fmt: skip
+    p.add_argument("--wrist", choices=("continuous", "thesis"), default="continuous",
+                   help="the server's wrist (continuous)")  # fmt: skip
+    p.add_argument("--wrist-singular-deg", type=number(ge=0, le=45), default=10.0, metavar="DEG",
+                   help="the continuous wrist's singular band, and the band of the wrist "
+                   "figures (10)")  # fmt: skip
     p.add_argument("--filter-window", type=int, default=None, metavar="N",
                    help="the moving average's n (20)")  # fmt: skip
     p.add_argument("--one-euro-min-cutoff", type=float, default=None, metavar="HZ")
@@ -322,7 +358,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             for spec, sigma in runs:
                 studies.append(
                     study(spec, duration_s=args.duration, noise_mm=sigma, profile=profile,
-                          period_s=period_s, combinations=combinations, filter_settings=settings)
+                          period_s=period_s, combinations=combinations, filter_settings=settings,
+                          wrist=args.wrist, wrist_singular_deg=args.wrist_singular_deg)
                 )  # fmt: skip
         except MeasurementError as exc:
             print(f"c5g-compare-interpolators: error: {exc}", file=sys.stderr)

@@ -12,6 +12,8 @@ has no operator joints.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import numpy.typing as npt
 
@@ -27,6 +29,14 @@ def operator_joints(
     spec: str, count: int, *, noise_mm: float = 0.0, arm: str = "left"
 ) -> FloatArray:
     """The unfiltered joints of the first `count` valid frames of the source, looped."""
+    return operator_joints_and_hands(spec, count, noise_mm=noise_mm, arm=arm)[0]
+
+
+def operator_joints_and_hands(
+    spec: str, count: int, *, noise_mm: float = 0.0, arm: str = "left", wrist: str = "continuous"
+) -> tuple[FloatArray, FloatArray]:
+    """The unfiltered joints of the first `count` valid frames of the source, looped, and the
+    operator's hand in the forearm frame of each (SPEC 4's `u`, NaN rows where it had none)."""
     from teleop_server.errors import TeleopServerError
     from teleop_server.filter import FilterSettings
     from teleop_server.pipeline import TargetPipeline
@@ -34,10 +44,12 @@ def operator_joints(
     from teleop_server.sources import open_source
 
     rows: list[tuple[float, ...]] = []
+    hands: list[tuple[float, float, float]] = []
+    nan = (math.nan, math.nan, math.nan)
     try:
         source = open_source(spec, noise_mm=noise_mm)
         pipeline = TargetPipeline(
-            RetargetConfig(mode="joints", arm=arm),  # type: ignore[arg-type]
+            RetargetConfig(mode="joints", arm=arm, wrist=wrist),  # type: ignore[arg-type]
             filter=FilterSettings(kind="none"),
         )
         while len(rows) < count:
@@ -46,13 +58,25 @@ def operator_joints(
                 result = pipeline.process(frame)
                 if result is not None:
                     rows.append(result[1])
+                    hands.append(pipeline.retargeter.forearm_u or nan)
                     if len(rows) == count:
                         break
             if len(rows) == before:
                 raise LogError(f"{spec}: no valid frames")
     except TeleopServerError as exc:
         raise LogError(f"cannot read the source {spec}: {exc}") from exc
-    return np.asarray(rows, dtype=np.float64).reshape(-1, 6)
+    joints = np.asarray(rows, dtype=np.float64).reshape(-1, 6)
+    return joints, np.asarray(hands, dtype=np.float64).reshape(-1, 3)
+
+
+def newest_rows(send: SendRecords, tick_ns: IntArray) -> IntArray:
+    """Per tick (monotonic start times): the row (``seq - 1``) of the newest frame that had
+    entered the server by then; the first frame's before any."""
+    if send.seq.shape[0] == 0:
+        raise LogError("the send log is empty")
+    newest = np.searchsorted(send.frame_ns, tick_ns, side="right") - 1
+    rows: IntArray = send.seq[np.maximum(newest, 0)] - 1
+    return rows
 
 
 def operator_at_ticks(
@@ -63,10 +87,7 @@ def operator_at_ticks(
 ) -> FloatArray:
     """Per tick (monotonic start times): the operator's joints of the newest frame that had
     entered the server by then (`joints` row ``seq - 1``), clamped; the first frame's before any."""
-    if send.seq.shape[0] == 0:
-        raise LogError("the send log is empty")
-    newest = np.searchsorted(send.frame_ns, tick_ns, side="right") - 1
-    rows = send.seq[np.maximum(newest, 0)] - 1
+    rows = newest_rows(send, tick_ns)
     if np.any(rows >= joints.shape[0]):
         raise LogError("the send log has more packets than the source's frames given")
     clipped: FloatArray = np.clip(joints[rows], limits.position_min_rad, limits.position_max_rad)

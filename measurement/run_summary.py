@@ -22,8 +22,9 @@ from measurement.latency import (
     read_send_log,
     tick_start_ns,
 )
-from measurement.operator_reference import operator_at_ticks
+from measurement.operator_reference import newest_rows, operator_at_ticks
 from measurement.tracking import LAG_START_S, MAX_LAG_S, operator_lag, tracking_error
+from measurement.wrist import figures_of, wrist_error_deg
 
 FloatArray = npt.NDArray[np.float64]
 JOINTS = 6
@@ -31,7 +32,7 @@ JOINTS = 6
 CLIENT_KEYS = (
     "period_s", "duration_s", "ticks", "deadline_misses", "max_consecutive_misses",
     "skipped_releases", "wake_latency_us", "exec_time_us", "exec_parts_us", "packets", "link",
-    "scheduling", "modality", "faults", "interpolator",
+    "scheduling", "modality", "faults", "interpolator", "ik_brought_back",
 )  # fmt: skip
 ACCOUNTED = ("applied", "superseded", "stale", "ignored", "rejected")
 
@@ -74,10 +75,17 @@ def analyse(
     *,
     operator: FloatArray | None = None,
     limits: JointLimits | None = None,
+    hands: FloatArray | None = None,
+    ik_targets: FloatArray | None = None,
+    geometry: Any = None,
+    band_deg: float = 10.0,
 ) -> dict[str, Any]:
     """Everything the summary needs: the report, the trajectory arrays, the end-to-end join, and
     with `operator` (the operator's joints by ``seq``, `operator_reference.operator_joints`) and
-    `limits` the operator-to-robot lag of the measured joints."""
+    `limits` the operator-to-robot lag of the measured joints; with `hands` (the operator's `u`
+    by ``seq``) the wrist's figures (`wrist_figures`); in ik mode with `ik_targets` (the
+    operator's unfiltered x, y, z by ``seq``) and the robot's `geometry` the flange's
+    (`measurement.ik_run`)."""
     report = read_report(report_path)
     traj = read_csv(trajectory_path)
     send = read_send_log(send_log_path)
@@ -107,9 +115,24 @@ def analyse(
             traj["meas"][caught_up:], reference[caught_up:], period_s,
             min(round(MAX_LAG_S / period_s), ticks // 2),
         )  # fmt: skip
+    joined_ok = t0_source != "none" and len(send) > 0
+    wrist = None
+    if hands is not None and joined_ok:
+        wrist = wrist_figures(traj, send, hands, rel_ns + t0, caught_up, band_deg)
+    flange = None
+    if ik_targets is not None and geometry is not None and joined_ok:
+        from measurement.ik_run import flange_following
+
+        flange = flange_following(
+            t_s=traj["t_s"], seq=traj["seq"], target_rad=traj["target"], meas_rad=traj["meas"],
+            tick_ns=rel_ns + t0, send=send, targets_mm=ik_targets, geometry=geometry,
+            period_s=period_s, from_tick=caught_up, max_lag_ticks=round(MAX_LAG_S / period_s),
+        ).as_dict()  # fmt: skip
     return {
         "operator_lag": lag,
         "operator_lag_from_tick": caught_up,
+        "wrist": wrist,
+        "flange": flange,
         "report": report,
         "trajectory": traj,
         "end_to_end": joined,
@@ -120,6 +143,40 @@ def analyse(
         "meas_vs_cmd": tracking_error(traj["meas"][first:], traj["cmd"][first:]),
         "tracked_ticks": int(traj["seq"].shape[0] - first),
     }
+
+
+def wrist_figures(
+    traj: Mapping[str, Any],
+    send: Any,
+    hands: FloatArray,
+    tick_ns: npt.NDArray[np.int64],
+    from_tick: int,
+    band_deg: float,
+) -> dict[str, Any]:
+    """The wrist of a joints-mode run: jumps and wrist error of the targets applied (one row per
+    applied packet, with its frame's `u`), and the robot's wrist error (the measured joints at
+    each tick from `from_tick`, against the `u` of the newest frame by then), outside the band."""
+    seq = traj["seq"]
+    changed = np.flatnonzero(np.diff(seq) != 0) + 1
+    changed = changed[seq[changed] > 0]
+    if changed.size == 0 or np.any(seq[changed] > hands.shape[0]):
+        return {"targets": None, "robot_error_deg": None}
+    t = traj["t_s"][changed]
+    period = float(np.median(np.diff(t))) if t.size > 1 else 0.0
+    targets = figures_of(
+        traj["target"][changed], hands[seq[changed] - 1],
+        duration_s=float(t[-1] - t[0]) + period, band_deg=band_deg,
+    )  # fmt: skip
+    rows = newest_rows(send, tick_ns)
+    error = wrist_error_deg(
+        traj["meas"][from_tick:], hands[np.minimum(rows, hands.shape[0] - 1)][from_tick:], band_deg
+    )
+    robot = (
+        {"p50": float(np.percentile(error, 50)), "p99": float(np.percentile(error, 99))}
+        if error.size
+        else None
+    )
+    return {"targets": targets.as_dict(), "robot_error_deg": robot}
 
 
 def summary_json(
@@ -155,6 +212,8 @@ def summary_json(
             **analysis["operator_lag"].as_dict(),
             "from_s": analysis["operator_lag_from_tick"] * float(report.get("period_s") or 0),
         },
+        "wrist": analysis.get("wrist"),
+        "flange": analysis.get("flange"),
         "tracking_error_deg": {
             "ticks": analysis["tracked_ticks"],
             "cmd_vs_target": analysis["cmd_vs_target"].as_dict(),
@@ -212,7 +271,13 @@ def format_table(summary: Mapping[str, Any]) -> str:
         + ", ".join(f"{k} {p.get(k)}" for k in PACKET_KEYS if k != "received")
         + f"; received = sum: {'yes' if acc['received_equals_sum'] else 'NO'}",
         f"    of which ik_unreachable {p.get('ik_unreachable', 'n/a')} (in rejected), "
-        f"clamped {p.get('clamped', 'n/a')} (in applied)",
+        f"clamped {p.get('clamped', 'n/a')} (in applied"
+        + (
+            f"; {p['ik_brought_back']} ik poses brought back into the workspace, "
+            f"by up to {float((c.get('ik_brought_back') or {}).get('max_mm', 0.0)):.0f} mm)"
+            if p.get("ik_brought_back")
+            else ")"
+        ),
         f"  end-to-end us        {_pct(e2e['frame_to_applied_us'])}  "
         f"({e2e['applied_packets']} packets"
         + (", t0 estimated: low by the fastest one" if e2e["t0"] != "report" else "")
@@ -231,7 +296,12 @@ def format_table(summary: Mapping[str, Any]) -> str:
     ]
     lag = summary.get("operator_lag")
     position = next(i for i, line in enumerate(lines) if line.startswith("  tracking deg"))
-    lines[position:position] = _operator_lines(lag)
+    if summary["mode"] == "ik":
+        from measurement.ik_run import format_flange
+
+        lines[position:position] = format_flange(summary.get("flange"))
+    else:
+        lines[position:position] = _operator_lines(lag) + _wrist_lines(summary.get("wrist"))
     faults = c.get("faults") or []
     if faults:
         lines.append(f"  faults               {faults}")
@@ -240,6 +310,27 @@ def format_table(summary: Mapping[str, Any]) -> str:
 
 def _ms(value: float | None) -> str:
     return "n/a" if value is None else f"{value:.0f}"
+
+
+def _wrist_lines(wrist: Mapping[str, Any] | None) -> list[str]:
+    """The wrist block of the table (joints mode)."""
+    if not wrist or wrist.get("targets") is None:
+        return []
+    t = wrist["targets"]
+    e = t["error_deg"]
+    robot = wrist.get("robot_error_deg") or {}
+
+    def deg(value: float | None) -> str:
+        return "n/a" if value is None else f"{value:.2f}"
+
+    return [
+        f"  wrist                {t['jumps']} jumps in the targets applied "
+        f"({t['jumps_per_min']:.1f}/min: joint 4 or 5 by > 45° in a packet, bend > "
+        f"{2 * t['band_deg']:g}°)",
+        f"    wrist error deg    targets p50 {deg(e['p50'])} p99 {deg(e['p99'])}; robot (measured) "
+        f"p50 {deg(robot.get('p50'))} p99 {deg(robot.get('p99'))}; outside the "
+        f"{t['band_deg']:g}° band",
+    ]
 
 
 def _operator_lines(lag: Mapping[str, Any] | None) -> list[str]:

@@ -12,7 +12,11 @@ Figures, per row:
   the time to settle within `SETTLE_TOLERANCE_DEG` of the last target, the stops;
 - the command itself (finite differences): the peak velocity, acceleration and jerk as a fraction
   of the profile's limits, the samples beyond them (`violations`), and the RMS jerk over the
-  joints that move (its roughness: a filter that lets the noise through shows here).
+  joints that move (its roughness: a filter that lets the noise through shows here);
+- the wrist (`measurement.wrist`): the jumps of the targets sent and their wrist error (SPEC 4,
+  outside the singular band), the wrist error of the command (the robot's wrist against the
+  operator's hand, tick by tick from `LAG_START_S`), and the lag and RMS error of joints 4 and 5
+  (from the per-joint figures against the operator).
 """
 
 from __future__ import annotations
@@ -37,6 +41,7 @@ from measurement.tracking import (
     operator_lag,
     tracking_error,
 )
+from measurement.wrist import WristFigures, wrist_error_deg
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -78,6 +83,20 @@ class InterpolatorResult:
     violations: dict[str, int]
     stops: int
     """Times the command came to a standstill while still away from the target in force."""
+    wrist_sent: WristFigures | None = None
+    """The targets sent: jumps and wrist error (None: not measured)."""
+    wrist_cmd_error_deg: tuple[float, float] | None = None
+    """The command's wrist error p50, p99 (deg), outside the band (None: no tick outside it)."""
+
+    @property
+    def wrist_lag_ms(self) -> tuple[float | None, float | None]:
+        """Joints 4 and 5's lag behind the operator (ms; None: the joint does not move)."""
+        return self.operator.joint_lag_ms[3], self.operator.joint_lag_ms[4]
+
+    @property
+    def wrist_rms_deg(self) -> tuple[float, float]:
+        """Joints 4 and 5's RMS error against the operator at zero delay (deg)."""
+        return self.operator.joint_rms_err_deg[3], self.operator.joint_rms_err_deg[4]
 
     @property
     def violation_count(self) -> int:
@@ -107,6 +126,14 @@ class InterpolatorResult:
                 "rms_err_at_lag_deg": self.aligned_rms_deg,
                 "settle_s": self.settle_s,
                 "stops": self.stops,
+            },
+            "wrist": {
+                "sent": None if self.wrist_sent is None else self.wrist_sent.as_dict(),
+                "cmd_error_deg": None
+                if self.wrist_cmd_error_deg is None
+                else dict(zip(("p50", "p99"), self.wrist_cmd_error_deg, strict=True)),
+                "lag_ms": list(self.wrist_lag_ms),
+                "rms_err_deg": list(self.wrist_rms_deg),
             },
         }
 
@@ -162,8 +189,11 @@ def evaluate(
     ticks: TickTargets,
     profile: RobotProfile,
     period_s: float,
+    wrist_sent: WristFigures | None = None,
+    band_deg: float = 10.0,
 ) -> InterpolatorResult:
-    """The table row of one command against the ticks' targets and the operator."""
+    """The table row of one command against the ticks' targets and the operator (`wrist_sent`:
+    the wrist figures of the targets sent; `band_deg` the singular band of the wrist error)."""
     end = ticks.last_arrival_tick + 1
     max_lag = min(round(MAX_LAG_S / period_s), end // 2)
     start = min(round(LAG_START_S / period_s), end // 2)
@@ -212,4 +242,16 @@ def evaluate(
         peak_jerk_ratio=_ratio(np.abs(jerk).max(axis=0), jerk_bound) if finite_jerk else None,
         violations=violations,
         stops=stops,
+        wrist_sent=wrist_sent,
+        wrist_cmd_error_deg=_wrist_cmd_error(cmd[start:end], ticks.hand_u[start:end], band_deg),
     )
+
+
+def _wrist_cmd_error(
+    cmd: FloatArray, hand_u: FloatArray, band_deg: float
+) -> tuple[float, float] | None:
+    error = wrist_error_deg(cmd, hand_u, band_deg)
+    if not error.size:
+        return None
+    p50, p99 = np.percentile(error, [50.0, 99.0])
+    return float(p50), float(p99)

@@ -12,6 +12,7 @@ the same frame (clamped alike: the robot cannot follow beyond its limits).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -42,6 +43,8 @@ class TargetStream:
     values: FloatArray
     operator: FloatArray | None = None
     """The unfiltered, continuous joints of the same frames (None: the values themselves)."""
+    hand_u: FloatArray | None = None
+    """The operator's hand in the forearm frame per frame (SPEC 4's `u`; NaN rows: none)."""
 
     def __post_init__(self) -> None:
         n = self.arrival_s.shape[0]
@@ -49,6 +52,8 @@ class TargetStream:
             raise InputError(f"values must be ({n}, 6), got {self.values.shape}")
         if self.operator is not None and self.operator.shape != (n, 6):
             raise InputError(f"operator must be ({n}, 6), got {self.operator.shape}")
+        if self.hand_u is not None and self.hand_u.shape != (n, 3):
+            raise InputError(f"hand_u must be ({n}, 3), got {self.hand_u.shape}")
         if n and np.any(np.diff(self.arrival_s) < 0):
             raise InputError("arrival times must not decrease")
 
@@ -60,6 +65,8 @@ class TickTargets:
     target: FloatArray
     operator: FloatArray
     """The operator's joints of the newest frame by each tick, clamped to the joint limits."""
+    hand_u: FloatArray
+    """The operator's `u` of the newest frame by each tick (NaN rows: none)."""
     new: npt.NDArray[np.bool_]
     last_arrival_tick: int
     superseded: int
@@ -72,10 +79,12 @@ def build_target_stream(
     duration_s: float | None,
     filter: FilterSettings | None = None,
     noise_mm: float = 0.0,
+    wrist: str = "continuous",
+    wrist_singular_deg: float = 10.0,
 ) -> TargetStream:
     """The source's frames through the server's pipeline (joints mode, left arm, `filter`: the
-    thesis's moving average by default) and without a filter (the operator's joints).
-    `noise_mm` is the synthetic operator's sensor noise."""
+    thesis's moving average by default, `wrist` the server's) and without a filter (the
+    operator's joints and hand). `noise_mm` is the synthetic operator's sensor noise."""
     from teleop_server.errors import TeleopServerError
     from teleop_server.pipeline import TargetPipeline
     from teleop_server.retarget import RetargetConfig
@@ -85,12 +94,18 @@ def build_target_stream(
         duration_s = SYNTHETIC_DEFAULT_S
     try:
         source = open_source(spec, duration_s=duration_s, noise_mm=noise_mm)
-        config = RetargetConfig(mode="joints")
+        config = RetargetConfig(
+            mode="joints",
+            wrist=wrist,  # type: ignore[arg-type]
+            wrist_singular_deg=wrist_singular_deg,
+        )
         pipeline = TargetPipeline(config, filter=filter or FilterSettings())
         raw = TargetPipeline(config, filter=FilterSettings(kind="none"))
         times: list[float] = []
         values: list[tuple[float, ...]] = []
         operator: list[tuple[float, ...]] = []
+        hands: list[tuple[float, float, float]] = []
+        nan = (math.nan, math.nan, math.nan)
         for frame in source.frames():
             result = pipeline.process(frame)
             unfiltered = raw.process(frame)
@@ -98,6 +113,7 @@ def build_target_stream(
                 times.append(frame.t_s)
                 values.append(result[1])
                 operator.append(unfiltered[1])
+                hands.append(raw.retargeter.forearm_u or nan)
     except TeleopServerError as exc:
         raise StudyError(str(exc)) from exc
     if not times:
@@ -108,6 +124,7 @@ def build_target_stream(
         arrival_s=arrival,
         values=np.asarray(values),
         operator=np.asarray(operator),
+        hand_u=np.asarray(hands).reshape(-1, 3),
     )
 
 
@@ -130,12 +147,14 @@ def tick_targets(
     raw = stream.values if stream.operator is None else stream.operator
     operator = np.clip(raw, limits.position_min_rad, limits.position_max_rad)
     operator = operator[np.maximum(newest, 0)]
+    hands = stream.hand_u if stream.hand_u is not None else np.full((len(raw), 3), np.nan)
     new = np.zeros(ticks.shape, dtype=np.bool_)
     new[1:] = newest[1:] != newest[:-1]
     new[0] = newest[0] >= 0
     return TickTargets(
         target=target,
         operator=operator,
+        hand_u=hands[np.maximum(newest, 0)],
         new=new,
         last_arrival_tick=last,
         superseded=len(stream.arrival_s) - int(applied.shape[0]),

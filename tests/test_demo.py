@@ -66,15 +66,36 @@ def test_a_short_demo_writes_every_file_and_the_summary(tmp_path: Path) -> None:
     assert lag["lag_joints"] == [1, 2, 3]  # the synthetic operator moves all three
     assert len(lag["joint_lag_ms"]) == 6
     assert lag["rms_err_at_lag_deg"] <= lag["rms_err_deg"]
+    wrist = summary["wrist"]
+    assert wrist["targets"]["frames"] > 0 and wrist["targets"]["band_deg"] == 10.0
+    assert set(wrist["targets"]["error_deg"]) == {"p50", "p99", "max"}
     # The printed table names every block of the summary.
     for word in ("ticks", "deadline misses", "wake-up latency", "end-to-end", "tracking",
-                 "operator -> robot"):  # fmt: skip
+                 "operator -> robot", "wrist error deg"):  # fmt: skip
         assert word in done.stdout
     # It ends by listing the files it wrote, the video first.
     listing = done.stdout.split("teleop-demo: wrote ", 1)[1].splitlines()[1:]
     assert Path(listing[0].strip()) == out / demo.VIDEO
     assert {Path(line.strip()).name for line in listing} == set(summary["files"])
     assert {p.name for p in out.iterdir()} == set(summary["files"])
+
+
+@pytest.mark.slow
+def test_an_ik_demo_rejects_nothing_and_gives_the_flanges_lag(tmp_path: Path) -> None:
+    """ik mode on the synthetic operator, whose hand leaves the robot's reach: no packet is
+    rejected, the poses out of reach are brought back (clamped), the flange's lag and the
+    longest stretch without a new target are in the summary and the table."""
+    out = tmp_path / "run"
+    done = _run("--mode", "ik", "--duration", "4", "--out", str(out), "--no-video", "--no-plots")
+    assert done.returncode == 0, done.stderr
+    summary = json.loads((out / demo.SUMMARY).read_text())
+    packets = summary["client"]["packets"]
+    assert packets["rejected"] == 0 and packets["applied"] > 0
+    assert packets["clamped"] >= packets["ik_brought_back"] > 0
+    flange = summary["flange"]
+    assert flange["longest_stretch_without_new_target_s"] < 1.0
+    assert len(flange["axis_lag_ms"]) == 3 and flange["rms_mm"] >= 0.0
+    assert "operator -> flange" in done.stdout and "brought back" in done.stdout
 
 
 @pytest.mark.slow

@@ -164,3 +164,18 @@ def test_cli_combines_the_values_given(tmp_path: Path) -> None:
 
 def test_thesis_settings_are_the_first_combination_defaults() -> None:
     assert Combination(filter="moving-average", interpolator="ruckig", feedforward="none") == THESIS
+
+
+def test_rows_carry_the_wrist_figures(studies: dict[str, study_mod.SourceStudy]) -> None:
+    """Every row has the wrist's jumps and error of the targets sent (the continuous wrist:
+    exact without a filter), the command's wrist error and joints 4 and 5's lag and RMS."""
+    for one in studies.values():
+        for r in one.results:
+            wrist = r.as_dict()["wrist"]
+            assert wrist["sent"]["jumps_per_min"] >= 0.0
+            assert set(wrist["sent"]["error_deg"]) == {"p50", "p99", "max"}
+            assert len(wrist["lag_ms"]) == len(wrist["rms_err_deg"]) == 2
+            if r.filter == "none":
+                assert wrist["sent"]["error_deg"]["max"] < 1e-6
+    table = study_mod.markdown_table([r for one in studies.values() for r in one.results])
+    assert "wrist jumps/min" in table and "lag j4/j5 (ms)" in table
