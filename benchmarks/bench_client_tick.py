@@ -8,7 +8,7 @@ local ``teleop-server --source synthetic``, then runs ``--block-ticks`` releases
   with its 100 us spin);
 - ``after``: the product's ``ControlLoop`` without its dry tick;
 - ``warm``: the product's ``ControlLoop`` as ``c5g-client`` builds it (the dry tick of
-  ``c5g_client.warm`` in the timer's 200 us spin);
+  ``lpc.warm`` in the timer's 200 us spin);
 - ``bare``: Ruckig + pybullet in a plain loop on the same timer (a new target every 15 ticks, the
   synthetic operator's 30 Hz): what the two libraries cost at this period with no LPC around them.
 
@@ -48,16 +48,16 @@ if str(REPO_ROOT) not in sys.path:
     sys.path.insert(0, str(REPO_ROOT))
 
 from benchmarks.legacy_tick import LEGACY_SPIN_NS, LegacyLoop, LegacySettings  # noqa: E402
-from c5g_client.assembly import LoopParts, build_loop, build_parts, make_link, make_sim  # noqa: E402
-from c5g_client.components import TargetStage  # noqa: E402
 from c5g_client.config import ClientConfig  # noqa: E402
-from c5g_client.link import Link  # noqa: E402
 from c5g_client.profile import RobotProfile, load_profile  # noqa: E402
-from c5g_client.realtime import RealtimeSettings, realtime_session  # noqa: E402
 from c5g_client.sim import RobotSim  # noqa: E402
-from c5g_client.stats import percentiles_us  # noqa: E402
-from c5g_client.timer import DEFAULT_SPIN_NS, PeriodicTimer  # noqa: E402
-from c5g_client.warm import DryTick  # noqa: E402
+from lpc.assembly import LoopParts, build_loop, build_parts, make_link, make_sim  # noqa: E402
+from lpc.components import TargetStage  # noqa: E402
+from lpc.link import Link  # noqa: E402
+from lpc.realtime import RealtimeSettings, realtime_session  # noqa: E402
+from lpc.stats import percentiles_us  # noqa: E402
+from lpc.timer import DEFAULT_SPIN_NS, PeriodicTimer  # noqa: E402
+from lpc.warm import DryTick  # noqa: E402
 from measurement.processes import console_script, free_port, wait_for_listener  # noqa: E402
 from measurement.steal import cpu_times, steal_percent  # noqa: E402
 

@@ -39,10 +39,10 @@ if str(REPO_ROOT) not in sys.path:
 
 from c5g_client.interpolators import INTERPOLATOR_NAMES, make_interpolator  # noqa: E402
 from c5g_client.limits import clamp_to_limits  # noqa: E402
-from c5g_client.link import DEFAULT_MAX_BYTES_PER_TICK, Link  # noqa: E402
 from c5g_client.modality import Modality, ModalityMachine  # noqa: E402
 from c5g_client.profile import load_profile  # noqa: E402
-from c5g_client.stats import percentiles_us  # noqa: E402
+from lpc.link import DEFAULT_MAX_BYTES_PER_TICK, Link  # noqa: E402
+from lpc.stats import percentiles_us  # noqa: E402
 from protocol import PACKET_SIZE, Mode, PacketStream, pack  # noqa: E402
 
 PERIOD_S = 0.002

@@ -1,7 +1,7 @@
 """The state stream's cost in the client's tick: the loop with and without observers.
 
 A ``teleop-server --source synthetic`` runs as a process; the loop is built in this process by the
-composition root (`c5g_client.assembly`: the real link, Ruckig and pybullet), once per variant, on
+composition root (`lpc.assembly`: the real link, Ruckig and pybullet), once per variant, on
 the same connected link and robot, for the same number of ticks at 2 ms:
 
 - ``off``: no state stream (no ``--state-port``);
@@ -42,19 +42,19 @@ REPO_ROOT = Path(__file__).resolve().parent.parent
 if str(REPO_ROOT) not in sys.path:
     sys.path.insert(0, str(REPO_ROOT))
 
-from c5g_client.assembly import (  # noqa: E402
+from c5g_client.config import ClientConfig  # noqa: E402
+from c5g_client.profile import load_profile  # noqa: E402
+from lpc.assembly import (  # noqa: E402
     LoopParts,
     build_loop,
     build_parts,
     make_link,
     make_sim,
 )
-from c5g_client.config import ClientConfig  # noqa: E402
-from c5g_client.override import OverrideInForce  # noqa: E402
-from c5g_client.profile import load_profile  # noqa: E402
-from c5g_client.realtime import RealtimeSettings, realtime_session  # noqa: E402
-from c5g_client.state_server import StateServer  # noqa: E402
-from c5g_client.stats import PARTS  # noqa: E402
+from lpc.override import OverrideInForce  # noqa: E402
+from lpc.realtime import RealtimeSettings, realtime_session  # noqa: E402
+from lpc.state_server import StateServer  # noqa: E402
+from lpc.stats import PARTS  # noqa: E402
 from measurement.processes import free_port, wait_for_listener  # noqa: E402
 from protocol.state import OverrideMessage, encode_override, state_reader  # noqa: E402
 

@@ -36,9 +36,9 @@ from numpy.typing import NDArray
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from c5g_client.realtime import RealtimeSettings, SchedulingReport, realtime_session
-from c5g_client.stats import percentiles_us
-from c5g_client.timer import Method, PeriodicTimer
+from lpc.realtime import RealtimeSettings, SchedulingReport, realtime_session
+from lpc.stats import percentiles_us
+from lpc.timer import Method, PeriodicTimer
 from measurement.percentiles import cyclictest_command, run_cyclictest
 from measurement.steal import cpu_times, steal_and_total
 from protocol import PACKET_SIZE

@@ -3,7 +3,7 @@ Smart5 SiX and writes the JSON report (and the per-tick CSV on request).
 
     c5g-client [--config FILE.toml] [flags that override it] [--print-config]
 
-Exit status (`c5g_client.outcome`): 0 the link was up at the end and no fault was raised; 1 a
+Exit status (`lpc.outcome`): 0 the link was up at the end and no fault was raised; 1 a
 fault (the C5G timeout after N consecutive missed cycles: the run ends once the robot stands);
 2 a usage or configuration error (one line on stderr, before the run starts: bad flags, a bad
 configuration file, an unwritable report path, a profile or TLS CA file that does not load); 3
@@ -18,9 +18,9 @@ import argparse
 from collections.abc import Sequence
 
 from c5g_client.config import ClientConfig
-from c5g_client.outcome import EXIT_FAILED, EXIT_FAULT, EXIT_OK
-from c5g_client.report import RunSummary, build_report
-from c5g_client.session import client_main, parse_checked
+from lpc.outcome import EXIT_FAILED, EXIT_FAULT, EXIT_OK
+from lpc.report import RunSummary, build_report
+from lpc.session import client_main, parse_checked
 from teleop_cli.errors import EXIT_USAGE
 from teleop_cli.model_cli import ModelCommandLine, Parsed
 
@@ -60,10 +60,10 @@ def parse_config(argv: Sequence[str] | None) -> ClientConfig:
 def run(config: ClientConfig) -> int:
     """One run of the client with `config`; returns the exit status."""
     # Imported here: pybullet and Ruckig load in a few hundred ms, not needed for --help.
-    from c5g_client.assembly import open_loop
     from c5g_client.feedforward import feedforward_in_effect
-    from c5g_client.session import finish_run, run_loop
-    from c5g_client.summary import summarize
+    from lpc.assembly import open_loop
+    from lpc.session import finish_run, run_loop
+    from lpc.summary import summarize
 
     with open_loop(config) as assembled:
         loop, profile = assembled.loop, assembled.parts.profile

@@ -18,11 +18,11 @@ from c5g_client.feedforward import DEFAULT_OVERSHOOT_DEG as FF_DEFAULT_OVERSHOOT
 from c5g_client.feedforward import DEFAULT_WINDOW as FF_DEFAULT_WINDOW
 from c5g_client.feedforward import FeedForwardName
 from c5g_client.interpolators.protocol import InterpolatorName
-from c5g_client.timer import DEFAULT_SPIN_NS
+from lpc.timer import DEFAULT_SPIN_NS
 from teleop_cli.flags import Flag
 
 if TYPE_CHECKING:
-    from c5g_client.realtime import RealtimeSettings
+    from lpc.realtime import RealtimeSettings
 
 # The periods the C5G Open (eORL) allows for the external PC callback, in milliseconds.
 ALLOWED_PERIODS_MS = (0.4, 2.0, 4.0, 8.0, 16.0)
@@ -149,7 +149,7 @@ class LoopClientConfig(BaseModel):
 
     def realtime_settings(self) -> RealtimeSettings:
         """What the real-time set-up takes of this configuration."""
-        from c5g_client.realtime import RealtimeSettings
+        from lpc.realtime import RealtimeSettings
 
         return RealtimeSettings(
             realtime=self.realtime,

@@ -42,12 +42,12 @@ from typing import Literal
 
 import numpy as np
 
-from c5g_client.errors import ConfigError
 from c5g_client.interpolators.base import JOINT_COUNT, FloatArray
 from c5g_client.interpolators.protocol import Interpolator
 from c5g_client.interpolators.ruckig_online import RuckigInterpolator
 from c5g_client.limits import JointLimits
-from c5g_client.override import limit_scales
+from lpc.errors import ConfigError
+from lpc.override import limit_scales
 
 FeedForwardName = Literal["auto", "none", "velocity"]
 FEEDFORWARD_NAMES: tuple[FeedForwardName, ...] = ("auto", "none", "velocity")

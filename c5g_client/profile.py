@@ -5,7 +5,7 @@ joint names, position limits, maximum speeds and accelerations (degrees, as the 
 tables give them), the jerk choice, the home pose and the ortho-parallel (OPW) geometry of the arm.
 Another Comau model is another profile file and URDF, not new code (thesis 4.2.4.1).
 
-Loading validates everything at once and raises :class:`~c5g_client.errors.ProfileError` naming
+Loading validates everything at once and raises :class:`~lpc.errors.ProfileError` naming
 the file and the field: six values everywhere, ``min < max``, positive speeds and accelerations,
 the home pose inside the limits, the URDF present and its joint names and limits equal to the
 profile's.
@@ -34,9 +34,9 @@ from pydantic import (
     model_validator,
 )
 
-from c5g_client.errors import ProfileError
 from c5g_client.kinematics.fk import forward
 from c5g_client.kinematics.geometry import OpwGeometry, Six
+from lpc.errors import ProfileError
 
 __all__ = ["BUNDLED_PROFILE", "JOINT_COUNT", "OpwGeometry", "RobotProfile", "load_profile"]
 

@@ -20,9 +20,9 @@ import sys
 import numpy as np
 import numpy.typing as npt
 
-from c5g_client.bullet import PhysicsClientOwner, pybullet
-from c5g_client.errors import ConfigError, ProfileError
 from c5g_client.profile import JOINT_COUNT, RobotProfile
+from lpc.bullet import PhysicsClientOwner, pybullet
+from lpc.errors import ConfigError, ProfileError
 
 __all__ = ["GRAVITY_M_S2", "POSITION_GAIN", "VELOCITY_GAIN", "RobotSim"]
 

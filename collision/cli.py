@@ -151,13 +151,13 @@ def _stop_on_signals() -> Iterator[list[bool]]:
 def run(config: MonitorConfig) -> int:
     import time
 
-    from c5g_client.errors import ProfileError
     from c5g_client.profile import load_profile
     from collision.distance import CollisionWorld
     from collision.law import LawSettings
     from collision.lookahead import LookAhead, latency_s
     from collision.monitor import CycleResult, MonitorRun, OverrideMonitor, connect, run_monitor
     from collision.scene import load_scene
+    from lpc.errors import ProfileError
 
     scene = load_scene(config.scene_path)
     try:

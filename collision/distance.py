@@ -16,10 +16,10 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from c5g_client.bullet import pybullet
 from c5g_client.profile import RobotProfile
 from c5g_client.sim import RobotSim
 from collision.scene import Box, Capsule, Scene, Sphere
+from lpc.bullet import pybullet
 
 FloatArray = npt.NDArray[np.float64]
 # The world is kinematic only; the sim's period is never used to step it.

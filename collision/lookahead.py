@@ -4,7 +4,7 @@ The override acts late: the state the monitor sees is up to one state period old
 decides once per cycle, and the client takes overrides in once per state period. Over that
 latency ``t_L`` (`latency_s`) the robot may still speed up at its current limits; then, at 0 %,
 the client's interpolator brakes every joint at the braking limits
-(`c5g_client.override.limit_scales(0)`: half the robot's acceleration ``a_b`` and jerk ``j_b``).
+(`lpc.override.limit_scales(0)`: half the robot's acceleration ``a_b`` and jerk ``j_b``).
 Per joint, in its direction of motion, with speed ``u``, acceleration ``a0`` (estimated from two
 states) and the limits in force now (``v_now``, ``a_now``, ``j_now``), the distance travelled
 before standstill is bounded by::
@@ -25,7 +25,7 @@ import numpy as np
 import numpy.typing as npt
 
 from c5g_client.limits import JointLimits
-from c5g_client.override import limit_scales
+from lpc.override import limit_scales
 
 FloatArray = npt.NDArray[np.float64]
 # Below this joint speed (rad/s) a joint counts as standing still.

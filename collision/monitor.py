@@ -23,12 +23,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from c5g_client.override import STOP_BELOW_FRACTION
-from c5g_client.stats import percentiles_us
 from collision.distance import BEYOND, CollisionWorld, Nearest
 from collision.errors import MonitorError
 from collision.law import FULL_PCT, LawSettings, Trend, next_override, trend_of
 from collision.lookahead import FloatArray, LookAhead
+from lpc.override import STOP_BELOW_FRACTION
+from lpc.stats import percentiles_us
 from protocol.errors import ProtocolError
 from protocol.state import (
     MessageReader,

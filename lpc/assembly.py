@@ -20,21 +20,21 @@ import contextlib
 from collections.abc import Iterator
 from dataclasses import dataclass
 
-from c5g_client.clock import Clock
-from c5g_client.components import LinkLike, SimLike, TargetStage
 from c5g_client.config import ClientConfig, LoopClientConfig, ModalityName
 from c5g_client.feedforward import with_feedforward
 from c5g_client.interpolators import Interpolator, make_interpolator
-from c5g_client.link import Link
-from c5g_client.loop import ControlLoop, LoopSettings
 from c5g_client.modality import Modality
-from c5g_client.override import OverrideInForce
 from c5g_client.profile import RobotProfile, load_profile
 from c5g_client.sim import RobotSim
-from c5g_client.state_server import StateServer
 from c5g_client.target import JointTargetStage
-from c5g_client.timer import PeriodicTimer
-from c5g_client.warm import DryTick
+from lpc.clock import Clock
+from lpc.components import LinkLike, SimLike, TargetStage
+from lpc.link import Link
+from lpc.loop import ControlLoop, LoopSettings
+from lpc.override import OverrideInForce
+from lpc.state_server import StateServer
+from lpc.timer import PeriodicTimer
+from lpc.warm import DryTick
 
 MODALITY_BY_NAME = {
     ModalityName.ABSOLUTE: Modality.CRCOPEN_POS_ABSOLUTE,
@@ -57,7 +57,7 @@ class LoopParts:
     state: StateServer | None = None
     """The state stream (``--state-port``), opened; None when off."""
     dry_tick: DryTick | None = None
-    """Shadow parts run before each release to keep the caches warm (`c5g_client.warm`)."""
+    """Shadow parts run before each release to keep the caches warm (`lpc.warm`)."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -3,7 +3,7 @@ the build-time banner it prints from C on import kept off the terminal (`c_stder
 
 from typing import Self
 
-from c5g_client.quiet import c_stderr_silenced
+from lpc.quiet import c_stderr_silenced
 
 with c_stderr_silenced():
     import pybullet

@@ -28,7 +28,7 @@ import os
 import time
 from typing import Protocol
 
-from c5g_client.errors import ConfigError, RealtimeError
+from lpc.errors import ConfigError, RealtimeError
 
 __all__ = [
     "CLOCK_MONOTONIC",

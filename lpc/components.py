@@ -1,5 +1,5 @@
 """What the control loop needs of its parts (structural types): the clock and timer
-(`c5g_client.clock`, `c5g_client.timer`), the link (`c5g_client.link.Link`), the target stage
+(`lpc.clock`, `lpc.timer`), the link (`lpc.link.Link`), the target stage
 (`c5g_client.target.JointTargetStage`), the interpolator (`c5g_client.interpolators`) and the
 robot stand-in (`c5g_client.sim.RobotSim`). Tests put scripted stand-ins in their place.
 """
@@ -23,7 +23,7 @@ class ClockLike(Protocol):
 
 
 class TimerLike(Protocol):
-    """What the loop's `Deadlines` need of `c5g_client.timer.PeriodicTimer`."""
+    """What the loop's `Deadlines` need of `lpc.timer.PeriodicTimer`."""
 
     skipped_releases: int
     before_spin: Callable[[], object] | None
@@ -44,7 +44,7 @@ class LinkCountersLike(Protocol):
 
 
 class LinkLike(Protocol):
-    """What the loop needs of `c5g_client.link.Link`."""
+    """What the loop needs of `lpc.link.Link`."""
 
     @property
     def counters(self) -> LinkCountersLike: ...

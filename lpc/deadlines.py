@@ -23,8 +23,8 @@ from __future__ import annotations
 
 from typing import Final
 
-from c5g_client.components import TimerLike
-from c5g_client.errors import ConfigError
+from lpc.components import TimerLike
+from lpc.errors import ConfigError
 
 __all__ = ["END", "Deadlines"]
 

@@ -40,7 +40,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
-from c5g_client.errors import ConfigError
+from lpc.errors import ConfigError
 from protocol import (
     COMAU_MODES,
     PACKET_SIZE,
@@ -197,7 +197,7 @@ class Link:
 
     def warm(self) -> None:
         """Ask whether the connected socket has data, reading nothing and changing nothing: run
-        between ticks (the loop's dry tick, `c5g_client.warm`) it keeps the socket's code path in
+        between ticks (the loop's dry tick, `lpc.warm`) it keeps the socket's code path in
         the caches for the next poll."""
         if self._state is LinkState.CONNECTED and self._poller is not None:
             self._poller.poll(0)

@@ -18,7 +18,7 @@ A tick is the named steps of SPEC section 6, each a method with one job, in this
    the tick's deadline-relevant work ends here; then ``_plant``, the robot stand-in (pybullet
    for the controller and the arm, which run beside the LPC, not in its callback) takes the
    command, steps one period and gives back the measured positions, in the slack;
-   then ``_publish``, in the slack too: the state stream (`c5g_client.state_server`, with
+   then ``_publish``, in the slack too: the state stream (`lpc.state_server`, with
    ``--state-port``): the tick's state to the observers, their overrides in; a changed override
    in force goes to the interpolator (`set_override`) for the next tick. Like the plant it is
    not the LPC's callback (an observer is served beside the control, not in its deadline), and
@@ -34,12 +34,12 @@ counts the tick and says when the C5G timeout fault is due (N consecutive missed
 holds (a smooth stop), applies no target any more, and ends the run once the robot stands (zero
 command velocity, to round-off: `STANDSTILL_RAD_S`). Why the run ended is `end_reason` (`RunEnd`).
 
-Warm caches: with a `DryTick` (`c5g_client.warm`), the timer runs one dry pass of the LPC's work
+Warm caches: with a `DryTick` (`lpc.warm`), the timer runs one dry pass of the LPC's work
 on shadow parts at the end of each sleep, before its spin to the release, so that the tick finds
 its code and data in the caches.
 
 Post-mortems: a link loss, a watchdog hold and a fault are events of their tick (`events`); the
-report keeps the 50 ticks up to each (`c5g_client.summary`). Nothing in a tick formats a string,
+report keeps the 50 ticks up to each (`lpc.summary`). Nothing in a tick formats a string,
 logs or touches the disk; the few objects a tick makes are Python ints and floats (and a tuple per
 event), and the GC is frozen and disabled by the real-time session around the run.
 """
@@ -51,7 +51,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from c5g_client.components import (
+from lpc.components import (
     ClockLike,
     InterpolatorLike,
     LinkLike,
@@ -59,13 +59,13 @@ from c5g_client.components import (
     TargetStage,
     TimerLike,
 )
-from c5g_client.deadlines import END, Deadlines
-from c5g_client.errors import ConfigError
-from c5g_client.override import OverrideInForce
-from c5g_client.report import JOINTS, Fault
-from c5g_client.state_server import StateServer
-from c5g_client.stats import GROWTH_CHUNK_TICKS, TickRecorder
-from c5g_client.warm import DryTick
+from lpc.deadlines import END, Deadlines
+from lpc.errors import ConfigError
+from lpc.override import OverrideInForce
+from lpc.report import JOINTS, Fault
+from lpc.state_server import StateServer
+from lpc.stats import GROWTH_CHUNK_TICKS, TickRecorder
+from lpc.warm import DryTick
 from protocol import Packet
 from protocol.state import FLAG_FAULTED, FLAG_HOLDING, FLAG_LINK_UP
 
@@ -350,7 +350,7 @@ class ControlLoop:
         self._raise_fault(kind, detail, self._clock.now_ns())
 
     def _warm(self) -> None:
-        """In the timer's spin before a release: the dry tick (`c5g_client.warm`), then the
+        """In the timer's spin before a release: the dry tick (`lpc.warm`), then the
         loop's own arrays of the deadline path written with what they hold (the command buffer
         already holds the command; the candidate is scratch), so that they are in the caches."""
         if self._dry is not None:

@@ -22,7 +22,7 @@ from __future__ import annotations
 import enum
 from dataclasses import dataclass
 
-from c5g_client.report import Fault
+from lpc.report import Fault
 from teleop_cli.errors import EXIT_USAGE
 
 __all__ = [

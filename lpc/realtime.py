@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from c5g_client.errors import ConfigError
+from lpc.errors import ConfigError
 
 __all__ = ["CPU_DMA_LATENCY_PATH", "RealtimeSettings", "SchedulingReport", "realtime_session"]
 

@@ -27,8 +27,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from c5g_client.errors import ConfigError, ReportError
-from c5g_client.stats import PARTS, TickLog, percentiles_us
+from lpc.errors import ConfigError, ReportError
+from lpc.stats import PARTS, TickLog, percentiles_us
 
 JOINTS = 6
 # SPEC section 7, in its order.

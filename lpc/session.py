@@ -1,6 +1,6 @@
 """One run of the control loop as a client process runs it, for any robot: the command line's
 checks, the live status line, SIGINT/SIGTERM as a stop request, the real-time set-up and the GC
-guard around `loop.run()`, the run's outcome (`c5g_client.outcome`), the report and the per-tick
+guard around `loop.run()`, the run's outcome (`lpc.outcome`), the report and the per-tick
 CSV, the closing lines and the exit status. `c5g-client` (the Smart5 SiX) and `nao-client` build
 their own loop (link, stage, interpolator, robot stand-in) and share this.
 """
@@ -19,14 +19,14 @@ from pathlib import Path
 from types import FrameType
 from typing import Any, TypeVar
 
-from c5g_client.components import FloatArray
 from c5g_client.config import LoopClientConfig
-from c5g_client.errors import C5GClientError, ConfigError, ProfileError
-from c5g_client.loop import ControlLoop
-from c5g_client.outcome import EXIT_FAILED, EXIT_OK, RunEnding, Verdict, classify
-from c5g_client.realtime import realtime_session
-from c5g_client.report import RunSummary, check_writable, write_report, write_trajectory
-from c5g_client.status import StatusLine
+from lpc.components import FloatArray
+from lpc.errors import C5GClientError, ConfigError, ProfileError
+from lpc.loop import ControlLoop
+from lpc.outcome import EXIT_FAILED, EXIT_OK, RunEnding, Verdict, classify
+from lpc.realtime import realtime_session
+from lpc.report import RunSummary, check_writable, write_report, write_trajectory
+from lpc.status import StatusLine
 from teleop_cli.errors import EXIT_USAGE, UsageError
 from teleop_cli.model_cli import ModelCommandLine, Parsed
 from teleop_cli.output import write_stdout
@@ -153,7 +153,7 @@ def run_loop(
 ) -> LoopRun:
     """Run `loop` to its end under the configured real-time set-up, with the status line and
     the stop signals; its outcome is taken before the caller closes the link."""
-    from c5g_client.realtime import RealtimeSettings
+    from lpc.realtime import RealtimeSettings
 
     crash: Exception | None = None
     status = StatusLine(loop, period_s=config.period_s, stream=sys.stderr, enabled=config.status)

@@ -17,7 +17,7 @@ Polled from the tick, never blocking, with bounded work:
   messages up to its end, then at most the start of the one that did not fit. A closed or
   broken connection is counted ``disconnects``; a framing error in its override stream (an
   unknown version) drops it too (``dropped_bad``).
-- A dropped observer that had sent overrides brings the fail-safe (`c5g_client.override`).
+- A dropped observer that had sent overrides brings the fail-safe (`lpc.override`).
 
 Opening the port (``open()``) happens before the run: a port in use or a bad host is a
 `ConfigError` with one line.
@@ -32,8 +32,8 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from c5g_client.errors import ConfigError
-from c5g_client.override import OverrideInForce
+from lpc.errors import ConfigError
+from lpc.override import OverrideInForce
 from protocol.errors import FramingError
 from protocol.state import (
     InvalidMessageError,

@@ -13,7 +13,7 @@ end time was taken (outside the timed part, but inside the period), and is count
 
 The statistics of a finished run are computed vectorised: wake latency = start - release,
 execution = end - start, a deadline miss is a tick that ends after its next release (release +
-period). The live deadline accounting of the run is `c5g_client.deadlines.Deadlines`'.
+period). The live deadline accounting of the run is `lpc.deadlines.Deadlines`'.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ from typing import Any, Final
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from c5g_client.errors import ConfigError
+from lpc.errors import ConfigError
 
 __all__ = [
     "GROWTH_CHUNK_TICKS",

@@ -7,9 +7,9 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 
-from c5g_client.loop import ControlLoop
-from c5g_client.report import PACKET_KEYS, POST_MORTEM_TICKS, PostMortem, RunSummary
-from c5g_client.stats import TickLog
+from lpc.loop import ControlLoop
+from lpc.report import PACKET_KEYS, POST_MORTEM_TICKS, PostMortem, RunSummary
+from lpc.stats import TickLog
 
 __all__ = ["MAX_POST_MORTEMS", "summarize"]
 

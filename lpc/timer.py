@@ -20,8 +20,8 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Literal
 
-from c5g_client.clock import Clock, NanosleepClock, SleepClock, TimerfdClock
-from c5g_client.errors import ConfigError
+from lpc.clock import Clock, NanosleepClock, SleepClock, TimerfdClock
+from lpc.errors import ConfigError
 
 __all__ = ["DEFAULT_METHOD", "DEFAULT_SPIN_NS", "METHODS", "Method", "PeriodicTimer", "make_clock"]
 
@@ -39,7 +39,7 @@ DEFAULT_METHOD: Method = "nanosleep+spin"
 # (benchmarks/bench_timer.py, rows interleaved): the median wake-up latency of clock_nanosleep
 # alone is 23-28 us with the real-time set-up and 77-123 us without; a spin of 100 us brings it
 # to 1.7-3.3 us in both cases, where 50 us is not enough without SCHED_FIFO (p50 28-85 us). The
-# loop's dry tick (c5g_client.warm) runs at the start of the spin and takes up to ~100 us itself
+# loop's dry tick (lpc.warm) runs at the start of the spin and takes up to ~100 us itself
 # (it runs with the cold caches it is there to warm): with 100 us the median wake-up rose to 69 us,
 # with 200 us it is 1.4 us (benchmarks/bench_client_tick.py). 200 us is 10 % of a core at 2 ms.
 # The tails (p99 and beyond) are the hypervisor's steal time there and are alike for every method.

@@ -17,11 +17,11 @@ from typing import Protocol, Self, runtime_checkable
 
 import numpy as np
 
-from c5g_client.components import FloatArray, InterpolatorLike, TargetStage
 from c5g_client.interpolators import make_interpolator
 from c5g_client.modality import Modality
 from c5g_client.profile import RobotProfile
 from c5g_client.target import JointTargetStage
+from lpc.components import FloatArray, InterpolatorLike, TargetStage
 from protocol import Mode, Packet, PacketStream, encode
 
 __all__ = ["DryTick", "WarmableLink"]
@@ -33,7 +33,7 @@ _SWING_RAD = 0.01
 
 @runtime_checkable
 class WarmableLink(Protocol):
-    """A link that can be warmed between ticks without reading (`c5g_client.link.Link`)."""
+    """A link that can be warmed between ticks without reading (`lpc.link.Link`)."""
 
     def warm(self) -> None: ...
 

@@ -153,7 +153,7 @@ def _write_plots(out: Path, analysis: dict[str, Any], scene: Path | None, mode: 
 
     extra = []
     if scene is not None:
-        from c5g_client.report import read_trajectory
+        from lpc.report import read_trajectory
 
         columns = read_trajectory(out / TRAJECTORY)
         monitor = json.loads((out / MONITOR_REPORT).read_text(encoding="utf-8"))

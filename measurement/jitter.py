@@ -36,8 +36,8 @@ from typing import Any
 
 import numpy as np
 
-from c5g_client.realtime import RealtimeSettings, SchedulingReport
-from c5g_client.stats import percentiles_us
+from lpc.realtime import RealtimeSettings, SchedulingReport
+from lpc.stats import percentiles_us
 from measurement.jitter_client import client_row
 from measurement.jitter_rows import (
     NS_PER_MS,

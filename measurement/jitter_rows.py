@@ -17,9 +17,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from c5g_client.realtime import RealtimeSettings, SchedulingReport, realtime_session
-from c5g_client.stats import PERCENTILE_KEYS, deadline_misses, percentiles_us
-from c5g_client.timer import PeriodicTimer
+from lpc.realtime import RealtimeSettings, SchedulingReport, realtime_session
+from lpc.stats import PERCENTILE_KEYS, deadline_misses, percentiles_us
+from lpc.timer import PeriodicTimer
 from measurement.errors import MeasurementError
 
 ROW_NAMES = ("cyclictest", "naive-sleep", "naive-asyncio", "project-loop", "project-client")

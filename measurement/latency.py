@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from c5g_client.stats import percentiles_us
+from lpc.stats import percentiles_us
 from measurement.errors import LogError
 
 __all__ = [

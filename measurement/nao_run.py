@@ -44,7 +44,7 @@ def server_args(commands: Path = NAO_DEMO_COMMANDS) -> list[str]:
 
 def read_walk(path: Path) -> dict[str, FloatArray]:
     """The walk and base columns of a NAO trajectory CSV."""
-    from c5g_client.report import read_trajectory
+    from lpc.report import read_trajectory
 
     columns = read_trajectory(path)
     return {name: columns[name] for name in WALK_COLUMNS}

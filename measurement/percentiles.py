@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from c5g_client.stats import percentiles_us
+from lpc.stats import percentiles_us
 from measurement.errors import LogError
 
 __all__ = [

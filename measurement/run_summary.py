@@ -13,7 +13,7 @@ import numpy as np
 import numpy.typing as npt
 
 from c5g_client.limits import JointLimits
-from c5g_client.report import PACKET_KEYS, read_trajectory
+from lpc.report import PACKET_KEYS, read_trajectory
 from measurement.errors import LogError
 from measurement.latency import (
     estimate_t0_ns,

@@ -1,5 +1,5 @@
 """`nao-client`: the NAO side of the link. Connects to a `teleop-server --robot nao`, runs the
-LPC's periodic loop (`c5g_client.loop`, `c5g_client.link`, the same report and CSV) at NAO's
+LPC's periodic loop (`lpc.loop`, `lpc.link`, the same report and CSV) at NAO's
 period into the pybullet NAO, and writes the JSON report (and the per-tick CSV on request).
 
     nao-client [--config FILE.toml] [flags that override it] [--print-config]
@@ -10,7 +10,7 @@ newest-wins rule an ``a`` of the next frame could supersede a ``w`` read in the 
 a walk command. The CSV's ``target/cmd/meas_1..6`` are the six arm joints of the ``a`` packet,
 followed by the walk command in force and the base's pose on the floor (`BASE_COLUMNS`).
 
-Exit status: the LPC's (`c5g_client.outcome`): 0 the link was up at the end, 2 a usage or
+Exit status: the LPC's (`lpc.outcome`): 0 the link was up at the end, 2 a usage or
 configuration error (one line on stderr, before the run starts), 3 never connected, 4 the link
 lost and not back at the end, 5 an internal error.
 """
@@ -21,8 +21,8 @@ import argparse
 from collections.abc import Sequence
 from typing import Any
 
-from c5g_client.report import build_report
-from c5g_client.session import client_main
+from lpc.report import build_report
+from lpc.session import client_main
 from nao_client.config import NaoClientConfig
 from protocol import NAO_MODES, PACKET_SIZE
 from teleop_cli.model_cli import ModelCommandLine
@@ -45,12 +45,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 def run(config: NaoClientConfig) -> int:
     """One run with `config`; returns the exit status."""
-    from c5g_client.assembly import loop_settings
-    from c5g_client.link import Link
-    from c5g_client.loop import ControlLoop
-    from c5g_client.session import finish_run, run_loop
-    from c5g_client.summary import summarize
-    from c5g_client.timer import PeriodicTimer
+    from lpc.assembly import loop_settings
+    from lpc.link import Link
+    from lpc.loop import ControlLoop
+    from lpc.session import finish_run, run_loop
+    from lpc.summary import summarize
+    from lpc.timer import PeriodicTimer
     from nao_client.motion import ConstantSpeedInterpolator
     from nao_client.profile import load_nao_profile
     from nao_client.sim import NaoSim

@@ -2,14 +2,14 @@
 
 Error tree::
 
-    NaoClientError            root (a `c5g_client.errors.C5GClientError`: one CLI handler)
+    NaoClientError            root (a `lpc.errors.C5GClientError`: one CLI handler)
     ├── NaoProfileError       the NAO profile or URDF cannot be loaded or is inconsistent
-    │                         (also a `c5g_client.errors.ProfileError`)
+    │                         (also a `lpc.errors.ProfileError`)
     └── NaoConfigError        a `nao-client` configuration (flags) that cannot work
-                              (also a `c5g_client.errors.ConfigError`)
+                              (also a `lpc.errors.ConfigError`)
 """
 
-from c5g_client.errors import C5GClientError, ConfigError, ProfileError
+from lpc.errors import C5GClientError, ConfigError, ProfileError
 
 
 class NaoClientError(C5GClientError):

@@ -27,7 +27,7 @@ from typing import Protocol
 import numpy as np
 import numpy.typing as npt
 
-from c5g_client.bullet import PhysicsClientOwner, pybullet
+from lpc.bullet import PhysicsClientOwner, pybullet
 from nao_client.config import DEFAULT_WALK_TIMEOUT_S
 from nao_client.errors import NaoConfigError, NaoProfileError
 from nao_client.profile import ARM_JOINTS, NaoProfile

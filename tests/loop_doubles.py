@@ -13,8 +13,8 @@ from collections.abc import Callable
 import numpy as np
 import numpy.typing as npt
 
-from c5g_client.clock import FakeClock
-from c5g_client.link import LinkCounters
+from lpc.clock import FakeClock
+from lpc.link import LinkCounters
 from protocol import Mode, Packet, PacketStream, encode, pack
 
 FloatArray = npt.NDArray[np.float64]

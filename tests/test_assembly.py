@@ -10,8 +10,6 @@ import numpy as np
 import pybullet
 import pytest
 
-from c5g_client.assembly import build_loop, build_parts, open_loop
-from c5g_client.clock import FakeClock
 from c5g_client.config import ClientConfig, ModalityName
 from c5g_client.feedforward import VelocityFeedForward
 from c5g_client.interpolators import (
@@ -21,6 +19,8 @@ from c5g_client.interpolators import (
     StopAndGoInterpolator,
 )
 from c5g_client.profile import RobotProfile, load_profile
+from lpc.assembly import build_loop, build_parts, open_loop
+from lpc.clock import FakeClock
 from tests.loop_doubles import ScriptedLink, TimedSim
 
 CONNECT_TIMEOUT_S = 10.0

@@ -25,10 +25,10 @@ from c5g_client.cli import (
     exit_status,
     main,
 )
-from c5g_client.outcome import EXIT_NEVER_CONNECTED
 from c5g_client.profile import load_profile
-from c5g_client.report import read_trajectory
-from c5g_client.status import StatusLine, format_status
+from lpc.outcome import EXIT_NEVER_CONNECTED
+from lpc.report import read_trajectory
+from lpc.status import StatusLine, format_status
 from tests.conftest import ProcessGroup, free_port
 from tests.test_loop import joints, make_loop, run
 

@@ -1,4 +1,4 @@
-"""The client's exit status tells the run's outcome (`c5g_client.outcome`), each case a real
+"""The client's exit status tells the run's outcome (`lpc.outcome`), each case a real
 `c5g-client` process: its exit status, its stderr, its report's ``outcome`` and ``notes``."""
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from typing import Any
 
 import pytest
 
-from c5g_client.outcome import (
+from lpc.outcome import (
     EXIT_FAULT,
     EXIT_LINK_LOST,
     EXIT_NEVER_CONNECTED,

@@ -18,9 +18,9 @@ import pytest
 from c5g_client.feedforward import with_feedforward
 from c5g_client.interpolators import make_interpolator
 from c5g_client.profile import load_profile
-from c5g_client.report import read_trajectory
 from collision.distance import CollisionWorld
 from collision.scene import Scene
+from lpc.report import read_trajectory
 from tests.conftest import ProcessGroup, free_port
 
 PERIOD_S = 0.002

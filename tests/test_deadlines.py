@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import pytest
 
-from c5g_client.clock import FakeClock
-from c5g_client.deadlines import END, Deadlines
-from c5g_client.errors import ConfigError
-from c5g_client.timer import PeriodicTimer
+from lpc.clock import FakeClock
+from lpc.deadlines import END, Deadlines
+from lpc.errors import ConfigError
+from lpc.timer import PeriodicTimer
 
 PERIOD_NS = 2_000_000
 ON_TIME_NS = 100_000

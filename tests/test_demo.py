@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from c5g_client.report import PERCENTILE_KEYS
+from lpc.report import PERCENTILE_KEYS
 from measurement import demo, demo_pair
 from measurement.processes import console_script
 
@@ -175,7 +175,7 @@ def _read(path: Path) -> str:
 
 
 def _made_up_run(tmp_path: Path, *, t0_ns: int | None) -> tuple[Path, Path, Path]:
-    from c5g_client.report import CSV_HEADER
+    from lpc.report import CSV_HEADER
 
     report = {"period_s": 0.002, "ticks": 5, "packets": {"received": 3, "applied": 2,
               "superseded": 1, "stale": 0, "ignored": 0, "rejected": 0, "seq_gaps": 0}}  # fmt: skip

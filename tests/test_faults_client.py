@@ -25,9 +25,9 @@ import numpy.typing as npt
 import pytest
 
 from c5g_client.limits import check_limits
-from c5g_client.link import DEFAULT_MAX_BYTES_PER_TICK
 from c5g_client.profile import load_profile
-from c5g_client.report import CSV_COLUMNS, POST_MORTEM_TICKS, read_trajectory
+from lpc.link import DEFAULT_MAX_BYTES_PER_TICK
+from lpc.report import CSV_COLUMNS, POST_MORTEM_TICKS, read_trajectory
 from protocol import PACKET_SIZE
 from teleop_faults.check import reported_value
 from tests.conftest import ProcessGroup, free_port

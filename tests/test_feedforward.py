@@ -8,7 +8,6 @@ import math
 import numpy as np
 import pytest
 
-from c5g_client.errors import ConfigError
 from c5g_client.feedforward import (
     DEFAULT_OVERSHOOT_DEG,
     VelocityFeedForward,
@@ -19,6 +18,7 @@ from c5g_client.feedforward import (
 )
 from c5g_client.interpolators import PidInterpolator, RuckigInterpolator
 from c5g_client.profile import load_profile
+from lpc.errors import ConfigError
 from measurement.target_stream import TargetStream, tick_targets
 
 PERIOD_S = 0.002

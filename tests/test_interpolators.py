@@ -8,7 +8,6 @@ import numpy as np
 import numpy.typing as npt
 import pytest
 
-from c5g_client.errors import ConfigError
 from c5g_client.interpolators import (
     INTERPOLATOR_NAMES,
     Interpolator,
@@ -19,6 +18,7 @@ from c5g_client.interpolators import (
 )
 from c5g_client.limits import JointLimits, check_limits
 from c5g_client.profile import RobotProfile, load_profile
+from lpc.errors import ConfigError
 
 FloatArray = npt.NDArray[np.float64]
 PERIOD_S = 0.002

@@ -19,8 +19,8 @@ from pathlib import Path
 
 import pytest
 
-from c5g_client.errors import ConfigError
-from c5g_client.link import DEFAULT_MAX_BYTES_PER_TICK, DropReason, Link, LinkState
+from lpc.errors import ConfigError
+from lpc.link import DEFAULT_MAX_BYTES_PER_TICK, DropReason, Link, LinkState
 from protocol import NAO_MODES, PACKET_SIZE, Mode, Packet, pack
 from tests.conftest import free_port
 

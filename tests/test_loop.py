@@ -15,19 +15,19 @@ from typing import Any
 import numpy as np
 import pytest
 
-from c5g_client.assembly import MODALITY_BY_NAME, build_loop, build_parts
-from c5g_client.clock import FakeClock
 from c5g_client.config import ClientConfig, ModalityName
 from c5g_client.interpolators import InterpolatorName
 from c5g_client.kinematics import forward, zyz_deg_to_matrix
 from c5g_client.limits import check_limits
-from c5g_client.loop import ControlLoop, RunEnd
 from c5g_client.modality import Modality
 from c5g_client.profile import RobotProfile, load_profile
-from c5g_client.report import RunSummary, read_trajectory, write_trajectory
-from c5g_client.summary import summarize
 from c5g_client.target import JointTargetStage
-from c5g_client.warm import DryTick
+from lpc.assembly import MODALITY_BY_NAME, build_loop, build_parts
+from lpc.clock import FakeClock
+from lpc.loop import ControlLoop, RunEnd
+from lpc.report import RunSummary, read_trajectory, write_trajectory
+from lpc.summary import summarize
+from lpc.warm import DryTick
 from protocol import Mode, Packet
 from tests.loop_doubles import ScriptedLink, TimedSim
 

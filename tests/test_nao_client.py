@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from c5g_client.outcome import EXIT_OK
+from lpc.outcome import EXIT_OK
 from nao_client.cli import main
 from nao_client.config import NaoClientConfig
 from nao_client.profile import load_nao_profile

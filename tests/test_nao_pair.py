@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from c5g_client.outcome import EXIT_LINK_LOST, EXIT_OK
-from c5g_client.report import read_trajectory
+from lpc.outcome import EXIT_LINK_LOST, EXIT_OK
+from lpc.report import read_trajectory
 from nao_client.profile import ARM_JOINTS, load_nao_profile
 from tests.conftest import ProcessGroup
 from tests.test_two_processes import SERVER_START_TIMEOUT_S, wait_for_listener

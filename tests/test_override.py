@@ -1,10 +1,10 @@
-"""The override in force and its fail-safe (`c5g_client.override`)."""
+"""The override in force and its fail-safe (`lpc.override`)."""
 
 from __future__ import annotations
 
 import pytest
 
-from c5g_client.override import BRAKE_SCALE_MIN, OverrideInForce, limit_scales
+from lpc.override import BRAKE_SCALE_MIN, OverrideInForce, limit_scales
 
 MS = 1_000_000
 

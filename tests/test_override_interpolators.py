@@ -8,8 +8,8 @@ import numpy.typing as npt
 import pytest
 
 from c5g_client.interpolators import INTERPOLATOR_NAMES, Interpolator, make_interpolator
-from c5g_client.override import BRAKE_SCALE_MIN, limit_scales
 from c5g_client.profile import RobotProfile, load_profile
+from lpc.override import BRAKE_SCALE_MIN, limit_scales
 
 FloatArray = npt.NDArray[np.float64]
 PERIOD_S = 0.002

@@ -9,16 +9,16 @@ from collections.abc import Iterator
 import numpy as np
 import pytest
 
-from c5g_client.clock import FakeClock
 from c5g_client.interpolators import make_interpolator
-from c5g_client.loop import ControlLoop, LoopSettings
 from c5g_client.modality import Modality
-from c5g_client.override import OverrideInForce
 from c5g_client.profile import RobotProfile, load_profile
-from c5g_client.state_server import StateServer
-from c5g_client.summary import summarize
 from c5g_client.target import JointTargetStage
-from c5g_client.timer import PeriodicTimer
+from lpc.clock import FakeClock
+from lpc.loop import ControlLoop, LoopSettings
+from lpc.override import OverrideInForce
+from lpc.state_server import StateServer
+from lpc.summary import summarize
+from lpc.timer import PeriodicTimer
 from protocol import Mode, Packet
 from protocol.state import OverrideMessage, StateMessage, encode_override, state_reader
 from tests.loop_doubles import ScriptedLink, TimedSim

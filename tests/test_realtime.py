@@ -8,8 +8,8 @@ import os
 import pytest
 from pydantic import ValidationError
 
-from c5g_client.errors import ConfigError
-from c5g_client.realtime import RealtimeSettings, SchedulingReport, realtime_session
+from lpc.errors import ConfigError
+from lpc.realtime import RealtimeSettings, SchedulingReport, realtime_session
 
 
 def test_everything_off_changes_nothing() -> None:

@@ -8,9 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from c5g_client.errors import ConfigError, ReportError
 from c5g_client.profile import RobotProfile, load_profile
-from c5g_client.report import (
+from lpc.errors import ConfigError, ReportError
+from lpc.report import (
     build_report,
     check_writable,
     read_trajectory,

@@ -9,10 +9,10 @@ import numpy as np
 import pybullet
 import pytest
 
-from c5g_client.errors import ConfigError
 from c5g_client.kinematics import forward
 from c5g_client.profile import load_profile
 from c5g_client.sim import RobotSim
+from lpc.errors import ConfigError
 
 PROFILE = load_profile()
 PERIOD_S = 0.002

@@ -10,9 +10,9 @@ from collections.abc import Iterator
 import numpy as np
 import pytest
 
-from c5g_client.errors import ConfigError
-from c5g_client.override import OverrideInForce
-from c5g_client.state_server import StateServer
+from lpc.errors import ConfigError
+from lpc.override import OverrideInForce
+from lpc.state_server import StateServer
 from protocol.state import (
     FLAG_HOLDING,
     FLAG_LINK_UP,

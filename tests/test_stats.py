@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from c5g_client.errors import ConfigError
-from c5g_client.stats import (
+from lpc.errors import ConfigError
+from lpc.stats import (
     PARTS,
     PERCENTILE_KEYS,
     TickRecorder,

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from c5g_client.clock import (
+from lpc.clock import (
     HAVE_TIMERFD,
     FakeClock,
     NanosleepClock,
@@ -14,8 +14,8 @@ from c5g_client.clock import (
     monotonic_ns,
     sleep_until_ns,
 )
-from c5g_client.errors import ConfigError
-from c5g_client.timer import METHODS, PeriodicTimer
+from lpc.errors import ConfigError
+from lpc.timer import METHODS, PeriodicTimer
 
 PERIOD_NS = 2_000_000
 SPIN_NS = 100_000

@@ -16,7 +16,7 @@ import pytest
 
 from c5g_client.limits import check_limits
 from c5g_client.profile import load_profile
-from c5g_client.report import read_trajectory
+from lpc.report import read_trajectory
 from protocol import Mode, Packet, encode
 from tests.conftest import ProcessGroup
 

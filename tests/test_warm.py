@@ -6,10 +6,10 @@ from __future__ import annotations
 
 import time
 
-from c5g_client.link import Link
 from c5g_client.modality import Modality
 from c5g_client.profile import load_profile
-from c5g_client.warm import DryTick
+from lpc.link import Link
+from lpc.warm import DryTick
 from protocol import Mode, Packet, encode
 from tests.test_link import Driver, Peer, connect
 

@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from c5g_client.bullet import pybullet
+from lpc.bullet import pybullet
 from visual.errors import VisualError
 from visual.run_files import SUMMARY, Points, Run
 from visual.skeleton import bone_segments, robot_aligned

@@ -14,11 +14,11 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from c5g_client.bullet import PhysicsClientOwner, pybullet
 from c5g_client.profile import RobotProfile, load_profile
 from collision.errors import SceneError
 from collision.scene import Box, Capsule, Scene, Sphere
 from collision.scene import load_scene as _load_scene
+from lpc.bullet import PhysicsClientOwner, pybullet
 from visual.errors import RunFilesError, VisualError
 
 __all__ = ["Camera", "LinkPose", "RobotWorld", "load_scene"]

@@ -8,8 +8,8 @@ import math
 import numpy as np
 import numpy.typing as npt
 
-from c5g_client.errors import ConfigError
 from c5g_client.limits import JointLimits
+from lpc.errors import ConfigError
 
 FloatArray = npt.NDArray[np.float64]
 JOINT_COUNT = 6

@@ -10,10 +10,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from c5g_client.errors import ConfigError
 from c5g_client.interpolators.base import JOINT_COUNT, FloatArray, InterpolatorBase
 from c5g_client.limits import JointLimits
-from c5g_client.override import limit_scales
+from lpc.errors import ConfigError
+from lpc.override import limit_scales
 
 # RobotMovementPID default gains, per joint, on the position error e = target - position (rad):
 # v = kp·e + ki·∫e dt − kd·v_prev, then saturated. kp = 20 /s is a 50 ms time constant near the
@@ -95,7 +95,7 @@ class PidInterpolator(InterpolatorBase):
         self._holding = True
 
     def set_override(self, fraction: float) -> None:
-        """Scale the velocity and acceleration caps (`c5g_client.override.limit_scales`); the
+        """Scale the velocity and acceleration caps (`lpc.override.limit_scales`); the
         target stays, so 0 % brakes to a standstill and a rising override goes on to it."""
         fraction = min(max(fraction, 0.0), 1.0)
         if fraction == self._override:

@@ -29,7 +29,7 @@ from ruckig import (
 
 from c5g_client.interpolators.base import JOINT_COUNT, FloatArray, InterpolatorBase
 from c5g_client.limits import JointLimits
-from c5g_client.override import limit_scales
+from lpc.override import limit_scales
 
 # Slack on the position-limit check of a Ruckig trajectory (rad): round-off only.
 _LIMIT_SLACK_RAD = 1e-9
@@ -81,7 +81,7 @@ class RuckigCore(InterpolatorBase):
         self._brake()
 
     def set_override(self, fraction: float) -> None:
-        """Scale Ruckig's limits (`c5g_client.override.limit_scales`): from the current state,
+        """Scale Ruckig's limits (`lpc.override.limit_scales`): from the current state,
         Ruckig brakes inside the new limits when it is faster than they allow, and the move goes
         on along its way. 0 % (below 1 %) brakes to a standstill keeping the target; a rising
         override goes on to it from the current state."""
