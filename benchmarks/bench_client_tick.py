@@ -7,8 +7,8 @@ local ``teleop-server --source synthetic``, then runs ``--block-ticks`` releases
 - ``before``: the tick as it was before issue 9 (``benchmarks/legacy_tick.py``, a frozen copy,
   with its 100 us spin);
 - ``after``: the product's ``ControlLoop`` without its dry tick;
-- ``warm``: the product's ``ControlLoop`` as ``c5g-client`` builds it (the dry tick of
-  ``lpc.warm`` in the timer's 200 us spin);
+- ``warm``: the product's ``ControlLoop`` as ``c5g-client`` builds it (the composition root's,
+  ``lpc.assemble``, with the dry tick of ``lpc.warm`` in the timer's 200 us spin);
 - ``bare``: Ruckig + pybullet in a plain loop on the same timer (a new target every 15 ticks, the
   synthetic operator's 30 Hz): what the two libraries cost at this period with no LPC around them.
 
@@ -49,15 +49,13 @@ if str(REPO_ROOT) not in sys.path:
 
 from benchmarks.legacy_tick import LEGACY_SPIN_NS, LegacyLoop, LegacySettings  # noqa: E402
 from c5g_client.config import ClientConfig  # noqa: E402
+from c5g_client.kit import ComauKit  # noqa: E402
 from c5g_client.profile import RobotProfile, load_profile  # noqa: E402
-from c5g_client.sim import RobotSim  # noqa: E402
-from lpc.assembly import LoopParts, build_loop, build_parts, make_link, make_sim  # noqa: E402
-from lpc.components import TargetStage  # noqa: E402
+from lpc.assembly import Assembled, assemble  # noqa: E402
 from lpc.link import Link  # noqa: E402
 from lpc.realtime import RealtimeSettings, realtime_session  # noqa: E402
 from lpc.stats import percentiles_us  # noqa: E402
-from lpc.timer import DEFAULT_SPIN_NS, PeriodicTimer  # noqa: E402
-from lpc.warm import DryTick  # noqa: E402
+from lpc.timer import DEFAULT_SPIN_NS  # noqa: E402
 from measurement.processes import console_script, free_port, wait_for_listener  # noqa: E402
 from measurement.steal import cpu_times, steal_percent  # noqa: E402
 
@@ -93,15 +91,20 @@ class Block:
 
 @dataclass(slots=True, kw_only=True)
 class Parts:
+    """One block's parts: the loop the composition root built for the block's configuration,
+    its link connected."""
+
     profile: RobotProfile
     period_ns: int
     config: ClientConfig
-    link: Link
-    sim: RobotSim
-    stage: TargetStage
-    interp: Any
-    timer: PeriodicTimer
-    dry_tick: DryTick | None
+    kit: ComauKit
+    assembled: Assembled[Any, Any]
+
+    @property
+    def link(self) -> Link:
+        link = self.assembled.parts.link
+        assert isinstance(link, Link)
+        return link
 
 
 def _connected_parts(
@@ -113,26 +116,18 @@ def _connected_parts(
         stale_timeout_ms=STALE_TIMEOUT_NS / 1e6,
         spin_us=(DEFAULT_SPIN_NS if spin_ns is None else spin_ns) / 1000,
     )
-    link = make_link(config)
+    kit = ComauKit.from_config(config, profile=profile)
+    assembled = assemble(config, kit)
+    parts = Parts(profile=profile, period_ns=period_ns, config=config, kit=kit, assembled=assembled)
+    link = parts.link
     deadline = time.monotonic() + CONNECT_TIMEOUT_S
     while not link.connected:
         if time.monotonic() > deadline:
+            assembled.close()
             raise RuntimeError(f"no connection to the server on port {port}")
         link.poll(time.monotonic_ns())
         time.sleep(0.001)
-    sim = make_sim(config, profile)
-    built = build_parts(config, profile=profile, link=link, sim=sim)
-    return Parts(
-        profile=profile,
-        period_ns=period_ns,
-        config=config,
-        link=link,
-        sim=sim,
-        stage=built.stage,
-        interp=built.interpolator,
-        timer=built.timer,
-        dry_tick=built.dry_tick,
-    )
+    return parts
 
 
 def _from_record(variant: str, record: Any, rows: int, misses: int, skipped: int) -> Block:
@@ -152,37 +147,44 @@ def _from_record(variant: str, record: Any, rows: int, misses: int, skipped: int
 
 
 def run_before(p: Parts, ticks: int) -> Block:
+    """The frozen copy of the old tick on the parts the root built (its timer, link, stage,
+    interpolator and robot)."""
+    parts = p.assembled.parts
+    timer = parts.timer
     loop = LegacyLoop(
         settings=LegacySettings(
             period_ns=p.period_ns,
             stale_timeout_ns=STALE_TIMEOUT_NS,
             duration_ns=ticks * p.period_ns,
         ),
-        clock=p.timer.clock, timer=p.timer, link=p.link, stage=p.stage, interpolator=p.interp,
-        sim=p.sim, capacity_ticks=ticks + 2,
+        clock=timer.clock, timer=timer, link=p.link, stage=parts.stage,
+        interpolator=parts.interpolator, sim=parts.sim, capacity_ticks=ticks + 2,
     )  # fmt: skip
     loop.run()
     r = loop.recorder
-    return _from_record("before", r, r.stored, loop.deadline_misses, p.timer.skipped_releases)
+    return _from_record("before", r, r.stored, loop.deadline_misses, timer.skipped_releases)
 
 
 def run_after(p: Parts, ticks: int, *, warm: bool = False, name: str = "after") -> Block:
+    """The product's loop, from the root, on the block's link, stage, interpolator and robot:
+    with its dry tick (``warm``) or without."""
     config = p.config.model_copy(update={"duration_s": ticks * p.period_ns / 1e9})
-    parts = LoopParts(
-        profile=p.profile, timer=p.timer, link=p.link, stage=p.stage, interpolator=p.interp,
-        sim=p.sim, dry_tick=p.dry_tick if warm else None,
-    )  # fmt: skip
-    loop = build_loop(config, parts)
+    built = p.assembled.parts
+    loop = assemble(
+        config, p.kit, link=built.link, sim=built.sim, stage=built.stage,
+        interpolator=built.interpolator, dry_tick=warm,
+    ).loop  # fmt: skip
     loop.run()
     log = loop.recorder.log()
-    return _from_record(name, log, len(log), loop.deadline_misses, p.timer.skipped_releases)
+    return _from_record(name, log, len(log), loop.deadline_misses, loop.deadlines.skipped_releases)
 
 
 def run_bare(p: Parts, ticks: int) -> Block:
     """Ruckig and pybullet only, on the same timer: the floor under any tick."""
     home = p.profile.home_rad
     targets = [home + 0.2 * np.sin(np.arange(6) + k) for k in range(16)]
-    interp, sim, timer = p.interp, p.sim, p.timer
+    built = p.assembled.parts
+    interp, sim, timer = built.interpolator, built.sim, built.timer
     now = timer.clock.now_ns
     out = np.zeros(6)
     interp.reset(home.copy())
@@ -369,8 +371,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                         block = RUNNERS[name](parts, block_ticks)
                         blocks.append(dataclasses.replace(block, variant=v))
                     finally:
-                        parts.link.close()
-                        parts.sim.close()
+                        parts.assembled.close()
                 steal = steal_percent(before, cpu_times())
                 shown = ", ".join(f"{c} {s:.1f} %" for c, s in sorted(steal.items()))
                 p99s = "  ".join(

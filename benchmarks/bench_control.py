@@ -43,7 +43,7 @@ from c5g_client.modality import Modality, ModalityMachine  # noqa: E402
 from c5g_client.profile import load_profile  # noqa: E402
 from lpc.link import DEFAULT_MAX_BYTES_PER_TICK, Link  # noqa: E402
 from lpc.stats import percentiles_us  # noqa: E402
-from protocol import PACKET_SIZE, Mode, PacketStream, pack  # noqa: E402
+from protocol import COMAU_MODES, PACKET_SIZE, Mode, PacketStream, pack  # noqa: E402
 
 PERIOD_S = 0.002
 FULL_TICKS = 20_000
@@ -161,7 +161,12 @@ def _connected_pair(max_bytes_per_tick: int) -> tuple[Link, socket.socket, socke
     listener = socket.socket()
     listener.bind(("127.0.0.1", 0))
     listener.listen(1)
-    link = Link("127.0.0.1", listener.getsockname()[1], max_bytes_per_tick=max_bytes_per_tick)
+    link = Link(
+        "127.0.0.1",
+        listener.getsockname()[1],
+        modes=COMAU_MODES,
+        max_bytes_per_tick=max_bytes_per_tick,
+    )
     now = 0
     while not link.connected:
         link.poll(now)

@@ -1,8 +1,9 @@
 """The state stream's cost in the client's tick: the loop with and without observers.
 
 A ``teleop-server --source synthetic`` runs as a process; the loop is built in this process by the
-composition root (`lpc.assembly`: the real link, Ruckig and pybullet), once per variant, on
-the same connected link and robot, for the same number of ticks at 2 ms:
+composition root (`lpc.assemble`: the real link, Ruckig and pybullet; the state stream of
+``--state-port``), once per variant, on the same connected link and robot, for the same number of
+ticks at 2 ms:
 
 - ``off``: no state stream (no ``--state-port``);
 - ``0 observers``: the state stream on, nobody connected;
@@ -35,6 +36,7 @@ import sys
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -43,17 +45,10 @@ if str(REPO_ROOT) not in sys.path:
     sys.path.insert(0, str(REPO_ROOT))
 
 from c5g_client.config import ClientConfig  # noqa: E402
-from c5g_client.profile import load_profile  # noqa: E402
-from lpc.assembly import (  # noqa: E402
-    LoopParts,
-    build_loop,
-    build_parts,
-    make_link,
-    make_sim,
-)
-from lpc.override import OverrideInForce  # noqa: E402
+from c5g_client.kit import ComauKit  # noqa: E402
+from lpc.assembly import Assembled, assemble  # noqa: E402
+from lpc.link import Link  # noqa: E402
 from lpc.realtime import RealtimeSettings, realtime_session  # noqa: E402
-from lpc.state_server import StateServer  # noqa: E402
 from lpc.stats import PARTS  # noqa: E402
 from measurement.processes import free_port, wait_for_listener  # noqa: E402
 from protocol.state import OverrideMessage, encode_override, state_reader  # noqa: E402
@@ -110,44 +105,47 @@ def _off_cpu(cpu: int) -> Callable[[], None]:
 
 
 def run_variant(
-    config: ClientConfig,
-    parts_of: Callable[[StateServer | None], LoopParts],
+    shared: Assembled[Any, Any],
     count: int | None,
     rate_hz: float,
     cpu: int,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int, int]:
-    """One block: (exec ns, state part ns, state part ns of the publish ticks, sent, dropped)."""
-    state = None
-    observers: list[subprocess.Popen[bytes]] = []
+    """One block on the shared link and robot, its loop (and with `count` observers, its state
+    stream) built by the root: (exec ns, state part ns, state part ns of the publish ticks, sent,
+    dropped)."""
+    config = shared.config
     if count is not None:
-        state = StateServer(
-            host="127.0.0.1", port=0, rate_hz=rate_hz, period_ns=config.period_ns,
-            override=OverrideInForce(1000.0),
-        )  # fmt: skip
-        state.open()
-        observers = [
-            subprocess.Popen(
-                [sys.executable, __file__, "--observer", f"127.0.0.1:{state.port}"],
-                start_new_session=True,
-                preexec_fn=_off_cpu(cpu),
-            )
-            for _ in range(count)
-        ]
-        wait_until = time.monotonic() + CONNECT_TIMEOUT_S
-        while state.observers < count and time.monotonic() < wait_until:
-            state.poll(1, 0, time.monotonic_ns(), 0, "CRCOPEN_LISTEN", 0, 0)
-            time.sleep(0.01)
-    try:
-        loop = build_loop(config, parts_of(state))
-        loop.run()
-    finally:
+        config = config.model_validate(
+            {**config.model_dump(), "state_port": free_port(), "state_rate_hz": rate_hz}
+        )
+    assembled = assemble(
+        config, shared.robot, link=shared.parts.link, sim=shared.parts.sim
+    )  # closes only its state stream: the link and the robot are the shared ones
+    observers: list[subprocess.Popen[bytes]] = []
+    with assembled:
+        state, loop = assembled.parts.state, assembled.loop
         if state is not None:
-            state.close()
-        for process in observers:
-            try:
-                process.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                process.kill()
+            observers = [
+                subprocess.Popen(
+                    [sys.executable, __file__, "--observer", f"127.0.0.1:{state.port}"],
+                    start_new_session=True,
+                    preexec_fn=_off_cpu(cpu),
+                )
+                for _ in range(count or 0)
+            ]
+            wait_until = time.monotonic() + CONNECT_TIMEOUT_S
+            while state.observers < len(observers) and time.monotonic() < wait_until:
+                state.poll(1, 0, time.monotonic_ns(), 0, "CRCOPEN_LISTEN", 0, 0)
+                time.sleep(0.01)
+        try:
+            loop.run()
+        finally:
+            assembled.close()
+            for process in observers:
+                try:
+                    process.wait(timeout=10)
+                except subprocess.TimeoutExpired:
+                    process.kill()
     log = loop.recorder.log()
     exec_ns = (log.end_ns - log.start_ns).astype(np.int64)
     state_ns = log.part_ns[:, PARTS.index("state")].astype(np.int64)
@@ -189,16 +187,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"teleop-server did not listen on port {port}", file=sys.stderr)
             return 1
         config = ClientConfig(port=port, period_ms=PERIOD_MS, duration_s=block_s)
-        profile = load_profile()
-        link = make_link(config)
+        shared = assemble(config, ComauKit.from_config(config))  # the link and robot of all
+        link = shared.parts.link
+        assert isinstance(link, Link)
         deadline = time.monotonic() + CONNECT_TIMEOUT_S
         while not link.connected and time.monotonic() < deadline:
             link.poll(time.monotonic_ns())
             time.sleep(0.001)
-        sim = make_sim(config, profile)
-
-        def parts_of(state: StateServer | None) -> LoopParts:
-            return build_parts(config, profile=profile, link=link, sim=sim, state=state)
 
         print(f"# bench_state_stream: {rounds} rounds of {block_s:g} s per variant at "
               f"{PERIOD_MS:g} ms, state stream {args.rate_hz:g} Hz, loop CPU {cpu}, "
@@ -209,9 +204,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             for r in range(rounds):
                 for i in range(len(VARIANTS)):  # each round starts one variant later
                     name, count = VARIANTS[(i + r) % len(VARIANTS)]
-                    results[name].append(run_variant(config, parts_of, count, args.rate_hz, cpu))
-        link.close()
-        sim.close()
+                    results[name].append(run_variant(shared, count, args.rate_hz, cpu))
+        shared.close()
     finally:
         server.terminate()
         server.wait(timeout=10)

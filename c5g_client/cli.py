@@ -1,5 +1,6 @@
 """`c5g-client`: the LPC. Connects to a `teleop-server`, runs the periodic loop into the pybullet
-Smart5 SiX and writes the JSON report (and the per-tick CSV on request).
+Smart5 SiX and writes the JSON report (and the per-tick CSV on request). It is the runtime's
+(`lpc`) with the Comau kit (`c5g_client.kit`): configuration, kit, `lpc.assemble`, `lpc.run`.
 
     c5g-client [--config FILE.toml] [flags that override it] [--print-config]
 
@@ -17,9 +18,9 @@ from __future__ import annotations
 import argparse
 from collections.abc import Sequence
 
+import lpc
 from c5g_client.config import ClientConfig
 from lpc.outcome import EXIT_FAILED, EXIT_FAULT, EXIT_OK
-from lpc.report import RunSummary, build_report
 from lpc.session import client_main, parse_checked
 from teleop_cli.errors import EXIT_USAGE
 from teleop_cli.model_cli import ModelCommandLine, Parsed
@@ -60,33 +61,10 @@ def parse_config(argv: Sequence[str] | None) -> ClientConfig:
 def run(config: ClientConfig) -> int:
     """One run of the client with `config`; returns the exit status."""
     # Imported here: pybullet and Ruckig load in a few hundred ms, not needed for --help.
-    from c5g_client.feedforward import feedforward_in_effect
-    from lpc.assembly import open_loop
-    from lpc.session import finish_run, run_loop
-    from lpc.summary import summarize
+    from c5g_client.kit import ComauKit
 
-    with open_loop(config) as assembled:
-        loop, profile = assembled.loop, assembled.parts.profile
-        ran = run_loop(loop, config, now_ns=assembled.parts.timer.clock.now_ns, prog=PROG)
-    summary = summarize(
-        loop,
-        scheduling=ran.scheduling,
-        interpolator=config.interpolator.value
-        + (
-            " (feed-forward velocity)"
-            if feedforward_in_effect(config.feedforward, config.interpolator.value) == "velocity"
-            else ""
-        ),
-        profile=profile.name,
-        notes=(ran.verdict.message,),
-    )
-    return finish_run(ran, summary, build_report(summary), config, prog=PROG)
-
-
-def exit_status(summary: RunSummary) -> int:
-    """The fault status when the run raised a fault (the C5G would need a reset), else 0: the
-    part of the outcome a summary alone tells (the link's state at the end is `classify`'s)."""
-    return EXIT_FAULT if summary.faults else EXIT_OK
+    with lpc.assemble(config, ComauKit.from_config(config)) as assembled:
+        return lpc.run(assembled, prog=PROG)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

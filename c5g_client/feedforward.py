@@ -42,11 +42,11 @@ from typing import Literal
 
 import numpy as np
 
+from c5g_client.errors import ConfigError
 from c5g_client.interpolators.base import JOINT_COUNT, FloatArray
 from c5g_client.interpolators.protocol import Interpolator
 from c5g_client.interpolators.ruckig_online import RuckigInterpolator
 from c5g_client.limits import JointLimits
-from lpc.errors import ConfigError
 from lpc.override import limit_scales
 
 FeedForwardName = Literal["auto", "none", "velocity"]
@@ -190,6 +190,11 @@ class VelocityFeedForward:
     @property
     def inner(self) -> RuckigInterpolator:
         return self._inner
+
+    @property
+    def period_s(self) -> float:
+        """The period one `step` advances (the inner interpolator's too)."""
+        return self._period_s
 
     @property
     def position(self) -> FloatArray:

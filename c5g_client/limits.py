@@ -16,7 +16,7 @@ from typing import Protocol
 import numpy as np
 import numpy.typing as npt
 
-from lpc.errors import LimitsError
+from c5g_client.errors import LimitsError
 
 FloatArray = npt.NDArray[np.float64]
 

@@ -18,7 +18,7 @@ import enum
 import numpy as np
 import numpy.typing as npt
 
-from lpc.errors import ModalityError
+from c5g_client.errors import ModalityError
 
 FloatArray = npt.NDArray[np.float64]
 JOINT_COUNT = 6

@@ -34,9 +34,9 @@ from pydantic import (
     model_validator,
 )
 
+from c5g_client.errors import ProfileError
 from c5g_client.kinematics.fk import forward
 from c5g_client.kinematics.geometry import OpwGeometry, Six
-from lpc.errors import ProfileError
 
 __all__ = ["BUNDLED_PROFILE", "JOINT_COUNT", "OpwGeometry", "RobotProfile", "load_profile"]
 

@@ -20,9 +20,9 @@ import sys
 import numpy as np
 import numpy.typing as npt
 
+from c5g_client.errors import ConfigError, ProfileError
 from c5g_client.profile import JOINT_COUNT, RobotProfile
 from lpc.bullet import PhysicsClientOwner, pybullet
-from lpc.errors import ConfigError, ProfileError
 
 __all__ = ["GRAVITY_M_S2", "POSITION_GAIN", "VELOCITY_GAIN", "RobotSim"]
 
@@ -179,11 +179,4 @@ class RobotSim(PhysicsClientOwner):
         states = pybullet.getJointStates(self._body, self._indices, physicsClientId=self._client)
         for axis in range(JOINT_COUNT):
             out[axis] = states[axis][0]
-        return out
-
-    def read_velocities(self, out: FloatArray) -> FloatArray:
-        """Fill ``out`` (shape (6,)) with the measured joint velocities and return it."""
-        states = pybullet.getJointStates(self._body, self._indices, physicsClientId=self._client)
-        for axis in range(JOINT_COUNT):
-            out[axis] = states[axis][1]
         return out

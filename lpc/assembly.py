@@ -1,203 +1,206 @@
-"""The composition root: a client configuration turned into a ready `ControlLoop`.
+"""The composition root: a loop configuration and a robot kit turned into a ready `ControlLoop`.
 
-The command line, the benchmarks and the tests build their loops here and nowhere else. Each part
-comes from the configuration (`ClientConfig`): the robot profile, the clock and the periodic timer,
-the link to the server, the target stage (IK, modality, limits), the interpolator, the pybullet
-robot, the dry tick that warms the caches before each release and the state stream
-(``--state-port``). A part given to `build_parts` replaces the real one (a scripted link, a fake
-clock, a robot that takes a scripted time), the rest is built as a run would build it::
+Every loop is built here, for every robot: by the command lines (`c5g-client`, `nao-client`), the
+benchmarks and the tests. The root reads the period once (``config.period_ns``, as a `Period`)
+and builds every part from that one value: the periodic timer (and from it the loop's deadlines
+and record), the state stream, and the kit's robot stand-in, interpolator and dry-tick parts. A
+kit holds no period of its own (`lpc.kit`), so no two parts of a loop can run at different
+periods.
 
-    with open_loop(config) as assembled:        # real link and robot, closed on the way out
-        assembled.loop.run()
+What the root builds, in this order: the state stream (``--state-port``; opened first, so that a
+port in use is a `ConfigError` before the robot loads), the link (with the kit's `LinkPolicy`),
+the robot stand-in (``kit.open_sim``), the target stage and the interpolator (the kit's), the
+timer, the dry tick (``kit.make_shadow``: every robot gets one), the loop, and the run's real-time
+settings (`RealtimeSettings`, for `lpc.session.run`).
 
-    parts = build_parts(config, clock=fake, link=scripted, sim=timed)   # tests: nothing to close
-    loop = build_loop(config, parts)
+A part given to `assemble` replaces the one the root would build (a scripted link, a fake clock, a
+robot stand-in that takes a scripted time); what the root opened, it closes
+(`Assembled.close`, or the end of a ``with`` block)::
+
+    with assemble(config, kit) as assembled:     # the real link and robot, closed at the end
+        status = run(assembled, prog="c5g-client")
+
+    loop = assemble(config, kit, clock=fake, link=scripted, sim=timed).loop  # nothing opened
 """
 
 from __future__ import annotations
 
 import contextlib
-from collections.abc import Iterator
 from dataclasses import dataclass
+from typing import Generic
 
-from c5g_client.config import ClientConfig, LoopClientConfig, ModalityName
-from c5g_client.feedforward import with_feedforward
-from c5g_client.interpolators import Interpolator, make_interpolator
-from c5g_client.modality import Modality
-from c5g_client.profile import RobotProfile, load_profile
-from c5g_client.sim import RobotSim
-from c5g_client.target import JointTargetStage
 from lpc.clock import Clock
-from lpc.components import LinkLike, SimLike, TargetStage
+from lpc.components import Interpolator, LinkLike
+from lpc.config import LoopClientConfig
+from lpc.kit import Period, RobotDescription, RobotKit, RunExtras, SimT, StageT
 from lpc.link import Link
 from lpc.loop import ControlLoop, LoopSettings
 from lpc.override import OverrideInForce
+from lpc.realtime import RealtimeSettings
 from lpc.state_server import StateServer
 from lpc.timer import PeriodicTimer
 from lpc.warm import DryTick
 
-MODALITY_BY_NAME = {
-    ModalityName.ABSOLUTE: Modality.CRCOPEN_POS_ABSOLUTE,
-    ModalityName.RELATIVE: Modality.CRCOPEN_POS_RELATIVE,
-    ModalityName.ADDITIVE: Modality.CRCOPEN_POS_ADDITIVE,
-}
-"""The C5G modality that `--modality` enters from LISTEN at start."""
+__all__ = ["Assembled", "LoopParts", "assemble"]
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
-class LoopParts:
+class LoopParts(Generic[SimT, StageT]):
     """What a `ControlLoop` is made of (the timer's clock is the loop's clock)."""
 
-    profile: RobotProfile
     timer: PeriodicTimer
     link: LinkLike
-    stage: TargetStage
+    stage: StageT
     interpolator: Interpolator
-    sim: SimLike
+    sim: SimT
     state: StateServer | None = None
     """The state stream (``--state-port``), opened; None when off."""
     dry_tick: DryTick | None = None
     """Shadow parts run before each release to keep the caches warm (`lpc.warm`)."""
 
 
-@dataclass(frozen=True, slots=True, kw_only=True)
-class Assembled:
-    """A ready loop and the parts it was built from."""
+class Assembled(Generic[SimT, StageT]):
+    """A ready loop, the parts it was built from, the robot kit and the configuration; closes
+    what the root opened for it (the state stream, the link, the robot stand-in)."""
 
-    loop: ControlLoop
-    parts: LoopParts
+    __slots__ = ("_resources", "config", "loop", "parts", "period", "realtime", "robot")
 
+    def __init__(
+        self,
+        *,
+        config: LoopClientConfig,
+        robot: RobotKit[SimT, StageT],
+        period: Period,
+        parts: LoopParts[SimT, StageT],
+        loop: ControlLoop,
+        realtime: RealtimeSettings,
+        resources: contextlib.ExitStack,
+    ) -> None:
+        self.config = config
+        self.robot = robot
+        self.period = period
+        """The one period every part was built from."""
+        self.parts = parts
+        self.loop = loop
+        self.realtime = realtime
+        """The run's real-time set-up (`lpc.realtime.realtime_session`)."""
+        self._resources = resources
 
-def loop_settings(config: LoopClientConfig, *, capacity_ticks: int | None = None) -> LoopSettings:
-    """What the loop takes of the configuration, in integer nanoseconds."""
-    return LoopSettings(
-        stale_timeout_ns=config.stale_timeout_ns,
-        duration_ns=round(config.duration_s * 1e9) if config.duration_s is not None else None,
-        fault_after_misses=config.fault_after_misses,
-        capacity_ticks=capacity_ticks,
-    )
+    @property
+    def description(self) -> RobotDescription:
+        return self.robot.description
 
+    def extras(self) -> RunExtras:
+        """The robot's report and CSV extras (ask after the run, before `close`)."""
+        return self.robot.run_extras(self.parts.sim, self.parts.stage)
 
-def make_link(config: ClientConfig) -> Link:
-    """The link to the configured server (not yet connected; `close()` it)."""
-    return Link(
-        config.host,
-        config.port,
-        tls_ca=config.tls_ca,
-        tls_server_hostname=config.tls_server_name,
-    )
+    def close(self) -> None:
+        """Close what the root opened, in reverse order (calling it again does nothing)."""
+        self._resources.close()
 
+    def __enter__(self) -> Assembled[SimT, StageT]:
+        return self
 
-def make_state(config: ClientConfig) -> StateServer | None:
-    """The state stream of ``--state-port`` (not yet open: `open()` and `close()` it)."""
-    if config.state_port is None:
-        return None
-    return StateServer(
-        host=config.state_host,
-        port=config.state_port,
-        rate_hz=config.state_rate_hz,
-        period_ns=config.period_ns,
-        override=OverrideInForce(config.override_timeout_ms),
-    )
-
-
-def make_sim(config: ClientConfig, profile: RobotProfile) -> RobotSim:
-    """The pybullet robot at the configured period (`close()` it)."""
-    return RobotSim(profile, config.period_s, gui=config.gui)
-
-
-def make_configured_interpolator(config: ClientConfig, profile: RobotProfile) -> Interpolator:
-    """The configured interpolator, with velocity feed-forward when `--feedforward velocity`."""
-    return with_feedforward(
-        config.feedforward,
-        make_interpolator(config.interpolator.value, profile, config.period_s),
-        profile,
-        config.period_s,
-        window=config.feedforward_window,
-        lead=config.feedforward_lead,
-        overshoot_deg=config.feedforward_overshoot_deg,
-    )
+    def __exit__(self, *exc_info: object) -> None:
+        self.close()
 
 
-def build_parts(
-    config: ClientConfig,
+def assemble(
+    config: LoopClientConfig,
+    robot: RobotKit[SimT, StageT],
     *,
-    profile: RobotProfile | None = None,
     clock: Clock | None = None,
     link: LinkLike | None = None,
-    stage: TargetStage | None = None,
+    sim: SimT | None = None,
+    stage: StageT | None = None,
     interpolator: Interpolator | None = None,
-    sim: SimLike | None = None,
     state: StateServer | None = None,
-    dry_tick: DryTick | None = None,
-) -> LoopParts:
-    """The parts of a loop for ``config``; each one given is used instead of the real one.
-
-    The link and the robot, when not given, are opened here and must be closed by the caller
-    (`open_loop` does it).
-    """
-    profile = profile if profile is not None else load_profile(config.profile_path)
-    link = link if link is not None else make_link(config)
-    return LoopParts(
-        profile=profile,
-        timer=PeriodicTimer(config.period_ns, spin_ns=config.spin_ns, clock=clock),
-        link=link,
-        stage=(
-            stage
-            if stage is not None
-            else JointTargetStage(profile, MODALITY_BY_NAME[config.modality])
-        ),
-        interpolator=(
-            interpolator
-            if interpolator is not None
-            else make_configured_interpolator(config, profile)
-        ),
-        sim=sim if sim is not None else make_sim(config, profile),
-        state=state,
-        dry_tick=(
-            dry_tick
-            if dry_tick is not None
-            else DryTick.like(
-                profile,
-                MODALITY_BY_NAME[config.modality],
-                config.interpolator.value,
-                config.period_s,
-                link=link,
-            )
-        ),
-    )
-
-
-def build_loop(
-    config: ClientConfig, parts: LoopParts, *, capacity_ticks: int | None = None
-) -> ControlLoop:
-    """The loop of ``parts`` with the configuration's settings (``capacity_ticks``: the first
-    chunk of the record, default the whole run when its duration is known)."""
-    timer = parts.timer
-    return ControlLoop(
-        settings=loop_settings(config, capacity_ticks=capacity_ticks),
-        clock=timer.clock,
-        timer=timer,
-        link=parts.link,
-        stage=parts.stage,
-        interpolator=parts.interpolator,
-        sim=parts.sim,
-        state=parts.state,
-        dry_tick=parts.dry_tick,
-    )
-
-
-@contextlib.contextmanager
-def open_loop(config: ClientConfig, *, profile: RobotProfile | None = None) -> Iterator[Assembled]:
-    """The loop of a run: real link and robot, both closed when the block ends."""
-    profile = profile if profile is not None else load_profile(config.profile_path)
+    dry_tick: DryTick | bool = True,
+    capacity_ticks: int | None = None,
+) -> Assembled[SimT, StageT]:
+    """The loop of `config` for `robot`; each part given is used instead of the one the root
+    would build (module docstring). `dry_tick`: True the kit's, False none, or the one given;
+    `capacity_ticks`: the first chunk of the record (default: the whole run when its duration
+    is known). Raises `ConfigError` (a state port in use, a host that does not resolve, a TLS CA
+    file that does not load) or the kit's errors, with nothing left open."""
+    period = Period(config.period_ns)
+    policy = robot.link_policy
     with contextlib.ExitStack() as resources:
-        state = make_state(config)
-        if state is not None:
+        if state is None and config.state_port is not None:
+            state = StateServer(
+                host=config.state_host,
+                port=config.state_port,
+                rate_hz=config.state_rate_in_effect_hz,
+                period_ns=period.ns,
+                override=OverrideInForce(config.override_timeout_ms),
+            )
             state.open()  # a port in use is a ConfigError now, before the robot is loaded
             resources.callback(state.close)
-        sim = resources.enter_context(make_sim(config, profile))
-        link = make_link(config)
-        resources.callback(link.close)
-        parts = build_parts(config, profile=profile, link=link, sim=sim, state=state)
-        yield Assembled(loop=build_loop(config, parts), parts=parts)
+        if link is None:
+            real_link = Link(
+                config.host,
+                config.port,
+                modes=policy.modes,
+                max_bytes_per_tick=policy.max_bytes_per_tick,
+                tls_ca=config.tls_ca,
+                tls_server_hostname=config.tls_server_name,
+            )
+            resources.callback(real_link.close)
+            link = real_link
+        if sim is None:
+            sim = resources.enter_context(robot.open_sim(period, link=link, gui=config.gui))
+        stage = stage if stage is not None else robot.make_stage(sim)
+        interpolator = interpolator if interpolator is not None else robot.make_interpolator(period)
+        timer = PeriodicTimer(period.ns, spin_ns=config.spin_ns, clock=clock)
+        if dry_tick is True:
+            shadow = robot.make_shadow(period)
+            dry: DryTick | None = DryTick(
+                stage=shadow.stage,
+                interpolator=shadow.interpolator,
+                home_rad=robot.description.home_rad,
+                modes=policy.modes,
+                link=link,
+            )
+        else:
+            dry = dry_tick if isinstance(dry_tick, DryTick) else None
+        parts = LoopParts(
+            timer=timer,
+            link=link,
+            stage=stage,
+            interpolator=interpolator,
+            sim=sim,
+            state=state,
+            dry_tick=dry,
+        )
+        loop = ControlLoop(
+            settings=LoopSettings(
+                stale_timeout_ns=config.stale_timeout_ns,
+                duration_ns=config.duration_ns,
+                fault_after_misses=config.fault_after_misses,
+                capacity_ticks=capacity_ticks,
+            ),
+            clock=timer.clock,
+            timer=timer,
+            link=link,
+            stage=stage,
+            interpolator=interpolator,
+            sim=sim,
+            state=state,
+            dry_tick=dry,
+        )
+        realtime = RealtimeSettings(
+            realtime=config.realtime,
+            priority=config.priority,
+            cpu=config.cpu,
+            mlock=config.mlock,
+            dma_latency=config.dma_latency,
+        )
+        return Assembled(
+            config=config,
+            robot=robot,
+            period=period,
+            parts=parts,
+            loop=loop,
+            realtime=realtime,
+            resources=resources.pop_all(),
+        )

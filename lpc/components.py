@@ -1,18 +1,24 @@
 """What the control loop needs of its parts (structural types): the clock and timer
-(`lpc.clock`, `lpc.timer`), the link (`lpc.link.Link`), the target stage
-(`c5g_client.target.JointTargetStage`), the interpolator (`c5g_client.interpolators`) and the
-robot stand-in (`c5g_client.sim.RobotSim`). Tests put scripted stand-ins in their place.
+(`lpc.clock`, `lpc.timer`), the link (`lpc.link.Link`), and the three parts a robot kit supplies
+(`lpc.kit`): the target stage, the interpolator and the robot stand-in. Tests put scripted
+stand-ins in their place.
+
+The interpolator interface is the thesis's ``RobotMovementInterface`` (thesis 4.2.3.6), defined
+here once for every robot: ``reset()`` seeds the state, ``set_target()`` sets the move, ``hold()``
+stops smoothly, ``step()`` advances one period, ``set_override()`` scales the limits by the speed
+override (0..1; 0 is a smooth stop that keeps the target), and ``position``/``velocity``/
+``acceleration`` are this period's command (read-only views, reused every period); ``target`` is
+the target in force, clamped into the joint limits.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Protocol, TypeAlias
+from typing import Protocol
 
 import numpy as np
 import numpy.typing as npt
 
-from c5g_client.interpolators.protocol import Interpolator
 from protocol import Packet
 
 FloatArray = npt.NDArray[np.float64]
@@ -61,11 +67,32 @@ class LinkLike(Protocol):
     def mark_rejected(self) -> None: ...
 
 
-# The interpolator interface is defined once, beside its implementations.
-InterpolatorLike: TypeAlias = Interpolator
+class Interpolator(Protocol):
+    """The thesis's RobotMovementInterface: what the control loop drives (module docstring)."""
+
+    def reset(
+        self,
+        position: FloatArray,
+        velocity: FloatArray | None = None,
+        acceleration: FloatArray | None = None,
+    ) -> None: ...
+    def set_target(self, position: FloatArray) -> None: ...
+    def hold(self) -> None: ...
+    def step(self) -> None: ...
+    def set_override(self, fraction: float) -> None: ...
+    @property
+    def position(self) -> FloatArray: ...
+    @property
+    def velocity(self) -> FloatArray: ...
+    @property
+    def acceleration(self) -> FloatArray: ...
+    @property
+    def target(self) -> FloatArray: ...
 
 
 class SimLike(Protocol):
+    """The robot stand-in: takes the command, moves one period, gives the measured positions."""
+
     def command(self, position_rad: FloatArray) -> None: ...
 
     def step(self) -> None: ...
@@ -74,11 +101,11 @@ class SimLike(Protocol):
 
 
 class TargetStage(Protocol):
-    """Turns a valid packet into a joint target (IK, modality, limits); see `target.py`."""
+    """Turns a valid packet into a joint target (a robot's IK, modality, limits, commands)."""
 
     @property
     def listening(self) -> bool:
-        """True while the modality is LISTEN: packets are received but not applied."""
+        """True while the robot takes no targets (the C5G's LISTEN): packets are not applied."""
 
     @property
     def modality_name(self) -> str: ...
@@ -87,7 +114,7 @@ class TargetStage(Protocol):
     clamped: int
 
     def enter(self, held_position_rad: FloatArray) -> None:
-        """Enter the configured modality from LISTEN, holding `held_position_rad`."""
+        """Enter the configured modality (if the robot has one), holding `held_position_rad`."""
 
     def compute(
         self,

@@ -17,9 +17,6 @@ stream's newest fresh valid packet of the tick, and the loop ends its accounting
 A bad mode byte loses the framing: the link is dropped and reconnects; a partial packet at a
 disconnect is counted in ``partial_bytes_dropped``. Each new connection starts a new sequence.
 
-``last_valid_ns`` is the poll time of the last fresh valid packet: the loop's watchdog holds when
-``now_ns - last_valid_ns`` exceeds its timeout or ``connected`` is False.
-
 The host is resolved once, in the constructor (a name lookup can block; a tick never does one).
 
 Optional TLS (``tls_ca``: the CA file that signs the server's certificate; off by default, as the
@@ -42,7 +39,6 @@ from pathlib import Path
 
 from lpc.errors import ConfigError
 from protocol import (
-    COMAU_MODES,
     PACKET_SIZE,
     Mode,
     Packet,
@@ -97,8 +93,8 @@ class LinkCounters(StreamCounters):
 class Link:
     """Non-blocking TCP client of the ROS-PC, polled once per tick.
 
-    `modes` are the packet modes this robot accepts (the Comau's, ``j`` and ``i``, by default);
-    any other mode byte, another robot's included, is a bad mode that drops the link.
+    `modes` are the packet modes this robot accepts (its kit's `lpc.kit.LinkPolicy`); any other
+    mode byte, another robot's included, is a bad mode that drops the link.
     """
 
     def __init__(
@@ -106,13 +102,13 @@ class Link:
         host: str,
         port: int,
         *,
+        modes: Iterable[Mode],
         backoff_initial_s: float = DEFAULT_BACKOFF_INITIAL_S,
         backoff_max_s: float = DEFAULT_BACKOFF_MAX_S,
         max_bytes_per_tick: int = DEFAULT_MAX_BYTES_PER_TICK,
         connect_timeout_s: float = DEFAULT_CONNECT_TIMEOUT_S,
         tls_ca: str | Path | None = None,
         tls_server_hostname: str | None = None,
-        modes: Iterable[Mode] = COMAU_MODES,
     ) -> None:
         if not 0 < backoff_initial_s <= backoff_max_s:
             raise ConfigError("backoff needs 0 < backoff_initial_s <= backoff_max_s")
@@ -152,8 +148,6 @@ class Link:
             )
         except StreamUsageError as exc:
             raise ConfigError(f"modes: {exc}") from exc
-        self.last_valid_ns: int | None = None
-        """Poll time of the last fresh valid packet (None: none yet)."""
         self.last_drop = DropReason.NONE
         self.last_errno = 0
 
@@ -165,6 +159,15 @@ class Link:
     @property
     def connected(self) -> bool:
         return self._state is LinkState.CONNECTED
+
+    @property
+    def modes(self) -> frozenset[Mode]:
+        """The packet modes this link accepts."""
+        return self._stream.modes
+
+    @property
+    def max_bytes_per_tick(self) -> int:
+        return self._max_bytes_per_tick
 
     def mark_applied(self) -> None:
         """The packet poll() returned became the target."""
@@ -360,8 +363,6 @@ class Link:
                 break
             budget -= n
         packet = stream.take()
-        if packet is not None:
-            self.last_valid_ns = now_ns
         if stream.framing_lost:
             self._drop(now_ns, DropReason.FRAMING_LOST, 0)
         elif drop is not None:

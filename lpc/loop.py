@@ -53,7 +53,7 @@ import numpy as np
 
 from lpc.components import (
     ClockLike,
-    InterpolatorLike,
+    Interpolator,
     LinkLike,
     SimLike,
     TargetStage,
@@ -124,7 +124,7 @@ class ControlLoop:
         timer: TimerLike,
         link: LinkLike,
         stage: TargetStage,
-        interpolator: InterpolatorLike,
+        interpolator: Interpolator,
         sim: SimLike,
         dry_tick: DryTick | None = None,
         state: StateServer | None = None,

@@ -1,8 +1,16 @@
 """One run of the control loop as a client process runs it, for any robot: the command line's
 checks, the live status line, SIGINT/SIGTERM as a stop request, the real-time set-up and the GC
 guard around `loop.run()`, the run's outcome (`lpc.outcome`), the report and the per-tick
-CSV, the closing lines and the exit status. `c5g-client` (the Smart5 SiX) and `nao-client` build
-their own loop (link, stage, interpolator, robot stand-in) and share this.
+CSV with the robot kit's extras, the closing lines and the exit status.
+
+Every client is the same three steps (`c5g-client`, `nao-client`)::
+
+    def main(argv):                                    # usage errors, --print-config, signals
+        return client_main(COMMAND_LINE, run_config, argv)
+
+    def run_config(config):                            # config -> kit -> assemble -> run
+        with assemble(config, Kit.from_config(config)) as assembled:
+            return run(assembled, prog=PROG)
 """
 
 from __future__ import annotations
@@ -19,13 +27,20 @@ from pathlib import Path
 from types import FrameType
 from typing import Any, TypeVar
 
-from c5g_client.config import LoopClientConfig
-from lpc.components import FloatArray
-from lpc.errors import C5GClientError, ConfigError, ProfileError
+from lpc.assembly import Assembled
+from lpc.components import FloatArray, SimLike, TargetStage
+from lpc.config import LoopClientConfig
+from lpc.errors import ConfigError, LpcError, ProfileError
 from lpc.loop import ControlLoop
 from lpc.outcome import EXIT_FAILED, EXIT_OK, RunEnding, Verdict, classify
 from lpc.realtime import realtime_session
-from lpc.report import RunSummary, check_writable, write_report, write_trajectory
+from lpc.report import (
+    RunSummary,
+    build_report,
+    check_writable,
+    write_report,
+    write_trajectory,
+)
 from lpc.status import StatusLine
 from teleop_cli.errors import EXIT_USAGE, UsageError
 from teleop_cli.model_cli import ModelCommandLine, Parsed
@@ -38,10 +53,13 @@ __all__ = [
     "finish_run",
     "parse_checked",
     "realtime_line",
+    "run",
     "run_loop",
 ]
 
 ConfigT = TypeVar("ConfigT", bound=LoopClientConfig)
+SimT = TypeVar("SimT", bound=SimLike)
+StageT = TypeVar("StageT", bound=TargetStage)
 
 
 def parse_checked(
@@ -99,9 +117,7 @@ class _SignalStop:
                 signal.signal(sig, old)
 
 
-def realtime_line(
-    notes: Sequence[str], scheduling: dict[str, object], prog: str = "c5g-client"
-) -> str:
+def realtime_line(notes: Sequence[str], scheduling: dict[str, object], prog: str) -> str:
     """The one line that says what the real-time set-up did not get, and what the run has."""
     missing = "; ".join(note.replace(": ", " (", 1) + ")" if ": " in note else note
                         for note in notes)  # fmt: skip
@@ -148,25 +164,16 @@ class LoopRun:
     signal_name: str | None
 
 
-def run_loop(
-    loop: ControlLoop, config: LoopClientConfig, *, now_ns: Callable[[], int], prog: str
-) -> LoopRun:
-    """Run `loop` to its end under the configured real-time set-up, with the status line and
-    the stop signals; its outcome is taken before the caller closes the link."""
-    from lpc.realtime import RealtimeSettings
-
+def run_loop(assembled: Assembled[Any, Any], *, prog: str) -> LoopRun:
+    """Run the assembled loop to its end under its real-time set-up, with the status line and
+    the stop signals; its outcome is taken before the link closes."""
+    loop, config = assembled.loop, assembled.config
+    now_ns = assembled.parts.timer.clock.now_ns
     crash: Exception | None = None
-    status = StatusLine(loop, period_s=config.period_s, stream=sys.stderr, enabled=config.status)
-    rt = RealtimeSettings(
-        realtime=config.realtime,
-        priority=config.priority,
-        cpu=config.cpu,
-        mlock=config.mlock,
-        dma_latency=config.dma_latency,
-    )
+    status = StatusLine(loop, period_s=assembled.period.s, stream=sys.stderr, enabled=config.status)
     signals = _SignalStop(loop.request_stop)
     # The status thread starts before the real-time set-up: it stays at normal priority.
-    with status, signals.installed(), realtime_session(rt) as sched:
+    with status, signals.installed(), realtime_session(assembled.realtime) as sched:
         if sched.notes:
             # Said once, then the run goes on with what was obtained.
             print(realtime_line(sched.notes, sched.as_dict(), prog), file=sys.stderr)
@@ -188,8 +195,32 @@ def run_loop(
     )
 
 
+def run(assembled: Assembled[SimT, StageT], *, prog: str) -> int:
+    """One run of an assembled loop, as every client runs it: the loop to its end
+    (`run_loop`), the robot kit's extras taken while its stand-in is open, then everything the
+    root opened closed, the report and the CSV written (`finish_run`); the exit status."""
+    from lpc.summary import summarize  # numpy's post-run statistics, not needed for --help
+
+    ran = run_loop(assembled, prog=prog)
+    extras = assembled.extras()
+    summary = summarize(
+        assembled.loop,
+        scheduling=ran.scheduling,
+        interpolator=extras.interpolator,
+        profile=assembled.description.name,
+        notes=(ran.verdict.message,),
+        more_packets=extras.packets,
+        more_sections=extras.sections,
+    )
+    assembled.close()
+    ticks = len(summary.trace)
+    columns = {name: column[:ticks] for name, column in extras.columns.items()}
+    report = build_report(summary)
+    return finish_run(ran, summary, report, assembled.config, prog=prog, extra_columns=columns)
+
+
 def finish_run(
-    run: LoopRun,
+    ran: LoopRun,
     summary: RunSummary,
     report: dict[str, Any],
     config: LoopClientConfig,
@@ -199,34 +230,34 @@ def finish_run(
 ) -> int:
     """Write the report (stdout without `--report`) and the CSV, say how the run ended; the
     exit status."""
-    report["outcome"] = run.verdict.outcome.value
+    report["outcome"] = ran.verdict.outcome.value
     if config.report_path is not None:
         write_report(Path(config.report_path), report)
     else:
         write_stdout(json.dumps(report, indent=2) + "\n")
     if config.trajectory_path is not None:
         write_trajectory(config.trajectory_path, summary, extra_columns=extra_columns)
-    if run.crash is not None:
-        traceback.print_exception(run.crash, file=sys.stderr)  # a bug: its developer needs this
-    if run.signal_name is not None:
+    if ran.crash is not None:
+        traceback.print_exception(ran.crash, file=sys.stderr)  # a bug: its developer needs this
+    if ran.signal_name is not None:
         print(
-            f"{prog}: stopped by {run.signal_name} after {summary.duration_s:.3f} s "
+            f"{prog}: stopped by {ran.signal_name} after {summary.duration_s:.3f} s "
             f"({summary.ticks_total} ticks)",
             file=sys.stderr,
         )
-    if run.verdict.exit_status != EXIT_OK:
-        print(f"{prog}: {run.verdict.message}", file=sys.stderr)
-    return run.verdict.exit_status
+    if ran.verdict.exit_status != EXIT_OK:
+        print(f"{prog}: {ran.verdict.message}", file=sys.stderr)
+    return ran.verdict.exit_status
 
 
 def client_main(
     command_line: ModelCommandLine[ConfigT],
-    run: Callable[[ConfigT], int],
+    run_config: Callable[[ConfigT], int],
     argv: Sequence[str] | None,
 ) -> int:
     """A client's `main`: 2 and one line for a usage or configuration error (before the run, or
     a file or value given that cannot work), `EXIT_FAILED` and one line for a run that could not
-    go on, else `run`'s status; ``--print-config`` prints the effective configuration."""
+    go on, else `run_config`'s status; ``--print-config`` prints the effective configuration."""
     prog = command_line.prog
     try:
         parsed = parse_checked(command_line, argv)
@@ -239,13 +270,13 @@ def client_main(
     try:
         # Until the loop's own handlers are in (and after): a signal stops the start or the end.
         with interrupt_on_signals():
-            return run(parsed.config)
+            return run_config(parsed.config)
     except KeyboardInterrupt as exc:
         print(f"{prog}: stopped by {signal_name(exc)} outside the control loop", file=sys.stderr)
         return interrupted_status(exc)
     except (ConfigError, ProfileError) as exc:  # a file or value given that cannot work
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
-    except C5GClientError as exc:
+    except LpcError as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return EXIT_FAILED

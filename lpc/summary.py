@@ -6,6 +6,7 @@ post-mortem of the ticks up to each event (a link loss, a watchdog hold, a fault
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from typing import Any
 
 from lpc.loop import ControlLoop
 from lpc.report import PACKET_KEYS, POST_MORTEM_TICKS, PostMortem, RunSummary
@@ -27,8 +28,11 @@ def summarize(
     interpolator: str = "",
     profile: str = "",
     notes: Sequence[str] = (),
+    more_packets: Mapping[str, int] | None = None,
+    more_sections: Mapping[str, Mapping[str, Any]] | None = None,
 ) -> RunSummary:
-    """The `RunSummary` of `loop` (call after its `run`)."""
+    """The `RunSummary` of `loop` (call after its `run`); `more_packets` and `more_sections`:
+    a robot kit's counts and report sections (`lpc.kit.RunExtras`), after the runtime's."""
     log = loop.recorder.log()
     deadlines = loop.deadlines
     t0_ns = deadlines.t0_ns
@@ -54,6 +58,7 @@ def summarize(
     packets["ik_unreachable"] = loop.stage.ik_unreachable
     packets["clamped"] = loop.stage.clamped
     packets.update({key: counters[key] for key in _LINK_DETAIL_KEYS if key in counters})
+    packets.update(more_packets or {})
     return RunSummary(
         period_s=deadlines.period_ns / 1e9,
         duration_s=max(0, duration_ns) / 1e9,
@@ -79,13 +84,13 @@ def summarize(
         interpolator=interpolator,
         profile=profile,
         notes=tuple(all_notes),
-        sections=_sections(loop, t0_ns + duration_ns),
+        sections={**_sections(loop, t0_ns + duration_ns), **(more_sections or {})},
     )
 
 
-def _sections(loop: ControlLoop, end_ns: int) -> dict[str, dict[str, float | int]]:
+def _sections(loop: ControlLoop, end_ns: int) -> dict[str, Mapping[str, Any]]:
     """The report's ``override`` section, and ``state_stream`` when it was on."""
-    sections = {"override": loop.override.summary(end_ns).as_dict()}
+    sections: dict[str, Mapping[str, Any]] = {"override": loop.override.summary(end_ns).as_dict()}
     if loop.state is not None:
         sections["state_stream"] = loop.state.summary().as_dict()
     return sections

@@ -5,23 +5,23 @@ On a machine where other processes use the loop's CPU while it sleeps, every tic
 caches: a tick with a new packet cost several times what the same work costs back to back
 (``benchmarks/bench_client_tick.py``). The timer calls `DryTick.run` when its sleep ends, before
 the spin to the release (`PeriodicTimer.before_spin`); it decodes a packet in a shadow
-`PacketStream`, puts the newest real packet through a shadow target stage (so an ``i`` packet
-warms the inverse kinematics), hands a shadow interpolator a new target and one step (a new
-Ruckig calculation) and asks the real link's socket whether it has data (``Link.warm``: nothing
-is read). Nothing of the real run changes: no counter, no target, no state.
+`PacketStream`, puts the newest real packet through a shadow target stage (so a Comau's ``i``
+packet warms the inverse kinematics), hands a shadow interpolator a new target and one step (a
+new Ruckig calculation for the Comau) and asks the real link's socket whether it has data
+(``Link.warm``: nothing is read). Nothing of the real run changes: no counter, no target, no state.
+
+The shadow stage and interpolator are the robot kit's (`RobotKit.make_shadow`): the dry tick itself
+knows no robot. The composition root (`lpc.assembly`) builds it for every robot.
 """
 
 from __future__ import annotations
 
-from typing import Protocol, Self, runtime_checkable
+from collections.abc import Iterable
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from c5g_client.interpolators import make_interpolator
-from c5g_client.modality import Modality
-from c5g_client.profile import RobotProfile
-from c5g_client.target import JointTargetStage
-from lpc.components import FloatArray, InterpolatorLike, TargetStage
+from lpc.components import FloatArray, Interpolator, TargetStage
 from protocol import Mode, Packet, PacketStream, encode
 
 __all__ = ["DryTick", "WarmableLink"]
@@ -44,6 +44,7 @@ class DryTick:
     __slots__ = (
         "_interp",
         "_link_warm",
+        "_mode",
         "_out",
         "_pass",
         "_position",
@@ -56,12 +57,15 @@ class DryTick:
         self,
         *,
         stage: TargetStage,
-        interpolator: InterpolatorLike,
-        home_rad: FloatArray,
+        interpolator: Interpolator,
+        home_rad: FloatArray | Iterable[float],
+        modes: Iterable[Mode],
         link: object = None,
     ) -> None:
-        """`link`: the real link, when it can be warmed (a `WarmableLink`: its socket is asked
-        whether it has data, nothing is read); any other object is left alone."""
+        """`modes`: the robot's packet modes (the shadow stream decodes packets of the first of
+        them in sorted order); `link`: the real link, when it can be warmed (a `WarmableLink`:
+        its socket is asked whether it has data, nothing is read); any other object is left
+        alone."""
         home = np.array(home_rad, dtype=np.float64)
         self._stage = stage
         stage.enter(home)
@@ -70,35 +74,18 @@ class DryTick:
         self._targets = (home + _SWING_RAD, home - _SWING_RAD)
         self._position = home
         self._out = np.zeros_like(home)
-        self._stream = PacketStream()
+        accepted = sorted(modes)
+        self._mode = accepted[0]
+        self._stream = PacketStream(accepted)
         self._pass = 0
         self._link_warm = link.warm if isinstance(link, WarmableLink) else None
-
-    @classmethod
-    def like(
-        cls,
-        profile: RobotProfile,
-        modality: Modality,
-        interpolator: str,
-        period_s: float,
-        *,
-        link: object = None,
-    ) -> Self:
-        """A dry tick with shadow parts like the loop's: its profile, modality, interpolator (and
-        its real link, to warm, when it is a `WarmableLink`)."""
-        return cls(
-            stage=JointTargetStage(profile, modality),
-            interpolator=make_interpolator(interpolator, profile, period_s),
-            home_rad=profile.home_rad,
-            link=link,
-        )
 
     def run(self, packet: Packet | None) -> None:
         """A dry pass; `packet` is the newest the real link returned (None before any)."""
         k = self._pass = self._pass + 1
         target = self._targets[k & 1]
         stream = self._stream
-        stream.feed(encode(Packet(seq=k, values=tuple(target.tolist()), mode=Mode.JOINTS)))
+        stream.feed(encode(Packet(seq=k, values=tuple(target.tolist()), mode=self._mode)))
         if stream.take() is not None:
             stream.mark_applied()
         if packet is not None:

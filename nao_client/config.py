@@ -13,7 +13,7 @@ from typing import Annotated, ClassVar
 
 from pydantic import Field
 
-from c5g_client.config import LoopClientConfig
+from lpc.config import LoopClientConfig
 from teleop_cli.flags import Flag
 
 DEFAULT_WALK_TIMEOUT_S = 2.5

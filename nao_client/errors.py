@@ -1,18 +1,18 @@
-"""Exceptions of the NAO client (its loop, link and reports are the LPC's, `c5g_client`).
+"""Exceptions of the NAO kit (its loop, link and reports are the runtime's, `lpc`).
 
 Error tree::
 
-    NaoClientError            root (a `lpc.errors.C5GClientError`: one CLI handler)
+    NaoClientError            root (an `lpc.errors.LpcError`: one CLI handler)
     ├── NaoProfileError       the NAO profile or URDF cannot be loaded or is inconsistent
-    │                         (also a `lpc.errors.ProfileError`)
+    │                         (also an `lpc.errors.ProfileError`)
     └── NaoConfigError        a `nao-client` configuration (flags) that cannot work
-                              (also a `lpc.errors.ConfigError`)
+                              (also an `lpc.errors.ConfigError`)
 """
 
-from lpc.errors import C5GClientError, ConfigError, ProfileError
+from lpc.errors import ConfigError, LpcError, ProfileError
 
 
-class NaoClientError(C5GClientError):
+class NaoClientError(LpcError):
     """Root of every error of nao_client."""
 
 

@@ -64,6 +64,11 @@ class ConstantSpeedInterpolator:
         self._delta = np.zeros(shape)
 
     @property
+    def period_s(self) -> float:
+        """The period one `step` advances."""
+        return self._period_s
+
+    @property
     def position(self) -> FloatArray:
         return self._position
 

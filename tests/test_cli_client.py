@@ -22,15 +22,15 @@ from c5g_client.cli import (
     EXIT_OK,
     EXIT_USAGE,
     build_parser,
-    exit_status,
     main,
 )
 from c5g_client.profile import load_profile
 from lpc.outcome import EXIT_NEVER_CONNECTED
 from lpc.report import read_trajectory
+from lpc.session import run_loop
 from lpc.status import StatusLine, format_status
 from tests.conftest import ProcessGroup, free_port
-from tests.test_loop import joints, make_loop, run
+from tests.test_loop import joints, make_assembled, make_loop
 
 
 @pytest.mark.parametrize(
@@ -175,22 +175,24 @@ def test_a_profile_that_does_not_load_is_one_line_and_exit_2(
     assert str(bad) in err
 
 
-def test_a_fault_gives_a_non_zero_exit_status() -> None:
+def test_a_fault_gives_the_fault_exit_status() -> None:
+    """The run's outcome as `lpc.run` takes it (`run_loop`): a fault is exit 1, a run without one
+    and with the link up at its end is 0."""
     profile = load_profile()
 
     def exec_ns(tick: int) -> int:
         return 2_100_000 if tick in (10, 11) else 100_000
 
-    loop, _ = make_loop(
+    faulted, _ = make_assembled(
         profile,
         ticks=50,
         exec_ns=exec_ns,
         packets=lambda tick: [joints(tick + 1, profile.home_rad)],
         fault_after_misses=2,
     )
-    assert exit_status(run(loop)) == EXIT_FAULT
-    loop, _ = make_loop(profile, ticks=50, exec_ns=exec_ns)
-    assert exit_status(run(loop)) == EXIT_OK
+    assert run_loop(faulted, prog="c5g-client").verdict.exit_status == EXIT_FAULT
+    fine, _ = make_assembled(profile, ticks=50, exec_ns=exec_ns)
+    assert run_loop(fine, prog="c5g-client").verdict.exit_status == EXIT_OK
 
 
 def _wait_for_status_line(stream: IO[bytes], timeout_s: float) -> None:

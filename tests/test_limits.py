@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from c5g_client.errors import LimitsError
 from c5g_client.limits import check_limits, clamp_to_limits
 from c5g_client.profile import RobotProfile, load_profile
-from lpc.errors import LimitsError
 
 PERIOD_S = 0.002
 

@@ -21,7 +21,7 @@ import pytest
 
 from lpc.errors import ConfigError
 from lpc.link import DEFAULT_MAX_BYTES_PER_TICK, DropReason, Link, LinkState
-from protocol import NAO_MODES, PACKET_SIZE, Mode, Packet, pack
+from protocol import COMAU_MODES, NAO_MODES, PACKET_SIZE, Mode, Packet, pack
 from tests.conftest import free_port
 
 TICK_NS = 2_000_000
@@ -104,7 +104,7 @@ def peer() -> Iterator[Peer]:
 
 @pytest.fixture
 def link(peer: Peer) -> Iterator[Link]:
-    with Link("127.0.0.1", peer.port) as lk:
+    with Link("127.0.0.1", peer.port, modes=COMAU_MODES) as lk:
         yield lk
 
 
@@ -128,7 +128,6 @@ def test_connects_and_returns_a_packet(link: Link, peer: Peer) -> None:
     driver.until(lambda: link.counters.received == 1)
     assert [p.seq for p in driver.packets] == [1]
     assert driver.packets[0].values == pytest.approx([0.001] * 6)
-    assert link.last_valid_ns is not None
     assert_accounted(link)
 
 
@@ -238,12 +237,12 @@ def test_stale_packets_are_not_applied_and_gaps_are_counted(link: Link, peer: Pe
     c = link.counters
     assert [p.seq for p in driver.packets] == [9]
     assert (c.stale, c.superseded, c.applied, c.seq_gaps) == (2, 2, 1, 1)
-    fed_at = link.last_valid_ns
-    # A duplicate in a later tick is stale too, and does not feed the watchdog.
+    # A duplicate in a later tick is stale too: poll returns nothing, so the loop's watchdog
+    # is not fed.
     conn.sendall(good(9))
     driver.until(lambda: link.counters.received == 6)
     assert [p.seq for p in driver.packets] == [9]
-    assert (c.stale, link.last_valid_ns) == (3, fed_at)
+    assert c.stale == 3
     conn.sendall(good(12))
     driver.until(lambda: link.counters.received == 7)
     assert (driver.packets[-1].seq, c.seq_gaps) == (12, 2)
@@ -276,7 +275,9 @@ def test_a_connection_reset_is_a_counted_disconnect(link: Link, peer: Peer) -> N
 
 def test_server_down_backs_off_exponentially_and_reconnects_when_it_returns() -> None:
     port = free_port()
-    with Link("127.0.0.1", port, backoff_initial_s=0.05, backoff_max_s=0.4) as link:
+    with Link(
+        "127.0.0.1", port, modes=COMAU_MODES, backoff_initial_s=0.05, backoff_max_s=0.4
+    ) as link:
         driver = Driver(link)
         # 1 s of ticks with nothing listening: attempts at ~0, 50, 150, 350, 750 ms.
         for _ in range(500):
@@ -307,7 +308,9 @@ def test_a_connect_that_hangs_never_blocks_a_poll_and_times_out() -> None:
     try:
         # backlog 0 holds one connection that is never accepted; later SYNs go unanswered.
         fillers.append(socket.create_connection(("127.0.0.1", peer.port), timeout=5))
-        link = Link("127.0.0.1", peer.port, connect_timeout_s=0.1, backoff_initial_s=0.05)
+        link = Link(
+            "127.0.0.1", peer.port, modes=COMAU_MODES, connect_timeout_s=0.1, backoff_initial_s=0.05
+        )
         driver = Driver(link)
         done = threading.Event()
 
@@ -346,11 +349,11 @@ def test_backoff_is_reset_after_a_successful_connect(link: Link, peer: Peer) -> 
 
 def test_configuration_errors() -> None:
     with pytest.raises(ConfigError, match="backoff"):
-        Link("127.0.0.1", 1, backoff_initial_s=2.0, backoff_max_s=1.0)
+        Link("127.0.0.1", 1, modes=COMAU_MODES, backoff_initial_s=2.0, backoff_max_s=1.0)
     with pytest.raises(ConfigError, match="at least one packet"):
-        Link("127.0.0.1", 1, max_bytes_per_tick=10)
+        Link("127.0.0.1", 1, modes=COMAU_MODES, max_bytes_per_tick=10)
     with pytest.raises(ConfigError, match="cannot resolve"):
-        Link("no-such-host.invalid", 1)
+        Link("no-such-host.invalid", 1, modes=COMAU_MODES)
     with pytest.raises(ConfigError, match="modes: a stream needs at least one"):
         Link("127.0.0.1", 1, modes=())
 
@@ -401,7 +404,7 @@ def test_tls_handshake_then_packets_arrive(peer: Peer, certs: dict[str, tuple[Pa
     server = threading.Thread(target=_tls_serve, args=(peer, cert, key, payload, done))
     server.start()
     try:
-        with Link("127.0.0.1", peer.port, tls_ca=cert) as link:
+        with Link("127.0.0.1", peer.port, modes=COMAU_MODES, tls_ca=cert) as link:
             driver = Driver(link)
             driver.until(lambda: link.counters.received == 400)
             assert driver.packets[-1].seq == 400
@@ -421,7 +424,7 @@ def test_tls_with_an_untrusted_certificate_fails_the_connect_and_retries(
     server = threading.Thread(target=_tls_serve, args=(peer, cert, key, good(1), done))
     server.start()
     try:
-        with Link("127.0.0.1", peer.port, tls_ca=stranger_ca) as link:
+        with Link("127.0.0.1", peer.port, modes=COMAU_MODES, tls_ca=stranger_ca) as link:
             driver = Driver(link)
             driver.until(lambda: link.counters.connect_failures == 1)
             assert link.last_drop is DropReason.TLS_FAILED
@@ -433,4 +436,4 @@ def test_tls_with_an_untrusted_certificate_fails_the_connect_and_retries(
 
 def test_a_missing_tls_ca_file_is_a_config_error(tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match="TLS CA file"):
-        Link("127.0.0.1", 1, tls_ca=tmp_path / "missing.pem")
+        Link("127.0.0.1", 1, modes=COMAU_MODES, tls_ca=tmp_path / "missing.pem")

@@ -15,20 +15,21 @@ from typing import Any
 import numpy as np
 import pytest
 
-from c5g_client.config import ClientConfig, ModalityName
+from c5g_client.config import ClientConfig
 from c5g_client.interpolators import InterpolatorName
 from c5g_client.kinematics import forward, zyz_deg_to_matrix
+from c5g_client.kit import ComauKit
 from c5g_client.limits import check_limits
 from c5g_client.modality import Modality
 from c5g_client.profile import RobotProfile, load_profile
-from c5g_client.target import JointTargetStage
-from lpc.assembly import MODALITY_BY_NAME, build_loop, build_parts
+from lpc.assembly import Assembled, assemble
 from lpc.clock import FakeClock
+from lpc.kit import Period
 from lpc.loop import ControlLoop, RunEnd
 from lpc.report import RunSummary, read_trajectory, write_trajectory
 from lpc.summary import summarize
 from lpc.warm import DryTick
-from protocol import Mode, Packet
+from protocol import COMAU_MODES, Mode, Packet
 from tests.loop_doubles import ScriptedLink, TimedSim
 
 PERIOD_NS = 2_000_000
@@ -60,33 +61,56 @@ def make_loop(
     dry_tick: DryTick | None = None,
     warm: bool = True,
 ) -> tuple[ControlLoop, ScriptedLink]:
-    """A loop on a fake clock; each tick's deadline work takes `exec_ns(tick)`. With
-    ``warm=False`` it has no dry tick (by default it has the real one, or `dry_tick`)."""
+    """A loop on a fake clock, built by the composition root; each tick's deadline work takes
+    `exec_ns(tick)`. With ``warm=False`` it has no dry tick (by default it has the real one, or
+    `dry_tick`)."""
+    assembled, link = make_assembled(
+        profile, ticks=ticks, exec_ns=exec_ns, packets=packets, connected=connected,
+        fault_after_misses=fault_after_misses, stale_timeout_ms=stale_timeout_ms,
+        modality=modality, interpolator=interpolator, capacity_ticks=capacity_ticks,
+        dry_tick=dry_tick, warm=warm,
+    )  # fmt: skip
+    return assembled.loop, link
+
+
+def make_assembled(
+    profile: RobotProfile,
+    *,
+    ticks: int,
+    exec_ns: Callable[[int], int] = lambda tick: ON_TIME_NS,
+    packets: Callable[[int], list[Packet | None]] = lambda tick: [],
+    connected: Callable[[int], bool] = lambda tick: True,
+    fault_after_misses: int | None = None,
+    stale_timeout_ms: float = 200.0,
+    modality: Modality = Modality.CRCOPEN_POS_ABSOLUTE,
+    interpolator: str = "ruckig",
+    capacity_ticks: int | None = None,
+    dry_tick: DryTick | None = None,
+    warm: bool = True,
+) -> tuple[Assembled[Any, Any], ScriptedLink]:
+    """`make_loop`'s loop as the root assembles it (its configuration, kit and parts too)."""
     clock = FakeClock(start_ns=1_000_000_000)
     link = TimedLink(clock, exec_ns, packets, connected=connected)
-    name = {enum: name for name, enum in MODALITY_BY_NAME.items()}.get(modality)
     config = ClientConfig(
         period_ms=PERIOD_NS / 1e6,
         duration_s=ticks * PERIOD_S,
         stale_timeout_ms=stale_timeout_ms,
         fault_after_misses=fault_after_misses,
-        modality=name or ModalityName.ABSOLUTE,
         interpolator=InterpolatorName(interpolator),
+        realtime=False,
     )
-    parts = build_parts(
+    # LISTEN is no --modality choice: the kit is given the modality itself.
+    kit = dataclasses.replace(ComauKit.from_config(config, profile=profile), modality=modality)
+    assembled = assemble(
         config,
-        profile=profile,
+        kit,
         clock=clock,
         link=link,
-        # LISTEN is no --modality choice: only a stage made for it stays there.
-        stage=None if name is not None else JointTargetStage(profile, modality),
         sim=TimedSim(clock, lambda tick: 0, profile.home_rad),
-        dry_tick=dry_tick,
+        dry_tick=dry_tick if dry_tick is not None else warm,
+        capacity_ticks=capacity_ticks,
     )
-    if not warm:
-        parts = dataclasses.replace(parts, dry_tick=None)
-    loop = build_loop(config, parts, capacity_ticks=capacity_ticks)
-    return loop, link
+    return assembled, link
 
 
 class TimedLink(ScriptedLink):
@@ -509,7 +533,13 @@ def test_the_dry_tick_runs_before_each_release_and_changes_nothing(profile: Robo
             return [cartesian(tick + 1, [700.0, 100.0, 1000.0, 0.0, 180.0, 0.0])]
         return [joints(tick + 1, home + swing * np.sin(tick / 50))]
 
-    dry = CountingDryTick.like(profile, Modality.CRCOPEN_POS_ABSOLUTE, "ruckig", PERIOD_S)
+    shadow = ComauKit(profile=profile).make_shadow(Period(PERIOD_NS))
+    dry = CountingDryTick(
+        stage=shadow.stage,
+        interpolator=shadow.interpolator,
+        home_rad=profile.home_rad,
+        modes=COMAU_MODES,
+    )
     plain, _ = make_loop(profile, ticks=300, packets=packets, warm=False)
     warmed, _ = make_loop(profile, ticks=300, packets=packets, dry_tick=dry)
     a, b = run(plain), run(warmed)

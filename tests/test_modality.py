@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from c5g_client.errors import ModalityError
 from c5g_client.modality import Modality, ModalityMachine
-from lpc.errors import ModalityError
 
 HELD = np.array([0.1, 0.2, -1.5, 0.0, 1.5, 0.3])
 VALUES = (0.01, -0.02, 0.03, -0.04, 0.05, -0.06)

@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import json
 import signal
+import socket
+import time
 from pathlib import Path
 
 import numpy as np
@@ -14,7 +16,8 @@ import pytest
 from lpc.outcome import EXIT_LINK_LOST, EXIT_OK
 from lpc.report import read_trajectory
 from nao_client.profile import ARM_JOINTS, load_nao_profile
-from tests.conftest import ProcessGroup
+from protocol.state import OverrideMessage, StateMessage, encode_override, state_reader
+from tests.conftest import ProcessGroup, free_port
 from tests.test_two_processes import SERVER_START_TIMEOUT_S, wait_for_listener
 
 PERIOD_S = 0.01
@@ -123,3 +126,70 @@ def test_a_comau_client_on_a_nao_stream_drops_the_link_and_never_moves(
         meas = columns[f"meas_{i}"]
         assert np.abs(meas - meas[0]).max() < 1e-6
         assert np.all(columns[f"target_{i}"] == columns[f"target_{i}"][0])
+
+
+def _connect_when_listening(port: int, timeout_s: float) -> socket.socket:
+    deadline = time.monotonic() + timeout_s
+    while True:
+        try:
+            return socket.create_connection(("127.0.0.1", port), timeout=1.0)
+        except OSError:
+            if time.monotonic() > deadline:
+                raise
+            time.sleep(0.05)
+
+
+@pytest.mark.slow
+def test_the_nao_client_streams_its_state_and_takes_an_override(
+    processes: ProcessGroup, port: int, tmp_path: Path
+) -> None:
+    """`nao-client --state-port`: the runtime's state stream, the NAO's six arm joints in it,
+    at the rate asked, and an observer's override slows the arms (the report says so)."""
+    server = processes.start(
+        "teleop-server", "--robot", "nao", "--source", "synthetic", "--pace", "realtime",
+        "--port", str(port),
+    )  # fmt: skip
+    wait_for_listener(port, SERVER_START_TIMEOUT_S)
+    state_port = free_port()
+    report_path = tmp_path / "report.json"
+    client = processes.start(
+        "nao-client", "--port", str(port), "--duration", "4", "--no-mlock",
+        "--report", str(report_path), "--state-port", str(state_port), "--state-rate-hz", "50",
+    )  # fmt: skip
+    messages: list[StateMessage] = []
+    with _connect_when_listening(state_port, SERVER_START_TIMEOUT_S) as observer:
+        observer.settimeout(0.05)
+        reader = state_reader()
+        seq = 0
+        while True:
+            try:
+                data = observer.recv(65536)
+            except TimeoutError:
+                data = None
+            if data == b"":
+                break  # the client's run is over
+            if data:
+                reader.feed(data)
+                while (message := reader.next_message()) is not None:
+                    messages.append(message)
+            if len(messages) > 20:  # then 50 % until the end, well inside the 200 ms timeout
+                seq += 1
+                observer.sendall(encode_override(OverrideMessage(seq=seq, override_pct=50.0)))
+    _, err = client.communicate(timeout=60)
+    assert client.returncode == 0, err.decode()
+    server.send_signal(signal.SIGINT)
+    server.communicate(timeout=30)
+
+    report = json.loads(report_path.read_text())
+    stream = report["state_stream"]
+    assert (stream["port"], stream["rate_hz"], stream["accepted"]) == (state_port, 50.0, 1)
+    assert stream["messages_sent"] == len(messages) > 100
+    assert report["override"]["min_pct"] == 50.0 and report["override"]["updates"] >= 1
+    ticks = [m.tick for m in messages]
+    assert set(np.diff(ticks)) == {2}  # 50 Hz at the 10 ms period: every second tick
+    lower, upper = load_nao_profile().arm_limits_rad()
+    measured = np.array([m.measured_rad for m in messages])
+    assert np.all(measured >= lower - 1e-3) and np.all(measured <= upper + 1e-3)
+    assert np.ptp(measured, axis=0).max() > 0.05  # the arms moved with the operator's
+    assert messages[-1].link_up and not messages[-1].faulted
+    assert messages[-1].override_pct == 50.0

@@ -9,16 +9,15 @@ from collections.abc import Iterator
 import numpy as np
 import pytest
 
-from c5g_client.interpolators import make_interpolator
-from c5g_client.modality import Modality
+from c5g_client.config import ClientConfig
+from c5g_client.kit import ComauKit
 from c5g_client.profile import RobotProfile, load_profile
-from c5g_client.target import JointTargetStage
+from lpc.assembly import assemble
 from lpc.clock import FakeClock
-from lpc.loop import ControlLoop, LoopSettings
+from lpc.loop import ControlLoop
 from lpc.override import OverrideInForce
 from lpc.state_server import StateServer
 from lpc.summary import summarize
-from lpc.timer import PeriodicTimer
 from protocol import Mode, Packet
 from protocol.state import OverrideMessage, StateMessage, encode_override, state_reader
 from tests.loop_doubles import ScriptedLink, TimedSim
@@ -46,16 +45,24 @@ def packets(tick: int) -> list[Packet | None]:
 def make_loop(
     profile: RobotProfile, state: StateServer | None, clock: FakeClock, ticks: int = TICKS
 ) -> ControlLoop:
-    return ControlLoop(
-        settings=LoopSettings(stale_timeout_ns=10**12, duration_ns=ticks * PERIOD_NS),
+    """The loop as the root builds it, on `clock`, without a dry tick or feed-forward: plain
+    Ruckig, so that the override's effect on it is exact."""
+    config = ClientConfig(
+        period_ms=PERIOD_NS / 1e6,
+        duration_s=ticks * PERIOD_S,
+        stale_timeout_ms=1e6,
+        feedforward="none",
+        realtime=False,
+    )
+    return assemble(
+        config,
+        ComauKit.from_config(config, profile=profile),
         clock=clock,
-        timer=PeriodicTimer(PERIOD_NS, clock=clock),
         link=ScriptedLink(packets),
-        stage=JointTargetStage(profile, Modality.CRCOPEN_POS_ABSOLUTE),
-        interpolator=make_interpolator("ruckig", profile, PERIOD_S),
         sim=TimedSim(clock, lambda tick: 100_000, profile.home_rad),
         state=state,
-    )
+        dry_tick=False,
+    ).loop
 
 
 @pytest.fixture

@@ -6,20 +6,21 @@ from __future__ import annotations
 
 import time
 
-from c5g_client.modality import Modality
+from c5g_client.kit import ComauKit
 from c5g_client.profile import load_profile
+from lpc.kit import Period
 from lpc.link import Link
 from lpc.warm import DryTick
-from protocol import Mode, Packet, encode
+from protocol import COMAU_MODES, Mode, Packet, encode
 from tests.test_link import Driver, Peer, connect
 
-PERIOD_S = 0.002
+PERIOD = Period(2_000_000)
 
 
 def test_warming_the_link_reads_nothing() -> None:
     peer = Peer()
     try:
-        with Link("127.0.0.1", peer.port) as link:
+        with Link("127.0.0.1", peer.port, modes=COMAU_MODES) as link:
             link.warm()  # not connected yet: nothing to ask
             driver = Driver(link)
             conn = connect(driver, peer)
@@ -35,6 +36,17 @@ def test_warming_the_link_reads_nothing() -> None:
         peer.close()
 
 
+def dry_tick(kit: ComauKit, link: object) -> DryTick:
+    shadow = kit.make_shadow(PERIOD)
+    return DryTick(
+        stage=shadow.stage,
+        interpolator=shadow.interpolator,
+        home_rad=kit.description.home_rad,
+        modes=kit.link_policy.modes,
+        link=link,
+    )
+
+
 class CountingLink:
     def __init__(self) -> None:
         self.warmed = 0
@@ -46,10 +58,10 @@ class CountingLink:
 def test_a_dry_tick_warms_a_warmable_link_each_pass_and_ignores_others() -> None:
     profile = load_profile()
     link = CountingLink()
-    dry = DryTick.like(profile, Modality.CRCOPEN_POS_ABSOLUTE, "ruckig", PERIOD_S, link=link)
+    dry = dry_tick(ComauKit(profile=profile), link)
     packet = Packet(seq=5, values=tuple(profile.home_rad.tolist()), mode=Mode.JOINTS)
     for k in range(3):
         dry.run(packet if k else None)
     assert link.warmed == 3
-    plain = DryTick.like(profile, Modality.CRCOPEN_POS_ABSOLUTE, "ruckig", PERIOD_S, link=object())
+    plain = dry_tick(ComauKit(profile=profile), object())
     plain.run(None)  # an object without warm(): left alone, no error

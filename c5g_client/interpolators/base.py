@@ -8,8 +8,8 @@ import math
 import numpy as np
 import numpy.typing as npt
 
+from c5g_client.errors import ConfigError
 from c5g_client.limits import JointLimits
-from lpc.errors import ConfigError
 
 FloatArray = npt.NDArray[np.float64]
 JOINT_COUNT = 6
@@ -53,6 +53,11 @@ class InterpolatorBase:
         self._upper = [float(x) for x in limits.position_max_rad]
         self._s = CommandState()
         self._target_list: list[float] = [0.0] * JOINT_COUNT
+
+    @property
+    def period_s(self) -> float:
+        """The period one `step` advances."""
+        return self._period_s
 
     @property
     def position(self) -> FloatArray:

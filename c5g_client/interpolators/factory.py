@@ -4,12 +4,12 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+from c5g_client.errors import ConfigError
 from c5g_client.interpolators.pid import PidInterpolator
 from c5g_client.interpolators.protocol import INTERPOLATOR_NAMES, Interpolator, InterpolatorName
 from c5g_client.interpolators.ruckig_online import RuckigInterpolator
 from c5g_client.interpolators.stop_and_go import StopAndGoInterpolator
 from c5g_client.limits import JointLimits
-from lpc.errors import ConfigError
 
 # A new interpolator is a module of this package, a member of `InterpolatorName` and a row here.
 _MAKERS: dict[InterpolatorName, Callable[[JointLimits, float], Interpolator]] = {

@@ -10,9 +10,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from c5g_client.errors import ConfigError
 from c5g_client.interpolators.base import JOINT_COUNT, FloatArray, InterpolatorBase
 from c5g_client.limits import JointLimits
-from lpc.errors import ConfigError
 from lpc.override import limit_scales
 
 # RobotMovementPID default gains, per joint, on the position error e = target - position (rad):

@@ -1,22 +1,15 @@
-"""The interpolator interface, the thesis's ``RobotMovementInterface`` (thesis 4.2.3.6), and the
-names of the implementations (the ``--interpolator`` choice).
-
-``reset()`` seeds the state, ``set_target()`` sets the move, ``hold()`` stops smoothly, ``step()``
-advances one period, ``set_override()`` scales the limits by the speed override (0..1; 0 is a
-smooth stop that keeps the target), and ``position``/``velocity``/``acceleration`` are this
-period's command (read-only (6,) views, reused every period); ``target`` is the target in force,
-clamped into the joint limits.
+"""The names of the Comau's interpolators (the ``--interpolator`` choice) and their interface,
+the runtime's `lpc.components.Interpolator` (the thesis's ``RobotMovementInterface``, defined
+there once for every robot).
 """
 
 from __future__ import annotations
 
 import enum
-from typing import Protocol
 
-import numpy as np
-import numpy.typing as npt
+from lpc.components import Interpolator
 
-FloatArray = npt.NDArray[np.float64]
+__all__ = ["INTERPOLATOR_NAMES", "Interpolator", "InterpolatorName"]
 
 
 class InterpolatorName(enum.StrEnum):
@@ -28,26 +21,3 @@ class InterpolatorName(enum.StrEnum):
 
 
 INTERPOLATOR_NAMES: tuple[str, ...] = tuple(name.value for name in InterpolatorName)
-
-
-class Interpolator(Protocol):
-    """The thesis's RobotMovementInterface: what the control loop drives."""
-
-    def reset(
-        self,
-        position: FloatArray,
-        velocity: FloatArray | None = None,
-        acceleration: FloatArray | None = None,
-    ) -> None: ...
-    def set_target(self, position: FloatArray) -> None: ...
-    def hold(self) -> None: ...
-    def step(self) -> None: ...
-    def set_override(self, fraction: float) -> None: ...
-    @property
-    def position(self) -> FloatArray: ...
-    @property
-    def velocity(self) -> FloatArray: ...
-    @property
-    def acceleration(self) -> FloatArray: ...
-    @property
-    def target(self) -> FloatArray: ...

@@ -1,0 +1,130 @@
+"""The Comau kit: a C5G Open arm (the bundled Smart5 SiX, or another Comau profile) plugged into the
+LPC runtime (`lpc.kit.RobotKit`).
+
+What it supplies to the composition root (`lpc.assemble`):
+
+- the description: the profile's name, URDF, six joints, limits and home (the calibration pose);
+- the link policy: the Comau's modes (``j`` and ``i``), a backlog drained newest-wins;
+- the robot stand-in: `RobotSim`, the profile's URDF in pybullet, one step a period;
+- the target stage: `JointTargetStage` (IK of an ``i`` pose, the C5G modality, the limits clamp);
+- the interpolator: ``--interpolator`` (Ruckig by default) with the velocity feed-forward of
+  ``--feedforward``;
+- the dry tick's shadow parts: the same stage and interpolator (without feed-forward), unused by
+  the run;
+- the report's ``interpolator``: the interpolator's name, and the feed-forward when in effect.
+
+The kit holds no period: the root gives it the loop's `Period` when it builds a part.
+"""
+
+from __future__ import annotations
+
+from contextlib import AbstractContextManager
+from dataclasses import dataclass
+
+from c5g_client.config import ClientConfig, ModalityName
+from c5g_client.feedforward import (
+    DEFAULT_LEAD,
+    DEFAULT_OVERSHOOT_DEG,
+    DEFAULT_WINDOW,
+    FeedForwardName,
+    feedforward_in_effect,
+    with_feedforward,
+)
+from c5g_client.interpolators import InterpolatorName, make_interpolator
+from c5g_client.modality import Modality
+from c5g_client.profile import RobotProfile, load_profile
+from c5g_client.sim import RobotSim
+from c5g_client.target import JointTargetStage
+from lpc.components import Interpolator, LinkLike, SimLike, TargetStage
+from lpc.kit import LinkPolicy, Period, RobotDescription, RunExtras, ShadowParts
+from protocol import COMAU_MODES
+
+__all__ = ["MODALITY_BY_NAME", "ComauKit", "describe"]
+
+MODALITY_BY_NAME = {
+    ModalityName.ABSOLUTE: Modality.CRCOPEN_POS_ABSOLUTE,
+    ModalityName.RELATIVE: Modality.CRCOPEN_POS_RELATIVE,
+    ModalityName.ADDITIVE: Modality.CRCOPEN_POS_ADDITIVE,
+}
+"""The C5G modality that `--modality` enters from LISTEN at start."""
+LINK_POLICY = LinkPolicy(modes=COMAU_MODES)
+
+
+def describe(profile: RobotProfile) -> RobotDescription:
+    """What a tool needs to know of a Comau arm (`lpc.kit.RobotDescription`)."""
+    return RobotDescription(
+        name=profile.name,
+        urdf_path=profile.urdf_path,
+        joint_names=tuple(profile.joint_names),
+        position_min_rad=tuple(float(v) for v in profile.position_min_rad),
+        position_max_rad=tuple(float(v) for v in profile.position_max_rad),
+        home_rad=tuple(float(v) for v in profile.home_rad),
+    )
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ComauKit:
+    """A Comau arm for the runtime (`lpc.kit.RobotKit`; the module docstring says what it
+    supplies)."""
+
+    profile: RobotProfile
+    modality: Modality = Modality.CRCOPEN_POS_ABSOLUTE
+    """The modality entered from LISTEN at start (`CRCOPEN_LISTEN`: it stays there)."""
+    interpolator: InterpolatorName = InterpolatorName.RUCKIG
+    feedforward: FeedForwardName = "auto"
+    feedforward_window: int = DEFAULT_WINDOW
+    feedforward_lead: float = DEFAULT_LEAD
+    feedforward_overshoot_deg: float = DEFAULT_OVERSHOOT_DEG
+
+    @classmethod
+    def from_config(cls, config: ClientConfig, *, profile: RobotProfile | None = None) -> ComauKit:
+        """The kit of a `c5g-client` configuration (its profile loaded, unless given)."""
+        return cls(
+            profile=profile if profile is not None else load_profile(config.profile_path),
+            modality=MODALITY_BY_NAME[config.modality],
+            interpolator=config.interpolator,
+            feedforward=config.feedforward,
+            feedforward_window=config.feedforward_window,
+            feedforward_lead=config.feedforward_lead,
+            feedforward_overshoot_deg=config.feedforward_overshoot_deg,
+        )
+
+    @property
+    def description(self) -> RobotDescription:
+        return describe(self.profile)
+
+    @property
+    def link_policy(self) -> LinkPolicy:
+        return LINK_POLICY
+
+    def open_sim(
+        self, period: Period, *, link: LinkLike, gui: bool
+    ) -> AbstractContextManager[SimLike]:
+        return RobotSim(self.profile, period.s, gui=gui)
+
+    def make_stage(self, sim: SimLike) -> TargetStage:
+        return JointTargetStage(self.profile, self.modality)
+
+    def make_interpolator(self, period: Period) -> Interpolator:
+        return with_feedforward(
+            self.feedforward,
+            make_interpolator(self.interpolator.value, self.profile, period.s),
+            self.profile,
+            period.s,
+            window=self.feedforward_window,
+            lead=self.feedforward_lead,
+            overshoot_deg=self.feedforward_overshoot_deg,
+        )
+
+    def make_shadow(self, period: Period) -> ShadowParts:
+        return ShadowParts(
+            stage=JointTargetStage(self.profile, self.modality),
+            interpolator=make_interpolator(self.interpolator.value, self.profile, period.s),
+        )
+
+    def run_extras(self, sim: SimLike, stage: TargetStage) -> RunExtras:
+        name = self.interpolator.value
+        in_effect = feedforward_in_effect(self.feedforward, name)
+        return RunExtras(
+            interpolator=name + (" (feed-forward velocity)" if in_effect == "velocity" else "")
+        )
