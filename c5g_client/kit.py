@@ -50,8 +50,10 @@ MODALITY_BY_NAME = {
 LINK_POLICY = LinkPolicy(modes=COMAU_MODES)
 
 
-def describe(profile: RobotProfile) -> RobotDescription:
-    """What a tool needs to know of a Comau arm (`lpc.kit.RobotDescription`)."""
+def describe(profile: RobotProfile | None = None) -> RobotDescription:
+    """What a tool needs to know of a Comau arm (`lpc.kit.RobotDescription`; default: the bundled
+    Smart5 SiX)."""
+    profile = profile if profile is not None else load_profile()
     return RobotDescription(
         name=profile.name,
         urdf_path=profile.urdf_path,

@@ -62,8 +62,8 @@ class DryTick:
         modes: Iterable[Mode],
         link: object = None,
     ) -> None:
-        """`modes`: the robot's packet modes (the shadow stream decodes packets of the first of
-        them in sorted order); `link`: the real link, when it can be warmed (a `WarmableLink`:
+        """`modes`: the robot's packet modes (the shadow stream decodes packets of the one with
+        the highest mode byte: ``j`` for the Comau, ``w`` for the NAO); `link`: the real link, when it can be warmed (a `WarmableLink`:
         its socket is asked whether it has data, nothing is read); any other object is left
         alone."""
         home = np.array(home_rad, dtype=np.float64)
@@ -74,8 +74,8 @@ class DryTick:
         self._targets = (home + _SWING_RAD, home - _SWING_RAD)
         self._position = home
         self._out = np.zeros_like(home)
-        accepted = sorted(modes)
-        self._mode = accepted[0]
+        accepted = frozenset(modes)
+        self._mode = max(accepted)
         self._stream = PacketStream(accepted)
         self._pass = 0
         self._link_warm = link.warm if isinstance(link, WarmableLink) else None

@@ -43,8 +43,10 @@ HOME_POSTURE = "crouch"
 """NAO starts crouched (paper V): its arms start at this posture's values."""
 
 
-def describe(profile: NaoProfile) -> RobotDescription:
-    """What a tool needs to know of the NAO the loop drives (`lpc.kit.RobotDescription`)."""
+def describe(profile: NaoProfile | None = None) -> RobotDescription:
+    """What a tool needs to know of the NAO the loop drives (`lpc.kit.RobotDescription`; default:
+    the bundled NAO)."""
+    profile = profile if profile is not None else load_nao_profile()
     lower, upper = profile.arm_limits_rad()
     home = profile.posture_rad(HOME_POSTURE)
     return RobotDescription(

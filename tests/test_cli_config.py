@@ -14,6 +14,7 @@ import pytest
 from pydantic import BaseModel, ConfigDict, Field
 
 from c5g_client.config import ClientConfig
+from nao_client.config import NaoClientConfig
 from teleop_cli.errors import EXIT_USAGE, UsageError
 from teleop_cli.flags import Flag
 from teleop_cli.model_cli import ModelCommandLine
@@ -166,7 +167,7 @@ def test_a_missing_or_undecodable_file_is_one_line(tmp_path: Path) -> None:
         CLI.parse(["--config", str(binary)])
 
 
-@pytest.mark.parametrize("model", [ClientConfig, ServerConfig])
+@pytest.mark.parametrize("model", [ClientConfig, NaoClientConfig, ServerConfig])
 def test_the_programs_defaults_print_and_read_back(model: type[BaseModel], tmp_path: Path) -> None:
     cli = ModelCommandLine(model, prog="p", description="")
     printed = cli.as_toml(model())
@@ -174,6 +175,32 @@ def test_the_programs_defaults_print_and_read_back(model: type[BaseModel], tmp_p
     path = tmp_path / "defaults.toml"
     path.write_text(printed)
     assert cli.parse(["--config", str(path)]).config == model()
+
+
+@pytest.mark.parametrize(
+    ("model", "period_ms", "rate_hz"),
+    [
+        (ClientConfig, 0.4, 100.0),
+        (ClientConfig, 16.0, 62.5),
+        (NaoClientConfig, 10.0, 100.0),
+        (NaoClientConfig, 20.0, 50.0),
+    ],
+)
+def test_the_state_rate_is_100_hz_or_the_loop_rate_when_that_is_lower(
+    model: type[ClientConfig | NaoClientConfig], period_ms: float, rate_hz: float
+) -> None:
+    """Every period a robot allows runs with the default state rate (a fixed 100 Hz was above
+    the 16 ms and 20 ms loops' rates and refused them)."""
+    config = model(period_ms=period_ms)
+    assert config.state_rate_hz is None
+    assert config.state_rate_in_effect_hz == rate_hz
+    assert model(period_ms=period_ms, state_rate_hz=10.0).state_rate_in_effect_hz == 10.0
+
+
+def test_a_state_rate_above_the_loop_rate_names_both_flags() -> None:
+    cli = ModelCommandLine(ClientConfig, prog="c5g-client", description="")
+    with pytest.raises(UsageError, match=r"--state-rate-hz 100 is above the loop's 62\.5 Hz"):
+        cli.parse(["--period-ms", "16", "--state-rate-hz", "100"])
 
 
 def test_the_readme_examples_are_valid_configuration_files() -> None:
