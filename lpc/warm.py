@@ -63,9 +63,9 @@ class DryTick:
         link: object = None,
     ) -> None:
         """`modes`: the robot's packet modes (the shadow stream decodes packets of the one with
-        the highest mode byte: ``j`` for the Comau, ``w`` for the NAO); `link`: the real link, when it can be warmed (a `WarmableLink`:
-        its socket is asked whether it has data, nothing is read); any other object is left
-        alone."""
+        the highest mode byte: ``j`` for the Comau, ``w`` for the NAO); `link`: the real link,
+        when it can be warmed (a `WarmableLink`: its socket is asked whether it has data,
+        nothing is read); any other object is left alone."""
         home = np.array(home_rad, dtype=np.float64)
         self._stage = stage
         stage.enter(home)
