@@ -1,29 +1,29 @@
-"""Exceptions of the LPC side. None of them is ever raised inside a tick of the control loop:
-the loop turns every runtime condition (unreachable pose, bad packet, lost link) into a counted
-result.
+"""Exceptions of the Comau kit (the runtime's are `lpc.errors`).
 
 Error tree::
 
-    C5GClientError            root
+    C5GClientError            root (an `lpc.errors.LpcError`: one CLI handler)
     ├── ProfileError          a robot profile or URDF that cannot be loaded or is inconsistent
-    ├── ConfigError           a client configuration (flags) that cannot work
+    │                         (also an `lpc.errors.ProfileError`)
+    ├── ConfigError           a `c5g-client` configuration that cannot work
+    │                         (also an `lpc.errors.ConfigError`)
     ├── ModalityError         a modality change the C5G does not allow (only from LISTEN)
-    ├── LimitsError           commands that cannot be checked against the limits (their shape)
-    ├── ReportError           a run's record that cannot make a report (a fault without a kind)
-    └── RealtimeError         a real-time set-up step failed in a way that cannot be run past
+    └── LimitsError           commands that cannot be checked against the limits (their shape)
 """
 
+from lpc import errors as lpc_errors
 
-class C5GClientError(Exception):
+
+class C5GClientError(lpc_errors.LpcError):
     """Root of every error of c5g_client."""
 
 
-class ProfileError(C5GClientError):
+class ProfileError(C5GClientError, lpc_errors.ProfileError):
     """A robot profile or URDF that cannot be loaded or is inconsistent."""
 
 
-class ConfigError(C5GClientError):
-    """A client configuration that cannot work."""
+class ConfigError(C5GClientError, lpc_errors.ConfigError):
+    """A Comau configuration that cannot work."""
 
 
 class ModalityError(C5GClientError):
@@ -32,12 +32,3 @@ class ModalityError(C5GClientError):
 
 class LimitsError(C5GClientError, ValueError):
     """A sequence of commands that cannot be checked against the joint limits (its shape)."""
-
-
-class ReportError(C5GClientError, ValueError):
-    """A value of a run's record that cannot go into the report (a fault without a kind, a
-    post-mortem of an unknown kind, counters that miss a key)."""
-
-
-class RealtimeError(C5GClientError):
-    """A real-time set-up step failed in a way the run cannot go past."""

@@ -55,6 +55,11 @@ class InterpolatorBase:
         self._target_list: list[float] = [0.0] * JOINT_COUNT
 
     @property
+    def period_s(self) -> float:
+        """The period one `step` advances."""
+        return self._period_s
+
+    @property
     def position(self) -> FloatArray:
         return self._s.pos_view
 
