@@ -5,8 +5,8 @@ The report's keys are a contract (`REPORT_KEYS`, `PACKET_KEYS`, `LINK_KEYS`); ex
 added beside them: ``packets.ik_unreachable`` and ``packets.clamped`` (sub-counts, see below),
 ``exec_parts_us`` (per-part execution time), ``post_mortem``, ``interpolator``, ``profile``,
 ``tracking_error_rad``, ``notes``, ``link.connect_failures`` (connect attempts that failed), and
-for the Comau ``packets.ik_brought_back`` with the ``ik_brought_back`` section (poses brought
-back into the workspace, counted by distance: `c5g_client.target`).
+a robot kit's own counts and sections (`lpc.kit.RunExtras`; the Comau's ``packets.ik_brought_back``
+and ``ik_brought_back``: poses brought back into the workspace, counted by distance).
 
 Packet accounting as the loop keeps it: ``received = applied + superseded + stale + ignored +
 rejected``. An ``i`` packet that has no target (a pose in a relative or additive modality) is
@@ -29,8 +29,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from c5g_client.errors import ConfigError, ReportError
-from c5g_client.stats import PARTS, TickLog, percentiles_us
+from lpc.errors import ConfigError, ReportError
+from lpc.stats import PARTS, TickLog, percentiles_us
 
 JOINTS = 6
 # SPEC section 7, in its order.
