@@ -15,6 +15,10 @@ fixed-length tuple takes that many values; a ``tuple[X, ...]`` with ``repeatable
 per item; ``int``, ``float``, ``Path`` and ``str`` parse as themselves; anything else is passed to
 pydantic as text. Flags have no argparse default: what is not given is not in the namespace, so a
 configuration file's value or the model's default stands.
+
+A field whose type is a configuration model of its own is nested (``teleop_cli.tree``): each of
+its fields is a flag as above, named ``--`` and a prefix (``Nested(prefix=...)``, by default the
+nested field's name) and the field's name, unless its ``Flag`` names it.
 """
 
 from __future__ import annotations
@@ -52,10 +56,32 @@ class Flag:
     parse: Callable[[str], Any] | None = None
     """Text to value before the choices are checked (default: from the type)."""
     group: str | None = None
-    """The help section (default: the options)."""
+    """The help section (default: the enclosing nested field's, else the options)."""
 
 
-def flag_of(field: str, info: FieldInfo) -> Flag:
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Nested:
+    """What a nested field (a field whose type is a configuration model) needs beyond its type.
+
+    Its fields are flags of their own and a table of the file (``teleop_cli.tree``)::
+
+        walk: Annotated[WalkSpeeds, Nested(prefix="", group="--robot nao")] = Field(
+            default_factory=WalkSpeeds, description="the constant walking speeds"
+        )
+    """
+
+    prefix: str | None = None
+    """What the derived flags of its fields start with, after ``--`` (default: the field's name
+    with dashes and a dash, after the enclosing prefix: ``camera.hfov_deg`` is
+    ``--camera-hfov-deg``); "" for none. A field's ``Flag(name=...)`` is used as it is."""
+    group: str | None = None
+    """The help section of its flags (default: the enclosing one)."""
+    shorthand: str | None = None
+    """The field a bare value stands for in the file: with ``shorthand="kind"``,
+    ``filter = "none"`` is ``[filter]`` ``kind = "none"``."""
+
+
+def flag_of(info: FieldInfo) -> Flag:
     """The field's ``Flag`` (the default one when it has none)."""
     for item in info.metadata:
         if isinstance(item, Flag):
@@ -63,12 +89,15 @@ def flag_of(field: str, info: FieldInfo) -> Flag:
     return Flag()
 
 
-def flag_name(field: str, info: FieldInfo) -> str:
-    """The flag that sets ``field``: ``--`` and the field's name with dashes unless named."""
-    return flag_of(field, info).name or "--" + field.replace("_", "-")
+def nested_of(info: FieldInfo) -> Nested:
+    """The nested field's ``Nested`` (the default one when it has none)."""
+    for item in info.metadata:
+        if isinstance(item, Nested):
+            return item
+    return Nested()
 
 
-def _unwrapped(annotation: Any) -> Any:
+def unwrapped(annotation: Any) -> Any:
     """``X`` of ``X | None``; unions of several types stay as they are."""
     if typing.get_origin(annotation) in (types.UnionType, typing.Union):
         args = [a for a in typing.get_args(annotation) if a is not type(None)]
@@ -94,14 +123,15 @@ def _shown(value: Any) -> str:
     return str(value)
 
 
-def argument_options(field: str, info: FieldInfo) -> tuple[str, dict[str, Any]]:
-    """The flag's name and the keyword arguments of ``add_argument`` for one field."""
-    flag = flag_of(field, info)
-    name = flag_name(field, info)
-    annotation = _unwrapped(info.annotation)
-    default = info.default if info.default is not PydanticUndefined else None
+def argument_options(dest: str, info: FieldInfo, *, name: str, default: Any) -> dict[str, Any]:
+    """The keyword arguments of ``add_argument`` for the flag `name` of one field; `default` is
+    the value it has when not given (shown in the help)."""
+    flag = flag_of(info)
+    annotation = unwrapped(info.annotation)
+    if default is PydanticUndefined:
+        default = None
     description = (info.description or "").replace("%", "%%")
-    options: dict[str, Any] = {"dest": field, "default": argparse.SUPPRESS}
+    options: dict[str, Any] = {"dest": dest, "default": argparse.SUPPRESS}
     shown_default: str | None = None
     if annotation is bool:
         if name.startswith("--no-"):
@@ -121,10 +151,10 @@ def argument_options(field: str, info: FieldInfo) -> tuple[str, dict[str, Any]]:
             choices = choices or args
         elif origin is tuple and args and args[-1] is not Ellipsis:
             options["nargs"] = len(args)
-            parse = parse or _scalar_parser(_unwrapped(args[0]))
+            parse = parse or _scalar_parser(unwrapped(args[0]))
         elif origin is tuple and flag.repeatable:
             options["action"] = "append"
-            parse = parse or _scalar_parser(_unwrapped(args[0]))
+            parse = parse or _scalar_parser(unwrapped(args[0]))
         options["type"] = parse or _scalar_parser(annotation)
         if choices is not None:
             options["choices"] = choices
@@ -135,15 +165,15 @@ def argument_options(field: str, info: FieldInfo) -> tuple[str, dict[str, Any]]:
     if shown_default is not None:
         description = f"{description} (default {shown_default})".strip()
     options["help"] = description or None
-    return name, options
+    return options
 
 
 def range_phrase(info: FieldInfo) -> str | None:
     """What a numeric field (or a tuple of numbers) accepts, in words: ``a finite number > 0``,
     ``an integer from 1 to 65535``; None for other fields."""
-    annotation = _unwrapped(info.annotation)
+    annotation = unwrapped(info.annotation)
     if typing.get_origin(annotation) is tuple:
-        annotation = _unwrapped(typing.get_args(annotation)[0])
+        annotation = unwrapped(typing.get_args(annotation)[0])
     if annotation not in (int, float):
         return None
     bounds: dict[str, float] = {}

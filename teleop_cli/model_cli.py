@@ -2,10 +2,11 @@
 
 The model is the single source: the parser's flags are generated from its fields (``flags``), a
 ``--config FILE`` holds the same fields by name, and the effective configuration is the model's
-defaults, overridden by the file, overridden by the flags given. ``--print-config`` asks for that
-configuration as TOML. Every error is one line that names what the user wrote: the flag
-(``--duration: must be a finite number > 0, got inf``) or the file and its key
-(``run.toml: duration_s: ...``).
+defaults, overridden by the file, overridden by the flags given. A nested model (a field whose
+type is a model: ``tree``) is a table of the file and its fields are flags like the others.
+``--print-config`` asks for the effective configuration as TOML. Every error is one line that
+names what the user wrote: the flag (``--duration: must be a finite number > 0, got inf``) or the
+file and its key (``run.toml: duration_s: ...``, ``server.toml: filter.window: ...``).
 """
 
 from __future__ import annotations
@@ -20,16 +21,10 @@ from typing import Any, Generic, TypeVar
 from pydantic import BaseModel, ValidationError
 
 from teleop_cli.errors import UsageError
-from teleop_cli.flags import (
-    argument_options,
-    flag_name,
-    flag_of,
-    is_number_error,
-    range_phrase,
-    shown_input,
-)
+from teleop_cli.flags import argument_options, is_number_error, range_phrase, shown_input
 from teleop_cli.parser import ArgumentParser
 from teleop_cli.toml_file import model_as_toml, read_table
+from teleop_cli.tree import ConfigTree, config_tree, lookup, merged, nest, normalised_file
 
 ModelT = TypeVar("ModelT", bound=BaseModel)
 
@@ -58,6 +53,7 @@ class ModelCommandLine(Generic[ModelT]):
         epilog: str | None = None,
     ) -> None:
         self.model = model
+        self.tree: ConfigTree = config_tree(model)
         self.prog = prog
         self._description = description
         self._epilog = epilog
@@ -82,15 +78,14 @@ class ModelCommandLine(Generic[ModelT]):
             help="print the effective configuration as TOML and exit",
         )
         groups: dict[str, argparse._ArgumentGroup] = {}
-        for field, info in self.model.model_fields.items():
-            name, options = argument_options(field, info)
-            group = flag_of(field, info).group
-            if group is None:
-                parser.add_argument(name, **options)
+        for leaf in self.tree.fields:
+            options = argument_options(leaf.key, leaf.info, name=leaf.name, default=leaf.default)
+            if leaf.group is None:
+                parser.add_argument(leaf.name, **options)
             else:
-                if group not in groups:
-                    groups[group] = parser.add_argument_group(group)
-                groups[group].add_argument(name, **options)
+                if leaf.group not in groups:
+                    groups[leaf.group] = parser.add_argument_group(leaf.group)
+                groups[leaf.group].add_argument(leaf.name, **options)
         return parser
 
     def parse(self, argv: Sequence[str] | None) -> Parsed[ModelT]:
@@ -107,16 +102,24 @@ class ModelCommandLine(Generic[ModelT]):
         from_file: Mapping[str, Any] | None = None,
         path: Path | None = None,
     ) -> ModelT:
-        """The model of the file's values overridden by the flags'; `UsageError` if bad."""
-        file_values = dict(from_file or {})
+        """The model of the file's values overridden by the flags'; `UsageError` if bad.
+
+        `from_flags` is keyed by the fields' keys (``filter.window``), `from_file` is the file's
+        nested tables; a nested field's default is the base both change.
+        """
+        file_values = normalised_file(self.tree, from_file or {}, path)
+        values = merged(merged(self.tree.base(), file_values), nest(from_flags))
         try:
-            return self.model.model_validate({**file_values, **from_flags})
+            return self.model.model_validate(values)
         except ValidationError as exc:
             raise UsageError(self._describe(exc, from_flags, file_values, path)) from exc
 
-    def flag(self, field: str) -> str:
-        """The flag that sets ``field``."""
-        return flag_name(field, self.model.model_fields[field])
+    def flag(self, key: str) -> str:
+        """The flag that sets the field ``key`` (``filter.window``: ``--filter-window``)."""
+        leaf = self.tree.field(key)
+        if leaf is None:
+            raise KeyError(key)
+        return leaf.name
 
     def as_toml(self, config: ModelT) -> str:
         """``config`` as a TOML file that ``--config`` reads back."""
@@ -129,24 +132,43 @@ class ModelCommandLine(Generic[ModelT]):
         from_file: Mapping[str, Any],
         path: Path | None,
     ) -> str:
-        fields = self.model.model_fields
         parts: list[str] = []
         for error in exc.errors():
             message = str(error["msg"]).removeprefix("Value error, ")
-            field = str(error["loc"][0]) if error["loc"] else None
-            if field is None:
-                parts.append(message)
+            loc = tuple(str(part) for part in error["loc"])
+            leaf = next(
+                (
+                    self.tree.field(".".join(loc[:n]))
+                    for n in range(len(loc), 0, -1)
+                    if self.tree.field(".".join(loc[:n])) is not None
+                ),
+                None,
+            )
+            if leaf is None:
+                if error["type"] == "extra_forbidden":  # only a file can name an unknown key
+                    key = ".".join(loc)
+                    parts.append(f"{path}: {key}: not a configuration key{self._hint(key)}")
+                elif loc and self.tree.table(".".join(loc)) is None:
+                    parts.append(f"{'.'.join(loc)}: {message}")
+                else:
+                    parts.append(message)
                 continue
-            if field not in fields:  # only a file can name a field that does not exist
-                close = difflib.get_close_matches(field, list(fields), n=1)
-                hint = f" (did you mean {close[0]}?)" if close else ""
-                parts.append(f"{path}: {field}: not a configuration key{hint}")
-                continue
-            phrase = range_phrase(fields[field])
+            phrase = range_phrase(leaf.info)
             if phrase is not None and is_number_error(error["type"]):
                 message = f"must be {phrase}, got {shown_input(error['input'])}"
-            if field in from_file and field not in from_flags:
-                parts.append(f"{path}: {field}: {message}")
+            in_file, _ = lookup(from_file, leaf.path)
+            if in_file and leaf.key not in from_flags:
+                parts.append(f"{path}: {leaf.key}: {message}")
             else:
-                parts.append(f"{self.flag(field)}: {message}")
+                parts.append(f"{leaf.name}: {message}")
         return "; ".join(parts)
+
+    def _hint(self, key: str) -> str:
+        """`` (did you mean filter.window?)``: the closest key, or the key of the closest flag
+        (a flat ``one_euro_beta`` is ``--one-euro-beta``'s ``filter.one_euro.beta``)."""
+        by_name: dict[str, str] = {}
+        for leaf in self.tree.fields:
+            by_name[leaf.key] = leaf.key
+            by_name.setdefault(leaf.name.removeprefix("--").replace("-", "_"), leaf.key)
+        close = difflib.get_close_matches(key, list(by_name), n=1)
+        return f" (did you mean {by_name[close[0]]}?)" if close else ""

@@ -1,8 +1,9 @@
-"""The TOML configuration file: read into a flat table of field values, written from a model.
+"""The TOML configuration file: read into a table of field values, written from a model.
 
-A file holds the fields of one configuration model by their names (``duration_s = 5``), flat; a
+A file holds the fields of one configuration model by their names (``duration_s = 5``); a nested
+model's fields are a table of their own (``[filter]`` ``window = 5``; ``teleop_cli.tree``). A
 path is relative to the working directory, as on the command line. Writing leaves out the fields
-that are unset (TOML has no null) and lists them in a comment.
+that are unset (TOML has no null) and lists them, by key, in a comment.
 """
 
 from __future__ import annotations
@@ -35,7 +36,8 @@ def read_table(path: Path) -> dict[str, Any]:
 def model_as_toml(config: BaseModel, *, title: str) -> str:
     """``config`` as a TOML file that `read_table` reads back to the same values."""
     values = config.model_dump(mode="json")
-    unset = [name for name, value in values.items() if value is None]
+    unset: list[str] = []
+    values = _without_none(values, "", unset)
     header = [f"# {title}"]
     if unset:
         header += textwrap.wrap(
@@ -44,5 +46,18 @@ def model_as_toml(config: BaseModel, *, title: str) -> str:
             initial_indent="# ",
             subsequent_indent="#   ",
         )
-    body = tomli_w.dumps({name: value for name, value in values.items() if value is not None})
+    body = tomli_w.dumps(values)
     return "\n".join(header) + "\n" + body
+
+
+def _without_none(values: dict[str, Any], prefix: str, unset: list[str]) -> dict[str, Any]:
+    """`values` without its None leaves, whose keys (``filter.x``) go to `unset`."""
+    kept: dict[str, Any] = {}
+    for name, value in values.items():
+        if value is None:
+            unset.append(prefix + name)
+        elif isinstance(value, dict):
+            kept[name] = _without_none(value, f"{prefix}{name}.", unset)
+        else:
+            kept[name] = value
+    return kept

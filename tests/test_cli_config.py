@@ -15,7 +15,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from c5g_client.config import ClientConfig
 from teleop_cli.errors import EXIT_USAGE, UsageError
-from teleop_cli.flags import Flag
+from teleop_cli.flags import Flag, Nested
 from teleop_cli.model_cli import ModelCommandLine
 from teleop_cli.parser import ArgumentParser, parse_arguments
 from teleop_cli.values import number
@@ -164,6 +164,120 @@ def test_a_missing_or_undecodable_file_is_one_line(tmp_path: Path) -> None:
     binary.write_bytes(b"\xff\xfe\x00")
     with pytest.raises(UsageError, match="not UTF-8"):
         CLI.parse(["--config", str(binary)])
+
+
+class Deep(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
+
+    rate_hz: Annotated[float, Flag(name="--deep-rate", metavar="HZ")] = Field(
+        default=2.0, gt=0.0, description="a rate"
+    )
+    label: str | None = Field(default=None, description="a label")
+
+
+class Inner(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
+
+    kind: Annotated[Literal["a", "b"], Flag(name="--thing")] = Field(
+        default="a", description="which thing"
+    )
+    size_mm: float = Field(default=1.0, gt=0.0, description="its size")
+    deep: Annotated[Deep, Nested(prefix="deep", group="deep things")] = Field(default_factory=Deep)
+
+
+class WithTables(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
+
+    count: int = Field(default=3, ge=1, description="how many")
+    thing: Annotated[Inner, Nested(shorthand="kind", group="things")] = Field(
+        default=Inner(kind="b"), description="the thing"
+    )
+
+
+NESTED = ModelCommandLine(WithTables, prog="nested", description="Nested.")
+
+
+def test_a_nested_models_fields_are_flags_named_by_prefix_or_flag() -> None:
+    config = NESTED.parse(["--thing", "a", "--thing-size-mm", "2", "--deep-rate", "3"]).config
+    assert config.thing == Inner(kind="a", size_mm=2.0, deep=Deep(rate_hz=3.0))
+    assert NESTED.flag("thing.deep.rate_hz") == "--deep-rate"
+    assert NESTED.flag("thing.deep.label") == "--deep-label"
+
+
+def test_a_nested_flag_alone_keeps_the_enclosing_default() -> None:
+    """``--thing-size-mm`` changes the size of the model's default thing (kind b), not of a
+    thing of Inner's own defaults (kind a)."""
+    assert NESTED.parse(["--thing-size-mm", "2"]).config.thing == Inner(kind="b", size_mm=2.0)
+    assert NESTED.parse([]).config == WithTables()
+
+
+def test_nested_help_shows_the_sections_and_the_enclosing_default() -> None:
+    text = NESTED.build_parser().format_help()
+    assert "things:" in text and "deep things:" in text
+    assert "which thing (default b)" in text
+    assert "--deep-rate HZ" in text
+
+
+def test_a_nested_model_is_a_table_of_the_file_and_flags_override_it(tmp_path: Path) -> None:
+    path = tmp_path / "run.toml"
+    path.write_text("count = 4\n[thing]\nsize_mm = 2\n[thing.deep]\nrate_hz = 5\n")
+    config = NESTED.parse(["--config", str(path), "--deep-rate", "6"]).config
+    assert config == WithTables(count=4, thing=Inner(kind="b", size_mm=2.0, deep=Deep(rate_hz=6)))
+
+
+def test_a_bare_value_is_the_shorthand_of_its_table(tmp_path: Path) -> None:
+    path = tmp_path / "run.toml"
+    path.write_text('thing = "a"\n')
+    config = NESTED.parse(["--config", str(path), "--thing-size-mm", "5"]).config
+    assert config.thing == Inner(kind="a", size_mm=5.0)
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("[thing.deep]\nrate_hz = 0\n", "{path}: thing.deep.rate_hz: must be a finite number > 0"),
+        ("[thing]\nsise_mm = 1\n", "{path}: thing.sise_mm: not a configuration key (did you"
+         " mean thing.size_mm?)"),
+        ("deep_rate = 1\n", "{path}: deep_rate: not a configuration key (did you mean"
+         " thing.deep.rate_hz?)"),
+        ("[thing]\ndeep = 3\n", "{path}: thing.deep: must be a table ([thing.deep] with"
+         " rate_hz, label), got 3"),
+        ('thing = "c"\n', "{path}: thing.kind: "),
+    ],
+)  # fmt: skip
+def test_a_bad_nested_value_names_the_file_and_dotted_key(
+    tmp_path: Path, text: str, message: str
+) -> None:
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(UsageError) as caught:
+        NESTED.parse(["--config", str(path)])
+    assert str(caught.value).startswith(message.format(path=path))
+
+
+def test_a_bad_nested_flag_names_the_flag() -> None:
+    with pytest.raises(UsageError) as caught:
+        NESTED.parse(["--deep-rate", "0"])
+    assert str(caught.value) == "--deep-rate: must be a finite number > 0, got 0"
+
+
+def test_nested_print_config_reads_back_and_names_unset_keys(tmp_path: Path) -> None:
+    parsed = NESTED.parse(["--thing-size-mm", "7", "--deep-rate", "8"])
+    text = NESTED.as_toml(parsed.config)
+    assert "thing.deep.label" in text.splitlines()[1]
+    assert tomllib.loads(text)["thing"]["deep"] == {"rate_hz": 8.0}
+    path = tmp_path / "printed.toml"
+    path.write_text(text)
+    assert NESTED.parse(["--config", str(path)]).config == parsed.config
+
+
+def test_two_fields_with_one_flag_name_are_refused() -> None:
+    class Clash(BaseModel):
+        deep_rate: float = 1.0
+        thing: Inner = Field(default_factory=Inner)
+
+    with pytest.raises(TypeError, match="--deep-rate is the flag of both"):
+        ModelCommandLine(Clash, prog="p", description="")
 
 
 @pytest.mark.parametrize("model", [ClientConfig, ServerConfig])
