@@ -51,13 +51,12 @@ from measurement.target_stream import (
     build_target_stream,
     tick_targets,
 )
-from teleop_cli.errors import UsageError
+from teleop_cli.model_cli import ModelCommandLine
 from teleop_cli.output import write_stdout
 from teleop_cli.parser import ArgumentParser, parse_arguments
 from teleop_cli.signals import interrupt_on_signals, interrupted_status, signal_name
 from teleop_cli.values import number
 from teleop_server.filter import FILTER_NAMES, FilterSettings
-from teleop_server.one_euro import OneEuroParameters
 
 __all__ = [
     "COMBINATIONS",
@@ -252,16 +251,22 @@ def _combinations(args: argparse.Namespace) -> tuple[Combination, ...]:
     )
 
 
+_FILTER_FLAGS = ModelCommandLine(FilterSettings, prog="c5g-compare-interpolators", description="")
+"""The filter flags as the server's model checks them: a bad value names its flag."""
+
+
 def _filter_settings(args: argparse.Namespace) -> dict[str, FilterSettings]:
-    defaults = OneEuroParameters()
-    one_euro = OneEuroParameters(
-        min_cutoff_hz=args.one_euro_min_cutoff or defaults.min_cutoff_hz,
-        beta=defaults.beta if args.one_euro_beta is None else args.one_euro_beta,
-        d_cutoff_hz=args.one_euro_d_cutoff or defaults.d_cutoff_hz,
-    )
-    average = FilterSettings(window=args.filter_window or FilterSettings().window)
-    return {"moving-average": average, "one-euro": FilterSettings(kind="one-euro",
-                                                                  one_euro=one_euro)}  # fmt: skip
+    given = {
+        "window": args.filter_window,
+        "one_euro.min_cutoff_hz": args.one_euro_min_cutoff,
+        "one_euro.beta": args.one_euro_beta,
+        "one_euro.d_cutoff_hz": args.one_euro_d_cutoff,
+    }
+    flags = {key: value for key, value in given.items() if value is not None}
+    return {
+        kind: _FILTER_FLAGS.validate({**flags, "kind": kind})
+        for kind in ("moving-average", "one-euro")
+    }
 
 
 def _runs(specs: Sequence[str], noise: Sequence[float]) -> list[tuple[str, float]]:
@@ -295,14 +300,10 @@ def _document(studies: Sequence[SourceStudy], period_s: float) -> dict[str, Any]
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run `c5g-compare-interpolators`; returns the exit code."""
-    from teleop_server.errors import TeleopServerError
     from teleop_server.sources import DEFAULT_BVH_PATH, SYNTHETIC_SPEC
 
     def check(args: argparse.Namespace) -> None:
-        try:
-            _filter_settings(args)
-        except TeleopServerError as exc:
-            raise UsageError(str(exc)) from exc
+        _filter_settings(args)  # a UsageError naming the flag
 
     args = parse_arguments("c5g-compare-interpolators", build_parser(), argv, check)
     if isinstance(args, int):

@@ -134,7 +134,7 @@ def _pipeline(config: ServerConfig) -> FramePipeline:
             ik_offset_mm=config.ik_offset_mm,
             ik_orientation_deg=config.ik_orientation_deg,
         ),
-        filter=config.filter_settings,
+        filter=config.filter,
     )
 
 

@@ -2,9 +2,12 @@
 flags and the keys of its `--config` TOML file (the flags are generated from the fields by
 `teleop_cli`).
 
-Field names are the CLI flags with dashes turned into underscores (`--filter-window` is
-`filter_window`; `--rate` is `rate_hz`, `--duration` is `duration_s`, `--hand-length` is
-`hand_length_m`), so a validation error names the flag the user typed.
+Field names are the CLI flags with dashes turned into underscores (`--max-clients` is
+`max_clients`; `--rate` is `rate_hz`, `--duration` is `duration_s`, `--hand-length` is
+`hand_length_m`), so a validation error names the flag the user typed. The filter, the NAO's
+gestures and its walk are models of their own, nested here (`FilterSettings`, `GestureConfig`,
+`WalkSpeeds`): their fields are flags like the others (`--filter-window`, `--walk-speed`) and a
+table of the file (`[filter]`, `[gestures]`, `[walk]`); see docs/configuration.md.
 """
 
 from __future__ import annotations
@@ -15,32 +18,19 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from teleop_cli.flags import Flag
-from teleop_server.filter import FilterName, FilterSettings
-from teleop_server.nao.gestures import (
-    DEFAULT_CROUCH_THRESHOLD_M,
-    DEFAULT_STEP_THRESHOLD_M,
-    DEFAULT_TURN_THRESHOLD_DEG,
-)
-from teleop_server.nao.walk import (
-    DEFAULT_SIDE_SPEED_M_S,
-    DEFAULT_TURN_SPEED_RAD_S,
-    DEFAULT_WALK_SPEED_M_S,
-)
-from teleop_server.one_euro import (
-    DEFAULT_BETA,
-    DEFAULT_D_CUTOFF_HZ,
-    DEFAULT_MIN_CUTOFF_HZ,
-    OneEuroParameters,
-)
+from teleop_cli.flags import Flag, Nested
+from teleop_server.filter import FilterSettings
+from teleop_server.nao.gestures import GestureConfig
+from teleop_server.nao.walk import WalkSpeeds
 
 DEFAULT_HOST = "127.0.0.1"
 """Loopback by default: the link is plain TCP, exposing it is the user's explicit choice."""
 DEFAULT_PORT = 5000
 DEFAULT_RATE_HZ = 30.0
 """The Kinect/NiTE skeleton rate of the thesis."""
-DEFAULT_FILTER_WINDOW = 20
-"""Moving-average length of thesis eq. 4.13."""
+DEFAULT_FILTER = FilterSettings(kind="one-euro")
+"""The server's filter: One Euro, low lag (the interpolator study in docs); eq. 4.13's moving
+average stays one flag away."""
 DEFAULT_CLIENT_QUEUE_PACKETS = 256
 """Per-client backlog: ~8.5 s at 30 Hz, 0.25 s at 1 kHz; older unsent targets are dropped."""
 DEFAULT_SNDBUF_BYTES = 8192
@@ -59,9 +49,12 @@ class ServerConfig(BaseModel):
 
     To add a flag, add a field here: one line with its type, default, constraints and a
     ``description`` (the `--help` text). The flag is the field's name with dashes
-    (`filter_window` is `--filter-window`), its TOML key the field's name, its error messages name
+    (`max_clients` is `--max-clients`), its TOML key the field's name, its error messages name
     the flag; a ``Flag`` in ``Annotated`` only for what cannot be derived (another flag name, a
     metavar, a help section; see `teleop_cli.flags`). Floats are finite (inf and nan refused).
+    A group of flags that is a concept of its own (a filter, a camera) is a model of its own,
+    nested as one field (``Nested`` in ``Annotated``: the flags' prefix and help section); its
+    fields are flags as above and its TOML table is the field's name.
     """
 
     model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
@@ -75,34 +68,7 @@ class ServerConfig(BaseModel):
     )
     mode: Literal["joints", "ik"] = Field(default="joints", description="packet mode")
     arm: Literal["left", "right"] = Field(default="left", description="driving arm")
-    filter_window: Annotated[int, Flag(metavar="N")] = Field(
-        default=DEFAULT_FILTER_WINDOW, ge=1, le=10_000, description="moving-average window, 1 = off"
-    )
-    filter: FilterName = Field(
-        default="one-euro",
-        description="filter after retargeting: eq. 4.13's moving average (--filter-window), the "
-        "One Euro filter of Casiez et al. 2012 (--one-euro-*), or none",
-    )
-    one_euro_min_cutoff_hz: Annotated[float, Flag(name="--one-euro-min-cutoff", metavar="HZ")] = (
-        Field(
-            default=DEFAULT_MIN_CUTOFF_HZ,
-            gt=0.0,
-            le=1e6,
-            description="One Euro: cutoff of a still value",
-        )
-    )
-    one_euro_beta: Annotated[float, Flag(metavar="PER_RAD")] = Field(
-        default=DEFAULT_BETA,
-        ge=0.0,
-        le=1e6,
-        description="One Euro: cutoff increase per unit of speed",
-    )
-    one_euro_d_cutoff_hz: Annotated[float, Flag(name="--one-euro-d-cutoff", metavar="HZ")] = Field(
-        default=DEFAULT_D_CUTOFF_HZ,
-        gt=0.0,
-        le=1e6,
-        description="One Euro: cutoff of the speed estimate",
-    )
+    filter: Annotated[FilterSettings, Nested(shorthand="kind")] = Field(default=DEFAULT_FILTER)
     host: str = Field(default=DEFAULT_HOST, min_length=1, description="address to listen on")
     port: int = Field(default=DEFAULT_PORT, ge=0, le=65535, description="TCP port, 0 = any free")
     pace: Literal["realtime", "none"] = Field(
@@ -194,39 +160,10 @@ class ServerConfig(BaseModel):
         default=None,
         description="timed recognised utterances 'T TEXT [@ CONFIDENCE]', - for stdin",
     )
-    step_threshold_m: Annotated[float, Flag(name="--step-threshold", metavar="M", group=NAO)] = (
-        Field(
-            default=DEFAULT_STEP_THRESHOLD_M,
-            gt=0.0,
-            le=2.0,
-            description="the operator's step that walks the robot",
-        )
+    gestures: Annotated[GestureConfig, Nested(prefix="", group=NAO)] = Field(
+        default_factory=GestureConfig
     )
-    turn_threshold_deg: Annotated[
-        float, Flag(name="--turn-threshold", metavar="DEG", group=NAO)
-    ] = Field(
-        default=DEFAULT_TURN_THRESHOLD_DEG,
-        gt=0.0,
-        lt=90.0,
-        description="the turn of the operator's shoulder line that turns the robot",
-    )
-    crouch_threshold_m: Annotated[
-        float, Flag(name="--crouch-threshold", metavar="M", group=NAO)
-    ] = Field(
-        default=DEFAULT_CROUCH_THRESHOLD_M,
-        gt=0.0,
-        le=1.5,
-        description="how far the operator's neck drops for a crouch",
-    )
-    walk_speed_m_s: Annotated[float, Flag(name="--walk-speed", metavar="M_S", group=NAO)] = Field(
-        default=DEFAULT_WALK_SPEED_M_S, gt=0.0, le=0.5, description="forward and backward speed"
-    )
-    side_speed_m_s: Annotated[float, Flag(name="--side-speed", metavar="M_S", group=NAO)] = Field(
-        default=DEFAULT_SIDE_SPEED_M_S, gt=0.0, le=0.5, description="sideways speed"
-    )
-    turn_speed_rad_s: Annotated[float, Flag(name="--turn-speed", metavar="RAD_S", group=NAO)] = (
-        Field(default=DEFAULT_TURN_SPEED_RAD_S, gt=0.0, le=2.0, description="turning speed")
-    )
+    walk: Annotated[WalkSpeeds, Nested(prefix="", group=NAO)] = Field(default_factory=WalkSpeeds)
 
     @model_validator(mode="after")
     def _consistent(self) -> ServerConfig:
@@ -244,19 +181,6 @@ class ServerConfig(BaseModel):
         if self.tls_key is not None and self.tls_cert is None:
             raise ValueError("--tls-key needs --tls-cert")
         return self
-
-    @property
-    def filter_settings(self) -> FilterSettings:
-        """The filter these options choose."""
-        return FilterSettings(
-            kind=self.filter,
-            window=self.filter_window,
-            one_euro=OneEuroParameters(
-                min_cutoff_hz=self.one_euro_min_cutoff_hz,
-                beta=self.one_euro_beta,
-                d_cutoff_hz=self.one_euro_d_cutoff_hz,
-            ),
-        )
 
     def admits(self, address: str) -> bool:
         """True when a peer at `address` may connect (`--allow`); unparsable addresses may not."""

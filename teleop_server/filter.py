@@ -3,6 +3,9 @@ section 4, the default), the One Euro filter (`teleop_server.one_euro`, low lag)
 
 `make_filter(FilterSettings(...))` builds one by name; every filter has `push(values, t_s)` and
 `reset()`. "none" is the moving average of window 1 (the identity, values still validated).
+`FilterSettings` is a configuration model: the server's `--filter*` and `--one-euro-*` flags are
+its fields (named in full, so that they read the same wherever it is nested), its `[filter]`
+table their keys; the name is checked there, once (`FilterName`).
 
 The moving average:
 
@@ -19,15 +22,18 @@ Six values are plain Python floats: per-call numpy overhead would cost more than
 from __future__ import annotations
 
 import math
+import typing
 from collections.abc import Sequence
-from dataclasses import dataclass, field
-from typing import Literal, Protocol
+from typing import Annotated, Literal, Protocol
 
+from pydantic import BaseModel, ConfigDict, Field
+
+from teleop_cli.flags import Flag, Nested
 from teleop_server.errors import RetargetError
 from teleop_server.one_euro import OneEuroFilter, OneEuroParameters
 
 FilterName = Literal["moving-average", "one-euro", "none"]
-FILTER_NAMES: tuple[FilterName, ...] = ("moving-average", "one-euro", "none")
+FILTER_NAMES: tuple[FilterName, ...] = typing.get_args(FilterName)
 
 DEFAULT_WINDOW = 20
 """Thesis 4.2.3.2: n = 20, found experimentally as the compromise between smoothing and lag."""
@@ -111,30 +117,35 @@ class ValueFilter(Protocol):
     def push(self, values: Sequence[float], t_s: float) -> tuple[float, ...]: ...
 
 
-@dataclass(frozen=True, slots=True, kw_only=True)
-class FilterSettings:
+class FilterSettings(BaseModel):
     """Which filter, and its parameters (the defaults are the thesis's moving average)."""
 
-    kind: FilterName = "moving-average"
-    window: int = DEFAULT_WINDOW
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
+
+    kind: Annotated[FilterName, Flag(name="--filter")] = Field(
+        default="moving-average",
+        description="filter after retargeting: eq. 4.13's moving average (--filter-window), the "
+        "One Euro filter of Casiez et al. 2012 (--one-euro-*), or none",
+    )
+    window: Annotated[int, Flag(name="--filter-window", metavar="N")] = Field(
+        default=DEFAULT_WINDOW, ge=1, le=10_000, description="moving-average window, 1 = off"
+    )
     """Moving-average length n (eq. 4.13); used by "moving-average" only."""
-    one_euro: OneEuroParameters = field(default_factory=OneEuroParameters)
+    one_euro: Annotated[OneEuroParameters, Nested(prefix="one-euro")] = Field(
+        default_factory=OneEuroParameters
+    )
     """Used by "one-euro" only."""
 
-    def __post_init__(self) -> None:
-        if self.kind not in FILTER_NAMES:
-            raise RetargetError(
-                f"unknown filter {self.kind!r}: choose one of {', '.join(FILTER_NAMES)}"
-            )
-
-    def describe(self) -> str:
-        """One line for logs and tables: the name and the parameters in use."""
+    def describe(self, value_unit: str | None = None) -> str:
+        """One line for logs and tables: the name and the parameters in use; `value_unit` (the
+        unit of the filtered values: "rad", "mm") is shown with `beta`, which is per it."""
         if self.kind == "moving-average":
             return f"moving-average(n={self.window})"
         if self.kind == "one-euro":
             p = self.one_euro
+            per = f"/{value_unit}" if value_unit else ""
             return (
-                f"one-euro(min_cutoff={p.min_cutoff_hz:g} Hz, beta={p.beta:g}, "
+                f"one-euro(min_cutoff={p.min_cutoff_hz:g} Hz, beta={p.beta:g}{per}, "
                 f"d_cutoff={p.d_cutoff_hz:g} Hz)"
             )
         return "none"

@@ -25,8 +25,11 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from typing import Annotated
 
+from pydantic import BaseModel, ConfigDict, Field
+
+from teleop_cli.flags import Flag
 from teleop_server.errors import RetargetError
 
 DEFAULT_MIN_CUTOFF_HZ = 1.0
@@ -42,21 +45,31 @@ DEFAULT_RATE_HZ = 30.0
 """Nominal sample rate, used only when two samples carry the same time."""
 
 
-@dataclass(frozen=True, slots=True, kw_only=True)
-class OneEuroParameters:
-    """The filter's three parameters (Casiez et al. 2012)."""
+class OneEuroParameters(BaseModel):
+    """The filter's three parameters (Casiez et al. 2012): the `--one-euro-*` flags of
+    `teleop-server` and its `[filter.one_euro]` table. The bounds refuse what no tracker needs
+    (a typo), not what the filter could take."""
 
-    min_cutoff_hz: float = DEFAULT_MIN_CUTOFF_HZ
-    beta: float = DEFAULT_BETA
-    d_cutoff_hz: float = DEFAULT_D_CUTOFF_HZ
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
-    def __post_init__(self) -> None:
-        for name in ("min_cutoff_hz", "d_cutoff_hz"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0.0):
-                raise RetargetError(f"one-euro {name} must be positive, got {value!r}")
-        if not (math.isfinite(self.beta) and self.beta >= 0.0):
-            raise RetargetError(f"one-euro beta must be >= 0, got {self.beta!r}")
+    min_cutoff_hz: Annotated[float, Flag(name="--one-euro-min-cutoff", metavar="HZ")] = Field(
+        default=DEFAULT_MIN_CUTOFF_HZ,
+        gt=0.0,
+        le=1e6,
+        description="One Euro: cutoff of a still value",
+    )
+    beta: Annotated[float, Flag(name="--one-euro-beta", metavar="PER_RAD")] = Field(
+        default=DEFAULT_BETA,
+        ge=0.0,
+        le=1e6,
+        description="One Euro: cutoff increase per unit of speed",
+    )
+    d_cutoff_hz: Annotated[float, Flag(name="--one-euro-d-cutoff", metavar="HZ")] = Field(
+        default=DEFAULT_D_CUTOFF_HZ,
+        gt=0.0,
+        le=1e6,
+        description="One Euro: cutoff of the speed estimate",
+    )
 
 
 def smoothing_factor(cutoff_hz: float, period_s: float) -> float:

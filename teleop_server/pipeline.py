@@ -10,8 +10,6 @@ frame (SPEC section 3) yields None and enters neither the unwrapping nor the fil
 
 from __future__ import annotations
 
-import dataclasses
-
 from protocol import Mode
 from teleop_server.continuous import ContinuousAngles
 from teleop_server.filter import DEFAULT_WINDOW, FilterSettings, make_filter
@@ -26,9 +24,11 @@ def _in_packet_units(settings: FilterSettings, config: RetargetConfig) -> Filter
     filtered IK target is eq. 4.14 of the filtered hand whatever the scale and offsets."""
     if config.mode != "ik" or settings.kind != "one-euro":
         return settings
-    p = settings.one_euro
-    beta = p.beta / config.ik_scale_mm_per_m
-    return dataclasses.replace(settings, one_euro=dataclasses.replace(p, beta=beta))
+    # Derived from validated settings: copied, not validated again (the bounds guard typed values).
+    beta = settings.one_euro.beta / config.ik_scale_mm_per_m
+    return settings.model_copy(
+        update={"one_euro": settings.one_euro.model_copy(update={"beta": beta})}
+    )
 
 
 class TargetPipeline:
@@ -38,7 +38,7 @@ class TargetPipeline:
     chooses another one (`FilterSettings`).
     """
 
-    __slots__ = ("_filter", "_mode", "_retargeter", "_settings", "_unwrap")
+    __slots__ = ("_filter", "_mode", "_retargeter", "_running", "_settings", "_unwrap")
 
     def __init__(
         self,
@@ -49,7 +49,8 @@ class TargetPipeline:
     ) -> None:
         self._retargeter = Retargeter(config)
         self._settings = filter or FilterSettings(window=filter_window)
-        self._filter = make_filter(_in_packet_units(self._settings, config))
+        self._running = _in_packet_units(self._settings, config)
+        self._filter = make_filter(self._running)
         self._unwrap = ContinuousAngles() if config.mode == "joints" else None
         self._mode = Mode.JOINTS if config.mode == "joints" else Mode.CARTESIAN
 
@@ -64,7 +65,17 @@ class TargetPipeline:
 
     @property
     def filter_settings(self) -> FilterSettings:
+        """The filter as configured (`beta` per rad/s of a joint or per m/s of the hand)."""
         return self._settings
+
+    @property
+    def running_filter(self) -> FilterSettings:
+        """The filter as it runs, in the packet's units (ik mode: `beta` per mm/s)."""
+        return self._running
+
+    def describe_filter(self) -> str:
+        """The filter that runs, for the server's log (`FilterSettings.describe`)."""
+        return self._running.describe("rad" if self._mode is Mode.JOINTS else "mm")
 
     def reset(self) -> None:
         """A new run: forget the calibration neck, the held values, the unwrapping and the

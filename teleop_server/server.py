@@ -60,6 +60,10 @@ class FramePipeline(Protocol):
 
     def packets(self, frame: SkeletonFrame) -> Sequence[tuple[Mode, tuple[float, ...]]]: ...
 
+    def describe_filter(self) -> str:
+        """The filter as it runs, in the units of the values it filters (for the log)."""
+        ...
+
 
 class TeleopServer:
     """Serves one source to every client; `run()` returns when the run is over."""
@@ -237,7 +241,7 @@ class TeleopServer:
             source,
             self.config.mode,
             self.config.arm,
-            self.config.filter_settings.describe(),
+            self._pipeline.describe_filter(),
             self.config.pace,
             f" ({self._timer.kind})"
             if self._timer is not None and self.config.pace == "realtime"

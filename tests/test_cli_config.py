@@ -296,7 +296,8 @@ def test_the_readme_examples_are_valid_configuration_files() -> None:
     blocks = re.findall(r"```toml\n(.*?)```", readme, flags=re.S)
     assert len(blocks) == 2
     for model, text in zip((ServerConfig, ClientConfig), blocks, strict=True):
-        model.model_validate(tomllib.loads(text))
+        cli = ModelCommandLine(model, prog="p", description="")
+        cli.validate({}, tomllib.loads(text), Path("README.md"))
 
 
 @pytest.mark.parametrize(

@@ -102,10 +102,38 @@ def test_a_bad_configuration_file_is_one_line_naming_file_and_key_and_exit_2(
     capsys: pytest.CaptureFixture[str], tmp_path: Path
 ) -> None:
     path = tmp_path / "server.toml"
-    path.write_text("filter_window = 0\n")
+    path.write_text("[filter]\nwindow = 0\n")
     assert main(["--config", str(path)]) == EXIT_USAGE
     line = _one_error_line(capsys)
-    assert f"{path}: filter_window: must be an integer from 1 to 10000, got 0" in line
+    assert f"{path}: filter.window: must be an integer from 1 to 10000, got 0" in line
+
+
+@pytest.mark.parametrize(
+    ("text", "key", "hint"),
+    [
+        ("filter_window = 5\n", "filter_window", "filter.window"),
+        ("one_euro_beta = 2\n", "one_euro_beta", "filter.one_euro.beta"),
+        ("walk_speed_m_s = 0.1\n", "walk_speed_m_s", "walk.forward_m_s"),
+        ("step_threshold_m = 0.3\n", "step_threshold_m", "gestures.step_threshold_m"),
+    ],
+)
+def test_a_flat_key_of_a_nested_group_points_to_its_table_key(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, text: str, key: str, hint: str
+) -> None:
+    path = tmp_path / "server.toml"
+    path.write_text(text)
+    assert main(["--config", str(path)]) == EXIT_USAGE
+    line = _one_error_line(capsys)
+    assert f"{path}: {key}: not a configuration key (did you mean {hint}?)" in line
+
+
+def test_the_filter_name_alone_is_the_filter_table_s_kind(tmp_path: Path) -> None:
+    from teleop_server.cli import COMMAND_LINE
+
+    path = tmp_path / "server.toml"
+    path.write_text('filter = "moving-average"\n')
+    config = COMMAND_LINE.parse(["--config", str(path), "--filter-window", "7"]).config
+    assert (config.filter.kind, config.filter.window) == ("moving-average", 7)
 
 
 def test_help_exits_zero(capsys: pytest.CaptureFixture[str]) -> None:
@@ -124,9 +152,9 @@ def test_defaults_are_the_documented_ones() -> None:
         "joints",
         "left",
     )
-    assert (config.pace, config.rate_hz, config.filter_window) == ("realtime", 30.0, 20)
+    assert (config.pace, config.rate_hz, config.filter.window) == ("realtime", 30.0, 20)
     assert (config.wait_clients, config.once, config.send_log) == (0, False, None)
-    assert (config.filter, config.noise_mm) == ("one-euro", 0.0)
+    assert (config.filter.kind, config.noise_mm) == ("one-euro", 0.0)
 
 
 def test_filter_flags_choose_the_filter_and_its_parameters() -> None:
@@ -134,14 +162,17 @@ def test_filter_flags_choose_the_filter_and_its_parameters() -> None:
 
     args = ["--filter", "one-euro", "--one-euro-min-cutoff", "0.5", "--one-euro-beta", "2",
             "--one-euro-d-cutoff", "3"]  # fmt: skip
-    settings = COMMAND_LINE.parse(args).config.filter_settings
+    settings = COMMAND_LINE.parse(args).config.filter
     assert settings.kind == "one-euro"
     p = settings.one_euro
     assert (p.min_cutoff_hz, p.beta, p.d_cutoff_hz) == (0.5, 2.0, 3.0)
     window = COMMAND_LINE.parse(
         ["--filter", "moving-average", "--filter-window", "7"]
-    ).config.filter_settings
+    ).config.filter
     assert (window.kind, window.window) == ("moving-average", 7)
+    # A parameter alone changes the server's default filter, which stays One Euro.
+    beta = COMMAND_LINE.parse(["--one-euro-beta", "0.5"]).config.filter
+    assert (beta.kind, beta.one_euro.beta, beta.one_euro.min_cutoff_hz) == ("one-euro", 0.5, 1.0)
 
 
 def test_allow_admits_only_peers_in_the_networks() -> None:

@@ -146,6 +146,10 @@ def test_cli_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["--duration", "0"]) == 2
     assert main(["--source", str(tmp_path / "missing.bvh")]) == 1
     assert "missing.bvh" in capsys.readouterr().err
+    assert main(["--one-euro-beta", "-1"]) == 2
+    assert "--one-euro-beta: must be a finite number from 0 to 1e+06, got -1" in (
+        capsys.readouterr().err
+    )
 
 
 def test_cli_combines_the_values_given(tmp_path: Path) -> None:

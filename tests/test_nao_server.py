@@ -9,7 +9,8 @@ import pytest
 
 from protocol import NAO_MODES, Mode, Packet
 from teleop_server.cli import EXIT_FAILURE, EXIT_USAGE, main
-from teleop_server.config import ServerConfig
+from teleop_server.nao.gestures import GestureConfig
+from teleop_server.nao.walk import WalkSpeeds
 from tests.conftest import ProcessGroup
 from tests.test_server import connect, finish, read_until_eof, start_server
 from tests.test_server import decode_all as decode_whole_packets
@@ -70,9 +71,12 @@ def test_commands_from_standard_input(processes: ProcessGroup, port: int, tmp_pa
 
 
 def test_nao_flags_reach_the_configuration() -> None:
-    config = ServerConfig(robot="nao", step_threshold_m=0.3, turn_speed_rad_s=0.2)
-    assert config.crouch_threshold_m == 0.25
-    assert config.walk_speed_m_s == 0.05
+    from teleop_server.cli import COMMAND_LINE
+
+    argv = ["--robot", "nao", "--step-threshold", "0.3", "--turn-speed", "0.2"]
+    config = COMMAND_LINE.parse(argv).config
+    assert config.gestures == GestureConfig(step_threshold_m=0.3)
+    assert config.walk == WalkSpeeds(turn_rad_s=0.2)
 
 
 @pytest.mark.parametrize(

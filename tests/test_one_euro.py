@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from pydantic import ValidationError
 
 from teleop_server.errors import RetargetError
 from teleop_server.filter import FilterSettings, MovingAverage, make_filter
@@ -95,7 +96,7 @@ def test_reset_passes_the_next_sample_through() -> None:
     "kwargs", [{"min_cutoff_hz": 0.0}, {"d_cutoff_hz": -1.0}, {"beta": -0.1}, {"beta": math.nan}]
 )
 def test_bad_parameters_are_refused(kwargs: dict[str, float]) -> None:
-    with pytest.raises(RetargetError):
+    with pytest.raises(ValidationError):
         OneEuroParameters(**kwargs)
 
 
@@ -116,5 +117,5 @@ def test_make_filter_by_name() -> None:
     assert isinstance(average, MovingAverage) and average.window == 7
     none = make_filter(FilterSettings(kind="none", window=7))
     assert isinstance(none, MovingAverage) and none.window == 1
-    with pytest.raises(RetargetError):
+    with pytest.raises(ValidationError, match="kind"):
         FilterSettings(kind="kalman")  # type: ignore[arg-type]

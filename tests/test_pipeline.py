@@ -7,9 +7,9 @@ import itertools
 import math
 
 import pytest
+from pydantic import ValidationError
 
 from protocol import Mode
-from teleop_server.errors import RetargetError
 from teleop_server.filter import FilterSettings, MovingAverage
 from teleop_server.pipeline import TargetPipeline
 from teleop_server.retarget import RetargetConfig, Retargeter
@@ -70,8 +70,19 @@ def test_default_window_is_twenty_and_matches_a_separate_filter() -> None:
         assert pipeline.process(frame) == (Mode.CARTESIAN, reference.push(values))
 
 
+def test_the_filter_described_is_the_one_that_runs_in_the_packet_s_units() -> None:
+    settings = FilterSettings(kind="one-euro")
+    joints = TargetPipeline(RetargetConfig(mode="joints"), filter=settings)
+    assert joints.running_filter == settings
+    assert "beta=3/rad" in joints.describe_filter()
+    ik = TargetPipeline(RetargetConfig(mode="ik", ik_scale_mm_per_m=500.0), filter=settings)
+    assert ik.filter_settings == settings
+    assert ik.running_filter.one_euro.beta == 3.0 / 500.0
+    assert "beta=0.006/mm" in ik.describe_filter()
+
+
 def test_bad_window_is_rejected() -> None:
-    with pytest.raises(RetargetError):
+    with pytest.raises(ValidationError, match="window"):
         TargetPipeline(RetargetConfig(mode="joints"), filter_window=0)
 
 

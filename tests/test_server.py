@@ -132,7 +132,7 @@ def write_recording(path: Path, frames: int, *, invalid: Sequence[int] = ()) -> 
 def expected_packets(recording: Path, mode: str) -> list[bytes]:
     """What the server must send for `recording`, computed in-process by the same pipeline with
     the server's default filter."""
-    pipeline = TargetPipeline(RetargetConfig(mode=mode), filter=ServerConfig().filter_settings)  # type: ignore[arg-type]
+    pipeline = TargetPipeline(RetargetConfig(mode=mode), filter=ServerConfig().filter)  # type: ignore[arg-type]
     out: list[bytes] = []
     for frame in open_source(str(recording)).frames():
         result = pipeline.process(frame)
@@ -168,6 +168,9 @@ def test_once_streams_every_packet_exactly_and_exits_zero(
     assert {p.mode for p in packets} == {mode_byte}
     assert [data[i : i + PACKET_SIZE] for i in range(0, len(data), PACKET_SIZE)] == expected
     assert "37 packets produced (3 frames without values)" in log
+    # The filter the log names is the one that runs: in ik mode beta per mm/s of the flange
+    # (--one-euro-beta 3 per m/s of the hand over --ik-scale 1000).
+    assert ("beta=3/rad" if mode == "joints" else "beta=0.003/mm") in log
     assert "(loop uvloop" in log  # uvloop is a dependency: the default loop only without it
     assert "Traceback" not in log
 

@@ -27,9 +27,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Annotated
 
 from pydantic import BaseModel, ConfigDict, Field, FiniteFloat
 
+from teleop_cli.flags import Flag
 from teleop_server.retarget import Vec3, _robot, _sub
 from teleop_server.skeleton import SkeletonFrame
 
@@ -44,13 +46,32 @@ DEGENERATE_SHOULDER_LINE_M = 0.02
 
 
 class GestureConfig(BaseModel):
-    """The gesture thresholds (flags of `teleop-server --robot nao`)."""
+    """The gesture thresholds: flags of `teleop-server --robot nao`, its `[gestures]` table."""
 
     model_config = ConfigDict(frozen=True, extra="forbid")
 
-    step_threshold_m: FiniteFloat = Field(default=DEFAULT_STEP_THRESHOLD_M, gt=0.0, le=2.0)
-    turn_threshold_deg: FiniteFloat = Field(default=DEFAULT_TURN_THRESHOLD_DEG, gt=0.0, lt=90.0)
-    crouch_threshold_m: FiniteFloat = Field(default=DEFAULT_CROUCH_THRESHOLD_M, gt=0.0, le=1.5)
+    step_threshold_m: Annotated[FiniteFloat, Flag(name="--step-threshold", metavar="M")] = Field(
+        default=DEFAULT_STEP_THRESHOLD_M,
+        gt=0.0,
+        le=2.0,
+        description="the operator's step that walks the robot",
+    )
+    turn_threshold_deg: Annotated[FiniteFloat, Flag(name="--turn-threshold", metavar="DEG")] = (
+        Field(
+            default=DEFAULT_TURN_THRESHOLD_DEG,
+            gt=0.0,
+            lt=90.0,
+            description="the turn of the operator's shoulder line that turns the robot",
+        )
+    )
+    crouch_threshold_m: Annotated[FiniteFloat, Flag(name="--crouch-threshold", metavar="M")] = (
+        Field(
+            default=DEFAULT_CROUCH_THRESHOLD_M,
+            gt=0.0,
+            le=1.5,
+            description="how far the operator's neck drops for a crouch",
+        )
+    )
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

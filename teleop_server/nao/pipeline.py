@@ -66,6 +66,7 @@ class NaoPipeline:
         "_arms",
         "_elapsed_s",
         "_filter",
+        "_filter_settings",
         "_gestures",
         "_last_reading",
         "_last_sent",
@@ -91,6 +92,7 @@ class NaoPipeline:
     ) -> None:
         self._arms = ArmRetargeter()
         self._unwrap = ContinuousAngles(6)
+        self._filter_settings = filter
         self._filter = make_filter(filter)
         self._gestures = GestureReader(gestures)
         self._speeds = speeds or WalkSpeeds()
@@ -112,6 +114,10 @@ class NaoPipeline:
         self._previous_t: float | None = None
         self._elapsed_s = 0.0
         self._step_s = 0.0
+
+    def describe_filter(self) -> str:
+        """The arms' filter, for the server's log (`FilterSettings.describe`)."""
+        return self._filter_settings.describe("rad")
 
     @property
     def state(self) -> WalkState:

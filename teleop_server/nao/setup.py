@@ -7,10 +7,8 @@ from pathlib import Path
 
 from teleop_server.config import ServerConfig
 from teleop_server.nao.commands import load_commands
-from teleop_server.nao.gestures import GestureConfig
 from teleop_server.nao.pipeline import NaoPipeline
 from teleop_server.nao.spoken import SpokenFeed
-from teleop_server.nao.walk import WalkSpeeds
 
 STDIN = "-"
 
@@ -23,16 +21,8 @@ def nao_pipeline(config: ServerConfig) -> NaoPipeline:
     elif config.commands is not None:
         spoken = SpokenFeed(load_commands(Path(config.commands)))
     return NaoPipeline(
-        filter=config.filter_settings,
-        gestures=GestureConfig(
-            step_threshold_m=config.step_threshold_m,
-            turn_threshold_deg=config.turn_threshold_deg,
-            crouch_threshold_m=config.crouch_threshold_m,
-        ),
-        speeds=WalkSpeeds(
-            forward_m_s=config.walk_speed_m_s,
-            side_m_s=config.side_speed_m_s,
-            turn_rad_s=config.turn_speed_rad_s,
-        ),
+        filter=config.filter,
+        gestures=config.gestures,
+        speeds=config.walk,
         spoken=spoken,
     )

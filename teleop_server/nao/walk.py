@@ -15,8 +15,11 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass
+from typing import Annotated
 
 from pydantic import BaseModel, ConfigDict, Field, FiniteFloat
+
+from teleop_cli.flags import Flag
 
 DEFAULT_WALK_SPEED_M_S = 0.05
 DEFAULT_SIDE_SPEED_M_S = 0.04
@@ -38,7 +41,7 @@ class Command(enum.StrEnum):
 
 
 class WalkSpeeds(BaseModel):
-    """The constant walking speeds (flags of `teleop-server --robot nao`).
+    """The constant walking speeds: flags of `teleop-server --robot nao`, its `[walk]` table.
 
     NAO walks at up to about 0.1 m/s forwards. The defaults are half of that forwards and
     backwards, a little less sideways (NAO's side steps are its least stable) and 0.3 rad/s
@@ -48,9 +51,15 @@ class WalkSpeeds(BaseModel):
 
     model_config = ConfigDict(frozen=True, extra="forbid")
 
-    forward_m_s: FiniteFloat = Field(default=DEFAULT_WALK_SPEED_M_S, gt=0.0, le=0.5)
-    side_m_s: FiniteFloat = Field(default=DEFAULT_SIDE_SPEED_M_S, gt=0.0, le=0.5)
-    turn_rad_s: FiniteFloat = Field(default=DEFAULT_TURN_SPEED_RAD_S, gt=0.0, le=2.0)
+    forward_m_s: Annotated[FiniteFloat, Flag(name="--walk-speed", metavar="M_S")] = Field(
+        default=DEFAULT_WALK_SPEED_M_S, gt=0.0, le=0.5, description="forward and backward speed"
+    )
+    side_m_s: Annotated[FiniteFloat, Flag(name="--side-speed", metavar="M_S")] = Field(
+        default=DEFAULT_SIDE_SPEED_M_S, gt=0.0, le=0.5, description="sideways speed"
+    )
+    turn_rad_s: Annotated[FiniteFloat, Flag(name="--turn-speed", metavar="RAD_S")] = Field(
+        default=DEFAULT_TURN_SPEED_RAD_S, gt=0.0, le=2.0, description="turning speed"
+    )
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
