@@ -28,7 +28,7 @@ import numpy.typing as npt
 from pydantic import BaseModel, ConfigDict, Field, FiniteFloat, ValidationError
 
 from nao_client.errors import NaoProfileError
-from teleop_server.nao.arms import ARM_VALUE_NAMES
+from protocol.layouts import ARM_VALUE_NAMES
 
 __all__ = ["ARM_JOINTS", "BUNDLED_PROFILE", "JointLimit", "NaoProfile", "load_nao_profile"]
 

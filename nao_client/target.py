@@ -1,12 +1,12 @@
 """Step 2 of a NAO tick: a valid packet becomes the arms' target or the walk command.
 
-- ``a``: the six values are ``[LShoulderPitch, LShoulderRoll, LElbowRoll, RShoulderPitch,
-  RShoulderRoll, RElbowRoll]`` (radians), clamped into NAO's limits from its URDF (counted
-  ``clamped``; the packet is still ``applied``);
-- ``w``: ``[vx, vy, omega, posture, 0, 0]`` goes to the robot (`NaoSim.set_walk`); the arms'
-  target stays as it is. A `w` packet whose posture is not 0 or 1, whose unused values are not 0
-  or whose speeds are beyond `MAX_WALK_M_S` / `MAX_TURN_RAD_S` is not a command NAO can obey: it
-  is ``rejected`` (counted ``walk_rejected``; the last command stays in force).
+- ``a``: the six values are the arm angles of ``protocol.layouts.ARM_VALUE_NAMES`` (radians),
+  clamped into NAO's limits from its URDF (counted ``clamped``; the packet is still
+  ``applied``);
+- ``w``: the ``protocol.layouts.WalkCommand`` of its values goes to the robot
+  (`NaoSim.set_walk`); the arms' target stays as it is. A `w` packet whose posture is not 0 or 1,
+  whose unused values are not 0 or whose speeds are beyond the layout's limits is not a command
+  NAO can obey: it is ``rejected`` (counted ``walk_rejected``; the last command stays in force).
 
 NAO has no C5G modality: the stage is never listening and applies packets from the first one.
 """
@@ -19,13 +19,10 @@ import numpy as np
 import numpy.typing as npt
 
 from nao_client.profile import NaoProfile
-from protocol import Mode, Packet
+from protocol import InvalidValuesError, Mode, Packet, WalkCommand
 
 FloatArray = npt.NDArray[np.float64]
 
-MAX_WALK_M_S = 0.5
-"""Beyond NAO's walk by a wide margin (it tops out near 0.1 m/s): a value past it is an error."""
-MAX_TURN_RAD_S = 2.0
 MODALITY_NAME = "NAO"
 
 
@@ -73,17 +70,11 @@ class NaoTargetStage:
                 np.clip(out, self._lower, self._upper, out=out)
                 self.clamped += 1
             return True
-        vx, vy, omega, posture, unused_a, unused_b = values
-        if (
-            posture not in (0.0, 1.0)
-            or unused_a != 0.0
-            or unused_b != 0.0
-            or abs(vx) > MAX_WALK_M_S
-            or abs(vy) > MAX_WALK_M_S
-            or abs(omega) > MAX_TURN_RAD_S
-        ):
+        try:
+            walk = WalkCommand.from_values(values)
+        except InvalidValuesError:
             self.walk_rejected += 1
             return False
-        self._robot.set_walk(vx, vy, omega, posture == 1.0)
+        self._robot.set_walk(walk.vx_m_s, walk.vy_m_s, walk.omega_rad_s, walk.standing)
         out[:] = current_target_rad
         return True

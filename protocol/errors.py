@@ -34,6 +34,11 @@ class SequenceRangeError(InvalidPacketError):
     """A packet was built with a seq that does not fit an unsigned 64-bit integer."""
 
 
+class InvalidValuesError(InvalidPacketError):
+    """Finite values that break their mode's layout (``protocol.layouts``): a ``w`` posture
+    other than 0 or 1, a speed beyond NAO's limits."""
+
+
 class StreamUsageError(ProtocolError):
     """A PacketStream used outside its contract: a mark with no packet waiting, a take() with the
     last packet not marked, no mode to accept."""
@@ -49,3 +54,24 @@ class InvalidModeError(FramingError):
     def __init__(self, message: str, *, mode_byte: int) -> None:
         super().__init__(message)
         self.mode_byte = mode_byte
+
+
+class StateStreamError(ProtocolError):
+    """Root of the errors of the state stream and its override messages (``protocol.state``)."""
+
+
+class MessageSizeError(StateStreamError):
+    """decode was given other than exactly one message's bytes."""
+
+
+class InvalidMessageError(StateStreamError):
+    """A well-framed message with a bad field; it has been consumed and may be skipped."""
+
+
+class UnknownVersionError(StateStreamError, FramingError):
+    """The version byte is not one this reader knows: the message length, hence the framing, is
+    unknown; `version` is the byte found."""
+
+    def __init__(self, message: str, *, version: int) -> None:
+        super().__init__(message)
+        self.version = version

@@ -44,13 +44,17 @@ class Mode(enum.StrEnum):
     """
 
     JOINTS = "j"
-    """Comau, 0x6A: direct joint remapping, joint angles 1..6 in radians (thesis 4.2.3)."""
+    """Comau, 0x6A: direct joint remapping, joint angles 1..6 in radians (thesis 4.2.3;
+    ``protocol.layouts.JOINT_VALUE_NAMES``)."""
     CARTESIAN = "i"
-    """Comau, 0x69: inverse kinematics: flange x, y, z in mm, then ZYZ phi, theta, psi in deg."""
+    """Comau, 0x69: inverse kinematics: flange x, y, z in mm, then ZYZ phi, theta, psi in deg
+    (``protocol.layouts.X_MM`` … ``PSI_DEG``)."""
     ARM_ANGLES = "a"
-    """NAO, 0x61: arm angles (the NAO issue defines the six values)."""
+    """NAO, 0x61: both arms' angles in radians, left arm first
+    (``protocol.layouts.ARM_VALUE_NAMES``)."""
     WALKING = "w"
-    """NAO, 0x77: walking and posture (the NAO issue defines the six values)."""
+    """NAO, 0x77: walking velocity and posture, ``[vx, vy, omega, posture, 0, 0]``
+    (``protocol.layouts.WalkCommand``)."""
 
     @property
     def byte(self) -> bytes:

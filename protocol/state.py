@@ -28,12 +28,10 @@ Override message, 17 bytes (``OVERRIDE_FORMAT``)::
          1    8 uint64   seq: increases by at least one per message of a connection
          9    8 float64  override, percent 0..100
 
-Error tree (all under ``protocol.errors.ProtocolError``)::
-
-    StateStreamError                 root of this module's errors
-    ├── MessageSizeError             decode given other than exactly one message's bytes
-    ├── InvalidMessageError          well framed, a bad field: skippable, the stream is aligned
-    └── UnknownVersionError          also a FramingError: the framing is lost, drop the link
+Errors: ``StateStreamError`` and its subclasses, in ``protocol.errors`` (the tree is drawn in
+the package docstring): ``MessageSizeError`` (decode given other than one message's bytes),
+``InvalidMessageError`` (well framed, a bad field: skippable) and ``UnknownVersionError`` (also a
+``FramingError``: drop the link).
 """
 
 from __future__ import annotations
@@ -48,7 +46,12 @@ from typing import Generic, TypeVar
 import numpy as np
 import numpy.typing as npt
 
-from protocol.errors import FramingError, ProtocolError
+from protocol.errors import FramingError
+
+# Re-exported: a reader catches them beside the codec (``from protocol.state import ...``).
+from protocol.errors import InvalidMessageError as InvalidMessageError
+from protocol.errors import MessageSizeError as MessageSizeError
+from protocol.errors import UnknownVersionError as UnknownVersionError
 
 STATE_VERSION = 1
 OVERRIDE_VERSION = 1
@@ -73,27 +76,6 @@ if STATE_STRUCT.size != STATE_SIZE or OVERRIDE_STRUCT.size != OVERRIDE_SIZE:  # 
     raise ImportError("state stream layouts do not have their documented sizes")
 if _HEADER_STRUCT.size != STATE_ARRAYS_OFFSET:  # pragma: no cover
     raise ImportError("state header size and array offset disagree")
-
-
-class StateStreamError(ProtocolError):
-    """Root of the state stream's errors."""
-
-
-class MessageSizeError(StateStreamError):
-    """decode was given other than exactly one message's bytes."""
-
-
-class InvalidMessageError(StateStreamError):
-    """A well-framed message with a bad field; it has been consumed and may be skipped."""
-
-
-class UnknownVersionError(StateStreamError, FramingError):
-    """The version byte is not one this reader knows: the message length, hence the framing, is
-    unknown; `version` is the byte found."""
-
-    def __init__(self, message: str, *, version: int) -> None:
-        super().__init__(message)
-        self.version = version
 
 
 class StateModality(enum.IntEnum):

@@ -316,7 +316,8 @@ class Retargeter:
 
     def _ik_target(self, p: Vec3) -> tuple[float, ...]:
         """Eq. 4.14: `x = k p_X + 2000`, `y = -k p_Y + 0`, `z = k p_Z + 1200` (mm, k = 1000 mm/m),
-        then the fixed ZYZ orientation (0, 135, 0) degrees; scale and offsets from the config."""
+        then the fixed ZYZ orientation (0, 135, 0) degrees; scale and offsets from the config.
+        In the order of an ``i`` packet's values (``protocol.layouts``, ``X_MM`` … ``PSI_DEG``)."""
         config = self._config
         scale = config.ik_scale_mm_per_m
         off_x, off_y, off_z = config.ik_offset_mm

@@ -118,9 +118,9 @@ def test_walk_state_follows_commands_and_a_crouched_nao_never_walks() -> None:
     crouched = WalkState()
     assert crouched.after(Command.FORWARD, SPEEDS) == crouched
     standing = crouched.after(Command.STAND_UP, SPEEDS)
-    assert standing.values() == (0.0, 0.0, 0.0, 1.0, 0.0, 0.0)
+    assert standing.to_values() == (0.0, 0.0, 0.0, 1.0, 0.0, 0.0)
     walking = standing.after(Command.TURN_RIGHT, SPEEDS)
-    assert walking.values() == (0.0, 0.0, -SPEEDS.turn_rad_s, 1.0, 0.0, 0.0)
+    assert walking.to_values() == (0.0, 0.0, -SPEEDS.turn_rad_s, 1.0, 0.0, 0.0)
     assert walking.after(Command.BACKWARD, SPEEDS).vx_m_s == -SPEEDS.forward_m_s
     assert walking.after(Command.LEFT, SPEEDS).vy_m_s == SPEEDS.side_m_s
     assert walking.after(Command.STOP, SPEEDS) == standing

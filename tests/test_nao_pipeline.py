@@ -117,7 +117,7 @@ def test_a_step_while_crouched_does_not_walk() -> None:
     nao = pipeline()
     for k in range(10):
         nao.packets(body(k / RATE_HZ, (0.4, 0.0, 0.0)))
-    assert nao.state.values() == (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    assert nao.state.to_values() == (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
 def test_a_looped_source_keeps_the_stream_clock_going() -> None:

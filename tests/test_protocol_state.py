@@ -228,3 +228,22 @@ def test_messages_round_trip(seq: int, pct: float, joints: list[float]) -> None:
     assert decode_override(encode_override(override)) == override
     state = make_state(seq=seq, override_pct=pct, target_rad=tuple(joints))
     assert decode_state(encode_state(state)) == state
+
+
+def test_every_protocol_error_is_in_the_one_tree_drawn_in_the_package_docstring() -> None:
+    import inspect
+
+    import protocol
+    import protocol.errors
+
+    errors = [
+        cls
+        for _, cls in inspect.getmembers(protocol.errors, inspect.isclass)
+        if issubclass(cls, Exception) and cls.__module__ == "protocol.errors"
+    ]
+    assert len(errors) >= 15
+    tree = (protocol.__doc__ or "").split("Error tree::", 1)[1]
+    for cls in errors:
+        assert issubclass(cls, protocol.errors.ProtocolError), cls
+        assert f" {cls.__name__} " in tree, f"{cls.__name__} is not drawn in the tree"
+        assert getattr(protocol, cls.__name__) is cls  # exported by the package

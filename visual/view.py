@@ -20,6 +20,8 @@ from typing import Any
 
 import numpy as np
 
+from protocol import Mode
+from protocol.layouts import POSITION_MM
 from visual.feeds import FrameLogTail, StreamFeed
 from visual.skeleton import bone_segments, robot_aligned
 from visual.urdf_visuals import LinkVisual, read_visuals
@@ -181,10 +183,10 @@ class LiveView:
         packet = self._packets.latest if self._packets is not None else None
         seq = packet.seq if packet is not None else None
         if packet is not None and seq != self._last_seq:
-            if packet.mode.value == "j" and self._ghost is not None:
+            if packet.mode is Mode.JOINTS and self._ghost is not None:
                 self._ghost.pose(self._world, packet.values)
-            elif packet.mode.value == "i":
-                x, y, z = (v / 1000.0 for v in packet.values[:3])
+            elif packet.mode is Mode.CARTESIAN:
+                x, y, z = (v / 1000.0 for v in packet.values[POSITION_MM])
                 self._server.scene.add_icosphere(
                     "/target/flange", radius=0.05, color=(220, 120, 20), position=(x, y, z)
                 )

@@ -10,6 +10,8 @@ from collections.abc import Sequence
 import numpy as np
 import numpy.typing as npt
 
+from protocol.layouts import ORIENTATION_DEG, POSITION_MM
+
 FloatArray = npt.NDArray[np.float64]
 
 # Below this sin(theta) (ZYZ) or sin(theta5) (wrist) the two outer rotations share one axis and only
@@ -82,8 +84,11 @@ def matrix_to_zyz_deg(rotation: npt.ArrayLike) -> tuple[float, float, float]:
 
 
 def pose_from_cartesian_values(values: npt.ArrayLike) -> tuple[FloatArray, FloatArray]:
-    """The pose of an ``i`` packet: x, y, z in mm and ZYZ phi, theta, psi in degrees."""
-    x_mm, y_mm, z_mm, phi, theta, psi = floats(values, 6)
+    """The pose of an ``i`` packet (``protocol.layouts``): x, y, z in mm and ZYZ phi, theta, psi in
+    degrees."""
+    pose = floats(values, 6)
+    x_mm, y_mm, z_mm = pose[POSITION_MM]
+    phi, theta, psi = pose[ORIENTATION_DEG]
     position_m = np.array((x_mm * 1e-3, y_mm * 1e-3, z_mm * 1e-3), dtype=np.float64)
     return position_m, zyz_deg_to_matrix(phi, theta, psi)
 

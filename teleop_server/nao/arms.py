@@ -25,21 +25,14 @@ from __future__ import annotations
 
 import math
 
+from protocol.layouts import ARM_VALUE_NAMES, LEFT_ARM, RIGHT_ARM
 from teleop_server.hand import DEGENERATE_NORM_M
 from teleop_server.retarget import Vec3, _clip_unit, _robot, _sub
 from teleop_server.skeleton import SkeletonFrame
 
 HALF_PI = 0.5 * math.pi
 
-ARM_VALUE_NAMES: tuple[str, ...] = (
-    "LShoulderPitch",
-    "LShoulderRoll",
-    "LElbowRoll",
-    "RShoulderPitch",
-    "RShoulderRoll",
-    "RElbowRoll",
-)
-"""The six values of an `a` packet, in order (radians)."""
+__all__ = ["ARM_VALUE_NAMES", "HANGING_ARMS_RAD", "ArmRetargeter", "arm_angles_rad"]
 
 HANGING_ARMS_RAD: tuple[float, ...] = (HALF_PI, 0.0, 0.0, HALF_PI, 0.0, 0.0)
 """Both arms hanging straight: the values held before an arm has been seen."""
@@ -80,8 +73,8 @@ def arm_angles_rad(
 class ArmRetargeter:
     """Skeleton frames to the six raw arm angles of an `a` packet, one frame at a time.
 
-    `step(frame)` returns ``[LShoulderPitch, LShoulderRoll, LElbowRoll, RShoulderPitch,
-    RShoulderRoll, RElbowRoll]`` in radians, or None when the frame has no shoulders (no arm can
+    `step(frame)` returns the six values in ``protocol.layouts.ARM_VALUE_NAMES``' order
+    (radians), or None when the frame has no shoulders (no arm can
     be computed). A valid frame where one arm is not seen holds that arm's last values.
     """
 
@@ -103,7 +96,7 @@ class ArmRetargeter:
         left = _robot(left_c)
         right = _robot(right_c)
         held = self._held
-        for offset, side in ((0, "left"), (3, "right")):
+        for values, side in ((LEFT_ARM, "left"), (RIGHT_ARM, "right")):
             elbow_c = joints.get(f"{side}_elbow")
             hand_c = joints.get(f"{side}_hand")
             if elbow_c is None or hand_c is None:
@@ -116,5 +109,5 @@ class ArmRetargeter:
                 hand=_robot(hand_c),
             )
             if angles is not None:
-                held[offset : offset + 3] = angles
+                held[values] = angles
         return tuple(held)

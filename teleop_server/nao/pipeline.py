@@ -137,7 +137,7 @@ class NaoPipeline:
             self._gesture(reading)
         for line in self._spoken.due(self._elapsed_s):
             self._hear(line)
-        values = self._state.values()
+        values = self._state.to_values()
         if (
             self._last_sent is None
             or values != self._last_sent

@@ -1,10 +1,10 @@
 """What NAO is told to do with its legs: the paper's nine commands, the walk speeds, the state a
 `w` packet carries.
 
-A `w` packet's six values are ``[vx m/s, vy m/s, omega rad/s, posture, 0, 0]``: NAO's own frame
-(x forward, y to its left, omega counter-clockwise seen from above, i.e. turning left), posture 0
-crouched and 1 standing. A crouched NAO does not walk: its velocity is 0 whatever the last motion
-command was; standing up again does not resume an old motion either.
+A `w` packet's values are `protocol.layouts.WalkCommand`'s (velocity in NAO's own frame and the
+posture); `WalkState` is that command as the server keeps it. A crouched NAO does not walk: its
+velocity is 0 whatever the last motion command was; standing up again does not resume an old
+motion either.
 
 Speeds are constant (paper IV.C: "the velocity with which the robot moves has been set to a
 constant value. If the walking velocity is too high the robot starts to swing"); the defaults are
@@ -19,6 +19,7 @@ from typing import Annotated
 
 from pydantic import BaseModel, ConfigDict, Field, FiniteFloat
 
+from protocol.layouts import MAX_TURN_RATE_RAD_S, MAX_WALK_SPEED_M_S, WalkCommand
 from teleop_cli.flags import Flag
 
 DEFAULT_WALK_SPEED_M_S = 0.05
@@ -46,40 +47,38 @@ class WalkSpeeds(BaseModel):
     NAO walks at up to about 0.1 m/s forwards. The defaults are half of that forwards and
     backwards, a little less sideways (NAO's side steps are its least stable) and 0.3 rad/s
     (17 °/s) turning: slow enough that an operator who sees the robot through its camera can stop
-    it before an obstacle, the paper's reason for low constant speeds.
+    it before an obstacle, the paper's reason for low constant speeds. The bounds are the `w`
+    layout's (`protocol.layouts`): the server can never send a speed the client refuses.
     """
 
     model_config = ConfigDict(frozen=True, extra="forbid")
 
     forward_m_s: Annotated[FiniteFloat, Flag(name="--walk-speed", metavar="M_S")] = Field(
-        default=DEFAULT_WALK_SPEED_M_S, gt=0.0, le=0.5, description="forward and backward speed"
+        default=DEFAULT_WALK_SPEED_M_S,
+        gt=0.0,
+        le=MAX_WALK_SPEED_M_S,
+        description="forward and backward speed",
     )
     side_m_s: Annotated[FiniteFloat, Flag(name="--side-speed", metavar="M_S")] = Field(
-        default=DEFAULT_SIDE_SPEED_M_S, gt=0.0, le=0.5, description="sideways speed"
+        default=DEFAULT_SIDE_SPEED_M_S, gt=0.0, le=MAX_WALK_SPEED_M_S, description="sideways speed"
     )
     turn_rad_s: Annotated[FiniteFloat, Flag(name="--turn-speed", metavar="RAD_S")] = Field(
-        default=DEFAULT_TURN_SPEED_RAD_S, gt=0.0, le=2.0, description="turning speed"
+        default=DEFAULT_TURN_SPEED_RAD_S,
+        gt=0.0,
+        le=MAX_TURN_RATE_RAD_S,
+        description="turning speed",
     )
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
-class WalkState:
-    """Posture and walking velocity: what one `w` packet says."""
-
-    standing: bool = False
-    """NAO starts crouched (paper V: "NAO starts in crouching position")."""
-    vx_m_s: float = 0.0
-    vy_m_s: float = 0.0
-    omega_rad_s: float = 0.0
+class WalkState(WalkCommand):
+    """Posture and walking velocity: the `w` command (``to_values()``) in force, and how each
+    command changes it. NAO starts crouched (paper V: "NAO starts in crouching position")."""
 
     def __post_init__(self) -> None:
+        WalkCommand.__post_init__(self)
         if not self.standing and (self.vx_m_s or self.vy_m_s or self.omega_rad_s):
             raise ValueError("a crouched NAO does not walk: its velocity must be 0")
-
-    def values(self) -> tuple[float, float, float, float, float, float]:
-        """The six values of its `w` packet."""
-        posture = 1.0 if self.standing else 0.0
-        return (self.vx_m_s, self.vy_m_s, self.omega_rad_s, posture, 0.0, 0.0)
 
     def moving(
         self, *, forward: int = 0, side: int = 0, turn: int = 0, speeds: WalkSpeeds
