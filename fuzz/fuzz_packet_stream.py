@@ -105,7 +105,8 @@ def _run(stream: bytes, sizes: bytes, vectorise_above: int) -> tuple[object, ...
             _check(Outcome.NEWEST not in batch, "NEWEST without a packet returned")
         c = receiver.counters
         _check(c.outstanding == 0, "packets left unaccounted for")
-        accounted = c.received * PACKET_SIZE + receiver.buffered_bytes + c.partial_bytes_dropped
+        dropped = c.partial_bytes_dropped + c.overflow_bytes_dropped
+        accounted = c.received * PACKET_SIZE + receiver.buffered_bytes + dropped
         _check(accounted == fed, "bytes lost or counted twice")
         _check(receiver.buffered_bytes < PACKET_SIZE, "a whole packet left in the buffer")
     if receiver.framing_lost:

@@ -27,7 +27,9 @@ class StreamCounters:
     """Packet counters of SPEC section 7 and their detail; mutable, read at the end of a run.
 
     ``received = applied + superseded + stale + ignored + rejected`` once the caller has marked the
-    newest packet of the last batch (``outstanding`` is then 0).
+    newest packet of the last batch (``outstanding`` is then 0), and every byte is counted once:
+    ``bytes_received = 57·received + partial_bytes_dropped + overflow_bytes_dropped`` plus the
+    bytes still buffered.
     """
 
     received: int = 0
@@ -42,6 +44,9 @@ class StreamCounters:
     bytes_received: int = 0
     partial_bytes_dropped: int = 0
     """Bytes that never became a packet: a partial packet at a reset, the bytes after a bad mode."""
+    overflow_bytes_dropped: int = 0
+    """Whole packets dropped unread because the buffer reached its bound (``PacketStream``'s
+    ``max_buffer_bytes``): the oldest, never ``received``; a multiple of 57."""
 
     @property
     def outstanding(self) -> int:

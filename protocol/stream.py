@@ -23,6 +23,20 @@ A fresh seq more than one above the last accepted is a ``seq_gaps``; the first p
 ``reset()`` starts a new sequence (no gap, never stale). ``reset()`` is for a new connection: the
 partial packet buffered is dropped (counted), the framing and the sequence start again.
 
+The buffer is bounded: it holds at most ``max_buffer_bytes`` (``DEFAULT_MAX_BUFFER_BYTES``, 1 MiB)
+between two ``take()`` calls, as h11 bounds its receive buffer (``max_buffer_size``). A feed that
+would pass the bound first drops the **oldest whole packets**, unread, as many as the new bytes
+need: a receiver applies only the newest packet, so the oldest are the ones worth least, and
+whole packets from a packet boundary keep the framing. Their bytes never become packets: they are
+counted in ``overflow_bytes_dropped`` (not ``received``, like ``partial_bytes_dropped``, so the
+identity above stays exact), and the seqs they carried show as a gap (``seq_gaps``) at the next
+fresh packet. So ``bytes_received = 57·received + partial_bytes_dropped + overflow_bytes_dropped
++ buffered_bytes`` at all times. ``get_buffer(n)`` makes room the same way, and refuses
+(``StreamUsageError``) an `n` that even an empty buffer could not take. The LPC's link reads at
+most its per-tick budget and takes every tick, so its stream never overflows; should it, the link
+carries on with the newest packets and the report says how many bytes went
+(``packets.overflow_bytes_dropped``).
+
 Up to ``vectorise_above`` packets a batch are checked one by one with ``struct``; larger batches
 (a backlog after a stall) over a numpy view of the buffer (``protocol.bulk.scan_vectorised``). The
 outcome does not depend on the path: the same counts, the same newest packet, the same outcomes.
@@ -53,8 +67,12 @@ from protocol.packet import (
 # 10.6 µs vectorised, 24 packets 11.1 against 11.0, 32 packets 14.3 against 11.0.
 SCALAR_BATCH_MAX = 24
 # Initial buffer: 16 KiB and a partial packet, what the LPC's link reads a tick at most. The
-# buffer grows when a caller feeds more before taking.
+# buffer grows when a caller feeds more before taking, up to its bound.
 DEFAULT_CAPACITY_BYTES = 16 * 1024 + PACKET_SIZE
+# The bound of the buffer between two take() calls: 1 MiB is 18,396 packets, 18 s of a 1 kHz
+# stream and 10 min of a 30 Hz one. A receiver that falls further behind has no use for the oldest
+# targets (it applies the newest), and no peer may make a receiver's memory grow without bound.
+DEFAULT_MAX_BUFFER_BYTES = 1 << 20
 
 
 class PacketStream:
@@ -67,6 +85,7 @@ class PacketStream:
         "_good_bytes",
         "_good_table",
         "_last_seq",
+        "_max_buffer_bytes",
         "_pending",
         "_vectorise_above",
         "_view",
@@ -80,16 +99,22 @@ class PacketStream:
         *,
         counters: StreamCounters | None = None,
         capacity_bytes: int = DEFAULT_CAPACITY_BYTES,
+        max_buffer_bytes: int = DEFAULT_MAX_BUFFER_BYTES,
         vectorise_above: int = SCALAR_BATCH_MAX,
     ) -> None:
         self.modes = frozenset(modes)
         if not self.modes or not all(isinstance(m, Mode) for m in self.modes):
             raise StreamUsageError("a stream needs at least one protocol.Mode to accept")
+        if max_buffer_bytes < 2 * PACKET_SIZE:
+            raise StreamUsageError(
+                f"max_buffer_bytes {max_buffer_bytes} is less than two packets ({2 * PACKET_SIZE})"
+            )
+        self._max_buffer_bytes = max_buffer_bytes
         self.counters = counters if counters is not None else StreamCounters()
         self._good_bytes = frozenset(m.byte[0] for m in self.modes)
         self._good_table = mode_table(self.modes)
         self._vectorise_above = vectorise_above
-        self._buffer = bytearray(max(capacity_bytes, PACKET_SIZE))
+        self._buffer = bytearray(min(max(capacity_bytes, PACKET_SIZE), max_buffer_bytes))
         self._view = memoryview(self._buffer)
         self._fill = 0
         self._last_seq: int | None = None
@@ -113,6 +138,11 @@ class PacketStream:
         return self._fill
 
     @property
+    def max_buffer_bytes(self) -> int:
+        """The most the stream buffers between two ``take()`` calls (see the module docstring)."""
+        return self._max_buffer_bytes
+
+    @property
     def last_seq(self) -> int | None:
         """The last accepted seq since the last ``reset()`` (None: none yet)."""
         return self._last_seq
@@ -125,15 +155,30 @@ class PacketStream:
             self.counters.bytes_received += size
             self.counters.partial_bytes_dropped += size
             return
-        self._reserve(size)
+        self.counters.bytes_received += size
+        if self._fill + size > len(self._buffer):
+            skip = self._make_room(size)
+            if skip:  # the oldest packets were in `data` itself
+                data = memoryview(data)[skip:]
+                size -= skip
         fill = self._fill
         self._view[fill : fill + size] = data
         self._fill = fill + size
-        self.counters.bytes_received += size
 
     def get_buffer(self, size: int) -> memoryview:
-        """A writable view of `size` free bytes to receive into; then ``buffer_updated(n)``."""
-        self._reserve(size)
+        """A writable view of `size` free bytes to receive into; then ``buffer_updated(n)``.
+
+        Past the bound, the oldest whole packets buffered make room (counted); a `size` that no
+        room can be made for (more than ``max_buffer_bytes`` less the partial packet) is a
+        ``StreamUsageError``."""
+        if self._fill + size > len(self._buffer):
+            partial = self._fill % PACKET_SIZE
+            if partial + size > self._max_buffer_bytes:
+                raise StreamUsageError(
+                    f"get_buffer({size}): the stream holds at most {self._max_buffer_bytes} bytes"
+                    f" and {partial} are a partial packet"
+                )
+            self._make_room(size)
         return self._view[self._fill : self._fill + size]
 
     def buffer_updated(self, nbytes: int) -> None:
@@ -144,12 +189,29 @@ class PacketStream:
             return
         self._fill += nbytes
 
-    def _reserve(self, size: int) -> None:
-        needed = self._fill + size
+    def _make_room(self, size: int) -> int:
+        """Room for `size` more bytes: grow up to the bound, then drop the oldest whole packets
+        (counted). Returns how many bytes of the incoming ones are dropped too (the buffer held
+        fewer whole packets than had to go); the caller skips them."""
+        fill = self._fill
+        excess = fill + size - self._max_buffer_bytes
+        skip = 0
+        if excess > 0:
+            dropped = -(-excess // PACKET_SIZE) * PACKET_SIZE  # whole packets, from a boundary
+            self.counters.overflow_bytes_dropped += dropped
+            if dropped <= fill:
+                self._buffer[: fill - dropped] = self._view[dropped:fill]
+                self._fill = fill - dropped
+            else:
+                skip = dropped - fill
+                self._fill = 0
+        needed = self._fill + size - skip
         if needed > len(self._buffer):
+            grown = min(max(needed, 2 * len(self._buffer)), self._max_buffer_bytes)
             self._view.release()
-            self._buffer.extend(bytes(max(needed, 2 * len(self._buffer)) - len(self._buffer)))
+            self._buffer.extend(bytes(grown - len(self._buffer)))
             self._view = memoryview(self._buffer)
+        return skip
 
     # -- packets out -------------------------------------------------------------------------
     def take(self, outcomes: list[Outcome] | None = None) -> Packet | None:

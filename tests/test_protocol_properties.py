@@ -184,7 +184,8 @@ def test_arbitrary_bytes_in_arbitrary_chunks_are_all_accounted_for(chunks: list[
         assert stream.buffered_bytes < PACKET_SIZE
         c = stream.counters
         assert c.outstanding == 0
-        assert c.received * PACKET_SIZE + stream.buffered_bytes + c.partial_bytes_dropped == fed
+        dropped = c.partial_bytes_dropped + c.overflow_bytes_dropped
+        assert c.received * PACKET_SIZE + stream.buffered_bytes + dropped == fed
         assert c.bytes_received == fed
 
 
