@@ -48,8 +48,10 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from measurement.demo_pair import (
-    CLIENT_OF_ROBOT,
+from measurement.demo_pair import CLIENT_OF_ROBOT, run_pair, source_spec
+from measurement.errors import DemoError, MeasurementError
+from measurement.processes import free_port
+from measurement.run_folder import (
     CLIENT_STDERR,
     CLIENT_STDOUT,
     FRAME_LOG,
@@ -64,11 +66,7 @@ from measurement.demo_pair import (
     SERVER_STDOUT,
     SUMMARY,
     TRAJECTORY,
-    run_pair,
-    source_spec,
 )
-from measurement.errors import DemoError, MeasurementError
-from measurement.processes import free_port
 from measurement.run_plots import (  # the plots' file names, as the demo's
     PLOT_CARTESIAN as PLOT_CARTESIAN,
 )

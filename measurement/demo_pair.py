@@ -12,6 +12,19 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from measurement.processes import ManagedProcess, console_script
+from measurement.run_folder import (
+    CLIENT_STDERR,
+    CLIENT_STDOUT,
+    FRAME_LOG,
+    MONITOR_REPORT,
+    MONITOR_STDERR,
+    MONITOR_STDOUT,
+    REPORT,
+    SEND_LOG,
+    SERVER_STDERR,
+    SERVER_STDOUT,
+    TRAJECTORY,
+)
 
 STARTUP_TIMEOUT_S = 60.0
 """Allowance for either process to start (imports, loading a recording, pybullet) on a busy
@@ -22,25 +35,6 @@ SERVER_STOP_TIMEOUT_S = 15.0
 """How long the server may take to end after SIGINT (it flushes the clients and the send log)."""
 PROGRESS_POLL_S = 0.1
 
-# The files of a run, in the --out folder.
-SERVER_STDOUT = "server.stdout.log"
-SERVER_STDERR = "server.log"
-CLIENT_STDOUT = "client.stdout.log"
-CLIENT_STDERR = "client.log"
-REPORT = "client_report.json"
-TRAJECTORY = "trajectory.csv"
-SEND_LOG = "send_log.txt"
-FRAME_LOG = "frames.jsonl"
-SUMMARY = "summary.json"
-PLOT_JOINTS = "joints.png"
-PLOT_WAKE = "wake_latency_hist.png"
-PLOT_EXEC = "exec_time_parts.png"
-PLOT_LATENCY = "end_to_end_latency_hist.png"
-PLOT_OVERRIDE = "override.png"
-PLOT_WALK = "walk.png"
-MONITOR_STDOUT = "collision.stdout.log"
-MONITOR_STDERR = "collision.log"
-MONITOR_REPORT = "collision.json"
 MONITOR_STOP_TIMEOUT_S = 15.0
 """How long the monitor may take to end once the client's stream is over."""
 

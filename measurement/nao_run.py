@@ -145,8 +145,8 @@ def nao_analysis(
     source: str, out: Path, analysis: Mapping[str, Any], *, noise_mm: float = 0.0
 ) -> tuple[dict[str, FloatArray], dict[str, Any]]:
     """The walk columns and the ``nao`` part of ``summary.json`` of a run written to `out`."""
-    from measurement.demo_pair import SEND_LOG, SERVER_STDERR, TRAJECTORY
     from measurement.latency import read_send_log
+    from measurement.run_folder import SEND_LOG, SERVER_STDERR, TRAJECTORY
 
     traj = analysis["trajectory"]
     report = analysis["report"]

@@ -4,7 +4,6 @@ log, join them, and lay the result out as ``summary.json`` and a printed table."
 from __future__ import annotations
 
 import argparse
-import json
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -13,7 +12,7 @@ import numpy as np
 import numpy.typing as npt
 
 from c5g_client.limits import JointLimits
-from c5g_client.report import PACKET_KEYS, read_trajectory
+from c5g_client.report import PACKET_KEYS
 from measurement.errors import LogError
 from measurement.latency import (
     estimate_t0_ns,
@@ -26,7 +25,6 @@ from measurement.operator_reference import operator_at_ticks
 from measurement.tracking import LAG_START_S, MAX_LAG_S, operator_lag, tracking_error
 
 FloatArray = npt.NDArray[np.float64]
-JOINTS = 6
 # The report keys copied into the summary as they are.
 CLIENT_KEYS = (
     "period_s", "duration_s", "ticks", "deadline_misses", "max_consecutive_misses",
@@ -36,35 +34,18 @@ CLIENT_KEYS = (
 ACCOUNTED = ("applied", "superseded", "stale", "ignored", "rejected")
 
 
-def read_report(path: Path) -> dict[str, Any]:
-    """The client's JSON report; LogError (one line) when it is missing or not an object."""
-    try:
-        report = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError) as exc:
-        raise LogError(f"cannot read the client report {path}: {exc}") from exc
-    if not isinstance(report, dict):
-        raise LogError(f"{path}: the report is not a JSON object")
-    return report
+def _read_run_files(
+    report_path: Path, trajectory_path: Path
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The client's report and its trajectory arrays (`visual.run_files` reads both, as the
+    renderer and the exporter do); LogError (one line) when either cannot be read."""
+    from visual.errors import RunFilesError
+    from visual.run_files import read_report, read_trajectory_arrays
 
-
-def read_csv(path: Path) -> dict[str, Any]:
-    """The trajectory CSV as arrays: t_s, seq, target/cmd/meas (ticks x 6), wake_us, exec_us."""
     try:
-        columns = read_trajectory(path)
-    except (OSError, ValueError) as exc:
-        raise LogError(f"cannot read the trajectory {path}: {exc}") from exc
-    try:
-        return {
-            "t_s": columns["t_s"],
-            "seq": columns["seq"].astype(np.int64),
-            "target": np.column_stack([columns[f"target_{j}"] for j in range(1, JOINTS + 1)]),
-            "cmd": np.column_stack([columns[f"cmd_{j}"] for j in range(1, JOINTS + 1)]),
-            "meas": np.column_stack([columns[f"meas_{j}"] for j in range(1, JOINTS + 1)]),
-            "wake_us": columns["wake_us"],
-            "exec_us": columns["exec_us"],
-        }
-    except KeyError as exc:
-        raise LogError(f"{path}: missing column {exc}") from exc
+        return read_report(report_path), read_trajectory_arrays(trajectory_path)
+    except RunFilesError as exc:
+        raise LogError(str(exc)) from exc
 
 
 def analyse(
@@ -78,8 +59,7 @@ def analyse(
     """Everything the summary needs: the report, the trajectory arrays, the end-to-end join, and
     with `operator` (the operator's joints by ``seq``, `operator_reference.operator_joints`) and
     `limits` the operator-to-robot lag of the measured joints."""
-    report = read_report(report_path)
-    traj = read_csv(trajectory_path)
+    report, traj = _read_run_files(report_path, trajectory_path)
     send = read_send_log(send_log_path)
     # Tick start times relative to the client's t0 (the release of tick 0).
     rel_ns = tick_start_ns(traj["t_s"], traj["wake_us"], 0)

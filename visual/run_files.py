@@ -8,6 +8,7 @@ packet of a tick). Ticks before the first applied packet have no frame.
 
 from __future__ import annotations
 
+import json
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -16,12 +17,20 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from measurement.errors import LogError
-from measurement.run_summary import read_csv, read_report
+from c5g_client.report import read_trajectory
 from teleop_server.send_log import read_frame_log
 from visual.errors import RunFilesError
 
-__all__ = ["FRAMES", "REPORT", "TRAJECTORY", "Run", "load_run"]
+__all__ = [
+    "FRAMES",
+    "REPORT",
+    "SUMMARY",
+    "TRAJECTORY",
+    "Run",
+    "load_run",
+    "read_report",
+    "read_trajectory_arrays",
+]
 
 TRAJECTORY = "trajectory.csv"
 REPORT = "client_report.json"
@@ -76,6 +85,39 @@ class Run:
         return max(0, int(np.searchsorted(self.t_s, t_s, side="right")) - 1)
 
 
+def read_report(path: Path) -> dict[str, Any]:
+    """A JSON object file of the run (the client's report, the summary); RunFilesError (one
+    line) when it is missing or not an object."""
+    try:
+        report = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise RunFilesError(f"cannot read {path}: {exc}") from exc
+    if not isinstance(report, dict):
+        raise RunFilesError(f"{path}: not a JSON object")
+    return report
+
+
+def read_trajectory_arrays(path: Path) -> dict[str, Any]:
+    """The trajectory CSV as arrays: t_s, seq, target/cmd/meas (ticks x 6), wake_us, exec_us;
+    RunFilesError (one line) when it cannot be read or misses a column."""
+    try:
+        columns = read_trajectory(path)
+    except (OSError, ValueError) as exc:
+        raise RunFilesError(f"cannot read the trajectory {path}: {exc}") from exc
+    try:
+        return {
+            "t_s": columns["t_s"],
+            "seq": columns["seq"].astype(np.int64),
+            "target": np.column_stack([columns[f"target_{j}"] for j in range(1, JOINTS + 1)]),
+            "cmd": np.column_stack([columns[f"cmd_{j}"] for j in range(1, JOINTS + 1)]),
+            "meas": np.column_stack([columns[f"meas_{j}"] for j in range(1, JOINTS + 1)]),
+            "wake_us": columns["wake_us"],
+            "exec_us": columns["exec_us"],
+        }
+    except KeyError as exc:
+        raise RunFilesError(f"{path}: missing column {exc}") from exc
+
+
 def _frames(path: Path) -> dict[int, Points]:
     if not path.exists():
         return {}
@@ -103,12 +145,9 @@ def load_run(folder: str | Path) -> Run:
     trajectory = folder / TRAJECTORY
     if not trajectory.exists():
         raise RunFilesError(f"{folder}: no {TRAJECTORY} (was the client run with --trajectory?)")
-    try:
-        columns = read_csv(trajectory)
-        report = read_report(folder / REPORT) if (folder / REPORT).exists() else {}
-        summary = read_report(folder / SUMMARY) if (folder / SUMMARY).exists() else {}
-    except LogError as exc:
-        raise RunFilesError(str(exc)) from exc
+    columns = read_trajectory_arrays(trajectory)
+    report = read_report(folder / REPORT) if (folder / REPORT).exists() else {}
+    summary = read_report(folder / SUMMARY) if (folder / SUMMARY).exists() else {}
     if columns["t_s"].shape[0] == 0:
         raise RunFilesError(f"{trajectory}: no ticks")
     return Run(
