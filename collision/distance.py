@@ -120,10 +120,6 @@ class CollisionWorld:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
-    @property
-    def obstacle_names(self) -> tuple[str, ...]:
-        return tuple(name for _, name in self._obstacles)
-
     def set_joints(self, q: FloatArray | tuple[float, ...]) -> None:
         c, robot = self._client, self._robot
         for index, value in zip(self._joints, q, strict=True):

@@ -93,7 +93,6 @@ class RobotWorld(PhysicsClientOwner):
             by_name[info[1].decode()] = index
             names[index] = info[12].decode()
             self._links.append((index, info[12].decode(), names[int(info[16])]))
-        self._base_name: str = base
         self._indices = [by_name[name] for name in self.profile.joint_names]
         floor = pybullet.createVisualShape(
             pybullet.GEOM_BOX,
@@ -165,10 +164,6 @@ class RobotWorld(PhysicsClientOwner):
                 )
             )
         return poses
-
-    @property
-    def base_name(self) -> str:
-        return self._base_name
 
     def render(self, width: int, height: int, camera: Camera = Camera()) -> Uint8Array:
         """An RGB image (height x width x 3, uint8) of the world, by the software renderer."""
