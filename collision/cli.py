@@ -233,3 +233,5 @@ def main(argv: Sequence[str] | None = None) -> int:
     except CollisionError as exc:  # pragma: no cover - every subclass is handled above
         print(f"c5g-collision: error: {exc}", file=sys.stderr)
         return EXIT_FAILURE
+    except SystemExit as exc:  # --help prints and "exits": return instead
+        return exc.code if isinstance(exc.code, int) else EXIT_OK

@@ -204,9 +204,9 @@ def markdown_table(results: Sequence[InterpolatorResult]) -> str:
 def build_parser() -> argparse.ArgumentParser:
     p = ArgumentParser(
         prog="c5g-compare-interpolators",
-        description="Recorded target streams through the server's filters and the client's "
-        "interpolators, offline at the client's period: operator-to-robot lag, tracking "
-        "error, roughness, peaks, violations.",
+        description="Run recorded target streams through the server's filters and the client's "
+        "interpolators, offline at the client's period, and compare them: operator-to-robot "
+        "lag, tracking error, roughness, peaks, violations.",
     )
     p.add_argument("--source", action="append", default=None, metavar="SPEC",
                    help="synthetic, FILE.jsonl or FILE.bvh; repeatable "

@@ -61,6 +61,11 @@ from teleop_cli.values import number
 
 __all__ = ["ROW_NAMES", "JitterRow", "main", "merge_rows", "rows_to_json"]
 
+DESCRIPTION = (
+    "Measure the deadline jitter of the ways to run a periodic loop on this machine, one after "
+    "the other for the same period and duration, against cyclictest."
+)
+
 DEFAULT_PERIOD_MS = 2.0
 DEFAULT_DURATION_S = 10.0
 DEFAULT_PRIORITY = 80  # as cyclictest -p 80 and the client's default
@@ -149,7 +154,7 @@ def cyclictest_row(args: argparse.Namespace, period_ns: int, ticks: int, cpu: in
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = ArgumentParser(prog="c5g-jitter", description=__doc__.splitlines()[0])
+    p = ArgumentParser(prog="c5g-jitter", description=DESCRIPTION)
     p.add_argument("--period-ms", type=number(gt=0), default=DEFAULT_PERIOD_MS,
                    help=f"loop period (default {DEFAULT_PERIOD_MS:g})")  # fmt: skip
     p.add_argument("--duration", type=number(gt=0), default=DEFAULT_DURATION_S, metavar="S",

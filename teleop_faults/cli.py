@@ -97,6 +97,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt as exc:  # while starting, before the run's own handling
         print(f"teleop-faults: stopped by {signal_name(exc)} before the run", file=sys.stderr)
         return EXIT_INCOMPLETE
+    except SystemExit as exc:  # --help prints and "exits": return instead
+        return exc.code if isinstance(exc.code, int) else EXIT_OK
 
 
 def _main(argv: Sequence[str] | None) -> int:

@@ -35,7 +35,7 @@ MAX_RATE_HZ = 60.0
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = ArgumentParser(prog="teleop-view", description="Live 3-D view of the robot in a browser.")
+    p = ArgumentParser(prog="teleop-view", description="Show the robot live, in 3-D, in a browser.")
     p.add_argument(
         "--client",
         required=True,
