@@ -300,6 +300,33 @@ def test_the_readme_examples_are_valid_configuration_files() -> None:
         cli.validate({}, tomllib.loads(text), Path("README.md"))
 
 
+def test_the_configuration_page_s_examples_load_and_its_keys_exist() -> None:
+    """Every TOML example of docs/configuration.md loads into the model its first line names
+    (``# server.toml: teleop-server ...``), through --config as a user would; every dotted key
+    the page's table lists is a key of the server's model."""
+    from nao_client.config import NaoClientConfig
+
+    page = (Path(__file__).resolve().parents[1] / "docs" / "configuration.md").read_text("utf-8")
+    models: dict[str, type[BaseModel]] = {
+        "teleop-server": ServerConfig,
+        "c5g-client": ClientConfig,
+        "nao-client": NaoClientConfig,
+    }
+    blocks = re.findall(r"```toml\n(.*?)```", page, flags=re.S)
+    assert len(blocks) >= 3
+    for text in blocks:
+        tool = re.match(r"# \S+: (\S+)", text)
+        assert tool is not None, text
+        cli = ModelCommandLine(models[tool.group(1)], prog="p", description="")
+        cli.validate({}, tomllib.loads(text), Path("configuration.md"))
+    server = ModelCommandLine(ServerConfig, prog="p", description="")
+    rows = re.findall(r"^\| `\[([a-z_.]+)\]` \| [^|]+ \| (.+) \|$", page, flags=re.M)
+    assert len(rows) == 4
+    for table, keys in rows:
+        for key, flag in re.findall(r"`([a-z_]+)` \(`(--[a-z-]+)`\)", keys):
+            assert server.flag(f"{table}.{key}") == flag
+
+
 @pytest.mark.parametrize(
     ("text", "message"),
     [
