@@ -290,14 +290,19 @@ def test_the_programs_defaults_print_and_read_back(model: type[BaseModel], tmp_p
     assert cli.parse(["--config", str(path)]).config == model()
 
 
-def test_the_readme_examples_are_valid_configuration_files() -> None:
-    """The TOML examples of the server and client sections, in that order, load."""
-    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
-    blocks = re.findall(r"```toml\n(.*?)```", readme, flags=re.S)
-    assert len(blocks) == 2
-    for model, text in zip((ServerConfig, ClientConfig), blocks, strict=True):
-        cli = ModelCommandLine(model, prog="p", description="")
-        cli.validate({}, tomllib.loads(text), Path("README.md"))
+@pytest.mark.parametrize(
+    ("model", "page"), [(ServerConfig, "server.md"), (ClientConfig, "client.md")]
+)
+def test_the_documented_examples_are_valid_configuration_files(
+    model: type[BaseModel], page: str
+) -> None:
+    """The TOML example of the server's and of the client's page in docs/ loads, through
+    --config as a user's file would."""
+    text = (Path(__file__).resolve().parents[1] / "docs" / page).read_text(encoding="utf-8")
+    blocks = re.findall(r"```toml\n(.*?)```", text, flags=re.S)
+    assert len(blocks) == 1
+    cli = ModelCommandLine(model, prog="p", description="")
+    cli.validate({}, tomllib.loads(blocks[0]), Path(page))
 
 
 def test_the_configuration_page_s_examples_load_and_its_keys_exist() -> None:
