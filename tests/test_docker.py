@@ -212,9 +212,9 @@ def test_server_command_is_accepted_by_the_teleop_server_parser(
     argv = command_of(SERVER, environment)[1:]
     assert_flags_spelled_out(parser, argv)
     namespace = parser.parse_args(argv)
-    from teleop_server.config import ServerConfig
+    from teleop_server.cli import COMMAND_LINE
 
-    config = ServerConfig(**vars(namespace))
+    config = COMMAND_LINE.validate(vars(namespace))  # flags by key: filter.window
     assert config.host == "0.0.0.0"
     assert config.source == "synthetic"
     assert config.wait_clients == 1
