@@ -72,8 +72,8 @@ def test_help_opens_with_a_complete_sentence(tool: str, capsys: pytest.CaptureFi
 
 
 RAISES_ON_HELP = {
-    "c5g-client": "c5g_client.session.client_main lets argparse's SystemExit through",
-    "nao-client": "c5g_client.session.client_main lets argparse's SystemExit through",
+    "c5g-client": "the clients' shared client_main lets argparse's SystemExit through",
+    "nao-client": "the clients' shared client_main lets argparse's SystemExit through",
 }
 
 
