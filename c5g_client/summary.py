@@ -17,7 +17,12 @@ __all__ = ["MAX_POST_MORTEMS", "summarize"]
 # POST_MORTEM_TICKS rows, and a flapping link must not grow the report without bound).
 MAX_POST_MORTEMS = 16
 # Sub-counts of the link's that the report gives beside SPEC's packet keys, when the link has them.
-_LINK_DETAIL_KEYS = ("rejected_non_finite", "rejected_bad_mode", "partial_bytes_dropped")
+_LINK_DETAIL_KEYS = (
+    "rejected_non_finite",
+    "rejected_bad_mode",
+    "partial_bytes_dropped",
+    "overflow_bytes_dropped",
+)
 
 
 def summarize(

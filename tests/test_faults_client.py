@@ -268,6 +268,7 @@ def test_a_packet_byte_by_byte_and_a_late_half_packet_are_applied(
     assert _applied_at(run, completed["seq_first"])
     # The half packet then closed: its bytes dropped, the link reconnected.
     assert run.report["packets"]["partial_bytes_dropped"] == PACKET_SIZE // 2
+    assert run.report["packets"]["overflow_bytes_dropped"] == 0  # a tick's read never overflows
     assert run.report["link"]["connects"] == 2
     # 0.4 s without a whole packet: the watchdog held meanwhile.
     assert run.report["link"]["watchdog_holds"] >= 2
