@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from c5g_client.report import read_trajectory
+from lpc.report import read_trajectory
 from teleop_server.send_log import read_frame_log
 from visual.errors import RunFilesError
 
