@@ -264,6 +264,8 @@ def client_main(
     except (UsageError, ConfigError) as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
+    except SystemExit as exc:  # --help prints and "exits": a return here, as every tool's
+        return exc.code if isinstance(exc.code, int) else EXIT_OK
     if parsed.print_config:
         write_stdout(command_line.as_toml(parsed.config))
         return EXIT_OK

@@ -71,21 +71,7 @@ def test_help_opens_with_a_complete_sentence(tool: str, capsys: pytest.CaptureFi
     assert opens_with_a_sentence(text), f"{tool} --help does not open with a sentence: {text!r}"
 
 
-RAISES_ON_HELP = {
-    "c5g-client": "the clients' shared client_main lets argparse's SystemExit through",
-    "nao-client": "the clients' shared client_main lets argparse's SystemExit through",
-}
-
-
-@pytest.mark.parametrize(
-    "tool",
-    [
-        pytest.param(tool, marks=pytest.mark.xfail(reason=RAISES_ON_HELP[tool], strict=True))
-        if tool in RAISES_ON_HELP
-        else tool
-        for tool in sorted(SCRIPTS)
-    ],
-)
+@pytest.mark.parametrize("tool", sorted(SCRIPTS))
 def test_help_returns_0_rather_than_exiting(tool: str, capsys: pytest.CaptureFixture[str]) -> None:
     """``main(argv) -> int``: ``--help`` is a return, never a SystemExit from library code."""
     assert tool_main(tool)(["--help"]) == 0
