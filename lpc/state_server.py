@@ -54,6 +54,8 @@ ACCEPTS_PER_POLL = 2
 SEND_BUFFER_BYTES = 64 * 1024
 # Override bytes read per observer per poll (240 messages): the rest waits for the next poll.
 RECV_BYTES_PER_POLL = 4096
+# Reads of an observer's unread overrides when its stream ends: 64 KiB at most, then the close.
+CLOSE_DRAIN_READS = 16
 _MODALITY_CODE = {m.name: int(m) for m in StateModality}
 
 
@@ -166,9 +168,14 @@ class StateServer:
         self.port = listener.getsockname()[1]
 
     def close(self) -> None:
+        """End every observer's stream, then stop listening (after the run, never in a tick).
+
+        An observer's stream ends with a FIN after its last whole message: the overrides it sent
+        and nobody read are read away first, because a socket closed with unread input sends a
+        reset, and a reset can discard the states still in the observer's receive buffer."""
         for observer in self._observers:
             self._poller.unregister(observer.sock.fileno())
-            observer.sock.close()
+            _end_stream(observer.sock)
         self._observers.clear()
         self._by_fd.clear()
         if self._listener is not None:
@@ -334,3 +341,17 @@ class StateServer:
             disconnects=self.disconnects,
             messages_sent=self.messages_sent,
         )
+
+
+def _end_stream(sock: socket.socket) -> None:
+    """Half-close, read away the unread input (bounded), close."""
+    try:
+        sock.shutdown(socket.SHUT_WR)
+        sock.setblocking(False)
+        for _ in range(CLOSE_DRAIN_READS):
+            if not sock.recv(RECV_BYTES_PER_POLL):
+                break
+    except OSError:  # BlockingIOError: nothing more to read now; or the peer is gone already
+        pass
+    finally:
+        sock.close()
