@@ -60,6 +60,10 @@ class FramePipeline(Protocol):
 
     def packets(self, frame: SkeletonFrame) -> Sequence[tuple[Mode, tuple[float, ...]]]: ...
 
+    def describe_filter(self) -> str:
+        """The filter as it runs, in the units of the values it filters (for the log)."""
+        ...
+
 
 class TeleopServer:
     """Serves one source to every client; `run()` returns when the run is over."""
@@ -238,7 +242,7 @@ class TeleopServer:
             self.config.mode,
             self.config.arm,
             _wrist_phrase(self.config),
-            self.config.filter_settings.describe(),
+            self._pipeline.describe_filter(),
             self.config.pace,
             f" ({self._timer.kind})"
             if self._timer is not None and self.config.pace == "realtime"
@@ -359,9 +363,9 @@ def _wrist_phrase(config: ServerConfig) -> str:
     """The start line's wrist: the Comau's joints mode only (the NAO's arms have their own)."""
     if config.robot != "comau" or config.mode != "joints":
         return ""
-    if config.wrist == "thesis":
+    if config.wrist.kind == "thesis":
         return ", wrist thesis (eqs. 4.9-4.12)"
-    return f", wrist continuous (band {config.wrist_singular_deg:g}°)"
+    return f", wrist continuous (band {config.wrist.singular_deg:g}°)"
 
 
 def _format_address(address: object) -> str:

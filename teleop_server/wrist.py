@@ -44,7 +44,11 @@ import json
 import math
 from dataclasses import dataclass
 from importlib import resources
+from typing import Annotated, Literal
 
+from pydantic import BaseModel, ConfigDict, Field
+
+from teleop_cli.flags import Flag
 from teleop_server.errors import RetargetError
 from teleop_server.hand import DEGENERATE_NORM_M
 
@@ -58,6 +62,28 @@ DEFAULT_SINGULAR_BAND_DEG = 10.0
 centimetres of wrist-to-fingertip, a few millimetres of noise) gives no azimuth to speak of."""
 MAX_SINGULAR_BAND_DEG = 45.0
 """A wider band would hold joint 4 through deliberate bends of the hand."""
+
+WristName = Literal["continuous", "thesis"]
+
+
+class WristSettings(BaseModel):
+    """The wrist of joints mode (`teleop-server --wrist`, `--wrist-singular-deg`; the `[wrist]`
+    table of a configuration file, or `wrist = "thesis"` for its kind alone)."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
+
+    kind: Annotated[WristName, Flag(name="--wrist")] = Field(
+        default="continuous",
+        description="joints 4-5: the hand's spherical-wrist angles in the forearm frame, "
+        "continuous and within the limits (continuous), or eqs. 4.9-4.12 (thesis)",
+    )
+    singular_deg: Annotated[float, Flag(name="--wrist-singular-deg", metavar="DEG")] = Field(
+        default=DEFAULT_SINGULAR_BAND_DEG,
+        ge=0.0,
+        le=MAX_SINGULAR_BAND_DEG,
+        description="continuous wrist: within DEG of a straight wrist joint 4 holds",
+    )
+
 
 PROFILE_PACKAGE = "c5g_client"
 PROFILE_FILE = ("robots", "smart5_six.json")

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -25,6 +26,7 @@ from teleop_server.retarget import RetargetConfig, Retargeter
 from teleop_server.wrist import (
     ContinuousWrist,
     WristLimits,
+    WristSettings,
     angle_between_rad,
     bend_rad,
     comau_wrist_limits,
@@ -379,3 +381,43 @@ def test_hand_in_forearm_is_spec_4s_frame() -> None:
 def test_a_band_outside_0_to_45_degrees_is_refused(band_deg: float) -> None:
     with pytest.raises(ValueError, match="wrist_singular_deg"):
         RetargetConfig(mode="joints", wrist_singular_deg=band_deg)
+
+
+# The server's flags and configuration file.
+
+
+def test_the_server_takes_the_wrist_from_its_flags_and_its_file(tmp_path: Path) -> None:
+    """`--wrist`, `--wrist-singular-deg`, the `[wrist]` table and its shorthand; the pipeline
+    the server builds uses them."""
+    from teleop_server.cli import COMMAND_LINE, _pipeline
+
+    assert COMMAND_LINE.parse([]).config.wrist == WristSettings()
+    config = COMMAND_LINE.parse(["--wrist", "thesis", "--wrist-singular-deg", "5"]).config
+    assert config.wrist == WristSettings(kind="thesis", singular_deg=5.0)
+    path = tmp_path / "server.toml"
+    path.write_text('wrist = "thesis"\n')
+    assert COMMAND_LINE.parse(["--config", str(path)]).config.wrist.kind == "thesis"
+    path.write_text("[wrist]\nsingular_deg = 20\n")
+    config = COMMAND_LINE.parse(["--config", str(path)]).config
+    assert config.wrist == WristSettings(kind="continuous", singular_deg=20.0)
+    pipeline = _pipeline(config)
+    assert isinstance(pipeline, TargetPipeline)
+    assert pipeline.config.wrist == "continuous" and pipeline.config.wrist_singular_deg == 20.0
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--wrist", "elbow"], "--wrist: invalid choice"),
+        (["--wrist-singular-deg", "50"], "--wrist-singular-deg: must be a finite number"),
+        (["--wrist-singular-deg", "nan"], "--wrist-singular-deg: must be a finite number"),
+    ],
+)
+def test_a_bad_wrist_flag_is_a_usage_error_naming_it(
+    argv: list[str], message: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from teleop_server.cli import main
+
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
