@@ -8,6 +8,7 @@ takes a scripted time on the fake clock, so every late tick and overrun is place
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -15,20 +16,21 @@ from typing import Any
 import numpy as np
 import pytest
 
-from c5g_client.assembly import MODALITY_BY_NAME, build_loop, build_parts
-from c5g_client.clock import FakeClock
-from c5g_client.config import ClientConfig, ModalityName
+from c5g_client.config import ClientConfig
 from c5g_client.interpolators import InterpolatorName
 from c5g_client.kinematics import forward, zyz_deg_to_matrix
+from c5g_client.kit import ComauKit
 from c5g_client.limits import check_limits
-from c5g_client.loop import ControlLoop, RunEnd
 from c5g_client.modality import Modality
 from c5g_client.profile import RobotProfile, load_profile
-from c5g_client.report import RunSummary, read_trajectory, write_trajectory
-from c5g_client.summary import summarize
-from c5g_client.target import JointTargetStage
-from c5g_client.warm import DryTick
-from protocol import Mode, Packet
+from lpc.assembly import Assembled, assemble
+from lpc.clock import FakeClock
+from lpc.kit import Period
+from lpc.loop import ControlLoop, RunEnd
+from lpc.report import RunSummary, read_trajectory, write_trajectory
+from lpc.summary import summarize
+from lpc.warm import DryTick
+from protocol import COMAU_MODES, Mode, Packet
 from tests.loop_doubles import ScriptedLink, TimedSim
 
 PERIOD_NS = 2_000_000
@@ -60,33 +62,56 @@ def make_loop(
     dry_tick: DryTick | None = None,
     warm: bool = True,
 ) -> tuple[ControlLoop, ScriptedLink]:
-    """A loop on a fake clock; each tick's deadline work takes `exec_ns(tick)`. With
-    ``warm=False`` it has no dry tick (by default it has the real one, or `dry_tick`)."""
+    """A loop on a fake clock, built by the composition root; each tick's deadline work takes
+    `exec_ns(tick)`. With ``warm=False`` it has no dry tick (by default it has the real one, or
+    `dry_tick`)."""
+    assembled, link = make_assembled(
+        profile, ticks=ticks, exec_ns=exec_ns, packets=packets, connected=connected,
+        fault_after_misses=fault_after_misses, stale_timeout_ms=stale_timeout_ms,
+        modality=modality, interpolator=interpolator, capacity_ticks=capacity_ticks,
+        dry_tick=dry_tick, warm=warm,
+    )  # fmt: skip
+    return assembled.loop, link
+
+
+def make_assembled(
+    profile: RobotProfile,
+    *,
+    ticks: int,
+    exec_ns: Callable[[int], int] = lambda tick: ON_TIME_NS,
+    packets: Callable[[int], list[Packet | None]] = lambda tick: [],
+    connected: Callable[[int], bool] = lambda tick: True,
+    fault_after_misses: int | None = None,
+    stale_timeout_ms: float = 200.0,
+    modality: Modality = Modality.CRCOPEN_POS_ABSOLUTE,
+    interpolator: str = "ruckig",
+    capacity_ticks: int | None = None,
+    dry_tick: DryTick | None = None,
+    warm: bool = True,
+) -> tuple[Assembled[Any, Any], ScriptedLink]:
+    """`make_loop`'s loop as the root assembles it (its configuration, kit and parts too)."""
     clock = FakeClock(start_ns=1_000_000_000)
     link = TimedLink(clock, exec_ns, packets, connected=connected)
-    name = {enum: name for name, enum in MODALITY_BY_NAME.items()}.get(modality)
     config = ClientConfig(
         period_ms=PERIOD_NS / 1e6,
         duration_s=ticks * PERIOD_S,
         stale_timeout_ms=stale_timeout_ms,
         fault_after_misses=fault_after_misses,
-        modality=name or ModalityName.ABSOLUTE,
         interpolator=InterpolatorName(interpolator),
+        realtime=False,
     )
-    parts = build_parts(
+    # LISTEN is no --modality choice: the kit is given the modality itself.
+    kit = dataclasses.replace(ComauKit.from_config(config, profile=profile), modality=modality)
+    assembled = assemble(
         config,
-        profile=profile,
+        kit,
         clock=clock,
         link=link,
-        # LISTEN is no --modality choice: only a stage made for it stays there.
-        stage=None if name is not None else JointTargetStage(profile, modality),
         sim=TimedSim(clock, lambda tick: 0, profile.home_rad),
-        dry_tick=dry_tick,
+        dry_tick=dry_tick if dry_tick is not None else warm,
+        capacity_ticks=capacity_ticks,
     )
-    if not warm:
-        parts = dataclasses.replace(parts, dry_tick=None)
-    loop = build_loop(config, parts, capacity_ticks=capacity_ticks)
-    return loop, link
+    return assembled, link
 
 
 class TimedLink(ScriptedLink):
@@ -368,24 +393,40 @@ def cartesian(seq: int, values: list[float]) -> Packet:
 
 
 def test_ik_targets_and_unreachable_poses_are_accounted(profile: RobotProfile) -> None:
-    """An ``i`` packet's pose becomes the nearest joint solution; a pose out of reach is counted
-    rejected (and ik_unreachable) and the last target is kept."""
+    """An ``i`` packet's pose becomes the nearest joint solution; a pose out of reach becomes the
+    nearest reachable one (SPEC 6 step 2): applied, counted in clamped and ik_brought_back, its
+    wrist centre brought back along the line to the shoulder, its orientation kept."""
     reachable = [700.0, 100.0, 1000.0, 0.0, 180.0, 0.0]
     out_of_reach = [5000.0, 0.0, 0.0, 0.0, 180.0, 0.0]
 
     def packets(tick: int) -> list[Packet | None]:
         return [cartesian(tick + 1, out_of_reach if tick % 4 == 3 else reachable)]
 
-    loop, _ = make_loop(profile, ticks=400, packets=packets)
-    summary = run(loop)
+    assembled, _ = make_assembled(profile, ticks=400, packets=packets)
+    assembled.loop.run()
+    extras = assembled.extras()  # the Comau kit's counts and section, as the session reports
+    summary = summarize(assembled.loop, more_packets=extras.packets, more_sections=extras.sections)
     p = summary.packets
-    assert p["ik_unreachable"] == 100
-    assert p["rejected"] == 100
-    assert p["applied"] == 300
+    assert (p["ik_unreachable"], p["rejected"], p["applied"]) == (0, 0, 400)
+    assert p["clamped"] == p["ik_brought_back"] == 100
     assert identity_holds(summary)
-    position_m, rotation = forward(summary.trace.target[-1], profile.geometry)
+    down = zyz_deg_to_matrix(0.0, 180.0, 0.0)
+    position_m, rotation = forward(summary.trace.target[-2], profile.geometry)
     assert np.allclose(position_m * 1000.0, reachable[:3], atol=1e-6)
-    assert np.allclose(rotation, zyz_deg_to_matrix(0.0, 180.0, 0.0), atol=1e-9)
+    assert np.allclose(rotation, down, atol=1e-9)
+    position_m, rotation = forward(summary.trace.target[-1], profile.geometry)
+    assert np.allclose(rotation, down, atol=1e-9)
+    wrist = position_m - profile.geometry.c4_m * rotation[:, 2]
+    asked = np.array(out_of_reach[:3]) / 1000.0 - profile.geometry.c4_m * down[:, 2]
+    shoulder = np.array([profile.geometry.a1_m, 0.0, profile.geometry.c1_m])
+    reach = profile.geometry.c2_m + math.hypot(profile.geometry.a2_m, profile.geometry.c3_m)
+    assert np.linalg.norm(wrist - shoulder) == pytest.approx(reach - 1e-3, abs=1e-9)
+    towards = (asked - shoulder) / np.linalg.norm(asked - shoulder)
+    assert np.allclose((wrist - shoulder) / np.linalg.norm(wrist - shoulder), towards, atol=1e-9)
+    section = summary.sections["ik_brought_back"]
+    brought_back_mm = 1000.0 * float(np.linalg.norm(asked - wrist))
+    assert section["max_mm"] == pytest.approx(brought_back_mm, rel=1e-9)
+    assert section["count_by_mm"][">=1000"] == 100
 
 
 def test_the_trajectory_csv_never_leaves_the_limits(profile: RobotProfile, tmp_path: Path) -> None:
@@ -509,7 +550,13 @@ def test_the_dry_tick_runs_before_each_release_and_changes_nothing(profile: Robo
             return [cartesian(tick + 1, [700.0, 100.0, 1000.0, 0.0, 180.0, 0.0])]
         return [joints(tick + 1, home + swing * np.sin(tick / 50))]
 
-    dry = CountingDryTick.like(profile, Modality.CRCOPEN_POS_ABSOLUTE, "ruckig", PERIOD_S)
+    shadow = ComauKit(profile=profile).make_shadow(Period(PERIOD_NS))
+    dry = CountingDryTick(
+        stage=shadow.stage,
+        interpolator=shadow.interpolator,
+        home_rad=profile.home_rad,
+        modes=COMAU_MODES,
+    )
     plain, _ = make_loop(profile, ticks=300, packets=packets, warm=False)
     warmed, _ = make_loop(profile, ticks=300, packets=packets, dry_tick=dry)
     a, b = run(plain), run(warmed)
