@@ -62,6 +62,8 @@ def feedforward_in_effect(name: str, interpolator: str) -> str:
     return name
 
 
+_ROUND_OFF = 1e-9
+"""Relative slack on the overshoot bound for the joint-limit check's shortcut: round-off only."""
 STALL_INTERVALS = 2.0
 """No packet for this many of the stream's intervals (67 ms at 30 Hz): the target has stopped
 coming; stop at the last one."""
@@ -196,12 +198,17 @@ class VelocityFeedForward:
         limit and its scaled value, the scaled acceleration, ``a / (2 j)``, ``2 d / a`` (d the
         overshoot bound), ``2 a``, ``2 j`` and the position limits."""
         overshoot = self._overshoot_rad
+        # A velocity within the cap stops within the overshoot bound (the cap is the speed whose
+        # stopping distance is that bound), so a target at least this far inside its limits
+        # passes the joint-limit check without computing the distance (the same decision).
+        margin = overshoot * (1.0 + _ROUND_OFF)
         bounds = []
         for vmax, acc_max, jerk_max, lower, upper in self._limits:
             a_max, j_max = acc_max * accel_scale, jerk_max * accel_scale
             bounds.append((
                 vmax, vmax * velocity_scale, a_max, a_max / (2.0 * j_max),
                 2.0 * overshoot / a_max, 2.0 * a_max, 2.0 * j_max, lower, upper,
+                lower + margin, upper - margin,
             ))  # fmt: skip
         self._bounds = tuple(bounds)
         self._velocity_scale = velocity_scale
@@ -288,29 +295,30 @@ class VelocityFeedForward:
         self._history_values[head] = values
         self._last_target = values
         self._history_frame[head] = frame
-        count = min(count + 1, size)
+        if count < size:
+            count += 1
         self._head, self._count = head, count
         self._last_tick = tick
         if count < 2 or self._interval_ticks <= 0.0:
             self._moving = False
             self._inner.set_target(position)
             return
-        oldest = (head - min(count - 1, self._window)) % size
+        oldest = (head - count + 1) % size  # count <= size: the window's oldest target
         interval_s = self._interval_ticks * self._period_s
         coast_s = (self._lead + STALL_INTERVALS) * interval_s
         lead_s = self._lead * interval_s
         dt = (frame - self._history_frame[oldest]) * interval_s
-        velocity = self._velocity
-        aimed = []
+        velocity: list[float] = []
+        aimed: list[float] = []
         moving = False
         sqrt = math.sqrt
         # The bounds of the module docstring, per joint, inlined (`speed_for_distance`,
         # `stopping_distance_rad`) on the terms `_scale_bounds` keeps: one packet's estimate is
         # the tick's largest Python work, and its cost is on the deadline path.
-        for j, (p, o, bound) in enumerate(
-            zip(values, self._history_values[oldest], self._bounds, strict=True)
-        ):
-            vmax, vcap, a_max, a_over_2j, two_d_over_a, two_a, two_j, lower, upper = bound
+        for p, o, bound in zip(values, self._history_values[oldest], self._bounds, strict=True):
+            vmax, vcap, a_max, a_over_2j, two_d_over_a, two_a, two_j, lower, upper, low, high = (
+                bound
+            )
             v = (p - o) / dt
             if abs(v) > vmax:
                 v = 0.0  # faster than the robot can go: a jump, not a motion to follow
@@ -321,20 +329,25 @@ class VelocityFeedForward:
                     cap = vcap
                 v = cap if v > cap else -cap if v < -cap else v
             if v != 0.0:
-                speed = abs(v)
-                reach = speed * coast_s + speed * speed / two_a + speed * a_max / two_j
-                if (v > 0.0 and p + reach > upper) or (v < 0.0 and p - reach < lower):
-                    v = 0.0  # it could not stop inside the joint limits
-                else:
+                if low <= p <= high:
                     moving = True
-            velocity[j] = v
+                else:
+                    speed = abs(v)
+                    reach = speed * coast_s + speed * speed / two_a + speed * a_max / two_j
+                    if (v > 0.0 and p + reach > upper) or (v < 0.0 and p - reach < lower):
+                        v = 0.0  # it could not stop inside the joint limits
+                    else:
+                        moving = True
+            velocity.append(v)
             aimed.append(p + v * lead_s)
+        self._velocity = velocity
         self._moving = moving
         if not moving:
             self._inner.set_target(position)
             return
         self.estimates += 1
-        self._inner.set_target(aimed, velocity)
+        # Finite floats in new lists, the velocity within the limits in force: the trusted entry.
+        self._inner.set_moving_target(aimed, velocity)
 
     def _frames_since(self, elapsed_ticks: int) -> int:
         """Frames since the previous packet, from the arrival ticks: the elapsed ticks over the
@@ -345,10 +358,15 @@ class VelocityFeedForward:
         mean = self._interval_ticks
         if mean <= 0.0:
             mean = float(elapsed_ticks)
-        frames = max(1, round(elapsed_ticks / mean))
+        # Conditionals, not min() and max(): each of those costs about a round() (per packet).
+        frames = round(elapsed_ticks / mean)
+        if frames < 1:
+            frames = 1
         mean += INTERVAL_SMOOTHING * (elapsed_ticks / frames - mean)
         self._interval_ticks = mean
-        self._stall_ticks = min(self._max_stall_ticks, max(2, round(STALL_INTERVALS * mean)))
+        stall = round(STALL_INTERVALS * mean)
+        high = self._max_stall_ticks
+        self._stall_ticks = 2 if stall < 2 else stall if stall < high else high
         return frames
 
 

@@ -209,6 +209,15 @@ class RuckigInterpolator(RuckigCore):
         target_velocity = self._zeros
         if velocity is not None:
             target_velocity = clamped(list(map(float, velocity)), self._vmin, self._vmax)
+        self._take(values, target_velocity)
+
+    def set_moving_target(self, position: list[float], velocity: list[float]) -> None:
+        """`set_target` for a caller that hands new lists of finite floats and a velocity within
+        the velocity limits in force (`c5g_client.feedforward`, on every packet): only the
+        position is clamped into the joint limits; nothing else is checked again."""
+        self._take(clamped(position, self._lower, self._upper), velocity)
+
+    def _take(self, values: list[float], target_velocity: list[float]) -> None:
         if (
             self._moving_to_target
             and values == self._target_list
