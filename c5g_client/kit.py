@@ -121,9 +121,11 @@ class ComauKit:
         )
 
     def make_shadow(self, period: Period) -> ShadowParts:
+        # The interpolator the loop runs, feed-forward included: its estimate and Ruckig's
+        # calculation of a target with a velocity are a packet tick's largest work (docs/tick.md).
         return ShadowParts(
             stage=JointTargetStage(self.profile, self.modality),
-            interpolator=make_interpolator(self.interpolator.value, self.profile, period.s),
+            interpolator=self.make_interpolator(period),
         )
 
     def run_extras(self, sim: SimLike, stage: TargetStage) -> RunExtras:

@@ -159,7 +159,6 @@ def assemble(
                 interpolator=shadow.interpolator,
                 home_rad=robot.description.home_rad,
                 modes=policy.modes,
-                link=link,
             )
         else:
             dry = dry_tick if isinstance(dry_tick, DryTick) else None

@@ -1,7 +1,7 @@
 """What the control loop needs of its parts (structural types): the clock and timer
 (`lpc.clock`, `lpc.timer`), the link (`lpc.link.Link`), and the three parts a robot kit supplies
-(`lpc.kit`): the target stage, the interpolator and the robot stand-in. Tests put scripted
-stand-ins in their place.
+(`lpc.kit`): the target stage, the interpolator and the robot stand-in. A link that can read
+ahead before a release is a `PrefetchingLink` too. Tests put scripted stand-ins in their place.
 
 The interpolator interface is the thesis's ``RobotMovementInterface`` (thesis 4.2.3.6), defined
 here once for every robot: ``reset()`` seeds the state, ``set_target()`` sets the move, ``hold()``
@@ -14,7 +14,7 @@ the target in force, clamped into the joint limits.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Protocol
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 import numpy.typing as npt
@@ -65,6 +65,14 @@ class LinkLike(Protocol):
     def mark_ignored(self) -> None: ...
 
     def mark_rejected(self) -> None: ...
+
+
+@runtime_checkable
+class PrefetchingLink(Protocol):
+    """A link that can read ahead before a release (`lpc.link.Link.prefetch`): it moves what
+    the kernel holds into its buffer, and its next `poll` decodes it."""
+
+    def prefetch(self) -> None: ...
 
 
 class Interpolator(Protocol):

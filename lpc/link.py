@@ -9,6 +9,17 @@ Bounded work per tick: at most ``max_bytes_per_tick`` bytes are read (default 16
 packets); the rest stays in the kernel buffer for the next tick, so a burst of thousands of packets
 is drained over a few ticks and no tick pays for all of it.
 
+Reading ahead (``prefetch()``): the loop's pass just before each release (`lpc.loop`) moves what the
+kernel holds into the stream's buffer, decoding and counting nothing. A receive costs the kernel's
+TCP path on the loop's own CPU: the copy, the ACK the read sends back (the peer sent a small
+segment) and the softirq that handles that ACK, 35-60 µs on the 2-core VM this was measured on,
+where the rest of a tick without a packet costs about 20 (``docs/tick.md``). Read ahead, a packet
+that arrived during the sleep costs the tick only its decoding; the tick's ``poll`` still asks the
+socket and reads what came after, within what is left of the tick's ``max_bytes_per_tick``. The
+packets a tick applies, their order and their counts are the same: bytes are decoded and counted
+only by ``poll``, and a connection that ended during the read ahead is dropped by the next
+``poll`` (after the whole packets that came before the end).
+
 The link is I/O only: the bytes are received straight into the buffer of a
 ``protocol.PacketStream`` (``get_buffer``/``buffer_updated``), which reassembles, validates and
 accounts for them (SPEC section 7, the rules in ``protocol.stream``). ``poll()`` returns the
@@ -137,6 +148,10 @@ class Link:
         self._max_bytes_per_tick = max_bytes_per_tick
         self._sock: socket.socket | None = None
         self._poller: select.poll | None = None
+        self._budget_bytes = max_bytes_per_tick
+        """What this tick may still read (the read ahead and the poll share one budget)."""
+        self._ended: tuple[DropReason, int] | None = None
+        """How the connection ended during a read, for `poll` to drop it."""
         self._state = LinkState.DISCONNECTED
         self._next_attempt_ns: int | None = None
         self._connect_deadline_ns = 0
@@ -198,12 +213,12 @@ class Link:
             return None
         return self._read(now_ns)
 
-    def warm(self) -> None:
-        """Ask whether the connected socket has data, reading nothing and changing nothing: run
-        between ticks (the loop's dry tick, `lpc.warm`) it keeps the socket's code path in
-        the caches for the next poll."""
-        if self._state is LinkState.CONNECTED and self._poller is not None:
-            self._poller.poll(0)
+    def prefetch(self) -> None:
+        """Move what the connected socket holds into the packet stream's buffer, within this
+        tick's budget, decoding and counting nothing (the module docstring's reading ahead): the
+        next `poll` decodes it. Never blocks; a connection that ended is dropped by that poll."""
+        if self._state is LinkState.CONNECTED and self._ended is None:
+            self._receive()
 
     def close(self) -> None:
         """Close the socket (not counted as a disconnect); the next poll connects again."""
@@ -290,6 +305,8 @@ class Link:
         self._on_connected(sock)
 
     def _on_connected(self, sock: socket.socket) -> None:
+        self._budget_bytes = self._max_bytes_per_tick
+        self._ended = None
         # The same poll object now tells whether there is anything to read.
         if self._poller is None:
             self._poller = select.poll()
@@ -320,13 +337,14 @@ class Link:
             self._sock = None
 
     # -- reading ---------------------------------------------------------------------------
-    def _read(self, now_ns: int) -> Packet | None:
+    def _receive(self) -> None:
+        """Read what the socket holds into the stream, up to what is left of this tick's budget;
+        a connection that ended is kept in `_ended` for `_read` to drop."""
         sock = self._sock
         if sock is None:  # pragma: no cover - state invariant
-            self._drop(now_ns, DropReason.ERROR, 0)
-            return None
+            self._ended = (DropReason.ERROR, 0)
+            return
         poller = self._poller
-        tls = self._tls is not None
         # Nothing to read (the usual tick, learnt without an exception), unless TLS holds
         # decrypted bytes already taken off the kernel.
         if (
@@ -334,11 +352,10 @@ class Link:
             and not poller.poll(0)
             and not (isinstance(sock, ssl.SSLSocket) and sock.pending())
         ):
-            return None
+            return
         stream = self._stream
-        budget = self._max_bytes_per_tick
-        drop: DropReason | None = None
-        err = 0
+        budget = self._budget_bytes
+        tls = self._tls is not None
         # One read normally takes all there is, up to the bound; read again only after a read
         # that filled its request, so an empty kernel buffer is never asked (EAGAIN costs).
         while budget > 0:
@@ -347,29 +364,40 @@ class Link:
             except (BlockingIOError, InterruptedError, ssl.SSLWantReadError, ssl.SSLWantWriteError):
                 break
             except ssl.SSLZeroReturnError:
-                drop = DropReason.PEER_CLOSED
+                self._ended = (DropReason.PEER_CLOSED, 0)
                 break
             except ConnectionResetError as exc:
-                drop, err = DropReason.RESET, exc.errno or errno.ECONNRESET
+                self._ended = (DropReason.RESET, exc.errno or errno.ECONNRESET)
                 break
             except OSError as exc:
-                drop, err = DropReason.ERROR, exc.errno or 0
+                self._ended = (DropReason.ERROR, exc.errno or 0)
                 break
             if n == 0:
-                drop = DropReason.PEER_CLOSED
+                self._ended = (DropReason.PEER_CLOSED, 0)
                 break
             stream.buffer_updated(n)
-            if n < budget and not tls:  # TLS hands out one record a read: read on
-                break
             budget -= n
+            if budget > 0 and not tls:  # a short read took all there was (TLS: one record)
+                break
+        self._budget_bytes = budget
+
+    def _read(self, now_ns: int) -> Packet | None:
+        if self._ended is None:
+            self._receive()
+        self._budget_bytes = self._max_bytes_per_tick  # the next tick's budget
+        stream = self._stream
+        ended = self._ended
+        if ended is None and stream.buffered_bytes < PACKET_SIZE:
+            return None
         packet = stream.take()
         if stream.framing_lost:
             self._drop(now_ns, DropReason.FRAMING_LOST, 0)
-        elif drop is not None:
-            self._drop(now_ns, drop, err)
+        elif ended is not None:
+            self._drop(now_ns, *ended)
         return packet
 
     def _drop(self, now_ns: int, reason: DropReason, err: int) -> None:
+        self._ended = None
         self._close_socket()
         self._stream.reset()  # a partial packet left is counted as dropped bytes
         self.counters.disconnects += 1

@@ -35,9 +35,10 @@ counts the tick and says when the C5G timeout fault is due (N consecutive missed
 holds (a smooth stop), applies no target any more, and ends the run once the robot stands (zero
 command velocity, to round-off: `STANDSTILL_RAD_S`). Why the run ended is `end_reason` (`RunEnd`).
 
-Warm caches: with a `DryTick` (`lpc.warm`), the timer runs one dry pass of the LPC's work
-on shadow parts at the end of each sleep, before its spin to the release, so that the tick finds
-its code and data in the caches.
+The pass before each release: with a `DryTick` (`lpc.warm`), at the end of each sleep, before
+the timer's spin to the release, the link reads ahead what the kernel holds (a `PrefetchingLink`:
+the kernel's receive path, not the decoding, which stays in step 1), then one dry pass of the
+LPC's work runs on shadow parts, so that the tick finds its code and data in the caches.
 
 Post-mortems: a link loss, a watchdog hold and a fault are events of their tick (`events`); the
 report keeps the 50 ticks up to each (`lpc.summary`). Nothing in a tick formats a string,
@@ -56,6 +57,7 @@ from lpc.components import (
     ClockLike,
     Interpolator,
     LinkLike,
+    PrefetchingLink,
     SimLike,
     TargetStage,
     TimerLike,
@@ -164,6 +166,7 @@ class ControlLoop:
         self._stop = False
         self._newest_packet: Packet | None = None
         self._dry = dry_tick
+        self._prefetch = link.prefetch if isinstance(link, PrefetchingLink) else None
         if dry_tick is not None:
             timer.before_spin = self._warm
         self._last_valid_ns = 0
@@ -351,9 +354,13 @@ class ControlLoop:
         self._raise_fault(kind, detail, self._clock.now_ns())
 
     def _warm(self) -> None:
-        """In the timer's spin before a release: the dry tick (`lpc.warm`), then the
+        """In the timer's spin before a release: the link reads ahead what the kernel holds
+        (`lpc.link.Link.prefetch`: the kernel's receive path leaves the tick), then the dry tick
+        (`lpc.warm`, after the read: it warms again what the kernel's code displaced), then the
         loop's own arrays of the deadline path written with what they hold (the command buffer
         already holds the command; the candidate is scratch), so that they are in the caches."""
+        if self._prefetch is not None:
+            self._prefetch()
         if self._dry is not None:
             self._dry.run(self._newest_packet)
         self._command_rad[:] = self._interp.position
