@@ -44,6 +44,13 @@ class Modality(enum.StrEnum):
     """Each packet's values are added to the current target."""
 
 
+# Looked up once: an enum member's lookup through its class costs about 1,000 instructions in
+# CPython 3.11, and target() runs on every packet.
+_ABSOLUTE = Modality.CRCOPEN_POS_ABSOLUTE
+_RELATIVE = Modality.CRCOPEN_POS_RELATIVE
+_ADDITIVE = Modality.CRCOPEN_POS_ADDITIVE
+
+
 class ModalityMachine:
     """The modality state and the target arithmetic; ``target()`` allocates nothing."""
 
@@ -99,14 +106,14 @@ class ModalityMachine:
         be the same array as ``current_target``. Nothing is written when False is returned.
         """
         modality = self._modality
-        if modality is Modality.CRCOPEN_POS_ABSOLUTE:
+        if modality is _ABSOLUTE:
             if isinstance(values, np.ndarray):
                 out[:] = values
             else:
                 _PACK_JOINTS(out, 0, *values)
-        elif modality is Modality.CRCOPEN_POS_RELATIVE:
+        elif modality is _RELATIVE:
             _PACK_JOINTS(out, 0, *map(_ADD, self._held_list, values))
-        elif modality is Modality.CRCOPEN_POS_ADDITIVE:
+        elif modality is _ADDITIVE:
             _PACK_JOINTS(out, 0, *map(_ADD, current_target.tolist(), values))
         else:
             return False

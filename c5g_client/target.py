@@ -36,6 +36,13 @@ BROUGHT_BACK_EDGES_MM = (1.0, 10.0, 100.0, 1000.0)
 BROUGHT_BACK_LABELS = ("<1", "1-10", "10-100", "100-1000", ">=1000")
 
 
+# Looked up once: an enum member's lookup through its class costs about 1,000 instructions in
+# CPython 3.11, and compute runs on every packet.
+_LISTEN = Modality.CRCOPEN_LISTEN
+_ABSOLUTE = Modality.CRCOPEN_POS_ABSOLUTE
+_CARTESIAN = Mode.CARTESIAN
+
+
 class JointTargetStage:
     """IK, modality and limits for the loop; `compute` allocates only the IK's small arrays."""
 
@@ -64,7 +71,7 @@ class JointTargetStage:
 
     @property
     def listening(self) -> bool:
-        return self._machine.modality is Modality.CRCOPEN_LISTEN
+        return self._machine.modality is _LISTEN
 
     @property
     def modality_name(self) -> str:
@@ -84,8 +91,8 @@ class JointTargetStage:
     ) -> bool:
         values: FloatArray | tuple[float, ...] = packet.values
         brought_back_m = 0.0
-        if packet.mode is Mode.CARTESIAN:
-            if self._machine.modality is not Modality.CRCOPEN_POS_ABSOLUTE:
+        if packet.mode is _CARTESIAN:
+            if self._machine.modality is not _ABSOLUTE:
                 self.ik_unreachable += 1
                 return False
             values = self._joint_values

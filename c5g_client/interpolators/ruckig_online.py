@@ -45,6 +45,8 @@ _POSITION = ControlInterface.Position
 _VELOCITY = ControlInterface.Velocity
 _SYNC_TIME = Synchronization.Time
 _SYNC_NONE = Synchronization.No
+_WORKING = Result.Working
+_FINISHED = Result.Finished
 
 
 class RuckigCore(InterpolatorBase):
@@ -182,7 +184,7 @@ class RuckigCore(InterpolatorBase):
             if self._leaves_limits():
                 self._brake()
                 result = otg.update(inp, out)
-        if result is not Result.Working and result is not Result.Finished:
+        if result is not _WORKING and result is not _FINISHED:
             self.errors += 1
             return result
         out.pass_to_input(inp)
