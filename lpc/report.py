@@ -3,7 +3,8 @@ post-mortems. Written after the run, never from inside a tick.
 
 The report's keys are a contract (`REPORT_KEYS`, `PACKET_KEYS`, `LINK_KEYS`); extra keys are
 added beside them: ``packets.ik_unreachable`` and ``packets.clamped`` (sub-counts, see below),
-``exec_parts_us`` (per-part execution time), ``post_mortem``, ``interpolator``, ``profile``,
+``exec_parts_us`` (per-part execution time), ``applying_ticks`` (the execution time and its parts
+over the ticks that applied a new packet), ``post_mortem``, ``interpolator``, ``profile``,
 ``tracking_error_rad``, ``notes``, ``link.connect_failures`` (connect attempts that failed), and
 a robot kit's own counts and sections (`lpc.kit.RunExtras`; the Comau's ``packets.ik_brought_back``
 and ``ik_brought_back``: poses brought back into the workspace, counted by distance).
@@ -180,6 +181,7 @@ def build_report(summary: RunSummary) -> dict[str, Any]:
         "modality": summary.modality,
         "faults": [f.as_dict() for f in summary.faults],
         "exec_parts_us": {name: percentiles_us(tr.part_ns[:, i]) for i, name in enumerate(PARTS)},
+        "applying_ticks": _applying_ticks(tr, exec_ns),
         "interpolator": summary.interpolator,
         "profile": summary.profile,
         "tracking_error_rad": {"max_abs_cmd_minus_meas": [float(x) for x in tracking]},
@@ -193,6 +195,18 @@ def build_report(summary: RunSummary) -> dict[str, Any]:
     for name, section in summary.sections.items():
         report[name] = dict(section)
     return report
+
+
+def _applying_ticks(tr: TickLog, exec_ns: npt.NDArray[np.int64]) -> dict[str, Any]:
+    """The ticks that applied a new packet (one in 16 at 2 ms against a 30 Hz server): they
+    decode, run the target stage and hand the interpolator a new target, and they set the
+    execution time's upper percentiles. Their count, execution time and parts."""
+    applying = tr.applying_mask
+    return {
+        "ticks": int(np.count_nonzero(applying)),
+        "exec_time_us": percentiles_us(exec_ns[applying]),
+        "parts_us": {name: percentiles_us(tr.part_ns[applying, i]) for i, name in enumerate(PARTS)},
+    }
 
 
 def check_writable(path: Path, what: str) -> None:

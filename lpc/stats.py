@@ -152,6 +152,13 @@ class TickLog:
         return self.end_ns - self.start_ns
 
     @property
+    def applying_mask(self) -> NDArray[np.bool_]:
+        """True where a tick applied a new packet: its applied seq differs from the tick
+        before's (the first tick: from 0, the seq before any packet)."""
+        seq = self.seq
+        return np.asarray(seq != np.concatenate(([np.uint64(0)], seq[:-1])), dtype=np.bool_)
+
+    @property
     def miss_mask(self) -> NDArray[np.bool_]:
         return deadline_miss_mask(self.release_ns, self.end_ns, self.period_ns)
 

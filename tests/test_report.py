@@ -97,6 +97,31 @@ def test_report_has_the_spec_keys_in_order(profile: RobotProfile, tmp_path: Path
     assert report["t0_ns"] == summary.t0_ns == int(summary.trace.release_ns[0])
 
 
+def test_the_ticks_that_applied_a_packet_have_a_section_of_their_own(profile: RobotProfile) -> None:
+    """Five packets, applied at ticks 5-9, whose deadline work takes 300 us (the others'
+    100 us, in the scripted link's part): the section counts those five ticks and gives their
+    times, not the others'."""
+    target = profile.home_rad + 0.05
+
+    def exec_ns(tick: int) -> int:
+        return 300_000 if 5 <= tick < 10 else 100_000
+
+    loop, _ = make_loop(
+        profile,
+        ticks=60,
+        exec_ns=exec_ns,
+        packets=lambda tick: [joints(tick + 1, target + 0.01 * tick)] if 5 <= tick < 10 else [],
+    )
+    report = build_report(run(loop))
+    section = report["applying_ticks"]
+    assert section["ticks"] == report["packets"]["applied"] == 5
+    assert list(section["exec_time_us"]) == SPEC_PERCENTILES
+    assert list(section["parts_us"]) == list(report["exec_parts_us"])
+    assert section["exec_time_us"]["p50"] == section["exec_time_us"]["max"] == 300.0
+    assert section["parts_us"]["decode"]["p50"] == 300.0
+    assert report["exec_time_us"]["p50"] == report["exec_parts_us"]["decode"]["p50"] == 100.0
+
+
 def test_trajectory_csv_has_the_spec_header_and_one_row_per_tick(
     profile: RobotProfile, tmp_path: Path
 ) -> None:
