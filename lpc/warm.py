@@ -22,12 +22,13 @@ knows no robot. The composition root (`lpc.assembly`) builds it for every robot.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+import struct
+from collections.abc import Callable, Iterable
 
 import numpy as np
 
 from lpc.components import FloatArray, Interpolator, TargetStage
-from protocol import Mode, Packet, PacketStream, encode
+from protocol import Mode, Packet, PacketStream, pack
 
 __all__ = ["RAMP_SPAN_RAD", "RAMP_STEP_RAD", "DryTick"]
 
@@ -35,12 +36,24 @@ RAMP_STEP_RAD = 0.0005
 """How far the shadow target moves a pass (0.25 rad/s at 2 ms: a hand's pace)."""
 RAMP_SPAN_RAD = 0.01
 """The shadow target ramps between the home pose and this much beyond it, every joint."""
+# The seq of a shadow packet, written into its bytes (the packets are packed once, at start:
+# building and encoding a Packet each pass cost 24,000 instructions, 14 % of the pass).
+_PACK_SEQ: Callable[..., None] = struct.Struct("<Q").pack_into
 
 
 class DryTick:
     """One dry pass per period on shadow parts (see the module docstring)."""
 
-    __slots__ = ("_interp", "_mode", "_out", "_pass", "_position", "_stage", "_stream", "_targets")
+    __slots__ = (
+        "_interp",
+        "_out",
+        "_packets",
+        "_pass",
+        "_position",
+        "_stage",
+        "_stream",
+        "_targets",
+    )
 
     def __init__(
         self,
@@ -65,7 +78,8 @@ class DryTick:
         self._position = home
         self._out = np.zeros_like(home)
         accepted = frozenset(modes)
-        self._mode = max(accepted)
+        mode = max(accepted)
+        self._packets = tuple(bytearray(pack(0, t.tolist(), mode)) for t in self._targets)
         self._stream = PacketStream(accepted)
         self._pass = 0
 
@@ -73,9 +87,12 @@ class DryTick:
         """A dry pass; `packet` is the newest the real link returned (None before any)."""
         k = self._pass = self._pass + 1
         targets = self._targets
-        target = targets[k % len(targets)]
+        index = k % len(targets)
+        target = targets[index]
+        data = self._packets[index]
+        _PACK_SEQ(data, 0, k)
         stream = self._stream
-        stream.feed(encode(Packet(seq=k, values=tuple(target.tolist()), mode=self._mode)))
+        stream.feed(data)
         if stream.take() is not None:
             stream.mark_applied()
         if packet is not None:
