@@ -23,9 +23,13 @@ the ``before`` block of the same round; each round's steal time and load average
 
 A variant may be given its own timer spin: ``after:100``.
 
-Targets (issue 9): execution p99 <= 100 us and max <= 500 us at 2 ms; at 0.4 ms, 10^5 ticks with
-at most 0.1 % deadline misses (``--period-ms 0.4 --variants warm before --block-ticks 100000
---rounds 1``). Figures are printed, never asserted.
+Targets (issues 9 and 20): execution p99 <= 100 us and max <= 500 us at 2 ms; at 0.4 ms, 10^5
+ticks with at most 0.1 % deadline misses (``--period-ms 0.4 --variants warm before --block-ticks
+100000 --rounds 1``). Figures are printed, never asserted.
+
+``--pair [--pair-periods-ms 2 0.4] [--pair-ticks N] [--pair-against DIR]`` runs the real pair
+instead (``benchmarks/client_pair.py``): ``c5g-client`` and ``teleop-server`` as two processes,
+the figures from the client's own report, 10^4 ticks at 2 ms and 10^5 at 0.4 ms by default.
 """
 
 from __future__ import annotations
@@ -47,6 +51,7 @@ REPO_ROOT = Path(__file__).resolve().parent.parent
 if str(REPO_ROOT) not in sys.path:
     sys.path.insert(0, str(REPO_ROOT))
 
+from benchmarks import client_pair  # noqa: E402
 from benchmarks.legacy_tick import LEGACY_SPIN_NS, LegacyLoop, LegacySettings  # noqa: E402
 from c5g_client.config import ClientConfig  # noqa: E402
 from c5g_client.kit import ComauKit  # noqa: E402
@@ -334,7 +339,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--mode", default="joints", choices=["joints", "ik"])
     parser.add_argument("--realtime", action=argparse.BooleanOptionalAction, default=True)
     parser.add_argument("--cpu", type=int, default=None, help="the client's CPU (the last)")
+    parser.add_argument("--pair", action="store_true", help="the real pair instead (two processes)")
+    parser.add_argument("--pair-periods-ms", type=float, nargs="+", default=[2.0, 0.4])
+    parser.add_argument("--pair-ticks", type=int, default=None, metavar="N")
+    parser.add_argument("--pair-against", type=Path, default=None, metavar="DIR",
+                        help="also run the client of this source tree, in turn")  # fmt: skip
     args = parser.parse_args(argv)
+    if args.pair:
+        return client_pair.main(args)
     unknown = [v for v in args.variants if v.partition(":")[0] not in VARIANTS]
     if unknown:
         parser.error(f"unknown variants {unknown}; choose from {', '.join(VARIANTS)}")

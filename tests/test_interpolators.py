@@ -96,6 +96,25 @@ def test_a_target_outside_the_limits_is_clamped_and_never_passed(
     assert_within(np.vstack([profile.home_rad, commands]), profile)
 
 
+def test_ruckigs_entry_for_the_feedforward_clamps_the_position_like_set_target(
+    profile: RobotProfile,
+) -> None:
+    """`set_moving_target` (the feed-forward's entry, which skips the checks its caller made)
+    still clamps a position outside the limits, and gives the same commands as `set_target`."""
+    trusted, checked = (RuckigInterpolator(profile, PERIOD_S) for _ in range(2))
+    for interp in (trusted, checked):
+        interp.reset(profile.home_rad)
+    beyond = (profile.position_max_rad + 1.0).tolist()
+    velocity = [0.1, -0.1, 0.0, 0.2, -0.2, 0.0]
+    trusted.set_moving_target(list(beyond), list(velocity))
+    checked.set_target(np.array(beyond), velocity)
+    np.testing.assert_array_equal(trusted.target, profile.position_max_rad)
+    a, _ = run(trusted, 3000)
+    b, _ = run(checked, 3000)
+    np.testing.assert_array_equal(a, b)
+    assert_within(np.vstack([profile.home_rad, a]), profile)
+
+
 @pytest.mark.parametrize("name", INTERPOLATOR_NAMES)
 def test_random_targets_near_the_limits_never_leave_them(name: str, profile: RobotProfile) -> None:
     """A new random target (often beyond a limit) every few ticks, arriving at full speed."""
