@@ -30,7 +30,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from teleop_cli.flags import Flag, Nested
 from teleop_server.errors import RetargetError
-from teleop_server.one_euro import OneEuroFilter, OneEuroParameters
+from teleop_server.one_euro import OneEuroFilter, OneEuroParameters, WristOneEuroParameters
 
 FilterName = Literal["moving-average", "one-euro", "none"]
 FILTER_NAMES: tuple[FilterName, ...] = typing.get_args(FilterName)
@@ -135,25 +135,48 @@ class FilterSettings(BaseModel):
         default_factory=OneEuroParameters
     )
     """Used by "one-euro" only."""
+    one_euro_wrist: Annotated[WristOneEuroParameters, Nested(prefix="one-euro-wrist")] = Field(
+        default_factory=WristOneEuroParameters
+    )
+    """Used by "one-euro" only, for joints 4 and 5 of the continuous wrist (`WRIST_VALUES`)."""
 
-    def describe(self, value_unit: str | None = None) -> str:
+    def describe(self, value_unit: str | None = None, *, wrist: bool = False) -> str:
         """One line for logs and tables: the name and the parameters in use; `value_unit` (the
-        unit of the filtered values: "rad", "mm") is shown with `beta`, which is per it."""
+        unit of the filtered values: "rad", "mm") is shown with `beta`, which is per it; `wrist`:
+        joints 4 and 5 take `one_euro_wrist` (shown after the others')."""
         if self.kind == "moving-average":
             return f"moving-average(n={self.window})"
         if self.kind == "one-euro":
-            p = self.one_euro
             per = f"/{value_unit}" if value_unit else ""
-            return (
-                f"one-euro(min_cutoff={p.min_cutoff_hz:g} Hz, beta={p.beta:g}{per}, "
-                f"d_cutoff={p.d_cutoff_hz:g} Hz)"
-            )
+            text = f"one-euro({_parameters(self.one_euro, per)}"
+            if wrist:
+                text += f"; joints 4-5: {_parameters(self.one_euro_wrist, per)}"
+            return text + ")"
         return "none"
 
 
-def make_filter(settings: FilterSettings, *, width: int = DEFAULT_WIDTH) -> ValueFilter:
-    """The filter `settings` names, on `width` values."""
+WRIST_VALUES = (3, 4)
+"""Joints 4 and 5 of a joints-mode packet (0-based): the wrist's group of the One Euro filter."""
+
+
+def _parameters(p: OneEuroParameters, per: str) -> str:
+    return f"min_cutoff={p.min_cutoff_hz:g} Hz, beta={p.beta:g}{per}, d_cutoff={p.d_cutoff_hz:g} Hz"
+
+
+def make_filter(
+    settings: FilterSettings, *, width: int = DEFAULT_WIDTH, wrist_values: Sequence[int] = ()
+) -> ValueFilter:
+    """The filter `settings` names, on `width` values; with the One Euro filter the values at
+    the indices `wrist_values` take `settings.one_euro_wrist` (the others `settings.one_euro`)."""
     if settings.kind == "one-euro":
-        return OneEuroFilter(settings.one_euro, width=width)
+        if not wrist_values:
+            return OneEuroFilter(settings.one_euro, width=width)
+        if not all(0 <= k < width for k in wrist_values):
+            raise RetargetError(f"wrist values {tuple(wrist_values)} outside 0..{width - 1}")
+        per_value = [
+            settings.one_euro_wrist if k in wrist_values else settings.one_euro
+            for k in range(width)
+        ]
+        return OneEuroFilter(settings.one_euro, width=width, per_value=per_value)
     window = settings.window if settings.kind == "moving-average" else 1
     return MovingAverage(window, width=width)

@@ -72,16 +72,56 @@ class OneEuroParameters(BaseModel):
     )
 
 
+WRIST_MIN_CUTOFF_HZ = 3.0
+"""Cutoff of a still wrist joint (joints 4 and 5 of the continuous wrist). The wrist error of
+SPEC 4 (the values sent against the operator's hand, p99 at most 3°) is mostly the filter's
+lag on a joint 4 that turns fast at small bends: at the arm's 1 Hz it is 4.1° (synthetic
+operator) and 4.8° (bundled mocap); at 3 Hz with `WRIST_BETA` 1.7° and 2.2°
+(docs/wrist.md: the sweep)."""
+WRIST_BETA = 10.0
+"""Speed coefficient of joints 4 and 5 (Hz per rad/s): a wrist turning at 1 rad/s gets a 13 Hz
+cutoff (12 ms of lag)."""
+
+
+class WristOneEuroParameters(OneEuroParameters):
+    """The One Euro parameters of joints 4 and 5 with the continuous wrist (SPEC 4): the
+    `--one-euro-wrist-*` flags and the `[filter.one_euro_wrist]` table. Joints 1-3 and 6 keep
+    `OneEuroParameters`; the wrist has its own because its error is measured against the hand
+    (SPEC 4's wrist error) and its joints move several times faster than the arm's."""
+
+    min_cutoff_hz: Annotated[float, Flag(name="--one-euro-wrist-min-cutoff", metavar="HZ")] = Field(
+        default=WRIST_MIN_CUTOFF_HZ,
+        gt=0.0,
+        le=1e6,
+        description="One Euro, joints 4-5 of the continuous wrist: cutoff of a still value",
+    )
+    beta: Annotated[float, Flag(name="--one-euro-wrist-beta", metavar="PER_RAD")] = Field(
+        default=WRIST_BETA,
+        ge=0.0,
+        le=1e6,
+        description="One Euro, joints 4-5 of the continuous wrist: cutoff increase per rad/s",
+    )
+    d_cutoff_hz: Annotated[float, Flag(name="--one-euro-wrist-d-cutoff", metavar="HZ")] = Field(
+        default=DEFAULT_D_CUTOFF_HZ,
+        gt=0.0,
+        le=1e6,
+        description="One Euro, joints 4-5 of the continuous wrist: cutoff of the speed estimate",
+    )
+
+
 def smoothing_factor(cutoff_hz: float, period_s: float) -> float:
     """alpha = 1 / (1 + tau / T_e), tau = 1 / (2 pi f_c) (Casiez et al., eq. 2 and 3)."""
     return 1.0 / (1.0 + 1.0 / (2.0 * math.pi * cutoff_hz * period_s))
 
 
 class OneEuroFilter:
-    """The One Euro filter on `width` values; `push(values, t_s)` gives the filtered ones."""
+    """The One Euro filter on `width` values; `push(values, t_s)` gives the filtered ones.
 
-    __slots__ = ("_alpha_d", "_beta", "_d_cutoff", "_dx", "_min_cutoff", "_nominal_s", "_t_s",
-                 "_width", "_x", "parameters")  # fmt: skip
+    Every value takes `parameters`, unless `per_value` gives each its own (a joint group with
+    parameters of its own: the wrist's)."""
+
+    __slots__ = ("_beta", "_d_cutoff", "_dx", "_min_cutoff", "_nominal_s", "_t_s", "_width",
+                 "_x", "parameters", "per_value")  # fmt: skip
 
     def __init__(
         self,
@@ -89,15 +129,22 @@ class OneEuroFilter:
         *,
         width: int = 6,
         rate_hz: float = DEFAULT_RATE_HZ,
+        per_value: Sequence[OneEuroParameters] | None = None,
     ) -> None:
         if isinstance(width, bool) or not isinstance(width, int) or width < 1:
             raise RetargetError(f"filter width must be an integer >= 1, got {width!r}")
         if not (math.isfinite(rate_hz) and rate_hz > 0.0):
             raise RetargetError(f"rate must be positive, got {rate_hz!r}")
         self.parameters = parameters or OneEuroParameters()
-        self._min_cutoff = self.parameters.min_cutoff_hz
-        self._beta = self.parameters.beta
-        self._d_cutoff = self.parameters.d_cutoff_hz
+        """The parameters of every value that `per_value` does not set otherwise."""
+        values = tuple(per_value) if per_value is not None else (self.parameters,) * width
+        if len(values) != width:
+            raise RetargetError(f"per_value needs {width} parameter sets, got {len(values)}")
+        self.per_value = values
+        """Each value's parameters."""
+        self._min_cutoff = [p.min_cutoff_hz for p in values]
+        self._beta = [p.beta for p in values]
+        self._d_cutoff = [p.d_cutoff_hz for p in values]
         self._width = width
         self._nominal_s = 1.0 / rate_hz
         self._x: list[float] = []
@@ -127,12 +174,12 @@ class OneEuroFilter:
             period_s = self._nominal_s
         self._t_s = t_s
         two_pi_t = 2.0 * math.pi * period_s
-        alpha_d = 1.0 / (1.0 + 1.0 / (self._d_cutoff * two_pi_t))
         dx = self._dx
-        min_cutoff, beta = self._min_cutoff, self._beta
+        min_cutoff, beta, d_cutoff = self._min_cutoff, self._beta, self._d_cutoff
         for k in range(self._width):
             speed = (new[k] - x[k]) / period_s
+            alpha_d = 1.0 / (1.0 + 1.0 / (d_cutoff[k] * two_pi_t))
             dx[k] += alpha_d * (speed - dx[k])
-            cutoff = min_cutoff + beta * abs(dx[k])
+            cutoff = min_cutoff[k] + beta[k] * abs(dx[k])
             x[k] += (new[k] - x[k]) / (1.0 + 1.0 / (cutoff * two_pi_t))
         return tuple(x)

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from protocol import Mode
 from teleop_server.continuous import ContinuousAngles
-from teleop_server.filter import DEFAULT_WINDOW, FilterSettings, make_filter
+from teleop_server.filter import DEFAULT_WINDOW, WRIST_VALUES, FilterSettings, make_filter
 from teleop_server.retarget import RetargetConfig, Retargeter
 from teleop_server.skeleton import SkeletonFrame
 
@@ -38,7 +38,7 @@ class TargetPipeline:
     chooses another one (`FilterSettings`).
     """
 
-    __slots__ = ("_filter", "_mode", "_retargeter", "_running", "_settings", "_unwrap")
+    __slots__ = ("_filter", "_mode", "_retargeter", "_running", "_settings", "_unwrap", "_wrist")
 
     def __init__(
         self,
@@ -50,7 +50,10 @@ class TargetPipeline:
         self._retargeter = Retargeter(config)
         self._settings = filter or FilterSettings(window=filter_window)
         self._running = _in_packet_units(self._settings, config)
-        self._filter = make_filter(self._running)
+        # Joints 4 and 5 of the continuous wrist have a One Euro group of their own; the thesis
+        # wrist's joints, and ik mode's values, take the filter as every value does.
+        self._wrist = config.mode == "joints" and config.wrist == "continuous"
+        self._filter = make_filter(self._running, wrist_values=WRIST_VALUES if self._wrist else ())
         self._unwrap = ContinuousAngles() if config.mode == "joints" else None
         self._mode = Mode.JOINTS if config.mode == "joints" else Mode.CARTESIAN
 
@@ -80,7 +83,9 @@ class TargetPipeline:
 
     def describe_filter(self) -> str:
         """The filter that runs, for the server's log (`FilterSettings.describe`)."""
-        return self._running.describe("rad" if self._mode is Mode.JOINTS else "mm")
+        return self._running.describe(
+            "rad" if self._mode is Mode.JOINTS else "mm", wrist=self._wrist
+        )
 
     def reset(self) -> None:
         """A new run: forget the calibration neck, the held values, the unwrapping and the

@@ -351,7 +351,7 @@ def test_the_configuration_page_s_examples_load_and_its_keys_exist() -> None:
         cli.validate({}, tomllib.loads(text), Path("configuration.md"))
     server = ModelCommandLine(ServerConfig, prog="p", description="")
     rows = re.findall(r"^\| `\[([a-z_.]+)\]` \| [^|]+ \| (.+) \|$", page, flags=re.M)
-    assert len(rows) == 5  # filter, filter.one_euro, wrist, gestures, walk
+    assert len(rows) == 6  # filter, filter.one_euro, filter.one_euro_wrist, wrist, gestures, walk
     for table, keys in rows:
         for key, flag in re.findall(r"`([a-z_]+)` \(`(--[a-z-]+)`\)", keys):
             assert server.flag(f"{table}.{key}") == flag

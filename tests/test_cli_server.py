@@ -67,6 +67,9 @@ def _one_error_line(capsys: pytest.CaptureFixture[str]) -> str:
         (["--one-euro-min-cutoff", "0"], "--one-euro-min-cutoff"),
         (["--one-euro-beta", "-1"], "--one-euro-beta"),
         (["--one-euro-d-cutoff", "inf"], "--one-euro-d-cutoff"),
+        (["--one-euro-wrist-min-cutoff", "0"], "--one-euro-wrist-min-cutoff: must be a finite"),
+        (["--one-euro-wrist-beta", "-1"], "--one-euro-wrist-beta: must be a finite"),
+        (["--one-euro-wrist-d-cutoff", "nan"], "--one-euro-wrist-d-cutoff: must be a finite"),
         (["--noise-mm", "-1"], "--noise-mm"),
         (["--noise-mm", "nan"], "--noise-mm"),
         (["--source", "x.jsonl", "--noise-mm", "5"], "--noise-mm"),
@@ -173,6 +176,24 @@ def test_filter_flags_choose_the_filter_and_its_parameters() -> None:
     # A parameter alone changes the server's default filter, which stays One Euro.
     beta = COMMAND_LINE.parse(["--one-euro-beta", "0.5"]).config.filter
     assert (beta.kind, beta.one_euro.beta, beta.one_euro.min_cutoff_hz) == ("one-euro", 0.5, 1.0)
+
+
+def test_the_wrist_group_has_flags_and_a_table_of_its_own(tmp_path: Path) -> None:
+    """`--one-euro-wrist-*` and `[filter.one_euro_wrist]` set joints 4-5's parameters and
+    leave the arm's (`--one-euro-*`) as they are, and the reverse."""
+    from teleop_server.cli import COMMAND_LINE
+
+    args = ["--one-euro-wrist-min-cutoff", "5", "--one-euro-wrist-beta", "20",
+            "--one-euro-wrist-d-cutoff", "2", "--one-euro-beta", "4"]  # fmt: skip
+    settings = COMMAND_LINE.parse(args).config.filter
+    w = settings.one_euro_wrist
+    assert (w.min_cutoff_hz, w.beta, w.d_cutoff_hz) == (5.0, 20.0, 2.0)
+    assert (settings.one_euro.beta, settings.one_euro.min_cutoff_hz) == (4.0, 1.0)
+    path = tmp_path / "server.toml"
+    path.write_text("[filter.one_euro_wrist]\nbeta = 6\n")
+    settings = COMMAND_LINE.parse(["--config", str(path)]).config.filter
+    assert (settings.kind, settings.one_euro_wrist.beta) == ("one-euro", 6.0)
+    assert settings.one_euro_wrist.min_cutoff_hz == 3.0 and settings.one_euro.beta == 3.0
 
 
 def test_allow_admits_only_peers_in_the_networks() -> None:

@@ -119,3 +119,50 @@ def test_make_filter_by_name() -> None:
     assert isinstance(none, MovingAverage) and none.window == 1
     with pytest.raises(ValidationError, match="kind"):
         FilterSettings(kind="kalman")  # type: ignore[arg-type]
+
+
+# Per-value parameters: the wrist's group.
+
+
+def test_each_value_takes_its_own_parameters() -> None:
+    """Two values, each with parameters of its own, filter exactly as two filters of one value
+    with those parameters."""
+    slow = OneEuroParameters(min_cutoff_hz=1.0, beta=0.5)
+    fast = OneEuroParameters(min_cutoff_hz=4.0, beta=10.0, d_cutoff_hz=2.0)
+    both = OneEuroFilter(slow, width=2, per_value=(slow, fast))
+    alone = (OneEuroFilter(slow, width=1), OneEuroFilter(fast, width=1))
+    rng = np.random.default_rng(3)
+    for k, (a, b) in enumerate(rng.normal(0.0, 1.0, (60, 2)).cumsum(axis=0)):
+        t = k * PERIOD_S
+        assert both.push((a, b), t) == (alone[0].push((a,), t)[0], alone[1].push((b,), t)[0])
+    assert both.per_value == (slow, fast)
+
+
+def test_per_value_needs_one_parameter_set_per_value() -> None:
+    with pytest.raises(RetargetError, match="per_value needs 3"):
+        OneEuroFilter(width=3, per_value=(OneEuroParameters(),) * 2)
+
+
+def test_the_wrist_group_is_joints_4_and_5_with_its_own_defaults() -> None:
+    """`make_filter(..., wrist_values=(3, 4))`: joints 4 and 5 take `one_euro_wrist` (3 Hz,
+    beta 10 per rad/s by default), the other four `one_euro`; without wrist values every value
+    takes `one_euro`, as before."""
+    settings = FilterSettings(kind="one-euro")
+    assert (settings.one_euro_wrist.min_cutoff_hz, settings.one_euro_wrist.beta) == (3.0, 10.0)
+    grouped = make_filter(settings, wrist_values=(3, 4))
+    assert isinstance(grouped, OneEuroFilter)
+    expected = [settings.one_euro] * 3 + [settings.one_euro_wrist] * 2 + [settings.one_euro]
+    assert list(grouped.per_value) == expected
+    plain = make_filter(settings)
+    assert isinstance(plain, OneEuroFilter) and set(plain.per_value) == {settings.one_euro}
+    with pytest.raises(RetargetError, match="wrist values"):
+        make_filter(settings, wrist_values=(6,))
+
+
+def test_the_wrist_group_is_described_after_the_arms() -> None:
+    settings = FilterSettings(kind="one-euro")
+    assert settings.describe("rad", wrist=True) == (
+        "one-euro(min_cutoff=1 Hz, beta=3/rad, d_cutoff=1 Hz; "
+        "joints 4-5: min_cutoff=3 Hz, beta=10/rad, d_cutoff=1 Hz)"
+    )
+    assert settings.describe("rad") == "one-euro(min_cutoff=1 Hz, beta=3/rad, d_cutoff=1 Hz)"

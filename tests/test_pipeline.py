@@ -170,3 +170,42 @@ def test_ik_mode_one_euro_filters_the_hand_whatever_the_scale() -> None:
         outputs[scale] = rows
     for full, half in zip(outputs[1000.0], outputs[500.0], strict=True):
         assert half == pytest.approx(tuple(0.5 * v for v in full))
+
+
+# --- the wrist's One Euro group ------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("wrist", ["continuous", "thesis"])
+def test_joints_4_and_5_of_the_continuous_wrist_have_a_filter_group_of_their_own(
+    wrist: str,
+) -> None:
+    """One Euro in joints mode: with the continuous wrist joints 4 and 5 are filtered with
+    `one_euro_wrist` and joints 1-3 and 6 with `one_euro`, each exactly as a filter of its own
+    on the unwrapped values would; the thesis wrist's joints take `one_euro` like the others
+    (eqs. 4.9-4.12 and their filter as they were)."""
+    from teleop_server.continuous import ContinuousAngles
+    from teleop_server.one_euro import OneEuroFilter
+    from teleop_server.sources import SYNTHETIC_SPEC, open_source
+
+    settings = FilterSettings(kind="one-euro")
+    config = RetargetConfig(mode="joints", wrist=wrist)  # type: ignore[arg-type]
+    pipeline = TargetPipeline(config, filter=settings)
+    raw, unwrap = Retargeter(config), ContinuousAngles()
+    arm, hand = OneEuroFilter(settings.one_euro), OneEuroFilter(settings.one_euro_wrist)
+    grouped = wrist == "continuous"
+    for frame in open_source(SYNTHETIC_SPEC, duration_s=4.0).frames():
+        values = raw.step(frame)
+        result = pipeline.process(frame)
+        assert values is not None and result is not None
+        unwrapped = unwrap.push(values)
+        expected = list(arm.push(unwrapped, frame.t_s))
+        if grouped:
+            expected[3:5] = hand.push(unwrapped, frame.t_s)[3:5]
+        assert result[1] == tuple(expected)
+    assert ("joints 4-5: min_cutoff=3 Hz" in pipeline.describe_filter()) is grouped
+
+
+def test_ik_mode_has_no_wrist_group() -> None:
+    settings = FilterSettings(kind="one-euro")
+    ik = TargetPipeline(RetargetConfig(mode="ik"), filter=settings)
+    assert "joints 4-5" not in ik.describe_filter()
