@@ -144,7 +144,7 @@ def study(
     extra = round(SETTLE_RUN_S / period_s)
     for combo in combinations:
         chosen = settings.get(combo.filter) or FilterSettings(kind=combo.filter)  # type: ignore[arg-type]
-        label = chosen.describe()
+        label = chosen.describe(wrist=wrist == "continuous")
         if label not in streams:
             stream = build_target_stream(
                 spec, duration_s=duration_s, filter=chosen, noise_mm=noise_mm, wrist=wrist,
@@ -187,7 +187,9 @@ def _wrist_sent(stream: TargetStream, band_deg: float) -> WristFigures | None:
         return None
     t = stream.arrival_s
     period = float(np.median(np.diff(t))) if t.shape[0] > 1 else 0.0
-    return figures_of(stream.values, stream.hand_u, duration_s=float(t[-1]) + period, band_deg=10.0)
+    return figures_of(
+        stream.values, stream.hand_u, duration_s=float(t[-1]) + period, band_deg=band_deg
+    )
 
 
 def _fmt(value: float | None, spec: str) -> str:
@@ -261,6 +263,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--one-euro-min-cutoff", type=float, default=None, metavar="HZ")
     p.add_argument("--one-euro-beta", type=float, default=None, metavar="PER_RAD")
     p.add_argument("--one-euro-d-cutoff", type=float, default=None, metavar="HZ")
+    p.add_argument("--one-euro-wrist-min-cutoff", type=float, default=None, metavar="HZ",
+                   help="joints 4-5 of the continuous wrist")  # fmt: skip
+    p.add_argument("--one-euro-wrist-beta", type=float, default=None, metavar="PER_RAD",
+                   help="joints 4-5 of the continuous wrist")  # fmt: skip
+    p.add_argument("--one-euro-wrist-d-cutoff", type=float, default=None, metavar="HZ",
+                   help="joints 4-5 of the continuous wrist")  # fmt: skip
     p.add_argument("--duration", type=number(gt=0), default=None, metavar="S",
                    help="seconds of each source (default: the whole recording; "
                    f"{SYNTHETIC_DEFAULT_S:g} s of the synthetic operator)")  # fmt: skip
@@ -297,6 +305,9 @@ def _filter_settings(args: argparse.Namespace) -> dict[str, FilterSettings]:
         "one_euro.min_cutoff_hz": args.one_euro_min_cutoff,
         "one_euro.beta": args.one_euro_beta,
         "one_euro.d_cutoff_hz": args.one_euro_d_cutoff,
+        "one_euro_wrist.min_cutoff_hz": args.one_euro_wrist_min_cutoff,
+        "one_euro_wrist.beta": args.one_euro_wrist_beta,
+        "one_euro_wrist.d_cutoff_hz": args.one_euro_wrist_d_cutoff,
     }
     flags = {key: value for key, value in given.items() if value is not None}
     return {
