@@ -16,7 +16,7 @@ a branch change (the same wrist with ±3600°), from 3 s on as the lag figures. 
 CPU per row.
 
     .venv/bin/python benchmarks/bench_wrist.py [--quick] [--duration S] [--band DEG]
-        [--noise-mm SIGMA] [--bound]
+        [--noise-mm SIGMA] [--seed N] [--bound]
 """
 
 from __future__ import annotations
@@ -48,6 +48,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true", help="20 s of the synthetic operator")
     parser.add_argument("--band", type=float, default=10.0, help="singular band, deg (10)")
     parser.add_argument("--noise-mm", type=float, default=0.0, help="synthetic noise (0)")
+    parser.add_argument("--seed", type=int, default=0, help="synthetic operator's seed (0)")
     parser.add_argument("--bound", action="store_true", help="the followable RMS of joints 4-5")
     args = parser.parse_args(argv)
     if args.quick:
@@ -63,7 +64,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             for kind in FILTERS:
                 stream = wrist_stream(
                     spec, wrist=wrist, band_deg=args.band, filter_kind=kind,
-                    duration_s=duration, noise_mm=noise,
+                    duration_s=duration, noise_mm=noise, seed=args.seed,
                 )  # fmt: skip
                 f = wrist_figures(stream, args.band)
                 print(

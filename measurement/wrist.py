@@ -153,9 +153,10 @@ def wrist_stream(
     filter_kind: str = "none",
     duration_s: float | None = None,
     noise_mm: float = 0.0,
+    seed: int = 0,
 ) -> WristStream:
     """Every frame of a source through `TargetPipeline` (joints mode, the left arm, the wrist and
-    filter named), with the retargeter's `u` of each frame."""
+    filter named, the synthetic operator's `seed`), with the retargeter's `u` of each frame."""
     from teleop_server.errors import TeleopServerError
     from teleop_server.filter import FilterSettings
     from teleop_server.pipeline import TargetPipeline
@@ -163,7 +164,7 @@ def wrist_stream(
     from teleop_server.sources import open_source
 
     try:
-        source = open_source(spec, duration_s=duration_s, noise_mm=noise_mm)
+        source = open_source(spec, duration_s=duration_s, noise_mm=noise_mm, seed=seed)
         pipeline = TargetPipeline(
             RetargetConfig(mode="joints", wrist=wrist, wrist_singular_deg=band_deg),  # type: ignore[arg-type]
             filter=FilterSettings(kind=filter_kind),  # type: ignore[arg-type]
