@@ -66,6 +66,8 @@ class StreamFeed(Generic[R, M]):
 
     `next_message(reader)` returns the next message or None (more bytes needed), raising a
     `ProtocolError` for a bad one; `broken(reader)` says the framing is lost (drop, reconnect).
+    `on_message`, when given, is called with every message in the feed's thread, in order (for a
+    consumer that needs each one, not only the newest).
     """
 
     def __init__(
@@ -76,8 +78,10 @@ class StreamFeed(Generic[R, M]):
         broken: Callable[[R], bool],
         *,
         name: str,
+        on_message: Callable[[M], None] | None = None,
     ) -> None:
         self.address = address
+        self._on_message = on_message
         self._make_reader = make_reader
         self._next = next_message
         self._broken = broken
@@ -154,6 +158,8 @@ class StreamFeed(Generic[R, M]):
                 if message is None:
                     break
                 self._latest = message
+                if self._on_message is not None:
+                    self._on_message(message)
                 count += 1
             with self._lock:
                 self._messages += count

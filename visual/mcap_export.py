@@ -38,11 +38,16 @@ __all__ = [
     "COMMAND_TOPIC",
     "JOINT_NAMES",
     "JOINT_STATES_TOPIC",
+    "OPERATOR_LIFT_M",
+    "SKELETON_POINTS_MARKER",
     "SKELETON_TOPIC",
     "TARGET_TOPIC",
     "TF_TOPIC",
     "export_mcap",
+    "joint_state_message",
+    "skeleton_markers",
     "stamps_ns",
+    "tf_message",
 ]
 
 JOINT_STATES_TOPIC = "/joint_states"
@@ -59,6 +64,8 @@ OPERATOR_LIFT_M = 1.1
 JOINT_STATE = "sensor_msgs/msg/JointState"
 MARKER_ARRAY = "visualization_msgs/msg/MarkerArray"
 TF_MESSAGE = "tf2_msgs/msg/TFMessage"
+SKELETON_POINTS_MARKER = 2
+"""The id of the skeleton's joints marker, whose ``text`` names its points."""
 LINE_LIST = 5
 SPHERE_LIST = 7
 NS_PER_S = 1_000_000_000
@@ -85,12 +92,18 @@ def _stamp(ns: int) -> dict[str, int]:
     return {"sec": ns // NS_PER_S, "nanosec": ns % NS_PER_S}
 
 
-def _joint_state(ns: int, positions: Sequence[float]) -> dict[str, Any]:
+def joint_state_message(
+    ns: int,
+    positions: Sequence[float],
+    velocities: Sequence[float] = (),
+    names: Sequence[str] = JOINT_NAMES,
+) -> dict[str, Any]:
+    """A sensor_msgs/JointState stamped `ns`: positions (rad), velocities (rad/s) if given."""
     return {
         "header": {"stamp": _stamp(ns), "frame_id": ""},
-        "name": list(JOINT_NAMES),
+        "name": list(names),
         "position": [float(v) for v in positions],
-        "velocity": [],
+        "velocity": [float(v) for v in velocities],
         "effort": [],
     }
 
@@ -107,6 +120,7 @@ def _marker(
     points: list[dict[str, float]],
     rgba: tuple[float, float, float, float],
     width_m: float,
+    text: str = "",
 ) -> dict[str, Any]:
     return {
         "header": {"stamp": _stamp(ns), "frame_id": WORLD_FRAME},
@@ -127,7 +141,7 @@ def _marker(
         "texture_resource": "",
         "texture": {"header": {"stamp": _stamp(0), "frame_id": ""}, "format": "", "data": []},
         "uv_coordinates": [],
-        "text": "",
+        "text": text,
         "mesh_resource": "",
         "mesh_file": {"filename": "", "data": []},
         "mesh_use_embedded_materials": False,
@@ -135,7 +149,12 @@ def _marker(
 
 
 def skeleton_markers(ns: int, points: Points, arm: str) -> dict[str, Any]:
-    """The MarkerArray of one skeleton frame: bones, the driving arm, the joints."""
+    """The MarkerArray of one skeleton frame: bones, the driving arm, the joints.
+
+    The joints marker (id 2, a SPHERE_LIST) names its points, in order, in its ``text`` field
+    (comma-separated SPEC 3 names), which a sphere list otherwise leaves unused: a reader gets the
+    SPEC 3 frame back (`SKELETON_POINTS_MARKER`; ``teleop-server --source ros2:...``).
+    """
     body: list[dict[str, float]] = []
     driving: list[dict[str, float]] = []
     for a, b, on_arm in bone_segments(points, arm):
@@ -145,7 +164,15 @@ def skeleton_markers(ns: int, points: Points, arm: str) -> dict[str, Any]:
         "markers": [
             _marker(ns, 0, LINE_LIST, body, (0.35, 0.35, 0.40, 1.0), 0.02),
             _marker(ns, 1, LINE_LIST, driving, (0.85, 0.15, 0.15, 1.0), 0.035),
-            _marker(ns, 2, SPHERE_LIST, joints, (0.2, 0.2, 0.25, 1.0), 0.05),
+            _marker(
+                ns,
+                SKELETON_POINTS_MARKER,
+                SPHERE_LIST,
+                joints,
+                (0.2, 0.2, 0.25, 1.0),
+                0.05,
+                text=",".join(points),
+            ),
         ]
     }
 
@@ -223,7 +250,7 @@ def export_mcap(
                 writer.write_message(
                     topic,
                     joint_state,
-                    _joint_state(ns, values[tick]),
+                    joint_state_message(ns, values[tick]),
                     log_time=ns,
                     publish_time=ns,
                     sequence=tick,
