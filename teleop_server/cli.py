@@ -29,7 +29,7 @@ from teleop_cli.signals import interrupt_on_signals, signal_name
 from teleop_server.config import ServerConfig
 from teleop_server.errors import TeleopServerError
 from teleop_server.send_log import FrameLog, SendLog
-from teleop_server.server import FramePipeline, FrameSource, TeleopServer
+from teleop_server.server import FramePipeline, FrameSource, LiveSource, TeleopServer
 
 PROG = "teleop-server"
 EXIT_OK = 0
@@ -142,6 +142,7 @@ def _run_server(config: ServerConfig) -> int:
     # Imported here so that `--help` and usage errors stay fast and independent of them.
     from teleop_server.nao.pipeline import NaoPipeline
     from teleop_server.sources import open_source
+    from teleop_server.sources.ros2 import Ros2Source, is_ros2_spec
 
     factory, loop_name, note = _loop_factory(config.loop)
     _setup_logging(config.log_level)
@@ -164,7 +165,17 @@ def _run_server(config: ServerConfig) -> int:
             noise_mm=config.noise_mm,
         )
 
-    source = reopen()
+    source: FrameSource | LiveSource
+    if is_ros2_spec(config.source):
+        source = Ros2Source(
+            config.source,
+            domain_id=config.ros_domain_id,
+            connect=config.zenoh_connect,
+            listen=config.zenoh_listen,
+            config_file=config.zenoh_config,
+        )
+    else:
+        source = reopen()
     send_log = SendLog(config.send_log) if config.send_log is not None else None
     frame_log = FrameLog(config.frame_log) if config.frame_log is not None else None
     server = TeleopServer(

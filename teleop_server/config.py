@@ -52,6 +52,8 @@ MAX_RATE_HZ = 100_000.0
 IpNetwork = ipaddress.IPv4Network | ipaddress.IPv6Network
 NAO = "--robot nao"
 """The help section of the NAO stream's flags."""
+ROS2 = "ROS 2 (--source ros2:TOPIC, over zenoh)"
+"""The help section of the ROS 2 source's flags."""
 
 
 class ServerConfig(BaseModel):
@@ -67,7 +69,11 @@ class ServerConfig(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
     source: str = Field(
-        default="synthetic", min_length=1, description="synthetic, FILE.jsonl or FILE.bvh"
+        default="synthetic",
+        min_length=1,
+        description="synthetic, FILE.jsonl, FILE.bvh, or ros2:TOPIC (ROS 2 joint commands, "
+        "std_msgs/Float64MultiArray, e.g. ros2:/position_controller/commands; or a skeleton, "
+        "visualization_msgs/MarkerArray, ros2:/operator/skeleton)",
     )
     robot: Literal["comau", "nao"] = Field(
         default="comau",
@@ -228,8 +234,37 @@ class ServerConfig(BaseModel):
         Field(default=DEFAULT_TURN_SPEED_RAD_S, gt=0.0, le=2.0, description="turning speed")
     )
 
+    # --- ROS 2 source: one block, used only with --source ros2:TOPIC -----------------------
+    zenoh_connect: Annotated[
+        tuple[str, ...], Flag(metavar="ENDPOINT", repeatable=True, group=ROS2)
+    ] = Field(
+        default=(),
+        description="join a zenoh router or peer (default: rmw_zenoh's router "
+        "tcp/localhost:7447 unless --zenoh-listen); unreachable at start: an error",
+    )
+    zenoh_listen: Annotated[
+        tuple[str, ...], Flag(metavar="ENDPOINT", repeatable=True, group=ROS2)
+    ] = Field(default=(), description="be the zenoh peer ROS 2 nodes connect to")
+    zenoh_config: Annotated[Path | None, Flag(metavar="FILE", group=ROS2)] = Field(
+        default=None, description="a zenoh JSON5 configuration (TLS, access control, ...)"
+    )
+    ros_domain_id: Annotated[int, Flag(metavar="N", group=ROS2)] = Field(
+        default=0, ge=0, le=232, description="ROS domain of the command topic"
+    )
+
     @model_validator(mode="after")
     def _consistent(self) -> ServerConfig:
+        ros2 = self.source.startswith("ros2:")
+        zenoh_flags = self.zenoh_connect or self.zenoh_listen or self.zenoh_config is not None
+        if zenoh_flags and not ros2:
+            raise ValueError("--zenoh-connect, --zenoh-listen, --zenoh-config need --source ros2:")
+        if ros2 and self.source.rsplit("/", 1)[-1] != "skeleton":
+            if self.robot != "comau" or self.mode != "joints":
+                raise ValueError(
+                    "--source ros2: joint commands are j packets: --robot comau --mode joints"
+                )
+            if self.loop_source or self.once:
+                raise ValueError("--source ros2: is live: no --loop-source, no --once")
         if self.once and self.loop_source:
             raise ValueError("--once and --loop-source exclude each other")
         if self.max_clients is not None and self.wait_clients > self.max_clients:

@@ -23,7 +23,7 @@ import socket
 import ssl
 import time
 from collections.abc import Callable, Iterator, Sequence
-from typing import Protocol
+from typing import Protocol, runtime_checkable
 
 from protocol import Mode, pack
 from teleop_server.config import ServerConfig
@@ -54,6 +54,23 @@ class FrameSource(Protocol):
     def frames(self) -> Iterator[SkeletonFrame]: ...
 
 
+@runtime_checkable
+class LiveSource(Protocol):
+    """A source whose items arrive when they arrive (ROS 2): `start` returns their queue, a
+    skeleton frame or a ready packet (mode, six values) each."""
+
+    @property
+    def name(self) -> str: ...
+
+    def start(
+        self, loop: asyncio.AbstractEventLoop
+    ) -> asyncio.Queue[SkeletonFrame | tuple[Mode, tuple[float, ...]]]: ...
+
+    def summary(self) -> str: ...
+
+    def close(self) -> None: ...
+
+
 class FramePipeline(Protocol):
     """What the server needs of the retargeting pipeline: the packets (mode, six values) of one
     frame, in the order they go out; none for a frame without values."""
@@ -68,7 +85,7 @@ class TeleopServer:
         self,
         config: ServerConfig,
         *,
-        source: FrameSource,
+        source: FrameSource | LiveSource,
         pipeline: FramePipeline,
         reopen: Callable[[], FrameSource] | None = None,
         send_log: SendLog | None = None,
@@ -261,6 +278,9 @@ class TeleopServer:
 
     async def _produce(self) -> None:
         await self._enough_clients.wait()
+        if isinstance(self._source, LiveSource):
+            await self._produce_live(self._source)
+            return
         realtime = self.config.pace == "realtime"
         packets_of = self._pipeline.packets
         send_log = self._send_log
@@ -300,6 +320,34 @@ class TeleopServer:
             period_s = last_t - prev_t if last_t > prev_t else 1.0 / self.config.rate_hz
             offset_ns += round((last_t - first_t + period_s) * 1e9)
             source = self._reopen()
+
+    async def _produce_live(self, source: LiveSource) -> None:
+        """A live source (ROS 2): each item as it arrives, a frame through the pipeline, a
+        packet (a ROS 2 joint command) as it is."""
+        queue = source.start(asyncio.get_running_loop())
+        send_log = self._send_log
+        clock = time.monotonic_ns
+        try:
+            while True:
+                item = await queue.get()
+                frame_ns = clock()
+                frame = None if isinstance(item, tuple) else item
+                packets = (item,) if isinstance(item, tuple) else self._pipeline.packets(item)
+                if not packets:
+                    self._without_values += 1
+                    continue
+                for mode, values in packets:
+                    self._packets += 1
+                    data = pack(self._packets, values, mode)
+                    for client in self._fanout:
+                        client.offer(data)
+                    if send_log is not None:
+                        send_log.record(self._packets, frame_ns, clock())
+                    if self._frame_log is not None and frame is not None:
+                        self._frame_log.record(self._packets, frame)
+        finally:
+            logger.info("%s: %s", source.name, source.summary())
+            source.close()
 
     async def _sleep_until(self, deadline_ns: int) -> None:
         """Wait for an absolute monotonic deadline; records how late the wake-up was."""
