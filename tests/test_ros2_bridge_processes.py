@@ -4,6 +4,7 @@ all real, on loopback; every field checked against the client's CSV and report."
 
 from __future__ import annotations
 
+import itertools
 import json
 import subprocess
 import sys
@@ -141,7 +142,7 @@ def test_a_ros2_observer_and_foxglove_see_the_client_state_as_in_its_csv(
     tf = by_topic["/tf"][-1]["message"]["transforms"]
     chain = ["world", "base_comau", *(f"axes_{i}" for i in range(1, 7)), "flange"]
     assert [(t["header"]["frame_id"], t["child_frame_id"]) for t in tf] == list(
-        zip(chain, chain[1:], strict=False)
+        itertools.pairwise(chain)
     )
     assert len(by_topic["/tf"]) == pytest.approx(len(joint_states), abs=5)
     with RobotWorld() as world:
