@@ -1,5 +1,5 @@
-"""A Foxglove WebSocket protocol client for the tests (subprotocol ``foxglove.sdk.v1``, spoken with the
-`websockets` package): server info, advertised channels, subscribe, binary message data.
+"""A Foxglove WebSocket protocol client for the tests (subprotocol ``foxglove.sdk.v1``, spoken
+with the `websockets` package): server info, advertised channels, subscribe, binary messages.
 
 Protocol: foxglove/ws-protocol ``docs/spec.md``: text frames are JSON with an ``op``; a binary
 frame of opcode 0x01 is ``uint8 op, uint32 subscription id, uint64 log time ns, payload`` (LE).
