@@ -140,6 +140,7 @@ def _pipeline(config: ServerConfig) -> FramePipeline:
 
 def _run_server(config: ServerConfig) -> int:
     # Imported here so that `--help` and usage errors stay fast and independent of them.
+    from teleop_server.errors import SourceError
     from teleop_server.nao.pipeline import NaoPipeline
     from teleop_server.sources import open_source
     from teleop_server.sources.ros2 import Ros2Source, is_ros2_spec
@@ -174,6 +175,10 @@ def _run_server(config: ServerConfig) -> int:
             listen=config.zenoh_listen,
             config_file=config.zenoh_config,
         )
+        try:
+            source.open()  # an unreachable endpoint fails here, at start
+        except SourceError as exc:
+            raise UsageError(str(exc)) from exc
     else:
         source = reopen()
     send_log = SendLog(config.send_log) if config.send_log is not None else None

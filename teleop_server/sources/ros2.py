@@ -89,19 +89,27 @@ class Ros2Source:
         self._loop: asyncio.AbstractEventLoop | None = None
         self._queue: asyncio.Queue[Item] | None = None
 
-    def start(self, loop: asyncio.AbstractEventLoop) -> asyncio.Queue[Item]:
-        """Open the session and subscribe; SourceError when zenoh cannot start."""
+    def open(self) -> None:
+        """Open the zenoh session (at start, before the server listens); SourceError when it
+        cannot (an endpoint that does not answer, an address in use, a bad file)."""
         from ros2_bridge.errors import ZenohSessionError
-        from ros2_bridge.rmw_zenoh import QosProfile
         from ros2_bridge.session import open_node
-        from ros2_bridge.types import FLOAT64_MULTI_ARRAY, MARKER_ARRAY, message_type
 
-        self._loop = loop
-        self._queue = asyncio.Queue(QUEUE_ITEMS)
+        if self._node is not None:
+            return
         try:
             self._node = open_node(self._settings, self._node_name)
         except ZenohSessionError as exc:
             raise SourceError(_one_line(str(exc))) from exc
+
+    def start(self, loop: asyncio.AbstractEventLoop) -> asyncio.Queue[Item]:
+        """Subscribe (opening the session if `open` was not called); items go to the queue."""
+        from ros2_bridge.rmw_zenoh import QosProfile
+        from ros2_bridge.types import FLOAT64_MULTI_ARRAY, MARKER_ARRAY, message_type
+
+        self.open()
+        self._loop = loop
+        self._queue = asyncio.Queue(QUEUE_ITEMS)
         mtype = message_type(MARKER_ARRAY if self.skeleton else FLOAT64_MULTI_ARRAY)
         self._subscription = self._node.subscription(
             self.topic, mtype, QosProfile(), self._on_message
