@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import struct
 
 import pytest
@@ -134,7 +135,5 @@ def test_attachment_decodes_whole_and_refuses_short_long_and_bad_lengths() -> No
 
 @given(st.binary(max_size=64))
 def test_decoding_arbitrary_bytes_is_an_attachment_or_a_value_error(data: bytes) -> None:
-    try:
+    with contextlib.suppress(ValueError):
         decode_attachment(data)
-    except ValueError:
-        pass
