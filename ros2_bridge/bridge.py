@@ -39,6 +39,8 @@ __all__ = ["PACKET", "Bridge", "BridgeStats"]
 PACKET = TopicSpec(name="teleop/packet", type_name=FLOAT64_MULTI_ARRAY, qos=QosProfile())
 """The server's packets: layout label the mode (``j``/``i``), the six values."""
 POLL_S = 0.02
+SKELETON_BURST = 64
+"""At most this many skeleton frames published per poll (the frame log is written in bursts)."""
 
 
 class BridgeStats:
@@ -188,16 +190,19 @@ class Bridge:
                 skeleton_seq = self._skeleton(skeleton_seq)
 
     def _skeleton(self, published_seq: int | None) -> int | None:
+        """Every frame the log has shown since the last one published, in order."""
         assert self.frames is not None
-        seq = self.frames._newest_seq
-        if seq == published_seq or seq == 0:
+        newest = self.frames.skeleton()
+        seq = self.frames.newest_seq
+        if newest is None or seq == published_seq:
             return published_seq
-        points = self.frames.skeleton(seq)
-        if points is None:
-            return published_seq
-        ns = time.time_ns()
-        self._publish(SKELETON, self.topics.skeleton(ns, points, self.config.arm), ns)
-        self.stats.skeletons += 1
+        first = seq if published_seq is None else published_seq + 1
+        for s in range(max(first, seq - SKELETON_BURST + 1), seq + 1):
+            points = self.frames.skeleton(s)
+            if points is not None:
+                ns = time.time_ns()
+                self._publish(SKELETON, self.topics.skeleton(ns, points, self.config.arm), ns)
+                self.stats.skeletons += 1
         return seq
 
     def close(self) -> None:

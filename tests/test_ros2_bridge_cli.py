@@ -181,3 +181,17 @@ def test_a_skeleton_as_the_bridge_publishes_it_is_the_same_frame_to_the_server()
         np.testing.assert_allclose(item.joints[name], point, rtol=0, atol=1e-12)
     assert source._skeleton(b"\x00\x01\x00\x00\x00\x00\x00\x00") is None  # no markers
     assert source.rejected["no_points"] == 1
+
+
+def test_every_listening_endpoint_defaults_to_loopback() -> None:
+    import json
+
+    from ros2_bridge.session import ZenohSettings
+
+    assert BridgeConfig(client="127.0.0.1:1").foxglove_host == "127.0.0.1"
+    for settings in (ZenohSettings(), ZenohSettings(connect=("tcp/192.0.2.1:7447",))):
+        config = settings.zenoh_config()
+        assert json.loads(config.get_json("listen/endpoints")) == ["tcp/localhost:0"]
+        assert json.loads(config.get_json("scouting/multicast/enabled")) is False
+    listening = ZenohSettings(listen=("tcp/127.0.0.1:7447",)).zenoh_config()
+    assert json.loads(listening.get_json("connect/endpoints")) == []

@@ -47,9 +47,12 @@ def test_a_ros2_observer_and_foxglove_see_the_client_state_as_in_its_csv(
 ) -> None:
     server_port, state_port, zenoh_port, fox_port = (free_port() for _ in range(4))
     zenoh = f"tcp/127.0.0.1:{zenoh_port}"
+    frame_log = tmp_path / "frames.jsonl"
+    frame_log.touch()
     bridge = processes.start(
         "teleop-bridge", "--client", f"127.0.0.1:{state_port}", "--zenoh-listen", zenoh,
         "--foxglove-port", str(fox_port), "--diagnostics-rate", "5",
+        "--server", f"127.0.0.1:{server_port}", "--frames", str(frame_log),
     )  # fmt: skip
     read_until(bridge, b"waiting for the client", START_TIMEOUT_S)
     listener_out = tmp_path / "ros2.jsonl"
@@ -65,7 +68,7 @@ def test_a_ros2_observer_and_foxglove_see_the_client_state_as_in_its_csv(
     foxglove.subscribe(["/joint_states", "/robot_description", "/tf"])
     processes.start(
         "teleop-server", "--source", "synthetic", "--port", str(server_port),
-        "--wait-clients", "1", "--log-level", "WARNING",
+        "--wait-clients", "2", "--log-level", "WARNING", "--frame-log", str(frame_log),
         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
     )  # fmt: skip
     report, csv = tmp_path / "client.json", tmp_path / "client.csv"
@@ -167,6 +170,18 @@ def test_a_ros2_observer_and_foxglove_see_the_client_state_as_in_its_csv(
     assert values["modality"] == json.loads(report.read_text())["modality"]
     assert values["link"] in ("up", "down") and values["faulted"] == "false"
     assert int(values["deadline_misses"]) <= json.loads(report.read_text())["deadline_misses"]
+
+    # --- with --server and --frames: the server's packets, the operator's skeleton ----------
+    packets = [r["message"] for r in by_topic["/teleop/packet"]]
+    assert len(packets) >= 0.8 * 30.0 * (RUN_S - 2.0)  # the synthetic operator's 30 Hz
+    assert {p["layout"]["dim"][0]["label"] for p in packets} == {"j"}
+    assert {len(p["data"]) for p in packets} == {6}
+    skeletons = [r["message"] for r in by_topic["/operator/skeleton"]]
+    assert len(skeletons) >= 0.5 * 30.0 * (RUN_S - 2.0)
+    points = next(m for m in skeletons[-1]["markers"] if m["id"] == 2)
+    names = points["text"].split(",")
+    assert {"neck", "left_hand", "left_shoulder"} <= set(names)
+    assert len(names) == len(points["points"])
 
     # --- Foxglove: read-only, ROS 2 schemas, the same messages -------------------------------
     assert foxglove.server_info["capabilities"] == []

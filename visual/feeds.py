@@ -188,6 +188,11 @@ class FrameLogTail:
         self._thread.start()
         return self
 
+    @property
+    def newest_seq(self) -> int:
+        """The newest packet seq read from the log (0 before any)."""
+        return self._newest_seq
+
     def skeleton(self, seq: int | None = None) -> Points | None:
         """The frame of packet `seq` (None: the newest one read)."""
         return self._frames.get(self._newest_seq if seq is None else seq)
