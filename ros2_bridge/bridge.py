@@ -134,8 +134,7 @@ class Bridge:
             self.foxglove.log(publisher.topic, cdr, ns)
 
     def _on_state(self, state: StateMessage) -> None:
-        ns, messages = self.topics.state(state)
-        for spec, cdr in messages.items():
+        for spec, cdr, ns in self.topics.state(state):
             self._publish(spec, cdr, ns)
         with self._lock:
             self._latest = state

@@ -19,7 +19,7 @@ Stamps: the tick's release time (the client's monotonic clock) mapped to the wal
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -149,21 +149,19 @@ class StateTopics:
     def robot_description(self) -> bytes:
         return self._types[types.STRING].encode({"data": self.robot.urdf})
 
-    def state(self, state: StateMessage) -> tuple[int, Mapping[TopicSpec, bytes]]:
-        """The wall-clock stamp (ns) and the CDR of joint_states, c5g/target and tf."""
+    def state(self, state: StateMessage) -> Iterator[tuple[TopicSpec, bytes, int]]:
+        """(topic, CDR, stamp ns) of joint_states, c5g/target and tf, each encoded when it is
+        asked for: the caller sends joint_states before tf (the costly one) is computed."""
         from visual.mcap_export import joint_state_message, tf_message
 
         ns = self.clock.wall_ns(state.release_ns)
         names = self.robot.joint_names
         joint_state = self._types[types.JOINT_STATE].encode
+        message = joint_state_message(ns, state.measured_rad, state.velocity_rad_s, names)
+        yield JOINT_STATES, joint_state(message), ns
+        yield TARGET, joint_state(joint_state_message(ns, state.target_rad, (), names)), ns
         self._world.set_joints(state.measured_rad)
-        return ns, {
-            JOINT_STATES: joint_state(
-                joint_state_message(ns, state.measured_rad, state.velocity_rad_s, names)
-            ),
-            TARGET: joint_state(joint_state_message(ns, state.target_rad, (), names)),
-            TF: self._types[types.TF_MESSAGE].encode(tf_message(ns, self._world)),
-        }
+        yield TF, self._types[types.TF_MESSAGE].encode(tf_message(ns, self._world)), ns
 
     def diagnostics(self, state: StateMessage) -> bytes:
         ns = self.clock.wall_ns(state.release_ns)
