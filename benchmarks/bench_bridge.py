@@ -268,7 +268,7 @@ def fanout(seconds: float) -> None:
     print(f"# {_load()}")
 
 
-def step_cost(rounds: int, block_s: float) -> None:
+def step_cost(rounds: int, block_s: float, realtime: bool = True) -> None:
     import bench_state_stream as bss
 
     from c5g_client.assembly import LoopParts, build_loop, build_parts, make_link, make_sim
@@ -305,7 +305,7 @@ def step_cost(rounds: int, block_s: float) -> None:
         def parts_of(state: StateServer | None) -> LoopParts:
             return build_parts(config, profile=profile, link=link, sim=sim, state=state)
 
-        with realtime_session(RealtimeSettings(realtime=True, cpu=cpu)) as sched:
+        with realtime_session(RealtimeSettings(realtime=realtime, cpu=cpu)) as sched:
             for r in range(rounds):
                 for i in range(len(variants)):
                     name = variants[(i + r) % len(variants)]
@@ -381,6 +381,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--rounds", type=int, default=None, help="state step rounds (3)")
     parser.add_argument("--block-s", type=float, default=None, help="state step block (4)")
     parser.add_argument("--skip-step", action="store_true", help="no state step measurement")
+    parser.add_argument("--no-realtime", dest="realtime", action="store_false",
+                        help="no SCHED_FIFO for the loop")  # fmt: skip
     parser.add_argument("--fanout-counter", default=None, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     seconds = args.seconds or (5.0 if args.quick else 20.0)
