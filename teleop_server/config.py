@@ -10,6 +10,7 @@ Field names are the CLI flags with dashes turned into underscores (`--filter-win
 from __future__ import annotations
 
 import ipaddress
+import os
 from pathlib import Path
 from typing import Annotated, Literal
 
@@ -54,6 +55,12 @@ NAO = "--robot nao"
 """The help section of the NAO stream's flags."""
 ROS2 = "ROS 2 (--source ros2:TOPIC, over zenoh)"
 """The help section of the ROS 2 source's flags."""
+
+
+def _ros_domain_id() -> int:
+    """ROS_DOMAIN_ID when it is a number, else 0, as ROS 2 reads it."""
+    text = os.environ.get("ROS_DOMAIN_ID", "").strip()
+    return int(text) if text.isdigit() else 0
 
 
 class ServerConfig(BaseModel):
@@ -249,7 +256,10 @@ class ServerConfig(BaseModel):
         default=None, description="a zenoh JSON5 configuration (TLS, access control, ...)"
     )
     ros_domain_id: Annotated[int, Flag(metavar="N", group=ROS2)] = Field(
-        default=0, ge=0, le=232, description="ROS domain of the command topic"
+        default_factory=_ros_domain_id,
+        ge=0,
+        le=232,
+        description="ROS domain of the command topic (ROS_DOMAIN_ID, else 0)",
     )
 
     @model_validator(mode="after")
