@@ -47,7 +47,7 @@ from c5g_client.interpolators.base import JOINT_COUNT, FloatArray
 from c5g_client.interpolators.protocol import Interpolator
 from c5g_client.interpolators.ruckig_online import RuckigInterpolator
 from c5g_client.limits import JointLimits
-from c5g_client.override import limit_scales
+from lpc.override import limit_scales
 
 FeedForwardName = Literal["auto", "none", "velocity"]
 FEEDFORWARD_NAMES: tuple[FeedForwardName, ...] = ("auto", "none", "velocity")
@@ -190,6 +190,11 @@ class VelocityFeedForward:
     @property
     def inner(self) -> RuckigInterpolator:
         return self._inner
+
+    @property
+    def period_s(self) -> float:
+        """The period one `step` advances (the inner interpolator's too)."""
+        return self._period_s
 
     @property
     def position(self) -> FloatArray:
