@@ -268,16 +268,60 @@ def fanout(seconds: float) -> None:
     print(f"# {_load()}")
 
 
+def _step_block(
+    shared: Any, observer: str | None, cpu: int, realtime_cpu_others: Any
+) -> tuple[np.ndarray, np.ndarray]:
+    """One block of the client's loop on the shared link and robot (as bench_state_stream's
+    `run_variant`): no state stream, or one whose single observer is `observer`."""
+    import bench_state_stream as bss
+
+    from lpc.assembly import assemble
+    from lpc.stats import PARTS
+
+    config = shared.config
+    if observer is not None:
+        config = config.model_validate(
+            {**config.model_dump(), "state_port": free_port(), "state_rate_hz": RATE_HZ}
+        )
+    assembled = assemble(config, shared.robot, link=shared.parts.link, sim=shared.parts.sim)
+    process = None
+    with assembled:
+        state, loop = assembled.parts.state, assembled.loop
+        if state is not None:
+            address = f"127.0.0.1:{state.port}"
+            command = (
+                [sys.executable, bss.__file__, "--observer", address]
+                if observer == "1 observer"
+                else [sys.executable, "-m", "ros2_bridge", "--client", address,
+                      "--zenoh-listen", f"tcp/127.0.0.1:{free_port()}", "--foxglove-port", "0"]
+            )  # fmt: skip
+            process = subprocess.Popen(
+                command, start_new_session=True, preexec_fn=realtime_cpu_others,
+                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+            )  # fmt: skip
+            until = time.monotonic() + START_TIMEOUT_S
+            while state.observers < 1 and time.monotonic() < until:
+                state.poll(1, 0, time.monotonic_ns(), 0, "CRCOPEN_LISTEN", 0, 0)
+                time.sleep(0.01)
+        try:
+            loop.run()
+        finally:
+            assembled.close()
+            if process is not None:
+                _stop(process)
+    log = loop.recorder.log()
+    exec_ns = (log.end_ns - log.start_ns).astype(np.int64)
+    return exec_ns, log.part_ns[:, PARTS.index("state")].astype(np.int64)
+
+
 def step_cost(rounds: int, block_s: float, realtime: bool = True) -> None:
     import bench_state_stream as bss
 
-    from c5g_client.assembly import LoopParts, build_loop, build_parts, make_link, make_sim
     from c5g_client.config import ClientConfig
-    from c5g_client.override import OverrideInForce
-    from c5g_client.profile import load_profile
-    from c5g_client.realtime import RealtimeSettings, realtime_session
-    from c5g_client.state_server import StateServer
-    from c5g_client.stats import PARTS
+    from c5g_client.kit import ComauKit
+    from lpc.assembly import assemble
+    from lpc.link import Link
+    from lpc.realtime import RealtimeSettings, realtime_session
     from measurement.processes import wait_for_listener
 
     cpu = max(os.sched_getaffinity(0))
@@ -294,79 +338,36 @@ def step_cost(rounds: int, block_s: float, realtime: bool = True) -> None:
         if not wait_for_listener(port, server, START_TIMEOUT_S):
             raise RuntimeError("teleop-server did not listen")
         config = ClientConfig(port=port, period_ms=bss.PERIOD_MS, duration_s=block_s)
-        profile = load_profile()
-        link = make_link(config)
+        shared = assemble(config, ComauKit.from_config(config))  # the link and robot of all
+        link = shared.parts.link
+        assert isinstance(link, Link)
         deadline = time.monotonic() + START_TIMEOUT_S
         while not link.connected and time.monotonic() < deadline:
             link.poll(time.monotonic_ns())
             time.sleep(0.001)
-        sim = make_sim(config, profile)
-
-        def parts_of(state: StateServer | None) -> LoopParts:
-            return build_parts(config, profile=profile, link=link, sim=sim, state=state)
-
         with realtime_session(RealtimeSettings(realtime=realtime, cpu=cpu)) as sched:
             for r in range(rounds):
-                for i in range(len(variants)):
+                for i in range(len(variants)):  # each round starts one variant later
                     name = variants[(i + r) % len(variants)]
-                    state = None
-                    observer = None
-                    if name != "off":
-                        state = StateServer(
-                            host="127.0.0.1", port=0, rate_hz=RATE_HZ,
-                            period_ns=config.period_ns, override=OverrideInForce(1000.0),
-                        )  # fmt: skip
-                        state.open()
-                        command = (
-                            [sys.executable, bss.__file__, "--observer", f"127.0.0.1:{state.port}"]
-                            if name == "1 observer"
-                            else [sys.executable, "-m", "ros2_bridge", "--client",
-                                  f"127.0.0.1:{state.port}", "--zenoh-listen",
-                                  f"tcp/127.0.0.1:{free_port()}", "--foxglove-port", "0"]
-                        )  # fmt: skip
-                        observer = subprocess.Popen(
-                            command, start_new_session=True, preexec_fn=bss._off_cpu(cpu),
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                        )  # fmt: skip
-                        until = time.monotonic() + START_TIMEOUT_S
-                        while state.observers < 1 and time.monotonic() < until:
-                            state.poll(1, 0, time.monotonic_ns(), 0, "CRCOPEN_LISTEN", 0, 0)
-                            time.sleep(0.01)
-                    try:
-                        loop = build_loop(config, parts_of(state))
-                        loop.run()
-                    finally:
-                        if state is not None:
-                            state.close()
-                        if observer is not None:
-                            observer.send_signal(2)
-                            try:
-                                observer.wait(timeout=20)
-                            except subprocess.TimeoutExpired:
-                                observer.kill()
-                    log = loop.recorder.log()
-                    exec_ns = (log.end_ns - log.start_ns).astype(np.int64)
-                    state_ns = log.part_ns[:, PARTS.index("state")].astype(np.int64)
-                    results[name].append((exec_ns, state_ns))
-        link.close()
-        sim.close()
+                    observer = None if name == "off" else name
+                    results[name].append(_step_block(shared, observer, cpu, bss._off_cpu(cpu)))
+        shared.close()
     finally:
         server.terminate()
         server.wait(timeout=10)
     print(f"## 2. the LPC's state step, {rounds} rounds of {block_s:g} s per variant at "
           f"{bss.PERIOD_MS:g} ms, state stream {RATE_HZ:g} Hz; "
           f"scheduling {sched.policy}")  # fmt: skip
-    print(
-        f"{'variant':<12} {'exec p50':>9} {'exec p99':>9} {'state p50':>10} {'state p99':>10} (us)"
-    )
+    print(f"{'variant':<12} {'exec p50':>9} {'exec p99':>9} {'state p50':>10} "
+          f"{'state p99':>10} (us)")  # fmt: skip
     merged = {}
     for name, blocks in results.items():
         exec_ns = np.concatenate([b[0] for b in blocks])
         state_ns = np.concatenate([b[1] for b in blocks])
-        merged[name] = (exec_ns, state_ns)
+        merged[name] = state_ns
         print(f"{name:<12} {bss._pct(exec_ns, 50):9.1f} {bss._pct(exec_ns, 99):9.1f} "
               f"{bss._pct(state_ns, 50):10.2f} {bss._pct(state_ns, 99):10.2f}")  # fmt: skip
-    one, bridge = merged["1 observer"][1], merged["bridge"][1]
+    one, bridge = merged["1 observer"], merged["bridge"]
     print(
         f"bridge against one observer: state part p99 {bss._pct(bridge, 99):.2f} us against "
         f"{bss._pct(one, 99):.2f} us ({bss._pct(bridge, 99) - bss._pct(one, 99):+.2f} us)"

@@ -1,18 +1,22 @@
 """The robot a bridge is for: the joint names of its state stream and the URDF it publishes.
 
-A robot is a choice (``--robot``), not code in the bridge: its kit says what the stream's joints
-are called and which URDF draws it. The Comau is the C5G client's profile (``c5g_client/robots``).
-The NAO's kit is here already, and refused until ``nao-client`` streams its state (the stream is
-the robot-neutral runtime's to give).
+A robot is a choice (``--robot``), not code in the bridge: the runtime's kit interface gives what a
+tool needs to know of a robot without running it (`lpc.kit.RobotDescription`: its name, URDF and
+the six joints the loop drives, in the state stream's order). ``comau`` is ``c5g-client``'s kit,
+``nao`` is ``nao-client``'s (its six arm joints; the rest of the NAO stays at zero in ``/tf``).
+Both URDFs draw their links with primitives, so Foxglove and RViz need no mesh files.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 from ros2_bridge.errors import BridgeError
+
+if TYPE_CHECKING:
+    from lpc.kit import RobotDescription
 
 __all__ = ["ROBOTS", "RobotKit", "robot_kit"]
 
@@ -25,9 +29,10 @@ class RobotKit:
     """What the bridge needs of a robot."""
 
     name: RobotName
+    model: str
     joint_names: tuple[str, ...]
     urdf_path: Path
-    hardware_id: str
+    description: RobotDescription
 
     @property
     def urdf(self) -> str:
@@ -35,22 +40,24 @@ class RobotKit:
 
 
 def robot_kit(name: RobotName) -> RobotKit:
-    """The kit of `name`; BridgeError when the robot cannot be bridged."""
-    if name == "nao":
-        raise BridgeError(
-            "--robot nao: nao-client has no state stream to bridge yet (only c5g-client "
-            "--state-port has one)"
-        )
-    from c5g_client.errors import ProfileError
-    from c5g_client.profile import load_profile
+    """The kit of `name` from its client's kit description; BridgeError when it cannot load."""
+    from lpc.errors import ProfileError
 
     try:
-        profile = load_profile()
+        if name == "nao":
+            from nao_client.kit import describe as describe_nao
+
+            description = describe_nao()
+        else:
+            from c5g_client.kit import describe as describe_comau
+
+            description = describe_comau()
     except ProfileError as exc:
         raise BridgeError(str(exc)) from exc
     return RobotKit(
         name=name,
-        joint_names=tuple(profile.joint_names),
-        urdf_path=profile.urdf_path,
-        hardware_id="comau-smart5-six",
+        model=description.name,
+        joint_names=tuple(description.joint_names),
+        urdf_path=description.urdf_path,
+        description=description,
     )

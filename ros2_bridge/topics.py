@@ -120,7 +120,7 @@ def diagnostic_array(
                 "level": level,
                 "name": f"lpc: {robot.name}",
                 "message": message,
-                "hardware_id": robot.hardware_id,
+                "hardware_id": robot.model,
                 "values": [{"key": k, "value": v} for k, v in values.items()],
             }
         ],
@@ -138,7 +138,7 @@ class StateTopics:
         self.clock = ClockMap()
         self._types = {spec.type_name: types.message_type(spec.type_name) for spec in TOPICS}
         self._types[SKELETON.type_name] = types.message_type(SKELETON.type_name)
-        self._world = RobotWorld()
+        self._world = RobotWorld(robot.description)
 
     def close(self) -> None:
         self._world.close()

@@ -67,10 +67,28 @@ def test_a_bad_flag_is_a_usage_error(
     assert message in err and err.count("\n") == 1
 
 
-def test_the_nao_has_no_state_stream_yet(capsys: pytest.CaptureFixture[str]) -> None:
-    argv = ["--client", "127.0.0.1:1", "--robot", "nao", "--zenoh-listen", "tcp/127.0.0.1:0"]
-    assert main(argv) == 2
-    assert "nao-client has no state stream" in capsys.readouterr().err
+def test_the_nao_is_bridged_with_its_arm_joints_and_its_urdf() -> None:
+    from nao_client.kit import describe
+    from protocol.state import decode_state
+    from ros2_bridge import types
+    from ros2_bridge.robots import robot_kit
+    from ros2_bridge.topics import StateTopics
+
+    nao = describe()
+    kit = robot_kit("nao")
+    assert kit.joint_names == nao.joint_names and kit.urdf_path == nao.urdf_path
+    topics = StateTopics(kit, client="127.0.0.1:1")
+    try:
+        sent = {spec.name: cdr for spec, cdr, _ in topics.state(decode_state(state(0)))}
+    finally:
+        topics.close()
+    joint_states = types.decode(types.JOINT_STATE, sent["joint_states"])
+    assert tuple(joint_states.name) == nao.joint_names
+    frames = {t.child_frame_id for t in types.decode(types.TF_MESSAGE, sent["tf"]).transforms}
+    assert len(frames) > 20  # every NAO link, the legs and head at zero
+    assert topics.robot_description() == types.message_type(types.STRING).encode(
+        {"data": nao.urdf_path.read_text()}
+    )
 
 
 def test_an_unreachable_zenoh_endpoint_is_an_error_at_start_exit_2(

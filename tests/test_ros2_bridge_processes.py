@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from c5g_client.report import read_trajectory
+from lpc.report import read_trajectory
 from ros2_bridge import types
 from ros2_bridge.rmw_zenoh import entity_gid
 from tests.conftest import ProcessGroup, free_port, read_until

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from c5g_client.report import read_trajectory
+from lpc.report import read_trajectory
 from ros2_bridge import types
 from ros2_bridge.errors import ZenohSessionError
 from ros2_bridge.rmw_zenoh import NodeName, QosProfile, encode_attachment

@@ -19,6 +19,7 @@ from collision.errors import SceneError
 from collision.scene import Box, Capsule, Scene, Sphere
 from collision.scene import load_scene as _load_scene
 from lpc.bullet import PhysicsClientOwner, pybullet
+from lpc.kit import RobotDescription
 from visual.errors import RunFilesError, VisualError
 
 __all__ = ["Camera", "LinkPose", "RobotWorld", "load_scene"]
@@ -71,7 +72,9 @@ def _z_onto(a: Sequence[float], b: Sequence[float]) -> tuple[float, float, float
 class RobotWorld(PhysicsClientOwner):
     """The robot (the profile's URDF, fixed base) and the obstacles, in one DIRECT client."""
 
-    def __init__(self, profile: RobotProfile | None = None, scene: Scene | None = None) -> None:
+    def __init__(
+        self, profile: RobotProfile | RobotDescription | None = None, scene: Scene | None = None
+    ) -> None:
         self.profile = profile or load_profile()
         self._client = int(pybullet.connect(pybullet.DIRECT))
         if self._client < 0:
