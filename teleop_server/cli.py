@@ -129,12 +129,14 @@ def _pipeline(config: ServerConfig) -> FramePipeline:
         RetargetConfig(
             mode=config.mode,
             arm=config.arm,
+            wrist=config.wrist.kind,
+            wrist_singular_deg=config.wrist.singular_deg,
             hand_length_m=config.hand_length_m,
             ik_scale_mm_per_m=config.ik_scale,
             ik_offset_mm=config.ik_offset_mm,
             ik_orientation_deg=config.ik_orientation_deg,
         ),
-        filter=config.filter_settings,
+        filter=config.filter,
     )
 
 
