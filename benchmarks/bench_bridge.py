@@ -147,8 +147,8 @@ def _stats(name: str, latencies_ns: list[int], seconds: float) -> str:
 def latency(seconds: float) -> None:
     import zenoh
 
-    from ros2_bridge import types
-    from ros2_bridge.rmw_zenoh import topic_key
+    from ros2_wire import types
+    from ros2_wire.rmw_zenoh import topic_key
     from tests.foxglove_client import open_session
 
     sender = StateSender(RATE_HZ)

@@ -20,9 +20,7 @@ from typing import Any
 from protocol.state import StateMessage, state_reader
 from ros2_bridge.config import BridgeConfig
 from ros2_bridge.foxglove_server import FoxgloveServer
-from ros2_bridge.rmw_zenoh import QosProfile
 from ros2_bridge.robots import robot_kit
-from ros2_bridge.session import RosNode, RosPublisher, ZenohSettings, open_node
 from ros2_bridge.topics import (
     DIAGNOSTICS,
     ROBOT_DESCRIPTION,
@@ -31,7 +29,9 @@ from ros2_bridge.topics import (
     StateTopics,
     TopicSpec,
 )
-from ros2_bridge.types import FLOAT64_MULTI_ARRAY, message_type
+from ros2_wire.rmw_zenoh import QosProfile
+from ros2_wire.session import RosNode, RosPublisher, ZenohSettings, open_node
+from ros2_wire.types import FLOAT64_MULTI_ARRAY, message_type
 from visual.feeds import FrameLogTail, StreamFeed, parse_address
 
 __all__ = ["PACKET", "Bridge", "BridgeStats"]

@@ -19,6 +19,7 @@ from collections.abc import Sequence
 
 from ros2_bridge.config import BridgeConfig
 from ros2_bridge.errors import BridgeError
+from ros2_wire.errors import Ros2WireError
 from teleop_cli.errors import EXIT_USAGE, UsageError
 from teleop_cli.model_cli import ModelCommandLine
 from teleop_cli.signals import interrupt_on_signals, signal_name
@@ -60,7 +61,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except UsageError as exc:
         print(f"{PROG}: error: {exc} (see --help)", file=sys.stderr)
         return EXIT_USAGE
-    except BridgeError as exc:
+    except (BridgeError, Ros2WireError) as exc:
         print(f"{PROG}: error: {one_line(str(exc))}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt as exc:

@@ -9,7 +9,7 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-from ros2_bridge.rmw_zenoh import NodeName
+from ros2_wire.rmw_zenoh import NodeName
 from teleop_cli.flags import Flag
 
 __all__ = ["DEFAULT_FOXGLOVE_PORT", "BridgeConfig", "default_domain_id"]

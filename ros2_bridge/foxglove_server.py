@@ -20,7 +20,7 @@ from typing import Any
 from foxglove.websocket import ServerListener
 
 from ros2_bridge.errors import FoxgloveServerError
-from ros2_bridge.types import MessageType
+from ros2_wire.types import MessageType
 
 __all__ = ["FoxgloveServer", "check_port_free"]
 

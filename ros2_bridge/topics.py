@@ -24,9 +24,9 @@ from dataclasses import dataclass
 from typing import Any
 
 from protocol.state import StateMessage
-from ros2_bridge import types
-from ros2_bridge.rmw_zenoh import Durability, QosProfile
 from ros2_bridge.robots import RobotKit
+from ros2_wire import types
+from ros2_wire.rmw_zenoh import Durability, QosProfile
 
 __all__ = ["TOPICS", "ClockMap", "StateTopics", "TopicSpec"]
 

@@ -70,9 +70,9 @@ def test_a_bad_flag_is_a_usage_error(
 def test_the_nao_is_bridged_with_its_arm_joints_and_its_urdf() -> None:
     from nao_client.kit import describe
     from protocol.state import decode_state
-    from ros2_bridge import types
     from ros2_bridge.robots import robot_kit
     from ros2_bridge.topics import StateTopics
+    from ros2_wire import types
 
     nao = describe()
     kit = robot_kit("nao")
@@ -188,7 +188,7 @@ def test_a_skeleton_as_the_bridge_publishes_it_is_the_same_frame_to_the_server()
         "right_shoulder": (-0.18, -0.33, 2.5), "left_hand": (0.3, 0.1, 2.1),
         "left_wrist": (0.28, 0.05, 2.15), "left_fingertip": (0.33, 0.15, 2.05),
     }  # fmt: skip
-    from ros2_bridge import types
+    from ros2_wire import types
 
     cdr = types.message_type(types.MARKER_ARRAY).encode(skeleton_markers(0, frame, "left"))
     source = Ros2Source("ros2:/operator/skeleton", domain_id=0)
@@ -204,7 +204,7 @@ def test_a_skeleton_as_the_bridge_publishes_it_is_the_same_frame_to_the_server()
 def test_every_listening_endpoint_defaults_to_loopback() -> None:
     import json
 
-    from ros2_bridge.session import ZenohSettings
+    from ros2_wire.session import ZenohSettings
 
     assert BridgeConfig(client="127.0.0.1:1").foxglove_host == "127.0.0.1"
     for settings in (ZenohSettings(), ZenohSettings(connect=("tcp/192.0.2.1:7447",))):

@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 
 from lpc.report import read_trajectory
-from ros2_bridge import types
-from ros2_bridge.rmw_zenoh import entity_gid
+from ros2_wire import types
+from ros2_wire.rmw_zenoh import entity_gid
 from tests.conftest import ProcessGroup, free_port, read_until
 from tests.foxglove_client import open_session
 from visual.mcap_export import tf_message

@@ -1,4 +1,4 @@
-"""rmw_zenoh_cpp 0.10.5's naming, GID and attachment (ros2_bridge.rmw_zenoh), sans-IO."""
+"""rmw_zenoh_cpp 0.10.5's naming, GID and attachment (ros2_wire.rmw_zenoh), sans-IO."""
 
 from __future__ import annotations
 
@@ -12,8 +12,8 @@ import zenoh.ext
 from hypothesis import given
 from hypothesis import strategies as st
 
-from ros2_bridge import types
-from ros2_bridge.rmw_zenoh import (
+from ros2_wire import types
+from ros2_wire.rmw_zenoh import (
     ATTACHMENT_SIZE,
     Durability,
     EntityKind,

@@ -5,8 +5,8 @@ from __future__ import annotations
 import pytest
 from rosbags.typesys import Stores, get_typestore
 
-from ros2_bridge import types
-from ros2_bridge.errors import MessageTypeError
+from ros2_wire import types
+from ros2_wire.errors import MessageTypeError
 
 # RIHS01 hashes as ROS 2 publishes them: the values a Jazzy install generates
 # (share/<package>/msg/<Name>.json, "type_hashes") and shows in `ros2 topic info -v` ("Topic type
@@ -14,7 +14,7 @@ from ros2_bridge.errors import MessageTypeError
 # https://bresilla.github.io/roc/implementation/topic_info.html) and in rmw_zenoh key expressions
 # captured from Jazzy graphs, as public projects carry them. The definitions of these types are
 # byte-identical in common_interfaces 5.3.7 (Jazzy) and 5.9.2 (what Lyrical branched from; see
-# ros2_bridge/msg/README.md), so Lyrical publishes the same values.
+# ros2_wire/msg/README.md), so Lyrical publishes the same values.
 PUBLISHED = {
     types.JOINT_STATE: "RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e",
     types.TF_MESSAGE: "RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087",

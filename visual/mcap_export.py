@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from lpc.bullet import pybullet
+from ros2_wire.markers import OPERATOR_LIFT_M, SKELETON_POINTS_MARKER
 from visual.errors import VisualError
 from visual.run_files import SUMMARY, Points, Run
 from visual.skeleton import bone_segments, robot_aligned
@@ -59,13 +60,9 @@ JOINT_NAMES = tuple(f"joint_{j}" for j in range(1, 7))
 TF_PERIOD_S = 0.02
 """/tf at 50 Hz: smooth in a 3-D panel, a tenth of the ticks at 2 ms."""
 WORLD_FRAME = "world"
-OPERATOR_LIFT_M = 1.1
-"""Skeleton points are relative to the camera: this lifts the operator's feet to the floor."""
 JOINT_STATE = "sensor_msgs/msg/JointState"
 MARKER_ARRAY = "visualization_msgs/msg/MarkerArray"
 TF_MESSAGE = "tf2_msgs/msg/TFMessage"
-SKELETON_POINTS_MARKER = 2
-"""The id of the skeleton's joints marker, whose ``text`` names its points."""
 LINE_LIST = 5
 SPHERE_LIST = 7
 NS_PER_S = 1_000_000_000
@@ -153,7 +150,7 @@ def skeleton_markers(ns: int, points: Points, arm: str) -> dict[str, Any]:
 
     The joints marker (id 2, a SPHERE_LIST) names its points, in order, in its ``text`` field
     (comma-separated SPEC 3 names), which a sphere list otherwise leaves unused: a reader gets the
-    SPEC 3 frame back (`SKELETON_POINTS_MARKER`; ``teleop-server --source ros2:...``).
+    SPEC 3 frame back (`ros2_wire.markers`; ``teleop-server --source ros2:...``).
     """
     body: list[dict[str, float]] = []
     driving: list[dict[str, float]] = []

@@ -8,10 +8,10 @@ Two kinds of topic, told apart by the topic's last name:
   with other than six values, with a non-finite value, or that is no Float64MultiArray is
   counted by kind, logged once per kind, and never sent;
 - ``.../skeleton`` (e.g. ``/operator/skeleton``): visualization_msgs/MarkerArray as
-  ``teleop-bridge`` publishes it (`visual.mcap_export.skeleton_markers`): the joints marker
-  names its points in its ``text``; the points are robot-aligned and lifted by
-  ``OPERATOR_LIFT_M``, turned back into a SPEC 3 frame (camera optical frame) that goes through
-  retargeting and the filter like any tracker's.
+  ``teleop-bridge`` publishes it (the convention of `ros2_wire.markers`): the joints marker
+  names its points in its ``text``; the points are robot-aligned and lifted, turned back into
+  a SPEC 3 frame (camera optical frame) that goes through retargeting and the filter like any
+  tracker's.
 
 Who may command: the subscription is of exactly one key, ``<domain>/<topic>/<type>/<hash>``
 (no wildcard: another topic, type or domain never matches), and a sample without rmw_zenoh's
@@ -71,8 +71,8 @@ class Ros2Source:
         listen: tuple[str, ...] = (),
         config_file: Any = None,
     ) -> None:
-        from ros2_bridge.rmw_zenoh import NodeName
-        from ros2_bridge.session import ZenohSettings
+        from ros2_wire.rmw_zenoh import NodeName
+        from ros2_wire.session import ZenohSettings
 
         self.topic = _topic(spec)
         self.name = spec
@@ -92,8 +92,8 @@ class Ros2Source:
     def open(self) -> None:
         """Open the zenoh session (at start, before the server listens); SourceError when it
         cannot (an endpoint that does not answer, an address in use, a bad file)."""
-        from ros2_bridge.errors import ZenohSessionError
-        from ros2_bridge.session import open_node
+        from ros2_wire.errors import ZenohSessionError
+        from ros2_wire.session import open_node
 
         if self._node is not None:
             return
@@ -104,8 +104,8 @@ class Ros2Source:
 
     def start(self, loop: asyncio.AbstractEventLoop) -> asyncio.Queue[Item]:
         """Subscribe (opening the session if `open` was not called); items go to the queue."""
-        from ros2_bridge.rmw_zenoh import QosProfile
-        from ros2_bridge.types import FLOAT64_MULTI_ARRAY, MARKER_ARRAY, message_type
+        from ros2_wire.rmw_zenoh import QosProfile
+        from ros2_wire.types import FLOAT64_MULTI_ARRAY, MARKER_ARRAY, message_type
 
         self.open()
         self._loop = loop
@@ -151,8 +151,8 @@ class Ros2Source:
             )
 
     def _command(self, cdr: bytes) -> Item | None:
-        from ros2_bridge.errors import MessageTypeError
-        from ros2_bridge.types import FLOAT64_MULTI_ARRAY, decode
+        from ros2_wire.errors import MessageTypeError
+        from ros2_wire.types import FLOAT64_MULTI_ARRAY, decode
 
         try:
             values = [float(v) for v in decode(FLOAT64_MULTI_ARRAY, cdr).data]
@@ -168,10 +168,10 @@ class Ros2Source:
         return (Mode.JOINTS, tuple(values))
 
     def _skeleton(self, cdr: bytes) -> Item | None:
-        from ros2_bridge.errors import MessageTypeError
-        from ros2_bridge.types import MARKER_ARRAY, decode
+        from ros2_wire.errors import MessageTypeError
+        from ros2_wire.markers import SKELETON_POINTS_MARKER, camera_point
+        from ros2_wire.types import MARKER_ARRAY, decode
         from teleop_server.skeleton import SkeletonError
-        from visual.mcap_export import OPERATOR_LIFT_M, SKELETON_POINTS_MARKER
 
         try:
             markers = decode(MARKER_ARRAY, cdr).markers
@@ -185,8 +185,7 @@ class Ros2Source:
             return None
         joints = {}
         for name, p in zip(names, marker.points, strict=True):
-            # robot-aligned (X = -z, Y = x, Z = -y), lifted: back to the camera optical frame
-            joints[name] = np.array((p.y, -(p.z - OPERATOR_LIFT_M), -p.x))
+            joints[name] = np.array(camera_point(p.x, p.y, p.z))
         try:
             return SkeletonFrame(t_s=time.monotonic(), joints=joints)
         except SkeletonError as exc:

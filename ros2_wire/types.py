@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ros2_bridge.errors import MessageTypeError
+from ros2_wire.errors import MessageTypeError
 
 __all__ = [
     "DIAGNOSTIC_ARRAY",

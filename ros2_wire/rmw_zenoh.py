@@ -32,7 +32,7 @@ from dataclasses import dataclass
 
 import xxhash
 
-from ros2_bridge.types import MessageType
+from ros2_wire.types import MessageType
 
 __all__ = [
     "ADMIN_SPACE",

@@ -25,8 +25,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ros2_bridge.errors import ZenohSessionError
-from ros2_bridge.rmw_zenoh import (
+from ros2_wire.errors import ZenohSessionError
+from ros2_wire.rmw_zenoh import (
     Attachment,
     Durability,
     EntityKind,
@@ -39,7 +39,7 @@ from ros2_bridge.rmw_zenoh import (
     liveliness_key,
     topic_key,
 )
-from ros2_bridge.types import MessageType
+from ros2_wire.types import MessageType
 
 __all__ = ["RosNode", "RosPublisher", "RosSubscription", "ZenohSettings", "open_node"]
 
