@@ -137,3 +137,15 @@ def test_attachment_decodes_whole_and_refuses_short_long_and_bad_lengths() -> No
 def test_decoding_arbitrary_bytes_is_an_attachment_or_a_value_error(data: bytes) -> None:
     with contextlib.suppress(ValueError):
         decode_attachment(data)
+
+
+def test_gid_matches_rmw_zenohs_own_xxh3() -> None:
+    """The expected digest: rmw_zenoh_cpp 0.10.5's ``src/detail/simplified_xxhash3.cpp``
+    compiled and run on this token (high64 then low64 printed); the GID is low64, high64 LE."""
+    token = (
+        "@ros2_lv/0/bc73285da9c871a85252f8ead24df9a/0/1/MP/%/%/teleop_bridge/%robot_description/"
+        "std_msgs::msg::dds_::String_/"
+        "RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18/:1:,1:,:,:,,"
+    )
+    assert entity_gid(token).hex() == "3e31491ce9ae77af728ce9e3819848e3"
+    # digest e3489881e3e98c72 af77aee91c49313e (high, low)
