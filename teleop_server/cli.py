@@ -1,12 +1,13 @@
 """`teleop-server`: stream a skeleton source as robot targets to every connected LPC.
 
-    teleop-server --source {synthetic | FILE.jsonl | FILE.bvh} --mode {joints,ik} ...
+    teleop-server --source {synthetic | FILE.jsonl | FILE.bvh | camera[:N] | VIDEO | FOLDER} ...
     teleop-server --config FILE.toml [flags that override it] [--print-config]
     teleop-server convert-bvh IN.bvh OUT.jsonl
 
 Exit codes: 0 done (``--once`` finished, or SIGINT/SIGTERM), 1 the run failed (a source that cannot
-be read, a port in use, a bad host), 2 a usage error (a bad flag or flag value). Errors are one line
-on stderr, never a traceback.
+be read, a port in use, a bad host), 2 a usage error (a bad flag or flag value; a camera that cannot
+be opened, a video or image folder that is missing or cannot be decoded). Errors are one line on
+stderr, never a traceback.
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ from teleop_cli.output import write_stdout
 from teleop_cli.parser import ArgumentParser
 from teleop_cli.signals import interrupt_on_signals, signal_name
 from teleop_server.config import ServerConfig
-from teleop_server.errors import TeleopServerError
+from teleop_server.errors import MediaError, TeleopServerError
 from teleop_server.send_log import FrameLog, SendLog
 from teleop_server.server import FramePipeline, FrameSource, TeleopServer
 
@@ -154,6 +155,15 @@ def _run_server(config: ServerConfig) -> int:
     except (ValidationError, ValueError) as exc:
         raise UsageError(f"cannot retarget with these options: {exc}") from exc
 
+    from teleop_server.sources.pose_source import PoseSettings
+
+    pose = PoseSettings(
+        hfov_deg=config.camera_hfov_deg,
+        min_visibility=config.min_visibility,
+        rate_hz=config.rate_hz,
+        preview=config.preview,
+    )
+
     def reopen() -> FrameSource:
         return open_source(
             config.source,
@@ -162,9 +172,15 @@ def _run_server(config: ServerConfig) -> int:
             seed=config.seed,
             bvh_mapping=config.bvh_mapping,
             noise_mm=config.noise_mm,
+            pose=pose,
+            calibrate_s=config.calibrate_s,
         )
 
-    source = reopen()
+    try:
+        source = reopen()
+    except MediaError as exc:  # the flag names an input that cannot be used: a usage error
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
     send_log = SendLog(config.send_log) if config.send_log is not None else None
     frame_log = FrameLog(config.frame_log) if config.frame_log is not None else None
     server = TeleopServer(

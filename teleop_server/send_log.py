@@ -8,9 +8,13 @@ that keeps up (a client that is behind gets them from its backlog later, or neve
 retargeting, filter, packing and fan-out.
 
 Frame log (``--frame-log FILE``), one JSON object per packet, so that a run can be replayed
-(`teleop-render`, `teleop-export`): ``{"seq": 1, "t": 0.033, "joints": {"neck": [x, y, z], ...}}``,
-the skeleton frame the packet was computed from (points in metres, camera optical frame, SPEC 3;
-``t`` the frame's time in its source). Joined to the send log and the client's CSV by ``seq``.
+(`teleop-render`, `teleop-export`): ``{"seq": 1, "t": 0.033, "joints": {"neck": [x, y, z], ...},
+"sent_ns": ...}``, the skeleton frame the packet was computed from (points in metres, camera
+optical frame, SPEC 3; ``t`` the frame's time in its source) and when the packet was sent (the
+send log's ``sent_ns``). A frame estimated from a camera or video image (`CapturedFrame`) also
+has ``capture_ns`` (the image grabbed or decoded) and ``estimated_ns`` (its pose estimate done):
+``sent_ns - capture_ns`` is the capture-to-packet latency. Joined to the send log and the
+client's CSV by ``seq``.
 
 The event loop only appends a tuple per packet to a list (frames are immutable, so a reference is
 enough); whole batches go to a writer thread that formats and writes them, so neither formatting
@@ -29,7 +33,7 @@ from types import TracebackType
 from typing import Any, Generic, TypeVar
 
 from teleop_server.errors import ServerError
-from teleop_server.skeleton import SkeletonFrame
+from teleop_server.skeleton import CapturedFrame, SkeletonFrame
 
 BATCH_LINES = 512
 """Lines handed to the writer thread at once: ~0.5 s at 1 kHz, a few kB per write."""
@@ -142,9 +146,9 @@ class SendLog(_BatchedLog[tuple[int, int, int]]):
         return self
 
 
-def frame_record(seq: int, frame: SkeletonFrame) -> dict[str, Any]:
+def frame_record(seq: int, frame: SkeletonFrame, sent_ns: int | None = None) -> dict[str, Any]:
     """The frame log's JSON object for one packet."""
-    return {
+    record: dict[str, Any] = {
         "seq": seq,
         "t": round(frame.t_s, 6),
         "joints": {
@@ -152,13 +156,19 @@ def frame_record(seq: int, frame: SkeletonFrame) -> dict[str, Any]:
             for name, point in frame.joints.items()
         },
     }
+    if isinstance(frame, CapturedFrame):
+        record["capture_ns"] = frame.capture_ns
+        record["estimated_ns"] = frame.estimated_ns
+    if sent_ns is not None:
+        record["sent_ns"] = sent_ns
+    return record
 
 
-def _frame_line(item: tuple[int, SkeletonFrame]) -> str:
+def _frame_line(item: tuple[int, SkeletonFrame, int | None]) -> str:
     return json.dumps(frame_record(*item), separators=(",", ":")) + "\n"
 
 
-class FrameLog(_BatchedLog[tuple[int, SkeletonFrame]]):
+class FrameLog(_BatchedLog[tuple[int, SkeletonFrame, int | None]]):
     """The skeleton frame of each packet, one JSON line; use as a context manager."""
 
     __slots__ = ()
@@ -166,9 +176,10 @@ class FrameLog(_BatchedLog[tuple[int, SkeletonFrame]]):
     def __init__(self, path: str | Path) -> None:
         super().__init__(path, "frame log", _frame_line)
 
-    def record(self, seq: int, frame: SkeletonFrame) -> None:
-        """Log one packet's frame; a reference only (frames are immutable), no I/O here."""
-        self._append((seq, frame))
+    def record(self, seq: int, frame: SkeletonFrame, sent_ns: int | None = None) -> None:
+        """Log one packet's frame (and when it was sent); a reference only (frames are
+        immutable), no I/O here."""
+        self._append((seq, frame, sent_ns))
 
     def __enter__(self) -> FrameLog:
         return self

@@ -33,6 +33,7 @@ from teleop_server.pacing import DeadlineTimer
 from teleop_server.run_summary import ServerSummary, log_summary
 from teleop_server.send_log import FrameLog, SendLog
 from teleop_server.skeleton import SkeletonFrame
+from teleop_server.threaded_frames import source_frames
 
 logger = logging.getLogger(__name__)
 
@@ -272,29 +273,34 @@ class TeleopServer:
         while True:
             first_t: float | None = None
             prev_t = last_t = 0.0
-            for frame in source.frames():
-                t = frame.t_s
-                if first_t is None:
-                    first_t = t
-                prev_t, last_t = last_t, t
-                if realtime:
-                    await self._sleep_until(start_ns + offset_ns + round((t - first_t) * 1e9))
-                else:
-                    await asyncio.sleep(0)  # let the transports and the listener run
-                frame_ns = clock()
-                packets = packets_of(frame)
-                if not packets:
-                    self._without_values += 1
-                    continue
-                for mode, values in packets:
-                    self._packets += 1
-                    data = pack(self._packets, values, mode)
-                    for client in self._fanout:
-                        client.offer(data)
-                    if send_log is not None:
-                        send_log.record(self._packets, frame_ns, clock())
-                    if frame_log is not None:
-                        frame_log.record(self._packets, frame)
+            # A live source (a camera) delivers its frames in real time: they are not paced.
+            paced = realtime and not getattr(source, "live", False)
+            async with contextlib.aclosing(source_frames(source)) as frames:
+                async for frame in frames:
+                    t = frame.t_s
+                    if first_t is None:
+                        first_t = t
+                    prev_t, last_t = last_t, t
+                    if paced:
+                        await self._sleep_until(start_ns + offset_ns + round((t - first_t) * 1e9))
+                    else:
+                        await asyncio.sleep(0)  # let the transports and the listener run
+                    frame_ns = clock()
+                    packets = packets_of(frame)
+                    if not packets:
+                        self._without_values += 1
+                        continue
+                    for mode, values in packets:
+                        self._packets += 1
+                        data = pack(self._packets, values, mode)
+                        for client in self._fanout:
+                            client.offer(data)
+                        if send_log is not None or frame_log is not None:
+                            sent_ns = clock()
+                            if send_log is not None:
+                                send_log.record(self._packets, frame_ns, sent_ns)
+                            if frame_log is not None:
+                                frame_log.record(self._packets, frame, sent_ns)
             if not self.config.loop_source or self._reopen is None or first_t is None:
                 return
             period_s = last_t - prev_t if last_t > prev_t else 1.0 / self.config.rate_hz

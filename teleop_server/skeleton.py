@@ -117,3 +117,13 @@ class SkeletonFrame:
     def point(self, name: str) -> Vector3 | None:
         """The named point, or None when the tracker did not see it."""
         return self.joints.get(name)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class CapturedFrame(SkeletonFrame):
+    """A frame estimated from a camera or video image: when the image was captured (grabbed from
+    the camera, or decoded from the file) and when its pose estimate was done, both
+    `time.monotonic_ns()`; the frame log records them beside the packet's send time."""
+
+    capture_ns: int
+    estimated_ns: int

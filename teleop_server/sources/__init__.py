@@ -1,24 +1,33 @@
-"""Skeleton sources: recordings (JSON Lines), motion capture (BVH) and a synthetic operator.
+"""Skeleton sources: recordings (JSON Lines), motion capture (BVH), a synthetic operator, and a
+camera, a video file or a folder of images through a pose estimator.
 
 Every source yields `SkeletonFrame`s in order of `t_s`; `frames()` starts again from the first
-frame each time it is called, so a server can loop a recording. `open_source(spec)` picks the
-source from the spec: `synthetic`, a `*.jsonl` path or a `*.bvh` path.
+frame each time it is called (a camera excepted), so a server can loop a recording.
+`open_source(spec)` picks the source from the spec: `synthetic`, a `*.jsonl` path, a `*.bvh`
+path, `camera` or `camera:N`, a video file (`*.mp4`, `*.avi`, `*.mkv`, `*.mov`, `*.webm`) or a
+folder of images (`teleop_server.sources.pose_source`).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 from collections.abc import Iterator
 from importlib import resources
 from pathlib import Path
-from typing import Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
-from teleop_server.errors import SourceError
+from teleop_server.errors import MediaError, SourceError
 from teleop_server.skeleton import SkeletonFrame
 from teleop_server.sources.bvh import BvhSource
 from teleop_server.sources.camera import CameraPlacement
 from teleop_server.sources.jsonl import JsonlSource, read_jsonl, write_jsonl
+from teleop_server.sources.media import VIDEO_SUFFIXES, parse_media
+from teleop_server.sources.stillness import StillnessGate
 from teleop_server.sources.synthetic import SyntheticConfig, SyntheticSource
+
+if TYPE_CHECKING:
+    from teleop_server.sources.pose_source import PoseSettings
 
 __all__ = [
     "DEFAULT_BVH_PATH",
@@ -26,6 +35,7 @@ __all__ = [
     "BvhSource",
     "CameraPlacement",
     "JsonlSource",
+    "MediaError",
     "Source",
     "SourceError",
     "SyntheticConfig",
@@ -62,6 +72,8 @@ class _Truncated:
         self._inner = inner
         self._duration_s = duration_s
         self.name = inner.name
+        self.blocking = getattr(inner, "blocking", False)
+        self.live = getattr(inner, "live", False)
 
     def frames(self) -> Iterator[SkeletonFrame]:
         frames = self._inner.frames()
@@ -84,17 +96,44 @@ def open_source(
     bvh_mapping: str | None = None,
     bvh_scale_m_per_unit: float | None = None,
     camera: CameraPlacement | None = None,
+    pose: PoseSettings | None = None,
+    calibrate_s: float = 0.0,
 ) -> Source:
-    """The source a spec names; `SourceError` with a one-line message if it cannot be opened.
+    """The source a spec names; `SourceError` with a one-line message if it cannot be opened
+    (`MediaError` for a camera, video or image folder).
 
-    `rate_hz`, `seed` and `noise_mm` (sensor noise, mm) apply to `synthetic`; file sources keep
-    their recorded times. `duration_s`
+    `rate_hz`, `seed` and `noise_mm` (sensor noise, mm) apply to `synthetic`, `rate_hz` also to
+    a folder of images; file sources keep their recorded times. `duration_s`
     limits any source (synthetic: exactly round(duration_s * rate_hz) frames; files: the frames
     within duration_s of the first). `bvh_mapping` forces a joint-name mapping (`mocapbank`,
-    `cmu`, `mixamo`), `bvh_scale_m_per_unit` the length unit, `camera` the virtual camera.
+    `cmu`, `mixamo`), `bvh_scale_m_per_unit` the length unit, `camera` the virtual camera of a
+    BVH; `pose` the settings of a camera or video source. `calibrate_s` > 0 holds the frames back
+    until the operator has stood still that long (`StillnessGate`).
     """
     if duration_s is not None and not duration_s >= 0.0:
         raise SourceError(f"duration must be >= 0 s, got {duration_s}")
+    if not calibrate_s >= 0.0:
+        raise SourceError(f"calibration wait must be >= 0 s, got {calibrate_s}")
+    source = _open(spec, rate_hz=rate_hz, duration_s=duration_s, seed=seed, noise_mm=noise_mm,
+                   bvh_mapping=bvh_mapping, bvh_scale_m_per_unit=bvh_scale_m_per_unit,
+                   camera=camera, pose=pose)  # fmt: skip
+    if duration_s is not None and spec != SYNTHETIC_SPEC:  # synthetic: its exact frame count
+        source = _Truncated(source, duration_s)
+    return StillnessGate(source, calibrate_s) if calibrate_s > 0.0 else source
+
+
+def _open(
+    spec: str,
+    *,
+    rate_hz: float,
+    duration_s: float | None,
+    seed: int,
+    noise_mm: float,
+    bvh_mapping: str | None,
+    bvh_scale_m_per_unit: float | None,
+    camera: CameraPlacement | None,
+    pose: PoseSettings | None,
+) -> Source:
     if spec == SYNTHETIC_SPEC:
         try:
             config = SyntheticConfig(
@@ -103,17 +142,26 @@ def open_source(
         except SourceError as exc:
             raise SourceError(f"synthetic source: {exc}") from exc
         return SyntheticSource(config)
+    media = parse_media(spec)
+    if media is not None:
+        from teleop_server.sources.pose_source import PoseSettings, PoseSource
+
+        settings = pose if pose is not None else PoseSettings()
+        if media.kind == "images":
+            settings = dataclasses.replace(settings, rate_hz=rate_hz)
+        return PoseSource(media, settings)
     path = Path(spec)
     suffix = path.suffix.lower()
-    source: Source
     if suffix == ".jsonl":
-        source = JsonlSource(path)
-    elif suffix == ".bvh":
-        source = BvhSource(
+        return JsonlSource(path)
+    if suffix == ".bvh":
+        return BvhSource(
             path, mapping=bvh_mapping, scale_m_per_unit=bvh_scale_m_per_unit, camera=camera
         )
-    elif not path.exists():
-        raise SourceError(f"unknown source {spec!r}: expected 'synthetic', FILE.jsonl or FILE.bvh")
-    else:
-        raise SourceError(f"{spec}: unknown source file type (expected .jsonl or .bvh)")
-    return source if duration_s is None else _Truncated(source, duration_s)
+    expected = (
+        f"expected 'synthetic', FILE.jsonl, FILE.bvh, camera, camera:N, a video "
+        f"({' '.join(VIDEO_SUFFIXES)}) or a folder of images"
+    )
+    if not path.exists():
+        raise SourceError(f"unknown source {spec!r}: {expected}")
+    raise SourceError(f"{spec}: unknown source file type ({expected})")
