@@ -20,12 +20,16 @@ import numpy.typing as npt
 Image = npt.NDArray[np.uint8]
 
 CANVAS_W, CANVAS_H = 640, 480
-BASE_SCALE = 0.75
-"""The photo's size on the canvas while it moves sideways (384 x 384 pixels)."""
+BASE_SCALE = 0.6
+"""The photo's size on the canvas while it moves sideways (307 x 307 pixels)."""
 SHIFT_FRAMES = 8
 SHIFT_PX = 160
 """How far the photo moves right over the first `SHIFT_FRAMES` frames (canvas pixels)."""
-SCALES = (0.75, 0.8, 0.85, 0.9)
+START_CENTRE_PX = 240.0
+"""The photo's centre (x) in the first frame; the shift ends with it at x = 400. The person
+detector finds this man at sizes 0.55 to 0.7 wherever he stands on the canvas, but not reliably
+larger (his camera and tripod then fill the frame): the motion stays inside that range."""
+SCALES = (0.55, 0.6, 0.65, 0.7)
 """The photo's size in the frames after the shift (centred where the shift ended)."""
 FPS = 15.0
 GREY = 128
@@ -53,14 +57,17 @@ class Placement:
 
 def placements() -> list[Placement]:
     """The photo's placement in every frame of the test video."""
-    size = 512 * BASE_SCALE
-    top = (CANVAS_H - size) / 2
+    half = 256 * BASE_SCALE
+    centre_y = CANVAS_H / 2
     shifts = [
-        Placement(left_px=40 + SHIFT_PX * i / (SHIFT_FRAMES - 1), top_px=top, scale=BASE_SCALE)
+        Placement(
+            left_px=START_CENTRE_PX + SHIFT_PX * i / (SHIFT_FRAMES - 1) - half,
+            top_px=centre_y - half,
+            scale=BASE_SCALE,
+        )
         for i in range(SHIFT_FRAMES)
     ]
-    centre_x = shifts[-1].left_px + size / 2
-    centre_y = top + size / 2
+    centre_x = START_CENTRE_PX + SHIFT_PX
     grown = [
         Placement(left_px=centre_x - 256 * s, top_px=centre_y - 256 * s, scale=s) for s in SCALES
     ]

@@ -46,6 +46,7 @@ MODEL_COMPLEXITY = 1
 WARM_UP_IMAGE = "grace_hopper.jpg"
 """A public-domain portrait (US Navy) in matplotlib's sample data, a dependency: a first graph
 run on a person brings out every start-up line of MediaPipe's native code under capture."""
+_BLANK = np.full((64, 64, 3), 128, dtype=np.uint8)
 _NATIVE_LINE = re.compile(
     r"^(INFO: |WARNING: All log messages before absl|[IWEF]\d{4} [\d:.]+ +\d+ [^ ]+:\d+\] )"
 )
@@ -137,8 +138,11 @@ class PoseEstimator:
             warm = _warm_up_image()
             if warm is not None:
                 self._pose.process(warm)
-            # A blank image loses the warm-up person: the first real image is detected afresh.
-            self._pose.process(np.full((64, 64, 3), 128, dtype=np.uint8))
+            self.reset()
+
+    def reset(self) -> None:
+        """Forget the person tracked (the next image is searched afresh): a blank image."""
+        self._pose.process(_BLANK)
 
     def estimate(self, rgb: npt.NDArray[np.uint8]) -> Landmarks | None:
         """The landmarks of the person in an RGB image, or None when there is none."""

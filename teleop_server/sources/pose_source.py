@@ -140,6 +140,7 @@ class PoseSource:
                 self._reader.close()
             reader = open_reader(self.media, rate_hz=self.settings.rate_hz)
         self._reader = None
+        self._estimator.reset()  # a run does not start from the previous run's person
         self.stats = stats = PoseStats()
         grabber = LatestImage(reader) if self.live else None
         ended = False
