@@ -48,6 +48,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from measurement.camera_run import is_media_source
 from measurement.demo_pair import (
     CLIENT_OF_ROBOT,
     CLIENT_STDERR,
@@ -103,8 +104,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="comau: teleop-server and c5g-client; nao: teleop-server --robot nao "
                    "and nao-client (comau)")  # fmt: skip
     p.add_argument("--source", default="synthetic",
-                   help="skeleton source: synthetic, FILE.jsonl, FILE.bvh or bundled-mocap "
-                   "(the bundled motion capture; default: synthetic)")  # fmt: skip
+                   help="skeleton source: synthetic, FILE.jsonl, FILE.bvh, bundled-mocap "
+                   "(the bundled motion capture), camera, camera:N, a video file or a folder "
+                   "of images (default: synthetic)")  # fmt: skip
     p.add_argument("--noise-mm", type=float, default=0.0, metavar="SIGMA",
                    help="the synthetic operator's sensor noise (0)")  # fmt: skip
     p.add_argument("--thesis", action="store_true",
@@ -225,13 +227,21 @@ def _operator(args: argparse.Namespace, out: Path) -> tuple[Any, Any]:
     if not len(send):
         return None, None
     count = int(send.seq[-1])
+    if is_media_source(args.source):  # a camera cannot be read twice: the frames it gave
+        from measurement import camera_run
+
+        return camera_run.operator_joints(out / FRAME_LOG, count), load_profile()
     return operator_joints(source_spec(args.source), count, noise_mm=args.noise_mm), load_profile()
 
 
 def _check_arguments(args: argparse.Namespace) -> None:
     from teleop_server.sources import SYNTHETIC_SPEC
 
-    if args.source != SYNTHETIC_SPEC and not Path(source_spec(args.source)).is_file():
+    if is_media_source(args.source):
+        path = Path(args.source)
+        if not args.source.startswith("camera") and not path.exists():
+            raise UsageError(f"--source {args.source}: no such file or folder")
+    elif args.source != SYNTHETIC_SPEC and not Path(source_spec(args.source)).is_file():
         raise UsageError(f"--source {args.source}: no such file")
     if not args.noise_mm >= 0 or args.noise_mm == float("inf"):
         raise UsageError(f"--noise-mm: must be a finite number >= 0, got {args.noise_mm:g}")
@@ -281,6 +291,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             listed = _listing(files | {SUMMARY})
             summary = summary_json(args, analysis, pair.codes, files=listed, steal_pct=pair.steal)
             summary["robot"] = args.robot
+            if is_media_source(args.source):
+                from measurement.camera_run import capture_latency
+
+                summary["capture"] = capture_latency(out / FRAME_LOG)
             if args.robot == "nao":
                 summary["nao"] = nao
             if pair.interrupted is not None:
@@ -304,6 +318,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                 _discard_logs_only(out, created)
             return interrupted_status(exc)
     write_stdout(format_table(summary) + "\n")
+    if summary.get("capture") is not None:
+        from measurement.camera_run import format_capture
+
+        write_stdout("\n".join(format_capture(summary["capture"])) + "\n")
     if args.robot == "nao":
         from measurement.nao_run import format_nao
 

@@ -162,6 +162,7 @@ def _run_server(config: ServerConfig) -> int:
         min_visibility=config.min_visibility,
         rate_hz=config.rate_hz,
         preview=config.preview,
+        realtime=config.pace == "realtime",
     )
 
     def reopen() -> FrameSource:
@@ -187,7 +188,8 @@ def _run_server(config: ServerConfig) -> int:
         config,
         source=source,
         pipeline=pipeline,
-        reopen=reopen,
+        # A camera or video source starts again by itself: no second estimator to load.
+        reopen=(lambda: source) if getattr(source, "blocking", False) else reopen,
         send_log=send_log,
         frame_log=frame_log,
         loop_name=loop_name,

@@ -303,6 +303,8 @@ class TeleopServer:
                                 frame_log.record(self._packets, frame, sent_ns)
             if not self.config.loop_source or self._reopen is None or first_t is None:
                 return
+            if not getattr(source, "replayable", True):  # a camera that ended
+                return
             period_s = last_t - prev_t if last_t > prev_t else 1.0 / self.config.rate_hz
             offset_ns += round((last_t - first_t + period_s) * 1e9)
             source = self._reopen()

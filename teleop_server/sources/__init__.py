@@ -74,6 +74,7 @@ class _Truncated:
         self.name = inner.name
         self.blocking = getattr(inner, "blocking", False)
         self.live = getattr(inner, "live", False)
+        self.replayable = getattr(inner, "replayable", True)
 
     def frames(self) -> Iterator[SkeletonFrame]:
         frames = self._inner.frames()

@@ -20,6 +20,7 @@ that stops delivering images (unplugged) ends the source with one warning.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import time
 import weakref
@@ -62,6 +63,9 @@ class PoseSettings:
     min_visibility: float = DEFAULT_MIN_VISIBILITY
     rate_hz: float = 30.0
     preview: Path | None = None
+    realtime: bool = False
+    """A video or folder plays at its own rate, as a camera would: each image is taken at its
+    time in the file (its capture time is then), estimated and handed over at once."""
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.min_visibility <= 1.0:
@@ -94,7 +98,9 @@ class PoseSource:
         self.media = media
         self.settings = settings or PoseSettings()
         self.name = media.name
-        self.live = media.live
+        self.live = media.live or self.settings.realtime
+        """Frames come in real time (a camera, or a video played at its rate): not paced."""
+        self.replayable = not media.live
         self.stats = PoseStats()
         self._reader: ImageReader | None = self._open()
         self._estimator = PoseEstimator()
@@ -114,7 +120,7 @@ class PoseSource:
             raise
         if first is None:
             reader.close()
-            what = "the camera delivers no images" if self.live else "no frames in the video"
+            what = "the camera delivers no images" if self.media.live else "no frames in the video"
             raise MediaError(f"{self.name}: {what}")
         return reader
 
@@ -129,7 +135,7 @@ class PoseSource:
 
     def frames(self) -> Iterator[SkeletonFrame]:
         """The frames of the medium from its first image (a file starts again each call)."""
-        if self.live:
+        if self.media.live:
             # The image read at start only showed that the camera delivers: it is old now.
             if self._reader is None:
                 raise MediaError(f"{self.name}: a camera cannot be replayed")
@@ -142,11 +148,17 @@ class PoseSource:
         self._reader = None
         self._estimator.reset()  # a run does not start from the previous run's person
         self.stats = stats = PoseStats()
-        grabber = LatestImage(reader) if self.live else None
+        grabber = LatestImage(reader) if self.media.live else None
         ended = False
+        played = self.settings.realtime and grabber is None
+        start_ns = first_t_s = None
         try:
             image = grabber.take() if grabber is not None else reader.read()
             while image is not None:
+                if played:  # as a camera would deliver it: at its time in the file
+                    if start_ns is None or first_t_s is None:
+                        start_ns, first_t_s = time.monotonic_ns(), image.t_s
+                    image = _at_its_time(image, start_ns + round((image.t_s - first_t_s) * 1e9))
                 yield self._frame(image, stats)
                 image = grabber.take() if grabber is not None else reader.read()
                 if grabber is not None:
@@ -157,7 +169,7 @@ class PoseSource:
                 grabber.close()
                 stats.stale = grabber.stale
             reader.close()
-            self._log_end(stats, gone=ended and self.live)
+            self._log_end(stats, gone=ended and self.media.live)
 
     def _frame(self, image: CapturedImage, stats: PoseStats) -> CapturedFrame:
         landmarks = self._estimator.estimate(image.rgb)
@@ -184,7 +196,7 @@ class PoseSource:
                 "%s: the camera stopped delivering images (unplugged?): the source ends",
                 self.name,
             )
-        stale = f", {stats.stale} stale images dropped" if self.live else ""
+        stale = f", {stats.stale} stale images dropped" if self.media.live else ""
         if stats.without_person == stats.images:
             logger.warning(
                 "%s: no person in any of the %d images%s", self.name, stats.images, stale
@@ -199,3 +211,11 @@ class PoseSource:
             )
         else:
             logger.info("%s: a person in all %d images%s", self.name, stats.images, stale)
+
+
+def _at_its_time(image: CapturedImage, deadline_ns: int) -> CapturedImage:
+    """The image once its moment has come (sleeping until then), captured at that moment."""
+    remaining_ns = deadline_ns - time.monotonic_ns()
+    if remaining_ns > 0:
+        time.sleep(remaining_ns / 1e9)
+    return dataclasses.replace(image, capture_ns=time.monotonic_ns())

@@ -47,6 +47,7 @@ class StillnessGate:
         self.name = inner.name
         self.blocking = getattr(inner, "blocking", False)
         self.live = getattr(inner, "live", False)
+        self.replayable = getattr(inner, "replayable", True)
 
     def frames(self) -> Iterator[SkeletonFrame]:
         frames = self._inner.frames()
