@@ -210,7 +210,8 @@ def build_parser() -> argparse.ArgumentParser:
         "error, roughness, peaks, violations.",
     )
     p.add_argument("--source", action="append", default=None, metavar="SPEC",
-                   help="synthetic, FILE.jsonl or FILE.bvh; repeatable "
+                   help="synthetic, FILE.jsonl, FILE.bvh, a video, a folder of images or "
+                   "camera[:N] (with --duration); repeatable "
                    "(default: the bundled motion capture and the synthetic operator)")  # fmt: skip
     p.add_argument("--noise-mm", type=number(ge=0), nargs="+", default=None, metavar="SIGMA",
                    help="the synthetic operator's sensor noise, one run each "

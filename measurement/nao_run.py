@@ -50,9 +50,27 @@ def read_walk(path: Path) -> dict[str, FloatArray]:
     return {name: columns[name] for name in WALK_COLUMNS}
 
 
-def _frames(source: str, noise_mm: float) -> Iterator[Any]:
-    """The source's frames in order, forever (the server replays it: --loop-source)."""
+def _logged_frames(frame_log: Path) -> Iterator[Any]:
+    """The frames of a run's frame log, once each (a frame's packets share its record)."""
+    from teleop_server.send_log import read_frame_log
+    from teleop_server.skeleton import SkeletonFrame
+
+    previous = None
+    for record in read_frame_log(frame_log):
+        key = (record["t"], record.get("capture_ns"))
+        if key != previous:
+            previous = key
+            yield SkeletonFrame(t_s=float(record["t"]), joints=record["joints"])
+
+
+def _frames(source: str, noise_mm: float, frame_log: Path | None = None) -> Iterator[Any]:
+    """The source's frames in order, forever (the server replays it: --loop-source); those of
+    the frame log for a camera or video run (a camera cannot be read twice)."""
     from teleop_server.sources import open_source
+
+    if frame_log is not None:
+        yield from _logged_frames(frame_log)
+        return
 
     while True:
         count = 0
@@ -63,7 +81,9 @@ def _frames(source: str, noise_mm: float) -> Iterator[Any]:
             return
 
 
-def reference_angles(source: str, frames: int, *, noise_mm: float = 0.0) -> FloatArray:
+def reference_angles(
+    source: str, frames: int, *, noise_mm: float = 0.0, frame_log: Path | None = None
+) -> FloatArray:
     """The raw arm angles of the source's first `frames` frames that have both shoulders,
     clamped into NAO's limits: (frames, 6)."""
     from nao_client.profile import load_nao_profile
@@ -73,7 +93,7 @@ def reference_angles(source: str, frames: int, *, noise_mm: float = 0.0) -> Floa
     arms = ArmRetargeter()
     out = np.zeros((frames, 6))
     k = 0
-    for frame in _frames(source, noise_mm):
+    for frame in _frames(source, noise_mm, frame_log):
         if k == frames:
             break
         values = arms.step(frame)
@@ -91,11 +111,14 @@ def imitation_lag(
     meas: FloatArray,
     period_s: float,
     noise_mm: float = 0.0,
+    frame_log: Path | None = None,
 ) -> OperatorLag | None:
     """How far the measured arm joints are behind the unfiltered retargeted arm angles; None
     when the run has too few ticks after the first frame."""
     frame_times = np.unique(frame_ns)
-    reference = reference_angles(source, int(frame_times.size), noise_mm=noise_mm)
+    reference = reference_angles(
+        source, int(frame_times.size), noise_mm=noise_mm, frame_log=frame_log
+    )
     frame_times = frame_times[: reference.shape[0]]
     index = np.searchsorted(frame_times, tick_ns, side="right") - 1
     valid = index >= 0
@@ -145,7 +168,8 @@ def nao_analysis(
     source: str, out: Path, analysis: Mapping[str, Any], *, noise_mm: float = 0.0
 ) -> tuple[dict[str, FloatArray], dict[str, Any]]:
     """The walk columns and the ``nao`` part of ``summary.json`` of a run written to `out`."""
-    from measurement.demo_pair import SEND_LOG, SERVER_STDERR, TRAJECTORY
+    from measurement.camera_run import is_media_source
+    from measurement.demo_pair import FRAME_LOG, SEND_LOG, SERVER_STDERR, TRAJECTORY
     from measurement.latency import read_send_log
 
     traj = analysis["trajectory"]
@@ -162,6 +186,7 @@ def nao_analysis(
         meas=traj["meas"],
         period_s=period_s,
         noise_mm=noise_mm,
+        frame_log=out / FRAME_LOG if is_media_source(source) else None,
     )
     server_log = (out / SERVER_STDERR).read_text(encoding="utf-8", errors="replace")
     nao = {

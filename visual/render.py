@@ -9,7 +9,7 @@ arrays; `teleop-render` encodes them.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -111,14 +111,21 @@ def _font(size: int) -> ImageFont.ImageFont | ImageFont.FreeTypeFont:
         return ImageFont.load_default()
 
 
+SidePanel = Callable[[Image.Image, tuple[int, int, int, int], int], None]
+"""Draws the right-hand panel (canvas, box, the tick's packet seq) instead of the stick figure:
+`visual.video_panel.VideoPanel` for a run from a video."""
+
+
 def render_frames(
     run: Run,
     times_s: Sequence[float],
     layout: FrameLayout,
     world: RobotWorld,
     frames: Mapping[int, Points] | None = None,
+    side_panel: SidePanel | None = None,
 ) -> Iterator[Uint8Array]:
-    """One RGB frame (height x width x 3) per time; `frames` overrides the run's frame log."""
+    """One RGB frame (height x width x 3) per time; `frames` overrides the run's frame log,
+    `side_panel` draws the right-hand panel instead of the stick figure."""
     skeletons = run.frames if frames is None else frames
     robot_width = int(layout.width * ROBOT_SHARE) // 2 * 2
     font = _font(max(11, layout.height // 36))
@@ -129,11 +136,10 @@ def render_frames(
         canvas = Image.new("RGB", (layout.width, layout.height), BACKGROUND_RGB)
         canvas.paste(Image.fromarray(robot), (0, 0))
         draw = ImageDraw.Draw(canvas)
-        _skeleton_panel(
-            draw,
-            (robot_width, 0, layout.width - 1, layout.height - 1),
-            skeletons.get(int(run.seq[tick])),
-            layout.arm,
-        )
+        box = (robot_width, 0, layout.width - 1, layout.height - 1)
+        if side_panel is not None:
+            side_panel(canvas, box, int(run.seq[tick]))
+        else:
+            _skeleton_panel(draw, box, skeletons.get(int(run.seq[tick])), layout.arm)
         _text_block(draw, run, tick, float(t_s), font)
         yield np.asarray(canvas, dtype=np.uint8)

@@ -2,12 +2,16 @@
 
     teleop-render RUN_DIR --out FILE.{mp4,gif} [--fps 30] [--width 960] [--height 540]
                   [--start S] [--duration S] [--arm {left,right}] [--scene FILE] [--progress]
+                  [--video FILE] [--camera-hfov-deg DEG]
 
 Reads the client's ``trajectory.csv`` and the server's ``frames.jsonl`` (``teleop-server
 --frame-log``; without it the skeleton panel says so), renders each frame offscreen with
 pybullet's TinyRenderer (no display, no GPU) and encodes it: MP4 (H.264) through imageio's ffmpeg
 plugin, GIF through Pillow. The collision scene's obstacles are drawn when ``--scene`` is given
-or the run folder has a ``scene.json``. Prints the frames written and the render speed.
+or the run folder has a ``scene.json``. A run from a video file or a folder of images (its
+``summary.json`` names the source, or ``--video``) shows that video's frame beside the robot,
+the estimated skeleton drawn on it, instead of the stick figure (`visual.video_panel`). Prints
+the frames written and the render speed.
 
 Exit codes: 0 written; 1 a run file is missing or bad, or the video cannot be written; 2 usage.
 """
@@ -15,10 +19,12 @@ Exit codes: 0 written; 1 a run file is missing or bad, or the video cannot be wr
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import time
 from collections.abc import Iterable, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -68,6 +74,21 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         metavar="FILE",
         help=f"collision scene JSON (RUN_DIR/{SCENE_FILE} when present)",
+    )
+    p.add_argument(
+        "--video",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="the video or image folder the run's skeleton came from (the run's source when it "
+        "is one)",
+    )
+    p.add_argument(
+        "--camera-hfov-deg",
+        type=float,
+        default=None,
+        metavar="DEG",
+        help="the field of view the server placed the skeleton with (the server's default)",
     )
     p.add_argument(
         "--progress",
@@ -121,6 +142,38 @@ def write_video(path: Path, frames: Iterable[npt.NDArray[np.uint8]], fps: float)
     return count
 
 
+def _video_panel(run_dir: Path, video: Path | None, hfov_deg: float | None, arm: str) -> Any:
+    """The video panel of a run from a video (`--video`, or the run's source), else None."""
+    from teleop_server.config import DEFAULT_CAMERA_HFOV_DEG
+    from teleop_server.errors import MediaError
+    from teleop_server.sources.media import parse_media
+    from visual.run_files import FRAMES, SUMMARY
+    from visual.video_panel import VideoPanel
+
+    if video is None:
+        try:
+            source = json.loads((run_dir / SUMMARY).read_text(encoding="utf-8")).get("source")
+        except (OSError, ValueError):
+            return None
+        if not isinstance(source, str) or source.startswith("camera"):
+            return None
+        video = Path(source)
+        if not video.exists():
+            return None  # a run from a video that is not here: the stick figure
+    try:
+        media = parse_media(str(video))
+    except MediaError as exc:
+        raise VisualError(str(exc)) from exc
+    if media is None or media.live:
+        raise ValueError(f"--video {video}: not a video file or a folder of images")
+    if not (run_dir / FRAMES).exists():
+        raise VisualError(f"{run_dir}: no {FRAMES} to find each tick's video frame")
+    hfov = DEFAULT_CAMERA_HFOV_DEG if hfov_deg is None else hfov_deg
+    if not 1.0 <= hfov <= 179.0:
+        raise ValueError("--camera-hfov-deg must be in [1, 179]")
+    return VideoPanel(media, run_dir / FRAMES, hfov_deg=hfov, arm=arm)
+
+
 def render_run(
     run_dir: Path,
     out: Path,
@@ -133,6 +186,8 @@ def render_run(
     arm: str = "left",
     scene: Path | None = None,
     progress: bool = False,
+    video: Path | None = None,
+    camera_hfov_deg: float | None = None,
 ) -> tuple[int, float]:
     """Render `run_dir` to `out`; returns (frames, seconds spent). VisualError when it cannot."""
     from tqdm import tqdm
@@ -150,10 +205,11 @@ def render_run(
     obstacles = load_scene(scene) if scene is not None else None
     times = frame_times(run, fps, None if duration_s is None else start_s + duration_s)
     times = times[times >= run.t_s[0] + start_s]
+    panel = _video_panel(run_dir, video, camera_hfov_deg, arm)
     started = time.perf_counter()
     with RobotWorld(scene=obstacles) as world:
         frames = tqdm(
-            render_frames(run, times, layout, world),
+            render_frames(run, times, layout, world, side_panel=panel),
             total=len(times),
             unit="frame",
             desc="teleop-render",
@@ -195,6 +251,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             arm=args.arm,
             scene=args.scene,
             progress=progress,
+            video=args.video,
+            camera_hfov_deg=args.camera_hfov_deg,
         )
     except ValueError as exc:
         print(f"teleop-render: error: {exc} (see --help)", file=sys.stderr)

@@ -1,11 +1,13 @@
 """`teleop-view`: a live 3-D view of the robot (and the operator) in the browser.
 
-    teleop-view --client HOST:PORT [--server HOST:PORT] [--frames FILE] [--port 8080]
-                [--host 127.0.0.1] [--rate-hz 30] [--arm {left,right}] [--duration S]
+    teleop-view --client HOST:PORT [--server HOST:PORT] [--frames FILE] [--preview FILE.jpg]
+                [--port 8080] [--host 127.0.0.1] [--rate-hz 30] [--arm {left,right}] [--duration S]
 
 Reads the client's state stream (``c5g-client --state-port``) and, with ``--server``, the
 server's packet stream as an ordinary client; ``--frames`` follows the server's frame log
-(``teleop-server --frame-log``) for the operator's stick figure. Serves the page (viser: its
+(``teleop-server --frame-log``) for the operator's stick figure; ``--preview`` shows the server's
+preview image (``teleop-server --preview``: the camera's view with the pose estimator's
+landmarks) in the side panel (`visual.camera_panel`). Serves the page (viser: its
 JavaScript is in the wheel, no network needed) on ``http://HOST:PORT``, loopback by default.
 Runs until Ctrl-C or ``--duration``, then prints the update rate and what the stream cost.
 
@@ -52,6 +54,12 @@ def build_parser() -> argparse.ArgumentParser:
         type=Path,
         metavar="FILE",
         help="the server's frame log (--frame-log): show the operator's skeleton",
+    )
+    p.add_argument(
+        "--preview",
+        type=Path,
+        metavar="FILE.jpg",
+        help="the server's preview image (--preview): show the camera's view with its landmarks",
     )
     p.add_argument("--host", default="127.0.0.1", help="address of the page (127.0.0.1)")
     p.add_argument("--port", type=int, default=8080, help="port of the page, 0 = any (8080)")
@@ -145,7 +153,7 @@ def _serve(args: argparse.Namespace, state: Any, packets: Any) -> int:
     _check_port_free(args.host, args.port)
     server = viser.ViserServer(host=args.host, port=args.port, verbose=False)
     frames = FrameLogTail(args.frames).start() if args.frames is not None else None
-    view = None
+    view = camera = None
     try:
         if args.port and server.get_port() != args.port:
             raise ViewError(f"cannot serve the page on {args.host}:{args.port}: in use")
@@ -155,6 +163,10 @@ def _serve(args: argparse.Namespace, state: Any, packets: Any) -> int:
         view = LiveView(
             server, state, rate_hz=args.rate_hz, packets=packets, frames=frames, arm=args.arm
         ).start()
+        if args.preview is not None:
+            from visual.camera_panel import CameraPanel
+
+            camera = CameraPanel(server, args.preview).start()
         print(
             f"teleop-view: http://{args.host}:{server.get_port()}/ "
             f"(client state stream {args.client})",
@@ -176,6 +188,8 @@ def _serve(args: argparse.Namespace, state: Any, packets: Any) -> int:
             flush=True,
         )
     finally:
+        if camera is not None:
+            camera.close()
         if view is not None:
             view.close()
         state.close()
