@@ -115,7 +115,12 @@ def _cv2() -> Any:
     """OpenCV, imported on first use with its console logging silenced (errors are ours)."""
     os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")  # FFmpeg's AV_LOG_QUIET
     os.environ.setdefault("OPENCV_LOG_LEVEL", "SILENT")
-    import cv2
+    try:
+        import cv2
+    except ImportError as exc:
+        raise MediaError(
+            "OpenCV is missing: pip install 'comau-teleop[camera]' (make .venv installs it)"
+        ) from exc
 
     cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_SILENT)
     return cv2
