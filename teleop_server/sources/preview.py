@@ -74,7 +74,7 @@ class PreviewWriter:
         self.path = path
         if not path.parent.is_dir():
             raise MediaError(f"cannot write the preview {path}: no such folder {path.parent}")
-        self._partial = path.with_name(f".{path.name}.partial")
+        self._partial = path.with_name(f".{path.name}.{os.getpid()}.partial")
         self._ready = threading.Condition()
         self._newest: tuple[CapturedImage, Landmarks | None, float] | None = None
         self._closed = False
