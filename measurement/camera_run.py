@@ -22,7 +22,7 @@ import numpy.typing as npt
 
 from measurement.errors import LogError
 
-__all__ = ["capture_latency", "format_capture", "is_media_source", "operator_joints"]
+__all__ = ["capture_latency", "format_capture", "is_camera", "is_media_source", "operator_joints"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -36,6 +36,11 @@ def is_media_source(spec: str) -> bool:
         return parse_media(spec) is not None
     except MediaError:
         return True
+
+
+def is_camera(spec: str) -> bool:
+    """True for `camera` and `camera:N` (well formed or not: opening it says what is wrong)."""
+    return spec == "camera" or spec.startswith("camera:")
 
 
 def _records(frame_log: Path) -> list[dict[str, Any]]:

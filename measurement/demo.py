@@ -48,7 +48,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from measurement.camera_run import is_media_source
+from measurement.camera_run import is_camera, is_media_source
 from measurement.demo_pair import (
     CLIENT_OF_ROBOT,
     CLIENT_STDERR,
@@ -238,8 +238,7 @@ def _check_arguments(args: argparse.Namespace) -> None:
     from teleop_server.sources import SYNTHETIC_SPEC
 
     if is_media_source(args.source):
-        path = Path(args.source)
-        if not args.source.startswith("camera") and not path.exists():
+        if not is_camera(args.source) and not Path(args.source).exists():
             raise UsageError(f"--source {args.source}: no such file or folder")
     elif args.source != SYNTHETIC_SPEC and not Path(source_spec(args.source)).is_file():
         raise UsageError(f"--source {args.source}: no such file")

@@ -3,7 +3,10 @@
 One asyncio task produces: it takes the next frame from the source, waits for the frame's
 recorded time (``--pace realtime``: absolute deadlines ``start + (t - t0)`` on the monotonic clock,
 so no drift) or only yields to the loop (``--pace none``), runs the retargeting pipeline, packs the
-packet once and offers the same bytes, with the same ``seq``, to every connected client.
+packet once and offers the same bytes, with the same ``seq``, to every connected client. A source
+whose frames take time to compute (``blocking``: a camera or a video through the pose estimator)
+is iterated in a worker thread (`teleop_server.threaded_frames`); a ``live`` one (a camera, or a
+video played at its own rate) delivers its frames in real time and is not paced again.
 
 Back-pressure: the producer never awaits a client. Each connection (`teleop_server.fanout`) takes
 the bytes into a small transport buffer or its own bounded backlog (``--client-queue``, default

@@ -155,7 +155,7 @@ def _video_panel(run_dir: Path, video: Path | None, hfov_deg: float | None, arm:
             source = json.loads((run_dir / SUMMARY).read_text(encoding="utf-8")).get("source")
         except (OSError, ValueError):
             return None
-        if not isinstance(source, str) or source.startswith("camera"):
+        if not isinstance(source, str) or source == "camera" or source.startswith("camera:"):
             return None
         video = Path(source)
         if not video.exists():
