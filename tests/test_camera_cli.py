@@ -144,6 +144,22 @@ def test_bad_inputs_are_one_line_naming_the_source_and_exit_2_writing_nothing(
     assert not frame_log.exists()  # nothing half-written
 
 
+@pytest.mark.slow
+def test_an_undecodable_image_mid_run_ends_the_run_with_one_line_and_exit_1(
+    processes: ProcessGroup, tmp_path: Path
+) -> None:
+    folder = media.write_folder(tmp_path / "images", media.frames()[:4])
+    (folder / "frame_0002.png").write_bytes(b"not a png")
+    server = processes.start(
+        "teleop-server", "--source", str(folder), "--pace", "none", "--once", "--port", "0"
+    )
+    _, err = server.communicate(timeout=120)
+    errors = [line for line in err.decode().splitlines() if "error" in line]
+    assert server.returncode == 1, err.decode()
+    assert len(errors) == 1 and "frame_0002.png: not an image that can be decoded" in errors[0]
+    assert "Traceback" not in err.decode()
+
+
 def test_preview_needs_a_camera_or_video_source(tmp_path: Path) -> None:
     from teleop_server.cli import main
 
