@@ -169,8 +169,8 @@ def nao_analysis(
 ) -> tuple[dict[str, FloatArray], dict[str, Any]]:
     """The walk columns and the ``nao`` part of ``summary.json`` of a run written to `out`."""
     from measurement.camera_run import is_media_source
-    from measurement.demo_pair import FRAME_LOG, SEND_LOG, SERVER_STDERR, TRAJECTORY
     from measurement.latency import read_send_log
+    from measurement.run_folder import FRAME_LOG, SEND_LOG, SERVER_STDERR, TRAJECTORY
 
     traj = analysis["trajectory"]
     report = analysis["report"]

@@ -66,6 +66,7 @@ class NaoPipeline:
         "_arms",
         "_elapsed_s",
         "_filter",
+        "_filter_settings",
         "_gestures",
         "_last_reading",
         "_last_sent",
@@ -91,6 +92,7 @@ class NaoPipeline:
     ) -> None:
         self._arms = ArmRetargeter()
         self._unwrap = ContinuousAngles(6)
+        self._filter_settings = filter
         self._filter = make_filter(filter)
         self._gestures = GestureReader(gestures)
         self._speeds = speeds or WalkSpeeds()
@@ -113,6 +115,10 @@ class NaoPipeline:
         self._elapsed_s = 0.0
         self._step_s = 0.0
 
+    def describe_filter(self) -> str:
+        """The arms' filter, for the server's log (`FilterSettings.describe`)."""
+        return self._filter_settings.describe("rad")
+
     @property
     def state(self) -> WalkState:
         return self._state
@@ -131,7 +137,7 @@ class NaoPipeline:
             self._gesture(reading)
         for line in self._spoken.due(self._elapsed_s):
             self._hear(line)
-        values = self._state.values()
+        values = self._state.to_values()
         if (
             self._last_sent is None
             or values != self._last_sent
