@@ -11,7 +11,9 @@ What it supplies to the composition root (`lpc.assemble`):
   ``--feedforward``;
 - the dry tick's shadow parts: the same stage and interpolator (without feed-forward), unused by
   the run;
-- the report's ``interpolator``: the interpolator's name, and the feed-forward when in effect.
+- the report's ``interpolator``: the interpolator's name, and the feed-forward when in effect;
+  its ``packets.ik_brought_back`` and ``ik_brought_back`` section: the ``i`` poses brought back
+  into the workspace, counted by distance (`JointTargetStage.report_section`).
 
 The kit holds no period: the root gives it the loop's `Period` when it builds a part.
 """
@@ -127,6 +129,11 @@ class ComauKit:
     def run_extras(self, sim: SimLike, stage: TargetStage) -> RunExtras:
         name = self.interpolator.value
         in_effect = feedforward_in_effect(self.feedforward, name)
+        interpolator = name + (" (feed-forward velocity)" if in_effect == "velocity" else "")
+        if not isinstance(stage, JointTargetStage):
+            return RunExtras(interpolator=interpolator)
         return RunExtras(
-            interpolator=name + (" (feed-forward velocity)" if in_effect == "velocity" else "")
+            interpolator=interpolator,
+            packets={"ik_brought_back": stage.brought_back},
+            sections={"ik_brought_back": stage.report_section()},
         )

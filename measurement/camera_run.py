@@ -7,9 +7,9 @@ read a second time and re-estimating a video would be slow:
   from the file), ``estimated_ns`` (its pose estimate done) and ``sent_ns`` (the packet handed
   to every client), all `time.monotonic_ns()`: `capture_latency` gives capture -> estimated,
   estimated -> sent and capture -> sent, p50 / p99 / max in milliseconds;
-- the operator's unfiltered joints of each packet (`operator_joints`) are its frame through the
-  server's retargeting without a filter, as `measurement.operator_reference` does for a
-  recording, so the demo's operator -> robot lag is measured the same way.
+- the operator's unfiltered joints of each packet come from its frame: `operator_recording`
+  writes the frames as a JSON Lines recording, which `measurement.operator_reference` reads as
+  it reads any recording, so the demo's operator -> robot lag is measured the same way.
 """
 
 from __future__ import annotations
@@ -22,7 +22,13 @@ import numpy.typing as npt
 
 from measurement.errors import LogError
 
-__all__ = ["capture_latency", "format_capture", "is_camera", "is_media_source", "operator_joints"]
+__all__ = [
+    "capture_latency",
+    "format_capture",
+    "is_camera",
+    "is_media_source",
+    "operator_recording",
+]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -94,27 +100,21 @@ def format_capture(capture: dict[str, Any] | None) -> list[str]:
     ]
 
 
-def operator_joints(frame_log: Path, count: int, *, arm: str = "left") -> FloatArray:
-    """The unfiltered joints of the frame log's first `count` packets (row = seq - 1)."""
-    from teleop_server.filter import FilterSettings
-    from teleop_server.pipeline import TargetPipeline
-    from teleop_server.retarget import RetargetConfig
+def operator_recording(frame_log: Path, path: Path) -> Path:
+    """The frame log's frames as a JSON Lines recording at `path` (one frame per packet, in seq
+    order), for the demo's operator reference (`measurement.operator_reference`)."""
     from teleop_server.skeleton import SkeletonError, SkeletonFrame
+    from teleop_server.sources import write_jsonl
 
-    pipeline = TargetPipeline(
-        RetargetConfig(mode="joints", arm=arm),  # type: ignore[arg-type]
-        filter=FilterSettings(kind="none"),
-    )
-    rows: list[tuple[float, ...]] = []
-    for record in _records(frame_log)[:count]:
-        if record["seq"] != len(rows) + 1:
+    frames = []
+    for record in _records(frame_log):
+        if record["seq"] != len(frames) + 1:
             raise LogError(f"{frame_log}: seq {record['seq']} out of order")
         try:
-            frame = SkeletonFrame(t_s=float(record["t"]), joints=record["joints"])
+            frames.append(SkeletonFrame(t_s=float(record["t"]), joints=record["joints"]))
         except (SkeletonError, KeyError, TypeError, ValueError) as exc:
             raise LogError(f"{frame_log}: seq {record['seq']}: {exc}") from exc
-        result = pipeline.process(frame)
-        if result is None:
-            raise LogError(f"{frame_log}: seq {record['seq']}: the frame yields no joints")
-        rows.append(result[1])
-    return np.asarray(rows, dtype=np.float64).reshape(-1, 6)
+    if not frames:
+        raise LogError(f"{frame_log}: no frames")
+    write_jsonl(frames, path)
+    return path

@@ -4,10 +4,11 @@ flags and the keys of its `--config` TOML file (the flags are generated from the
 
 Field names are the CLI flags with dashes turned into underscores (`--max-clients` is
 `max_clients`; `--rate` is `rate_hz`, `--duration` is `duration_s`, `--hand-length` is
-`hand_length_m`), so a validation error names the flag the user typed. The filter, the NAO's
-gestures and its walk are models of their own, nested here (`FilterSettings`, `GestureConfig`,
-`WalkSpeeds`): their fields are flags like the others (`--filter-window`, `--walk-speed`) and a
-table of the file (`[filter]`, `[gestures]`, `[walk]`); see docs/configuration.md.
+`hand_length_m`), so a validation error names the flag the user typed. The filter, the wrist,
+the NAO's gestures and its walk are models of their own, nested here (`FilterSettings`,
+`WristSettings`, `GestureConfig`, `WalkSpeeds`): their fields are flags like the others
+(`--filter-window`, `--wrist-singular-deg`, `--walk-speed`) and a table of the file (`[filter]`,
+`[wrist]`, `[gestures]`, `[walk]`); see docs/configuration.md.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from teleop_cli.flags import Flag, Nested
 from teleop_server.filter import FilterSettings
 from teleop_server.nao.gestures import GestureConfig
 from teleop_server.nao.walk import WalkSpeeds
+from teleop_server.wrist import WristSettings
 
 DEFAULT_HOST = "127.0.0.1"
 """Loopback by default: the link is plain TCP, exposing it is the user's explicit choice."""
@@ -81,6 +83,7 @@ class ServerConfig(BaseModel):
     mode: Literal["joints", "ik"] = Field(default="joints", description="packet mode")
     arm: Literal["left", "right"] = Field(default="left", description="driving arm")
     filter: Annotated[FilterSettings, Nested(shorthand="kind")] = Field(default=DEFAULT_FILTER)
+    wrist: Annotated[WristSettings, Nested(shorthand="kind")] = Field(default_factory=WristSettings)
     host: str = Field(default=DEFAULT_HOST, min_length=1, description="address to listen on")
     port: int = Field(default=DEFAULT_PORT, ge=0, le=65535, description="TCP port, 0 = any free")
     pace: Literal["realtime", "none"] = Field(

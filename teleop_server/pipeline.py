@@ -64,6 +64,11 @@ class TargetPipeline:
         return self._retargeter.config
 
     @property
+    def retargeter(self) -> Retargeter:
+        """The retargeter (its last frame's `forearm_u`, its continuous wrist's counters)."""
+        return self._retargeter
+
+    @property
     def filter_settings(self) -> FilterSettings:
         """The filter as configured (`beta` per rad/s of a joint or per m/s of the hand)."""
         return self._settings
