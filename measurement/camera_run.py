@@ -106,7 +106,7 @@ def operator_recording(frame_log: Path, path: Path) -> Path:
     from teleop_server.skeleton import SkeletonError, SkeletonFrame
     from teleop_server.sources import write_jsonl
 
-    frames = []
+    frames: list[SkeletonFrame] = []
     for record in _records(frame_log):
         if record["seq"] != len(frames) + 1:
             raise LogError(f"{frame_log}: seq {record['seq']} out of order")
