@@ -102,16 +102,26 @@ def format_capture(capture: dict[str, Any] | None) -> list[str]:
 
 def operator_recording(frame_log: Path, path: Path) -> Path:
     """The frame log's frames as a JSON Lines recording at `path` (one frame per packet, in seq
-    order), for the demo's operator reference (`measurement.operator_reference`)."""
+    order; a looped video's times run on), for the demo's operator reference
+    (`measurement.operator_reference`)."""
     from teleop_server.skeleton import SkeletonError, SkeletonFrame
     from teleop_server.sources import write_jsonl
 
     frames: list[SkeletonFrame] = []
+    offset_s = previous_s = 0.0
+    step_s = 1.0 / 30.0  # until two frames give the source's own
     for record in _records(frame_log):
         if record["seq"] != len(frames) + 1:
             raise LogError(f"{frame_log}: seq {record['seq']} out of order")
+        t_s = float(record["t"]) + offset_s
+        if frames and t_s <= previous_s:  # the server looped the video: times run on
+            offset_s += previous_s - t_s + step_s
+            t_s = previous_s + step_s
+        elif frames:
+            step_s = t_s - previous_s
+        previous_s = t_s
         try:
-            frames.append(SkeletonFrame(t_s=float(record["t"]), joints=record["joints"]))
+            frames.append(SkeletonFrame(t_s=t_s, joints=record["joints"]))
         except (SkeletonError, KeyError, TypeError, ValueError) as exc:
             raise LogError(f"{frame_log}: seq {record['seq']}: {exc}") from exc
     if not frames:
