@@ -47,10 +47,12 @@ import contextlib
 import datetime as dt
 import json
 import sys
+import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from measurement.camera_run import is_camera, is_media_source
 from measurement.demo_pair import CLIENT_OF_ROBOT, run_pair, source_spec
 from measurement.errors import DemoError, MeasurementError
 from measurement.processes import free_port
@@ -104,8 +106,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="comau: teleop-server and c5g-client; nao: teleop-server --robot nao "
                    "and nao-client (comau)")  # fmt: skip
     p.add_argument("--source", default="synthetic",
-                   help="skeleton source: synthetic, FILE.jsonl, FILE.bvh or bundled-mocap "
-                   "(the bundled motion capture; default: synthetic)")  # fmt: skip
+                   help="skeleton source: synthetic, FILE.jsonl, FILE.bvh, bundled-mocap "
+                   "(the bundled motion capture), camera, camera:N, a video file or a folder "
+                   "of images (default: synthetic)")  # fmt: skip
     p.add_argument("--noise-mm", type=float, default=0.0, metavar="SIGMA",
                    help="the synthetic operator's sensor noise (0)")  # fmt: skip
     p.add_argument("--thesis", action="store_true",
@@ -222,14 +225,25 @@ def _operator(args: argparse.Namespace, out: Path) -> dict[str, Any]:
     unfiltered targets and the robot's geometry."""
     if args.robot != "comau":
         return {}
-    from c5g_client.profile import load_profile
     from measurement.latency import read_send_log
 
     send = read_send_log(out / SEND_LOG)
     if not len(send):
         return {}
     count = int(send.seq[-1])
-    spec = source_spec(args.source)
+    if is_media_source(args.source):  # a camera cannot be read twice: the frames it gave
+        from measurement.camera_run import operator_recording
+
+        with tempfile.TemporaryDirectory() as folder:
+            recording = operator_recording(out / FRAME_LOG, Path(folder) / "operator.jsonl")
+            return _operator_of(args, str(recording), count)
+    return _operator_of(args, source_spec(args.source), count)
+
+
+def _operator_of(args: argparse.Namespace, spec: str, count: int) -> dict[str, Any]:
+    """`_operator` of the frames of the source `spec` (the run's own, or a camera's recorded)."""
+    from c5g_client.profile import load_profile
+
     profile = load_profile()
     if args.mode == "ik":
         from measurement.demo_pair import DEMO_IK_OFFSET_MM
@@ -249,7 +263,10 @@ def _operator(args: argparse.Namespace, out: Path) -> dict[str, Any]:
 def _check_arguments(args: argparse.Namespace) -> None:
     from teleop_server.sources import SYNTHETIC_SPEC
 
-    if args.source != SYNTHETIC_SPEC and not Path(source_spec(args.source)).is_file():
+    if is_media_source(args.source):
+        if not is_camera(args.source) and not Path(args.source).exists():
+            raise UsageError(f"--source {args.source}: no such file or folder")
+    elif args.source != SYNTHETIC_SPEC and not Path(source_spec(args.source)).is_file():
         raise UsageError(f"--source {args.source}: no such file")
     if not args.noise_mm >= 0 or args.noise_mm == float("inf"):
         raise UsageError(f"--noise-mm: must be a finite number >= 0, got {args.noise_mm:g}")
@@ -300,6 +317,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             listed = _listing(files | {SUMMARY})
             summary = summary_json(args, analysis, pair.codes, files=listed, steal_pct=pair.steal)
             summary["robot"] = args.robot
+            if is_media_source(args.source):
+                from measurement.camera_run import capture_latency
+
+                summary["capture"] = capture_latency(out / FRAME_LOG)
             if args.robot == "nao":
                 summary["nao"] = nao
             if pair.interrupted is not None:
@@ -323,6 +344,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                 _discard_logs_only(out, created)
             return interrupted_status(exc)
     write_stdout(format_table(summary) + "\n")
+    if summary.get("capture") is not None:
+        from measurement.camera_run import format_capture
+
+        write_stdout("\n".join(format_capture(summary["capture"])) + "\n")
     if args.robot == "nao":
         from measurement.nao_run import format_nao
 
