@@ -45,6 +45,15 @@ MAX_RATE_HZ = 100_000.0
 IpNetwork = ipaddress.IPv4Network | ipaddress.IPv6Network
 NAO = "--robot nao"
 """The help section of the NAO stream's flags."""
+CAMERA = "camera and video sources"
+"""The help section of the flags of `--source camera`, a video file or a folder of images."""
+DEFAULT_CAMERA_HFOV_DEG = 60.0
+"""A typical built-in laptop camera sees 55-70 degrees across (the Kinect's colour camera 62).
+It scales only the operator's distance from the camera (steps towards and away), never sideways
+steps or the body's shape (`teleop_server.sources.landmarks`)."""
+DEFAULT_MIN_VISIBILITY = 0.5
+"""The pose model's visibility is its probability that a landmark is in view and not hidden: 0.5
+is its decision boundary, the threshold MediaPipe's own drawing uses."""
 ROS2 = "ROS 2 (--source ros2:TOPIC, over zenoh)"
 """The help section of the ROS 2 source's flags."""
 
@@ -53,6 +62,35 @@ def _ros_domain_id() -> int:
     """ROS_DOMAIN_ID when it is a number, else 0, as ROS 2 reads it."""
     text = os.environ.get("ROS_DOMAIN_ID", "").strip()
     return int(text) if text.isdigit() else 0
+
+
+class Ros2Settings(BaseModel):
+    """Where `--source ros2:TOPIC` meets ROS 2: the zenoh session and the domain (flags of
+    `teleop-server`, its `[ros2]` table; `teleop_server.sources.ros2`)."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    zenoh_connect: Annotated[tuple[str, ...], Flag(metavar="ENDPOINT", repeatable=True)] = Field(
+        default=(),
+        description="join a zenoh router or peer (default: rmw_zenoh's router "
+        "tcp/localhost:7447 unless --zenoh-listen); unreachable at start: an error",
+    )
+    zenoh_listen: Annotated[tuple[str, ...], Flag(metavar="ENDPOINT", repeatable=True)] = Field(
+        default=(), description="be the zenoh peer ROS 2 nodes connect to"
+    )
+    zenoh_config: Annotated[Path | None, Flag(metavar="FILE")] = Field(
+        default=None, description="a zenoh JSON5 configuration (TLS, access control, ...)"
+    )
+    ros_domain_id: Annotated[int, Flag(metavar="N")] = Field(
+        default_factory=_ros_domain_id,
+        ge=0,
+        le=232,
+        description="ROS domain of the command topic (ROS_DOMAIN_ID, else 0)",
+    )
+
+    @property
+    def zenoh_flags_given(self) -> bool:
+        return bool(self.zenoh_connect or self.zenoh_listen or self.zenoh_config is not None)
 
 
 class ServerConfig(BaseModel):
@@ -73,9 +111,10 @@ class ServerConfig(BaseModel):
     source: str = Field(
         default="synthetic",
         min_length=1,
-        description="synthetic, FILE.jsonl, FILE.bvh, or ros2:TOPIC (ROS 2 joint commands, "
-        "std_msgs/Float64MultiArray, e.g. ros2:/position_controller/commands; or a skeleton, "
-        "visualization_msgs/MarkerArray, ros2:/operator/skeleton)",
+        description="synthetic, FILE.jsonl, FILE.bvh, camera, camera:N, a video "
+        "(FILE.mp4 .avi .mkv .mov .webm), a folder of images, or ros2:TOPIC (ROS 2 joint "
+        "commands, std_msgs/Float64MultiArray, e.g. ros2:/position_controller/commands; or a "
+        "skeleton, visualization_msgs/MarkerArray, ros2:/operator/skeleton)",
     )
     robot: Literal["comau", "nao"] = Field(
         default="comau",
@@ -172,6 +211,32 @@ class ServerConfig(BaseModel):
         description="kernel send buffer per client, 0 = OS default",
     )
 
+    camera_hfov_deg: Annotated[float, Flag(metavar="DEG", group=CAMERA)] = Field(
+        default=DEFAULT_CAMERA_HFOV_DEG,
+        ge=1.0,
+        le=179.0,
+        description="the camera's horizontal field of view: sets the distance a body's size "
+        "in the image means",
+    )
+    min_visibility: Annotated[float, Flag(metavar="P", group=CAMERA)] = Field(
+        default=DEFAULT_MIN_VISIBILITY,
+        ge=0.0,
+        le=1.0,
+        description="a landmark less visible than this (0..1) is missing",
+    )
+    calibrate_s: Annotated[float, Flag(metavar="S", group=CAMERA)] = Field(
+        default=0.0,
+        ge=0.0,
+        le=600.0,
+        description="wait until the operator has stood still S seconds; that frame is the "
+        "calibration pose (0: the first valid frame)",
+    )
+    preview: Annotated[Path | None, Flag(metavar="FILE.jpg", group=CAMERA)] = Field(
+        default=None,
+        description="keep FILE the newest image with its landmarks drawn (teleop-view "
+        "--preview shows it)",
+    )
+
     commands: Annotated[str | None, Flag(metavar="FILE", group=NAO)] = Field(
         default=None,
         description="timed recognised utterances 'T TEXT [@ CONFIDENCE]', - for stdin",
@@ -181,32 +246,14 @@ class ServerConfig(BaseModel):
     )
     walk: Annotated[WalkSpeeds, Nested(prefix="", group=NAO)] = Field(default_factory=WalkSpeeds)
 
-    # --- ROS 2 source: one block, used only with --source ros2:TOPIC -----------------------
-    zenoh_connect: Annotated[
-        tuple[str, ...], Flag(metavar="ENDPOINT", repeatable=True, group=ROS2)
-    ] = Field(
-        default=(),
-        description="join a zenoh router or peer (default: rmw_zenoh's router "
-        "tcp/localhost:7447 unless --zenoh-listen); unreachable at start: an error",
-    )
-    zenoh_listen: Annotated[
-        tuple[str, ...], Flag(metavar="ENDPOINT", repeatable=True, group=ROS2)
-    ] = Field(default=(), description="be the zenoh peer ROS 2 nodes connect to")
-    zenoh_config: Annotated[Path | None, Flag(metavar="FILE", group=ROS2)] = Field(
-        default=None, description="a zenoh JSON5 configuration (TLS, access control, ...)"
-    )
-    ros_domain_id: Annotated[int, Flag(metavar="N", group=ROS2)] = Field(
-        default_factory=_ros_domain_id,
-        ge=0,
-        le=232,
-        description="ROS domain of the command topic (ROS_DOMAIN_ID, else 0)",
+    ros2: Annotated[Ros2Settings, Nested(prefix="", group=ROS2)] = Field(
+        default_factory=Ros2Settings
     )
 
     @model_validator(mode="after")
     def _consistent(self) -> ServerConfig:
         ros2 = self.source.startswith("ros2:")
-        zenoh_flags = self.zenoh_connect or self.zenoh_listen or self.zenoh_config is not None
-        if zenoh_flags and not ros2:
+        if self.ros2.zenoh_flags_given and not ros2:
             raise ValueError("--zenoh-connect, --zenoh-listen, --zenoh-config need --source ros2:")
         if ros2 and self.source.rsplit("/", 1)[-1] != "skeleton":
             if self.robot != "comau" or self.mode != "joints":
@@ -226,6 +273,8 @@ class ServerConfig(BaseModel):
             raise ValueError("--noise-mm applies to --source synthetic only")
         if self.commands is not None and self.robot != "nao":
             raise ValueError("--commands applies to --robot nao only")
+        if self.preview is not None and not _is_media(self.source):
+            raise ValueError("--preview applies to a camera, video or image folder source only")
         if self.tls_key is not None and self.tls_cert is None:
             raise ValueError("--tls-key needs --tls-cert")
         return self
@@ -241,3 +290,14 @@ class ServerConfig(BaseModel):
         if isinstance(peer, ipaddress.IPv6Address) and peer.ipv4_mapped is not None:
             peer = peer.ipv4_mapped
         return any(peer in network for network in self.allow)
+
+
+def _is_media(source: str) -> bool:
+    """True when `--source` names a camera, a video file or a folder of images."""
+    from teleop_server.errors import MediaError
+    from teleop_server.sources.media import parse_media
+
+    try:
+        return parse_media(source) is not None
+    except MediaError:
+        return True  # a malformed camera: opening it says what is wrong
