@@ -19,6 +19,7 @@ import logging
 import os
 import sys
 from collections.abc import Callable, Sequence
+from typing import cast
 
 from pydantic import ValidationError
 
@@ -30,7 +31,7 @@ from teleop_cli.signals import interrupt_on_signals, signal_name
 from teleop_server.config import ServerConfig
 from teleop_server.errors import MediaError, TeleopServerError
 from teleop_server.send_log import FrameLog, SendLog
-from teleop_server.server import FramePipeline, FrameSource, TeleopServer
+from teleop_server.server import FramePipeline, FrameSource, LiveSource, TeleopServer
 
 PROG = "teleop-server"
 EXIT_OK = 0
@@ -143,8 +144,10 @@ def _pipeline(config: ServerConfig) -> FramePipeline:
 
 def _run_server(config: ServerConfig) -> int:
     # Imported here so that `--help` and usage errors stay fast and independent of them.
+    from teleop_server.errors import SourceError
     from teleop_server.nao.pipeline import NaoPipeline
     from teleop_server.sources import open_source
+    from teleop_server.sources.ros2 import Ros2Source, is_ros2_spec
 
     factory, loop_name, note = _loop_factory(config.loop)
     _setup_logging(config.log_level)
@@ -179,11 +182,25 @@ def _run_server(config: ServerConfig) -> int:
             calibrate_s=config.calibrate_s,
         )
 
-    try:
-        source = reopen()
-    except MediaError as exc:  # the flag names an input that cannot be used: a usage error
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
-        return EXIT_USAGE
+    source: FrameSource | LiveSource
+    if is_ros2_spec(config.source):
+        source = Ros2Source(
+            config.source,
+            domain_id=config.ros2.ros_domain_id,
+            connect=config.ros2.zenoh_connect,
+            listen=config.ros2.zenoh_listen,
+            config_file=config.ros2.zenoh_config,
+        )
+        try:
+            source.open()  # an unreachable endpoint fails here, at start
+        except SourceError as exc:
+            raise UsageError(str(exc)) from exc
+    else:
+        try:
+            source = reopen()
+        except MediaError as exc:  # the flag names an input that cannot be used: a usage error
+            print(f"{PROG}: error: {exc}", file=sys.stderr)
+            return EXIT_USAGE
     send_log = SendLog(config.send_log) if config.send_log is not None else None
     frame_log = FrameLog(config.frame_log) if config.frame_log is not None else None
     server = TeleopServer(
@@ -191,7 +208,9 @@ def _run_server(config: ServerConfig) -> int:
         source=source,
         pipeline=pipeline,
         # A camera or video source starts again by itself: no second estimator to load.
-        reopen=(lambda: source) if getattr(source, "blocking", False) else reopen,
+        reopen=(lambda: cast(FrameSource, source))
+        if getattr(source, "blocking", False)
+        else reopen,
         send_log=send_log,
         frame_log=frame_log,
         loop_name=loop_name,
