@@ -163,11 +163,7 @@ def _run_server(config: ServerConfig) -> int:
     from teleop_server.sources.pose_source import PoseSettings
 
     pose = PoseSettings(
-        hfov_deg=config.camera_hfov_deg,
-        min_visibility=config.min_visibility,
-        rate_hz=config.rate_hz,
-        preview=config.preview,
-        realtime=config.pace == "realtime",
+        camera=config.camera, rate_hz=config.rate_hz, realtime=config.pace == "realtime"
     )
 
     def reopen() -> FrameSource:
@@ -179,7 +175,7 @@ def _run_server(config: ServerConfig) -> int:
             bvh_mapping=config.bvh_mapping,
             noise_mm=config.noise_mm,
             pose=pose,
-            calibrate_s=config.calibrate_s,
+            calibrate_s=config.camera.calibrate_s,
         )
 
     source: FrameSource | LiveSource

@@ -24,6 +24,7 @@ from teleop_cli.flags import Flag, Nested
 from teleop_server.filter import FilterSettings
 from teleop_server.nao.gestures import GestureConfig
 from teleop_server.nao.walk import WalkSpeeds
+from teleop_server.sources.camera_settings import CameraSettings
 from teleop_server.wrist import WristSettings
 
 DEFAULT_HOST = "127.0.0.1"
@@ -47,13 +48,6 @@ NAO = "--robot nao"
 """The help section of the NAO stream's flags."""
 CAMERA = "camera and video sources"
 """The help section of the flags of `--source camera`, a video file or a folder of images."""
-DEFAULT_CAMERA_HFOV_DEG = 60.0
-"""A typical built-in laptop camera sees 55-70 degrees across (the Kinect's colour camera 62).
-It scales only the operator's distance from the camera (steps towards and away), never sideways
-steps or the body's shape (`teleop_server.sources.landmarks`)."""
-DEFAULT_MIN_VISIBILITY = 0.5
-"""The pose model's visibility is its probability that a landmark is in view and not hidden: 0.5
-is its decision boundary, the threshold MediaPipe's own drawing uses."""
 ROS2 = "ROS 2 (--source ros2:TOPIC, over zenoh)"
 """The help section of the ROS 2 source's flags."""
 
@@ -211,30 +205,8 @@ class ServerConfig(BaseModel):
         description="kernel send buffer per client, 0 = OS default",
     )
 
-    camera_hfov_deg: Annotated[float, Flag(metavar="DEG", group=CAMERA)] = Field(
-        default=DEFAULT_CAMERA_HFOV_DEG,
-        ge=1.0,
-        le=179.0,
-        description="the camera's horizontal field of view: sets the distance a body's size "
-        "in the image means",
-    )
-    min_visibility: Annotated[float, Flag(metavar="P", group=CAMERA)] = Field(
-        default=DEFAULT_MIN_VISIBILITY,
-        ge=0.0,
-        le=1.0,
-        description="a landmark less visible than this (0..1) is missing",
-    )
-    calibrate_s: Annotated[float, Flag(metavar="S", group=CAMERA)] = Field(
-        default=0.0,
-        ge=0.0,
-        le=600.0,
-        description="wait until the operator has stood still S seconds; that frame is the "
-        "calibration pose (0: the first valid frame)",
-    )
-    preview: Annotated[Path | None, Flag(metavar="FILE.jpg", group=CAMERA)] = Field(
-        default=None,
-        description="keep FILE the newest image with its landmarks drawn (teleop-view "
-        "--preview shows it)",
+    camera: Annotated[CameraSettings, Nested(prefix="", group=CAMERA)] = Field(
+        default_factory=CameraSettings
     )
 
     commands: Annotated[str | None, Flag(metavar="FILE", group=NAO)] = Field(
@@ -273,7 +245,7 @@ class ServerConfig(BaseModel):
             raise ValueError("--noise-mm applies to --source synthetic only")
         if self.commands is not None and self.robot != "nao":
             raise ValueError("--commands applies to --robot nao only")
-        if self.preview is not None and not _is_media(self.source):
+        if self.camera.preview is not None and not _is_media(self.source):
             raise ValueError("--preview applies to a camera, video or image folder source only")
         if self.tls_key is not None and self.tls_cert is None:
             raise ValueError("--tls-key needs --tls-cert")

@@ -14,14 +14,16 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from pydantic import ValidationError
 
 from teleop_server.errors import MediaError
 from teleop_server.skeleton import CapturedFrame, SkeletonFrame
 from teleop_server.sources import open_source
+from teleop_server.sources.camera_settings import DEFAULT_HFOV_DEG, CameraSettings
 from teleop_server.sources.landmarks import PinholeCamera
 from teleop_server.sources.latest import LatestImage
 from teleop_server.sources.media import VideoReader, parse_media
-from teleop_server.sources.pose_source import DEFAULT_HFOV_DEG, PoseSettings, PoseSource
+from teleop_server.sources.pose_source import PoseSettings, PoseSource
 from teleop_server.sources.stillness import StillnessGate
 from tests import camera_media as media
 
@@ -185,6 +187,8 @@ def test_calibration_waits_for_stillness() -> None:
     assert len(frames) == 10
 
 
-def test_pose_settings_are_checked() -> None:
-    with pytest.raises(MediaError, match="visibility"):
-        PoseSettings(min_visibility=1.5)
+def test_camera_settings_are_checked() -> None:
+    with pytest.raises(ValidationError, match="min_visibility"):
+        CameraSettings(min_visibility=1.5)
+    with pytest.raises(MediaError, match="rate"):
+        PoseSettings(rate_hz=0.0)

@@ -144,8 +144,8 @@ def write_video(path: Path, frames: Iterable[npt.NDArray[np.uint8]], fps: float)
 
 def _video_panel(run_dir: Path, video: Path | None, hfov_deg: float | None, arm: str) -> Any:
     """The video panel of a run from a video (`--video`, or the run's source), else None."""
-    from teleop_server.config import DEFAULT_CAMERA_HFOV_DEG
     from teleop_server.errors import MediaError
+    from teleop_server.sources.camera_settings import DEFAULT_HFOV_DEG, HFOV_RANGE_DEG
     from teleop_server.sources.media import parse_media
     from visual.run_files import FRAMES, SUMMARY
     from visual.video_panel import VideoPanel
@@ -168,9 +168,10 @@ def _video_panel(run_dir: Path, video: Path | None, hfov_deg: float | None, arm:
         raise ValueError(f"--video {video}: not a video file or a folder of images")
     if not (run_dir / FRAMES).exists():
         raise VisualError(f"{run_dir}: no {FRAMES} to find each tick's video frame")
-    hfov = DEFAULT_CAMERA_HFOV_DEG if hfov_deg is None else hfov_deg
-    if not 1.0 <= hfov <= 179.0:
-        raise ValueError("--camera-hfov-deg must be in [1, 179]")
+    hfov = DEFAULT_HFOV_DEG if hfov_deg is None else hfov_deg
+    if not HFOV_RANGE_DEG[0] <= hfov <= HFOV_RANGE_DEG[1]:
+        low, high = HFOV_RANGE_DEG
+        raise ValueError(f"--camera-hfov-deg must be in [{low:g}, {high:g}]")
     return VideoPanel(media, run_dir / FRAMES, hfov_deg=hfov, arm=arm)
 
 

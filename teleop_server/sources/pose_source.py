@@ -26,10 +26,10 @@ import time
 import weakref
 from collections.abc import Iterator
 from dataclasses import dataclass
-from pathlib import Path
 
 from teleop_server.errors import MediaError
 from teleop_server.skeleton import CapturedFrame, SkeletonFrame
+from teleop_server.sources.camera_settings import CameraSettings
 from teleop_server.sources.estimator import PoseEstimator
 from teleop_server.sources.landmarks import PinholeCamera, skeleton_points
 from teleop_server.sources.latest import LatestImage
@@ -37,8 +37,6 @@ from teleop_server.sources.media import CapturedImage, ImageReader, MediaSpec, o
 from teleop_server.sources.preview import PreviewWriter
 
 __all__ = [
-    "DEFAULT_HFOV_DEG",
-    "DEFAULT_MIN_VISIBILITY",
     "PoseSettings",
     "PoseSource",
     "PoseStats",
@@ -46,32 +44,19 @@ __all__ = [
 
 logger = logging.getLogger(__name__)
 
-DEFAULT_HFOV_DEG = 60.0
-"""Horizontal field of view of a typical built-in laptop camera (55-70 degrees; the Kinect's
-colour camera had 62). It scales only the distance to the camera, not sideways steps."""
-DEFAULT_MIN_VISIBILITY = 0.5
-"""BlazePose's visibility is the model's probability that a landmark is in view and not hidden;
-0.5 is its decision boundary (MediaPipe's own drawing uses it)."""
-
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class PoseSettings:
-    """How images become frames: the camera's field of view, the visibility threshold, the
-    rate of a folder of images and where to write the preview image (none)."""
+    """How images become frames: the camera's settings (field of view, visibility threshold,
+    preview image), the rate of a folder of images and whether a file plays in real time."""
 
-    hfov_deg: float = DEFAULT_HFOV_DEG
-    min_visibility: float = DEFAULT_MIN_VISIBILITY
+    camera: CameraSettings = dataclasses.field(default_factory=CameraSettings)
     rate_hz: float = 30.0
-    preview: Path | None = None
     realtime: bool = False
     """A video or folder plays at its own rate, as a camera would: each image is taken at its
     time in the file (its capture time is then), estimated and handed over at once."""
 
     def __post_init__(self) -> None:
-        if not 0.0 <= self.min_visibility <= 1.0:
-            raise MediaError(f"min visibility must be in [0, 1], got {self.min_visibility}")
-        if not 1.0 <= self.hfov_deg <= 179.0:
-            raise MediaError(f"camera field of view must be in [1, 179] deg, got {self.hfov_deg}")
         if not self.rate_hz > 0.0:
             raise MediaError(f"image rate must be positive, got {self.rate_hz}")
 
@@ -105,9 +90,8 @@ class PoseSource:
         self._reader: ImageReader | None = self._open()
         self._estimator = PoseEstimator()
         self._closer = weakref.finalize(self, self._estimator.close)
-        self._preview = (
-            PreviewWriter(self.settings.preview) if self.settings.preview is not None else None
-        )
+        preview = self.settings.camera.preview
+        self._preview = PreviewWriter(preview) if preview is not None else None
 
     def _open(self) -> ImageReader:
         """The medium's reader, once its first image was read (a medium that opens but
@@ -179,13 +163,13 @@ class PoseSource:
         if landmarks is not None:
             height, width = image.rgb.shape[:2]
             camera = PinholeCamera(
-                width_px=width, height_px=height, hfov_deg=self.settings.hfov_deg
+                width_px=width, height_px=height, hfov_deg=self.settings.camera.hfov_deg
             )
-            points = skeleton_points(landmarks, camera, self.settings.min_visibility)
+            points = skeleton_points(landmarks, camera, self.settings.camera.min_visibility)
         if not points:
             stats.without_person += 1
         if self._preview is not None:
-            self._preview.offer(image, landmarks, self.settings.min_visibility)
+            self._preview.offer(image, landmarks, self.settings.camera.min_visibility)
         return CapturedFrame(
             t_s=image.t_s, joints=points, capture_ns=image.capture_ns, estimated_ns=estimated_ns
         )
