@@ -1,12 +1,13 @@
 """`teleop-server`: stream a skeleton source as robot targets to every connected LPC.
 
-    teleop-server --source {synthetic | FILE.jsonl | FILE.bvh} --mode {joints,ik} ...
+    teleop-server --source {synthetic | FILE.jsonl | FILE.bvh | camera[:N] | VIDEO | FOLDER} ...
     teleop-server --config FILE.toml [flags that override it] [--print-config]
     teleop-server convert-bvh IN.bvh OUT.jsonl
 
 Exit codes: 0 done (``--once`` finished, or SIGINT/SIGTERM), 1 the run failed (a source that cannot
-be read, a port in use, a bad host), 2 a usage error (a bad flag or flag value). Errors are one line
-on stderr, never a traceback.
+be read, a port in use, a bad host), 2 a usage error (a bad flag or flag value; a camera that cannot
+be opened, a video or image folder that is missing or cannot be decoded). Errors are one line on
+stderr, never a traceback.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import logging
 import os
 import sys
 from collections.abc import Callable, Sequence
+from typing import cast
 
 from pydantic import ValidationError
 
@@ -27,9 +29,9 @@ from teleop_cli.output import write_stdout
 from teleop_cli.parser import ArgumentParser
 from teleop_cli.signals import interrupt_on_signals, signal_name
 from teleop_server.config import ServerConfig
-from teleop_server.errors import TeleopServerError
+from teleop_server.errors import MediaError, TeleopServerError
 from teleop_server.send_log import FrameLog, SendLog
-from teleop_server.server import FramePipeline, FrameSource, TeleopServer
+from teleop_server.server import FramePipeline, FrameSource, LiveSource, TeleopServer
 
 PROG = "teleop-server"
 EXIT_OK = 0
@@ -142,8 +144,10 @@ def _pipeline(config: ServerConfig) -> FramePipeline:
 
 def _run_server(config: ServerConfig) -> int:
     # Imported here so that `--help` and usage errors stay fast and independent of them.
+    from teleop_server.errors import SourceError
     from teleop_server.nao.pipeline import NaoPipeline
     from teleop_server.sources import open_source
+    from teleop_server.sources.ros2 import Ros2Source, is_ros2_spec
 
     factory, loop_name, note = _loop_factory(config.loop)
     _setup_logging(config.log_level)
@@ -156,6 +160,12 @@ def _run_server(config: ServerConfig) -> int:
     except (ValidationError, ValueError) as exc:
         raise UsageError(f"cannot retarget with these options: {exc}") from exc
 
+    from teleop_server.sources.pose_source import PoseSettings
+
+    pose = PoseSettings(
+        camera=config.camera, rate_hz=config.rate_hz, realtime=config.pace == "realtime"
+    )
+
     def reopen() -> FrameSource:
         return open_source(
             config.source,
@@ -164,16 +174,39 @@ def _run_server(config: ServerConfig) -> int:
             seed=config.seed,
             bvh_mapping=config.bvh_mapping,
             noise_mm=config.noise_mm,
+            pose=pose,
+            calibrate_s=config.camera.calibrate_s,
         )
 
-    source = reopen()
+    source: FrameSource | LiveSource
+    if is_ros2_spec(config.source):
+        source = Ros2Source(
+            config.source,
+            domain_id=config.ros2.ros_domain_id,
+            connect=config.ros2.zenoh_connect,
+            listen=config.ros2.zenoh_listen,
+            config_file=config.ros2.zenoh_config,
+        )
+        try:
+            source.open()  # an unreachable endpoint fails here, at start
+        except SourceError as exc:
+            raise UsageError(str(exc)) from exc
+    else:
+        try:
+            source = reopen()
+        except MediaError as exc:  # the flag names an input that cannot be used: a usage error
+            print(f"{PROG}: error: {exc}", file=sys.stderr)
+            return EXIT_USAGE
     send_log = SendLog(config.send_log) if config.send_log is not None else None
     frame_log = FrameLog(config.frame_log) if config.frame_log is not None else None
     server = TeleopServer(
         config,
         source=source,
         pipeline=pipeline,
-        reopen=reopen,
+        # A camera or video source starts again by itself: no second estimator to load.
+        reopen=(lambda: cast(FrameSource, source))
+        if getattr(source, "blocking", False)
+        else reopen,
         send_log=send_log,
         frame_log=frame_log,
         loop_name=loop_name,

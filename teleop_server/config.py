@@ -14,6 +14,7 @@ the NAO's gestures and its walk are models of their own, nested here (`FilterSet
 from __future__ import annotations
 
 import ipaddress
+import os
 from pathlib import Path
 from typing import Annotated, Literal
 
@@ -23,6 +24,7 @@ from teleop_cli.flags import Flag, Nested
 from teleop_server.filter import FilterSettings
 from teleop_server.nao.gestures import GestureConfig
 from teleop_server.nao.walk import WalkSpeeds
+from teleop_server.sources.camera_settings import CameraSettings
 from teleop_server.wrist import WristSettings
 
 DEFAULT_HOST = "127.0.0.1"
@@ -44,6 +46,45 @@ MAX_RATE_HZ = 100_000.0
 IpNetwork = ipaddress.IPv4Network | ipaddress.IPv6Network
 NAO = "--robot nao"
 """The help section of the NAO stream's flags."""
+CAMERA = "camera and video sources"
+"""The help section of the flags of `--source camera`, a video file or a folder of images."""
+ROS2 = "ROS 2 (--source ros2:TOPIC, over zenoh)"
+"""The help section of the ROS 2 source's flags."""
+
+
+def _ros_domain_id() -> int:
+    """ROS_DOMAIN_ID when it is a number, else 0, as ROS 2 reads it."""
+    text = os.environ.get("ROS_DOMAIN_ID", "").strip()
+    return int(text) if text.isdigit() else 0
+
+
+class Ros2Settings(BaseModel):
+    """Where `--source ros2:TOPIC` meets ROS 2: the zenoh session and the domain (flags of
+    `teleop-server`, its `[ros2]` table; `teleop_server.sources.ros2`)."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    zenoh_connect: Annotated[tuple[str, ...], Flag(metavar="ENDPOINT", repeatable=True)] = Field(
+        default=(),
+        description="join a zenoh router or peer (default: rmw_zenoh's router "
+        "tcp/localhost:7447 unless --zenoh-listen); unreachable at start: an error",
+    )
+    zenoh_listen: Annotated[tuple[str, ...], Flag(metavar="ENDPOINT", repeatable=True)] = Field(
+        default=(), description="be the zenoh peer ROS 2 nodes connect to"
+    )
+    zenoh_config: Annotated[Path | None, Flag(metavar="FILE")] = Field(
+        default=None, description="a zenoh JSON5 configuration (TLS, access control, ...)"
+    )
+    ros_domain_id: Annotated[int, Flag(metavar="N")] = Field(
+        default_factory=_ros_domain_id,
+        ge=0,
+        le=232,
+        description="ROS domain of the command topic (ROS_DOMAIN_ID, else 0)",
+    )
+
+    @property
+    def zenoh_flags_given(self) -> bool:
+        return bool(self.zenoh_connect or self.zenoh_listen or self.zenoh_config is not None)
 
 
 class ServerConfig(BaseModel):
@@ -62,7 +103,12 @@ class ServerConfig(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
     source: str = Field(
-        default="synthetic", min_length=1, description="synthetic, FILE.jsonl or FILE.bvh"
+        default="synthetic",
+        min_length=1,
+        description="synthetic, FILE.jsonl, FILE.bvh, camera, camera:N, a video "
+        "(FILE.mp4 .avi .mkv .mov .webm), a folder of images, or ros2:TOPIC (ROS 2 joint "
+        "commands, std_msgs/Float64MultiArray, e.g. ros2:/position_controller/commands; or a "
+        "skeleton, visualization_msgs/MarkerArray, ros2:/operator/skeleton)",
     )
     robot: Literal["comau", "nao"] = Field(
         default="comau",
@@ -159,6 +205,10 @@ class ServerConfig(BaseModel):
         description="kernel send buffer per client, 0 = OS default",
     )
 
+    camera: Annotated[CameraSettings, Nested(prefix="", group=CAMERA)] = Field(
+        default_factory=CameraSettings
+    )
+
     commands: Annotated[str | None, Flag(metavar="FILE", group=NAO)] = Field(
         default=None,
         description="timed recognised utterances 'T TEXT [@ CONFIDENCE]', - for stdin",
@@ -168,8 +218,22 @@ class ServerConfig(BaseModel):
     )
     walk: Annotated[WalkSpeeds, Nested(prefix="", group=NAO)] = Field(default_factory=WalkSpeeds)
 
+    ros2: Annotated[Ros2Settings, Nested(prefix="", group=ROS2)] = Field(
+        default_factory=Ros2Settings
+    )
+
     @model_validator(mode="after")
     def _consistent(self) -> ServerConfig:
+        ros2 = self.source.startswith("ros2:")
+        if self.ros2.zenoh_flags_given and not ros2:
+            raise ValueError("--zenoh-connect, --zenoh-listen, --zenoh-config need --source ros2:")
+        if ros2 and self.source.rsplit("/", 1)[-1] != "skeleton":
+            if self.robot != "comau" or self.mode != "joints":
+                raise ValueError(
+                    "--source ros2: joint commands are j packets: --robot comau --mode joints"
+                )
+            if self.loop_source or self.once:
+                raise ValueError("--source ros2: is live: no --loop-source, no --once")
         if self.once and self.loop_source:
             raise ValueError("--once and --loop-source exclude each other")
         if self.max_clients is not None and self.wait_clients > self.max_clients:
@@ -181,6 +245,8 @@ class ServerConfig(BaseModel):
             raise ValueError("--noise-mm applies to --source synthetic only")
         if self.commands is not None and self.robot != "nao":
             raise ValueError("--commands applies to --robot nao only")
+        if self.camera.preview is not None and not _is_media(self.source):
+            raise ValueError("--preview applies to a camera, video or image folder source only")
         if self.tls_key is not None and self.tls_cert is None:
             raise ValueError("--tls-key needs --tls-cert")
         return self
@@ -196,3 +262,14 @@ class ServerConfig(BaseModel):
         if isinstance(peer, ipaddress.IPv6Address) and peer.ipv4_mapped is not None:
             peer = peer.ipv4_mapped
         return any(peer in network for network in self.allow)
+
+
+def _is_media(source: str) -> bool:
+    """True when `--source` names a camera, a video file or a folder of images."""
+    from teleop_server.errors import MediaError
+    from teleop_server.sources.media import parse_media
+
+    try:
+        return parse_media(source) is not None
+    except MediaError:
+        return True  # a malformed camera: opening it says what is wrong

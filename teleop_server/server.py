@@ -3,7 +3,10 @@
 One asyncio task produces: it takes the next frame from the source, waits for the frame's
 recorded time (``--pace realtime``: absolute deadlines ``start + (t - t0)`` on the monotonic clock,
 so no drift) or only yields to the loop (``--pace none``), runs the retargeting pipeline, packs the
-packet once and offers the same bytes, with the same ``seq``, to every connected client.
+packet once and offers the same bytes, with the same ``seq``, to every connected client. A source
+whose frames take time to compute (``blocking``: a camera or a video through the pose estimator)
+is iterated in a worker thread (`teleop_server.threaded_frames`); a ``live`` one (a camera, or a
+video played at its own rate) delivers its frames in real time and is not paced again.
 
 Back-pressure: the producer never awaits a client. Each connection (`teleop_server.fanout`) takes
 the bytes into a small transport buffer or its own bounded backlog (``--client-queue``, default
@@ -23,7 +26,7 @@ import socket
 import ssl
 import time
 from collections.abc import Callable, Iterator, Sequence
-from typing import Protocol
+from typing import Protocol, runtime_checkable
 
 from protocol import Mode, pack
 from teleop_server.config import ServerConfig
@@ -33,6 +36,7 @@ from teleop_server.pacing import DeadlineTimer
 from teleop_server.run_summary import ServerSummary, log_summary
 from teleop_server.send_log import FrameLog, SendLog
 from teleop_server.skeleton import SkeletonFrame
+from teleop_server.threaded_frames import source_frames
 
 logger = logging.getLogger(__name__)
 
@@ -54,6 +58,23 @@ class FrameSource(Protocol):
     def frames(self) -> Iterator[SkeletonFrame]: ...
 
 
+@runtime_checkable
+class LiveSource(Protocol):
+    """A source whose items arrive when they arrive (ROS 2): `start` returns their queue, a
+    skeleton frame or a ready packet (mode, six values) each."""
+
+    @property
+    def name(self) -> str: ...
+
+    def start(
+        self, loop: asyncio.AbstractEventLoop
+    ) -> asyncio.Queue[SkeletonFrame | tuple[Mode, tuple[float, ...]]]: ...
+
+    def summary(self) -> str: ...
+
+    def close(self) -> None: ...
+
+
 class FramePipeline(Protocol):
     """What the server needs of the retargeting pipeline: the packets (mode, six values) of one
     frame, in the order they go out; none for a frame without values."""
@@ -72,7 +93,7 @@ class TeleopServer:
         self,
         config: ServerConfig,
         *,
-        source: FrameSource,
+        source: FrameSource | LiveSource,
         pipeline: FramePipeline,
         reopen: Callable[[], FrameSource] | None = None,
         send_log: SendLog | None = None,
@@ -266,6 +287,9 @@ class TeleopServer:
 
     async def _produce(self) -> None:
         await self._enough_clients.wait()
+        if isinstance(self._source, LiveSource):
+            await self._produce_live(self._source)
+            return
         realtime = self.config.pace == "realtime"
         packets_of = self._pipeline.packets
         send_log = self._send_log
@@ -277,17 +301,54 @@ class TeleopServer:
         while True:
             first_t: float | None = None
             prev_t = last_t = 0.0
-            for frame in source.frames():
-                t = frame.t_s
-                if first_t is None:
-                    first_t = t
-                prev_t, last_t = last_t, t
-                if realtime:
-                    await self._sleep_until(start_ns + offset_ns + round((t - first_t) * 1e9))
-                else:
-                    await asyncio.sleep(0)  # let the transports and the listener run
+            # A live source (a camera) delivers its frames in real time: they are not paced.
+            paced = realtime and not getattr(source, "live", False)
+            async with contextlib.aclosing(source_frames(source)) as frames:
+                async for frame in frames:
+                    t = frame.t_s
+                    if first_t is None:
+                        first_t = t
+                    prev_t, last_t = last_t, t
+                    if paced:
+                        await self._sleep_until(start_ns + offset_ns + round((t - first_t) * 1e9))
+                    else:
+                        await asyncio.sleep(0)  # let the transports and the listener run
+                    frame_ns = clock()
+                    packets = packets_of(frame)
+                    if not packets:
+                        self._without_values += 1
+                        continue
+                    for mode, values in packets:
+                        self._packets += 1
+                        data = pack(self._packets, values, mode)
+                        for client in self._fanout:
+                            client.offer(data)
+                        if send_log is not None or frame_log is not None:
+                            sent_ns = clock()
+                            if send_log is not None:
+                                send_log.record(self._packets, frame_ns, sent_ns)
+                            if frame_log is not None:
+                                frame_log.record(self._packets, frame, sent_ns)
+            if not self.config.loop_source or self._reopen is None or first_t is None:
+                return
+            if not getattr(source, "replayable", True):  # a camera that ended
+                return
+            period_s = last_t - prev_t if last_t > prev_t else 1.0 / self.config.rate_hz
+            offset_ns += round((last_t - first_t + period_s) * 1e9)
+            source = self._reopen()
+
+    async def _produce_live(self, source: LiveSource) -> None:
+        """A live source (ROS 2): each item as it arrives, a frame through the pipeline, a
+        packet (a ROS 2 joint command) as it is."""
+        queue = source.start(asyncio.get_running_loop())
+        send_log = self._send_log
+        clock = time.monotonic_ns
+        try:
+            while True:
+                item = await queue.get()
                 frame_ns = clock()
-                packets = packets_of(frame)
+                frame = None if isinstance(item, tuple) else item
+                packets = (item,) if isinstance(item, tuple) else self._pipeline.packets(item)
                 if not packets:
                     self._without_values += 1
                     continue
@@ -298,13 +359,11 @@ class TeleopServer:
                         client.offer(data)
                     if send_log is not None:
                         send_log.record(self._packets, frame_ns, clock())
-                    if frame_log is not None:
-                        frame_log.record(self._packets, frame)
-            if not self.config.loop_source or self._reopen is None or first_t is None:
-                return
-            period_s = last_t - prev_t if last_t > prev_t else 1.0 / self.config.rate_hz
-            offset_ns += round((last_t - first_t + period_s) * 1e9)
-            source = self._reopen()
+                    if self._frame_log is not None and frame is not None:
+                        self._frame_log.record(self._packets, frame)
+        finally:
+            logger.info("%s: %s", source.name, source.summary())
+            source.close()
 
     async def _sleep_until(self, deadline_ns: int) -> None:
         """Wait for an absolute monotonic deadline; records how late the wake-up was."""
