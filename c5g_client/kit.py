@@ -3,7 +3,8 @@ LPC runtime (`lpc.kit.RobotKit`).
 
 What it supplies to the composition root (`lpc.assemble`):
 
-- the description: the profile's name, URDF, six joints, limits and home (the calibration pose);
+- the description: the profile's name, URDF, six joints, their position, velocity, acceleration
+  and jerk limits and home (the calibration pose);
 - the link policy: the Comau's modes (``j`` and ``i``), a backlog drained newest-wins;
 - the robot stand-in: `RobotSim`, the profile's URDF in pybullet, one step a period;
 - the target stage: `JointTargetStage` (IK of an ``i`` pose, the C5G modality, the limits clamp);
@@ -20,8 +21,10 @@ The kit holds no period: the root gives it the loop's `Period` when it builds a 
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from contextlib import AbstractContextManager
 from dataclasses import dataclass
+from pathlib import Path
 
 from c5g_client.config import ClientConfig, ModalityName
 from c5g_client.feedforward import (
@@ -41,7 +44,10 @@ from lpc.components import Interpolator, LinkLike, SimLike, TargetStage
 from lpc.kit import LinkPolicy, Period, RobotDescription, RunExtras, ShadowParts
 from protocol import COMAU_MODES
 
-__all__ = ["MODALITY_BY_NAME", "ComauKit", "describe"]
+__all__ = ["KIT", "MODALITY_BY_NAME", "ComauKit", "describe", "describe_file"]
+
+KIT = "comau"
+"""The kit's name: `c5g-client`'s robot, the tools' ``--robot comau``."""
 
 MODALITY_BY_NAME = {
     ModalityName.ABSOLUTE: Modality.CRCOPEN_POS_ABSOLUTE,
@@ -54,16 +60,30 @@ LINK_POLICY = LinkPolicy(modes=COMAU_MODES)
 
 def describe(profile: RobotProfile | None = None) -> RobotDescription:
     """What a tool needs to know of a Comau arm (`lpc.kit.RobotDescription`; default: the bundled
-    Smart5 SiX)."""
+    Smart5 SiX): bolted to the world, every joint of its URDF driven."""
     profile = profile if profile is not None else load_profile()
     return RobotDescription(
+        kit=KIT,
         name=profile.name,
         urdf_path=profile.urdf_path,
         joint_names=tuple(profile.joint_names),
-        position_min_rad=tuple(float(v) for v in profile.position_min_rad),
-        position_max_rad=tuple(float(v) for v in profile.position_max_rad),
-        home_rad=tuple(float(v) for v in profile.home_rad),
+        position_min_rad=_floats(profile.position_min_rad),
+        position_max_rad=_floats(profile.position_max_rad),
+        max_velocity_rad_s=_floats(profile.max_velocity_rad_s),
+        max_acceleration_rad_s2=_floats(profile.max_acceleration_rad_s2),
+        max_jerk_rad_s3=_floats(profile.max_jerk_rad_s3),
+        home_rad=_floats(profile.home_rad),
     )
+
+
+def describe_file(path: Path | None = None) -> RobotDescription:
+    """`describe` of the profile file at `path` (None: the bundled one); `ProfileError` naming
+    the file and the field when it does not load."""
+    return describe(load_profile(path))
+
+
+def _floats(values: Iterable[float]) -> tuple[float, ...]:
+    return tuple(float(v) for v in values)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

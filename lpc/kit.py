@@ -5,8 +5,9 @@ is a plugin and a URDF). Here the runtime (`lpc`) runs every robot the same way 
 kit, a small object with seven members:
 
 - ``description``: what any tool needs to know of the robot without importing it
-  (`RobotDescription`: its name, URDF, the six joints the loop drives, their position limits and
-  the home pose);
+  (`RobotDescription`: its kit's name, its model, URDF, the six joints the loop drives, their
+  limits and the home pose; the postures of the joints it does not drive (`Postures`) and, for a
+  robot that walks, its floating base (`FloatingBase`) with the CSV columns that record it);
 - ``link_policy``: the packet modes its link accepts and how many bytes it reads in a tick
   (`LinkPolicy`);
 - ``open_sim(period, link=, gui=)``: the robot stand-in of one run, opened (a context manager: the
@@ -38,8 +39,15 @@ from lpc.report import JOINTS
 from protocol import PACKET_SIZE, Mode
 
 __all__ = [
+    "BASE_COLUMNS",
+    "BASE_X_COLUMN",
+    "BASE_YAW_COLUMN",
+    "BASE_Y_COLUMN",
+    "POSTURE_COLUMN",
+    "FloatingBase",
     "LinkPolicy",
     "Period",
+    "Postures",
     "RobotDescription",
     "RobotKit",
     "RunExtras",
@@ -71,24 +79,94 @@ class Period:
         return NS_PER_S / self.ns
 
 
+BASE_X_COLUMN = "base_x"
+BASE_Y_COLUMN = "base_y"
+BASE_YAW_COLUMN = "base_yaw"
+BASE_COLUMNS = (BASE_X_COLUMN, BASE_Y_COLUMN, BASE_YAW_COLUMN)
+"""The trajectory CSV's columns of a floating base, one value per tick: the floor point under
+the robot (m, in the world's floor plane, where it started at 0, 0) and its heading (rad)."""
+POSTURE_COLUMN = "posture"
+"""The trajectory CSV's column of the posture commanded in a tick: an index into
+`Postures.names`."""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Postures:
+    """The joints of the URDF the loop does not drive (the NAO's legs, head, hands): each tick they
+    go towards one of the robot's postures, each joint at its own constant speed, until there.
+
+    The robot starts in the first posture, at its values. The posture commanded in a tick is the
+    run's `POSTURE_COLUMN`. A URDF joint that is neither driven nor named here stays at 0."""
+
+    names: tuple[str, ...]
+    joints_rad: tuple[Mapping[str, float], ...]
+    """Per posture (in the order of `names`): each undriven joint's value."""
+    speed_rad_s: Mapping[str, float]
+    """How fast each undriven joint goes to the posture commanded."""
+
+    def __post_init__(self) -> None:
+        if not self.names or len(set(self.names)) != len(self.names):
+            raise ProfileError(f"postures must have distinct names, got {list(self.names)}")
+        if len(self.joints_rad) != len(self.names):
+            raise ProfileError(f"{len(self.names)} postures but {len(self.joints_rad)} joint sets")
+        joints = set(self.speed_rad_s)
+        for name, values in zip(self.names, self.joints_rad, strict=True):
+            if set(values) != joints:
+                raise ProfileError(f"posture {name} does not name the joints that have a speed")
+            if not all(math.isfinite(v) for v in values.values()):
+                raise ProfileError(f"posture {name} has a value that is not finite")
+        if not all(math.isfinite(v) and v > 0 for v in self.speed_rad_s.values()):
+            raise ProfileError("every posture speed must be positive and finite")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class FloatingBase:
+    """A robot that stands on the floor and walks (the NAO), not one bolted to it.
+
+    Its run records where it is in the CSV (`BASE_COLUMNS`: the floor point under it and its
+    heading) and its stand-in gives the same live (`lpc.components.FloorPoseSource`). Its whole
+    body is placed from that: the base so that `foot_link` stands flat on the floor
+    (`lpc.floor.stand_on_floor`), beside the floor point by the foot's side offset."""
+
+    foot_link: str
+    """The link whose frame is the sole of the foot the robot stands on."""
+
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class RobotDescription:
-    """What a tool needs to know of a robot without importing it: its name, its URDF, the six
-    joints the loop drives (in the packet's and the CSV's order), their position limits and the
-    pose the robot starts in."""
+    """What a tool needs to know of a robot without importing it: which kit it is, its model and
+    URDF, the six joints the loop drives (in the packet's, the CSV's and the state stream's
+    order), their limits, the pose it starts in, and the rest of its body (`Postures`,
+    `FloatingBase`)."""
 
+    kit: str
+    """The kit's name (``comau``, ``nao``): the tools' ``--robot`` and the report's ``robot``."""
     name: str
+    """The robot's model, the report's ``profile``."""
     urdf_path: Path
     joint_names: tuple[str, ...]
     position_min_rad: tuple[float, ...]
     position_max_rad: tuple[float, ...]
+    max_velocity_rad_s: tuple[float, ...]
+    """The fastest the loop moves each joint."""
+    max_acceleration_rad_s2: tuple[float, ...]
+    """``inf``: the robot's motion starts and stops at once (the NAO's constant speed)."""
+    max_jerk_rad_s3: tuple[float, ...]
+    """``inf``: acceleration-limited motion."""
     home_rad: tuple[float, ...]
+    postures: Postures | None = None
+    """The undriven joints' postures; None: the loop drives every joint of the URDF."""
+    floating_base: FloatingBase | None = None
+    """None: the robot is fixed to the world at its URDF's root."""
 
     def __post_init__(self) -> None:
         for what, values in (
             ("joint_names", self.joint_names),
             ("position_min_rad", self.position_min_rad),
             ("position_max_rad", self.position_max_rad),
+            ("max_velocity_rad_s", self.max_velocity_rad_s),
+            ("max_acceleration_rad_s2", self.max_acceleration_rad_s2),
+            ("max_jerk_rad_s3", self.max_jerk_rad_s3),
             ("home_rad", self.home_rad),
         ):
             if len(values) != JOINTS:
@@ -104,6 +182,16 @@ class RobotDescription:
                 raise ProfileError(f"{self.name}: joint {name} limits [{lower}, {upper}]")
             if not lower <= home <= upper:
                 raise ProfileError(f"{self.name}: joint {name} home {home} is outside its limits")
+        if not all(math.isfinite(v) and v > 0 for v in self.max_velocity_rad_s):
+            raise ProfileError(f"{self.name}: every max velocity must be positive and finite")
+        for what, values in (
+            ("max_acceleration_rad_s2", self.max_acceleration_rad_s2),
+            ("max_jerk_rad_s3", self.max_jerk_rad_s3),
+        ):
+            if not all(v > 0 for v in values):  # inf is allowed, NaN is not
+                raise ProfileError(f"{self.name}: every {what} must be positive")
+        if self.postures is not None and set(self.postures.speed_rad_s) & set(self.joint_names):
+            raise ProfileError(f"{self.name}: a driven joint is also in the postures")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -4,8 +4,9 @@ post-mortems. Written after the run, never from inside a tick.
 The report's keys are a contract (`REPORT_KEYS`, `PACKET_KEYS`, `LINK_KEYS`); extra keys are
 added beside them: ``packets.ik_unreachable`` and ``packets.clamped`` (sub-counts, see below),
 ``exec_parts_us`` (per-part execution time), ``post_mortem``, ``interpolator``, ``profile``,
-``tracking_error_rad``, ``notes``, ``link.connect_failures`` (connect attempts that failed), and
-a robot kit's own counts and sections (`lpc.kit.RunExtras`; the Comau's ``packets.ik_brought_back``
+``robot`` (the kit's name: the tools read a run's robot from it), ``tracking_error_rad``,
+``notes``, ``link.connect_failures`` (connect attempts that failed), and a robot kit's own
+counts and sections (`lpc.kit.RunExtras`; the Comau's ``packets.ik_brought_back``
 and ``ik_brought_back``: poses brought back into the workspace, counted by distance).
 
 Packet accounting as the loop keeps it: ``received = applied + superseded + stale + ignored +
@@ -139,6 +140,8 @@ class RunSummary:
     post_mortems: Sequence[PostMortem]
     interpolator: str
     profile: str
+    robot: str = ""
+    """The robot kit's name (``comau``, ``nao``: `lpc.kit.RobotDescription.kit`)."""
     notes: Sequence[str] = field(default_factory=tuple)
     sections: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
     """More report sections by name (``override``, ``state_stream``)."""
@@ -182,6 +185,7 @@ def build_report(summary: RunSummary) -> dict[str, Any]:
         "exec_parts_us": {name: percentiles_us(tr.part_ns[:, i]) for i, name in enumerate(PARTS)},
         "interpolator": summary.interpolator,
         "profile": summary.profile,
+        "robot": summary.robot,
         "tracking_error_rad": {"max_abs_cmd_minus_meas": [float(x) for x in tracking]},
         "post_mortem": [pm.as_dict() for pm in summary.post_mortems],
         "recorded_ticks": len(tr),

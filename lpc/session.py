@@ -208,6 +208,7 @@ def run(assembled: Assembled[SimT, StageT], *, prog: str) -> int:
         scheduling=ran.scheduling,
         interpolator=extras.interpolator,
         profile=assembled.description.name,
+        robot=assembled.description.kit,
         notes=(ran.verdict.message,),
         more_packets=extras.packets,
         more_sections=extras.sections,

@@ -32,6 +32,7 @@ def summarize(
     scheduling: Mapping[str, object] | None = None,
     interpolator: str = "",
     profile: str = "",
+    robot: str = "",
     notes: Sequence[str] = (),
     more_packets: Mapping[str, int] | None = None,
     more_sections: Mapping[str, Mapping[str, Any]] | None = None,
@@ -88,6 +89,7 @@ def summarize(
         post_mortems=tuple(post_mortems),
         interpolator=interpolator,
         profile=profile,
+        robot=robot,
         notes=tuple(all_notes),
         sections={**_sections(loop, t0_ns + duration_ns), **(more_sections or {})},
     )

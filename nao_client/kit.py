@@ -4,7 +4,9 @@
 What it supplies to the composition root (`lpc.assemble`):
 
 - the description: the profile's name and URDF, the six arm joints of the ``a`` packet
-  (`ARM_JOINTS`), their limits from the URDF and the crouch posture's values as home;
+  (`ARM_JOINTS`), their limits from the URDF, their constant speeds and the crouch posture's
+  values as home; every other joint's crouch and stand values and posture speeds
+  (`lpc.kit.Postures`), and the floating base on the left sole (`lpc.kit.FloatingBase`);
 - the link policy: NAO's modes (``a``, ``w``; a Comau stream is a bad mode and drops the link)
   and one packet a tick, so that every packet is applied in turn: with the LPC's newest-wins
   rule an ``a`` of the next frame could supersede a ``w`` read in the same tick and lose a walk
@@ -15,48 +17,85 @@ What it supplies to the composition root (`lpc.assemble`):
 - the dry tick's shadow parts: a second stage whose walk commands go nowhere, and a second
   interpolator;
 - the report's extras: ``packets.walk_rejected``, the ``nao`` section (walk timeouts, posture,
-  the base's final pose, the arms' speeds) and the CSV's walk and base columns (`BASE_COLUMNS`).
+  the base's final pose, the arms' speeds) and the CSV's walk and base columns
+  (`nao_client.sim.WALK_COLUMNS`).
 
 The kit holds no period: the root gives it the loop's `Period` when it builds a part.
 """
 
 from __future__ import annotations
 
+import math
 from contextlib import AbstractContextManager
 from dataclasses import dataclass
+from pathlib import Path
 
 from lpc.components import Interpolator, LinkLike
-from lpc.kit import LinkPolicy, Period, RobotDescription, RunExtras, ShadowParts
+from lpc.kit import (
+    FloatingBase,
+    LinkPolicy,
+    Period,
+    Postures,
+    RobotDescription,
+    RunExtras,
+    ShadowParts,
+)
 from nao_client.config import DEFAULT_WALK_TIMEOUT_S, NaoClientConfig
 from nao_client.motion import ConstantSpeedInterpolator
-from nao_client.profile import ARM_JOINTS, NaoProfile, load_nao_profile
+from nao_client.profile import ARM_JOINTS, POSTURES, NaoProfile, load_nao_profile
 from nao_client.sim import NaoSim
 from nao_client.target import NaoTargetStage
 from protocol import NAO_MODES, PACKET_SIZE
 
-__all__ = ["INTERPOLATOR", "LINK_POLICY", "NaoKit", "describe"]
+__all__ = ["INTERPOLATOR", "KIT", "LINK_POLICY", "NaoKit", "describe", "describe_file"]
+
+KIT = "nao"
+"""The kit's name: `nao-client`'s robot, the tools' ``--robot nao``."""
 
 INTERPOLATOR = "constant-speed"
 """The report's ``interpolator`` of a NAO run."""
 LINK_POLICY = LinkPolicy(modes=NAO_MODES, max_bytes_per_tick=PACKET_SIZE)
-HOME_POSTURE = "crouch"
-"""NAO starts crouched (paper V): its arms start at this posture's values."""
+HOME_POSTURE = POSTURES[0]
+"""NAO starts crouched (paper V): its arms start at this posture's values (the first posture is
+the one a robot starts in, `lpc.kit.Postures`)."""
 
 
 def describe(profile: NaoProfile | None = None) -> RobotDescription:
     """What a tool needs to know of the NAO the loop drives (`lpc.kit.RobotDescription`; default:
-    the bundled NAO)."""
+    the bundled NAO): its six arm joints, moved at their constant speeds (so without an
+    acceleration limit), every other joint in the crouch or the stand posture, and its floating
+    base standing on the left sole."""
     profile = profile if profile is not None else load_nao_profile()
     lower, upper = profile.arm_limits_rad()
     home = profile.posture_rad(HOME_POSTURE)
+    undriven = [j for j in profile.joints if j.name not in ARM_JOINTS]
+    values = [profile.posture_rad(p) for p in POSTURES]
     return RobotDescription(
+        kit=KIT,
         name=profile.name,
         urdf_path=profile.urdf,
         joint_names=ARM_JOINTS,
         position_min_rad=tuple(float(v) for v in lower),
         position_max_rad=tuple(float(v) for v in upper),
+        max_velocity_rad_s=tuple(float(v) for v in profile.arm_speed_rad_s()),
+        max_acceleration_rad_s2=(math.inf,) * len(ARM_JOINTS),
+        max_jerk_rad_s3=(math.inf,) * len(ARM_JOINTS),
         home_rad=tuple(home[name] for name in ARM_JOINTS),
+        postures=Postures(
+            names=POSTURES,
+            joints_rad=tuple({j.name: posture[j.name] for j in undriven} for posture in values),
+            speed_rad_s={
+                j.name: profile.posture_speed_fraction * j.velocity_rad_s for j in undriven
+            },
+        ),
+        floating_base=FloatingBase(foot_link=profile.sole_link),
     )
+
+
+def describe_file(path: Path | None = None) -> RobotDescription:
+    """`describe` of the profile file at `path` (None: the bundled one); `NaoProfileError`
+    naming the file and the field when it does not load."""
+    return describe(load_nao_profile(path))
 
 
 class _NoWalk:

@@ -36,6 +36,7 @@ BUNDLED_PROFILE = Path(__file__).resolve().parent / "robots" / "nao.json"
 ARM_JOINTS: tuple[str, ...] = ARM_VALUE_NAMES
 """The joints of an `a` packet's six values, in order."""
 POSTURES = ("crouch", "stand")
+"""The two postures, by the index of a run's ``posture`` column (0 crouch, 1 stand)."""
 
 FloatArray = npt.NDArray[np.float64]
 

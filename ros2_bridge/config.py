@@ -9,6 +9,7 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
+from kits import RobotName
 from ros2_wire.rmw_zenoh import NodeName
 from teleop_cli.flags import Flag
 
@@ -54,7 +55,7 @@ class BridgeConfig(BaseModel):
     arm: Literal["left", "right"] = Field(
         default="left", description="the operator's driving arm, red in the skeleton"
     )
-    robot: Literal["comau", "nao"] = Field(
+    robot: RobotName = Field(
         default="comau", description="the robot of the state stream (joint names, URDF)"
     )
     namespace: Annotated[str, Flag(metavar="NS")] = Field(

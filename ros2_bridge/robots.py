@@ -3,7 +3,8 @@
 A robot is a choice (``--robot``), not code in the bridge: the runtime's kit interface gives what a
 tool needs to know of a robot without running it (`lpc.kit.RobotDescription`: its name, URDF and
 the six joints the loop drives, in the state stream's order). ``comau`` is ``c5g-client``'s kit,
-``nao`` is ``nao-client``'s (its six arm joints; the rest of the NAO stays at zero in ``/tf``).
+``nao`` is ``nao-client``'s (its six arm joints; the rest of the NAO in its posture and its base
+on the floor where the state stream's version 2 messages put them, in ``/tf``).
 Both URDFs draw their links with primitives, so Foxglove and RViz need no mesh files.
 """
 
@@ -11,17 +12,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING
 
+from kits import ROBOTS as ROBOTS
+from kits import RobotName
 from ros2_bridge.errors import BridgeError
 
 if TYPE_CHECKING:
     from lpc.kit import RobotDescription
 
 __all__ = ["ROBOTS", "RobotKit", "robot_kit"]
-
-RobotName = Literal["comau", "nao"]
-ROBOTS: tuple[RobotName, ...] = ("comau", "nao")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -40,19 +40,14 @@ class RobotKit:
 
 
 def robot_kit(name: RobotName) -> RobotKit:
-    """The kit of `name` from its client's kit description; BridgeError when it cannot load."""
-    from lpc.errors import ProfileError
+    """The kit of `name` from its client's kit description (`kits.describe`); BridgeError when
+    it cannot load."""
+    from kits import describe
+    from lpc.errors import LpcError
 
     try:
-        if name == "nao":
-            from nao_client.kit import describe as describe_nao
-
-            description = describe_nao()
-        else:
-            from c5g_client.kit import describe as describe_comau
-
-            description = describe_comau()
-    except ProfileError as exc:
+        description = describe(name)
+    except LpcError as exc:
         raise BridgeError(str(exc)) from exc
     return RobotKit(
         name=name,
