@@ -9,9 +9,11 @@ periods.
 
 What the root builds, in this order: the state stream (``--state-port``; opened first, so that a
 port in use is a `ConfigError` before the robot loads), the link (with the kit's `LinkPolicy`),
-the robot stand-in (``kit.open_sim``), the target stage and the interpolator (the kit's), the
-timer, the dry tick (``kit.make_shadow``: every robot gets one), the loop, and the run's real-time
-settings (`RealtimeSettings`, for `lpc.session.run`).
+the robot stand-in (``kit.open_sim``; a stand-in with a floating base,
+`lpc.components.FloorPoseSource`, has its floor pose bound to the state stream, whose messages are
+then version 2), the target stage and the interpolator (the kit's), the timer, the dry tick
+(``kit.make_shadow``: every robot gets one), the loop, and the run's real-time settings
+(`RealtimeSettings`, for `lpc.session.run`).
 
 A part given to `assemble` replaces the one the root would build (a scripted link, a fake clock, a
 robot stand-in that takes a scripted time); what the root opened, it closes
@@ -30,7 +32,7 @@ from dataclasses import dataclass
 from typing import Generic
 
 from lpc.clock import Clock
-from lpc.components import Interpolator, LinkLike
+from lpc.components import FloorPoseSource, Interpolator, LinkLike
 from lpc.config import LoopClientConfig
 from lpc.kit import Period, RobotDescription, RobotKit, RunExtras, SimT, StageT
 from lpc.link import Link
@@ -149,6 +151,8 @@ def assemble(
             link = real_link
         if sim is None:
             sim = resources.enter_context(robot.open_sim(period, link=link, gui=config.gui))
+        if state is not None and isinstance(sim, FloorPoseSource):
+            state.bind_floor(sim.floor_pose)  # a floating base: version 2 messages carry it
         stage = stage if stage is not None else robot.make_stage(sim)
         interpolator = interpolator if interpolator is not None else robot.make_interpolator(period)
         timer = PeriodicTimer(period.ns, spin_ns=config.spin_ns, clock=clock)

@@ -14,7 +14,7 @@ the target in force, clamped into the joint limits.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Protocol
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 import numpy.typing as npt
@@ -98,6 +98,21 @@ class SimLike(Protocol):
     def step(self) -> None: ...
 
     def read_positions(self, out: FloatArray) -> object: ...
+
+
+FLOOR_POSE_SIZE = 4
+"""`FloorPoseSource.floor_pose`: x (m), y (m), yaw (rad), posture index."""
+
+
+@runtime_checkable
+class FloorPoseSource(Protocol):
+    """A stand-in of a robot with a floating base (`lpc.kit.FloatingBase`): where it is now.
+
+    ``floor_pose`` is a live (4,) float64 array the stand-in rewrites in `step`: the floor point
+    under the robot x, y (m), its heading (rad) and the posture commanded (an index into the
+    kit's `Postures.names`). The state stream sends it (`lpc.state_server.StateServer`)."""
+
+    floor_pose: FloatArray
 
 
 class TargetStage(Protocol):

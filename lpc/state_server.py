@@ -1,5 +1,9 @@
 """The LPC's state stream (`c5g-client --state-port N`): observers connect, get the tick's state
-(`protocol.state`, 235 bytes) at ``--state-rate-hz``, and may send override messages back.
+(`protocol.state`: 235 bytes, version 1; 260 bytes, version 2, for a robot whose stand-in has a
+floating base, `bind_floor`) at ``--state-rate-hz``, and may send override messages back.
+
+The modality byte is the target stage's C5G modality; a stage with another name (the NAO's,
+which has none) sends ``NONE``.
 
 Polled from the tick, never blocking, with bounded work:
 
@@ -32,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from lpc.components import FLOOR_POSE_SIZE
 from lpc.errors import ConfigError
 from lpc.override import OverrideInForce
 from protocol.errors import FramingError
@@ -57,6 +62,7 @@ RECV_BYTES_PER_POLL = 4096
 # Reads of an observer's unread overrides when its stream ends: 64 KiB at most, then the close.
 CLOSE_DRAIN_READS = 16
 _MODALITY_CODE = {m.name: int(m) for m in StateModality}
+_NO_MODALITY = int(StateModality.NONE)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -125,6 +131,7 @@ class StateServer:
         self._poller = select.poll()
         self._listener_fd = -1
         self._packer = StatePacker()
+        self._floor: FloatArray | None = None
         self._recv_buffer = bytearray(RECV_BYTES_PER_POLL)
         self._recv_view = memoryview(self._recv_buffer)
         self._next_key = 1
@@ -202,6 +209,20 @@ class StateServer:
         tick)."""
         self._arrays = (measured_rad, commanded_rad, velocity_rad_s, target_rad)
 
+    def bind_floor(self, floor_pose: FloatArray) -> None:
+        """The robot stand-in's live floor pose (`lpc.components.FloorPoseSource`: x, y, yaw,
+        posture), read on every publish: from now on the messages are version 2 (before the run:
+        an observer's stream is one version)."""
+        if floor_pose.shape != (FLOOR_POSE_SIZE,):
+            raise ConfigError(f"a floor pose has {FLOOR_POSE_SIZE} values, not {floor_pose.shape}")
+        self._floor = floor_pose
+        self._packer = StatePacker(floor=True)
+
+    @property
+    def version(self) -> int:
+        """The version of the messages sent (`protocol.state`)."""
+        return self._packer.version
+
     def poll(
         self,
         tick: int,
@@ -222,7 +243,7 @@ class StateServer:
                     tick=tick,
                     release_ns=release_ns,
                     seq=seq,
-                    modality=_MODALITY_CODE.get(modality, 0),
+                    modality=_MODALITY_CODE.get(modality, _NO_MODALITY),
                     flags=flags,
                     override_pct=self.override.pct,
                     deadline_misses=deadline_misses,
@@ -230,6 +251,7 @@ class StateServer:
                     commanded_rad=commanded,
                     velocity_rad_s=velocity,
                     target_rad=target,
+                    floor_pose=self._floor,
                 ),
                 now_ns,
             )

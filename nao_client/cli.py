@@ -10,8 +10,10 @@ The link accepts only NAO's modes (``a``, ``w``): a Comau stream is a bad mode a
 link. It reads at most one packet a tick, so every packet is applied in turn: with the LPC's
 newest-wins rule an ``a`` of the next frame could supersede a ``w`` read in the same tick and lose
 a walk command. The CSV's ``target/cmd/meas_1..6`` are the six arm joints of the ``a`` packet,
-followed by the walk command in force and the base's pose on the floor (`BASE_COLUMNS`). The state
-stream's six joints are the same six arm joints.
+followed by the walk command in force and the base's pose on the floor
+(`nao_client.sim.WALK_COLUMNS`). The state stream's six joints are the same six arm joints; its
+messages are version 2, which adds the floating base (the floor point, heading and posture:
+docs/wire-format.md).
 
 Exit status: the LPC's (`lpc.outcome`): 0 the link was up at the end, 2 a usage or
 configuration error (one line on stderr, before the run starts), 3 never connected, 4 the link

@@ -12,10 +12,12 @@ Every period (`step`):
    crouched or moving-posture NAO does not walk. No `w` packet for `walk_timeout_s` (two of the
    server's one-second repeats and a half) or the link down: the velocity becomes 0;
 3. the base is put where the feet are flat on the floor at that point (the torso leans as the
-   legs fold: the crouch is lower and leans forwards).
+   legs fold: the crouch is lower and leans forwards; `lpc.floor.stand_on_floor`, which the
+   tools that replay a run use too).
 
 `read_positions` gives the six arm joints' measured angles. Each tick's walk command and base pose
-go into a preallocated record (`BaseRecord`) for the trajectory CSV.
+go into a preallocated record (`BaseRecord`) for the trajectory CSV, and the base pose into the
+live `floor_pose` the state stream sends (`lpc.components.FloorPoseSource`).
 """
 
 from __future__ import annotations
@@ -28,9 +30,11 @@ import numpy as np
 import numpy.typing as npt
 
 from lpc.bullet import PhysicsClientOwner, pybullet
+from lpc.floor import stand_on_floor
+from lpc.kit import BASE_COLUMNS, POSTURE_COLUMN
 from nao_client.config import DEFAULT_WALK_TIMEOUT_S
 from nao_client.errors import NaoConfigError, NaoProfileError
-from nao_client.profile import ARM_JOINTS, NaoProfile
+from nao_client.profile import ARM_JOINTS, POSTURES, NaoProfile
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -44,8 +48,9 @@ PEAK_EFFORT_FACTOR = 3.0
 POSTURE_REACHED_RAD = 1e-3
 """Legs within this of the stand posture count as standing (walking may start)."""
 RECORD_GROWTH_TICKS = 4096
-BASE_COLUMNS = ("walk_vx", "walk_vy", "walk_omega", "posture", "base_x", "base_y", "base_yaw")
-"""The extra trajectory CSV columns of a NAO run (m/s, rad/s, 0/1, m, rad)."""
+WALK_COLUMNS = ("walk_vx", "walk_vy", "walk_omega", POSTURE_COLUMN, *BASE_COLUMNS)
+"""The extra trajectory CSV columns of a NAO run (m/s, rad/s, 0 crouch / 1 stand, then the
+floating base's `lpc.kit.BASE_COLUMNS`: m, m, rad)."""
 GUI_CAMERA = {"cameraDistance": 1.2, "cameraYaw": 30.0, "cameraPitch": -20.0}
 
 
@@ -119,9 +124,7 @@ class NaoSim(PhysicsClientOwner):
         self._kp = [POSITION_GAIN] * len(names)
         self._kd = [VELOCITY_GAIN] * len(names)
         self._zero = [0.0] * len(names)
-        self._postures = {
-            p: np.array([profile.posture_rad(p)[n] for n in names]) for p in ("crouch", "stand")
-        }
+        self._postures = {p: np.array([profile.posture_rad(p)[n] for n in names]) for p in POSTURES}
         self._posture_step = np.array(
             [profile.posture_speed_fraction * j.velocity_rad_s * period_s for j in profile.joints]
         )
@@ -147,7 +150,9 @@ class NaoSim(PhysicsClientOwner):
         self.x_m = 0.0
         self.y_m = 0.0
         self.yaw_rad = 0.0
-        self._record = np.zeros((RECORD_GROWTH_TICKS, len(BASE_COLUMNS)))
+        self.floor_pose = np.zeros(4)
+        """Live: x (m), y (m), yaw (rad), posture commanded (0 crouch, 1 stand); after `step`."""
+        self._record = np.zeros((RECORD_GROWTH_TICKS, len(WALK_COLUMNS)))
         self._recorded = 0
         self._place_base()
 
@@ -230,34 +235,18 @@ class NaoSim(PhysicsClientOwner):
         row[0], row[1], row[2] = vx, vy, omega
         row[3] = 1.0 if self.standing_commanded else 0.0
         row[4], row[5], row[6] = self.x_m, self.y_m, self.yaw_rad
+        self.floor_pose[:] = row[4], row[5], row[6], row[3]
         self._recorded = k + 1
 
     def _place_base(self) -> None:
         """Put the base where the sole is flat on the floor under the walk's floor point."""
-        client = self._client
-        base_pos, base_orn = pybullet.getBasePositionAndOrientation(
-            self._body, physicsClientId=client
-        )
-        sole = pybullet.getLinkState(
-            self._body, self._sole, computeForwardKinematics=1, physicsClientId=client
-        )
-        inv_pos, inv_orn = pybullet.invertTransform(base_pos, base_orn)
-        rel_pos, rel_orn = pybullet.multiplyTransforms(inv_pos, inv_orn, sole[4], sole[5])
-        yaw = self.yaw_rad
-        heading = pybullet.getQuaternionFromEuler((0.0, 0.0, yaw))
-        offset = rel_pos[1]  # the sole's side offset from the middle of the feet
-        sole_pos = (self.x_m - math.sin(yaw) * offset, self.y_m + math.cos(yaw) * offset, 0.0)
-        back_pos, back_orn = pybullet.invertTransform(rel_pos, rel_orn)
-        new_pos, new_orn = pybullet.multiplyTransforms(sole_pos, heading, back_pos, back_orn)
-        pybullet.resetBasePositionAndOrientation(
-            self._body, new_pos, new_orn, physicsClientId=client
-        )
+        stand_on_floor(self._client, self._body, self._sole, self.x_m, self.y_m, self.yaw_rad)
 
     # -- after the run ---------------------------------------------------------------------------
     def base_record(self) -> BaseRecord:
         """The per-tick walk command and base pose (one row per `step`)."""
         rows = self._record[: self._recorded]
-        return BaseRecord(columns={n: rows[:, i].copy() for i, n in enumerate(BASE_COLUMNS)})
+        return BaseRecord(columns={n: rows[:, i].copy() for i, n in enumerate(WALK_COLUMNS)})
 
     def torso_height_m(self) -> float:
         pos, _ = pybullet.getBasePositionAndOrientation(self._body, physicsClientId=self._client)

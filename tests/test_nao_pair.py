@@ -16,7 +16,13 @@ import pytest
 from lpc.outcome import EXIT_LINK_LOST, EXIT_OK
 from lpc.report import read_trajectory
 from nao_client.profile import ARM_JOINTS, load_nao_profile
-from protocol.state import OverrideMessage, StateMessage, encode_override, state_reader
+from protocol.state import (
+    OverrideMessage,
+    StateMessage,
+    StateModality,
+    encode_override,
+    state_reader,
+)
 from tests.conftest import ProcessGroup, free_port
 from tests.test_two_processes import SERVER_START_TIMEOUT_S, wait_for_listener
 
@@ -61,6 +67,7 @@ def test_nao_server_and_client_as_two_processes(
     assert p["applied"] > 100
     assert report["link"]["connects"] == 1
     assert report["modality"] == "NAO"
+    assert report["robot"] == "nao" and report["profile"] == "NAO H25 V5"
     assert report["period_s"] == PERIOD_S
     assert report["faults"] == []
 
@@ -193,3 +200,8 @@ def test_the_nao_client_streams_its_state_and_takes_an_override(
     assert np.ptp(measured, axis=0).max() > 0.05  # the arms moved with the operator's
     assert messages[-1].link_up and not messages[-1].faulted
     assert messages[-1].override_pct == 50.0
+    # The NAO has no C5G modality, and a floating base: version 2 messages with its floor pose.
+    assert {m.modality for m in messages} == {StateModality.NONE}
+    floors = [m.floor for m in messages]
+    assert all(f is not None for f in floors)
+    assert floors[0] is not None and floors[0].posture == 0  # crouched at start (paper V)

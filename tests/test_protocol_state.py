@@ -15,6 +15,8 @@ from protocol.errors import FramingError, ProtocolError
 from protocol.state import (
     OVERRIDE_SIZE,
     STATE_SIZE,
+    STATE_V2_SIZE,
+    FloorPose,
     InvalidMessageError,
     MessageSizeError,
     OverrideMessage,
@@ -66,6 +68,68 @@ def test_state_layout_byte_by_byte() -> None:
     assert struct.unpack_from("<6d", data, 91)[0] == 0.11
     assert struct.unpack_from("<6d", data, 139)[0] == 0.5
     assert struct.unpack_from("<6d", data, 187)[0] == 0.3
+
+
+def test_version_2_is_version_1_then_the_floor_pose() -> None:
+    """A robot with a floating base: the same 235 bytes (its version byte 2), then x, y, yaw and
+    the posture; a Comau message is the same bytes as before version 2 existed."""
+    floor = FloorPose(x_m=0.25, y_m=-1.5, yaw_rad=0.75, posture=1)
+    plain = make_state(modality=StateModality.NONE)
+    data = encode_state(make_state(modality=StateModality.NONE, floor=floor))
+    assert len(data) == STATE_V2_SIZE == 260
+    assert data[0] == 2 and data[1] == 255  # version 2, modality NONE
+    assert data[1:STATE_SIZE] == encode_state(plain)[1:]
+    assert struct.unpack_from("<dddB", data, STATE_SIZE) == (0.25, -1.5, 0.75, 1)
+    assert decode_state(data) == make_state(modality=StateModality.NONE, floor=floor)
+    assert encode_state(make_state())[0] == 1  # no floor pose: version 1, 235 bytes
+
+
+def test_the_reader_takes_both_versions_in_one_stream_byte_by_byte() -> None:
+    floor = FloorPose(x_m=1.0, y_m=2.0, yaw_rad=-3.0, posture=0)
+    messages = [make_state(1), make_state(2, floor=floor), make_state(3)]
+    reader = state_reader()
+    out = []
+    for byte in b"".join(encode_state(m) for m in messages):
+        reader.feed(bytes([byte]))
+        if (got := reader.next_message()) is not None:
+            out.append(got)
+    assert out == messages
+
+
+def test_a_bad_floor_pose_is_invalid_and_the_stream_stays_aligned() -> None:
+    data = bytearray(encode_state(make_state(floor=FloorPose(x_m=0.0, y_m=0.0, yaw_rad=0.0))))
+    struct.pack_into("<d", data, STATE_SIZE + 8, math.inf)
+    reader = state_reader()
+    reader.feed(bytes(data) + encode_state(make_state(2)))
+    with pytest.raises(InvalidMessageError, match="y_m"):
+        reader.next_message()
+    assert reader.next_message() == make_state(2)
+    with pytest.raises(InvalidMessageError):
+        FloorPose(x_m=0.0, y_m=0.0, yaw_rad=0.0, posture=256)
+    with pytest.raises(MessageSizeError):
+        decode_state(bytes(data[:STATE_SIZE]))  # a version 2 message cut to version 1's size
+
+
+def test_the_packer_writes_version_2_with_the_floor_pose_as_encode_does() -> None:
+    floor = FloorPose(x_m=0.125, y_m=-0.5, yaw_rad=1.25, posture=1)
+    message = make_state(modality=StateModality.NONE, floor=floor)
+    packer = StatePacker(floor=True)
+    view = packer.pack(
+        tick=message.tick,
+        release_ns=message.release_ns,
+        seq=message.seq,
+        modality=int(message.modality),
+        flags=message.flags,
+        override_pct=message.override_pct,
+        deadline_misses=message.deadline_misses,
+        measured_rad=np.array(message.measured_rad),
+        commanded_rad=np.array(message.commanded_rad),
+        velocity_rad_s=np.array(message.velocity_rad_s),
+        target_rad=np.array(message.target_rad),
+        floor_pose=np.array([0.125, -0.5, 1.25, 1.0]),
+    )
+    assert packer.version == 2
+    assert bytes(view) == encode_state(message)
 
 
 def test_override_layout_byte_by_byte() -> None:
@@ -148,6 +212,14 @@ def test_out_of_range_override_is_rejected_and_the_stream_stays_aligned(pct: flo
     with pytest.raises(InvalidMessageError):
         reader.next_message()
     assert reader.next_message() == OverrideMessage(seq=2, override_pct=50.0)
+
+
+def test_an_unknown_state_version_breaks_the_reader_at_its_first_byte() -> None:
+    reader = state_reader()
+    reader.feed(b"\x03")
+    with pytest.raises(UnknownVersionError, match="state version 3 is not 1 or 2") as info:
+        reader.next_message()
+    assert info.value.version == 3 and reader.broken
 
 
 def test_unknown_version_breaks_the_reader() -> None:

@@ -98,6 +98,30 @@ def test_an_observer_gets_the_state_at_the_rate(server: StateServer) -> None:
     assert server.messages_sent == 4
 
 
+def test_a_floating_base_sends_version_2_and_a_robot_without_modality_none(
+    server: StateServer,
+) -> None:
+    """A stand-in's live floor pose bound (the NAO's): every message is version 2 with the
+    pose as it was at the publish; a stage that is no C5G modality (the NAO's) sends NONE."""
+    floor = np.array([0.0, 0.0, 0.0, 0.0])
+    server.bind_floor(floor)
+    assert server.version == 2
+    with connect(server) as sock:
+        k = ticks_until(server, 0, lambda: server.observers == 1)
+        start = k + (-k % 5)
+        for n in range(start, start + 10):
+            floor[:] = (0.01 * n, -0.02 * n, 0.1, 1.0 if n >= start + 5 else 0.0)
+            server.poll(n, n * PERIOD_NS, n * PERIOD_NS, 9, "NAO", FLAG_LINK_UP, 0)
+        states = read_states(sock, 2)
+    assert [s.modality for s in states] == [StateModality.NONE] * 2
+    first, second = (s.floor for s in states)
+    assert first is not None and second is not None
+    assert (first.x_m, first.y_m, first.posture) == (0.01 * start, -0.02 * start, 0)
+    assert (second.x_m, second.posture) == (0.01 * (start + 5), 1)
+    with pytest.raises(ConfigError):
+        server.bind_floor(np.zeros(3))
+
+
 def test_observers_beyond_the_bound_are_refused(server: StateServer) -> None:
     socks = [connect(server) for _ in range(3)]
     try:
