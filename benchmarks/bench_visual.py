@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from c5g_client.kit import describe
 from visual.render import FrameLayout, render_frames
 from visual.render_cli import write_video
 from visual.run_files import Run
@@ -60,7 +61,7 @@ def bench_render(frames: int, width: int, height: int) -> None:
     run = _run(frames * 17)
     times = run.t_s[::17][:frames]
     layout = FrameLayout(width=width, height=height)
-    with RobotWorld() as world:
+    with RobotWorld(describe()) as world:
         base = []
         for tick in range(0, frames * 17, 17):
             world.set_joints(run.meas[tick])
@@ -97,7 +98,7 @@ def bench_view(updates: int) -> None:
     from visual.view import _Robot
 
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-    world = RobotWorld()
+    world = RobotWorld(describe())
     robot = _Robot(server, "/robot", read_visuals(world.profile.urdf_path), None)
     q = np.zeros(6)
     fk, pose = [], []

@@ -35,6 +35,9 @@ EXIT_FAILURE = 1
 EXIT_USAGE = 2
 # The live line is redrawn at most this often.
 STATUS_EVERY_S = 0.2
+ROBOT = "comau"
+"""The robot the monitor watches (`kits.describe`): the Comau of `c5g-client`, from ``--profile``
+(its URDF, joints and limits). A walking robot's base is not in the monitor's world."""
 
 
 class MonitorConfig(BaseModel):
@@ -151,17 +154,17 @@ def _stop_on_signals() -> Iterator[list[bool]]:
 def run(config: MonitorConfig) -> int:
     import time
 
-    from c5g_client.profile import load_profile
     from collision.distance import CollisionWorld
     from collision.law import LawSettings
     from collision.lookahead import LookAhead, latency_s
     from collision.monitor import CycleResult, MonitorRun, OverrideMonitor, connect, run_monitor
     from collision.scene import load_scene
+    from kits import describe
     from lpc.errors import ProfileError
 
     scene = load_scene(config.scene_path)
     try:
-        profile = load_profile(config.profile_path)
+        robot = describe(ROBOT, config.profile_path)
     except ProfileError as exc:
         raise _UsageError(str(exc)) from exc
     latency = latency_s(config.rate_hz, config.state_rate_hz)
@@ -188,8 +191,12 @@ def run(config: MonitorConfig) -> int:
         )
         sys.stderr.flush()
 
-    with CollisionWorld(profile, scene, d_max_m=config.d_max_m) as world:
-        monitor = OverrideMonitor(world, LookAhead(profile, latency), settings)
+    try:
+        world = CollisionWorld(robot, scene, d_max_m=config.d_max_m)
+    except ProfileError as exc:
+        raise _UsageError(str(exc)) from exc
+    with world:
+        monitor = OverrideMonitor(world, LookAhead(robot, latency), settings)
         sock = connect(config.host, config.port, config.connect_timeout_s)
         print(f"c5g-collision: connected to {config.host}:{config.port}", file=sys.stderr)
         sys.stderr.flush()

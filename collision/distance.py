@@ -1,5 +1,6 @@
-"""The monitor's pybullet world: the robot of the client's profile (its URDF, collision shapes)
-and the scene's obstacles, and the minimum distance between them.
+"""The monitor's pybullet world: the robot of the client's kit description (its URDF's collision
+shapes, its six driven joints, `lpc.kit.RobotDescription`) and the scene's obstacles, and the
+minimum distance between them.
 
 ``nearest(q)`` puts the robot in the configuration ``q`` (``resetJointState``: kinematics only,
 the world is never stepped) and asks pybullet's ``getClosestPoints`` for each obstacle with the
@@ -16,14 +17,12 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from c5g_client.profile import RobotProfile
-from c5g_client.sim import RobotSim
 from collision.scene import Box, Capsule, Scene, Sphere
-from lpc.bullet import pybullet
+from lpc.bullet import PhysicsClientOwner, pybullet
+from lpc.errors import ProfileError
+from lpc.kit import RobotDescription
 
 FloatArray = npt.NDArray[np.float64]
-# The world is kinematic only; the sim's period is never used to step it.
-_UNUSED_PERIOD_S = 0.01
 _CONTACT_DISTANCE = 8  # index of the distance in a pybullet contact point
 _LINK_A = 3
 
@@ -53,15 +52,32 @@ def _z_to(direction: FloatArray) -> tuple[float, float, float, float]:
     return (float(ax[0]), float(ax[1]), float(ax[2]), math.cos(angle / 2))
 
 
-class CollisionWorld:
-    """The robot and the obstacles in one pybullet DIRECT client."""
+class CollisionWorld(PhysicsClientOwner):
+    """The robot (fixed at its URDF's root) and the obstacles in one pybullet DIRECT client,
+    kinematic only: never stepped."""
 
-    def __init__(self, profile: RobotProfile, scene: Scene, *, d_max_m: float) -> None:
+    def __init__(self, description: RobotDescription, scene: Scene, *, d_max_m: float) -> None:
         self.d_max_m = d_max_m
-        self._sim = RobotSim(profile, _UNUSED_PERIOD_S)
-        self._client = self._sim.client_id
-        self._robot = self._sim.body_id
-        self._joints = self._sim.joint_indices
+        self._client = int(pybullet.connect(pybullet.DIRECT))
+        if self._client < 0:
+            raise ProfileError("pybullet could not open a DIRECT physics client")
+        urdf = description.urdf_path
+        try:
+            self._robot = int(
+                pybullet.loadURDF(str(urdf), useFixedBase=True, physicsClientId=self._client)
+            )
+        except pybullet.error as exc:
+            self.close()
+            raise ProfileError(f"{urdf}: pybullet cannot load the URDF") from exc
+        by_name = {
+            pybullet.getJointInfo(self._robot, i, physicsClientId=self._client)[1].decode(): i
+            for i in range(pybullet.getNumJoints(self._robot, physicsClientId=self._client))
+        }
+        try:
+            self._joints = [by_name[name] for name in description.joint_names]
+        except KeyError as exc:
+            self.close()
+            raise ProfileError(f"{urdf}: no joint named {exc}") from exc
         first = min(self._joints)
         count = pybullet.getNumJoints(self._robot, physicsClientId=self._client)
         self._link_names = {
@@ -110,15 +126,6 @@ class CollisionWorld:
                 physicsClientId=c,
             )
         )
-
-    def close(self) -> None:
-        self._sim.close()
-
-    def __enter__(self) -> CollisionWorld:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
 
     def set_joints(self, q: FloatArray | tuple[float, ...]) -> None:
         c, robot = self._client, self._robot

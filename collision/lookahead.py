@@ -4,7 +4,8 @@ The override acts late: the state the monitor sees is up to one state period old
 decides once per cycle, and the client takes overrides in once per state period. Over that
 latency ``t_L`` (`latency_s`) the robot may still speed up at its current limits; then, at 0 %,
 the client's interpolator brakes every joint at the braking limits
-(`lpc.override.limit_scales(0)`: half the robot's acceleration ``a_b`` and jerk ``j_b``).
+(`lpc.override.limit_scales(0)`: half the robot's acceleration ``a_b`` and jerk ``j_b``, from
+its kit's description, `lpc.kit.RobotDescription`).
 Per joint, in its direction of motion, with speed ``u``, acceleration ``a0`` (estimated from two
 states) and the limits in force now (``v_now``, ``a_now``, ``j_now``), the distance travelled
 before standstill is bounded by::
@@ -15,8 +16,10 @@ before standstill is bounded by::
     + u2·a1/j_b,  u2 = u1 + a1²/(2·j_b)             the jerk ramp from a1 down to 0
     + u2²/(2·a_b) + u2·a_b/(2·j_b)                  Ruckig's jerk-limited brake from (u2, 0)
 
-A joint at rest goes that way towards its target (never past it). The law checks the distance
-at the stopping configuration and half-way to it, beside the current one.
+A joint without an acceleration limit (a robot that moves at constant speed and stops at once)
+travels only over the latency, at most at its speed: ``v_now·t_L``. A joint at rest goes that
+way towards its target (never past it). The law checks the distance at the stopping
+configuration and half-way to it, beside the current one.
 """
 
 from __future__ import annotations
@@ -24,7 +27,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from c5g_client.limits import JointLimits
+from lpc.kit import RobotDescription
 from lpc.override import limit_scales
 
 FloatArray = npt.NDArray[np.float64]
@@ -42,12 +45,13 @@ def latency_s(rate_hz: float, state_rate_hz: float) -> float:
 class LookAhead:
     """Stopping configurations from a state (joint positions, velocities, target, override)."""
 
-    def __init__(self, limits: JointLimits, latency_s: float) -> None:
-        self._vmax = np.asarray(limits.max_velocity_rad_s, dtype=float)
-        self._amax = np.asarray(limits.max_acceleration_rad_s2, dtype=float)
-        self._jmax = np.asarray(limits.max_jerk_rad_s3, dtype=float)
-        self._lower = np.asarray(limits.position_min_rad, dtype=float)
-        self._upper = np.asarray(limits.position_max_rad, dtype=float)
+    def __init__(self, robot: RobotDescription, latency_s: float) -> None:
+        self._vmax = np.asarray(robot.max_velocity_rad_s, dtype=float)
+        self._amax = np.asarray(robot.max_acceleration_rad_s2, dtype=float)
+        self._jmax = np.asarray(robot.max_jerk_rad_s3, dtype=float)
+        self._lower = np.asarray(robot.position_min_rad, dtype=float)
+        self._upper = np.asarray(robot.position_max_rad, dtype=float)
+        self._instant = ~np.isfinite(self._amax)
         self.latency_s = latency_s
         _, brake_scale = limit_scales(0.0)
         self._a_brake = self._amax * brake_scale
@@ -72,7 +76,13 @@ class LookAhead:
             u1 = np.where(np.isfinite(u1), u1, np.minimum(v_now, u + a_now * t))
             u2 = u1 + a1 * a1 / (2 * j_b)
             ramps = u2 * a1 / j_b + u2 * a_b / (2 * j_b)
-        return u1 * t + np.nan_to_num(ramps, nan=0.0) + u2 * u2 / (2 * a_b)
+            braking = u1 * t + np.nan_to_num(ramps, nan=0.0) + u2 * u2 / (2 * a_b)
+        instant = self._instant
+        if not instant.any():
+            return braking
+        # No acceleration limit: over the latency it may go at its full speed, then it stops.
+        reach: FloatArray = np.where(instant, v_now * t, braking)
+        return reach
 
     def stop_configuration(
         self,

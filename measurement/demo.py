@@ -6,7 +6,8 @@
 
 With ``--robot nao`` the pair is `teleop-server --robot nao` (with the bundled spoken script) and
 `nao-client`; the summary adds the imitation's lag and the walk, the plots the walk commands and
-the base's path (`measurement.nao_run`); the video and the MCAP file are the Comau's only.
+the base's path (`measurement.nao_run`); the video and the MCAP file show the NAO (its URDF, its
+arm joints, its posture and its walk: `visual`, which reads the robot from the client's report).
 
 Starts `teleop-server` on a free port (the synthetic operator by default, whose arms move
 deliberately; the bundled motion capture, a squat with little arm motion, with `--source
@@ -312,8 +313,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             files = {p.name for p in out.iterdir()}
             if args.plots:
                 files.update(_write_plots(out, analysis, args.scene, args.mode))
-            visuals = args.robot == "comau"
-            files |= {MCAP, *([VIDEO] if args.video else [])} if visuals else set()
+            files |= {MCAP, *([VIDEO] if args.video else [])}
             listed = _listing(files | {SUMMARY})
             summary = summary_json(args, analysis, pair.codes, files=listed, steal_pct=pair.steal)
             summary["robot"] = args.robot
@@ -329,8 +329,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 monitor_report = out / MONITOR_REPORT
                 summary["collision"] = json.loads(monitor_report.read_text(encoding="utf-8"))
             (out / SUMMARY).write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
-            if visuals:
-                _write_visuals(out, video=args.video, progress=progress)
+            _write_visuals(out, video=args.video, progress=progress)
         except MeasurementError as exc:
             print(f"teleop-demo: error: {exc}", file=sys.stderr)
             if out is not None:

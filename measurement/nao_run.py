@@ -34,7 +34,6 @@ NAO_DEMO_COMMANDS = (
 )
 MAX_LAG_S = 2.0
 """The longest delay searched: far beyond a 20-frame mean (0.32 s) and the arms' speed limit."""
-WALK_COLUMNS = ("walk_vx", "walk_vy", "walk_omega", "posture", "base_x", "base_y", "base_yaw")
 
 
 def server_args(commands: Path = NAO_DEMO_COMMANDS) -> list[str]:
@@ -45,6 +44,7 @@ def server_args(commands: Path = NAO_DEMO_COMMANDS) -> list[str]:
 def read_walk(path: Path) -> dict[str, FloatArray]:
     """The walk and base columns of a NAO trajectory CSV."""
     from lpc.report import read_trajectory
+    from nao_client.sim import WALK_COLUMNS
 
     columns = read_trajectory(path)
     return {name: columns[name] for name in WALK_COLUMNS}

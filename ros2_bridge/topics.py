@@ -7,9 +7,12 @@ One `StateTopics` per bridge. Message content comes from the MCAP exporter's bui
 - ``joint_states``: sensor_msgs/JointState, measured positions and the commanded velocities (the
   state stream carries no measured velocity), one per state message;
 - ``c5g/target``: sensor_msgs/JointState, the applied target;
-- ``tf``: tf2_msgs/TFMessage, every URDF link relative to its parent at the measured joints;
+- ``tf``: tf2_msgs/TFMessage, every URDF link relative to its parent at the measured joints (a
+  robot with a floating base, the NAO: its other joints in their posture and its base on the
+  floor where the stream's floor pose puts it, `visual.body.LiveBody`);
 - ``robot_description``: std_msgs/String, the URDF (transient local: latched);
-- ``diagnostics``: diagnostic_msgs/DiagnosticArray, the link, modality, override, misses;
+- ``diagnostics``: diagnostic_msgs/DiagnosticArray, the link, modality (``NONE`` for a robot
+  without the C5G's), override, misses;
 - ``operator/skeleton``: visualization_msgs/MarkerArray of a skeleton frame (``--frames``).
 
 Stamps: the tick's release time (the client's monotonic clock) mapped to the wall clock
@@ -131,6 +134,7 @@ class StateTopics:
     """Encodes each state message's topics (CDR bytes, by topic spec)."""
 
     def __init__(self, robot: RobotKit, *, client: str) -> None:
+        from visual.body import LiveBody
         from visual.world import RobotWorld
 
         self.robot = robot
@@ -139,6 +143,7 @@ class StateTopics:
         self._types = {spec.type_name: types.message_type(spec.type_name) for spec in TOPICS}
         self._types[SKELETON.type_name] = types.message_type(SKELETON.type_name)
         self._world = RobotWorld(robot.description)
+        self._body = LiveBody(robot.description)
 
     def close(self) -> None:
         self._world.close()
@@ -160,7 +165,7 @@ class StateTopics:
         message = joint_state_message(ns, state.measured_rad, state.velocity_rad_s, names)
         yield JOINT_STATES, joint_state(message), ns
         yield TARGET, joint_state(joint_state_message(ns, state.target_rad, (), names)), ns
-        self._world.set_joints(state.measured_rad)
+        self._world.set_body(self._body.at(state))
         yield TF, self._types[types.TF_MESSAGE].encode(tf_message(ns, self._world)), ns
 
     def diagnostics(self, state: StateMessage) -> bytes:

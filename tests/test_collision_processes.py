@@ -17,6 +17,7 @@ import pytest
 
 from c5g_client.feedforward import with_feedforward
 from c5g_client.interpolators import make_interpolator
+from c5g_client.kit import describe
 from c5g_client.profile import load_profile
 from collision.distance import CollisionWorld
 from collision.scene import Scene
@@ -126,7 +127,7 @@ def test_the_monitor_keeps_the_robot_off_an_obstacle_in_the_operators_path(
     profile = load_profile()
     scene = Scene.model_validate({"obstacles": [TABLE]})
     q = measured(columns)[moving][::5]
-    with CollisionWorld(profile, scene, d_max_m=1.0) as world:
+    with CollisionWorld(describe(profile), scene, d_max_m=1.0) as world:
         distances = np.array([world.nearest(row).distance_m for row in q])
     print(f"minimum distance {distances.min():.3f} m; override minimum {override.min():.1f} %")
     assert distances.min() >= D_MIN_M

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from c5g_client.kit import describe
 from c5g_client.profile import RobotProfile, load_profile
 from collision.cli import main
 from collision.distance import CollisionWorld
@@ -121,11 +122,13 @@ def test_distance_is_inf_beyond_d_max_and_falls_as_the_obstacle_nears(
     profile: RobotProfile,
 ) -> None:
     zero = np.zeros(6)
-    with CollisionWorld(profile, sphere_above_flange(profile, 1.0), d_max_m=0.3) as world:
+    with CollisionWorld(describe(profile), sphere_above_flange(profile, 1.0), d_max_m=0.3) as world:
         assert math.isinf(world.nearest(zero).distance_m)
     distances = []
     for gap in (0.25, 0.15, 0.05):
-        with CollisionWorld(profile, sphere_above_flange(profile, gap), d_max_m=0.3) as world:
+        with CollisionWorld(
+            describe(profile), sphere_above_flange(profile, gap), d_max_m=0.3
+        ) as world:
             near = world.nearest(zero)
             assert near.obstacle == "ball"
             distances.append(near.distance_m)
@@ -138,7 +141,7 @@ def test_a_capsule_is_laid_from_end_to_end(profile: RobotProfile) -> None:
     along the bar the flange is (the bar is long)."""
     scene = Scene.model_validate({"obstacles": [{"name": "bar", "type": "capsule",
         "from_m": [0.02, -1.0, 2.1], "to_m": [0.02, 1.0, 2.1], "radius_m": 0.05}]})  # fmt: skip
-    with CollisionWorld(profile, scene, d_max_m=0.5) as world:
+    with CollisionWorld(describe(profile), scene, d_max_m=0.5) as world:
         straight = world.nearest(np.zeros(6)).distance_m
         turned = world.nearest(np.array([0.3, 0, 0, 0, 0, 0])).distance_m
     assert straight == pytest.approx(turned, abs=0.02)
@@ -149,7 +152,7 @@ def test_a_capsule_is_laid_from_end_to_end(profile: RobotProfile) -> None:
 
 
 def test_a_faster_robot_stops_farther(profile: RobotProfile) -> None:
-    ahead = LookAhead(profile, 0.05)
+    ahead = LookAhead(describe(profile), 0.05)
     zero = np.zeros(6)
     slow = ahead.stopping_distance_rad(np.full(6, 0.2), zero, 1.0)
     fast = ahead.stopping_distance_rad(np.full(6, 1.0), zero, 1.0)
@@ -158,10 +161,23 @@ def test_a_faster_robot_stops_farther(profile: RobotProfile) -> None:
     assert np.all(fast >= 1.0 / (2 * 0.5 * profile.max_acceleration_rad_s2))
 
 
+def test_a_robot_without_an_acceleration_limit_looks_ahead_over_the_latency_only() -> None:
+    """The NAO's constant speed: no braking ramp, at most its speed over the latency."""
+    from nao_client.kit import describe as describe_nao
+
+    nao = describe_nao()
+    ahead = LookAhead(nao, 0.05)
+    reach = ahead.stopping_distance_rad(np.full(6, 0.5), np.zeros(6), 1.0)
+    np.testing.assert_allclose(reach, np.array(nao.max_velocity_rad_s) * 0.05)
+    q = np.array(nao.home_rad)
+    stop = ahead.stop_configuration(q, np.full(6, 0.5), np.zeros(6), q, 1.0)
+    assert np.all(np.isfinite(stop))
+
+
 def test_a_standing_joint_looks_ahead_towards_its_target_never_past_it(
     profile: RobotProfile,
 ) -> None:
-    ahead = LookAhead(profile, 0.05)
+    ahead = LookAhead(describe(profile), 0.05)
     q = profile.home_rad.copy()
     target = q + np.array([0.001, -0.5, 0, 0, 0, 0])
     stop = ahead.stop_configuration(q, np.zeros(6), np.zeros(6), target, 1.0)
@@ -228,8 +244,8 @@ def test_a_robot_heading_for_an_obstacle_is_slowed_and_one_leaving_it_is_not(
     """The zero pose, a ball 0.1 m above the flange: leaning back (joint 2 < 0) takes the
     flange's edge away from it, leaning forward brings it nearer."""
     scene = sphere_above_flange(profile, 0.0)
-    with CollisionWorld(profile, scene, d_max_m=0.3) as world:
-        monitor = OverrideMonitor(world, LookAhead(profile, 0.05), LAW)
+    with CollisionWorld(describe(profile), scene, d_max_m=0.3) as world:
+        monitor = OverrideMonitor(world, LookAhead(describe(profile), 0.05), LAW)
         q = np.zeros(6)
         back = np.array([0.0, -0.3, 0, 0, 0, 0])
         result = monitor.cycle(state(q, back, back, 10), DT_S)  # moving back at 0.3 rad/s

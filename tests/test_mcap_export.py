@@ -11,6 +11,7 @@ import pytest
 from mcap.reader import make_reader
 from rosbags.typesys import Stores, get_typestore
 
+from c5g_client.kit import describe
 from tests.visual_runs import record_run
 from visual import export_cli, mcap_export
 from visual.run_files import load_run
@@ -51,6 +52,7 @@ def test_the_demos_mcap_has_every_topic_with_the_csvs_values(run_dir: Path) -> N
         "/c5g/target": "sensor_msgs/msg/JointState",
         "/operator/skeleton": "visualization_msgs/msg/MarkerArray",
         "/tf": "tf2_msgs/msg/TFMessage",
+        "/robot_description": "std_msgs/msg/String",
     }
     stamps = int(run.report["t0_ns"]) + np.rint(run.t_s * 1e9).astype(np.int64)
     for topic, column in (
@@ -80,6 +82,11 @@ def test_the_demos_mcap_has_every_topic_with_the_csvs_values(run_dir: Path) -> N
     children = [t.child_frame_id for t in tf[0][1].transforms]  # type: ignore[attr-defined]
     assert children[-1] == "flange" and "axes_3" in children
     assert json.loads(attachments["client_report.json"]) == run.report
+    # The Comau's /tf starts at its URDF's root, "world": nothing above it moves.
+    assert tf[0][1].transforms[0].header.frame_id == "world"  # type: ignore[attr-defined]
+    (urdf,) = topics["/robot_description"]
+    assert urdf[1].data == describe().urdf_path.read_text()  # type: ignore[attr-defined]
+    assert run.robot == "comau"
 
 
 @pytest.mark.slow

@@ -1,9 +1,7 @@
-"""`teleop-demo --robot nao` end to end, and the NAO figures of a run on made-up data."""
+"""`teleop-demo --robot nao`: its usage errors and the NAO figures of a run on made-up data (the
+demo end to end, its video and MCAP: `tests/test_nao_visual.py`)."""
 
 from __future__ import annotations
-
-import json
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,28 +15,8 @@ from measurement.nao_run import (
     walk_summary,
 )
 from teleop_server.nao.commands import load_commands
-from tests.test_demo import _run
 
 MOCAP = demo_pair.source_spec(demo_pair.BUNDLED_MOCAP)
-
-
-@pytest.mark.slow
-def test_a_short_nao_demo_writes_the_summary_and_the_walk_plot(tmp_path: Path) -> None:
-    out = tmp_path / "run"
-    done = _run("--robot", "nao", "--duration", "4", "--out", str(out))
-    assert done.returncode == 0, done.stderr
-    for name in (demo.REPORT, demo.TRAJECTORY, demo.SUMMARY, demo.PLOT_JOINTS, demo.PLOT_WALK):
-        assert (out / name).stat().st_size > 0, name
-    summary = json.loads((out / demo.SUMMARY).read_text())
-    assert summary["robot"] == "nao"
-    assert summary["exit_codes"] == {"teleop-server": 0, "nao-client": 0}
-    assert summary["client"]["period_s"] == 0.01
-    assert summary["packet_accounting"]["received_equals_sum"] is True
-    nao = summary["nao"]
-    assert nao["imitation_lag_ms"] is not None and nao["imitation_lag_ms"] >= 0.0
-    assert nao["walk"]["standing_s"] > 0.0  # "altxatu" at 1 s
-    assert nao["spoken"]["obeyed"] >= 1
-    assert "nao imitation lag" in done.stdout
 
 
 def test_nao_demo_refuses_ik_mode(capsys: pytest.CaptureFixture[str]) -> None:

@@ -11,6 +11,7 @@ import numpy.typing as npt
 import pytest
 from PIL import Image, ImageSequence
 
+from c5g_client.kit import describe
 from tests.visual_runs import record_run
 from visual import render_cli
 from visual.errors import RunFilesError
@@ -89,7 +90,7 @@ def test_gif_and_the_skeleton_panel_marks_the_driving_arm(run_dir: Path, tmp_pat
     run = load_run(run_dir)
     tick = int(np.flatnonzero(run.seq != 0)[0])
     layout = FrameLayout(width=400, height=240, arm="left")
-    with RobotWorld() as world:
+    with RobotWorld(describe()) as world:
         (frame,) = render_frames(run, [float(run.t_s[tick])], layout, world)
         (blank,) = render_frames(run, [float(run.t_s[tick])], layout, world, frames={})
     panel = frame[:, int(400 * 0.62) :].astype(np.int16)
@@ -110,7 +111,7 @@ def test_scene_obstacles_are_drawn(tmp_path: Path) -> None:
     )
     loaded = load_scene(scene)
     assert [o.type for o in loaded.obstacles] == ["box", "sphere", "capsule"]
-    with RobotWorld() as bare, RobotWorld(scene=loaded) as furnished:
+    with RobotWorld(describe()) as bare, RobotWorld(describe(), loaded) as furnished:
         assert (
             np.mean(np.abs(bare.render(160, 120).astype(np.int16) - furnished.render(160, 120))) > 1
         )

@@ -4,6 +4,8 @@ that is not there or goes away is waited for and reconnected to, with a line eac
 from __future__ import annotations
 
 import contextlib
+import dataclasses
+import math
 import socket
 import threading
 import time
@@ -85,10 +87,39 @@ def test_the_nao_is_bridged_with_its_arm_joints_and_its_urdf() -> None:
     joint_states = types.decode(types.JOINT_STATE, sent["joint_states"])
     assert tuple(joint_states.name) == nao.joint_names
     frames = {t.child_frame_id for t in types.decode(types.TF_MESSAGE, sent["tf"]).transforms}
-    assert len(frames) > 20  # every NAO link, the legs and head at zero
+    assert len(frames) > 20  # every NAO link
     assert topics.robot_description() == types.message_type(types.STRING).encode(
         {"data": nao.urdf_path.read_text()}
     )
+
+
+def test_the_nao_s_walk_and_its_missing_modality_are_bridged() -> None:
+    """A version 2 message (`nao-client`'s): the floor pose is the base in /tf, and the modality
+    NONE is said so in /diagnostics."""
+    from protocol.state import FloorPose, StateModality, decode_state
+    from ros2_bridge.robots import robot_kit
+    from ros2_bridge.topics import StateTopics
+    from ros2_wire import types
+
+    walked = dataclasses.replace(
+        decode_state(state(0)),
+        modality=StateModality.NONE,
+        floor=FloorPose(x_m=0.4, y_m=-0.2, yaw_rad=0.5, posture=1),
+    )
+    topics = StateTopics(robot_kit("nao"), client="127.0.0.1:1")
+    try:
+        sent = {spec.name: cdr for spec, cdr, _ in topics.state(walked)}
+        diagnostics = types.decode(types.DIAGNOSTIC_ARRAY, topics.diagnostics(walked))
+    finally:
+        topics.close()
+    footprint, root, *_ = types.decode(types.TF_MESSAGE, sent["tf"]).transforms
+    assert (footprint.header.frame_id, footprint.child_frame_id) == ("world", "base_footprint")
+    assert (footprint.transform.translation.x, footprint.transform.translation.y) == (0.4, -0.2)
+    assert footprint.transform.rotation.z == pytest.approx(math.sin(0.25))
+    assert root.child_frame_id == "base_link"
+    assert root.transform.translation.z > 0.3  # standing: the posture commanded, reached
+    values = {v.key: v.value for v in diagnostics.status[0].values}
+    assert values["modality"] == "NONE"
 
 
 def test_an_unreachable_zenoh_endpoint_is_an_error_at_start_exit_2(

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 import pytest
 
+from c5g_client.kit import describe
 from lpc.report import read_trajectory
 from ros2_wire import types
 from ros2_wire.rmw_zenoh import entity_gid
@@ -148,7 +149,7 @@ def test_a_ros2_observer_and_foxglove_see_the_client_state_as_in_its_csv(
         itertools.pairwise(chain)
     )
     assert len(by_topic["/tf"]) == pytest.approx(len(joint_states), abs=5)
-    with RobotWorld() as world:
+    with RobotWorld(describe()) as world:
         for record in by_topic["/tf"][:: max(1, len(by_topic["/tf"]) // 20)]:
             message = record["message"]
             world.set_joints(meas[row_of(_stamp_ns(message["transforms"][0]))])

@@ -12,10 +12,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from c5g_client.kit import describe
+from measurement.nao_run import server_args
 from tests.conftest import ProcessGroup, free_port
 from visual import view_cli
 
 START_TIMEOUT_S = 60.0
+STANDING_TORSO_M = 0.3
 PAIR_DURATION_S = 90.0
 
 
@@ -31,12 +34,14 @@ def _wait_listening(port: int, timeout_s: float = START_TIMEOUT_S) -> None:
 
 
 def start_pair(
-    processes: ProcessGroup, tmp: Path, *, frame_log: Path | None = None
+    processes: ProcessGroup, tmp: Path, *, frame_log: Path | None = None, robot: str = "comau"
 ) -> tuple[int, int]:
-    """Server (synthetic operator) and client with a state stream; returns the server's port
-    and the client's state port."""
+    """Server (synthetic operator; the NAO's with the demo's spoken script: it stands up at 1 s
+    and walks at 4 s) and client with a state stream; returns the server's port and the
+    client's state port."""
     port, state_port = free_port(), free_port()
     log = ["--frame-log", str(frame_log)] if frame_log is not None else []
+    nao = server_args() if robot == "nao" else []
     processes.start(
         "teleop-server",
         "--source",
@@ -46,12 +51,13 @@ def start_pair(
         "--log-level",
         "WARNING",
         *log,
+        *nao,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )
     _wait_listening(port)
     processes.start(
-        "c5g-client",
+        "nao-client" if robot == "nao" else "c5g-client",
         "--port",
         str(port),
         "--state-port",
@@ -119,7 +125,9 @@ def test_the_scene_poses_the_robot_the_target_and_the_operator(
     frames = FrameLogTail(frame_log).start()
     state.start()
     packets.start()
-    view = LiveView(server, state, rate_hz=30.0, packets=packets, frames=frames)
+    view = LiveView(
+        server, state, rate_hz=30.0, description=describe(), packets=packets, frames=frames
+    )
     try:
         deadline = time.monotonic() + START_TIMEOUT_S
         flange: list[np.ndarray] = []
@@ -142,6 +150,58 @@ def test_the_scene_poses_the_robot_the_target_and_the_operator(
         state.close()
         packets.close()
         frames.close()
+        server.stop()
+
+
+@pytest.mark.slow
+def test_the_view_shows_the_nao_standing_and_walking(
+    processes: ProcessGroup, tmp_path: Path
+) -> None:
+    """`teleop-view --robot nao` against `nao-client --state-port`: its URDF posed from the
+    stream's arm joints and floor pose; the torso at its standing height once the legs stand,
+    and moving as it walks; the text says it has no C5G modality and where its base is."""
+    import viser
+
+    from nao_client.kit import describe as describe_nao
+    from visual.view import LiveView
+
+    _, state_port = start_pair(processes, tmp_path, robot="nao")
+    view_cli_run = start_view(
+        processes, state_port, free_port(), "--robot", "nao", "--duration", "2"
+    )
+    out, _ = view_cli_run.communicate(timeout=60)
+    assert view_cli_run.returncode == 0
+    assert ", 0 errors" in out.decode()
+    args = view_cli.build_parser().parse_args(["--client", f"127.0.0.1:{state_port}"])
+    state, _ = view_cli._feeds(args)
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    state.start()
+    view = LiveView(server, state, rate_hz=30.0, description=describe_nao())
+    try:
+        torso: list[np.ndarray] = []
+        deadline = time.monotonic() + START_TIMEOUT_S
+
+        def stood_and_walked() -> bool:
+            """Standing on the floor (the torso 0.32 m up, 0.23 m crouched; 0 for a robot left
+            at its URDF's origin) and walked away from where the view first saw it."""
+            if len(torso) < 2:
+                return False
+            walked = np.linalg.norm(torso[-1][:2] - torso[0][:2])
+            return bool(torso[-1][2] > STANDING_TORSO_M and walked > 0.01)
+
+        while time.monotonic() < deadline and not stood_and_walked():
+            view.update()
+            if state.latest is not None:
+                torso.append(np.array(view._robot.frames["torso"].position))
+            time.sleep(0.05)
+        assert stood_and_walked(), f"the torso went {torso[0]} -> {torso[-1]}"
+        for _ in range(3):
+            view.update()  # the text panel is refreshed every few updates
+        text = view._text.content
+        assert "no C5G modality" in text and "base x" in text and "posture **stand**" in text
+    finally:
+        view.close()
+        state.close()
         server.stop()
 
 

@@ -3,25 +3,34 @@
 Written with `mcap_ros2.writer` (the MCAP project's ROS 2 support); the message definitions are
 the ROS 2 Humble ones as `rosbags` ships them, so no ROS installation is needed on either side.
 
-Topics (every stamp is the client's monotonic clock, ``t0_ns`` of the report plus the CSV's
-``t_s``, i.e. the tick's release; log time = header stamp):
+The robot is the one that made the run (`visual.run_files`: the report's ``robot``), described
+by its kit (`kits.describe`): its URDF, its six driven joints' names, its postures and floating
+base (`visual.body`). Topics (every stamp is the client's monotonic clock, ``t0_ns`` of the
+report plus the CSV's ``t_s``, i.e. the tick's release; log time = header stamp):
 
 - ``/joint_states`` ``sensor_msgs/msg/JointState``: measured positions, one message per tick;
 - ``/c5g/command`` ``sensor_msgs/msg/JointState``: the interpolator's command, one per tick;
 - ``/c5g/target`` ``sensor_msgs/msg/JointState``: the applied target, one per tick;
-  names ``joint_1`` .. ``joint_6``, radians, velocity and effort empty;
+  names the robot's six driven joints (the Comau's ``joint_1`` .. ``joint_6``, the NAO's arm
+  joints ``LShoulderPitch`` ..), radians, velocity and effort empty (the names of the command and
+  target topics are the live bridge's, for every robot);
 - ``/operator/skeleton`` ``visualization_msgs/msg/MarkerArray``: the operator's stick figure
   (bones, driving arm in red, joints as spheres) in the robot-aligned frame of thesis 4.2.3.3,
   once per packet, stamped at the first tick that applied it (needs the frame log);
 - ``/tf`` ``tf2_msgs/msg/TFMessage``: every URDF link relative to its parent, at
-  ``TF_RATE_HZ`` (decimated: one tick in ``period / TF_PERIOD_S``);
+  ``TF_RATE_HZ`` (decimated: one tick in ``period / TF_PERIOD_S``), the undriven joints in their
+  posture; a robot with a floating base adds ``world`` → ``base_footprint`` (the CSV's floor
+  point and heading, on the floor) → its root link (where its foot stands flat): the walk;
+- ``/robot_description`` ``std_msgs/msg/String``: the URDF, once, at the first stamp (a 3-D
+  panel draws the robot from it and ``/tf``);
 - attachments ``client_report.json`` (and ``summary.json`` when the run has one), metadata
-  ``run`` (mode, period, ticks).
+  ``run`` (robot, model, mode, period, ticks).
 """
 
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -29,21 +38,25 @@ from typing import Any
 import numpy as np
 
 from lpc.bullet import pybullet
+from lpc.kit import RobotDescription
 from ros2_wire.markers import OPERATOR_LIFT_M, SKELETON_POINTS_MARKER
+from visual.body import RunBody, describe_run
 from visual.errors import VisualError
 from visual.run_files import SUMMARY, Points, Run
 from visual.skeleton import bone_segments, robot_aligned
-from visual.world import RobotWorld
+from visual.world import LinkPose, RobotWorld
 
 __all__ = [
     "COMMAND_TOPIC",
-    "JOINT_NAMES",
+    "FOOTPRINT_FRAME",
     "JOINT_STATES_TOPIC",
     "OPERATOR_LIFT_M",
+    "ROBOT_DESCRIPTION_TOPIC",
     "SKELETON_POINTS_MARKER",
     "SKELETON_TOPIC",
     "TARGET_TOPIC",
     "TF_TOPIC",
+    "WORLD_FRAME",
     "export_mcap",
     "joint_state_message",
     "skeleton_markers",
@@ -56,13 +69,16 @@ COMMAND_TOPIC = "/c5g/command"
 TARGET_TOPIC = "/c5g/target"
 SKELETON_TOPIC = "/operator/skeleton"
 TF_TOPIC = "/tf"
-JOINT_NAMES = tuple(f"joint_{j}" for j in range(1, 7))
+ROBOT_DESCRIPTION_TOPIC = "/robot_description"
 TF_PERIOD_S = 0.02
 """/tf at 50 Hz: smooth in a 3-D panel, a tenth of the ticks at 2 ms."""
 WORLD_FRAME = "world"
+FOOTPRINT_FRAME = "base_footprint"
+"""A floating base's floor point and heading on the floor (REP 120's name), the root's parent."""
 JOINT_STATE = "sensor_msgs/msg/JointState"
 MARKER_ARRAY = "visualization_msgs/msg/MarkerArray"
 TF_MESSAGE = "tf2_msgs/msg/TFMessage"
+STRING = "std_msgs/msg/String"
 LINE_LIST = 5
 SPHERE_LIST = 7
 NS_PER_S = 1_000_000_000
@@ -74,7 +90,7 @@ def _msgdefs() -> dict[str, str]:
     store = get_typestore(Stores.ROS2_HUMBLE)
     return {
         name: store.generate_msgdef(name, ros_version=2)[0]
-        for name in (JOINT_STATE, MARKER_ARRAY, TF_MESSAGE)
+        for name in (JOINT_STATE, MARKER_ARRAY, TF_MESSAGE, STRING)
     }
 
 
@@ -90,12 +106,10 @@ def _stamp(ns: int) -> dict[str, int]:
 
 
 def joint_state_message(
-    ns: int,
-    positions: Sequence[float],
-    velocities: Sequence[float] = (),
-    names: Sequence[str] = JOINT_NAMES,
+    ns: int, positions: Sequence[float], velocities: Sequence[float], names: Sequence[str]
 ) -> dict[str, Any]:
-    """A sensor_msgs/JointState stamped `ns`: positions (rad), velocities (rad/s) if given."""
+    """A sensor_msgs/JointState stamped `ns`: the joints `names` at positions (rad), velocities
+    (rad/s) if given (``()``: none)."""
     return {
         "header": {"stamp": _stamp(ns), "frame_id": ""},
         "name": list(names),
@@ -174,32 +188,50 @@ def skeleton_markers(ns: int, points: Points, arm: str) -> dict[str, Any]:
     }
 
 
-def _relative(parent: Any, child: Any) -> tuple[Sequence[float], Sequence[float]]:
+def _relative(parent: LinkPose, child: LinkPose) -> tuple[Sequence[float], Sequence[float]]:
     inv_pos, inv_orn = pybullet.invertTransform(parent.position_m, parent.quaternion_xyzw)
     return pybullet.multiplyTransforms(inv_pos, inv_orn, child.position_m, child.quaternion_xyzw)  # type: ignore[no-any-return]
 
 
+def _transform(
+    ns: int, parent: str, child: str, position: Sequence[float], rotation: Sequence[float]
+) -> dict[str, Any]:
+    return {
+        "header": {"stamp": _stamp(ns), "frame_id": parent},
+        "child_frame_id": child,
+        "transform": {
+            "translation": dict(zip("xyz", (float(v) for v in position), strict=True)),
+            "rotation": dict(zip("xyzw", (float(v) for v in rotation), strict=True)),
+        },
+    }
+
+
 def tf_message(ns: int, world: RobotWorld) -> dict[str, Any]:
-    """Each link relative to its parent at the world's current joints."""
-    poses = world.link_poses()
-    by_name = {p.name: p for p in poses}
+    """Each link relative to its parent in the world's current body; a floating base's root
+    under ``base_footprint`` under ``world`` (the module docstring)."""
+    root, *links = world.link_poses()
+    by_name = {p.name: p for p in (root, *links)}
     transforms = []
-    for pose in poses:
+    if world.floating:
+        x, y, yaw = world.floor_pose
+        footprint = LinkPose(
+            name=FOOTPRINT_FRAME,
+            parent=WORLD_FRAME,
+            position_m=(x, y, 0.0),
+            quaternion_xyzw=(0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)),
+        )
+        transforms.append(
+            _transform(ns, WORLD_FRAME, FOOTPRINT_FRAME, footprint.position_m,
+                       footprint.quaternion_xyzw)
+        )  # fmt: skip
+        transforms.append(_transform(ns, FOOTPRINT_FRAME, root.name, *_relative(footprint, root)))
+    for pose in links:
         parent = by_name.get(pose.parent)
         position: Sequence[float] = pose.position_m
         rotation: Sequence[float] = pose.quaternion_xyzw
         if parent is not None:
             position, rotation = _relative(parent, pose)
-        transforms.append(
-            {
-                "header": {"stamp": _stamp(ns), "frame_id": pose.parent},
-                "child_frame_id": pose.name,
-                "transform": {
-                    "translation": dict(zip("xyz", (float(v) for v in position), strict=True)),
-                    "rotation": dict(zip("xyzw", (float(v) for v in rotation), strict=True)),
-                },
-            }
-        )
+        transforms.append(_transform(ns, pose.parent, pose.name, position, rotation))
     return {"transforms": transforms}
 
 
@@ -213,29 +245,48 @@ def _first_ticks(run: Run) -> Iterator[tuple[int, int]]:
 
 
 def export_mcap(
-    run: Run, out: Path, *, arm: str = "left", extra_attachments: Mapping[str, bytes] | None = None
+    run: Run,
+    out: Path,
+    *,
+    arm: str = "left",
+    description: RobotDescription | None = None,
+    extra_attachments: Mapping[str, bytes] | None = None,
 ) -> dict[str, int]:
-    """Write `run` to `out`; returns the message count per topic. VisualError when it cannot."""
+    """Write `run` to `out`; returns the message count per topic. `description`: the run's
+    robot (default: its kit's, `visual.body.describe_run`). VisualError when it cannot."""
     from mcap_ros2.writer import Writer
 
+    description = description if description is not None else describe_run(run)
+    body = RunBody(run, description)
+    names = description.joint_names
+    try:
+        urdf = description.urdf_path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise VisualError(f"cannot read the URDF {description.urdf_path}: {exc}") from exc
     defs = _msgdefs()
     stamps = stamps_ns(run)
-    period_s = float(
-        run.report.get("period_s") or (run.t_s[1] - run.t_s[0] if run.ticks > 1 else 0.002)
-    )
+    period_s = run.period_s
     tf_every = max(1, round(TF_PERIOD_S / period_s))
     counts = dict.fromkeys(
-        (JOINT_STATES_TOPIC, COMMAND_TOPIC, TARGET_TOPIC, SKELETON_TOPIC, TF_TOPIC), 0
-    )
+        (JOINT_STATES_TOPIC, COMMAND_TOPIC, TARGET_TOPIC, SKELETON_TOPIC, TF_TOPIC,
+         ROBOT_DESCRIPTION_TOPIC),
+        0,
+    )  # fmt: skip
     try:
         stream = out.open("wb")
     except OSError as exc:
         raise VisualError(f"cannot write {out}: {exc.strerror}") from exc
-    with stream, RobotWorld() as world:
+    with stream, RobotWorld(description) as world:
         writer = Writer(stream)
         joint_state = writer.register_msgdef(JOINT_STATE, defs[JOINT_STATE])
         markers = writer.register_msgdef(MARKER_ARRAY, defs[MARKER_ARRAY])
         tf = writer.register_msgdef(TF_MESSAGE, defs[TF_MESSAGE])
+        text = writer.register_msgdef(STRING, defs[STRING])
+        first = int(stamps[0])
+        writer.write_message(
+            ROBOT_DESCRIPTION_TOPIC, text, {"data": urdf}, log_time=first, publish_time=first
+        )
+        counts[ROBOT_DESCRIPTION_TOPIC] += 1
         skeleton_at = {tick: seq for tick, seq in _first_ticks(run) if seq in run.frames}
         for tick in range(run.ticks):
             ns = int(stamps[tick])
@@ -247,7 +298,7 @@ def export_mcap(
                 writer.write_message(
                     topic,
                     joint_state,
-                    joint_state_message(ns, values[tick]),
+                    joint_state_message(ns, values[tick], (), names),
                     log_time=ns,
                     publish_time=ns,
                     sequence=tick,
@@ -265,12 +316,11 @@ def export_mcap(
                 )
                 counts[SKELETON_TOPIC] += 1
             if tick % tf_every == 0:
-                world.set_joints(run.meas[tick])
+                world.set_body(body.at(tick))
                 writer.write_message(
                     TF_TOPIC, tf, tf_message(ns, world), log_time=ns, publish_time=ns, sequence=tick
                 )
                 counts[TF_TOPIC] += 1
-        first = int(stamps[0])
         writer.add_attachment(
             first,
             first,
@@ -286,6 +336,8 @@ def export_mcap(
         writer.add_metadata(
             "run",
             {
+                "robot": run.robot,
+                "model": description.name,
                 "mode": run.mode,
                 "period_s": f"{period_s:g}",
                 "ticks": str(run.ticks),

@@ -1,9 +1,11 @@
 """Video frames of a run: the robot (pybullet TinyRenderer) beside the operator's stick figure.
 
-Each video frame at time ``t`` shows the tick in force at ``t``: the robot at its measured joints,
-the skeleton frame of that tick's newest applied packet (from the frame log), and as text the
-time, the packet seq and the measured and commanded joints in degrees. Frames are numpy RGB
-arrays; `teleop-render` encodes them.
+Each video frame at time ``t`` shows the tick in force at ``t``: the robot in that tick's body
+(its measured joints; a robot with postures and a floating base, the NAO, its undriven joints in
+their posture and its base where the walk took it, `visual.body`), the skeleton frame of that
+tick's newest applied packet (from the frame log), and as text the time, the packet seq, the
+measured and commanded joints by name in degrees and a walking robot's floor pose. Frames are
+numpy RGB arrays; `teleop-render` encodes them.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ import numpy as np
 import numpy.typing as npt
 from PIL import Image, ImageDraw, ImageFont
 
+from visual.body import RunBody
 from visual.run_files import Points, Run
 from visual.skeleton import bone_segments
 from visual.world import BACKGROUND_RGB, Camera, RobotWorld
@@ -89,18 +92,29 @@ def _skeleton_panel(
 
 def _text_block(
     draw: ImageDraw.ImageDraw,
-    run: Run,
+    body: RunBody,
     tick: int,
     t_s: float,
     font: ImageFont.ImageFont | ImageFont.FreeTypeFont,
 ) -> None:
+    run = body.run
     meas = np.degrees(run.meas[tick])
     cmd = np.degrees(run.cmd[tick])
+    names = body.description.joint_names
+    width = max(len(name) for name in names)
     lines = [
         f"t {t_s - run.t_s[0]:6.2f} s   tick {tick}   seq {int(run.seq[tick])}",
-        "joint   measured  command (deg)",
+        f"{'joint':<{width}}   measured  command (deg)",
     ]
-    lines += [f"  {j + 1}   {meas[j]:+8.2f}  {cmd[j]:+8.2f}" for j in range(6)]
+    lines += [f"{names[j]:<{width}}   {meas[j]:+8.2f}  {cmd[j]:+8.2f}" for j in range(6)]
+    floor = run.floor
+    if body.floating and floor is not None:
+        x, y, yaw = floor[tick]
+        posture = ""
+        if run.posture is not None and body.posture_names:
+            index = min(max(int(run.posture[tick]), 0), len(body.posture_names) - 1)
+            posture = f"   {body.posture_names[index]}"
+        lines.append(f"base x {x:+.3f} m  y {y:+.3f} m  yaw {np.degrees(yaw):+.1f} deg{posture}")
     draw.multiline_text((10, 8), "\n".join(lines), fill=TEXT_RGB, font=font, spacing=3)
 
 
@@ -124,14 +138,16 @@ def render_frames(
     frames: Mapping[int, Points] | None = None,
     side_panel: SidePanel | None = None,
 ) -> Iterator[Uint8Array]:
-    """One RGB frame (height x width x 3) per time; `frames` overrides the run's frame log,
-    `side_panel` draws the right-hand panel instead of the stick figure."""
+    """One RGB frame (height x width x 3) per time, the robot `world`'s (its description's);
+    `frames` overrides the run's frame log, `side_panel` draws the right-hand panel instead of
+    the stick figure."""
     skeletons = run.frames if frames is None else frames
+    body = RunBody(run, world.description)
     robot_width = int(layout.width * ROBOT_SHARE) // 2 * 2
     font = _font(max(11, layout.height // 36))
     for t_s in times_s:
         tick = run.tick_at(float(t_s))
-        world.set_joints(run.meas[tick])
+        world.set_body(body.at(tick))
         robot = world.render(robot_width, layout.height, layout.camera)
         canvas = Image.new("RGB", (layout.width, layout.height), BACKGROUND_RGB)
         canvas.paste(Image.fromarray(robot), (0, 0))
@@ -141,5 +157,5 @@ def render_frames(
             side_panel(canvas, box, int(run.seq[tick]))
         else:
             _skeleton_panel(draw, box, skeletons.get(int(run.seq[tick])), layout.arm)
-        _text_block(draw, run, tick, float(t_s), font)
+        _text_block(draw, body, tick, float(t_s), font)
         yield np.asarray(canvas, dtype=np.uint8)

@@ -5,7 +5,9 @@
                   [--video FILE] [--camera-hfov-deg DEG]
 
 Reads the client's ``trajectory.csv`` and the server's ``frames.jsonl`` (``teleop-server
---frame-log``; without it the skeleton panel says so), renders each frame offscreen with
+--frame-log``; without it the skeleton panel says so), takes the robot from the client's report
+(``robot``: the Comau or the NAO, whose URDF, joints and walk it shows), renders each frame
+offscreen with
 pybullet's TinyRenderer (no display, no GPU) and encodes it: MP4 (H.264) through imageio's ffmpeg
 plugin, GIF through Pillow. The collision scene's obstacles are drawn when ``--scene`` is given
 or the run folder has a ``scene.json``. A run from a video file or a folder of images (its
@@ -24,7 +26,7 @@ import sys
 import time
 from collections.abc import Iterable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import numpy.typing as npt
@@ -32,6 +34,12 @@ import numpy.typing as npt
 from teleop_cli.errors import EXIT_USAGE, UsageError
 from teleop_cli.parser import ArgumentParser
 from visual.errors import VisualError
+
+if TYPE_CHECKING:
+    from collision.scene import Scene
+    from lpc.kit import RobotDescription
+    from visual.run_files import Run
+    from visual.world import Camera, RobotWorld
 
 EXIT_OK = 0
 EXIT_FAILURE = 1
@@ -41,6 +49,9 @@ MP4_QUALITY = 7
 GIF_COLOURS = 64
 FORMATS = (".mp4", ".gif")
 MAX_FPS = 240.0
+WALK_GRID_M = 0.1
+"""The floor grid under a walking robot (the NAO walks 0.05 m/s): its motion shows against it."""
+WALK_FLOOR_MARGIN_M = 1.0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -175,6 +186,30 @@ def _video_panel(run_dir: Path, video: Path | None, hfov_deg: float | None, arm:
     return VideoPanel(media, run_dir / FRAMES, hfov_deg=hfov, arm=arm)
 
 
+def _world(run: Run, description: RobotDescription, scene: Scene | None) -> RobotWorld:
+    """The robot's world: for a walking robot, a floor that covers its path with a grid on it."""
+    from visual.world import RobotWorld
+
+    if run.floor is None or description.floating_base is None:
+        return RobotWorld(description, scene)
+    path = run.floor[:, :2]
+    low, high = path.min(axis=0), path.max(axis=0)
+    center = (float(low[0] + high[0]) / 2, float(low[1] + high[1]) / 2)
+    half = float(np.max(high - low)) / 2 + WALK_FLOOR_MARGIN_M
+    return RobotWorld(
+        description, scene, floor_center_m=center, floor_half_m=half, grid_m=WALK_GRID_M
+    )
+
+
+def _camera(run: Run, world: RobotWorld) -> Camera:
+    """The default camera (a Comau-sized robot); a walking robot's frames it and its path."""
+    from visual.world import Camera
+
+    if not world.floating or run.floor is None:
+        return Camera()
+    return Camera.framing(world.height_m(), run.floor[:, :2])
+
+
 def render_run(
     run_dir: Path,
     out: Path,
@@ -193,14 +228,16 @@ def render_run(
     """Render `run_dir` to `out`; returns (frames, seconds spent). VisualError when it cannot."""
     from tqdm import tqdm
 
+    from visual.body import describe_run
     from visual.render import FrameLayout, frame_times, render_frames
     from visual.run_files import load_run
-    from visual.world import RobotWorld, load_scene
+    from visual.world import load_scene
 
     if out.suffix.lower() not in FORMATS:
         raise ValueError("--out must end in .mp4 or .gif")
-    layout = FrameLayout(width=width, height=height, arm=arm)
+    FrameLayout(width=width, height=height, arm=arm)  # the size and arm checked before the run
     run = load_run(run_dir)
+    description = describe_run(run)
     if scene is None and (run_dir / SCENE_FILE).exists():
         scene = run_dir / SCENE_FILE
     obstacles = load_scene(scene) if scene is not None else None
@@ -208,7 +245,8 @@ def render_run(
     times = times[times >= run.t_s[0] + start_s]
     panel = _video_panel(run_dir, video, camera_hfov_deg, arm)
     started = time.perf_counter()
-    with RobotWorld(scene=obstacles) as world:
+    with _world(run, description, obstacles) as world:
+        layout = FrameLayout(width=width, height=height, arm=arm, camera=_camera(run, world))
         frames = tqdm(
             render_frames(run, times, layout, world, side_panel=panel),
             total=len(times),

@@ -4,6 +4,11 @@ A run folder (what `teleop-demo` writes) holds the client's ``trajectory.csv`` a
 ``client_report.json`` and, when the server was started with ``--frame-log``, ``frames.jsonl``:
 the skeleton frame of each packet, joined here to the ticks by ``seq`` (the newest applied
 packet of a tick). Ticks before the first applied packet have no frame.
+
+The robot that made the run is the report's ``robot`` (the kit's name; `kits.describe` gives
+its description), else the demo summary's, else ``comau`` (a run from before the report named
+it). The CSV of a robot with a floating base adds its floor pose and the posture commanded
+(`lpc.kit.BASE_COLUMNS`, `lpc.kit.POSTURE_COLUMN`): kept here per tick.
 """
 
 from __future__ import annotations
@@ -17,6 +22,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from kits import DEFAULT_ROBOT
+from lpc.kit import BASE_COLUMNS, POSTURE_COLUMN
 from lpc.report import read_trajectory
 from teleop_server.send_log import read_frame_log
 from visual.errors import RunFilesError
@@ -61,16 +68,34 @@ class Run:
     """Skeleton points by packet seq (empty when the run has no frame log)."""
     mode: str = "joints"
     """The packet mode of the run (``summary.json``), ``joints`` when unknown."""
+    robot: str = DEFAULT_ROBOT
+    """The robot kit that made the run (the module docstring says where from)."""
+    floor: FloatArray | None = None
+    """Per tick: the floor pose x (m), y (m), yaw (rad) of a robot with a floating base."""
+    posture: IntArray | None = None
+    """Per tick: the posture commanded (an index into the robot's postures), when recorded."""
 
     def __post_init__(self) -> None:
         n = self.t_s.shape[0]
         for name in ("target", "cmd", "meas"):
             if getattr(self, name).shape != (n, JOINTS):
                 raise RunFilesError(f"{self.folder}: {name} is not {n} x {JOINTS}")
+        if self.floor is not None and self.floor.shape != (n, 3):
+            raise RunFilesError(f"{self.folder}: the floor pose is not {n} x 3")
+        if self.posture is not None and self.posture.shape != (n,):
+            raise RunFilesError(f"{self.folder}: the posture column has not {n} values")
 
     @property
     def ticks(self) -> int:
         return int(self.t_s.shape[0])
+
+    @property
+    def period_s(self) -> float:
+        """The loop's period: the report's, else the CSV's first step (2 ms for one tick)."""
+        period = self.report.get("period_s")
+        if isinstance(period, int | float) and period > 0:
+            return float(period)
+        return float(self.t_s[1] - self.t_s[0]) if self.ticks > 1 else 0.002
 
     @property
     def duration_s(self) -> float:
@@ -98,8 +123,9 @@ def read_report(path: Path) -> dict[str, Any]:
 
 
 def read_trajectory_arrays(path: Path) -> dict[str, Any]:
-    """The trajectory CSV as arrays: t_s, seq, target/cmd/meas (ticks x 6), wake_us, exec_us;
-    RunFilesError (one line) when it cannot be read or misses a column."""
+    """The trajectory CSV as arrays: t_s, seq, target/cmd/meas (ticks x 6), wake_us, exec_us, and
+    floor (ticks x 3) and posture when the CSV has them (else None); RunFilesError (one line)
+    when it cannot be read or misses a column."""
     try:
         columns = read_trajectory(path)
     except (OSError, ValueError) as exc:
@@ -113,6 +139,16 @@ def read_trajectory_arrays(path: Path) -> dict[str, Any]:
             "meas": np.column_stack([columns[f"meas_{j}"] for j in range(1, JOINTS + 1)]),
             "wake_us": columns["wake_us"],
             "exec_us": columns["exec_us"],
+            "floor": (
+                np.column_stack([columns[name] for name in BASE_COLUMNS])
+                if all(name in columns for name in BASE_COLUMNS)
+                else None
+            ),
+            "posture": (
+                np.rint(columns[POSTURE_COLUMN]).astype(np.int64)
+                if POSTURE_COLUMN in columns
+                else None
+            ),
         }
     except KeyError as exc:
         raise RunFilesError(f"{path}: missing column {exc}") from exc
@@ -150,10 +186,12 @@ def load_run(folder: str | Path) -> Run:
     summary = read_report(folder / SUMMARY) if (folder / SUMMARY).exists() else {}
     if columns["t_s"].shape[0] == 0:
         raise RunFilesError(f"{trajectory}: no ticks")
+    robot = report.get("robot") or summary.get("robot") or DEFAULT_ROBOT
     return Run(
         folder=folder,
         report=report,
         frames=_frames(folder / FRAMES),
         mode=str(summary.get("mode", "joints")),
+        robot=str(robot),
         **columns,
     )

@@ -1,14 +1,23 @@
 """The live view: the robot (and the operator) in a browser, from the streams, by viser.
 
 `LiveView` owns a viser server on loopback and one update thread at ``rate_hz`` (30-60 Hz, its
-own process: never the client's loop). Each update takes the newest state message (the client's
+own process: never the client's loop). The robot is the one its description names (``--robot``:
+the URDF, the six driven joints). Each update takes the newest state message (the client's
 state stream, `protocol.state`), puts the robot's links at its measured joints (forward
 kinematics by pybullet, `visual.world`) and sends the changed link poses; a text panel shows
 the tick, deadline misses, link state, modality, holding/faulted and the override.
 
+A robot with a floating base (the NAO) sends version 2 messages with its floor pose and the
+posture commanded: the view stands the robot where the message puts it (the walk, live) and
+moves its undriven joints (legs, head, hands) towards the posture at their speeds
+(`visual.body.LiveBody`; a view that joins while the legs move shows the posture reached). A
+stream that does not match the robot (a floor pose for a fixed robot, or none for a walking one)
+is said in the text panel.
+
 With the server's packet stream, a translucent second robot shows the operator's target as the
-server sent it (joints mode) and a sphere the flange target (ik mode); with the server's frame
-log, the operator's stick figure (driving arm in red) stands in front of the robot.
+server sent it (joints mode, the NAO's arm angles) and a sphere the flange target (ik mode); with
+the server's frame log, the operator's stick figure (driving arm in red) stands in front of the
+robot.
 """
 
 from __future__ import annotations
@@ -20,8 +29,11 @@ from typing import Any
 
 import numpy as np
 
+from lpc.kit import RobotDescription
 from protocol import Mode
 from protocol.layouts import POSITION_MM
+from protocol.state import StateModality
+from visual.body import BodyPose, LiveBody
 from visual.feeds import FrameLogTail, StreamFeed
 from visual.skeleton import bone_segments, robot_aligned
 from visual.urdf_visuals import LinkVisual, read_visuals
@@ -35,8 +47,21 @@ floor, the operator stands in the camera's place, facing the robot."""
 GHOST_OPACITY = 0.3
 CAMERA_POSITION_M = (3.2, -2.4, 1.9)
 CAMERA_LOOK_AT_M = (0.3, 0.0, 0.8)
+CAMERA_ROBOT_HEIGHT_M = 1.8
+"""The camera above is for a robot this tall (the Comau); a walking robot's is scaled to its
+height, around its feet."""
+FLOOR_CELL_M = 0.25
+WALK_FLOOR_CELL_M = 0.1
+TARGET_JOINT_MODES = (Mode.JOINTS, Mode.ARM_ANGLES)
+"""Packets whose six values are the driven joints' target (the ghost robot shows them)."""
 TEXT_EVERY = 3
 """Refresh the text panel every this many updates (it is for reading, not for motion)."""
+
+
+def _modality(modality: StateModality) -> str:
+    if modality is StateModality.NONE:
+        return "none (the robot has no C5G modality)"
+    return modality.name
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -88,8 +113,8 @@ class _Robot:
                     **common,
                 )
 
-    def pose(self, world: RobotWorld, joints_rad: Any) -> None:
-        world.set_joints(joints_rad)
+    def pose(self, world: RobotWorld, body: BodyPose) -> None:
+        world.set_body(body)
         for link in world.link_poses():
             frame = self.frames.get(link.name)
             if frame is not None:
@@ -107,6 +132,7 @@ class LiveView:
         state: StreamFeed[Any, Any],
         *,
         rate_hz: float,
+        description: RobotDescription,
         packets: StreamFeed[Any, Any] | None = None,
         frames: FrameLogTail | None = None,
         arm: str = "left",
@@ -117,13 +143,25 @@ class LiveView:
         self._frames = frames
         self._arm = arm
         self._period_s = 1.0 / rate_hz
-        self._world = RobotWorld()
-        visuals = read_visuals(self._world.profile.urdf_path)
+        self.description = description
+        self._world = RobotWorld(description)
+        self._body = LiveBody(description)
+        self._last_state: Any = None
+        visuals = read_visuals(description.urdf_path)
         server.gui.configure_theme(show_logo=False, show_share_button=False)
         server.scene.set_up_direction("+z")
-        server.scene.add_grid("/floor", width=4.0, height=4.0, cell_size=0.25)
-        server.initial_camera.position = CAMERA_POSITION_M
-        server.initial_camera.look_at = CAMERA_LOOK_AT_M
+        position, look_at, cell = CAMERA_POSITION_M, CAMERA_LOOK_AT_M, FLOOR_CELL_M
+        if self._world.floating:
+            scale = self._world.height_m() / CAMERA_ROBOT_HEIGHT_M
+            look_at = (0.0, 0.0, CAMERA_LOOK_AT_M[2] * scale)
+            px, py, pz = (
+                a + (p - b) * scale
+                for a, p, b in zip(look_at, CAMERA_POSITION_M, CAMERA_LOOK_AT_M, strict=True)
+            )
+            position, cell = (px, py, pz), WALK_FLOOR_CELL_M
+        server.scene.add_grid("/floor", width=4.0, height=4.0, cell_size=cell)
+        server.initial_camera.position = position
+        server.initial_camera.look_at = look_at
         self._robot = _Robot(server, "/robot", visuals, None)
         self._ghost = _Robot(server, "/target", visuals, GHOST_OPACITY) if packets else None
         self._text = server.gui.add_markdown("waiting for the client's state stream…")
@@ -168,7 +206,8 @@ class LiveView:
             moved = False
             if state is not None and state.tick != self._last_tick:
                 moved = True
-                self._robot.pose(self._world, state.measured_rad)
+                self._robot.pose(self._world, self._body.at(state))
+                self._last_state = state
                 self._last_tick = state.tick
             if self._packets is not None or self._frames is not None:
                 self._update_operator()
@@ -183,8 +222,14 @@ class LiveView:
         packet = self._packets.latest if self._packets is not None else None
         seq = packet.seq if packet is not None else None
         if packet is not None and seq != self._last_seq:
-            if packet.mode is Mode.JOINTS and self._ghost is not None:
-                self._ghost.pose(self._world, packet.values)
+            if packet.mode in TARGET_JOINT_MODES and self._ghost is not None:
+                state = self._last_state
+                body = (
+                    self._body.at(state, packet.values)
+                    if state is not None
+                    else BodyPose(driven_rad=packet.values)
+                )
+                self._ghost.pose(self._world, body)
             elif packet.mode is Mode.CARTESIAN:
                 x, y, z = (v / 1000.0 for v in packet.values[POSITION_MM])
                 self._server.scene.add_icosphere(
@@ -229,10 +274,11 @@ class LiveView:
                 f"- tick **{state.tick}**, applied seq {state.seq}",
                 f"- deadline misses **{state.deadline_misses}**",
                 f"- server link **{'up' if state.link_up else 'down'}**, {', '.join(flags)}",
-                f"- modality **{state.modality.name}**",
+                f"- modality **{_modality(state.modality)}**",
                 f"- override **{state.override_pct:.0f} %**",
                 "- joints (deg) " + " ".join(f"{np.degrees(v):+.1f}" for v in state.measured_rad),
             ]
+            lines += self._describe_floor(state)
         if self._packets is not None:
             pf = self._packets.stats()
             lines.append(
@@ -241,6 +287,25 @@ class LiveView:
             )
         lines.append(f"- view: {self.stats().rate_hz:.0f} updates/s")
         return "\n".join(lines)
+
+    def _describe_floor(self, state: Any) -> list[str]:
+        """The walk's line, or what does not match between the stream and the robot."""
+        floor = state.floor
+        if floor is None:
+            if self._world.floating:
+                return [f"- **no floor pose in the stream**: is it {self.description.name}'s?"]
+            return []
+        if not self._world.floating:
+            return [
+                f"- **the stream has a floor pose**: {self.description.name} has no floating base"
+            ]
+        postures = self.description.postures
+        names = postures.names if postures is not None else ()
+        posture = names[floor.posture] if floor.posture < len(names) else str(floor.posture)
+        return [
+            f"- base x {floor.x_m:+.3f} m, y {floor.y_m:+.3f} m, "
+            f"yaw {np.degrees(floor.yaw_rad):+.1f} deg, posture **{posture}**"
+        ]
 
     def close(self) -> None:
         self._stop.set()

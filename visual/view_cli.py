@@ -1,9 +1,12 @@
 """`teleop-view`: a live 3-D view of the robot (and the operator) in the browser.
 
-    teleop-view --client HOST:PORT [--server HOST:PORT] [--frames FILE] [--preview FILE.jpg]
-                [--port 8080] [--host 127.0.0.1] [--rate-hz 30] [--arm {left,right}] [--duration S]
+    teleop-view --client HOST:PORT [--robot {comau,nao}] [--server HOST:PORT] [--frames FILE]
+                [--preview FILE.jpg] [--port 8080] [--host 127.0.0.1] [--rate-hz 30]
+                [--arm {left,right}] [--duration S]
 
-Reads the client's state stream (``c5g-client --state-port``) and, with ``--server``, the
+Reads the client's state stream (``c5g-client --state-port``, ``nao-client --state-port`` with
+``--robot nao``: the NAO's URDF and arm joints, and its walk from the stream's floor pose) and,
+with ``--server``, the
 server's packet stream as an ordinary client; ``--frames`` follows the server's frame log
 (``teleop-server --frame-log``) for the operator's stick figure; ``--preview`` shows the server's
 preview image (``teleop-server --preview``: the camera's view with the pose estimator's
@@ -25,6 +28,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from kits import DEFAULT_ROBOT, ROBOTS
 from teleop_cli.errors import EXIT_USAGE, UsageError
 from teleop_cli.parser import ArgumentParser
 from visual.errors import ViewError
@@ -42,7 +46,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--client",
         required=True,
         metavar="HOST:PORT",
-        help="the client's state stream (c5g-client --state-port)",
+        help="the client's state stream (c5g-client or nao-client --state-port)",
+    )
+    p.add_argument(
+        "--robot",
+        choices=ROBOTS,
+        default=DEFAULT_ROBOT,
+        help=f"the robot of the state stream (its URDF and joints; {DEFAULT_ROBOT})",
     )
     p.add_argument(
         "--server",
@@ -114,6 +124,17 @@ def _feeds(args: argparse.Namespace) -> tuple[Any, Any]:
     return state, packets
 
 
+def _describe(robot: str) -> Any:
+    """The robot's description (`kits.describe`); ViewError when its kit cannot load it."""
+    from kits import describe
+    from lpc.errors import LpcError
+
+    try:
+        return describe(robot)
+    except LpcError as exc:
+        raise ViewError(str(exc)) from exc
+
+
 def _interrupt(signum: int, frame: object) -> None:
     raise KeyboardInterrupt
 
@@ -150,6 +171,7 @@ def _serve(args: argparse.Namespace, state: Any, packets: Any) -> int:
     from visual.feeds import FrameLogTail
     from visual.view import LiveView
 
+    description = _describe(args.robot)
     _check_port_free(args.host, args.port)
     server = viser.ViserServer(host=args.host, port=args.port, verbose=False)
     frames = FrameLogTail(args.frames).start() if args.frames is not None else None
@@ -161,7 +183,13 @@ def _serve(args: argparse.Namespace, state: Any, packets: Any) -> int:
         if packets is not None:
             packets.start()
         view = LiveView(
-            server, state, rate_hz=args.rate_hz, packets=packets, frames=frames, arm=args.arm
+            server,
+            state,
+            rate_hz=args.rate_hz,
+            description=description,
+            packets=packets,
+            frames=frames,
+            arm=args.arm,
         ).start()
         if args.preview is not None:
             from visual.camera_panel import CameraPanel
