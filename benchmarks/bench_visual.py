@@ -3,8 +3,9 @@ and what the state stream the view reads costs the client's loop.
 
 - render: per frame, pybullet's TinyRenderer alone (the baseline), the whole video frame
   (robot + stick figure + text) and MP4 encoding; medians, frames/s, ratios to the baseline;
+  for the Comau and for the NAO (its 78 links, its posture replayed, its base on a grid floor);
 - view: one scene update of the live view (forward kinematics and the link poses to viser, in
-  one batch), against forward kinematics alone;
+  one batch), against forward kinematics alone; the Comau's and the NAO's (walking);
 - state stream: `c5g-client --state-port` for a few seconds with the view's reader connected and
   without one; the tick's ``state`` part and whole execution time (p50/p99, µs) from its report.
 
@@ -26,8 +27,9 @@ from pathlib import Path
 
 import numpy as np
 
-from c5g_client.kit import describe
-from visual.render import FrameLayout, render_frames
+from kits import describe
+from visual.body import BodyPose
+from visual.render import FrameLayout, render_frames, run_camera, run_world
 from visual.render_cli import write_video
 from visual.run_files import Run
 from visual.world import RobotWorld
@@ -35,10 +37,20 @@ from visual.world import RobotWorld
 VENV_BIN = Path(sys.executable).parent
 
 
-def _run(ticks: int) -> Run:
+def _run(ticks: int, robot: str) -> Run:
+    """A made-up run: every joint swept; the NAO also stands up and walks 0.05 m/s."""
     t_s = np.arange(ticks) * 0.002
     sweep = np.column_stack([np.sin(t_s * k) * 0.8 for k in (1.0, 0.5, 0.7, 1.3, 0.9, 0.0)])
-    sweep[:, 2] -= 1.2
+    walk = {}
+    if robot == "nao":
+        x = 0.05 * t_s
+        walk = {
+            "floor": np.column_stack([x, np.zeros(ticks), 0.1 * t_s]),
+            "posture": (t_s > 0.5).astype(np.int64),
+        }
+        sweep = np.clip(sweep, -0.3, 0.3)
+    else:
+        sweep[:, 2] -= 1.2
     return Run(
         folder=Path("."),
         t_s=t_s,
@@ -48,8 +60,10 @@ def _run(ticks: int) -> Run:
         meas=sweep,
         wake_us=np.zeros(ticks),
         exec_us=np.zeros(ticks),
-        report={},
+        report={"period_s": 0.002},
         frames={},
+        robot=robot,
+        **walk,
     )
 
 
@@ -57,11 +71,11 @@ def _median_ms(samples: list[float]) -> float:
     return 1e3 * float(np.median(samples))
 
 
-def bench_render(frames: int, width: int, height: int) -> None:
-    run = _run(frames * 17)
+def bench_render(frames: int, width: int, height: int, robot: str) -> None:
+    run = _run(frames * 17, robot)
     times = run.t_s[::17][:frames]
-    layout = FrameLayout(width=width, height=height)
-    with RobotWorld(describe()) as world:
+    with run_world(run, describe(robot)) as world:
+        layout = FrameLayout(width=width, height=height, camera=run_camera(run, world))
         base = []
         for tick in range(0, frames * 17, 17):
             world.set_joints(run.meas[tick])
@@ -82,7 +96,7 @@ def bench_render(frames: int, width: int, height: int) -> None:
         write_video(Path(tmp) / "bench.mp4", images, 30.0)
         encode_s = (time.perf_counter() - began) / len(images)
     b, w = _median_ms(base), _median_ms(whole)
-    print(f"render {width}x{height}, {frames} frames (median per frame):")
+    print(f"render {robot} {width}x{height}, {frames} frames (median per frame):")
     print(f"  TinyRenderer alone   {b:7.2f} ms  {1e3 / b:6.1f} frames/s  (baseline)")
     print(f"  whole video frame    {w:7.2f} ms  {1e3 / w:6.1f} frames/s  ({w / b:.2f} x baseline)")
     print(
@@ -91,31 +105,32 @@ def bench_render(frames: int, width: int, height: int) -> None:
     )
 
 
-def bench_view(updates: int) -> None:
+def bench_view(updates: int, robot_name: str) -> None:
     import viser
 
     from visual.urdf_visuals import read_visuals
     from visual.view import _Robot
 
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-    world = RobotWorld(describe())
-    robot = _Robot(server, "/robot", read_visuals(world.profile.urdf_path), None)
+    world = RobotWorld(describe(robot_name))
+    robot = _Robot(server, "/robot", read_visuals(world.description.urdf_path), None)
     q = np.zeros(6)
     fk, pose = [], []
     for i in range(updates):
         q[0] = 0.001 * i
+        body = BodyPose(driven_rad=q, floor=(0.001 * i, 0.0, 0.0))  # walks, if it can
         began = time.perf_counter()
-        world.set_joints(q)
+        world.set_body(body)
         world.link_poses()
         fk.append(time.perf_counter() - began)
         began = time.perf_counter()
         with server.atomic():
-            robot.pose(world, q)
+            robot.pose(world, body)
         pose.append(time.perf_counter() - began)
     world.close()
     server.stop()
     f, p = _median_ms(fk), _median_ms(pose)
-    print(f"view update, {updates} updates, no browser (median):")
+    print(f"view update {robot_name}, {updates} updates, no browser (median):")
     print(f"  forward kinematics   {f:7.3f} ms  (baseline)")
     print(
         f"  scene update         {p:7.3f} ms  ({p / f:.1f} x baseline; "
@@ -196,8 +211,10 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer frames, shorter runs")
     args = parser.parse_args()
-    bench_render(30 if args.quick else 120, 960, 540)
-    bench_view(200 if args.quick else 2000)
+    for robot in ("comau", "nao"):
+        bench_render(30 if args.quick else 120, 960, 540, robot)
+    for robot in ("comau", "nao"):
+        bench_view(200 if args.quick else 2000, robot)
     bench_stream(3.0 if args.quick else 8.0)
     return 0
 

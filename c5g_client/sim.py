@@ -149,11 +149,6 @@ class RobotSim(PhysicsClientOwner):
     def body_id(self) -> int:
         return self._body
 
-    @property
-    def joint_indices(self) -> tuple[int, ...]:
-        """pybullet joint indices of joints 1..6."""
-        return tuple(self._indices)
-
     def command(self, position_rad: FloatArray) -> None:
         """Set the position targets of the six joints, reached at the end of the next step."""
         target = position_rad.tolist()

@@ -7,7 +7,10 @@
   the state stream, the dry tick) are constructed only by it, apart from the few named places
   that measure one part alone;
 - both command lines reach the loop through `lpc.assemble` and `lpc.run` (checked by running
-  them).
+  them);
+- the tools that show, export, bridge or watch a robot (`visual`, `collision`, `ros2_bridge`,
+  `ros2_wire`) import no robot package: they get the robot from its kit's description by name
+  (`kits.describe`).
 """
 
 from __future__ import annotations
@@ -103,6 +106,25 @@ def test_the_runtime_imports_no_robot() -> None:
                 found.append(f"{path.relative_to(REPO_ROOT)}:{line} imports {module}")
     assert not found, "lpc/ must import no robot or tool:\n" + "\n".join(found)
     assert len(list(python_files(RUNTIME))) > 20  # the walk saw the package
+
+
+ROBOT_PACKAGES = frozenset({"c5g_client", "nao_client"})
+SHOWS_ANY_ROBOT = ("visual", "collision", "ros2_bridge", "ros2_wire")
+"""Tools that show, export, bridge or watch a robot: they get it from its kit's description by
+name (`kits.describe`), never from a robot package."""
+
+
+def test_the_tools_that_show_a_robot_get_it_from_its_kit_by_name() -> None:
+    found = []
+    for package in SHOWS_ANY_ROBOT:
+        for path in python_files(REPO_ROOT / package):
+            for line, module in imported_modules(ast.parse(path.read_text(encoding="utf-8"))):
+                if module.partition(".")[0] in ROBOT_PACKAGES:
+                    found.append(f"{path.relative_to(REPO_ROOT)}:{line} imports {module}")
+    assert not found, "a tool imports a robot instead of kits.describe:\n" + "\n".join(found)
+    kits = python_files(REPO_ROOT / "kits")
+    imported = {m for path in kits for _, m in imported_modules(ast.parse(path.read_text()))}
+    assert {"c5g_client.kit", "nao_client.kit"} <= imported  # the one place that maps them
 
 
 def test_only_the_composition_root_builds_a_loop_or_its_parts() -> None:

@@ -40,7 +40,7 @@ def test_an_unknown_name_and_a_bad_profile_are_the_runtime_s_errors(tmp_path: Pa
     bad = tmp_path / "robot.json"
     bad.write_text("{")
     for name in kits.ROBOTS:
-        with pytest.raises(ProfileError, match="robot.json"):
+        with pytest.raises(ProfileError, match=r"robot\.json"):
             kits.describe(name, bad)
 
 

@@ -191,3 +191,45 @@ def test_the_replayed_posture_and_base_are_where_the_stand_in_put_them() -> None
                 BodyPose(driven_rad=arms[tick], undriven_rad=values, floor=tuple(floor[tick]))
             )
             np.testing.assert_allclose(world.root_pose().position_m, torsos[tick], atol=1e-3)
+
+
+def _folder(path: Path, report: dict[str, Any], *, base: bool = True) -> Path:
+    """A run folder of three ticks: SPEC's columns and, with `base`, the NAO's walk columns."""
+    from lpc.report import CSV_COLUMNS
+    from nao_client.sim import WALK_COLUMNS
+
+    path.mkdir()
+    columns = [*CSV_COLUMNS, *(WALK_COLUMNS if base else ())]
+    rows = [
+        [
+            0.01 * k if name == "t_s" else (1.0 if name == "posture" and k else 0.0)
+            for name in columns
+        ]
+        for k in range(3)
+    ]
+    lines = [",".join(columns), *(",".join(f"{v:g}" for v in row) for row in rows)]
+    (path / "trajectory.csv").write_text("\n".join(lines) + "\n")
+    (path / "client_report.json").write_text(json.dumps(report))
+    return path
+
+
+def test_a_run_folder_names_its_robot_and_a_walking_robot_needs_its_base(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    nao = load_run(_folder(tmp_path / "nao", {"robot": "nao", "period_s": 0.01}))
+    assert nao.robot == "nao" and nao.period_s == 0.01
+    assert nao.floor is not None and nao.floor.shape == (3, 3)
+    assert nao.posture is not None and nao.posture.tolist() == [0, 1, 1]
+    old = _folder(tmp_path / "old", {"period_s": 0.002}, base=False)
+    assert load_run(old).robot == "comau"  # before the report named its robot: the Comau's
+    (old / "summary.json").write_text(json.dumps({"robot": "nao"}))
+    assert load_run(old).robot == "nao"  # the demo's summary says so
+    argv = [str(old), "--out", str(tmp_path / "x.gif"), "--fps", "1", "--width", "64",
+            "--height", "64"]  # fmt: skip
+    assert render_cli.main(argv) == 1
+    err = capsys.readouterr().err
+    assert "NAO H25 V5 walks, but the trajectory has no base columns" in err
+    assert err.count("\n") == 1
+    kuka = _folder(tmp_path / "kuka", {"robot": "kuka"})
+    assert render_cli.main([str(kuka), *argv[1:]]) == 1
+    assert "unknown robot 'kuka'" in capsys.readouterr().err

@@ -204,8 +204,12 @@ def test_pybullet_uses_the_urdf_masses() -> None:
             pybullet.getDynamicsInfo(sim.body_id, link, physicsClientId=sim.client_id)[0]
             for link in links
         ]
-        inertia = pybullet.getDynamicsInfo(
-            sim.body_id, sim.joint_indices[1], physicsClientId=sim.client_id
-        )[2]
+        joint_2 = next(
+            link
+            for link in links[1:]
+            if pybullet.getJointInfo(sim.body_id, link, physicsClientId=sim.client_id)[1]
+            == PROFILE.joint_names[1].encode()
+        )
+        inertia = pybullet.getDynamicsInfo(sim.body_id, joint_2, physicsClientId=sim.client_id)[2]
     assert sum(masses) == pytest.approx(160.0)
     assert min(inertia) > 0.0

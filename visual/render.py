@@ -18,12 +18,14 @@ import numpy as np
 import numpy.typing as npt
 from PIL import Image, ImageDraw, ImageFont
 
+from collision.scene import Scene
+from lpc.kit import RobotDescription
 from visual.body import RunBody
 from visual.run_files import Points, Run
 from visual.skeleton import bone_segments
 from visual.world import BACKGROUND_RGB, Camera, RobotWorld
 
-__all__ = ["FrameLayout", "frame_times", "render_frames"]
+__all__ = ["FrameLayout", "frame_times", "render_frames", "run_camera", "run_world"]
 
 Uint8Array = npt.NDArray[np.uint8]
 ROBOT_SHARE = 0.62
@@ -34,6 +36,9 @@ PANEL_RGB = (250, 250, 252)
 BONE_RGB = (90, 90, 100)
 DRIVING_RGB = (210, 40, 40)
 TEXT_RGB = (20, 20, 30)
+WALK_GRID_M = 0.1
+"""The floor grid under a walking robot (the NAO walks 0.05 m/s): its motion shows against it."""
+WALK_FLOOR_MARGIN_M = 1.0
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -52,6 +57,26 @@ class FrameLayout:
                 raise ValueError(f"--{name} must be an even number of pixels, at least 64")
         if self.arm not in ("left", "right"):
             raise ValueError("--arm must be left or right")
+
+
+def run_world(run: Run, description: RobotDescription, scene: Scene | None = None) -> RobotWorld:
+    """The robot's world: for a walking robot, a floor that covers its path with a grid on it."""
+    if run.floor is None or description.floating_base is None:
+        return RobotWorld(description, scene)
+    path = run.floor[:, :2]
+    low, high = path.min(axis=0), path.max(axis=0)
+    center = (float(low[0] + high[0]) / 2, float(low[1] + high[1]) / 2)
+    half = float(np.max(high - low)) / 2 + WALK_FLOOR_MARGIN_M
+    return RobotWorld(
+        description, scene, floor_center_m=center, floor_half_m=half, grid_m=WALK_GRID_M
+    )
+
+
+def run_camera(run: Run, world: RobotWorld) -> Camera:
+    """The default camera (a Comau-sized robot); a walking robot's frames it and its path."""
+    if not world.floating or run.floor is None:
+        return Camera()
+    return Camera.framing(world.height_m(), run.floor[:, :2])
 
 
 def frame_times(run: Run, fps: float, duration_s: float | None = None) -> npt.NDArray[np.float64]:

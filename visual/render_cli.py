@@ -26,7 +26,7 @@ import sys
 import time
 from collections.abc import Iterable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -34,12 +34,6 @@ import numpy.typing as npt
 from teleop_cli.errors import EXIT_USAGE, UsageError
 from teleop_cli.parser import ArgumentParser
 from visual.errors import VisualError
-
-if TYPE_CHECKING:
-    from collision.scene import Scene
-    from lpc.kit import RobotDescription
-    from visual.run_files import Run
-    from visual.world import Camera, RobotWorld
 
 EXIT_OK = 0
 EXIT_FAILURE = 1
@@ -49,9 +43,6 @@ MP4_QUALITY = 7
 GIF_COLOURS = 64
 FORMATS = (".mp4", ".gif")
 MAX_FPS = 240.0
-WALK_GRID_M = 0.1
-"""The floor grid under a walking robot (the NAO walks 0.05 m/s): its motion shows against it."""
-WALK_FLOOR_MARGIN_M = 1.0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -186,30 +177,6 @@ def _video_panel(run_dir: Path, video: Path | None, hfov_deg: float | None, arm:
     return VideoPanel(media, run_dir / FRAMES, hfov_deg=hfov, arm=arm)
 
 
-def _world(run: Run, description: RobotDescription, scene: Scene | None) -> RobotWorld:
-    """The robot's world: for a walking robot, a floor that covers its path with a grid on it."""
-    from visual.world import RobotWorld
-
-    if run.floor is None or description.floating_base is None:
-        return RobotWorld(description, scene)
-    path = run.floor[:, :2]
-    low, high = path.min(axis=0), path.max(axis=0)
-    center = (float(low[0] + high[0]) / 2, float(low[1] + high[1]) / 2)
-    half = float(np.max(high - low)) / 2 + WALK_FLOOR_MARGIN_M
-    return RobotWorld(
-        description, scene, floor_center_m=center, floor_half_m=half, grid_m=WALK_GRID_M
-    )
-
-
-def _camera(run: Run, world: RobotWorld) -> Camera:
-    """The default camera (a Comau-sized robot); a walking robot's frames it and its path."""
-    from visual.world import Camera
-
-    if not world.floating or run.floor is None:
-        return Camera()
-    return Camera.framing(world.height_m(), run.floor[:, :2])
-
-
 def render_run(
     run_dir: Path,
     out: Path,
@@ -229,7 +196,7 @@ def render_run(
     from tqdm import tqdm
 
     from visual.body import describe_run
-    from visual.render import FrameLayout, frame_times, render_frames
+    from visual.render import FrameLayout, frame_times, render_frames, run_camera, run_world
     from visual.run_files import load_run
     from visual.world import load_scene
 
@@ -245,8 +212,8 @@ def render_run(
     times = times[times >= run.t_s[0] + start_s]
     panel = _video_panel(run_dir, video, camera_hfov_deg, arm)
     started = time.perf_counter()
-    with _world(run, description, obstacles) as world:
-        layout = FrameLayout(width=width, height=height, arm=arm, camera=_camera(run, world))
+    with run_world(run, description, obstacles) as world:
+        layout = FrameLayout(width=width, height=height, arm=arm, camera=run_camera(run, world))
         frames = tqdm(
             render_frames(run, times, layout, world, side_panel=panel),
             total=len(times),

@@ -71,8 +71,8 @@ class Camera:
         cx, cy = (low + high) / 2
         extent = float(np.max(high - low))
         return cls(
-            target_m=(float(cx), float(cy), 0.45 * height_m),
-            distance_m=max(2.6 * height_m, 1.4 * extent + 1.6 * height_m),
+            target_m=(float(cx), float(cy), 0.7 * height_m),
+            distance_m=max(2.8 * height_m, 1.4 * extent + 1.8 * height_m),
         )
 
 
