@@ -12,7 +12,8 @@ so both processes share it and it is tested byte by byte without a network.
   against the accepted modes, the seq rules and the accounting of SPEC section 7.
 - ``counters``: ``StreamCounters`` and ``Outcome``, what a stream counts and makes of a packet.
 - ``bulk``: numpy decoding of many packets, and the stream's vectorised path.
-- ``state``: the client's state stream and its override messages (their own layouts).
+- ``state``: the client's state stream (versions 1 and 2) and its override messages (their own
+  layouts); ``message_reader``: their stream reader, the length from the version byte.
 - ``errors``: every exception of the package, one tree.
 
 Error tree::
