@@ -2,6 +2,9 @@
 
     teleop-export RUN_DIR --mcap FILE [--arm {left,right}]
 
+The robot is the run's (the client's report names it: the Comau, or the NAO with its posture and
+its walk in ``/tf``).
+
 Exit codes: 0 written; 1 a run file is missing or bad, or FILE cannot be written; 2 usage.
 """
 
