@@ -5,7 +5,9 @@
                   [--video FILE] [--camera-hfov-deg DEG]
 
 Reads the client's ``trajectory.csv`` and the server's ``frames.jsonl`` (``teleop-server
---frame-log``; without it the skeleton panel says so), renders each frame offscreen with
+--frame-log``; without it the skeleton panel says so), takes the robot from the client's report
+(``robot``: the Comau or the NAO, whose URDF, joints and walk it shows), renders each frame
+offscreen with
 pybullet's TinyRenderer (no display, no GPU) and encodes it: MP4 (H.264) through imageio's ffmpeg
 plugin, GIF through Pillow. The collision scene's obstacles are drawn when ``--scene`` is given
 or the run folder has a ``scene.json``. A run from a video file or a folder of images (its
@@ -193,14 +195,16 @@ def render_run(
     """Render `run_dir` to `out`; returns (frames, seconds spent). VisualError when it cannot."""
     from tqdm import tqdm
 
-    from visual.render import FrameLayout, frame_times, render_frames
+    from visual.body import describe_run
+    from visual.render import FrameLayout, frame_times, render_frames, run_camera, run_world
     from visual.run_files import load_run
-    from visual.world import RobotWorld, load_scene
+    from visual.world import load_scene
 
     if out.suffix.lower() not in FORMATS:
         raise ValueError("--out must end in .mp4 or .gif")
-    layout = FrameLayout(width=width, height=height, arm=arm)
+    FrameLayout(width=width, height=height, arm=arm)  # the size and arm checked before the run
     run = load_run(run_dir)
+    description = describe_run(run)
     if scene is None and (run_dir / SCENE_FILE).exists():
         scene = run_dir / SCENE_FILE
     obstacles = load_scene(scene) if scene is not None else None
@@ -208,7 +212,8 @@ def render_run(
     times = times[times >= run.t_s[0] + start_s]
     panel = _video_panel(run_dir, video, camera_hfov_deg, arm)
     started = time.perf_counter()
-    with RobotWorld(scene=obstacles) as world:
+    with run_world(run, description, obstacles) as world:
+        layout = FrameLayout(width=width, height=height, arm=arm, camera=run_camera(run, world))
         frames = tqdm(
             render_frames(run, times, layout, world, side_panel=panel),
             total=len(times),
