@@ -108,6 +108,21 @@ class SimLike(Protocol):
     def read_positions(self, out: FloatArray) -> object: ...
 
 
+FLOOR_POSE_SIZE = 4
+"""`FloorPoseSource.floor_pose`: x (m), y (m), yaw (rad), posture index."""
+
+
+@runtime_checkable
+class FloorPoseSource(Protocol):
+    """A stand-in of a robot with a floating base (`lpc.kit.FloatingBase`): where it is now.
+
+    ``floor_pose`` is a live (4,) float64 array the stand-in rewrites in `step`: the floor point
+    under the robot x, y (m), its heading (rad) and the posture commanded (an index into the
+    kit's `Postures.names`). The state stream sends it (`lpc.state_server.StateServer`)."""
+
+    floor_pose: FloatArray
+
+
 class TargetStage(Protocol):
     """Turns a valid packet into a joint target (a robot's IK, modality, limits, commands)."""
 

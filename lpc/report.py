@@ -5,8 +5,9 @@ The report's keys are a contract (`REPORT_KEYS`, `PACKET_KEYS`, `LINK_KEYS`); ex
 added beside them: ``packets.ik_unreachable`` and ``packets.clamped`` (sub-counts, see below),
 ``exec_parts_us`` (per-part execution time), ``applying_ticks`` (the execution time and its parts
 over the ticks that applied a new packet), ``post_mortem``, ``interpolator``, ``profile``,
-``tracking_error_rad``, ``notes``, ``link.connect_failures`` (connect attempts that failed), and
-a robot kit's own counts and sections (`lpc.kit.RunExtras`; the Comau's ``packets.ik_brought_back``
+``robot`` (the kit's name: the tools read a run's robot from it), ``tracking_error_rad``,
+``notes``, ``link.connect_failures`` (connect attempts that failed), and a robot kit's own
+counts and sections (`lpc.kit.RunExtras`; the Comau's ``packets.ik_brought_back``
 and ``ik_brought_back``: poses brought back into the workspace, counted by distance).
 
 Packet accounting as the loop keeps it: ``received = applied + superseded + stale + ignored +
@@ -140,6 +141,8 @@ class RunSummary:
     post_mortems: Sequence[PostMortem]
     interpolator: str
     profile: str
+    robot: str = ""
+    """The robot kit's name (``comau``, ``nao``: `lpc.kit.RobotDescription.kit`)."""
     notes: Sequence[str] = field(default_factory=tuple)
     sections: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
     """More report sections by name (``override``, ``state_stream``)."""
@@ -184,6 +187,7 @@ def build_report(summary: RunSummary) -> dict[str, Any]:
         "applying_ticks": _applying_ticks(tr, exec_ns),
         "interpolator": summary.interpolator,
         "profile": summary.profile,
+        "robot": summary.robot,
         "tracking_error_rad": {"max_abs_cmd_minus_meas": [float(x) for x in tracking]},
         "post_mortem": [pm.as_dict() for pm in summary.post_mortems],
         "recorded_ticks": len(tr),
