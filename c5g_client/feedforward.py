@@ -38,6 +38,7 @@ preallocated lists (no numpy call); a tick without one adds a counter to Ruckig'
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Literal
 
 import numpy as np
@@ -61,6 +62,8 @@ def feedforward_in_effect(name: str, interpolator: str) -> str:
     return name
 
 
+_ROUND_OFF = 1e-9
+"""Relative slack on the overshoot bound for the joint-limit check's shortcut: round-off only."""
 STALL_INTERVALS = 2.0
 """No packet for this many of the stream's intervals (67 ms at 30 Hz): the target has stopped
 coming; stop at the last one."""
@@ -109,30 +112,25 @@ class VelocityFeedForward:
     """
 
     __slots__ = (
-        "_acc_max",
-        "_accel_scale",
-        "_aimed",
+        "_bounds",
         "_count",
         "_head",
         "_history_frame",
         "_history_values",
         "_inner",
         "_interval_ticks",
-        "_jerk_max",
         "_last_target",
         "_last_tick",
         "_lead",
-        "_lower",
+        "_limits",
         "_max_stall_ticks",
         "_moving",
         "_overshoot_rad",
         "_period_s",
         "_stall_ticks",
         "_tick",
-        "_upper",
         "_velocity",
         "_velocity_scale",
-        "_vmax",
         "_window",
         "estimates",
         "restarts",
@@ -160,13 +158,20 @@ class VelocityFeedForward:
         self._inner = inner
         self._period_s = period_s
         self._window = window
-        self._vmax = [float(x) for x in limits.max_velocity_rad_s]
-        self._acc_max = [float(x) for x in limits.max_acceleration_rad_s2]
-        self._jerk_max = [float(x) for x in limits.max_jerk_rad_s3]
-        self._lower = [float(x) for x in limits.position_min_rad]
-        self._upper = [float(x) for x in limits.position_max_rad]
+        self._limits = tuple(
+            zip(
+                [float(x) for x in limits.max_velocity_rad_s],
+                [float(x) for x in limits.max_acceleration_rad_s2],
+                [float(x) for x in limits.max_jerk_rad_s3],
+                [float(x) for x in limits.position_min_rad],
+                [float(x) for x in limits.position_max_rad],
+                strict=True,
+            )
+        )
+        """Per joint: (velocity, acceleration, jerk limit, lower, upper position limit)."""
         self._lead = float(lead)
         self._overshoot_rad = math.radians(overshoot_deg)
+        self._bounds: tuple[tuple[float, ...], ...] = ()
         self._max_stall_ticks = max(2, round(MAX_STALL_S / period_s))
         self._stall_ticks = self._max_stall_ticks
         # A ring of the last window + 1 targets (values and the tick they came at).
@@ -175,17 +180,38 @@ class VelocityFeedForward:
         self._head = 0
         self._count = 0
         self._velocity = [0.0] * JOINT_COUNT
-        self._aimed = np.zeros(JOINT_COUNT)
-        self._last_target = np.zeros(JOINT_COUNT)
+        self._last_target = [0.0] * JOINT_COUNT
         self._moving = False  # the last target was given a non-zero velocity
         self._tick = 0
         self._last_tick = 0
         self._interval_ticks = 0.0
         self._velocity_scale = 1.0
-        self._accel_scale = 1.0
+        self._scale_bounds(1.0, 1.0)
         self.estimates = 0
         self.restarts = 0
         self.stall_stops = 0
+
+    def _scale_bounds(self, velocity_scale: float, accel_scale: float) -> None:
+        """The per-joint terms of the estimate's bounds under the override's scales, computed
+        once here rather than for each packet (each the same expression as in
+        `stopping_distance_rad` and `speed_for_distance`, so the same floats): the velocity
+        limit and its scaled value, the scaled acceleration, ``a / (2 j)``, ``2 d / a`` (d the
+        overshoot bound), ``2 a``, ``2 j`` and the position limits."""
+        overshoot = self._overshoot_rad
+        # A velocity within the cap stops within the overshoot bound (the cap is the speed whose
+        # stopping distance is that bound), so a target at least this far inside its limits
+        # passes the joint-limit check without computing the distance (the same decision).
+        margin = overshoot * (1.0 + _ROUND_OFF)
+        bounds = []
+        for vmax, acc_max, jerk_max, lower, upper in self._limits:
+            a_max, j_max = acc_max * accel_scale, jerk_max * accel_scale
+            bounds.append((
+                vmax, vmax * velocity_scale, a_max, a_max / (2.0 * j_max),
+                2.0 * overshoot / a_max, 2.0 * a_max, 2.0 * j_max, lower, upper,
+                lower + margin, upper - margin,
+            ))  # fmt: skip
+        self._bounds = tuple(bounds)
+        self._velocity_scale = velocity_scale
 
     @property
     def inner(self) -> RuckigInterpolator:
@@ -227,7 +253,7 @@ class VelocityFeedForward:
         (the velocity limit by the velocity scale, the stopping distance's acceleration and
         jerk by theirs)."""
         self._inner.set_override(fraction)
-        self._velocity_scale, self._accel_scale = limit_scales(fraction)
+        self._scale_bounds(*limit_scales(fraction))
 
     def hold(self) -> None:
         self._inner.hold()
@@ -244,9 +270,11 @@ class VelocityFeedForward:
             self._inner.set_target(self._last_target)
         self._inner.step()
 
-    def set_target(self, position: FloatArray) -> None:
+    def set_target(self, position: FloatArray | Sequence[float]) -> None:
         tick = self._tick
-        values = position.tolist() if isinstance(position, np.ndarray) else list(position)
+        values = (
+            position.tolist() if isinstance(position, np.ndarray) else list(map(float, position))
+        )
         if not all(map(math.isfinite, values)):
             return  # never used: the link rejects non-finite packets first
         size = self._window + 1
@@ -264,54 +292,62 @@ class VelocityFeedForward:
             else:
                 frame = self._history_frame[head] + self._frames_since(elapsed)
         head = (head + 1) % size
-        self._history_values[head][:] = values
-        self._last_target[:] = values
+        self._history_values[head] = values
+        self._last_target = values
         self._history_frame[head] = frame
-        count = min(count + 1, size)
+        if count < size:
+            count += 1
         self._head, self._count = head, count
         self._last_tick = tick
         if count < 2 or self._interval_ticks <= 0.0:
             self._moving = False
             self._inner.set_target(position)
             return
-        oldest = (head - min(count - 1, self._window)) % size
+        oldest = (head - count + 1) % size  # count <= size: the window's oldest target
         interval_s = self._interval_ticks * self._period_s
         coast_s = (self._lead + STALL_INTERVALS) * interval_s
         lead_s = self._lead * interval_s
         dt = (frame - self._history_frame[oldest]) * interval_s
-        old = self._history_values[oldest]
-        velocity, aimed = self._velocity, self._aimed
-        overshoot = self._overshoot_rad
+        velocity: list[float] = []
+        aimed: list[float] = []
         moving = False
-        velocity_scale, accel_scale = self._velocity_scale, self._accel_scale
-        for j in range(JOINT_COUNT):
-            p = values[j]
-            v = (p - old[j]) / dt
-            a_max, j_max = self._acc_max[j] * accel_scale, self._jerk_max[j] * accel_scale
-            if abs(v) > self._vmax[j]:
+        sqrt = math.sqrt
+        # The bounds of the module docstring, per joint, inlined (`speed_for_distance`,
+        # `stopping_distance_rad`) on the terms `_scale_bounds` keeps: one packet's estimate is
+        # the tick's largest Python work, and its cost is on the deadline path.
+        for p, o, bound in zip(values, self._history_values[oldest], self._bounds, strict=True):
+            vmax, vcap, a_max, a_over_2j, two_d_over_a, two_a, two_j, lower, upper, low, high = (
+                bound
+            )
+            v = (p - o) / dt
+            if abs(v) > vmax:
                 v = 0.0  # faster than the robot can go: a jump, not a motion to follow
             else:
-                cap = min(
-                    speed_for_distance(overshoot, a_max, j_max, coast_s),
-                    self._vmax[j] * velocity_scale,
-                )
+                b = coast_s + a_over_2j
+                cap = a_max * (sqrt(b * b + two_d_over_a) - b)
+                if vcap < cap:
+                    cap = vcap
                 v = cap if v > cap else -cap if v < -cap else v
             if v != 0.0:
-                reach = stopping_distance_rad(v, a_max, j_max, coast_s)
-                if (v > 0.0 and p + reach > self._upper[j]) or (
-                    v < 0.0 and p - reach < self._lower[j]
-                ):
-                    v = 0.0  # it could not stop inside the joint limits
-                else:
+                if low <= p <= high:
                     moving = True
-            velocity[j] = v
-            aimed[j] = p + v * lead_s
+                else:
+                    speed = abs(v)
+                    reach = speed * coast_s + speed * speed / two_a + speed * a_max / two_j
+                    if (v > 0.0 and p + reach > upper) or (v < 0.0 and p - reach < lower):
+                        v = 0.0  # it could not stop inside the joint limits
+                    else:
+                        moving = True
+            velocity.append(v)
+            aimed.append(p + v * lead_s)
+        self._velocity = velocity
         self._moving = moving
         if not moving:
             self._inner.set_target(position)
             return
         self.estimates += 1
-        self._inner.set_target(aimed, velocity)
+        # Finite floats in new lists, the velocity within the limits in force: the trusted entry.
+        self._inner.set_moving_target(aimed, velocity)
 
     def _frames_since(self, elapsed_ticks: int) -> int:
         """Frames since the previous packet, from the arrival ticks: the elapsed ticks over the
@@ -322,10 +358,15 @@ class VelocityFeedForward:
         mean = self._interval_ticks
         if mean <= 0.0:
             mean = float(elapsed_ticks)
-        frames = max(1, round(elapsed_ticks / mean))
+        # Conditionals, not min() and max(): each of those costs about a round() (per packet).
+        frames = round(elapsed_ticks / mean)
+        if frames < 1:
+            frames = 1
         mean += INTERVAL_SMOOTHING * (elapsed_ticks / frames - mean)
         self._interval_ticks = mean
-        self._stall_ticks = min(self._max_stall_ticks, max(2, round(STALL_INTERVALS * mean)))
+        stall = round(STALL_INTERVALS * mean)
+        high = self._max_stall_ticks
+        self._stall_ticks = 2 if stall < 2 else stall if stall < high else high
         return frames
 
 
