@@ -20,6 +20,13 @@ DEFAULT_WALK_TIMEOUT_S = 2.5
 """No `w` packet for this long stops the walk: the server repeats it at least once a second."""
 ALLOWED_PERIODS_MS = (10.0, 20.0)
 """NAO's DCM cycle and its motion cycle."""
+DEFAULT_NAO_SPIN_US = 600.0
+"""The NAO's spin before each release. The loop's dry tick (`lpc.warm`) runs at the start of the
+spin and the NAO's (a 26-joint Ruckig step and the arm stage) takes longer than the Comau's: 137 us
+median, 191 us p99 alone with cold caches every 10 ms, more with a packet. With the Comau's 200 us
+the spin was over before the dry tick was, and the median wake-up latency was 128 us; with 400 us
+4.6 us (p99 112 us), with 600 us 2.5 us (p99 5.5 us), with 1000 us no better (nao-client on
+synthetic packets, 8 s each, one after the other). 600 us is 6 % of a core at 10 ms."""
 
 
 class NaoClientConfig(LoopClientConfig):
@@ -30,6 +37,11 @@ class NaoClientConfig(LoopClientConfig):
 
     period_ms: Annotated[float, Flag(choices=ALLOWED_PERIODS_MS, metavar="{10,20}")] = Field(
         default=10.0, description="loop period"
+    )
+    spin_us: Annotated[float, Flag(metavar="US")] = Field(
+        default=DEFAULT_NAO_SPIN_US,
+        ge=0.0,
+        description="spin this long before each release instead of sleeping",
     )
     profile_path: Annotated[Path | None, Flag(name="--profile", metavar="FILE")] = Field(
         default=None, description="NAO profile JSON (default: the bundled NAO)"

@@ -30,8 +30,9 @@ from lpc.config import LoopClientConfig
 from lpc.errors import ConfigError
 from lpc.kit import RobotKit
 from lpc.link import DEFAULT_MAX_BYTES_PER_TICK, Link
+from lpc.timer import DEFAULT_SPIN_NS
 from nao_client.config import ALLOWED_PERIODS_MS as NAO_PERIODS_MS
-from nao_client.config import NaoClientConfig
+from nao_client.config import DEFAULT_NAO_SPIN_US, NaoClientConfig
 from nao_client.kit import NaoKit
 from nao_client.profile import NaoProfile, load_nao_profile
 from protocol import COMAU_MODES, NAO_MODES, PACKET_SIZE
@@ -159,12 +160,16 @@ def test_the_nao_and_the_comau_are_built_by_the_same_root(
         with assemble(config, kit) as assembled:
             link = assembled.parts.link
             assert isinstance(link, Link)
-            seen.append((link.modes, link.max_bytes_per_tick))
+            seen.append((link.modes, link.max_bytes_per_tick, assembled.parts.timer.spin_ns))
             assert assembled.parts.dry_tick is not None
             assert assembled.parts.state is not None
             assert assembled.loop.state is assembled.parts.state
             assert assembled.description == kit.description
-    assert seen == [(COMAU_MODES, DEFAULT_MAX_BYTES_PER_TICK), (NAO_MODES, PACKET_SIZE)]
+    # Each robot spins long enough for its dry tick (lpc.timer, nao_client.config).
+    assert seen == [
+        (COMAU_MODES, DEFAULT_MAX_BYTES_PER_TICK, DEFAULT_SPIN_NS),
+        (NAO_MODES, PACKET_SIZE, round(DEFAULT_NAO_SPIN_US * 1000)),
+    ]
 
 
 def test_the_root_closes_the_link_and_the_robot(profile: RobotProfile) -> None:
