@@ -21,13 +21,14 @@ DEFAULT_WALK_TIMEOUT_S = 2.5
 ALLOWED_PERIODS_MS = (10.0, 20.0)
 """NAO's DCM cycle and its motion cycle."""
 DEFAULT_NAO_SPIN_US = 600.0
-"""The NAO's spin before each release. The loop's dry tick (`lpc.warm`) runs at the start of the spin
-and the NAO's takes longer than the Comau's: after 10 ms asleep its caches are colder, and the
-constant-speed step alone (many small numpy operations) took 111 us median cold against 39 us for
-the whole pass warm; the whole pass 137 us median, 191 us p99, more with a packet's arm stage. With
-the Comau's 200 us the spin was over before the dry tick was, and the median wake-up latency was
-128 us; with 400 us 4.6 us (p99 112 us), with 600 us 2.5 us (p99 5.5 us), with 1000 us no better
-(nao-client on synthetic packets, 8 s each, one after the other). 600 us is 6 % of a core at 10 ms."""
+"""The NAO's spin before each release. The loop's dry tick (`lpc.warm`) runs at the start of the
+spin and the NAO's takes longer than the Comau's: after 10 ms asleep its caches are colder,
+and the constant-speed step alone (many small numpy operations) took 111 us median cold
+against 39 us for the whole pass warm; the whole pass 137 us median, 191 us p99, more with a
+packet's arm stage. With the Comau's 200 us the spin was over before the dry tick was, and the
+median wake-up latency was 128 us; with 400 us 4.6 us (p99 112 us), with 600 us 2.5 us (p99
+5.5 us), with 1000 us no better (nao-client on synthetic packets, 8 s each, one after the
+other). 600 us is 6 % of a core at 10 ms."""
 
 
 class NaoClientConfig(LoopClientConfig):
