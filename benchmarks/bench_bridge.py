@@ -376,7 +376,7 @@ def step_cost(rounds: int, block_s: float, realtime: bool = True) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="short runs (5 s, 1 round of 2 s)")
     parser.add_argument("--seconds", type=float, default=None, help="latency and fan-out (20)")
     parser.add_argument("--rounds", type=int, default=None, help="state step rounds (3)")

@@ -328,7 +328,7 @@ def _print_ratios(rounds: list[list[Block]], variants: Sequence[str]) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="bench_client_tick", description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(prog="bench_client_tick", description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="1000 ticks a block, 2 rounds")
     parser.add_argument("--period-ms", type=float, default=2.0)
     parser.add_argument("--block-ticks", type=int, default=None, metavar="N")

@@ -42,7 +42,7 @@ def _block(interp: Interpolator, target: np.ndarray, new: np.ndarray, out: np.nd
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help=f"{QUICK_S:g} s, not {FULL_S:g} s")
     args = parser.parse_args(argv)
     profile = load_profile()

@@ -168,7 +168,7 @@ def bench_sim(profile: RobotProfile, count: int) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0] if __doc__ else None)
     parser.add_argument(
         "--quick", action="store_true", help=f"{QUICK_CALLS} calls, not {FULL_CALLS}"
     )

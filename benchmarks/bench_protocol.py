@@ -234,7 +234,7 @@ def print_figures(figures: Sequence[Figure], packet_count: int, repeats: int) ->
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="fewer packets and repeats")
     parser.add_argument(
         "--packets", type=int, help=f"packets per batch (default {DEFAULT_PACKETS})"

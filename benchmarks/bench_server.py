@@ -239,7 +239,7 @@ def _print_table(results: Sequence[Result]) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0] if __doc__ else None)
     parser.add_argument("--quick", action="store_true", help="shorter runs (about a minute)")
     parser.add_argument("--loops", default="uvloop,asyncio", help="event loops to compare")
     parser.add_argument("--clients", default="1,8", help="client counts to run")

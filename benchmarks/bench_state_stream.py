@@ -157,7 +157,7 @@ def run_variant(
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="2 rounds of 2 s per variant")
     parser.add_argument("--rounds", type=int, default=None, help="rounds (4)")
     parser.add_argument("--block-s", type=float, default=None, help="seconds per block (5)")

@@ -300,7 +300,7 @@ def format_rows(title: str, rows: Sequence[Row], baseline: dict[str, float] | No
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help=f"{QUICK_TICKS} ticks per row")
     parser.add_argument("--ticks", type=int, default=None, help=f"default {FULL_TICKS}")
     parser.add_argument("--block", type=int, default=BLOCK_TICKS,

@@ -208,7 +208,7 @@ def bench_stream(seconds: float) -> None:
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="fewer frames, shorter runs")
     args = parser.parse_args()
     for robot in ("comau", "nao"):

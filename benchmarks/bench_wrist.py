@@ -43,7 +43,7 @@ def _cell(value: float | None) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0] if __doc__ else None)
     parser.add_argument("--duration", type=float, default=60.0, help="synthetic seconds (60)")
     parser.add_argument("--quick", action="store_true", help="20 s of the synthetic operator")
     parser.add_argument("--band", type=float, default=10.0, help="singular band, deg (10)")

@@ -74,7 +74,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if "--" in args_in:
         split = args_in.index("--")
         args_in, extra = args_in[:split], args_in[split + 1 :]
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="passed to every benchmark")
     parser.add_argument(
         "--only", action="append", metavar="NAME", help="run only this benchmark (repeatable)"

@@ -157,7 +157,7 @@ def print_table(results: Sequence[HarnessResult], seconds: int) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seconds", type=int, default=60, help="fuzzing time per harness")
     parser.add_argument(
         "--only", action="append", metavar="NAME", help="run only this harness (repeatable)"

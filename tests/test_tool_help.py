@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import importlib
 import re
+import subprocess
+import sys
 import tomllib
 from collections.abc import Callable, Sequence
 
@@ -75,3 +77,26 @@ def test_help_opens_with_a_complete_sentence(tool: str, capsys: pytest.CaptureFi
 def test_help_returns_0_rather_than_exiting(tool: str, capsys: pytest.CaptureFixture[str]) -> None:
     """``main(argv) -> int``: ``--help`` is a return, never a SystemExit from library code."""
     assert tool_main(tool)(["--help"]) == 0
+
+
+BENCHMARKS = sorted(
+    path.name
+    for path in (REPO_ROOT / "benchmarks").glob("*.py")
+    if "__main__" in path.read_text("utf-8")
+)
+
+
+@pytest.mark.parametrize("script", BENCHMARKS)
+def test_a_benchmark_s_help_does_not_stop_mid_sentence(script: str) -> None:
+    """``python benchmarks/NAME.py --help`` prints its docstring's first paragraph whole."""
+    done = subprocess.run(
+        [sys.executable, str(REPO_ROOT / "benchmarks" / script), "--help"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+        cwd=REPO_ROOT,
+    )
+    assert done.returncode == 0, done.stderr[-2000:]
+    text = description(done.stdout)
+    assert text.endswith((".", ".)")), f"{script} --help stops mid-sentence: {text!r}"
