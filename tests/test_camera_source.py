@@ -9,6 +9,7 @@ video's, and its newest-image grabber is tested on a real video read as fast as 
 
 from __future__ import annotations
 
+import logging
 import time
 from pathlib import Path
 
@@ -18,11 +19,11 @@ from pydantic import ValidationError
 
 from teleop_server.errors import MediaError
 from teleop_server.skeleton import CapturedFrame, SkeletonFrame
-from teleop_server.sources import open_source
+from teleop_server.sources import open_source, pose_source
 from teleop_server.sources.camera_settings import DEFAULT_HFOV_DEG, CameraSettings
 from teleop_server.sources.landmarks import PinholeCamera
 from teleop_server.sources.latest import LatestImage
-from teleop_server.sources.media import VideoReader, parse_media
+from teleop_server.sources.media import CapturedImage, MediaSpec, VideoReader, parse_media
 from teleop_server.sources.pose_source import PoseSettings, PoseSource
 from teleop_server.sources.stillness import StillnessGate
 from tests import camera_media as media
@@ -160,6 +161,63 @@ def test_the_grabber_keeps_the_newest_image_and_counts_the_stale_ones(video: Pat
     assert taken == sorted(taken) and len(set(taken)) == len(taken)
     assert grabber.stale == total - len(taken) and grabber.stale > 0
     assert taken[-1] == total - 1  # the newest is never dropped
+
+
+class _CameraThatGoes:
+    """Stands in for `CameraReader` on a machine without a camera: a real video's images as a
+    camera delivers them (capture time now), then nothing, as `CameraReader.read` returns None
+    once the device gave no image for its read timeout (unplugged)."""
+
+    def __init__(self, video: Path, images: int) -> None:
+        self.name = "camera:0"
+        self._video = VideoReader(video)
+        self._left = images
+        self.closed = False
+
+    def read(self) -> CapturedImage | None:
+        if self._left == 0:
+            return None
+        self._left -= 1
+        time.sleep(1 / 30)  # a camera's rate
+        return self._video.read()
+
+    def close(self) -> None:
+        self.closed = True
+        self._video.close()
+
+
+def test_a_camera_that_goes_away_mid_run_ends_the_source_with_one_warning(
+    video: Path, monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture
+) -> None:
+    """The camera's own path (opened at start, its first image, the grabber thread, the live
+    end): the frames it delivered, then the end of the source, one warning, the device closed."""
+    cameras: list[_CameraThatGoes] = []
+
+    def open_camera(spec: MediaSpec, *, rate_hz: float = 30.0) -> _CameraThatGoes:
+        assert spec.kind == "camera"
+        cameras.append(_CameraThatGoes(video, images=12))
+        return cameras[-1]
+
+    monkeypatch.setattr(pose_source, "open_reader", open_camera)
+    spec = parse_media("camera")
+    assert spec is not None
+    source = PoseSource(spec)
+    try:
+        with caplog.at_level(logging.INFO, logger=pose_source.__name__):
+            frames = list(source.frames())
+        with pytest.raises(MediaError, match="cannot be replayed"):
+            next(iter(source.frames()))
+    finally:
+        source.close()
+    # The image read at start only showed that the camera delivers; of the other 11, the
+    # grabber hands over the newest each time the estimator is free (the rest are stale).
+    assert 1 <= len(frames) <= 11
+    assert len(frames) + source.stats.stale == 11
+    assert all(isinstance(f, CapturedFrame) and "neck" in f.joints for f in frames)
+    gone = [r for r in caplog.records if "stopped delivering images" in r.getMessage()]
+    assert len(gone) == 1 and gone[0].levelno == logging.WARNING
+    assert gone[0].getMessage().startswith("camera:0: ")
+    assert cameras[0].closed
 
 
 class _Still:
