@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import re
+
 import pytest
 from rosbags.typesys import Stores, get_typestore
 
 from ros2_wire import types
 from ros2_wire.errors import MessageTypeError
+from tests.conftest import REPO_ROOT
 
 # RIHS01 hashes as ROS 2 publishes them: the values a Jazzy install generates
 # (share/<package>/msg/<Name>.json, "type_hashes") and shows in `ros2 topic info -v` ("Topic type
@@ -106,3 +109,19 @@ def test_the_schema_text_starts_with_the_type_and_names_its_dependencies() -> No
 def test_bytes_that_are_no_message_are_a_message_type_error(data: bytes) -> None:
     with pytest.raises(MessageTypeError):
         types.decode(types.FLOAT64_MULTI_ARRAY, data)
+
+
+def test_the_readme_s_hashes_are_the_computed_ones() -> None:
+    """The README's table of types and hashes (a user copies them) stays true."""
+    readme = (REPO_ROOT / "README.md").read_text("utf-8")
+    rows = re.findall(r"\| `([a-z_0-9]+/msg/[A-Za-z0-9]+)` \| `([0-9a-f]{64})` \|", readme)
+    assert {name for name, _ in rows} == {
+        types.JOINT_STATE,
+        types.TF_MESSAGE,
+        types.STRING,
+        types.FLOAT64_MULTI_ARRAY,
+        types.DIAGNOSTIC_ARRAY,
+        types.MARKER_ARRAY,
+    }
+    for name, digest in rows:
+        assert types.type_hashes()[name] == f"RIHS01_{digest}", name
