@@ -61,13 +61,11 @@ from lpc.link import Link  # noqa: E402
 from lpc.realtime import RealtimeSettings, realtime_session  # noqa: E402
 from lpc.stats import percentiles_us  # noqa: E402
 from lpc.timer import DEFAULT_SPIN_NS  # noqa: E402
-from measurement.processes import console_script, free_port, wait_for_listener  # noqa: E402
 from measurement.steal import cpu_times, steal_percent  # noqa: E402
 
 VARIANTS = ("before", "after", "warm", "bare")
 STALE_TIMEOUT_NS = 200_000_000
 CONNECT_TIMEOUT_S = 10.0
-SERVER_START_TIMEOUT_S = 20.0
 BARE_TARGET_EVERY_TICKS = 15
 KEYS = ("p50", "p99", "max")
 FIGURES = ("wake", "exec", "lpc", "sim")
@@ -228,28 +226,6 @@ RUNNERS: dict[str, Callable[[Parts, int], Block]] = {
 }
 
 
-def _start_server(mode: str, cpu: int) -> tuple[subprocess.Popen[bytes], int]:
-    port = free_port()
-    others = set(os.sched_getaffinity(0)) - {cpu}
-
-    def off_the_client_cpu() -> None:
-        # The ROS-PC and the LPC are two machines on the real cell.
-        if others:
-            os.sched_setaffinity(0, others)
-
-    server = subprocess.Popen(
-        [*console_script("teleop-server"), "--source", "synthetic", "--mode", mode,
-         "--port", str(port), "--log-level", "WARNING"],
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
-        preexec_fn=off_the_client_cpu,
-    )  # fmt: skip
-    if not wait_for_listener(port, server, SERVER_START_TIMEOUT_S):
-        server.kill()
-        server.wait()
-        raise RuntimeError(f"teleop-server did not listen on port {port}")
-    return server, port
-
-
 def _print_pooled(blocks: list[Block], variants: Sequence[str], period_ns: int) -> None:
     head = "".join(f"{f + ' ' + k:>9s}" for f in FIGURES for k in KEYS)
     print(f"{'variant':<8s}{'ticks':>8s}{'misses':>8s}{'skipped':>8s}{head}")
@@ -361,7 +337,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"{block_ticks} ticks per variant, {args.mode} packets, client CPU {cpu}, "
         f"{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f}"
     )
-    server, port = _start_server(args.mode, cpu)
+    server, port = client_pair.start_server(cpu, args.mode)
     all_rounds: list[list[Block]] = []
     n = len(args.variants)
     try:

@@ -55,7 +55,9 @@ class PairRun:
     steal_pct: float
 
 
-def _start_server(cpu: int) -> tuple[subprocess.Popen[bytes], int]:
+def start_server(cpu: int, mode: str = "joints") -> tuple[subprocess.Popen[bytes], int]:
+    """`teleop-server --source synthetic --mode MODE` on a free port, off the client's `cpu`,
+    once it listens (the port with it)."""
     port = free_port()
     others = set(os.sched_getaffinity(0)) - {cpu}
 
@@ -65,8 +67,8 @@ def _start_server(cpu: int) -> tuple[subprocess.Popen[bytes], int]:
             os.sched_setaffinity(0, others)
 
     server = subprocess.Popen(
-        [*console_script("teleop-server"), "--source", "synthetic", "--port", str(port),
-         "--log-level", "WARNING"],
+        [*console_script("teleop-server"), "--source", "synthetic", "--mode", mode,
+         "--port", str(port), "--log-level", "WARNING"],
         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
         preexec_fn=off_the_client_cpu,
     )  # fmt: skip
@@ -91,7 +93,7 @@ def run_pair(
     *, period_ms: float, duration_s: float, cpu: int, tree: Path | None, name: str
 ) -> PairRun:
     """One run: a fresh server, the client of `tree` (None: this one) for `duration_s`."""
-    server, port = _start_server(cpu)
+    server, port = start_server(cpu)
     try:
         with tempfile.TemporaryDirectory(prefix="bench-pair-") as tmp:
             report_path, csv_path = Path(tmp) / "report.json", Path(tmp) / "ticks.csv"
