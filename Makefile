@@ -6,16 +6,39 @@ PACKAGES := protocol lpc teleop_server c5g_client nao_client measurement teleop_
 FUZZ_SECONDS ?= 60
 SOAK_SECONDS ?= 600
 
-.PHONY: test lint typecheck pytest demo bench fuzz soak clean
+.PHONY: test lint typecheck pytest demo bench fuzz soak clean lock lock-check
 
-# Rebuilt only when the project's dependencies change.
-$(VENV)/.installed: pyproject.toml
-	$(PYTHON) -m venv $(VENV)
-	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e '.[dev]'
+UV_VERSION := 0.13.15
+UV := .uv/bin/uv
+# uv installs exactly what uv.lock says (`--frozen`: never re-resolved on the way), with the
+# interpreter $(PYTHON) names, never one it downloads.
+UV_SYNC := UV_PYTHON_DOWNLOADS=never UV_PROJECT_ENVIRONMENT=$(VENV) $(UV) sync --frozen --python $(PYTHON)
+# The full install (tests, camera, ROS 2 wheels); the demo's is the product alone.
+FULL_EXTRAS := --extra dev --extra camera --extra ros2
+
+$(UV):
+	$(PYTHON) -m venv .uv
+	.uv/bin/pip install --quiet uv==$(UV_VERSION)
+
+# Rebuilt only when the project's dependencies or their lock change.
+$(VENV)/.installed: pyproject.toml uv.lock | $(UV)
+	$(UV_SYNC) $(FULL_EXTRAS)
 	touch $@
 
 .venv: $(VENV)/.installed
+
+# The demo needs the product alone: a venv made by `make .venv` (or `make test`) already has it.
+$(VENV)/.demo-installed: pyproject.toml uv.lock | $(UV)
+	if [ -f $(VENV)/.installed ]; then $(UV_SYNC) $(FULL_EXTRAS); else $(UV_SYNC); fi
+	touch $@
+
+# Re-resolves every dependency (a deliberate act): commit the new uv.lock with what changed it.
+lock: $(UV)
+	$(UV) lock --upgrade
+
+# Fails when uv.lock no longer matches pyproject.toml (a dependency added but not locked).
+lock-check: $(UV)
+	$(UV) lock --check
 
 lint: .venv
 	$(BIN)/ruff check .
@@ -27,20 +50,20 @@ typecheck: .venv
 pytest: .venv
 	$(BIN)/pytest
 
-test: lint typecheck pytest
+test: lock-check lint typecheck pytest
 
-demo: .venv
+demo: $(VENV)/.demo-installed
 	$(BIN)/teleop-demo
 
 bench: .venv
 	$(BIN)/python benchmarks/run_all.py
 
 fuzz: .venv
-	$(BIN)/pip install --quiet -e '.[fuzz]'
+	$(UV_SYNC) $(FULL_EXTRAS) --extra fuzz
 	$(BIN)/python fuzz/run_all.py --seconds $(FUZZ_SECONDS)
 
 soak: .venv
 	$(BIN)/python benchmarks/soak.py --duration-s $(SOAK_SECONDS)
 
 clean:
-	rm -rf $(VENV) build *.egg-info .pytest_cache .mypy_cache .ruff_cache
+	rm -rf $(VENV) .uv build *.egg-info .pytest_cache .mypy_cache .ruff_cache

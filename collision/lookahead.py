@@ -76,7 +76,7 @@ class LookAhead:
             u1 = np.where(np.isfinite(u1), u1, np.minimum(v_now, u + a_now * t))
             u2 = u1 + a1 * a1 / (2 * j_b)
             ramps = u2 * a1 / j_b + u2 * a_b / (2 * j_b)
-            braking = u1 * t + np.nan_to_num(ramps, nan=0.0) + u2 * u2 / (2 * a_b)
+            braking: FloatArray = u1 * t + np.nan_to_num(ramps, nan=0.0) + u2 * u2 / (2 * a_b)
         instant = self._instant
         if not instant.any():
             return braking
