@@ -45,7 +45,7 @@ MEASURES_ONE_PART = {
     Path("tests/test_state_server.py"): {"StateServer"},
     Path("tests/test_override_loop.py"): {"StateServer"},  # given to the root
 }
-SKIPPED_DIRS = frozenset({".venv", ".git", "build", "node_modules", "__pycache__"})
+SKIPPED_DIRS = frozenset({".venv", ".uv", ".git", "build", "node_modules", "__pycache__"})
 
 
 def python_files(root: Path) -> Iterator[Path]:
