@@ -22,16 +22,16 @@ from collections.abc import Callable, Sequence
 import numpy as np
 import numpy.typing as npt
 
-from c5g_client.kinematics import (
+from c5g_client.profile import RobotProfile, load_profile
+from c5g_client.sim import RobotSim
+from comau_description.kinematics import (
     forward,
     inverse_nearest,
     inverse_nearest_values,
     pose_from_cartesian_values,
     pose_to_cartesian_values,
 )
-from c5g_client.kinematics.reach import nearest_reachable_values
-from c5g_client.profile import RobotProfile, load_profile
-from c5g_client.sim import RobotSim
+from comau_description.kinematics.reach import nearest_reachable_values
 
 FULL_CALLS = 10_000
 QUICK_CALLS = 1_000

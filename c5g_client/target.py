@@ -1,11 +1,11 @@
 """Step 2 of a tick (SPEC section 6): a valid packet becomes a joint target.
 
 In this order: a ``j`` packet's values are joint angles (radians); an ``i`` packet's pose (mm, ZYZ
-degrees) goes through the inverse kinematics (`c5g_client.kinematics.reach`): the solution nearest
-the current command within the joint limits, continuous through the wrist and shoulder
+degrees) goes through the inverse kinematics (`comau_description.kinematics.reach`): the solution
+nearest the current command within the joint limits, continuous through the wrist and shoulder
 singularities, and for a pose out of reach the nearest reachable one (the position brought back
-inside the workspace along the line to the shoulder, the orientation kept as far as it can be);
-then the modality turns the values into the target (``ModalityMachine``); then the limits policy
+inside the workspace along the line to the shoulder, the orientation kept as far as it can be); then
+the modality turns the values into the target (``ModalityMachine``); then the limits policy
 clamps it to the joint limits (``clamp_to_limits``). The limits come last so that a relative or
 additive target, which is only known once added, is checked too.
 
@@ -23,10 +23,10 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from c5g_client.kinematics.reach import nearest_reachable_values
 from c5g_client.limits import clamp_to_limits
 from c5g_client.modality import Modality, ModalityMachine
 from c5g_client.profile import RobotProfile
+from comau_description.kinematics.reach import nearest_reachable_values
 from protocol import Mode, Packet
 
 FloatArray = npt.NDArray[np.float64]

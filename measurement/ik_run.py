@@ -24,8 +24,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from c5g_client.kinematics.fk import flange_position_m
-from c5g_client.kinematics.geometry import OpwGeometry, opw_constants
+from comau_description.kinematics.fk import flange_position_m
+from comau_description.kinematics.geometry import OpwGeometry, opw_constants
 from measurement.errors import LogError
 from measurement.latency import SendRecords
 from measurement.operator_reference import newest_rows

@@ -17,8 +17,8 @@ PLOT_CARTESIAN = "cartesian.png"
 
 
 def _flange_positions(joints: np.ndarray[Any, Any]) -> np.ndarray[Any, Any]:
-    from c5g_client.kinematics.fk import forward
     from c5g_client.profile import load_profile
+    from comau_description.kinematics.fk import forward
 
     geometry = load_profile().geometry
     return np.array([forward(q, geometry)[0] for q in joints])

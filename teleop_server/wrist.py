@@ -1,19 +1,22 @@
-"""The continuous wrist (SPEC section 4): joints 4 and 5 as the spherical-wrist angles of the hand
-in the forearm frame, continuous along time and inside the joints' limits.
+"""The continuous wrist (SPEC section 4): joints 4 and 5 point the flange's z along the operator's
+hand, given the robot's own forearm, continuous along time and inside the joints' limits.
 
-Geometry (robot-aligned frame, SPEC section 4). `a = wrist - shoulder` (eq. 4.11's arm), `s` the
-shoulder line (`left_shoulder - right_shoulder`), `h = fingertip - wrist`. The forearm frame is
-`(n, m, â)`: `â = a/|a|`, `n = (a × s)/|a × s|`, `m = â × n`; the hand in it is
-`u = (ĥ·n, ĥ·m, ĥ·â)`. A wrist `(q4, q5)` points the hand along
-`w(q4, q5) = (sin q5 cos q4, sin q5 sin q4, cos q5)`: `q5 = ±ψ'` (eq. 4.11's bend, `ψ' = acos u_z`)
-and `q4` the hand's azimuth about the forearm. With `q4 = 0`, `q5 > 0` bends towards `n`, as
-eq. 4.12's sign does.
+Geometry (robot-aligned frame, SPEC section 4). `ĥ = h/|h|`, `h = fingertip - wrist`, the
+operator's hand. `R_0c` is the rotation of the robot's forearm frame at the same packet's
+`(q1, q2, q3)`, by the robot's kinematics (`comau_description.kinematics.fk.forearm_rotation`,
+the OPW form of ROBOT.md): its z is the forearm axis. `d = R_0cᵀ ĥ` is the hand in it, and the
+flange's z in it is `(cos θ4 sin θ5, sin θ4 sin θ5, cos θ5)` with the OPW angles `θ = sign * q`.
+In the robot's own joint values that is `w(q4, q5) = (sin q5 cos q4, sin q5 sin q4, cos q5)` of
+`u = (s5 d_x, s4 s5 d_y, d_z)` (`s4`, `s5` the sign corrections: `(-1, +1)` on the Smart5 SiX,
+joint 4 about -X), so `q5 = ±acos u_z` (the bend) and `q4` the hand's azimuth about the forearm
+(`hand_in_forearm`).
 
 Every direction of the hand has two wrists, `(q4, q5)` and `(q4 ± π, −q5)` (the branches), each
 up to a multiple of 2π; joint 4's range (±210° on the Smart5 SiX) holds one turn and a sixth.
 `ContinuousWrist.step` chooses, frame by frame:
 
-- **Outside the singular band** (`ψ' ≥ band`): the wrist that points the hand exactly the
+- **Outside the singular band** (`ψ' ≥ band`, `ψ' = acos u_z` the hand's angle from the forearm
+  axis): the wrist that points the hand exactly the
   operator's way, inside joint 4's limits, nearest the previous one (Euclidean distance in
   `(q4, q5)`): the wrist is continuous whenever the hand is. Joint 5 is clamped to its limits (a
   hand bent further than joint 5 reaches is followed as far as it goes).
@@ -21,8 +24,8 @@ up to a multiple of 2π; joint 4's range (±210° on the Smart5 SiX) holds one t
   swings with the tracker's noise): joint 4 holds its value; joint 5 is the signed bend of the
   hand in joint 4's plane, `q5 = atan2(u·(cos q4, sin q4, 0), u_z)`, so that a hand passing
   straight through the singularity comes out on the other branch with joint 4 where it was.
-- **Branch changes.** A hand that keeps circling its forearm (or a forearm frame that turns under
-  a still hand, when the arm passes near the shoulder line and `a × s` swings) winds joint 4 past
+- **Branch changes.** A hand that keeps circling its forearm (or a forearm that turns under a
+  still hand, as joint 1 follows the reach around the body) winds joint 4 past
   its limit, so now and then joint 4 must change branch. Where it costs least is inside the band:
   a hand that passes through the straight wrist comes out on the other branch with joint 4 where
   it was, at no cost at all (the hold above does it). When the nearest exact wrist would take
@@ -31,7 +34,8 @@ up to a multiple of 2π; joint 4's range (±210° on the Smart5 SiX) holds one t
   half its largest error on the way; it is counted in `forced`. Changing branch earlier near the
   band in anticipation (re-centring joint 4 when it is far from the middle, or giving it the most
   stroke in the direction the hand turns) was measured and made more branch changes, not fewer,
-  on the synthetic operator and the bundled motion capture: `docs/wrist.md`.
+  on the synthetic operator and the bundled motion capture: `docs/wrist.md` (measured with the
+  earlier, operator's-forearm frame; the rule itself does not depend on the frame).
 
 Every step of joint 4 is at most π (each branch's candidate is the multiple of 2π nearest the
 previous joint 4), so the server's unwrapping (`teleop_server.continuous`, numpy.unwrap) leaves
@@ -40,28 +44,28 @@ the values as they are, and the filter then smooths them like every joint.
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
-from importlib import resources
 from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from comau_description.errors import DescriptionError
+from comau_description.kinematics.fk import forearm_rotation
+from comau_description.kinematics.geometry import OpwGeometry, opw_constants
+from comau_description.profile import load_profile
 from teleop_cli.flags import Flag
 from teleop_server.errors import RetargetError
 from teleop_server.hand import DEGENERATE_NORM_M
+from teleop_server.singular_bands import DEFAULT_WRIST_BAND_DEG, MAX_WRIST_BAND_DEG
 
 Vec3 = tuple[float, float, float]
 
 PI = math.pi
 TWO_PI = 2.0 * math.pi
 
-DEFAULT_SINGULAR_BAND_DEG = 10.0
-"""The singular band of SPEC 4: within 10° of a straight wrist a tracker's hand direction (a few
-centimetres of wrist-to-fingertip, a few millimetres of noise) gives no azimuth to speak of."""
-MAX_SINGULAR_BAND_DEG = 45.0
-"""A wider band would hold joint 4 through deliberate bends of the hand."""
+DEFAULT_SINGULAR_BAND_DEG = DEFAULT_WRIST_BAND_DEG
+MAX_SINGULAR_BAND_DEG = MAX_WRIST_BAND_DEG
 
 WristName = Literal["continuous", "thesis"]
 
@@ -74,7 +78,7 @@ class WristSettings(BaseModel):
 
     kind: Annotated[WristName, Flag(name="--wrist")] = Field(
         default="continuous",
-        description="joints 4-5: the hand's spherical-wrist angles in the forearm frame, "
+        description="joints 4-5: the flange along the hand, in the robot's forearm frame, "
         "continuous and within the limits (continuous), or eqs. 4.9-4.12 (thesis)",
     )
     singular_deg: Annotated[float, Flag(name="--wrist-singular-deg", metavar="DEG")] = Field(
@@ -83,11 +87,6 @@ class WristSettings(BaseModel):
         le=MAX_SINGULAR_BAND_DEG,
         description="continuous wrist: within DEG of a straight wrist joint 4 holds",
     )
-
-
-PROFILE_PACKAGE = "c5g_client"
-PROFILE_FILE = ("robots", "smart5_six.json")
-"""The Comau profile, read as data (its JSON file, no client code): joints 4 and 5's limits."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -113,49 +112,51 @@ class WristLimits:
 
 
 def comau_wrist_limits() -> WristLimits:
-    """Joints 4 and 5's limits from the bundled Comau profile's data file (degrees there)."""
+    """Joints 4 and 5's limits from the Comau's description (`comau_description.profile`)."""
     try:
-        text = resources.files(PROFILE_PACKAGE).joinpath(*PROFILE_FILE).read_text("utf-8")
-        data = json.loads(text)
-        low = [float(v) for v in data["position_min_deg"]]
-        high = [float(v) for v in data["position_max_deg"]]
-        return WristLimits(
-            q4_min_rad=math.radians(low[3]),
-            q4_max_rad=math.radians(high[3]),
-            q5_min_rad=math.radians(low[4]),
-            q5_max_rad=math.radians(high[4]),
-        )
-    except (OSError, ValueError, KeyError, IndexError, TypeError) as exc:
+        profile = load_profile()
+    except DescriptionError as exc:
         raise RetargetError(f"cannot read the wrist limits of the Comau profile: {exc}") from exc
+    low, high = profile.position_min_rad.tolist(), profile.position_max_rad.tolist()
+    return WristLimits(q4_min_rad=low[3], q4_max_rad=high[3], q5_min_rad=low[4], q5_max_rad=high[4])
 
 
-def hand_in_forearm(arm: Vec3, shoulder_line: Vec3, hand: Vec3) -> Vec3 | None:
-    """`u = (ĥ·n, ĥ·m, ĥ·â)`: the unit hand direction in the forearm frame (SPEC 4).
+class ForearmFrame:
+    """The robot's forearm frame by its kinematics (`comau_description`), and the operator's
+    hand in it: what the continuous wrist points the flange along."""
 
-    None (hold) when `a` or `h` is shorter than `DEGENERATE_NORM_M`, or `a` is parallel to the
-    shoulder line to within that (its part across `s` shorter than it: no `n`).
-    """
-    ax, ay, az = arm
-    sx, sy, sz = shoulder_line
-    hx, hy, hz = hand
-    a_len = math.sqrt(ax * ax + ay * ay + az * az)
-    h_len = math.sqrt(hx * hx + hy * hy + hz * hz)
-    s_len = math.sqrt(sx * sx + sy * sy + sz * sz)
-    if a_len < DEGENERATE_NORM_M or h_len < DEGENERATE_NORM_M or s_len < DEGENERATE_NORM_M:
-        return None
-    nx, ny, nz = ay * sz - az * sy, az * sx - ax * sz, ax * sy - ay * sx  # a × s
-    n_len = math.sqrt(nx * nx + ny * ny + nz * nz)
-    if n_len < DEGENERATE_NORM_M * s_len:
-        return None
-    nx, ny, nz = nx / n_len, ny / n_len, nz / n_len
-    ax, ay, az = ax / a_len, ay / a_len, az / a_len
-    mx, my, mz = ay * nz - az * ny, az * nx - ax * nz, ax * ny - ay * nx  # â × n
-    hx, hy, hz = hx / h_len, hy / h_len, hz / h_len
-    return (
-        hx * nx + hy * ny + hz * nz,
-        hx * mx + hy * my + hz * mz,
-        hx * ax + hy * ay + hz * az,
-    )
+    __slots__ = ("_k", "_s4", "_s5")
+
+    def __init__(self, geometry: OpwGeometry) -> None:
+        k = opw_constants(geometry)
+        if k.offsets[3] != 0.0 or k.offsets[4] != 0.0:
+            raise RetargetError("the continuous wrist needs joints 4 and 5 without OPW offsets")
+        self._k = k
+        self._s4, self._s5 = k.signs[3], k.signs[4]
+
+    @classmethod
+    def comau(cls) -> ForearmFrame:
+        """The bundled Smart5 SiX's forearm."""
+        try:
+            return cls(load_profile().geometry)
+        except DescriptionError as exc:
+            raise RetargetError(f"cannot read the Comau's kinematics: {exc}") from exc
+
+    def hand_in_forearm(self, q1: float, q2: float, q3: float, hand: Vec3) -> Vec3 | None:
+        """`u` of the module docstring: the unit hand in the robot's forearm frame at
+        `(q1, q2, q3)`, in the robot's signs of joints 4 and 5; None (hold) when `h` is shorter
+        than `DEGENERATE_NORM_M`."""
+        hx, hy, hz = hand
+        h_len = math.sqrt(hx * hx + hy * hy + hz * hz)
+        if h_len < DEGENERATE_NORM_M:
+            return None
+        r = forearm_rotation(q1, q2, q3, self._k)
+        hx, hy, hz = hx / h_len, hy / h_len, hz / h_len
+        d_x = r[0] * hx + r[3] * hy + r[6] * hz
+        d_y = r[1] * hx + r[4] * hy + r[7] * hz
+        d_z = r[2] * hx + r[5] * hy + r[8] * hz
+        s5 = self._s5
+        return (s5 * d_x, self._s4 * s5 * d_y, d_z)
 
 
 def wrist_direction(q4_rad: float, q5_rad: float) -> Vec3:

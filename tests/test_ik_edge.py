@@ -1,7 +1,7 @@
 """The ik mode at the workspace edge and the singularities (SPEC 6 step 2,
-`c5g_client.kinematics.reach` and `singular`): every finite pose gets a solution, an unreachable
-one the nearest reachable (brought back along the line to the shoulder, the orientation kept),
-and the solution the loop follows is continuous through the wrist singularity and near the
+`comau_description.kinematics.reach` and `singular`): every finite pose gets a solution, an
+unreachable one the nearest reachable (brought back along the line to the shoulder, the orientation
+kept), and the solution the loop follows is continuous through the wrist singularity and near the
 shoulder and the elbow's full stretch.
 """
 
@@ -14,14 +14,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from c5g_client.kinematics import forward, inverse_nearest, pose_to_cartesian_values
-from c5g_client.kinematics.geometry import opw_constants
-from c5g_client.kinematics.reach import EDGE_MARGIN_M, nearest_reachable, reach_m
-from c5g_client.kinematics.rotations import zyz
-from c5g_client.kinematics.singular import WRIST_FOLLOW_SIN
 from c5g_client.modality import Modality
 from c5g_client.profile import load_profile
 from c5g_client.target import JointTargetStage
+from comau_description.kinematics import forward, inverse_nearest, pose_to_cartesian_values
+from comau_description.kinematics.geometry import opw_constants
+from comau_description.kinematics.reach import EDGE_MARGIN_M, nearest_reachable, reach_m
+from comau_description.kinematics.rotations import zyz
+from comau_description.kinematics.singular import WRIST_FOLLOW_SIN
 from protocol import Mode, Packet
 
 PROFILE = load_profile()

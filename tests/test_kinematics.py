@@ -9,7 +9,8 @@ import numpy as np
 import pybullet
 import pytest
 
-from c5g_client.kinematics import (
+from c5g_client.profile import RobotProfile, load_profile
+from comau_description.kinematics import (
     forward,
     inverse_all,
     inverse_nearest,
@@ -19,7 +20,6 @@ from c5g_client.kinematics import (
     pose_to_cartesian_values,
     zyz_deg_to_matrix,
 )
-from c5g_client.profile import RobotProfile, load_profile
 
 POSITION_TOL_M = 1e-6
 ANGLE_TOL_RAD = 1e-6

@@ -18,11 +18,11 @@ import pytest
 
 from c5g_client.config import ClientConfig
 from c5g_client.interpolators import InterpolatorName
-from c5g_client.kinematics import forward, zyz_deg_to_matrix
 from c5g_client.kit import ComauKit
 from c5g_client.limits import check_limits
 from c5g_client.modality import Modality
 from c5g_client.profile import RobotProfile, load_profile
+from comau_description.kinematics import forward, zyz_deg_to_matrix
 from lpc.assembly import Assembled, assemble
 from lpc.clock import FakeClock
 from lpc.kit import Period

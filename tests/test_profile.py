@@ -12,8 +12,8 @@ import numpy as np
 import pydantic
 import pytest
 
-from c5g_client.kinematics import forward
 from c5g_client.profile import BUNDLED_PROFILE, load_profile
+from comau_description.kinematics import forward
 from lpc.errors import ProfileError
 
 BUNDLED_URDF = BUNDLED_PROFILE.parent / "smart5_six.urdf"

@@ -28,7 +28,7 @@ RUN_S = 6.0
 STATE_RATE_HZ = 100.0
 PERIOD_S = 0.002
 START_TIMEOUT_S = 30.0
-URDF = Path(__file__).resolve().parent.parent / "c5g_client" / "robots" / "smart5_six.urdf"
+URDF = Path(__file__).resolve().parent.parent / "comau_description" / "robots" / "smart5_six.urdf"
 JOINTS = tuple(f"joint_{j}" for j in range(1, 7))
 TOPICS = ("/joint_states", "/c5g/target", "/tf", "/robot_description", "/diagnostics")
 

@@ -9,9 +9,9 @@ import numpy as np
 import pybullet
 import pytest
 
-from c5g_client.kinematics import forward
 from c5g_client.profile import load_profile
 from c5g_client.sim import RobotSim
+from comau_description.kinematics import forward
 from lpc.errors import ConfigError
 
 PROFILE = load_profile()

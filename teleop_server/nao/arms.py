@@ -26,8 +26,9 @@ from __future__ import annotations
 import math
 
 from protocol.layouts import ARM_VALUE_NAMES, LEFT_ARM, RIGHT_ARM
+from skeleton.axes import robot_aligned
+from skeleton.vectors import Vec3, clip_unit, sub
 from teleop_server.hand import DEGENERATE_NORM_M
-from teleop_server.retarget import Vec3, _clip_unit, _robot, _sub
 from teleop_server.skeleton import SkeletonFrame
 
 HALF_PI = 0.5 * math.pi
@@ -57,15 +58,15 @@ def arm_angles_rad(
     None when the shoulder line, the upper arm or the forearm is degenerate.
     """
     shoulder = left_shoulder if side == "left" else right_shoulder
-    u_lr = _unit(_sub(left_shoulder, right_shoulder))
-    u_se = _unit(_sub(elbow, shoulder))
-    u_eh = _unit(_sub(hand, elbow))
+    u_lr = _unit(sub(left_shoulder, right_shoulder))
+    u_se = _unit(sub(elbow, shoulder))
+    u_eh = _unit(sub(hand, elbow))
     if u_lr is None or u_se is None or u_eh is None:
         return None
-    pitch = -math.asin(_clip_unit(u_se[2]))  # eq. 4: the upper arm's height, up = (0, 0, 1)
-    roll = HALF_PI - math.acos(_clip_unit(_dot(u_lr, u_se)))  # eq. 1
+    pitch = -math.asin(clip_unit(u_se[2]))  # eq. 4: the upper arm's height, up = (0, 0, 1)
+    roll = HALF_PI - math.acos(clip_unit(_dot(u_lr, u_se)))  # eq. 1
     u_es = (-u_se[0], -u_se[1], -u_se[2])
-    inner = math.acos(_clip_unit(_dot(u_es, u_eh)))  # π for a straight arm
+    inner = math.acos(clip_unit(_dot(u_es, u_eh)))  # π for a straight arm
     elbow_roll = inner - math.pi if side == "left" else math.pi - inner
     return pitch, roll, elbow_roll
 
@@ -93,8 +94,8 @@ class ArmRetargeter:
         right_c = joints.get("right_shoulder")
         if left_c is None or right_c is None:
             return None
-        left = _robot(left_c)
-        right = _robot(right_c)
+        left = robot_aligned(left_c)
+        right = robot_aligned(right_c)
         held = self._held
         for values, side in ((LEFT_ARM, "left"), (RIGHT_ARM, "right")):
             elbow_c = joints.get(f"{side}_elbow")
@@ -105,8 +106,8 @@ class ArmRetargeter:
                 side=side,
                 left_shoulder=left,
                 right_shoulder=right,
-                elbow=_robot(elbow_c),
-                hand=_robot(hand_c),
+                elbow=robot_aligned(elbow_c),
+                hand=robot_aligned(hand_c),
             )
             if angles is not None:
                 held[values] = angles

@@ -31,8 +31,9 @@ from typing import Annotated
 
 from pydantic import BaseModel, ConfigDict, Field, FiniteFloat
 
+from skeleton.axes import robot_aligned
+from skeleton.vectors import Vec3, sub
 from teleop_cli.flags import Flag
-from teleop_server.retarget import Vec3, _robot, _sub
 from teleop_server.skeleton import SkeletonFrame
 
 HYSTERESIS = 0.8
@@ -126,18 +127,18 @@ class GestureReader:
         right_c = joints.get("right_shoulder")
         if neck_c is None or left_c is None or right_c is None:
             return None
-        line = _sub(_robot(left_c), _robot(right_c))
+        line = sub(robot_aligned(left_c), robot_aligned(right_c))
         length = math.hypot(line[0], line[1])
         if length < DEGENERATE_SHOULDER_LINE_M:
             return None
         left = (line[0] / length, line[1] / length)
-        neck = _robot(neck_c)
+        neck = robot_aligned(neck_c)
         if self._neck0 is None:
             self._neck0 = neck
             self._left0 = left
             self._forward0 = (left[1], -left[0])  # u_LR0 × up, on the floor plane
         config = self._config
-        shift = _sub(neck, self._neck0)
+        shift = sub(neck, self._neck0)
         forward_m = shift[0] * self._forward0[0] + shift[1] * self._forward0[1]
         left_m = shift[0] * self._left0[0] + shift[1] * self._left0[1]
         drop_m = -shift[2]

@@ -15,14 +15,14 @@ from typing import Protocol
 import numpy as np
 import numpy.typing as npt
 
-from c5g_client.kinematics.geometry import (
+from comau_description.kinematics.geometry import (
     CACHE_ENTRIES_MAX,
     OpwConstants,
     OpwGeometry,
     opw_constants,
 )
-from c5g_client.kinematics.rotations import SINGULAR_SIN, FloatArray, floats, zyz
-from c5g_client.kinematics.singular import (
+from comau_description.kinematics.rotations import SINGULAR_SIN, FloatArray, floats, zyz
+from comau_description.kinematics.singular import (
     WRIST_FOLLOW_SIN,
     shoulder_plane,
     wrist_near_singularity,

@@ -9,8 +9,11 @@ from collections.abc import Sequence
 import numpy as np
 import numpy.typing as npt
 
-from c5g_client.kinematics.geometry import OpwConstants, OpwGeometry, opw_constants
-from c5g_client.kinematics.rotations import FloatArray, floats, zyz
+from comau_description.kinematics.geometry import OpwConstants, OpwGeometry, opw_constants
+from comau_description.kinematics.rotations import FloatArray, floats, zyz
+
+Vec3 = tuple[float, float, float]
+Rotation = tuple[float, float, float, float, float, float, float, float, float]
 
 
 def flange_position_m(q: Sequence[float], k: OpwConstants) -> tuple[float, float, float]:
@@ -56,3 +59,32 @@ def forward(q_rad: npt.ArrayLike, geometry: OpwGeometry) -> tuple[FloatArray, Fl
     c4 = k.c4
     position = np.array((wx + c4 * r[0][2], wy + c4 * r[1][2], arm_z + c4 * r[2][2]))
     return position, np.array(r, dtype=np.float64)
+
+
+def forearm_rotation(q1_rad: float, q2_rad: float, q3_rad: float, k: OpwConstants) -> Rotation:
+    """`R_0c = Rz(θ1) Ry(θ2 + θ3)`, row-major: the forearm frame in the base frame for the arm's
+    joints (θ = sign * q + offset). Its z column is the forearm axis (joint 4's, from the elbow
+    towards the wrist); the flange's z in it is `(cos θ4 sin θ5, sin θ4 sin θ5, cos θ5)`."""
+    t1 = k.signs[0] * q1_rad + k.offsets[0]
+    t23 = k.signs[1] * q2_rad + k.offsets[1] + k.signs[2] * q3_rad + k.offsets[2]
+    s1, c1 = math.sin(t1), math.cos(t1)
+    s23, c23 = math.sin(t23), math.cos(t23)
+    return (c1 * c23, -s1, c1 * s23, s1 * c23, c1, s1 * s23, -s23, 0.0, c23)
+
+
+def arm_axes(q: Sequence[float], k: OpwConstants) -> tuple[Vec3, Vec3]:
+    """(forearm axis, flange z), unit vectors in the base frame, for joint values ``q``: where
+    the robot's forearm and its hand point (SPEC 4's arm error compares them with the
+    operator's reach and hand)."""
+    r = forearm_rotation(q[0], q[1], q[2], k)
+    t4 = k.signs[3] * q[3] + k.offsets[3]
+    t5 = k.signs[4] * q[4] + k.offsets[4]
+    s5 = math.sin(t5)
+    e13, e23, e33 = math.cos(t4) * s5, math.sin(t4) * s5, math.cos(t5)
+    forearm = (r[2], r[5], r[8])
+    flange_z = (
+        r[0] * e13 + r[1] * e23 + r[2] * e33,
+        r[3] * e13 + r[4] * e23 + r[5] * e33,
+        r[6] * e13 + r[7] * e23 + r[8] * e33,
+    )
+    return forearm, flange_z

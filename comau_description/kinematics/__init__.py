@@ -3,7 +3,7 @@
 The closed form is Brandstötter, Angerer and Hofbaur, "An analytical solution of the inverse
 kinematics problem of industrial serial manipulators with an ortho-parallel basis and a spherical
 wrist" (Austrian Robotics Workshop 2014), "OPW" for short. The robot's joint values ``q`` map to the
-OPW angles as ``theta = sign * q + offset`` (:class:`~c5g_client.kinematics.geometry.OpwGeometry`).
+OPW angles as ``theta = sign * q + offset`` (`comau_description.kinematics.geometry.OpwGeometry`).
 
 The pose is the one of the flange frame (z the flange normal) in the base frame: a position in
 metres and a 3x3 rotation matrix. Orientations in ``i`` packets are Comau ZYZ Euler angles in
@@ -13,15 +13,15 @@ Modules: ``geometry`` (the OPW parameters), ``rotations`` (ZYZ angles, packet po
 (forward), ``ik`` (inverse). Nothing here imports the robot profile: the profile imports this.
 """
 
-from c5g_client.kinematics.fk import forward
-from c5g_client.kinematics.geometry import OpwGeometry
-from c5g_client.kinematics.ik import (
+from comau_description.kinematics.fk import forward
+from comau_description.kinematics.geometry import OpwGeometry
+from comau_description.kinematics.ik import (
     LimitedArm,
     inverse_all,
     inverse_nearest,
     inverse_nearest_values,
 )
-from c5g_client.kinematics.rotations import (
+from comau_description.kinematics.rotations import (
     matrix_to_zyz_deg,
     pose_from_cartesian_values,
     pose_to_cartesian_values,

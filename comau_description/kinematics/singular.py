@@ -25,7 +25,7 @@ the axis closely then asks the arm to lean over (joints 2 and 3) rather than to 
 Both blends start from the current joints at every packet, so in the blending zone the solution
 closes the gap to the exact one by the blend's weight at each packet (a first-order follower).
 
-**Elbow** (the arm stretched): `c5g_client.kinematics.reach` keeps the wrist centre a margin
+**Elbow** (the arm stretched): `comau_description.kinematics.reach` keeps the wrist centre a margin
 inside the full stretch, where the two elbow solutions stay apart and joints 2 and 3 move at
 finite speed for a target that slides along the edge.
 """

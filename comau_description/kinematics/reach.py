@@ -29,10 +29,10 @@ from collections.abc import Sequence
 
 import numpy.typing as npt
 
-from c5g_client.kinematics.fk import flange_position_m
-from c5g_client.kinematics.geometry import OpwConstants, opw_constants
-from c5g_client.kinematics.ik import LimitedArm, solve_nearest
-from c5g_client.kinematics.rotations import FloatArray, floats, zyz
+from comau_description.kinematics.fk import flange_position_m
+from comau_description.kinematics.geometry import OpwConstants, opw_constants
+from comau_description.kinematics.ik import LimitedArm, solve_nearest
+from comau_description.kinematics.rotations import FloatArray, floats, zyz
 
 EDGE_MARGIN_M = 1e-3
 """The edge is a millimetre inside the full stretch (and the full fold): there the elbow is still
