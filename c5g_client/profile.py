@@ -22,4 +22,6 @@ def load_profile(path: str | Path | None = None) -> RobotProfile:
     try:
         return description.load_profile(path)
     except description_errors.ProfileError as exc:
-        raise ProfileError(str(exc)) from exc
+        # The cause is what the description's error was raised from (pydantic's ValidationError,
+        # the JSON or OS error), so a handler sees the same chain as from the description.
+        raise ProfileError(str(exc)) from (exc.__cause__ or exc)

@@ -59,13 +59,13 @@ def to_camera_frame(p_robot: npt.ArrayLike) -> npt.NDArray[np.float64]:
     return camera
 
 
-def robot_aligned(point: Sequence[float]) -> Vec3:
-    """`to_robot_frame` of one point, as Python floats."""
+def robot_aligned(point: Sequence[float] | npt.NDArray[np.float64]) -> Vec3:
+    """`to_robot_frame` of one point (three floats, or an array of three), as Python floats."""
     x, y, z = point
     return (-float(z), float(x), -float(y))
 
 
-def camera_aligned(point: Sequence[float]) -> Vec3:
-    """`to_camera_frame` of one point, as Python floats."""
+def camera_aligned(point: Sequence[float] | npt.NDArray[np.float64]) -> Vec3:
+    """`to_camera_frame` of one point (three floats, or an array of three), as Python floats."""
     x, y, z = point
     return (float(y), -float(z), -float(x))

@@ -131,6 +131,8 @@ def _pipeline(config: ServerConfig) -> FramePipeline:
         RetargetConfig(
             mode=config.mode,
             arm=config.arm,
+            mirror=config.mirror,
+            shoulder_singular_deg=config.shoulder_singular_deg,
             wrist=config.wrist.kind,
             wrist_singular_deg=config.wrist.singular_deg,
             hand_length_m=config.hand_length_m,
@@ -198,7 +200,9 @@ def _run_server(config: ServerConfig) -> int:
             print(f"{PROG}: error: {exc}", file=sys.stderr)
             return EXIT_USAGE
     send_log = SendLog(config.send_log) if config.send_log is not None else None
-    frame_log = FrameLog(config.frame_log) if config.frame_log is not None else None
+    frame_log = (
+        FrameLog(config.frame_log, mirror=config.mirror) if config.frame_log is not None else None
+    )
     server = TeleopServer(
         config,
         source=source,

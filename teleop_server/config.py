@@ -24,6 +24,7 @@ from teleop_cli.flags import Flag, Nested
 from teleop_server.filter import FilterSettings
 from teleop_server.nao.gestures import GestureConfig
 from teleop_server.nao.walk import WalkSpeeds
+from teleop_server.singular_bands import DEFAULT_SHOULDER_BAND_DEG, MAX_SHOULDER_BAND_DEG
 from teleop_server.sources.camera_settings import CameraSettings
 from teleop_server.wrist import WristSettings
 
@@ -116,6 +117,18 @@ class ServerConfig(BaseModel):
     )
     mode: Literal["joints", "ik"] = Field(default="joints", description="packet mode")
     arm: Literal["left", "right"] = Field(default="left", description="driving arm")
+    mirror: bool = Field(
+        default=False,
+        description="the robot as the operator's mirror image, as when it faces the operator "
+        "(default: the same heading: the operator's left is the robot's left)",
+    )
+    shoulder_singular_deg: Annotated[float, Flag(metavar="DEG")] = Field(
+        default=DEFAULT_SHOULDER_BAND_DEG,
+        ge=0.0,
+        le=MAX_SHOULDER_BAND_DEG,
+        description="comau joints mode: within DEG of the vertical the reach has no azimuth "
+        "and joint 1 holds",
+    )
     filter: Annotated[FilterSettings, Nested(shorthand="kind")] = Field(default=DEFAULT_FILTER)
     wrist: Annotated[WristSettings, Nested(shorthand="kind")] = Field(default_factory=WristSettings)
     host: str = Field(default=DEFAULT_HOST, min_length=1, description="address to listen on")

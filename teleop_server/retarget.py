@@ -1,32 +1,40 @@
 """Retargeting: direct joint remapping q1..q6 and the IK target (SPEC section 4, thesis 4.2.3).
 
+How the robot follows. The robot stands where the operator stands and faces the camera as the
+operator does (**same heading**): the robot's forearm (joint 4's axis) points along the
+operator's reach `v = hand - neck`, the flange's z along the hand `h = fingertip - wrist`.
+`mirror` reflects it through the robot's XZ plane (as when it faces the operator):
+`(-q1, q2, q3, -q4, q5, -q6)` of the same-heading values, the IK target's y negated. The thesis's
+equations 4.3 and 4.8 hold in a frame with Y to the operator's right and Z down; in the
+robot-aligned frame used here their signs of `alpha` and `phi'` change (SPEC 4).
+
 Frames. Skeleton points arrive in the camera optical frame (x right, y down, z forward). Every
-formula below works in the *robot-aligned* frame of thesis 4.2.3.3, `X = -z, Y = x, Z = -y`
-(X towards the camera, Y to the operator's left, Z up; a proper rotation, `to_robot_frame`), except
-the wrist quaternion of joint 4, which SPEC and thesis 4.2.1 define in the camera frame.
+formula below works in the *robot-aligned* frame of thesis 4.2.3.3 (`skeleton.axes`: X towards
+the camera, Y to the operator's left, Z up), except the thesis wrist's quaternion of joint 4,
+which SPEC and thesis 4.2.1 define in the camera frame.
 
 Driving arm. The left arm drives by default (`RetargetConfig.arm`). `hand`, `shoulder`, `elbow`,
 `wrist`, `fingertip` are the driving arm's. The shoulder line of joints 2 and 5 is
 `left_shoulder - right_shoulder` whichever arm drives (SPEC section 4: the operator's body
-direction), so with the right arm a step towards the camera turns joint 2 the same way as with
-the left, and a hand bent up gives the same sign of q5.
+direction), so with the right arm a step towards the camera turns joint 2 the same way.
 
 Holding. `Retargeter.step` returns None for an invalid frame (no neck, a shoulder or the driving
 hand); such a frame changes no state. In a valid frame, a joint whose vectors are missing or
-degenerate (shorter than `DEGENERATE_NORM_M`) keeps its previous value, 0 before any.
+degenerate (shorter than `DEGENERATE_NORM_M`) keeps its previous value, 0 before any; joint 1
+holds in the shoulder band (the reach near the vertical), joint 4 in the wrist band
+(`teleop_server.singular_bands`).
 
 Continuity. These are the raw values of one frame; `teleop_server.continuous` unwraps them along
 time before the filter (the pipeline does it).
 
 Wrist. Joints 4 and 5 are the continuous wrist of `teleop_server.wrist` by default (`wrist =
-"continuous"`: the spherical-wrist angles of the hand in the forearm frame, continuous along time
-and inside joints 4 and 5's limits, with a singular band); `wrist = "thesis"` keeps eqs.
-4.9-4.12 exactly (`joint4_rad`, `joint5_rad`).
+"continuous"`: the flange's z along the hand, in the robot's forearm frame at this frame's
+`(q1, q2, q3)`, continuous along time and inside joints 4 and 5's limits); `wrist = "thesis"`
+keeps eqs. 4.9-4.12 exactly (`teleop_server.thesis_wrist`).
 
-Ranges of the raw joint values: q1 in [-pi, pi], q2 in [-pi/2, pi/2], q3 in [-3pi/2, pi/2] (not
-wrapped: joint 3's range, -170°..0°, is centred near -90°, and wrapping near -pi would flip a
-raised-arm target from one limit to the other), q6 = 0; the thesis wrist's q4 in [-pi/2, pi/2],
-q5 in [-pi, pi]; the continuous wrist's inside joints 4 and 5's limits.
+Ranges of the raw joint values: q1 in [-pi, pi], q2 in [-pi/2, pi/2], q3 in [-pi, pi/2] (not
+wrapped), q6 = 0; the thesis wrist's q4 in [-pi/2, pi/2], q5 in [-pi, pi]; the continuous
+wrist's inside joints 4 and 5's limits.
 """
 
 from __future__ import annotations
@@ -34,28 +42,23 @@ from __future__ import annotations
 import math
 from typing import Literal
 
-import numpy as np
-import numpy.typing as npt
 from pydantic import BaseModel, ConfigDict, Field, FiniteFloat
 
-from teleop_server.errors import RetargetError
-from teleop_server.hand import DEGENERATE_NORM_M, hand_segment_from_cloud, wrist_quaternion
+from skeleton.axes import robot_aligned
+from skeleton.vectors import Vec3, clip_unit, norm, sub
+from teleop_server.hand import DEGENERATE_NORM_M, hand_segment_from_cloud
+from teleop_server.singular_bands import DEFAULT_SHOULDER_BAND_DEG, MAX_SHOULDER_BAND_DEG
 from teleop_server.skeleton import SkeletonFrame
+from teleop_server.thesis_wrist import joint4_rad, joint5_rad, wrist_quaternion
 from teleop_server.wrist import (
     DEFAULT_SINGULAR_BAND_DEG,
     MAX_SINGULAR_BAND_DEG,
     ContinuousWrist,
+    ForearmFrame,
     comau_wrist_limits,
-    hand_in_forearm,
 )
 
-Vec3 = tuple[float, float, float]
-
 HALF_PI = 0.5 * math.pi
-
-CAMERA_TO_ROBOT = np.array([[0.0, 0.0, -1.0], [1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
-"""Thesis 4.2.3.3 as a matrix: (X, Y, Z) = CAMERA_TO_ROBOT @ (x, y, z) = (-z, x, -y); det = +1."""
-CAMERA_TO_ROBOT.setflags(write=False)
 
 
 class RetargetConfig(BaseModel):
@@ -67,12 +70,18 @@ class RetargetConfig(BaseModel):
     """Direct joint remapping ("joints", radians) or the IK flange pose ("ik", mm, ZYZ deg)."""
     arm: Literal["left", "right"] = "left"
     """The operator's arm that drives the robot (anatomical side)."""
+    mirror: bool = False
+    """The robot as the operator's mirror image (SPEC 4); False: the same heading."""
     wrist: Literal["continuous", "thesis"] = "continuous"
     """Joints 4 and 5: the continuous wrist of SPEC 4 (`teleop_server.wrist`) or eqs. 4.9-4.12."""
     wrist_singular_deg: FiniteFloat = Field(
         default=DEFAULT_SINGULAR_BAND_DEG, ge=0.0, le=MAX_SINGULAR_BAND_DEG
     )
     """The continuous wrist's singular band: within it of a straight wrist joint 4 holds."""
+    shoulder_singular_deg: FiniteFloat = Field(
+        default=DEFAULT_SHOULDER_BAND_DEG, ge=0.0, le=MAX_SHOULDER_BAND_DEG
+    )
+    """The shoulder band: within it of the vertical the reach has no azimuth, joint 1 holds."""
     hand_length_m: FiniteFloat = Field(default=0.18, gt=0.0)
     """Wrist-to-fingertip length L used with a hand point cloud (thesis 4.2.1 step 5)."""
     axis2_length_m: FiniteFloat = Field(default=0.59, gt=0.0)
@@ -85,57 +94,19 @@ class RetargetConfig(BaseModel):
     """Fixed flange orientation of eq. 4.14, ZYZ Euler phi, theta, psi."""
 
 
-def to_robot_frame(p_camera: npt.ArrayLike) -> npt.NDArray[np.float64]:
-    """Camera optical frame to robot-aligned frame (thesis 4.2.3.3): `X = -z, Y = x, Z = -y`.
+def joint1_rad(v: Vec3, band_rad: float = 0.0) -> float | None:
+    """Eq. 4.3, same heading: `q1 = -atan2(v_y, v_x)`, `v = hand - neck` (robot-aligned).
 
-    Takes one point (3,) or many (..., 3); returns a new float64 array of the same shape.
+    Joint 1 turns clockwise for positive angles (ROBOT.md), so the forearm's azimuth is `-q1`.
+    None (hold) in the shoulder band, `rho < |v| sin(band)` (`rho = sqrt(v_x^2 + v_y^2)`), and
+    when `rho` is shorter than `DEGENERATE_NORM_M` (hand straight above or below the neck).
     """
-    points = np.asarray(p_camera, dtype=np.float64)
-    if points.ndim == 0 or points.shape[-1] != 3:
-        raise RetargetError(f"a point needs 3 coordinates, got shape {points.shape}")
-    robot: npt.NDArray[np.float64] = points @ CAMERA_TO_ROBOT.T
-    return robot
-
-
-def to_camera_frame(p_robot: npt.ArrayLike) -> npt.NDArray[np.float64]:
-    """The inverse of `to_robot_frame`: `x = Y, y = -Z, z = -X`."""
-    points = np.asarray(p_robot, dtype=np.float64)
-    if points.ndim == 0 or points.shape[-1] != 3:
-        raise RetargetError(f"a point needs 3 coordinates, got shape {points.shape}")
-    camera: npt.NDArray[np.float64] = points @ CAMERA_TO_ROBOT
-    return camera
-
-
-def _clip_unit(value: float) -> float:
-    """acos/asin arguments are clipped to [-1, 1] (SPEC section 4)."""
-    return 1.0 if value > 1.0 else -1.0 if value < -1.0 else value
-
-
-def _robot(p: npt.NDArray[np.float64]) -> Vec3:
-    """`to_robot_frame` for one point, as Python floats (the per-frame path)."""
-    x, y, z = p.tolist()
-    return (-z, x, -y)
-
-
-def _sub(p: Vec3, q: Vec3) -> Vec3:
-    return (p[0] - q[0], p[1] - q[1], p[2] - q[2])
-
-
-def _norm(v: Vec3) -> float:
-    return math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
-
-
-def joint1_rad(v: Vec3) -> float | None:
-    """Eq. 4.3: `q1 = atan2(v_y, v_x)`, `v = hand - neck` (robot-aligned).
-
-    Equal to the thesis's ±acos(v_x / rho) by the sign of v_y. None (hold) when the projection of
-    `v` on the XY plane is shorter than `DEGENERATE_NORM_M` (hand above or below the neck).
-    """
-    if math.hypot(v[0], v[1]) < DEGENERATE_NORM_M:
+    rho = math.hypot(v[0], v[1])
+    if rho < DEGENERATE_NORM_M or rho < norm(v) * math.sin(band_rad):
         return None
-    # + 0.0 turns v_y = -0.0 into +0.0: a hand straight behind the neck gives +pi, as eq. 4.3's
-    # "y_v >= 0" case does, not atan2's -pi.
-    return math.atan2(v[1] + 0.0, v[0])
+    # + 0.0 turns v_y = -0.0 into +0.0: a hand straight behind the neck gives -pi, the sign the
+    # hand just off to the operator's left gives, never depending on the sign of a zero.
+    return -math.atan2(v[1] + 0.0, v[0])
 
 
 def joint2_rad(shoulder_line: Vec3, neck_shift: Vec3, axis2_length_m: float) -> float | None:
@@ -155,7 +126,7 @@ def joint2_rad(shoulder_line: Vec3, neck_shift: Vec3, axis2_length_m: float) -> 
     a = wx / w_norm
     b = wy / w_norm
     s_x = (b * neck_shift[0] - a * neck_shift[1]) / (a * a + b * b)  # first row of eq. 4.5
-    return HALF_PI - math.acos(_clip_unit(s_x / axis2_length_m))  # eq. 4.6
+    return HALF_PI - math.acos(clip_unit(s_x / axis2_length_m))  # eq. 4.6
 
 
 def elevation_rad(v: Vec3) -> float | None:
@@ -164,58 +135,74 @@ def elevation_rad(v: Vec3) -> float | None:
     The inclination of `v = hand - neck` above the XY plane, in [-pi/2, pi/2]. None (hold) when
     `|v|` is shorter than `DEGENERATE_NORM_M`.
     """
-    length = _norm(v)
+    length = norm(v)
     if length < DEGENERATE_NORM_M:
         return None
-    phi = math.acos(_clip_unit(math.hypot(v[0], v[1]) / length))
+    phi = math.acos(clip_unit(math.hypot(v[0], v[1]) / length))
     return -phi if v[2] < 0.0 else phi
 
 
 def joint3_rad(q2_rad: float, elevation: float) -> float:
-    """Eq. 4.8: `q3 = q2 - pi/2 - phi'` (joints 2 and 3 turn about parallel axes)."""
-    return q2_rad - HALF_PI - elevation
+    """Eq. 4.8, same heading: `q3 = q2 - pi/2 + phi'`: the forearm's elevation is the reach's,
+    whatever joint 2 leans (joints 2 and 3 turn about parallel axes, joint 3 clockwise)."""
+    return q2_rad - HALF_PI + elevation
 
 
-def joint4_rad(quaternion: tuple[float, float, float, float]) -> float:
-    """Eqs. 4.9-4.10 from the wrist quaternion (qx, qy, qz, qw) of `hand.wrist_quaternion`.
-
-    `theta_q = asin(-2 (qy qw - qx qz))` (argument clipped),
-    `psi_q = atan2(2 (qy qz + qx qw), qx^2 + qy^2 - qz^2 - qw^2)`;
-    `q4 = theta_q` if `psi_q >= 0` else `-theta_q`.
-
-    For a unit camera-frame direction d this is `theta_q = -asin(d_x)`,
-    `psi_q = atan2(-d_y, -d_z)`; robot-aligned (D = to_robot_frame(d)): `q4 = -asin(D_Y)` when
-    `atan2(D_Z, D_X) >= 0` (hand level or pointing up), else `+asin(D_Y)`: the hand's sideways
-    angle, its sign switched between a hand pointing up and down (the thesis's two cases).
-    """
-    qx, qy, qz, qw = quaternion
-    theta_q = math.asin(_clip_unit(-2.0 * (qy * qw - qx * qz)))  # eq. 4.9
-    # + 0.0 turns a -0.0 numerator into +0.0: psi_q on its boundary is +pi (atan2's own range),
-    # not -pi, so the sign test below never depends on the sign of a zero.
-    psi_q = math.atan2(2.0 * (qy * qz + qx * qw) + 0.0, qx * qx + qy * qy - qz * qz - qw * qw)
-    return theta_q if psi_q >= 0.0 else -theta_q  # eq. 4.10
+def mirrored(values: tuple[float, ...], ik: bool) -> tuple[float, ...]:
+    """The reflection through the robot's XZ plane (SPEC 4, `--mirror`): joints
+    `(-q1, q2, q3, -q4, q5, -q6)`; an IK target's y negated (its orientation is fixed)."""
+    if ik:
+        return (values[0], -values[1], *values[2:])
+    q1, q2, q3, q4, q5, q6 = values
+    return (-q1, q2, q3, -q4, q5, -q6)
 
 
-def joint5_rad(arm: Vec3, shoulder_line: Vec3, hand: Vec3) -> float | None:
-    """Eqs. 4.11-4.12: the hand's bend against the arm.
+class OperatorArm:
+    """The operator's reach and hand of one frame, robot-aligned: what the robot follows and
+    what the arm error measures it against (SPEC 4). `reach(frame)` is `v = hand - neck`;
+    `hand(frame)` is `h = fingertip - wrist` from the hand cloud when the frame has one that
+    yields a direction, else from the frame's own points (None when neither is there)."""
 
-    `a = wrist - shoulder`, `s` = shoulder line, `h = fingertip - wrist`;
-    `psi' = acos(a · h / (|a| |h|))` (clipped); `q5 = psi'` if `h · (a × s) >= 0` else `-psi'`.
-    None (hold) when `a`, `s` or `h` is shorter than `DEGENERATE_NORM_M`.
-    """
-    a_len = _norm(arm)
-    h_len = _norm(hand)
-    if a_len < DEGENERATE_NORM_M or h_len < DEGENERATE_NORM_M:
-        return None
-    if _norm(shoulder_line) < DEGENERATE_NORM_M:
-        return None
-    ax, ay, az = arm
-    sx, sy, sz = shoulder_line
-    hx, hy, hz = hand
-    cosine = (ax * hx + ay * hy + az * hz) / (a_len * h_len)
-    psi = math.acos(_clip_unit(cosine))  # eq. 4.11
-    triple = hx * (ay * sz - az * sy) + hy * (az * sx - ax * sz) + hz * (ax * sy - ay * sx)
-    return psi if triple >= 0.0 else -psi  # eq. 4.12
+    __slots__ = ("_elbow", "_fingertip", "_hand", "_hand_length_m", "_side", "_wrist")
+
+    def __init__(self, arm: Literal["left", "right"], hand_length_m: float = 0.18) -> None:
+        self._side = arm
+        self._hand = f"{arm}_hand"
+        self._elbow = f"{arm}_elbow"
+        self._wrist = f"{arm}_wrist"
+        self._fingertip = f"{arm}_fingertip"
+        self._hand_length_m = hand_length_m
+
+    def reach(self, frame: SkeletonFrame) -> Vec3 | None:
+        neck = frame.joints.get("neck")
+        hand = frame.joints.get(self._hand)
+        if neck is None or hand is None:
+            return None
+        return sub(robot_aligned(hand.tolist()), robot_aligned(neck.tolist()))
+
+    def hand(self, frame: SkeletonFrame) -> Vec3 | None:
+        ends = self.wrist_and_fingertip(frame)
+        if ends is None:
+            return None
+        return sub(robot_aligned(ends[1]), robot_aligned(ends[0]))
+
+    def wrist_and_fingertip(self, frame: SkeletonFrame) -> tuple[Vec3, Vec3] | None:
+        """Camera-frame wrist and fingertip (SPEC 4's hand from a point cloud, or the frame's
+        points)."""
+        cloud = frame.hand_points.get(self._side)
+        if cloud is not None:
+            segment = hand_segment_from_cloud(
+                cloud, frame.joints.get(self._elbow), self._hand_length_m
+            )
+            if segment is not None:
+                return segment.wrist, segment.fingertip
+        wrist = frame.joints.get(self._wrist)
+        fingertip = frame.joints.get(self._fingertip)
+        if wrist is None or fingertip is None:
+            return None
+        w = wrist.tolist()
+        f = fingertip.tolist()
+        return (w[0], w[1], w[2]), (f[0], f[1], f[2])
 
 
 class Retargeter:
@@ -228,41 +215,35 @@ class Retargeter:
     """
 
     __slots__ = (
+        "_arm",
         "_config",
-        "_elbow",
-        "_fingertip",
+        "_forearm",
         "_hand",
         "_held",
         "_ik",
+        "_mirror",
         "_neck_0",
-        "_shoulder",
-        "_side",
-        "_wrist",
+        "_shoulder_band_rad",
         "_wrist_model",
-        "forearm_u",
     )
 
     def __init__(self, config: RetargetConfig) -> None:
         self._config = config
-        side = config.arm
-        self._side = side
-        self._shoulder = f"{side}_shoulder"
-        self._elbow = f"{side}_elbow"
-        self._hand = f"{side}_hand"
-        self._wrist = f"{side}_wrist"
-        self._fingertip = f"{side}_fingertip"
+        self._arm = OperatorArm(config.arm, config.hand_length_m)
+        self._hand = f"{config.arm}_hand"
         self._ik = config.mode == "ik"
+        self._mirror = config.mirror
+        self._shoulder_band_rad = math.radians(config.shoulder_singular_deg)
         self._held = [0.0] * 6
         self._neck_0: Vec3 | None = None
         self._wrist_model: ContinuousWrist | None = None
+        self._forearm: ForearmFrame | None = None
         if config.wrist == "continuous" and not self._ik:
             self._wrist_model = ContinuousWrist(
                 singular_band_rad=math.radians(config.wrist_singular_deg),
                 limits=comau_wrist_limits(),
             )
-        self.forearm_u: Vec3 | None = None
-        """The continuous wrist's `u` of the last valid frame (None: thesis wrist, no wrist
-        points, or a degenerate forearm frame): what the wrist error is measured against."""
+            self._forearm = ForearmFrame.comau()
 
     @property
     def config(self) -> RetargetConfig:
@@ -277,7 +258,6 @@ class Retargeter:
         """Forget the calibration neck and the held values (a new run)."""
         self._held = [0.0] * 6
         self._neck_0 = None
-        self.forearm_u = None
         if self._wrist_model is not None:
             self._wrist_model.reset()
 
@@ -291,44 +271,44 @@ class Retargeter:
         if neck_c is None or left_c is None or right_c is None or hand_c is None:
             return None
         if self._ik:
-            return self._ik_target(_robot(hand_c))
+            target = self._ik_target(robot_aligned(hand_c.tolist()))
+            return mirrored(target, ik=True) if self._mirror else target
 
-        neck = _robot(neck_c)
-        hand = _robot(hand_c)
-        left = _robot(left_c)
-        right = _robot(right_c)
-        shoulder = left if self._side == "left" else right
+        neck = robot_aligned(neck_c.tolist())
+        hand = robot_aligned(hand_c.tolist())
         if self._neck_0 is None:
             self._neck_0 = neck  # the calibration pose (SPEC 4, joint 2)
         held = self._held
-        shoulder_line = _sub(left, right)  # SPEC 4: left - right, whichever arm drives
-        v = _sub(hand, neck)  # neck to hand, joints 1 and 3
+        # SPEC 4: left - right, whichever arm drives
+        shoulder_line = sub(robot_aligned(left_c.tolist()), robot_aligned(right_c.tolist()))
+        v = sub(hand, neck)  # the reach: joints 1 and 3
 
-        q1 = joint1_rad(v)
+        q1 = joint1_rad(v, self._shoulder_band_rad)
         if q1 is not None:
             held[0] = q1
-        q2 = joint2_rad(shoulder_line, _sub(neck, self._neck_0), self._config.axis2_length_m)
+        q2 = joint2_rad(shoulder_line, sub(neck, self._neck_0), self._config.axis2_length_m)
         if q2 is not None:
             held[1] = q2
         elevation = elevation_rad(v)
         if elevation is not None:
             held[2] = joint3_rad(held[1], elevation)
 
-        ends = self._wrist_and_fingertip(frame)
-        self.forearm_u = None
+        ends = self._arm.wrist_and_fingertip(frame)
         if ends is not None:
             wrist_c, fingertip_c = ends
-            wrist = (-wrist_c[2], wrist_c[0], -wrist_c[1])
-            fingertip = (-fingertip_c[2], fingertip_c[0], -fingertip_c[1])
-            arm, hand_vector = _sub(wrist, shoulder), _sub(fingertip, wrist)
-            u = self.forearm_u = hand_in_forearm(arm, shoulder_line, hand_vector)
-            if self._wrist_model is not None:
+            wrist, fingertip = robot_aligned(wrist_c), robot_aligned(fingertip_c)
+            h = sub(fingertip, wrist)
+            if self._wrist_model is not None and self._forearm is not None:
+                u = self._forearm.hand_in_forearm(held[0], held[1], held[2], h)
                 if u is not None:
                     held[3], held[4] = self._wrist_model.step(u)
             else:
-                self._thesis_wrist(wrist_c, fingertip_c, arm, shoulder_line, hand_vector)
+                shoulder_c = left_c if self._config.arm == "left" else right_c
+                arm = sub(wrist, robot_aligned(shoulder_c.tolist()))
+                self._thesis_wrist(wrist_c, fingertip_c, arm, shoulder_line, h)
         held[5] = 0.0  # joint 6 is not remapped (thesis 4.2.3.1)
-        return (held[0], held[1], held[2], held[3], held[4], held[5])
+        values = (held[0], held[1], held[2], held[3], held[4], held[5])
+        return mirrored(values, ik=False) if self._mirror else values
 
     def _thesis_wrist(
         self, wrist_c: Vec3, fingertip_c: Vec3, arm: Vec3, shoulder_line: Vec3, hand: Vec3
@@ -349,30 +329,13 @@ class Retargeter:
         if q5 is not None:
             held[4] = q5
 
-    def _wrist_and_fingertip(self, frame: SkeletonFrame) -> tuple[Vec3, Vec3] | None:
-        """Camera-frame wrist and fingertip: from the hand cloud when the frame has one and it
-        yields a direction (SPEC 4), else the frame's own points; None when neither is there."""
-        cloud = frame.hand_points.get(self._side)
-        if cloud is not None:
-            segment = hand_segment_from_cloud(
-                cloud, frame.joints.get(self._elbow), self._config.hand_length_m
-            )
-            if segment is not None:
-                return segment.wrist, segment.fingertip
-        wrist = frame.joints.get(self._wrist)
-        fingertip = frame.joints.get(self._fingertip)
-        if wrist is None or fingertip is None:
-            return None
-        w = wrist.tolist()
-        f = fingertip.tolist()
-        return (w[0], w[1], w[2]), (f[0], f[1], f[2])
-
     def _ik_target(self, p: Vec3) -> tuple[float, ...]:
-        """Eq. 4.14: `x = k p_X + 2000`, `y = -k p_Y + 0`, `z = k p_Z + 1200` (mm, k = 1000 mm/m),
-        then the fixed ZYZ orientation (0, 135, 0) degrees; scale and offsets from the config.
-        In the order of an ``i`` packet's values (``protocol.layouts``, ``X_MM`` … ``PSI_DEG``)."""
+        """Eq. 4.14, same heading: `x = k p_X + 2000`, `y = k p_Y + 0`, `z = k p_Z + 1200` (mm,
+        k = 1000 mm/m; the thesis's `y = -k p_Y` is its Y-to-the-right frame), then the fixed ZYZ
+        orientation (0, 135, 0) degrees; scale and offsets from the config. In the order of an
+        ``i`` packet's values (``protocol.layouts``, ``X_MM`` … ``PSI_DEG``)."""
         config = self._config
         scale = config.ik_scale_mm_per_m
         off_x, off_y, off_z = config.ik_offset_mm
         phi, theta, psi = config.ik_orientation_deg
-        return (scale * p[0] + off_x, -scale * p[1] + off_y, scale * p[2] + off_z, phi, theta, psi)
+        return (scale * p[0] + off_x, scale * p[1] + off_y, scale * p[2] + off_z, phi, theta, psi)

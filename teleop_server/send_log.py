@@ -11,7 +11,9 @@ Frame log (``--frame-log FILE``), one JSON object per packet, so that a run can 
 (`teleop-render`, `teleop-export`): ``{"seq": 1, "t": 0.033, "joints": {"neck": [x, y, z], ...},
 "sent_ns": ...}``, the skeleton frame the packet was computed from (points in metres, camera
 optical frame, SPEC 3; ``t`` the frame's time in its source) and when the packet was sent (the
-send log's ``sent_ns``). A frame estimated from a camera or video image (`CapturedFrame`) also
+send log's ``sent_ns``); ``"mirror": true`` when the server ran with ``--mirror`` (the robot the
+operator's mirror image, SPEC 4; absent: the same heading), so that the tools that replay or
+watch a run say which. A frame estimated from a camera or video image (`CapturedFrame`) also
 has ``capture_ns`` (the image grabbed or decoded) and ``estimated_ns`` (its pose estimate done):
 ``sent_ns - capture_ns`` is the capture-to-packet latency. Joined to the send log and the
 client's CSV by ``seq``.
@@ -146,7 +148,9 @@ class SendLog(_BatchedLog[tuple[int, int, int]]):
         return self
 
 
-def frame_record(seq: int, frame: SkeletonFrame, sent_ns: int | None = None) -> dict[str, Any]:
+def frame_record(
+    seq: int, frame: SkeletonFrame, sent_ns: int | None = None, *, mirror: bool = False
+) -> dict[str, Any]:
     """The frame log's JSON object for one packet."""
     record: dict[str, Any] = {
         "seq": seq,
@@ -161,6 +165,8 @@ def frame_record(seq: int, frame: SkeletonFrame, sent_ns: int | None = None) -> 
         record["estimated_ns"] = frame.estimated_ns
     if sent_ns is not None:
         record["sent_ns"] = sent_ns
+    if mirror:
+        record["mirror"] = True
     return record
 
 
@@ -168,13 +174,17 @@ def _frame_line(item: tuple[int, SkeletonFrame, int | None]) -> str:
     return json.dumps(frame_record(*item), separators=(",", ":")) + "\n"
 
 
+def _mirrored_frame_line(item: tuple[int, SkeletonFrame, int | None]) -> str:
+    return json.dumps(frame_record(*item, mirror=True), separators=(",", ":")) + "\n"
+
+
 class FrameLog(_BatchedLog[tuple[int, SkeletonFrame, int | None]]):
     """The skeleton frame of each packet, one JSON line; use as a context manager."""
 
     __slots__ = ()
 
-    def __init__(self, path: str | Path) -> None:
-        super().__init__(path, "frame log", _frame_line)
+    def __init__(self, path: str | Path, *, mirror: bool = False) -> None:
+        super().__init__(path, "frame log", _mirrored_frame_line if mirror else _frame_line)
 
     def record(self, seq: int, frame: SkeletonFrame, sent_ns: int | None = None) -> None:
         """Log one packet's frame (and when it was sent); a reference only (frames are
@@ -183,6 +193,11 @@ class FrameLog(_BatchedLog[tuple[int, SkeletonFrame, int | None]]):
 
     def __enter__(self) -> FrameLog:
         return self
+
+
+def is_mirrored(records: Sequence[dict[str, Any]]) -> bool:
+    """Whether a frame log's run had the robot as the operator's mirror image."""
+    return bool(records) and records[0].get("mirror") is True
 
 
 def read_frame_log(path: str | Path) -> Sequence[dict[str, Any]]:

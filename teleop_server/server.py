@@ -253,7 +253,7 @@ class TeleopServer:
         addresses = ", ".join(_format_address(s.getsockname()) for s in server.sockets)
         source = self._source.name
         logger.info(
-            "listening on %s%s (loop %s); robot %s, source %s, mode %s, arm %s%s, filter %s, "
+            "listening on %s%s (loop %s); robot %s, source %s, mode %s, arm %s, %s%s, filter %s, "
             "pace %s%s%s",
             addresses,
             " over TLS" if tls is not None else "",
@@ -262,6 +262,7 @@ class TeleopServer:
             source,
             self.config.mode,
             self.config.arm,
+            "mirror" if self.config.mirror else "same heading",
             _wrist_phrase(self.config),
             self._pipeline.describe_filter(),
             self.config.pace,

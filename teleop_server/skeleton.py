@@ -127,3 +127,28 @@ class CapturedFrame(SkeletonFrame):
 
     capture_ns: int
     estimated_ns: int
+
+
+def _other_side(name: str) -> str:
+    for side, other in (("left_", "right_"), ("right_", "left_")):
+        if name.startswith(side):
+            return other + name[len(side) :]
+    return name
+
+
+def mirrored_frame(frame: SkeletonFrame) -> SkeletonFrame:
+    """The operator's mirror image (SPEC 4's `--mirror` for a robot that imitates the whole
+    body): every point reflected through the robot-aligned XZ plane (the camera's x negated)
+    and the sides swapped (the left hand becomes a right hand). Times and captures are kept."""
+    flip = np.array([-1.0, 1.0, 1.0])
+    joints = {_other_side(name): point * flip for name, point in frame.joints.items()}
+    clouds = {
+        ("right" if side == "left" else "left"): cloud * flip
+        for side, cloud in frame.hand_points.items()
+    }
+    if isinstance(frame, CapturedFrame):
+        return CapturedFrame(
+            t_s=frame.t_s, joints=joints, hand_points=clouds,
+            capture_ns=frame.capture_ns, estimated_ns=frame.estimated_ns,
+        )  # fmt: skip
+    return SkeletonFrame(t_s=frame.t_s, joints=joints, hand_points=clouds)

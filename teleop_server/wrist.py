@@ -159,27 +159,6 @@ class ForearmFrame:
         return (s5 * d_x, self._s4 * s5 * d_y, d_z)
 
 
-def wrist_direction(q4_rad: float, q5_rad: float) -> Vec3:
-    """`w(q4, q5) = (sin q5 cos q4, sin q5 sin q4, cos q5)`: where the wrist points the hand."""
-    s5 = math.sin(q5_rad)
-    return (s5 * math.cos(q4_rad), s5 * math.sin(q4_rad), math.cos(q5_rad))
-
-
-def bend_rad(u: Vec3) -> float:
-    """`ψ'` (eq. 4.11): the angle between the hand and the forearm, from `u`, in [0, π]."""
-    return math.atan2(math.hypot(u[0], u[1]), u[2])
-
-
-def angle_between_rad(p: Vec3, q: Vec3) -> float:
-    """The angle between two unit vectors (well-conditioned near 0 and π)."""
-    cx = p[1] * q[2] - p[2] * q[1]
-    cy = p[2] * q[0] - p[0] * q[2]
-    cz = p[0] * q[1] - p[1] * q[0]
-    return math.atan2(
-        math.sqrt(cx * cx + cy * cy + cz * cz), p[0] * q[0] + p[1] * q[1] + p[2] * q[2]
-    )
-
-
 TIE_RAD = math.radians(30.0)
 """Two branches whose joint travel from the previous wrist differs by less than this are a tie,
 decided by the middle of joint 4's stroke: leaving the band after the hand turned about 90° about

@@ -127,6 +127,40 @@ def test_the_tools_that_show_a_robot_get_it_from_its_kit_by_name() -> None:
     assert {"c5g_client.kit", "nao_client.kit"} <= imported  # the one place that maps them
 
 
+GROUND_FLOOR = {"skeleton": frozenset(), "comau_description": frozenset({"protocol"})}
+"""The packages both ends read: the skeleton's frames and vectors, and the Comau's description
+(its profile, URDF and kinematics, as a ROS ``*_description`` package). They import nothing of
+the project above them."""
+THIRD_PARTY = frozenset({"numpy", "pydantic"})
+
+
+def test_the_ground_floor_imports_nothing_above_it() -> None:
+    stdlib = sys.stdlib_module_names
+    found = []
+    for package, allowed in GROUND_FLOOR.items():
+        files = list(python_files(REPO_ROOT / package))
+        assert files, package
+        for path in files:
+            for line, module in imported_modules(ast.parse(path.read_text(encoding="utf-8"))):
+                top = module.partition(".")[0]
+                if top not in stdlib and top not in THIRD_PARTY | allowed | {package}:
+                    found.append(f"{path.relative_to(REPO_ROOT)}:{line} imports {module}")
+    assert not found, "the ground floor imports from above:\n" + "\n".join(found)
+
+
+def test_the_ros_pc_reads_the_robot_from_its_description_not_from_the_lpcs_kit() -> None:
+    """The ROS-PC's retargeting needs the Comau's kinematics (the forearm frame of the
+    continuous wrist): it reads them from `comau_description`, never from the LPC's kit."""
+    found = []
+    for path in python_files(REPO_ROOT / "teleop_server"):
+        for line, module in imported_modules(ast.parse(path.read_text(encoding="utf-8"))):
+            if module.partition(".")[0] in ROBOT_PACKAGES:
+                found.append(f"{path.relative_to(REPO_ROOT)}:{line} imports {module}")
+    assert not found, "the server imports a robot kit:\n" + "\n".join(found)
+    wrist = ast.parse((REPO_ROOT / "teleop_server" / "wrist.py").read_text(encoding="utf-8"))
+    assert any(m.startswith("comau_description") for _, m in imported_modules(wrist))
+
+
 def test_only_the_composition_root_builds_a_loop_or_its_parts() -> None:
     found = []
     for path in python_files(REPO_ROOT):

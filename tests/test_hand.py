@@ -10,6 +10,7 @@ import pytest
 from hypothesis import assume, example, given
 from hypothesis import strategies as st
 
+from skeleton.axes import to_camera_frame
 from teleop_server.errors import RetargetError
 from teleop_server.hand import (
     HandSegment,
@@ -17,8 +18,9 @@ from teleop_server.hand import (
     principal_direction,
     wrist_quaternion,
 )
-from teleop_server.retarget import RetargetConfig, Retargeter, to_camera_frame
+from teleop_server.retarget import RetargetConfig, Retargeter
 from teleop_server.skeleton import SkeletonFrame
+from tests.arm_fk import angle_deg, flange_z
 from tests.test_retarget import NECK, pose
 
 HALF_PI = math.pi / 2
@@ -173,27 +175,27 @@ def cloud_frame(axis_robot: npt.ArrayLike, *, with_elbow: bool = True) -> Skelet
     return SkeletonFrame(t_s=0.0, joints=base.joints, hand_points={"left": cloud})
 
 
+def flange_of(frame: SkeletonFrame) -> np.ndarray:
+    q = Retargeter(RetargetConfig(mode="joints")).step(frame)
+    assert q is not None
+    return flange_z(q)
+
+
 def test_a_hand_cloud_pointing_up_overrides_the_frames_wrist_points() -> None:
-    """The frame's own wrist/fingertip lie along the forearm (q5 = 0), the cloud points up:
-    the cloud wins, q4 ≈ 0 and q5 ≈ +pi/2 (as for the hand pointing up)."""
-    q = Retargeter(RetargetConfig(mode="joints")).step(cloud_frame((0.0, 0.0, 1.0)))
-    assert q is not None
-    assert q[3] == pytest.approx(0.0, abs=0.02)
-    assert q[4] == pytest.approx(HALF_PI, abs=0.02)
+    """The frame's own wrist/fingertip lie along the arm (forward), the cloud points up: the
+    cloud wins, the flange (full FK) points up as the hand does."""
+    assert angle_deg(flange_of(cloud_frame((0.0, 0.0, 1.0))), (0.0, 0.0, 1.0)) < 1.5
 
 
-def test_a_hand_cloud_pointing_down_gives_negative_joint5() -> None:
-    q = Retargeter(RetargetConfig(mode="joints")).step(cloud_frame((0.0, 0.0, -1.0)))
-    assert q is not None
-    assert q[4] == pytest.approx(-HALF_PI, abs=0.02)
+def test_a_hand_cloud_pointing_down_points_the_flange_down() -> None:
+    assert angle_deg(flange_of(cloud_frame((0.0, 0.0, -1.0))), (0.0, 0.0, -1.0)) < 1.5
 
 
 def test_an_unsignable_cloud_falls_back_to_the_frames_points() -> None:
     """No elbow in the frame: the cloud's direction has no sign, so the frame's wrist/fingertip
-    (along the forearm) decide: q5 = 0."""
-    q = Retargeter(RetargetConfig(mode="joints")).step(cloud_frame((0, 0, 1), with_elbow=False))
-    assert q is not None
-    assert q[4] == pytest.approx(0.0, abs=1e-9)
+    decide: the flange points forward along them."""
+    flange = flange_of(cloud_frame((0, 0, 1), with_elbow=False))
+    assert angle_deg(flange, (1.0, 0.0, 0.0)) < 1e-9
 
 
 def test_the_other_hands_cloud_is_ignored() -> None:
@@ -201,6 +203,4 @@ def test_the_other_hands_cloud_is_ignored() -> None:
     swapped = SkeletonFrame(
         t_s=0.0, joints=frame.joints, hand_points={"right": frame.hand_points["left"]}
     )
-    q = Retargeter(RetargetConfig(mode="joints")).step(swapped)
-    assert q is not None
-    assert q[4] == pytest.approx(0.0, abs=1e-9)
+    assert angle_deg(flange_of(swapped), (1.0, 0.0, 0.0)) < 1e-9

@@ -13,8 +13,8 @@ import numpy as np
 import numpy.typing as npt
 import pytest
 
+from skeleton.axes import to_camera_frame
 from teleop_server.nao.arms import HANGING_ARMS_RAD, ArmRetargeter, arm_angles_rad
-from teleop_server.retarget import to_camera_frame
 from teleop_server.skeleton import SkeletonFrame
 
 HALF_PI = math.pi / 2

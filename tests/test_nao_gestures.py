@@ -8,9 +8,9 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 import pytest
 
+from skeleton.axes import to_camera_frame
 from teleop_server.nao.gestures import GestureConfig, GestureReader, GestureReading
 from teleop_server.nao.walk import Command, WalkSpeeds, WalkState
-from teleop_server.retarget import to_camera_frame
 from teleop_server.skeleton import SkeletonFrame
 
 NECK = np.array([-2.5, 0.0, 0.35])

@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 
 from protocol import Mode
+from skeleton.axes import to_camera_frame
 from teleop_server.filter import FilterSettings
 from teleop_server.nao.commands import REPEAT_ANSWER, SpokenLine
 from teleop_server.nao.pipeline import KEEPALIVE_S, NaoPipeline
 from teleop_server.nao.spoken import SpokenFeed
 from teleop_server.nao.walk import WalkSpeeds
-from teleop_server.retarget import to_camera_frame
 from teleop_server.skeleton import SkeletonFrame
 
 NECK = np.array([-2.5, 0.0, 0.35])

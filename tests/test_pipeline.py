@@ -18,7 +18,7 @@ from tests.test_retarget import pose
 
 HALF_PI = math.pi / 2
 SIDE = pose(left_hand=(0.0, 0.8, 0.0))
-"""q = (pi/2, 0, -pi/2, 0, 0, 0) (test_retarget: arm out to the side)."""
+"""q = (-pi/2, 0, -pi/2, 0, 0, 0) (test_retarget: arm out to the side)."""
 FORWARD = pose(left_hand=(0.6, 0.0, 0.0))
 """q = (0, 0, -pi/2, 0, 0, 0) (hand straight ahead of the neck)."""
 LOST = pose(neck=None, left_hand=(0.0, 0.2, 0.6))
@@ -31,23 +31,23 @@ def test_modes_map_to_packet_modes() -> None:
 
 
 def test_joint_values_are_filtered() -> None:
-    """Window 2: side pose then forward pose -> q1 = (pi/2 + 0) / 2 = pi/4; q3 stays -pi/2."""
+    """Window 2: side pose then forward pose -> q1 = (-pi/2 + 0) / 2 = -pi/4; q3 stays -pi/2."""
     pipeline = TargetPipeline(RetargetConfig(mode="joints"), filter_window=2)
     first = pipeline.process(SIDE)
-    assert first == (Mode.JOINTS, pytest.approx((HALF_PI, 0.0, -HALF_PI, 0.0, 0.0, 0.0)))
+    assert first == (Mode.JOINTS, pytest.approx((-HALF_PI, 0.0, -HALF_PI, 0.0, 0.0, 0.0)))
     second = pipeline.process(FORWARD)
-    assert second == (Mode.JOINTS, pytest.approx((HALF_PI / 2, 0.0, -HALF_PI, 0.0, 0.0, 0.0)))
+    assert second == (Mode.JOINTS, pytest.approx((-HALF_PI / 2, 0.0, -HALF_PI, 0.0, 0.0, 0.0)))
 
 
 def test_invalid_frame_yields_nothing_and_does_not_enter_the_filter() -> None:
-    """Window 2: SIDE, LOST, FORWARD -> the last output is mean(SIDE, FORWARD), q1 = pi/4; had
+    """Window 2: SIDE, LOST, FORWARD -> the last output is mean(SIDE, FORWARD), q1 = -pi/4; had
     LOST entered the filter, it would be FORWARD's own or a mean with held values."""
     pipeline = TargetPipeline(RetargetConfig(mode="joints"), filter_window=2)
     pipeline.process(SIDE)
     assert pipeline.process(LOST) is None
     result = pipeline.process(FORWARD)
     assert result is not None
-    assert result[1][0] == pytest.approx(HALF_PI / 2)
+    assert result[1][0] == pytest.approx(-HALF_PI / 2)
 
 
 def test_window_one_passes_the_raw_values_through() -> None:
@@ -98,8 +98,9 @@ def test_reset_forgets_the_calibration_and_the_filter() -> None:
 
 
 def behind_the_neck(angle_deg: float, t_s: float = 0.0) -> SkeletonFrame:
-    """The hand 0.6 m from the neck at `angle_deg` of joint 1 (0 = towards the camera)."""
-    a = math.radians(angle_deg)
+    """The hand 0.6 m from the neck where joint 1 is `angle_deg` (0 = towards the camera; joint 1
+    turns clockwise, so the hand's azimuth is `-angle_deg`)."""
+    a = -math.radians(angle_deg)
     return pose(t_s=t_s, left_hand=(0.6 * math.cos(a), 0.6 * math.sin(a), 0.0))
 
 

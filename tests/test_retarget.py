@@ -15,15 +15,10 @@ import numpy as np
 import pydantic
 import pytest
 
-from teleop_server.errors import RetargetError
-from teleop_server.retarget import (
-    CAMERA_TO_ROBOT,
-    RetargetConfig,
-    Retargeter,
-    to_camera_frame,
-    to_robot_frame,
-)
+from skeleton.axes import CAMERA_TO_ROBOT, AxesError, to_camera_frame, to_robot_frame
+from teleop_server.retarget import RetargetConfig, Retargeter
 from teleop_server.skeleton import SkeletonFrame
+from tests.arm_fk import angle_deg, elevation_deg, forearm_axis
 
 NECK = (-2.5, 0.0, 0.35)
 """Robot-aligned neck of the calibration pose: 2.5 m from the camera, 0.35 m above its axis."""
@@ -86,9 +81,9 @@ def test_to_camera_frame_inverts_to_robot_frame_for_many_points() -> None:
 
 
 def test_a_point_without_three_coordinates_is_rejected() -> None:
-    with pytest.raises(RetargetError):
+    with pytest.raises(AxesError):
         to_robot_frame([1.0, 2.0])
-    with pytest.raises(RetargetError):
+    with pytest.raises(AxesError):
         to_camera_frame(3.0)
 
 
@@ -131,69 +126,88 @@ def test_config_is_frozen() -> None:
 # --- arm poses -----------------------------------------------------------------------------------
 
 
+def points_along(q: tuple[float, ...], v: Sequence[float]) -> bool:
+    """The robot's forearm (full FK) points along `v` to 1e-9 degrees."""
+    return angle_deg(forearm_axis(q), v) < 1e-9
+
+
 def test_left_arm_straight_out_to_the_side() -> None:
     """Hand 0.8 m to the left of the neck: v = (0, 0.8, 0).
 
-    q1 = atan2(0.8, 0) = pi/2; first frame, so s = 0 and q2 = pi/2 - acos(0) = 0;
-    rho = |v| so phi' = acos(1) = 0 and q3 = 0 - pi/2 - 0 = -pi/2; no wrist/fingertip: q4 = q5 = 0.
+    q1 = -atan2(0.8, 0) = -pi/2 (joint 1 turns clockwise for positive angles: the forearm turns
+    to the robot's left, +y); first frame, so s = 0 and q2 = 0; rho = |v| so phi' = 0 and
+    q3 = 0 - pi/2 + 0 = -pi/2; no wrist/fingertip: q4 = q5 = 0.
     """
     q = joints_of(pose(left_hand=(0.0, 0.8, 0.0)))
-    assert q == pytest.approx((HALF_PI, 0.0, -HALF_PI, 0.0, 0.0, 0.0), abs=1e-12)
+    assert q == pytest.approx((-HALF_PI, 0.0, -HALF_PI, 0.0, 0.0, 0.0), abs=1e-12)
+    assert points_along(q, (0.0, 1.0, 0.0))
 
 
 def test_left_arm_straight_forward_towards_the_camera() -> None:
     """The straight arm reaches 0.6 m towards the camera from the shoulder: v = (0.6, 0.2, 0).
 
-    q1 = atan2(0.2, 0.6) = atan(1/3) (the formula measures from the neck, not the shoulder);
-    v is level: phi' = 0, q3 = -pi/2.
+    q1 = -atan2(0.2, 0.6) = -atan(1/3) (the formula measures from the neck, not the shoulder);
+    v is level: phi' = 0, q3 = -pi/2: the forearm forward, a little to the left.
     """
     q = joints_of(pose(left_hand=(0.6, 0.2, 0.0)))
-    assert q == pytest.approx((math.atan(1 / 3), 0.0, -HALF_PI, 0.0, 0.0, 0.0), abs=1e-12)
+    assert q == pytest.approx((-math.atan(1 / 3), 0.0, -HALF_PI, 0.0, 0.0, 0.0), abs=1e-12)
+    assert points_along(q, (0.6, 0.2, 0.0))
 
 
 def test_hand_straight_ahead_of_the_neck_gives_joint1_zero() -> None:
-    """v = (0.6, 0, 0): q1 = atan2(0, 0.6) = 0, q3 = -pi/2 (the calibration forearm)."""
+    """v = (0.6, 0, 0): q1 = 0, q3 = -pi/2 (the calibration forearm): the forearm forward."""
     q = joints_of(pose(left_hand=(0.6, 0.0, 0.0)))
     assert q == pytest.approx((0.0, 0.0, -HALF_PI, 0.0, 0.0, 0.0), abs=1e-12)
+    assert points_along(q, (1.0, 0.0, 0.0))
 
 
 def test_left_arm_raised() -> None:
-    """Hand 0.6 m above the shoulder: v = (0, 0.2, 0.6), rho = 0.2, |v| = sqrt(0.4).
-
-    q1 = atan2(0.2, 0) = pi/2; phi' = acos(0.2 / sqrt(0.4)) = acos(1/sqrt(10)) = atan(3), v_z > 0;
-    q3 = -pi/2 - atan(3) ≈ -2.8198.
-    """
+    """Hand 0.6 m above the shoulder: v = (0, 0.2, 0.6), rho = 0.2, |v| = sqrt(0.4): 71.6° up,
+    outside the 10° shoulder band. q1 = -pi/2; phi' = acos(0.2 / sqrt(0.4)) = atan(3), v_z > 0;
+    q3 = -pi/2 + atan(3) ≈ -0.3218: the forearm up and to the left, as the operator's arm."""
     q = joints_of(pose(left_hand=(0.0, 0.2, 0.6)))
-    assert q == pytest.approx((HALF_PI, 0.0, -HALF_PI - math.atan(3.0), 0.0, 0.0, 0.0), abs=1e-12)
+    assert q == pytest.approx((-HALF_PI, 0.0, -HALF_PI + math.atan(3.0), 0.0, 0.0, 0.0), abs=1e-12)
+    assert points_along(q, (0.0, 0.2, 0.6))
+    assert elevation_deg(forearm_axis(q)) > 70.0
 
 
 def test_left_arm_hanging() -> None:
     """Hand 0.6 m below the shoulder: v = (0, 0.2, -0.6); phi' = -atan(3) (v_z < 0);
-    q3 = -pi/2 + atan(3) ≈ -0.3218."""
+    q3 = -pi/2 - atan(3) ≈ -161.6°, inside joint 3's limit (-170°): the forearm down."""
     q = joints_of(pose(left_hand=(0.0, 0.2, -0.6)))
-    assert q == pytest.approx((HALF_PI, 0.0, -HALF_PI + math.atan(3.0), 0.0, 0.0, 0.0), abs=1e-12)
+    assert q == pytest.approx((-HALF_PI, 0.0, -HALF_PI - math.atan(3.0), 0.0, 0.0, 0.0), abs=1e-12)
+    assert points_along(q, (0.0, 0.2, -0.6))
+    assert elevation_deg(forearm_axis(q)) < -70.0
+    assert math.degrees(q[2]) > -170.0
 
 
 def test_arm_pointing_forward_and_up_at_45_degrees() -> None:
-    """v = (0.4, 0, 0.4): q1 = 0, phi' = acos(0.4 / (0.4 sqrt 2)) = pi/4, q3 = -3pi/4."""
+    """v = (0.4, 0, 0.4): q1 = 0, phi' = acos(0.4 / (0.4 sqrt 2)) = pi/4, q3 = -pi/4: the
+    forearm 45° up."""
     q = joints_of(pose(left_hand=(0.4, 0.0, 0.4)))
-    assert q[:3] == pytest.approx((0.0, 0.0, -3 * math.pi / 4), abs=1e-12)
+    assert q[:3] == pytest.approx((0.0, 0.0, -math.pi / 4), abs=1e-12)
+    assert elevation_deg(forearm_axis(q)) == pytest.approx(45.0, abs=1e-9)
+    assert points_along(q, (1.0, 0.0, 1.0))
 
 
 def test_arm_pointing_to_the_operators_right_across_the_body() -> None:
-    """v = (0, -0.3, 0): q1 = atan2(-0.3, 0) = -pi/2."""
-    assert joints_of(pose(left_hand=(0.0, -0.3, 0.0)))[0] == pytest.approx(-HALF_PI)
+    """v = (0, -0.3, 0): q1 = -atan2(-0.3, 0) = pi/2: the forearm to the robot's right (-y)."""
+    q = joints_of(pose(left_hand=(0.0, -0.3, 0.0)))
+    assert q[0] == pytest.approx(HALF_PI)
+    assert points_along(q, (0.0, -1.0, 0.0))
 
 
 def test_right_arm_driving_follows_the_right_hand() -> None:
     """arm="right": the right hand drives, the left hand is ignored.
 
-    Right arm out to the right: v = (0, -0.8, 0), q1 = -pi/2, q3 = -pi/2; the left hand (raised)
+    Right arm out to the right: v = (0, -0.8, 0), q1 = pi/2, q3 = -pi/2; the left hand (raised)
     changes nothing.
     """
     right = RetargetConfig(mode="joints", arm="right")
     frame = pose(right_hand=(0.0, -0.8, 0.0), left_hand=(0.0, 0.2, 0.6))
-    assert joints_of(frame, right) == pytest.approx((-HALF_PI, 0.0, -HALF_PI, 0.0, 0.0, 0.0))
+    q = joints_of(frame, right)
+    assert q == pytest.approx((HALF_PI, 0.0, -HALF_PI, 0.0, 0.0, 0.0))
+    assert points_along(q, (0.0, -1.0, 0.0))
 
 
 def test_right_arm_driving_needs_the_right_hand() -> None:
@@ -231,7 +245,8 @@ def test_step_towards_the_camera_raises_joint2() -> None:
     q = step_q((0.1, 0.0, 0.0))
     assert q[1] == pytest.approx(math.asin(0.1 / 0.59))
     assert q[2] == pytest.approx(math.asin(0.1 / 0.59) - HALF_PI)
-    assert q[0] == pytest.approx(HALF_PI)
+    assert q[0] == pytest.approx(-HALF_PI)
+    assert points_along(q, (0.0, 1.0, 0.0))  # the lean does not tilt the forearm
 
 
 def test_step_away_from_the_camera_lowers_joint2() -> None:
@@ -290,8 +305,8 @@ def test_reset_takes_a_new_calibration_neck() -> None:
 
 def test_ik_target_scales_and_offsets_the_robot_aligned_hand() -> None:
     """Hand at robot-aligned p = (-1.5, 0.3, 0.2) m (camera (0.3, -0.2, 1.5)):
-    x = 1000 (-1.5) + 2000 = 500, y = -1000 (0.3) = -300, z = 1000 (0.2) + 1200 = 1400 mm;
-    orientation (0, 135, 0) degrees."""
+    x = 1000 (-1.5) + 2000 = 500, y = 1000 (0.3) = 300 (same heading: the operator's left is
+    the robot's left), z = 1000 (0.2) + 1200 = 1400 mm; orientation (0, 135, 0) degrees."""
     frame = SkeletonFrame(
         t_s=0.0,
         joints={
@@ -302,12 +317,12 @@ def test_ik_target_scales_and_offsets_the_robot_aligned_hand() -> None:
         },
     )
     target = joints_of(frame, RetargetConfig(mode="ik"))
-    assert target == pytest.approx((500.0, -300.0, 1400.0, 0.0, 135.0, 0.0))
+    assert target == pytest.approx((500.0, 300.0, 1400.0, 0.0, 135.0, 0.0))
 
 
 def test_ik_target_of_the_spec_example_hand() -> None:
     """SPEC's sample left hand, camera (0.1, 0.06, 2.3) -> robot (-2.3, 0.1, -0.06):
-    x = -2300 + 2000 = -300, y = -100, z = -60 + 1200 = 1140."""
+    x = -2300 + 2000 = -300, y = 100, z = -60 + 1200 = 1140."""
     frame = SkeletonFrame(
         t_s=0.033,
         joints={
@@ -318,12 +333,12 @@ def test_ik_target_of_the_spec_example_hand() -> None:
         },
     )
     target = joints_of(frame, RetargetConfig(mode="ik"))
-    assert target == pytest.approx((-300.0, -100.0, 1140.0, 0.0, 135.0, 0.0))
+    assert target == pytest.approx((-300.0, 100.0, 1140.0, 0.0, 135.0, 0.0))
 
 
 def test_ik_target_uses_the_configured_scale_offsets_and_orientation_and_arm() -> None:
     """Right hand at p = NECK + (0.5, -0.4, 0.1) = (-2.0, -0.4, 0.45); k = 500 mm/m, offsets
-    (1000, 10, 800): x = -1000 + 1000 = 0, y = 200 + 10 = 210, z = 225 + 800 = 1025."""
+    (1000, 10, 800): x = -1000 + 1000 = 0, y = -200 + 10 = -190, z = 225 + 800 = 1025."""
     config = RetargetConfig(
         mode="ik",
         arm="right",
@@ -332,7 +347,7 @@ def test_ik_target_uses_the_configured_scale_offsets_and_orientation_and_arm() -
         ik_orientation_deg=(10.0, 90.0, -5.0),
     )
     target = joints_of(pose(right_hand=(0.5, -0.4, 0.1), left_hand=(0.0, 0.8, 0.0)), config)
-    assert target == pytest.approx((0.0, 210.0, 1025.0, 10.0, 90.0, -5.0))
+    assert target == pytest.approx((0.0, -190.0, 1025.0, 10.0, 90.0, -5.0))
 
 
 def test_ik_mode_also_needs_a_valid_frame() -> None:

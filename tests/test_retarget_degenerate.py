@@ -24,7 +24,7 @@ SIDE_HAND_UP = {
     "left_wrist": (0.0, 0.72, 0.0),
     "left_fingertip": (0.0, 0.72, 0.18),
 }
-"""Arm out to the side, hand pointing up: q = (pi/2, 0, -pi/2, 0, +pi/2, 0).
+"""Arm out to the side, hand pointing up: q = (-pi/2, 0, -pi/2, 0, +pi/2, 0).
 
 D = (0, 0, 1): q4 = -asin(0) = 0. a = (0, 0.52, 0) ∥ s, so a × s = 0 and h · 0 = 0 >= 0;
 psi' = acos(0) = pi/2: q5 = +pi/2."""
@@ -37,16 +37,16 @@ def run(*frames: dict[str, tuple[float, float, float] | None]) -> list[tuple[flo
 
 def test_side_pose_with_the_hand_up() -> None:
     (q,) = run(SIDE_HAND_UP)
-    assert q == pytest.approx((HALF_PI, 0.0, -HALF_PI, 0.0, HALF_PI, 0.0), abs=1e-12)
+    assert q == pytest.approx((-HALF_PI, 0.0, -HALF_PI, 0.0, HALF_PI, 0.0), abs=1e-12)
 
 
 def test_hand_exactly_above_the_neck_holds_joint1() -> None:
-    """v = (0, 0, 0.6): v_x = v_y = 0, q1 is undefined and keeps pi/2 from the side pose;
-    phi' = acos(0) = pi/2, so q3 = 0 - pi/2 - pi/2 = -pi still follows."""
+    """v = (0, 0, 0.6): v_x = v_y = 0, q1 is undefined and keeps -pi/2 from the side pose;
+    phi' = acos(0) = pi/2, so q3 = 0 - pi/2 + pi/2 = 0 still follows (the forearm up)."""
     _, q = run(SIDE, {"left_hand": (0.0, 0.0, 0.6)})
     assert q is not None
-    assert q[0] == HALF_PI
-    assert q[2] == pytest.approx(-math.pi)
+    assert q[0] == -HALF_PI
+    assert q[2] == pytest.approx(0.0)
 
 
 def test_hand_exactly_above_the_neck_in_the_first_frame_gives_joint1_zero() -> None:
@@ -55,10 +55,10 @@ def test_hand_exactly_above_the_neck_in_the_first_frame_gives_joint1_zero() -> N
 
 
 def test_hand_at_the_neck_holds_joints_1_and_3() -> None:
-    """v = 0: no direction and no elevation; q1 and q3 keep the side pose's pi/2 and -pi/2."""
+    """v = 0: no direction and no elevation; q1 and q3 keep the side pose's -pi/2 and -pi/2."""
     _, q = run(SIDE, {"left_hand": (0.0, 0.0, 0.0)})
     assert q is not None
-    assert (q[0], q[2]) == pytest.approx((HALF_PI, -HALF_PI))
+    assert (q[0], q[2]) == pytest.approx((-HALF_PI, -HALF_PI))
 
 
 def test_missing_wrist_or_fingertip_holds_joints_4_and_5() -> None:
@@ -70,7 +70,7 @@ def test_missing_wrist_or_fingertip_holds_joints_4_and_5() -> None:
     for q in results[1:]:
         assert q is not None
         assert (q[3], q[4]) == pytest.approx((0.0, HALF_PI), abs=1e-12)
-        assert q[2] == pytest.approx(-HALF_PI - math.atan(3.0))
+        assert q[2] == pytest.approx(-HALF_PI + math.atan(3.0))
 
 
 def test_missing_wrist_and_fingertip_before_any_give_zero() -> None:
@@ -108,10 +108,23 @@ def test_coincident_shoulders_hold_joints_2_and_5() -> None:
     assert (q[1], q[4]) == (0.0, pytest.approx(HALF_PI))
 
 
-def test_joint1_behind_the_neck_is_plus_pi_for_either_zero() -> None:
-    """Eq. 4.3: v = (-0.5, ±0, 0) has y_v >= 0 either way: alpha = acos(-1) = +pi."""
-    assert joint1_rad((-0.5, 0.0, 0.0)) == math.pi
-    assert joint1_rad((-0.5, -0.0, 0.0)) == math.pi
+def test_joint1_behind_the_neck_is_minus_pi_for_either_zero() -> None:
+    """q1 = -atan2(v_y, v_x): v = (-0.5, ±0, 0) gives -pi either way, the sign of a hand just
+    off to the operator's left, never the sign of a zero."""
+    assert joint1_rad((-0.5, 0.0, 0.0)) == -math.pi
+    assert joint1_rad((-0.5, -0.0, 0.0)) == -math.pi
+    assert joint1_rad((-0.5, 1e-6, 0.0)) == pytest.approx(-math.pi)
+
+
+def test_the_shoulder_band_holds_joint1_near_the_vertical() -> None:
+    """Within 10° of the vertical the reach has no azimuth: joint1_rad gives None (hold); just
+    outside, the azimuth."""
+    band = math.radians(10.0)
+    inside = (math.sin(math.radians(9.9)), 0.0, -math.cos(math.radians(9.9)))
+    outside = (0.0, math.sin(math.radians(10.1)), math.cos(math.radians(10.1)))
+    assert joint1_rad(inside, band) is None
+    assert joint1_rad(outside, band) == pytest.approx(-HALF_PI)
+    assert joint1_rad(inside) == pytest.approx(0.0)
 
 
 def test_shoulders_one_above_the_other_hold_joint2() -> None:

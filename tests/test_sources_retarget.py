@@ -19,7 +19,7 @@ SENSIBLE_RANGES_DEG = {
     "q2": 116.0,
     # q3: the robot's axis 3 range, -170..0
     "q3": 170.0,
-    # q4: asin of the lateral hand direction, -90..90
+    # q4: the hand's turn about the robot's forearm
     "q4": 180.0,
     # q5: wrist flexion and extension, -90..90
     "q5": 180.0,
@@ -61,8 +61,10 @@ def test_bundled_bvh_gives_valid_targets_for_every_frame(mode: str) -> None:
     if mode == "joints":
         # standing at rest with the arms down: joint 2 at its calibration value
         assert array[0, 1] == 0.0
-        assert np.all(np.abs(array[:, :5]) <= math.pi + 1e-12)
+        assert np.all(np.abs(array[:, :3]) <= math.pi + 1e-12)
+        assert np.all(np.abs(array[:, 3]) <= math.radians(210.0) + 1e-12)  # joint 4's stroke
+        assert np.all(np.abs(array[:, 4]) <= math.radians(130.0) + 1e-12)  # joint 5's
     else:
         # the hand in front of the robot's base: x = 1000 X + 2000 with X = -z about -2.3 m
         assert -600.0 < array[0, 0] < 0.0
-        assert array[0, 1] < 0.0  # the left hand is at +Y (operator's left): y = -1000 Y
+        assert array[0, 1] > 0.0  # the left hand is at +Y (operator's left): y = 1000 Y

@@ -2,10 +2,9 @@
 directions and paths (hypothesis), and the regression cases of the thesis wrist's jumps.
 
 Directions are written as the hand's bend `ψ'` from the forearm and its azimuth `φ` about it,
-`u = (sin ψ' cos φ, sin ψ' sin φ, cos ψ')` in the forearm frame `(n, m, â)`. The frame-level cases
-use the arm straight forward of `tests.test_retarget`: `a = (0.52, 0, 0)`, `s = (0, 0.4, 0)`, so
-`n = (0, 0, 1)` (up), `m = (0, -1, 0)`, `â = (1, 0, 0)`, and a hand along robot-aligned `D` has
-`u = (D_Z, -D_Y, D_X)`.
+`u = (sin ψ' cos φ, sin ψ' sin φ, cos ψ')` in the robot's forearm frame (`ForearmFrame`). The
+frame-level cases check the retargeter's values by the robot's full forward kinematics
+(`tests.arm_fk`): the flange's z along the operator's hand.
 """
 
 from __future__ import annotations
@@ -16,23 +15,23 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from c5g_client.profile import load_profile
+from skeleton.vectors import Vec3, angle_between_rad
 from teleop_server.filter import FilterSettings
+from teleop_server.hand import DEGENERATE_NORM_M
 from teleop_server.pipeline import TargetPipeline
 from teleop_server.retarget import RetargetConfig, Retargeter
 from teleop_server.wrist import (
     ContinuousWrist,
+    ForearmFrame,
     WristLimits,
     WristSettings,
-    angle_between_rad,
-    bend_rad,
     comau_wrist_limits,
-    hand_in_forearm,
-    wrist_direction,
 )
+from tests.arm_fk import angle_deg, flange_z, forearm_axis
 from tests.test_retarget import pose
 
 LIMITS = comau_wrist_limits()
@@ -42,6 +41,18 @@ Q5_MAX = math.radians(130.0)
 EXACT_RAD = 1e-9
 JUMP = math.radians(45.0)
 WRIST_FORWARD = (0.52, 0.2, 0.0)
+
+
+def wrist_direction(q4_rad: float, q5_rad: float) -> Vec3:
+    """`w(q4, q5) = (sin q5 cos q4, sin q5 sin q4, cos q5)`: where the wrist points the hand, in
+    the forearm frame of the module docstring of `teleop_server.wrist`."""
+    s5 = math.sin(q5_rad)
+    return (s5 * math.cos(q4_rad), s5 * math.sin(q4_rad), math.cos(q5_rad))
+
+
+def bend_rad(u: Vec3) -> float:
+    """The hand's angle from the forearm axis, from `u`, in [0, π]."""
+    return math.atan2(math.hypot(u[0], u[1]), u[2])
 
 
 def direction(bend: float, azimuth: float) -> tuple[float, float, float]:
@@ -210,22 +221,24 @@ def test_a_hand_crossing_the_planes_where_eqs_4_10_and_4_12_switched(wrist: str)
     D = (cos 45°, -sin 45° sin φ, sin 45° cos φ), φ from 0 to 170° and back to -170°. The
     thesis's joints 4 and 5 jump where its cases switch (both where the hand crosses the level,
     φ = ±90°: eq. 4.10's hand up or down, eq. 4.12's side of the arm's plane); the continuous
-    wrist moves by the step of the hand and points the hand exactly."""
+    wrist moves by the step of the hand and points the flange along the hand exactly (full
+    FK)."""
     retargeter = Retargeter(RetargetConfig(mode="joints", wrist=wrist))  # type: ignore[arg-type]
     rows = []
+    errors = []
     for phi in np.radians(np.r_[np.arange(0.0, 170.0, 1.0), np.arange(170.0, -171.0, -1.0)]):
         s = math.sin(math.radians(45.0))
         d = (math.cos(math.radians(45.0)), -s * math.sin(phi), s * math.cos(phi))
         q = retargeter.step(frame_of_hand(d))
-        assert q is not None and retargeter.forearm_u is not None
-        rows.append((q[3], q[4], retargeter.forearm_u))
-    steps = np.degrees(np.abs(np.diff([(r[0], r[1]) for r in rows[1:]], axis=0))).max(axis=0)
-    errors = [angle_between_rad(wrist_direction(q4, q5), u) for q4, q5, u in rows]
+        assert q is not None
+        rows.append((q[3], q[4]))
+        errors.append(angle_deg(flange_z(q), d))
+    steps = np.degrees(np.abs(np.diff(rows[1:], axis=0))).max(axis=0)
     if wrist == "thesis":
         assert steps.max() > 45.0
     else:
         assert steps.max() < 2.5
-        assert max(errors) < 1e-9
+        assert max(errors) < 1e-7
 
 
 def test_a_hand_circling_its_forearm_changes_branch_at_joint_4s_limit() -> None:
@@ -306,23 +319,27 @@ def test_noise_inside_the_band_does_not_move_joint_4() -> None:
 
 
 def test_the_retargeter_uses_the_continuous_wrist_by_default() -> None:
-    """The hand bent up 45° over the forward arm: u = (sin 45°, 0, cos 45°), (q4, q5) = (0, 45°);
-    the same hand bent sideways to the left (u = (0, -sin 45°, cos 45°)): (-90°, 45°), where the
-    thesis's eq. 4.12 would give joint 5 = +45° with joint 4 = -asin(sin 45°) = -45°."""
-    up = Retargeter(RetargetConfig(mode="joints")).step(frame_of_hand((1.0, 0.0, 1.0)))
-    left = Retargeter(RetargetConfig(mode="joints")).step(frame_of_hand((1.0, 1.0, 0.0)))
+    """The hand bent up 45° at a wrist straight ahead of the neck; the same hand bent sideways to
+    the left: the forearm points along the reach (neck to hand point), the flange along the hand,
+    and joint 5 bends by the angle between them (up to the branch's sign). The thesis's eqs.
+    4.9-4.12 give other values."""
+    ahead = (0.52, 0.0, 0.0)
+    for d in ((1.0, 0.0, 1.0), (1.0, 1.0, 0.0)):
+        q = Retargeter(RetargetConfig(mode="joints")).step(frame_of_hand(d, ahead))
+        assert q is not None
+        reach = np.add(ahead, 0.08 * np.asarray(d) / np.linalg.norm(d))
+        assert angle_deg(forearm_axis(q), reach) < 1e-9
+        assert angle_deg(flange_z(q), d) < 1e-9
+        assert abs(math.degrees(q[4])) == pytest.approx(angle_deg(reach, d), abs=1e-9)
     thesis = Retargeter(RetargetConfig(mode="joints", wrist="thesis"))
-    assert up is not None and left is not None
-    assert np.degrees(up[3:5]) == pytest.approx([0.0, 45.0], abs=1e-9)
-    assert np.degrees(left[3:5]) == pytest.approx([-90.0, 45.0], abs=1e-9)
     sideways = thesis.step(frame_of_hand((1.0, 1.0, 0.0)))
     assert sideways is not None
     assert np.degrees(sideways[3:5]) == pytest.approx([-45.0, 45.0], abs=1e-9)
 
 
-def test_frames_without_a_forearm_frame_hold_the_wrist() -> None:
-    """No fingertip, a zero-length hand, the arm along the shoulder line (a × s = 0): joints 4
-    and 5 keep the previous frame's, and `forearm_u` is None."""
+def test_frames_without_a_hand_hold_the_wrist() -> None:
+    """No fingertip, a zero-length hand: joints 4 and 5 keep the previous frame's. (The arm
+    along the shoulder line no longer matters: the wrist works in the robot's forearm frame.)"""
     retargeter = Retargeter(RetargetConfig(mode="joints"))
     first = retargeter.step(frame_of_hand((1.0, 1.0, 0.0)))
     assert first is not None
@@ -334,11 +351,13 @@ def test_frames_without_a_forearm_frame_hold_the_wrist() -> None:
             "left_wrist": WRIST_FORWARD,
             "left_fingertip": WRIST_FORWARD,
         },
-        {"left_hand": (0.0, 0.8, 0.0), "left_wrist": side, "left_fingertip": (0.1, 0.85, 0.1)},
     ):
         q = retargeter.step(pose(**points))
         assert q is not None and q[3:5] == first[3:5]
-        assert retargeter.forearm_u is None
+    q = retargeter.step(
+        pose(left_hand=(0.0, 0.8, 0.0), left_wrist=side, left_fingertip=(0.1, 0.85, 0.1))
+    )
+    assert q is not None and angle_deg(flange_z(q), (0.1, 0.13, 0.1)) < 1e-9
 
 
 def test_the_unwrapping_leaves_the_continuous_wrist_as_it_is() -> None:
@@ -369,12 +388,30 @@ def test_the_wrist_limits_are_the_comau_profiles() -> None:
     )
 
 
-def test_hand_in_forearm_is_spec_4s_frame() -> None:
-    """a = (0.52, 0, 0), s = (0, 0.4, 0): n = up, m = (0, -1, 0): u = (D_Z, -D_Y, D_X)."""
-    u = hand_in_forearm((0.52, 0.0, 0.0), (0.0, 0.4, 0.0), (0.1, 0.2, 0.3))
+@settings(max_examples=200, deadline=None)
+@given(
+    st.floats(-2.9, 2.9),
+    st.floats(-1.4, 2.6),
+    st.floats(-2.9, 0.0),
+    st.floats(-1.0, 1.0),
+    st.floats(-1.0, 1.0),
+    st.floats(-1.0, 1.0),
+)
+def test_hand_in_forearm_puts_the_flange_on_the_hand_by_the_robots_kinematics(
+    q1: float, q2: float, q3: float, hx: float, hy: float, hz: float
+) -> None:
+    """For any arm (q1, q2, q3) and hand h: the wrist angles of `u` (q5 = acos u_z, q4 its
+    azimuth) point the flange's z, by the full forward kinematics, along h."""
+    h = (hx, hy, hz)
+    length = math.sqrt(hx * hx + hy * hy + hz * hz)
+    assume(length == 0.0 or length > 2.0 * DEGENERATE_NORM_M)
+    u = ForearmFrame.comau().hand_in_forearm(q1, q2, q3, h)
+    if length == 0.0:
+        assert u is None
+        return
     assert u is not None
-    assert u == pytest.approx(np.array([0.3, -0.2, 0.1]) / math.sqrt(0.14))
-    assert hand_in_forearm((0.4, 0.0, 0.0), (0.4, 0.0, 0.0), (0.1, 0.2, 0.3)) is None
+    q4, q5 = math.atan2(u[1], u[0]), math.acos(max(-1.0, min(1.0, u[2])))
+    assert angle_deg(flange_z((q1, q2, q3, q4, q5, 0.0)), h) < 1e-6
 
 
 @pytest.mark.parametrize("band_deg", [-1.0, 45.5, math.inf, math.nan])

@@ -14,6 +14,12 @@ Per frame, in this order:
   and at least once every `KEEPALIVE_S` of the stream's time, also in frames without a skeleton
   (the robot keeps hearing while the tracker has lost the operator).
 
+Mirror (`mirror`, the server's `--mirror`): NAO imitates the operator's mirror image, as when it
+faces the operator: each frame is reflected through the robot-aligned XZ plane with its sides
+swapped (`teleop_server.skeleton.mirrored_frame`) before anything else. So the operator's left
+arm drives NAO's right arm, the shoulder and elbow rolls change sign (the pitches do not), and
+the walk's sideways step and turn change direction (its forward step does not).
+
 `a` comes before `w` in a frame: a receiver that keeps only the newest packet of a read keeps the
 walk command (the arm angles come again in the next frame).
 """
@@ -32,7 +38,7 @@ from teleop_server.nao.commands import REPEAT_ANSWER, SpokenLine
 from teleop_server.nao.gestures import GestureConfig, GestureReader, GestureReading
 from teleop_server.nao.spoken import SpokenFeed
 from teleop_server.nao.walk import Command, WalkSpeeds, WalkState
-from teleop_server.skeleton import SkeletonFrame
+from teleop_server.skeleton import SkeletonFrame, mirrored_frame
 
 logger = logging.getLogger("teleop_server")
 
@@ -71,6 +77,7 @@ class NaoPipeline:
         "_last_reading",
         "_last_sent",
         "_last_sent_s",
+        "_mirror",
         "_previous_t",
         "_say",
         "_speeds",
@@ -89,8 +96,10 @@ class NaoPipeline:
         speeds: WalkSpeeds | None = None,
         spoken: SpokenFeed | None = None,
         say: Callable[[str], None] = _say,
+        mirror: bool = False,
     ) -> None:
         self._arms = ArmRetargeter()
+        self._mirror = mirror
         self._unwrap = ContinuousAngles(6)
         self._filter_settings = filter
         self._filter = make_filter(filter)
@@ -125,6 +134,8 @@ class NaoPipeline:
 
     def packets(self, frame: SkeletonFrame) -> Packets:
         """This frame's packets: `a` when it has both shoulders, `w` when due."""
+        if self._mirror:
+            frame = mirrored_frame(frame)
         self._advance(frame.t_s)
         out: list[tuple[Mode, tuple[float, ...]]] = []
         raw = self._arms.step(frame)

@@ -25,4 +25,5 @@ def nao_pipeline(config: ServerConfig) -> NaoPipeline:
         gestures=config.gestures,
         speeds=config.walk,
         spoken=spoken,
+        mirror=config.mirror,
     )
