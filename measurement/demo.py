@@ -1,7 +1,7 @@
 """`teleop-demo`: the server and the client as two real processes, then the run's numbers and plots.
 
     teleop-demo [--robot {comau,nao}] [--source SPEC] [--noise-mm SIGMA] [--mode {joints,ik}]
-                [--thesis] [--filter NAME] [--wrist NAME] [--duration S] [--out DIR]
+                [--thesis] [--filter NAME] [--wrist NAME] [--mirror] [--duration S] [--out DIR]
                 [--no-realtime] [--scene FILE] [--no-plots] [--no-video]
 
 With ``--robot nao`` the pair is `teleop-server --robot nao` (with the bundled spoken script) and
@@ -20,9 +20,11 @@ logs, ``summary.json``, the PNG plots, ``run.mcap`` (ROS 2 messages, `visual.mca
 ``run.mp4`` (`teleop-render` of the first seconds; ``--no-video`` skips it); it ends by listing
 the files it wrote, the video first. In joints mode it also measures the operator-to-robot lag:
 the operator's unfiltered joints of each packet's frame are recomputed from the same source
-(`measurement.operator_reference`) and aligned with the measured joints, and the wrist's jumps and
-wrist error are given (`run_summary.wrist_figures`); in ik mode the flange's lag behind the
-operator's unfiltered targets, in mm, and the longest stretch without a new target
+(`measurement.operator_reference`) and aligned with the measured joints, and the arm error
+(`measurement.arm_error`: how far the robot's forearm is from the operator's reach, its flange
+from the operator's hand) of the targets and of the measured robot at the delay that best aligns
+it, with the wrist's jumps (`run_summary.arm_figures_of_run`); in ik mode the flange's lag behind
+the operator's unfiltered targets, in mm, and the longest stretch without a new target
 (`measurement.ik_run`). Both processes run with
 their defaults (the One Euro filter and velocity feed-forward); `--thesis` runs the thesis's
 settings instead (the moving average of eq. 4.13 on the server, no feed-forward on the client).
@@ -121,6 +123,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the server's filter (default: the server's own)")  # fmt: skip
     p.add_argument("--wrist", choices=("continuous", "thesis"), default=None,
                    help="the server's wrist, joints mode (default: the server's own)")  # fmt: skip
+    p.add_argument("--mirror", action="store_true",
+                   help="the robot as the operator's mirror image")  # fmt: skip
     p.add_argument("--duration", type=number(gt=0), default=DEFAULT_DURATION_S, metavar="S",
                    help=f"client run time in seconds ({DEFAULT_DURATION_S:g})")  # fmt: skip
     p.add_argument("--out", type=Path, default=None, metavar="DIR",
@@ -253,12 +257,12 @@ def _operator_of(args: argparse.Namespace, spec: str, count: int) -> dict[str, A
         x, y, z = (float(v) for v in DEMO_IK_OFFSET_MM)
         targets = operator_targets_mm(spec, count, noise_mm=args.noise_mm, ik_offset_mm=(x, y, z))
         return {"ik_targets": targets, "geometry": profile.geometry}
-    from measurement.operator_reference import operator_joints_and_hands
+    from measurement.operator_reference import operator_arm
 
-    joints, hands = operator_joints_and_hands(
-        spec, count, noise_mm=args.noise_mm, wrist=args.wrist or "continuous"
+    rows = operator_arm(
+        spec, count, noise_mm=args.noise_mm, wrist=args.wrist or "continuous", mirror=args.mirror
     )
-    return {"operator": joints, "limits": profile, "hands": hands}
+    return {"operator": rows.joints, "limits": profile, "arm": rows, "mirror": args.mirror}
 
 
 def _check_arguments(args: argparse.Namespace) -> None:

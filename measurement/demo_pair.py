@@ -71,6 +71,8 @@ def _server_command(args: argparse.Namespace, out: Path) -> list[str]:
         command += ["--filter", args.filter]
     if getattr(args, "wrist", None) is not None:
         command += ["--wrist", args.wrist]
+    if getattr(args, "mirror", False):
+        command += ["--mirror"]
     if args.robot == "nao":
         from measurement.nao_run import server_args
 

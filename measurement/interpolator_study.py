@@ -20,7 +20,8 @@ by default: the thesis's settings, the two other interpolators, and the new part
 given instead (feed-forward applies to Ruckig only). The synthetic operator runs once per
 ``--noise-mm`` (default 0 and 10 mm). ``--wrist`` is the server's (the continuous wrist by
 default, ``thesis`` for eqs. 4.9-4.12). The figures of a row: `measurement.study_rows`, the
-wrist's among them (jumps and wrist error of the targets sent, joints 4 and 5's lag).
+arm error among them (of the targets sent and of the command at its best delay, the wrist jumps,
+joints 4 and 5's lag).
 """
 
 from __future__ import annotations
@@ -39,6 +40,7 @@ import numpy.typing as npt
 
 from c5g_client.interpolators import INTERPOLATOR_NAMES
 from c5g_client.profile import RobotProfile, load_profile
+from measurement.arm_error import ArmFigures, arm_figures
 from measurement.errors import MeasurementError
 from measurement.study_rows import (
     SETTLE_TOLERANCE_DEG,
@@ -53,7 +55,6 @@ from measurement.target_stream import (
     build_target_stream,
     tick_targets,
 )
-from measurement.wrist import WristFigures, figures_of
 from teleop_cli.model_cli import ModelCommandLine
 from teleop_cli.output import write_stdout
 from teleop_cli.parser import ArgumentParser, parse_arguments
@@ -152,7 +153,7 @@ def study(
             )  # fmt: skip
             streams[label] = (stream, tick_targets(stream, profile, period_s, extra_ticks=extra))
         stream, ticks = streams[label]
-        sent = _wrist_sent(stream, wrist_singular_deg)
+        sent = _arm_sent(stream, wrist_singular_deg)
         cmd = run_interpolator(
             combo.interpolator, profile, period_s, ticks, feedforward=combo.feedforward
         )
@@ -167,8 +168,8 @@ def study(
                 ticks=ticks,
                 profile=profile,
                 period_s=period_s,
-                wrist_sent=sent,
-                band_deg=wrist_singular_deg,
+                arm_sent=sent,
+                mirror=stream.mirror,
             )
         )
     first_stream, first_ticks = next(iter(streams.values()))
@@ -181,15 +182,17 @@ def study(
     )
 
 
-def _wrist_sent(stream: TargetStream, band_deg: float) -> WristFigures | None:
-    """The wrist figures of the targets sent (jumps, wrist error), None without the hand."""
-    if stream.hand_u is None:
+def _arm_sent(stream: TargetStream, band_deg: float) -> ArmFigures | None:
+    """The arm figures of the targets sent (reach and hand error, jumps), None without the
+    operator's reach and hand."""
+    if stream.reach is None or stream.hand is None:
         return None
     t = stream.arrival_s
     period = float(np.median(np.diff(t))) if t.shape[0] > 1 else 0.0
-    return figures_of(
-        stream.values, stream.hand_u, duration_s=float(t[-1]) + period, band_deg=band_deg
-    )
+    return arm_figures(
+        stream.values, stream.reach, stream.hand, duration_s=float(t[-1]) + period,
+        band_deg=band_deg, mirror=stream.mirror,
+    )  # fmt: skip
 
 
 def _fmt(value: float | None, spec: str) -> str:
@@ -202,7 +205,8 @@ def markdown_table(results: Sequence[InterpolatorResult]) -> str:
         "| source | filter | interpolator | feed-forward | operator lag (ms) | RMS err (deg) "
         "| RMS at lag (deg) | RMS jerk (deg/s³) | peak v/vmax | peak a/amax | peak j/jmax "
         "| violations (p/v/a/j) | lag behind target (ms) | stops "
-        "| wrist jumps/min | wrist err p50/p99 (deg) | lag j4/j5 (ms) | RMS j4/j5 (deg) |"
+        "| wrist jumps/min | sent reach/hand err p95 (deg) | robot reach/hand RMS (deg) "
+        "| robot reach/hand delay (ms) | lag j4/j5 (ms) | RMS j4/j5 (deg) |"
     )
     separator = "|" + "---|" * (header.count("|") - 1)
     lines = [header, separator]
@@ -223,15 +227,25 @@ def markdown_table(results: Sequence[InterpolatorResult]) -> str:
 
 
 def _wrist_cells(r: InterpolatorResult) -> str:
-    sent = r.wrist_sent
+    sent, cmd = r.arm_sent, r.arm_cmd
     lag4, lag5 = r.wrist_lag_ms
     rms4, rms5 = r.wrist_rms_deg
-    if sent is None:
-        jumps, error = "n/a", "n/a"
-    else:
+    jumps, error = "n/a", "n/a"
+    if sent is not None:
         jumps = f"{sent.jumps_per_min:.1f}"
-        error = f"{_fmt(sent.error_p50_deg, '.2f')}/{_fmt(sent.error_p99_deg, '.2f')}"
-    return f"{jumps} | {error} | {_fmt(lag4, '.0f')}/{_fmt(lag5, '.0f')} | {rms4:.1f}/{rms5:.1f}"
+        reach = None if sent.reach is None else sent.reach.p95_deg
+        hand = None if sent.hand is None else sent.hand.p95_deg
+        error = f"{_fmt(reach, '.2f')}/{_fmt(hand, '.2f')}"
+    robot, delay = "n/a", "n/a"
+    if cmd is not None:
+        reach = None if cmd.reach is None else cmd.reach.rms_deg
+        hand = None if cmd.hand is None else cmd.hand.rms_deg
+        robot = f"{_fmt(reach, '.1f')}/{_fmt(hand, '.1f')}"
+        delay = f"{cmd.reach_delay_ms:.0f}/{cmd.hand_delay_ms:.0f}"
+    return (
+        f"{jumps} | {error} | {robot} | {delay} | {_fmt(lag4, '.0f')}/{_fmt(lag5, '.0f')} "
+        f"| {rms4:.1f}/{rms5:.1f}"
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -6,13 +6,16 @@ its valid frames in order (looped as the server loops it), through the server's 
 a filter (window 1, continuous angles; the server's unwrapping runs on across a loop too, and so
 does this one), so that packet ``seq`` is the ``seq``-th valid frame. At each client tick the
 reference is the operator's joints of the newest frame that had entered the server by then,
-clamped to the joint limits (the robot cannot follow beyond them). Joints mode only: an ik run
-has no operator joints.
+clamped to the joint limits (the robot cannot follow beyond them), and the operator's reach and
+hand of that frame (the arm error's reference). Joints mode only: an ik run has no operator
+joints.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -26,47 +29,68 @@ IntArray = npt.NDArray[np.int64]
 
 
 def operator_joints(
-    spec: str, count: int, *, noise_mm: float = 0.0, arm: str = "left"
+    spec: str, count: int, *, noise_mm: float = 0.0, arm: Literal["left", "right"] = "left"
 ) -> FloatArray:
     """The unfiltered joints of the first `count` valid frames of the source, looped."""
-    return operator_joints_and_hands(spec, count, noise_mm=noise_mm, arm=arm)[0]
+    return operator_arm(spec, count, noise_mm=noise_mm, arm=arm).joints
 
 
-def operator_joints_and_hands(
-    spec: str, count: int, *, noise_mm: float = 0.0, arm: str = "left", wrist: str = "continuous"
-) -> tuple[FloatArray, FloatArray]:
-    """The unfiltered joints of the first `count` valid frames of the source, looped, and the
-    operator's hand in the forearm frame of each (SPEC 4's `u`, NaN rows where it had none)."""
+@dataclass(frozen=True, slots=True)
+class OperatorRows:
+    """Per valid frame of a source (row ``seq - 1``): the unfiltered joints, and the operator's
+    reach `v` and hand `h` (robot-aligned, NaN rows where the frame had none), what the arm
+    error measures the robot against."""
+
+    joints: FloatArray
+    reach: FloatArray
+    hand: FloatArray
+
+
+def operator_arm(
+    spec: str,
+    count: int,
+    *,
+    noise_mm: float = 0.0,
+    arm: Literal["left", "right"] = "left",
+    wrist: str = "continuous",
+    mirror: bool = False,
+) -> OperatorRows:
+    """The unfiltered joints, reach and hand of the first `count` valid frames of the source,
+    looped (the joints with the run's `arm`, `wrist` and `mirror`)."""
     from teleop_server.errors import TeleopServerError
     from teleop_server.filter import FilterSettings
     from teleop_server.pipeline import TargetPipeline
-    from teleop_server.retarget import RetargetConfig
+    from teleop_server.retarget import OperatorArm, RetargetConfig
     from teleop_server.sources import open_source
 
     rows: list[tuple[float, ...]] = []
+    reaches: list[tuple[float, float, float]] = []
     hands: list[tuple[float, float, float]] = []
     nan = (math.nan, math.nan, math.nan)
+    config = RetargetConfig(mode="joints", arm=arm, wrist=wrist, mirror=mirror)  # type: ignore[arg-type]
+    operator = OperatorArm(arm, config.hand_length_m)
     try:
         source = open_source(spec, noise_mm=noise_mm)
-        pipeline = TargetPipeline(
-            RetargetConfig(mode="joints", arm=arm, wrist=wrist),  # type: ignore[arg-type]
-            filter=FilterSettings(kind="none"),
-        )
+        pipeline = TargetPipeline(config, filter=FilterSettings(kind="none"))
         while len(rows) < count:
             before = len(rows)
             for frame in source.frames():
                 result = pipeline.process(frame)
                 if result is not None:
                     rows.append(result[1])
-                    hands.append(pipeline.retargeter.forearm_u or nan)
+                    reaches.append(operator.reach(frame) or nan)
+                    hands.append(operator.hand(frame) or nan)
                     if len(rows) == count:
                         break
             if len(rows) == before:
                 raise LogError(f"{spec}: no valid frames")
     except TeleopServerError as exc:
         raise LogError(f"cannot read the source {spec}: {exc}") from exc
-    joints = np.asarray(rows, dtype=np.float64).reshape(-1, 6)
-    return joints, np.asarray(hands, dtype=np.float64).reshape(-1, 3)
+    return OperatorRows(
+        joints=np.asarray(rows, dtype=np.float64).reshape(-1, 6),
+        reach=np.asarray(reaches, dtype=np.float64).reshape(-1, 3),
+        hand=np.asarray(hands, dtype=np.float64).reshape(-1, 3),
+    )
 
 
 def newest_rows(send: SendRecords, tick_ns: IntArray) -> IntArray:

@@ -13,6 +13,8 @@ import numpy.typing as npt
 
 from c5g_client.limits import JointLimits
 from lpc.report import PACKET_KEYS
+from measurement.arm_error import arm_figures
+from measurement.arm_follow import robot_following
 from measurement.errors import LogError
 from measurement.latency import (
     estimate_t0_ns,
@@ -21,9 +23,8 @@ from measurement.latency import (
     read_send_log,
     tick_start_ns,
 )
-from measurement.operator_reference import newest_rows, operator_at_ticks
+from measurement.operator_reference import OperatorRows, newest_rows, operator_at_ticks
 from measurement.tracking import LAG_START_S, MAX_LAG_S, operator_lag, tracking_error
-from measurement.wrist import figures_of, wrist_error_deg
 
 FloatArray = npt.NDArray[np.float64]
 # The report keys copied into the summary as they are.
@@ -56,15 +57,17 @@ def analyse(
     *,
     operator: FloatArray | None = None,
     limits: JointLimits | None = None,
-    hands: FloatArray | None = None,
+    arm: OperatorRows | None = None,
+    mirror: bool = False,
     ik_targets: FloatArray | None = None,
     geometry: Any = None,
     band_deg: float = 10.0,
 ) -> dict[str, Any]:
     """Everything the summary needs: the report, the trajectory arrays, the end-to-end join, and
     with `operator` (the operator's joints by ``seq``, `operator_reference.operator_joints`) and
-    `limits` the operator-to-robot lag of the measured joints; with `hands` (the operator's `u`
-    by ``seq``) the wrist's figures (`wrist_figures`); in ik mode with `ik_targets` (the
+    `limits` the operator-to-robot lag of the measured joints; with `arm` (the operator's reach
+    and hand by ``seq``) the arm error of the targets and the robot (`arm_figures_of_run`); in ik
+    mode with `ik_targets` (the
     operator's unfiltered x, y, z by ``seq``) and the robot's `geometry` the flange's
     (`measurement.ik_run`)."""
     report, traj = _read_run_files(report_path, trajectory_path)
@@ -96,9 +99,12 @@ def analyse(
             min(round(MAX_LAG_S / period_s), ticks // 2),
         )  # fmt: skip
     joined_ok = t0_source != "none" and len(send) > 0
-    wrist = None
-    if hands is not None and joined_ok:
-        wrist = wrist_figures(traj, send, hands, rel_ns + t0, caught_up, band_deg)
+    arm_error = None
+    if arm is not None and joined_ok:
+        arm_error = arm_figures_of_run(
+            traj, send, arm, rel_ns + t0, caught_up, band_deg=band_deg, mirror=mirror,
+            period_s=period_s,
+        )  # fmt: skip
     flange = None
     if ik_targets is not None and geometry is not None and joined_ok:
         from measurement.ik_run import flange_following
@@ -111,7 +117,7 @@ def analyse(
     return {
         "operator_lag": lag,
         "operator_lag_from_tick": caught_up,
-        "wrist": wrist,
+        "arm_error": arm_error,
         "flange": flange,
         "report": report,
         "trajectory": traj,
@@ -125,38 +131,42 @@ def analyse(
     }
 
 
-def wrist_figures(
+def arm_figures_of_run(
     traj: Mapping[str, Any],
     send: Any,
-    hands: FloatArray,
+    arm: OperatorRows,
     tick_ns: npt.NDArray[np.int64],
     from_tick: int,
+    *,
     band_deg: float,
+    mirror: bool,
+    period_s: float,
 ) -> dict[str, Any]:
-    """The wrist of a joints-mode run: jumps and wrist error of the targets applied (one row per
-    applied packet, with its frame's `u`), and the robot's wrist error (the measured joints at
-    each tick from `from_tick`, against the `u` of the newest frame by then), outside the band."""
+    """The arm error of a joints-mode run: of the targets applied (one row per applied packet,
+    against its frame's reach and hand: the mapping and the filter), with their wrist jumps; and
+    of the measured robot at each tick from `from_tick` against the reach and hand of the newest
+    frame by then, at the delay that best aligns them (`measurement.arm_follow`)."""
     seq = traj["seq"]
     changed = np.flatnonzero(np.diff(seq) != 0) + 1
     changed = changed[seq[changed] > 0]
-    if changed.size == 0 or np.any(seq[changed] > hands.shape[0]):
-        return {"targets": None, "robot_error_deg": None}
+    count = arm.reach.shape[0]
+    if changed.size == 0 or np.any(seq[changed] > count):
+        return {"targets": None, "robot": None}
     t = traj["t_s"][changed]
     period = float(np.median(np.diff(t))) if t.size > 1 else 0.0
-    targets = figures_of(
-        traj["target"][changed], hands[seq[changed] - 1],
-        duration_s=float(t[-1] - t[0]) + period, band_deg=band_deg,
+    rows = seq[changed] - 1
+    targets = arm_figures(
+        traj["target"][changed], arm.reach[rows], arm.hand[rows],
+        duration_s=float(t[-1] - t[0]) + period, band_deg=band_deg, mirror=mirror,
     )  # fmt: skip
-    rows = newest_rows(send, tick_ns)
-    error = wrist_error_deg(
-        traj["meas"][from_tick:], hands[np.minimum(rows, hands.shape[0] - 1)][from_tick:], band_deg
-    )
-    robot = (
-        {"p50": float(np.percentile(error, 50)), "p99": float(np.percentile(error, 99))}
-        if error.size
-        else None
-    )
-    return {"targets": targets.as_dict(), "robot_error_deg": robot}
+    newest = np.minimum(newest_rows(send, tick_ns), count - 1)[from_tick:]
+    robot = None
+    if newest.size > 2:
+        robot = robot_following(
+            traj["meas"][from_tick:], arm.reach[newest], arm.hand[newest],
+            period_s=period_s, max_delay_s=MAX_LAG_S, mirror=mirror,
+        ).as_dict()  # fmt: skip
+    return {"targets": targets.as_dict(), "robot": robot}
 
 
 def summary_json(
@@ -176,6 +186,7 @@ def summary_json(
     return {
         "source": args.source,
         "mode": args.mode,
+        "mirror": bool(getattr(args, "mirror", False)),
         "requested_duration_s": args.duration,
         "exit_codes": dict(exit_codes),
         "client": {key: report.get(key) for key in CLIENT_KEYS},
@@ -192,7 +203,7 @@ def summary_json(
             **analysis["operator_lag"].as_dict(),
             "from_s": analysis["operator_lag_from_tick"] * float(report.get("period_s") or 0),
         },
-        "wrist": analysis.get("wrist"),
+        "arm_error": analysis.get("arm_error"),
         "flange": analysis.get("flange"),
         "tracking_error_deg": {
             "ticks": analysis["tracked_ticks"],
@@ -225,7 +236,8 @@ def format_table(summary: Mapping[str, Any]) -> str:
     steal = (summary.get("machine") or {}).get("cpu_steal_pct_during_run") or {}
     keys4 = ("p50", "p99", "p999", "max")
     lines = [
-        f"teleop-demo: {summary['source']} ({summary['mode']}), "
+        f"teleop-demo: {summary['source']} ({summary['mode']}, "
+        f"{'mirror' if summary.get('mirror') else 'same heading'}), "
         f"{c.get('interpolator')} interpolator, period {float(c.get('period_s') or 0) * 1e3:g} ms",
         f"  exit codes           server {summary['exit_codes'].get('teleop-server')}, "
         "client "
@@ -281,7 +293,7 @@ def format_table(summary: Mapping[str, Any]) -> str:
 
         lines[position:position] = format_flange(summary.get("flange"))
     else:
-        lines[position:position] = _operator_lines(lag) + _wrist_lines(summary.get("wrist"))
+        lines[position:position] = _operator_lines(lag) + _arm_lines(summary.get("arm_error"))
     faults = c.get("faults") or []
     if faults:
         lines.append(f"  faults               {faults}")
@@ -292,24 +304,30 @@ def _ms(value: float | None) -> str:
     return "n/a" if value is None else f"{value:.0f}"
 
 
-def _wrist_lines(wrist: Mapping[str, Any] | None) -> list[str]:
-    """The wrist block of the table (joints mode)."""
-    if not wrist or wrist.get("targets") is None:
+def _arm_lines(arm: Mapping[str, Any] | None) -> list[str]:
+    """The arm error block of the table (joints mode)."""
+    if not arm or arm.get("targets") is None:
         return []
-    t = wrist["targets"]
-    e = t["error_deg"]
-    robot = wrist.get("robot_error_deg") or {}
+    t = arm["targets"]
+    robot = arm.get("robot") or {}
 
-    def deg(value: float | None) -> str:
-        return "n/a" if value is None else f"{value:.2f}"
+    def figures(errors: Mapping[str, Any] | None) -> str:
+        if not errors:
+            return "n/a"
+        return "  ".join(f"{k} {float(errors[k]):6.2f}" for k in ("p50", "p95", "max", "rms"))
 
     return [
-        f"  wrist                {t['jumps']} jumps in the targets applied "
-        f"({t['jumps_per_min']:.1f}/min: joint 4 or 5 by > 45° in a packet, bend > "
-        f"{2 * t['band_deg']:g}°)",
-        f"    wrist error deg    targets p50 {deg(e['p50'])} p99 {deg(e['p99'])}; robot (measured) "
-        f"p50 {deg(robot.get('p50'))} p99 {deg(robot.get('p99'))}; outside the "
-        f"{t['band_deg']:g}° band",
+        "  arm error deg        the robot's forearm against the operator's reach, its flange "
+        "against the hand" + (" (mirrored)" if t.get("mirror") else ""),
+        f"    targets reach      {figures(t.get('reach_error_deg'))}",
+        f"    targets hand       {figures(t.get('hand_error_deg'))}",
+        f"    robot reach        {figures(robot.get('reach_error_deg'))}  (measured, at its delay)",
+        f"    robot hand         {figures(robot.get('hand_error_deg'))}",
+        f"    robot delay        reach {_ms(robot.get('reach_delay_ms'))} ms, hand "
+        f"{_ms(robot.get('hand_delay_ms'))} ms (the delays that best align the measured arm "
+        "with the operator's)",
+        f"    wrist jumps        {t['jumps']} in the targets applied ({t['jumps_per_min']:.1f}/min:"
+        f" joint 4 or 5 by > 45° in a packet, the hand > {2 * t['band_deg']:g}° from the forearm)",
     ]
 
 

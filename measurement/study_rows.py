@@ -13,10 +13,10 @@ Figures, per row:
 - the command itself (finite differences): the peak velocity, acceleration and jerk as a fraction
   of the profile's limits, the samples beyond them (`violations`), and the RMS jerk over the
   joints that move (its roughness: a filter that lets the noise through shows here);
-- the wrist (`measurement.wrist`): the jumps of the targets sent and their wrist error (SPEC 4,
-  outside the singular band), the wrist error of the command (the robot's wrist against the
-  operator's hand, tick by tick from `LAG_START_S`), and the lag and RMS error of joints 4 and 5
-  (from the per-joint figures against the operator).
+- the arm error (SPEC 4, `measurement.arm_error`): of the targets sent (the reach and hand
+  error, the wrist jumps), and of the command against the operator's reach and hand tick by tick
+  from `LAG_START_S`, at the delay that best aligns them (`measurement.arm_follow`); and the lag
+  and RMS error of joints 4 and 5 (from the per-joint figures against the operator).
 """
 
 from __future__ import annotations
@@ -32,6 +32,8 @@ from c5g_client.feedforward import with_feedforward
 from c5g_client.interpolators import make_interpolator
 from c5g_client.limits import DEFAULT_RELATIVE_TOLERANCE, JointLimits
 from c5g_client.profile import RobotProfile
+from measurement.arm_error import ArmFigures
+from measurement.arm_follow import RobotFollowing, robot_following
 from measurement.target_stream import TickTargets
 from measurement.tracking import (
     LAG_START_S,
@@ -41,7 +43,6 @@ from measurement.tracking import (
     operator_lag,
     tracking_error,
 )
-from measurement.wrist import WristFigures, wrist_error_deg
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -83,10 +84,10 @@ class InterpolatorResult:
     violations: dict[str, int]
     stops: int
     """Times the command came to a standstill while still away from the target in force."""
-    wrist_sent: WristFigures | None = None
-    """The targets sent: jumps and wrist error (None: not measured)."""
-    wrist_cmd_error_deg: tuple[float, float] | None = None
-    """The command's wrist error p50, p99 (deg), outside the band (None: no tick outside it)."""
+    arm_sent: ArmFigures | None = None
+    """The targets sent: their arm error and wrist jumps (None: not measured)."""
+    arm_cmd: RobotFollowing | None = None
+    """The command's arm error against the operator at its best delay (None: not measured)."""
 
     @property
     def wrist_lag_ms(self) -> tuple[float | None, float | None]:
@@ -127,11 +128,11 @@ class InterpolatorResult:
                 "settle_s": self.settle_s,
                 "stops": self.stops,
             },
+            "arm_error": {
+                "sent": None if self.arm_sent is None else self.arm_sent.as_dict(),
+                "cmd": None if self.arm_cmd is None else self.arm_cmd.as_dict(),
+            },
             "wrist": {
-                "sent": None if self.wrist_sent is None else self.wrist_sent.as_dict(),
-                "cmd_error_deg": None
-                if self.wrist_cmd_error_deg is None
-                else dict(zip(("p50", "p99"), self.wrist_cmd_error_deg, strict=True)),
                 "lag_ms": list(self.wrist_lag_ms),
                 "rms_err_deg": list(self.wrist_rms_deg),
             },
@@ -189,11 +190,12 @@ def evaluate(
     ticks: TickTargets,
     profile: RobotProfile,
     period_s: float,
-    wrist_sent: WristFigures | None = None,
-    band_deg: float = 10.0,
+    arm_sent: ArmFigures | None = None,
+    mirror: bool = False,
 ) -> InterpolatorResult:
-    """The table row of one command against the ticks' targets and the operator (`wrist_sent`:
-    the wrist figures of the targets sent; `band_deg` the singular band of the wrist error)."""
+    """The table row of one command against the ticks' targets and the operator (`arm_sent`:
+    the arm figures of the targets sent; `mirror`: the targets are the operator's mirror
+    image)."""
     end = ticks.last_arrival_tick + 1
     max_lag = min(round(MAX_LAG_S / period_s), end // 2)
     start = min(round(LAG_START_S / period_s), end // 2)
@@ -242,16 +244,17 @@ def evaluate(
         peak_jerk_ratio=_ratio(np.abs(jerk).max(axis=0), jerk_bound) if finite_jerk else None,
         violations=violations,
         stops=stops,
-        wrist_sent=wrist_sent,
-        wrist_cmd_error_deg=_wrist_cmd_error(cmd[start:end], ticks.hand_u[start:end], band_deg),
+        arm_sent=arm_sent,
+        arm_cmd=_arm_cmd(cmd[start:end], ticks, start, end, period_s, mirror),
     )
 
 
-def _wrist_cmd_error(
-    cmd: FloatArray, hand_u: FloatArray, band_deg: float
-) -> tuple[float, float] | None:
-    error = wrist_error_deg(cmd, hand_u, band_deg)
-    if not error.size:
+def _arm_cmd(
+    cmd: FloatArray, ticks: TickTargets, start: int, end: int, period_s: float, mirror: bool
+) -> RobotFollowing | None:
+    reach, hand = ticks.reach[start:end], ticks.hand[start:end]
+    if cmd.shape[0] < 3 or not np.any(np.isfinite(reach)):
         return None
-    p50, p99 = np.percentile(error, [50.0, 99.0])
-    return float(p50), float(p99)
+    return robot_following(
+        cmd, reach, hand, period_s=period_s, max_delay_s=MAX_LAG_S, mirror=mirror
+    )

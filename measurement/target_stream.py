@@ -43,8 +43,12 @@ class TargetStream:
     values: FloatArray
     operator: FloatArray | None = None
     """The unfiltered, continuous joints of the same frames (None: the values themselves)."""
-    hand_u: FloatArray | None = None
-    """The operator's hand in the forearm frame per frame (SPEC 4's `u`; NaN rows: none)."""
+    reach: FloatArray | None = None
+    """The operator's reach `v` per frame (robot-aligned; NaN rows: none)."""
+    hand: FloatArray | None = None
+    """The operator's hand `h` per frame (robot-aligned; NaN rows: none)."""
+    mirror: bool = False
+    """The values are the operator's mirror image (the arm error reflects `v` and `h`)."""
 
     def __post_init__(self) -> None:
         n = self.arrival_s.shape[0]
@@ -52,8 +56,9 @@ class TargetStream:
             raise InputError(f"values must be ({n}, 6), got {self.values.shape}")
         if self.operator is not None and self.operator.shape != (n, 6):
             raise InputError(f"operator must be ({n}, 6), got {self.operator.shape}")
-        if self.hand_u is not None and self.hand_u.shape != (n, 3):
-            raise InputError(f"hand_u must be ({n}, 3), got {self.hand_u.shape}")
+        for name, rows in (("reach", self.reach), ("hand", self.hand)):
+            if rows is not None and rows.shape != (n, 3):
+                raise InputError(f"{name} must be ({n}, 3), got {rows.shape}")
         if n and np.any(np.diff(self.arrival_s) < 0):
             raise InputError("arrival times must not decrease")
 
@@ -65,8 +70,10 @@ class TickTargets:
     target: FloatArray
     operator: FloatArray
     """The operator's joints of the newest frame by each tick, clamped to the joint limits."""
-    hand_u: FloatArray
-    """The operator's `u` of the newest frame by each tick (NaN rows: none)."""
+    reach: FloatArray
+    """The operator's `v` of the newest frame by each tick (NaN rows: none)."""
+    hand: FloatArray
+    """The operator's `h` of the newest frame by each tick (NaN rows: none)."""
     new: npt.NDArray[np.bool_]
     last_arrival_tick: int
     superseded: int
@@ -81,13 +88,14 @@ def build_target_stream(
     noise_mm: float = 0.0,
     wrist: str = "continuous",
     wrist_singular_deg: float = 10.0,
+    mirror: bool = False,
 ) -> TargetStream:
     """The source's frames through the server's pipeline (joints mode, left arm, `filter`: the
     thesis's moving average by default, `wrist` the server's) and without a filter (the
     operator's joints and hand). `noise_mm` is the synthetic operator's sensor noise."""
     from teleop_server.errors import TeleopServerError
     from teleop_server.pipeline import TargetPipeline
-    from teleop_server.retarget import RetargetConfig
+    from teleop_server.retarget import OperatorArm, RetargetConfig
     from teleop_server.sources import SYNTHETIC_SPEC, open_source
 
     if spec == SYNTHETIC_SPEC and duration_s is None:
@@ -98,12 +106,15 @@ def build_target_stream(
             mode="joints",
             wrist=wrist,  # type: ignore[arg-type]
             wrist_singular_deg=wrist_singular_deg,
+            mirror=mirror,
         )
+        arm = OperatorArm(config.arm, config.hand_length_m)
         pipeline = TargetPipeline(config, filter=filter or FilterSettings())
         raw = TargetPipeline(config, filter=FilterSettings(kind="none"))
         times: list[float] = []
         values: list[tuple[float, ...]] = []
         operator: list[tuple[float, ...]] = []
+        reaches: list[tuple[float, float, float]] = []
         hands: list[tuple[float, float, float]] = []
         nan = (math.nan, math.nan, math.nan)
         for frame in source.frames():
@@ -113,7 +124,8 @@ def build_target_stream(
                 times.append(frame.t_s)
                 values.append(result[1])
                 operator.append(unfiltered[1])
-                hands.append(raw.retargeter.forearm_u or nan)
+                reaches.append(arm.reach(frame) or nan)
+                hands.append(arm.hand(frame) or nan)
     except TeleopServerError as exc:
         raise StudyError(str(exc)) from exc
     if not times:
@@ -124,7 +136,9 @@ def build_target_stream(
         arrival_s=arrival,
         values=np.asarray(values),
         operator=np.asarray(operator),
-        hand_u=np.asarray(hands).reshape(-1, 3),
+        reach=np.asarray(reaches).reshape(-1, 3),
+        hand=np.asarray(hands).reshape(-1, 3),
+        mirror=mirror,
     )
 
 
@@ -147,14 +161,17 @@ def tick_targets(
     raw = stream.values if stream.operator is None else stream.operator
     operator = np.clip(raw, limits.position_min_rad, limits.position_max_rad)
     operator = operator[np.maximum(newest, 0)]
-    hands = stream.hand_u if stream.hand_u is not None else np.full((len(raw), 3), np.nan)
+    none = np.full((len(raw), 3), np.nan)
+    reach = none if stream.reach is None else stream.reach
+    hand = none if stream.hand is None else stream.hand
     new = np.zeros(ticks.shape, dtype=np.bool_)
     new[1:] = newest[1:] != newest[:-1]
     new[0] = newest[0] >= 0
     return TickTargets(
         target=target,
         operator=operator,
-        hand_u=hands[np.maximum(newest, 0)],
+        reach=reach[np.maximum(newest, 0)],
+        hand=hand[np.maximum(newest, 0)],
         new=new,
         last_arrival_tick=last,
         superseded=len(stream.arrival_s) - int(applied.shape[0]),

@@ -1,6 +1,7 @@
 """The wrist's joints plot of `docs/wrist.md`: joints 4 and 5 of the thesis's wrist and of the
 continuous one over one cycle of the synthetic operator, the robot's command following the
-continuous one, the operator's bend against the singular band, and the wrist error.
+continuous one, the hand's bend from the robot's forearm against the singular band, and the hand
+error (the flange's z against the operator's hand, SPEC 4's arm error).
 
 Offline and deterministic, as `c5g-compare-interpolators` runs a stream: the server's pipeline
 with its default filter (the One Euro filter), the client's Ruckig interpolator with velocity
@@ -21,10 +22,11 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from c5g_client.profile import load_profile
+from measurement.arm_error import hand_error_deg, wrist_bend_deg
+from measurement.arm_stream import arm_stream
 from measurement.plots import save_figure
 from measurement.study_rows import run_interpolator
 from measurement.target_stream import build_target_stream, tick_targets
-from measurement.wrist import bend_deg, wrist_error_deg, wrist_stream
 from teleop_server.filter import FilterSettings
 
 DEFAULT_OUT = Path("docs/images/wrist_joints.png")
@@ -32,26 +34,19 @@ PERIOD_S = 0.002
 BAND_DEG = 10.0
 
 
-def _error_series(values: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """The wrist error per row (deg), NaN inside the band or without a hand."""
-    error = np.full(values.shape[0], np.nan)
-    outside = bend_deg(u) >= BAND_DEG
-    error[outside] = wrist_error_deg(values, u, BAND_DEG)
-    return error
-
-
 def wrist_figure(spec: str, duration_s: float) -> Figure:
     profile = load_profile()
-    thesis = wrist_stream(spec, wrist="thesis", duration_s=duration_s)
+    thesis = arm_stream(spec, wrist="thesis", duration_s=duration_s)
     stream = build_target_stream(
         spec, duration_s=duration_s, filter=FilterSettings(kind="one-euro"), wrist="continuous"
     )
     ticks = tick_targets(stream, profile, PERIOD_S, extra_ticks=0)
     cmd = run_interpolator("ruckig", profile, PERIOD_S, ticks, feedforward="velocity")
-    raw = wrist_stream(spec, wrist="continuous", duration_s=duration_s)
+    raw = arm_stream(spec, wrist="continuous", duration_s=duration_s)
     t_frames = thesis.t_s - thesis.t_s[0]
     t_ticks = np.arange(cmd.shape[0]) * PERIOD_S
-    assert stream.hand_u is not None  # built from the pipeline: always there
+    if stream.hand is None:
+        raise ValueError(f"{spec}: the stream has no operator's hand")
     changes = np.flatnonzero(np.abs(np.diff(raw.values[:, 3])) > math.radians(45.0)) + 1
 
     figure = Figure(figsize=(13, 11))
@@ -74,20 +69,21 @@ def wrist_figure(spec: str, duration_s: float) -> Figure:
         "continuous wrist; dash-dot: the joint limits)"
     )
     axes[0].legend(loc="upper left", fontsize=8, ncol=3)
-    bend = bend_deg(stream.hand_u)
-    axes[2].plot(t_frames, bend, color="C2", lw=1.0, label="operator's bend ψ'")
+    bend = wrist_bend_deg(stream.values, stream.hand)
+    axes[2].plot(t_frames, bend, color="C2", lw=1.0,
+                 label="the hand's angle to the robot's forearm")  # fmt: skip
     axes[2].axhspan(0.0, BAND_DEG, color="C2", alpha=0.2, lw=0, label="singular band (10°)")
     axes[2].axhline(2 * BAND_DEG, color="C2", ls=":", lw=0.8, label="twice the band")
     axes[2].set_ylabel("bend (deg)")
     axes[2].legend(loc="upper left", fontsize=8, ncol=3)
-    axes[3].plot(t_frames, _error_series(thesis.values, thesis.u), color="0.6", lw=0.9,
+    axes[3].plot(t_frames, hand_error_deg(thesis.values, thesis.hand), color="0.6", lw=0.9,
                  label="thesis")  # fmt: skip
-    axes[3].plot(t_frames, _error_series(stream.values, stream.hand_u), color="C0", lw=1.0,
+    axes[3].plot(t_frames, hand_error_deg(stream.values, stream.hand), color="C0", lw=1.0,
                  label="continuous, sent")  # fmt: skip
-    axes[3].plot(t_ticks, _error_series(cmd, ticks.hand_u), color="C1", lw=0.8,
+    axes[3].plot(t_ticks, hand_error_deg(cmd, ticks.hand), color="C1", lw=0.8,
                  label="robot command")  # fmt: skip
     axes[3].set_yscale("symlog", linthresh=1.0)
-    axes[3].set_ylabel("wrist error (deg)")
+    axes[3].set_ylabel("hand error (deg)")
     axes[3].set_xlabel("time (s)")
     axes[3].legend(loc="upper left", fontsize=8, ncol=3)
     for ax in axes:

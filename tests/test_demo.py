@@ -66,12 +66,21 @@ def test_a_short_demo_writes_every_file_and_the_summary(tmp_path: Path) -> None:
     assert lag["lag_joints"] == [1, 2, 3]  # the synthetic operator moves all three
     assert len(lag["joint_lag_ms"]) == 6
     assert lag["rms_err_at_lag_deg"] <= lag["rms_err_deg"]
-    wrist = summary["wrist"]
-    assert wrist["targets"]["frames"] > 0 and wrist["targets"]["band_deg"] == 10.0
-    assert set(wrist["targets"]["error_deg"]) == {"p50", "p99", "max"}
+    assert "wrist" not in summary  # the arm error replaces the wrist error (SPEC 4)
+    arm = summary["arm_error"]
+    assert summary["mirror"] is False and arm["targets"]["mirror"] is False
+    assert arm["targets"]["frames"] > 0 and arm["targets"]["band_deg"] == 10.0
+    for key in ("reach_error_deg", "hand_error_deg"):
+        assert set(arm["targets"][key]) == {"rows", "p50", "p95", "max", "rms"}
+        assert set(arm["robot"][key]) == {"rows", "p50", "p95", "max", "rms"}
+        # The robot follows the operator: its forearm and flange point the operator's way,
+        # not against it (the inverted mapping was 100-150° off).
+        assert arm["targets"][key]["p50"] < 20.0, (key, arm["targets"][key])
+        assert arm["robot"][key]["p50"] < 45.0, (key, arm["robot"][key])
+    assert arm["robot"]["reach_delay_ms"] is not None
     # The printed table names every block of the summary.
     for word in ("ticks", "deadline misses", "wake-up latency", "end-to-end", "tracking",
-                 "operator -> robot", "wrist error deg"):  # fmt: skip
+                 "operator -> robot", "arm error deg"):  # fmt: skip
         assert word in done.stdout
     # It ends by listing the files it wrote, the video first.
     listing = done.stdout.split("teleop-demo: wrote ", 1)[1].splitlines()[1:]

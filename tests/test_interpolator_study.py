@@ -170,16 +170,23 @@ def test_thesis_settings_are_the_first_combination_defaults() -> None:
     assert Combination(filter="moving-average", interpolator="ruckig", feedforward="none") == THESIS
 
 
-def test_rows_carry_the_wrist_figures(studies: dict[str, study_mod.SourceStudy]) -> None:
-    """Every row has the wrist's jumps and error of the targets sent (the continuous wrist:
-    exact without a filter), the command's wrist error and joints 4 and 5's lag and RMS."""
+def test_rows_carry_the_arm_error(studies: dict[str, study_mod.SourceStudy]) -> None:
+    """Every row has the arm error (SPEC 4) of the targets sent (exact without a filter, outside
+    the bands) and of the command, and joints 4 and 5's lag and RMS."""
     for one in studies.values():
         for r in one.results:
-            wrist = r.as_dict()["wrist"]
-            assert wrist["sent"]["jumps_per_min"] >= 0.0
-            assert set(wrist["sent"]["error_deg"]) == {"p50", "p99", "max"}
-            assert len(wrist["lag_ms"]) == len(wrist["rms_err_deg"]) == 2
+            row = r.as_dict()
+            assert "error_deg" not in row["wrist"]  # the old wrist error is gone
+            sent, cmd = row["arm_error"]["sent"], row["arm_error"]["cmd"]
+            assert sent["jumps_per_min"] >= 0.0
+            for key in ("reach_error_deg", "hand_error_deg"):
+                assert set(sent[key]) == {"rows", "p50", "p95", "max", "rms"}
+                if r.interpolator != "stop-and-go":  # the thesis's eORL stops at every target
+                    # The command follows the operator (the inverted mapping was 100-150° off).
+                    assert cmd[key]["p50"] < 20.0, (r.source, r.filter, key, cmd[key])
             if r.filter == "none":
-                assert wrist["sent"]["error_deg"]["max"] < 1e-6
+                assert sent["reach_error_deg"]["p50"] < 1e-6
+                assert sent["hand_error_deg"]["p50"] < 1e-6
+            assert len(row["wrist"]["lag_ms"]) == len(row["wrist"]["rms_err_deg"]) == 2
     table = study_mod.markdown_table([r for one in studies.values() for r in one.results])
-    assert "wrist jumps/min" in table and "lag j4/j5 (ms)" in table
+    assert "sent reach/hand err p95 (deg)" in table and "lag j4/j5 (ms)" in table

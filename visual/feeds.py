@@ -181,6 +181,9 @@ class FrameLogTail:
         self.path = path
         self._frames: dict[int, Points] = {}
         self._newest_seq = 0
+        self.mirror: bool | None = None
+        """The run's heading as the log says it (None before a record is read; True: the
+        robot is the operator's mirror image)."""
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="frame-log", daemon=True)
 
@@ -223,6 +226,7 @@ class FrameLogTail:
                         for k, p in record["joints"].items()
                     }
                     self._newest_seq = max(self._newest_seq, seq)
+                    self.mirror = record.get("mirror") is True
             while len(self._frames) > SKELETONS_KEPT:
                 del self._frames[min(self._frames)]
 

@@ -128,7 +128,8 @@ def _text_block(
     names = body.description.joint_names
     width = max(len(name) for name in names)
     lines = [
-        f"t {t_s - run.t_s[0]:6.2f} s   tick {tick}   seq {int(run.seq[tick])}",
+        f"t {t_s - run.t_s[0]:6.2f} s   tick {tick}   seq {int(run.seq[tick])}   "
+        + ("mirror" if run.mirror else "same heading"),
         f"{'joint':<{width}}   measured  command (deg)",
     ]
     lines += [f"{names[j]:<{width}}   {meas[j]:+8.2f}  {cmd[j]:+8.2f}" for j in range(6)]

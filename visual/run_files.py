@@ -25,7 +25,7 @@ import numpy.typing as npt
 from kits import DEFAULT_ROBOT
 from lpc.kit import BASE_COLUMNS, POSTURE_COLUMN
 from lpc.report import read_trajectory
-from teleop_server.send_log import read_frame_log
+from teleop_server.send_log import is_mirrored, read_frame_log
 from visual.errors import RunFilesError
 
 __all__ = [
@@ -74,6 +74,9 @@ class Run:
     """Per tick: the floor pose x (m), y (m), yaw (rad) of a robot with a floating base."""
     posture: IntArray | None = None
     """Per tick: the posture commanded (an index into the robot's postures), when recorded."""
+    mirror: bool = False
+    """The robot was the operator's mirror image (the frame log or ``summary.json`` says so);
+    False: the same heading."""
 
     def __post_init__(self) -> None:
         n = self.t_s.shape[0]
@@ -154,9 +157,10 @@ def read_trajectory_arrays(path: Path) -> dict[str, Any]:
         raise RunFilesError(f"{path}: missing column {exc}") from exc
 
 
-def _frames(path: Path) -> dict[int, Points]:
+def _frames(path: Path) -> tuple[dict[int, Points], bool]:
+    """The frame log's points by seq, and whether the run was mirrored."""
     if not path.exists():
-        return {}
+        return {}, False
     try:
         records = read_frame_log(path)
     except (OSError, ValueError) as exc:
@@ -170,7 +174,7 @@ def _frames(path: Path) -> dict[int, Points]:
             }
         except (TypeError, ValueError, IndexError) as exc:
             raise RunFilesError(f"{path}: seq {record['seq']}: bad point ({exc})") from exc
-    return frames
+    return frames, is_mirrored(records)
 
 
 def load_run(folder: str | Path) -> Run:
@@ -187,10 +191,12 @@ def load_run(folder: str | Path) -> Run:
     if columns["t_s"].shape[0] == 0:
         raise RunFilesError(f"{trajectory}: no ticks")
     robot = report.get("robot") or summary.get("robot") or DEFAULT_ROBOT
+    frames, mirrored = _frames(folder / FRAMES)
     return Run(
         folder=folder,
         report=report,
-        frames=_frames(folder / FRAMES),
+        frames=frames,
+        mirror=mirrored or summary.get("mirror") is True,
         mode=str(summary.get("mode", "joints")),
         robot=str(robot),
         **columns,

@@ -285,6 +285,9 @@ class LiveView:
                 f"- server stream: {'connected' if pf.connected else 'not connected'}, "
                 f"{pf.messages} packets"
             )
+        if self._frames is not None and self._frames.mirror is not None:
+            heading = "mirror" if self._frames.mirror else "same heading"
+            lines.append(f"- the robot follows the operator: **{heading}**")
         lines.append(f"- view: {self.stats().rate_hz:.0f} updates/s")
         return "\n".join(lines)
 

@@ -1,4 +1,5 @@
-"""The least RMS error of a path within an acceleration limit (`measurement.wrist_bound`): on
+"""The least RMS error of a path within an acceleration (and speed) limit
+(`measurement.followable`): on
 targets whose answer is known, and on the bundled motion capture's wrist (deterministic)."""
 
 from __future__ import annotations
@@ -9,7 +10,7 @@ import numpy as np
 import pytest
 
 from measurement.errors import InputError
-from measurement.wrist_bound import followable_rms_deg
+from measurement.followable import followable_path_deg, followable_rms_deg
 
 RATE_HZ = 30.0
 A_MAX = 700.0
@@ -50,6 +51,18 @@ def test_only_the_samples_from_start_count() -> None:
     target = np.where(t > 1.0, 90.0, 0.0)
     assert followable_rms_deg(target, t, A_MAX, 5.0) < 0.05
     assert followable_rms_deg(target, t, A_MAX, 0.0) > 1.0
+
+
+def test_a_speed_limit_makes_a_ramp_that_is_too_fast_lag_and_holds_the_path_within_it() -> None:
+    """A ramp at 300°/s for 1 s, then held: within 700°/s² it is nearly followed; with a speed
+    limit of 140°/s (joint 1's) the path's every step stays within 140°/s, and the error grows."""
+    t = times(6.0)
+    target = np.clip(300.0 * (t - 2.0), 0.0, 300.0)
+    free = followable_rms_deg(target, t, A_MAX, 0.0)
+    path = followable_path_deg(target, t, A_MAX, 0.0, max_velocity_deg_s=140.0)
+    speed = np.abs(np.diff(path)) * RATE_HZ
+    assert speed.max() <= 140.0 * (1 + 1e-3)
+    assert followable_rms_deg(target, t, A_MAX, 0.0, 140.0) > 3.0 * free
 
 
 @pytest.mark.parametrize(
