@@ -322,8 +322,8 @@ def test_the_package_builds_without_a_licence_warning(tmp_path: Path) -> None:
     source = tmp_path / "src"
     shutil.copytree(
         REPO_ROOT, source,
-        ignore=shutil.ignore_patterns(".venv", ".uv", ".git", "runs", "build", "*.egg-info", "__pycache__",
-                                      ".*_cache", ".hypothesis", "corpus"),
+        ignore=shutil.ignore_patterns(".venv", ".uv", ".git", "runs", "build", "*.egg-info",
+                                      "__pycache__", ".*_cache", ".hypothesis", "corpus"),
     )  # fmt: skip
     done = subprocess.run(
         [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp_path / "w"),
