@@ -6,7 +6,7 @@
 
 ARG PYTHON_IMAGE=python:3.11-slim
 
-# --- build: wheels for the project and every dependency -----------------------------------------
+# --- build: wheels for the project and every dependency, at the versions of uv.lock -------------
 FROM ${PYTHON_IMAGE} AS build
 # A C/C++ toolchain for any dependency without a wheel for this platform (pybullet builds from its
 # source distribution where no manylinux wheel exists); it stays in this stage only.
@@ -14,9 +14,14 @@ RUN apt-get update \
     && apt-get install --yes --no-install-recommends build-essential \
     && rm -rf /var/lib/apt/lists/*
 ENV PIP_DISABLE_PIP_VERSION_CHECK=1 PIP_NO_CACHE_DIR=1 PIP_ROOT_USER_ACTION=ignore
+# The Makefile's uv (UV_VERSION there): it writes the lock's product dependencies (no extra) as a
+# requirements file with hashes, which pip then fetches exactly; nothing is resolved here.
+RUN pip install uv==0.13.15
 WORKDIR /src
 COPY . .
-RUN pip wheel --wheel-dir /wheels .
+RUN uv export --frozen --no-emit-project --no-header --output-file /requirements.txt \
+    && pip wheel --wheel-dir /wheels --require-hashes --requirement /requirements.txt \
+    && pip wheel --wheel-dir /wheels --no-deps .
 
 # --- runtime ------------------------------------------------------------------------------------
 FROM ${PYTHON_IMAGE} AS runtime

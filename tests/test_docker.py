@@ -109,11 +109,21 @@ def test_dockerfile_is_python_3_11_slim_and_installs_the_project() -> None:
     text = DOCKERFILE_PATH.read_text()
     assert re.search(r"^ARG PYTHON_IMAGE=python:3\.11-slim$", text, re.MULTILINE)
     assert re.search(r"^FROM \$\{PYTHON_IMAGE\}", text, re.MULTILINE)
-    assert "pip wheel --wheel-dir /wheels ." in text
+    assert "pip wheel --wheel-dir /wheels --no-deps ." in text
     assert "comau-teleop" in text
     assert tomllib.loads((REPO_ROOT / "pyproject.toml").read_text())["project"]["name"] == (
         "comau-teleop"
     )
+
+
+def test_dockerfile_installs_the_versions_of_the_lock_with_the_makefiles_uv() -> None:
+    text = DOCKERFILE_PATH.read_text()
+    makefile = (REPO_ROOT / "Makefile").read_text()
+    (uv_version,) = re.findall(r"^UV_VERSION := (\S+)$", makefile, re.MULTILINE)
+    assert re.findall(r"pip install uv==(\S+)", text) == [uv_version]
+    assert "uv export --frozen --no-emit-project" in text
+    assert "--require-hashes --requirement /requirements.txt" in text
+    assert "uv.lock" not in (DOCKER_DIR / "Dockerfile.dockerignore").read_text().split()
 
 
 def test_build_context_leaves_out_the_virtualenv_and_git() -> None:
