@@ -38,7 +38,9 @@ lock: $(UV)
 
 # Fails when uv.lock no longer matches pyproject.toml (a dependency added but not locked).
 lock-check: $(UV)
-	$(UV) lock --check
+	@$(UV) lock --check || { echo "make lock-check: uv.lock does not match pyproject.toml;" \
+	    "run '$(UV) lock' (locks what changed, keeps the other pins) or 'make lock'" \
+	    "(re-resolves everything), then commit uv.lock" >&2; exit 1; }
 
 lint: .venv
 	$(BIN)/ruff check .
