@@ -107,9 +107,11 @@ def test_the_monitor_keeps_the_robot_off_an_obstacle_in_the_operators_path(
     processes: ProcessGroup, tmp_path: Path
 ) -> None:
     state_port = free_port()
-    # 12 s: the hand comes down at 1-3 s and rises from 4 s; the rest is slack for a loaded
-    # machine, where the monitor's cycles come late.
-    client, port = start_client(processes, tmp_path, "run", 12.0, state_port=state_port)
+    # 40 s: the synthetic operator reaches down into the table at 26-29 s of its cycle (the
+    # forearm along the reach, SPEC 4: unmonitored, the arm would pass 0.12 m into it) and rises
+    # again from 30 s; the rest is slack for a loaded machine, where the monitor's cycles come
+    # late.
+    client, port = start_client(processes, tmp_path, "run", 40.0, state_port=state_port)
     monitor = start_monitor(processes, tmp_path, state_port, [TABLE])
     start_server(processes, port)
     finish(client)
