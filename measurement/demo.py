@@ -367,3 +367,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("teleop-demo: the client raised a fault (see faults above)", file=sys.stderr)
         return EXIT_FAILURE
     return EXIT_OK
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -80,8 +80,11 @@ def wrist_figure(spec: str, duration_s: float) -> Figure:
                  label="thesis")  # fmt: skip
     axes[3].plot(t_frames, hand_error_deg(stream.values, stream.hand), color="C0", lw=1.0,
                  label="continuous, sent")  # fmt: skip
-    axes[3].plot(t_ticks, hand_error_deg(cmd, ticks.hand), color="C1", lw=0.8,
-                 label="robot command")  # fmt: skip
+    # The command against each new frame's hand as it arrives: between frames the operator's
+    # hand is held while the command moves on, which would draw a sawtooth of the frame period.
+    arrivals = np.flatnonzero(ticks.new)
+    axes[3].plot(t_ticks[arrivals], hand_error_deg(cmd[arrivals], ticks.hand[arrivals]),
+                 color="C1", lw=0.8, label="robot command (at each frame)")  # fmt: skip
     axes[3].set_yscale("symlog", linthresh=1.0)
     axes[3].set_ylabel("hand error (deg)")
     axes[3].set_xlabel("time (s)")
