@@ -28,6 +28,7 @@ __all__ = [
     "DISTRIBUTION",
     "FLOAT64_MULTI_ARRAY",
     "JOINT_STATE",
+    "JOINT_TRAJECTORY",
     "MARKER_ARRAY",
     "MSG_DIR",
     "STRING",
@@ -46,6 +47,7 @@ STRING = "std_msgs/msg/String"
 FLOAT64_MULTI_ARRAY = "std_msgs/msg/Float64MultiArray"
 DIAGNOSTIC_ARRAY = "diagnostic_msgs/msg/DiagnosticArray"
 MARKER_ARRAY = "visualization_msgs/msg/MarkerArray"
+JOINT_TRAJECTORY = "trajectory_msgs/msg/JointTrajectory"
 
 Encoder = Callable[[Any], bytes]
 

@@ -29,6 +29,10 @@ PUBLISHED = {
         "RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e"
     ),
     types.MARKER_ARRAY: "RIHS01_86cb8800b6fb05b5eff1abd7a56f62a5641d3ae9a1c29e78e67e704f1d067dcf",
+    # Kilted's generated share/trajectory_msgs/msg/JointTrajectory.json (ros-trajectory-msgs 5.5.1)
+    types.JOINT_TRAJECTORY: (
+        "RIHS01_179b33eba59d676f6d967ac71fe35e7ca2f64b2f3928f4a018cec115e213796e"
+    ),
     # dependencies
     "std_msgs/msg/Header": (
         "RIHS01_f49fb3ae2cf070f793645ff749683ac6b06203e41c891e17701b1cb597ce6a01"
@@ -48,6 +52,12 @@ PUBLISHED = {
     "diagnostic_msgs/msg/KeyValue": (
         "RIHS01_d68081eaa540288c5440753baecef0c4e16e81a5f78ad68902ded5100413bb42"
     ),
+    "trajectory_msgs/msg/JointTrajectoryPoint": (
+        "RIHS01_de8907036d8bd45aac6f30cc9044a3d4a329c42cbf719aff7d95a584cfa532d7"
+    ),
+    "builtin_interfaces/msg/Duration": (
+        "RIHS01_e8d009f659816f758b75334ee1a9ca5b5c0b859843261f14c7f937349599d93b"
+    ),
     "visualization_msgs/msg/Marker": (
         "RIHS01_45b13ccf791f225962bf74e746f9644518855d783a6f42ba0cc14fde2b4f3ce0"
     ),
@@ -65,12 +75,12 @@ def test_hashes_agree_with_rosbags_own_lyrical_typestore() -> None:
     assert ours == {name: store.hash_rihs01(name) for name in ours}
 
 
-def test_every_dependency_of_the_six_types_is_carried() -> None:
+def test_every_dependency_of_the_seven_types_is_carried() -> None:
     carried = set(types.type_hashes())
-    assert len(carried) == 24
+    assert len(carried) == 26
     for name in (
         types.JOINT_STATE, types.TF_MESSAGE, types.STRING, types.FLOAT64_MULTI_ARRAY,
-        types.DIAGNOSTIC_ARRAY, types.MARKER_ARRAY,
+        types.DIAGNOSTIC_ARRAY, types.MARKER_ARRAY, types.JOINT_TRAJECTORY,
     ):  # fmt: skip
         assert types.message_type(name).type_hash == PUBLISHED[name]
 
@@ -122,6 +132,7 @@ def test_the_readme_s_hashes_are_the_computed_ones() -> None:
         types.FLOAT64_MULTI_ARRAY,
         types.DIAGNOSTIC_ARRAY,
         types.MARKER_ARRAY,
+        types.JOINT_TRAJECTORY,
     }
     for name, digest in rows:
         assert types.type_hashes()[name] == f"RIHS01_{digest}", name
