@@ -1,11 +1,16 @@
-"""The running bridge: the state stream in, ROS 2 topics out on zenoh and Foxglove.
+"""The running bridge: the state stream in, ROS 2 topics out on zenoh, through rclpy and Foxglove.
 
 A separate process, an ordinary observer of ``c5g-client --state-port`` (``visual.feeds``'s
 `StreamFeed`, the live view's reader): it never touches the client's 2 ms loop, and a client that
 is not there or goes away is waited for and reconnected to, with one line each time.
 
+One core, its transports chosen by the configuration (``--ros``): zenoh in rmw_zenoh's format
+(`ros2_wire.session`), a real rclpy node on the user's middleware (`ros2_wire.rclpy_node`), or
+both; Foxglove beside either. Each message is encoded once and the same CDR bytes go to every
+transport.
+
 Threads: the feed's thread encodes and publishes each state message as it arrives (one encoding,
-the same CDR to zenoh and to Foxglove); the caller's thread (`run`) reports the link, publishes
+the same CDR to every transport); the caller's thread (`run`) reports the link, publishes
 the diagnostics at their rate, resends latched messages to new Foxglove subscribers and the
 operator's skeleton from the frame log.
 """
@@ -15,7 +20,7 @@ from __future__ import annotations
 import threading
 import time
 from collections.abc import Callable
-from typing import Any
+from typing import Any, Protocol
 
 from protocol.state import StateMessage, state_reader
 from ros2_bridge.config import BridgeConfig
@@ -29,6 +34,8 @@ from ros2_bridge.topics import (
     StateTopics,
     TopicSpec,
 )
+from ros2_wire.errors import MessageUnavailable
+from ros2_wire.rclpy_node import RclpyNode, RclpyPublisher
 from ros2_wire.rmw_zenoh import QosProfile
 from ros2_wire.session import RosNode, RosPublisher, ZenohSettings, open_node
 from ros2_wire.types import FLOAT64_MULTI_ARRAY, message_type
@@ -41,6 +48,12 @@ PACKET = TopicSpec(name="teleop/packet", type_name=FLOAT64_MULTI_ARRAY, qos=QosP
 POLL_S = 0.02
 SKELETON_BURST = 64
 """At most this many skeleton frames published per poll (the frame log is written in bursts)."""
+
+
+class TopicPublisher(Protocol):
+    """What the core needs of a transport's publisher: CDR bytes in."""
+
+    def publish(self, cdr: bytes) -> int: ...
 
 
 class BridgeStats:
@@ -63,6 +76,8 @@ class Bridge:
         self._latest: StateMessage | None = None
         self._lock = threading.Lock()
         self._closers: list[Callable[[], None]] = []
+        self.notes: list[str] = []
+        """What the start says beyond the topics (a topic one transport cannot carry)."""
         try:
             self._open(config)
         except BaseException:
@@ -77,27 +92,51 @@ class Bridge:
         if config.foxglove:
             self.foxglove = FoxgloveServer(host=config.foxglove_host, port=config.foxglove_port)
             self._closers.append(self.foxglove.close)
-        settings = ZenohSettings(
+        self.zenoh_settings = ZenohSettings(
             connect=config.zenoh_connect,
             listen=config.zenoh_listen,
             config_file=config.zenoh_config,
         )
-        self.zenoh_settings = settings
-        self.node: RosNode = open_node(settings, config.node)
-        self._closers.append(self.node.close)
+        self.node: RosNode | None = None
+        self.ros_node: RclpyNode | None = None
+        if config.uses_zenoh:
+            self.node = open_node(self.zenoh_settings, config.node)
+            self._closers.append(self.node.close)
+        if config.uses_rclpy:
+            self.ros_node = RclpyNode(config.node)
+            self._closers.append(self.ros_node.close)
         specs = list(TOPICS)
         if config.frames is not None:
             specs.append(SKELETON)
         if config.server is not None:
             specs.append(PACKET)
         self.publishers: dict[TopicSpec, RosPublisher] = {}
+        """zenoh's publishers."""
+        self.rclpy_publishers: dict[TopicSpec, RclpyPublisher] = {}
+        self._outputs: dict[TopicSpec, tuple[TopicPublisher, ...]] = {}
+        self.topic_names: dict[TopicSpec, str] = {}
         for spec in specs:
             mtype = message_type(spec.type_name)
-            publisher = self.node.publisher(spec.name, mtype, spec.qos)
-            self.publishers[spec] = publisher
+            topic = config.node.resolve(spec.name)
+            outputs: list[TopicPublisher] = []
+            if self.node is not None:
+                self.publishers[spec] = self.node.publisher(spec.name, mtype, spec.qos)
+                outputs.append(self.publishers[spec])
+            if self.ros_node is not None:
+                try:
+                    publisher = self.ros_node.publisher(spec.name, spec.type_name, spec.qos)
+                except MessageUnavailable as exc:
+                    self.notes.append(
+                        f"not through rclpy: {config.node.resolve(spec.name)} ({exc})"
+                    )
+                else:
+                    self.rclpy_publishers[spec] = publisher
+                    outputs.append(publisher)
+            self.topic_names[spec] = topic
+            self._outputs[spec] = tuple(outputs)
             if self.foxglove is not None:
                 latched = spec == ROBOT_DESCRIPTION
-                self.foxglove.advertise(publisher.topic, mtype, latched=latched)
+                self.foxglove.advertise(topic, mtype, latched=latched)
         self.state_feed: StreamFeed[Any, StateMessage] = StreamFeed(
             parse_address(config.client, "--client"),
             state_reader,
@@ -128,10 +167,10 @@ class Bridge:
     # --- the feeds' threads ---------------------------------------------------------------
 
     def _publish(self, spec: TopicSpec, cdr: bytes, ns: int) -> None:
-        publisher = self.publishers[spec]
-        publisher.publish(cdr)
+        for publisher in self._outputs[spec]:
+            publisher.publish(cdr)
         if self.foxglove is not None:
-            self.foxglove.log(publisher.topic, cdr, ns)
+            self.foxglove.log(self.topic_names[spec], cdr, ns)
 
     def _on_state(self, state: StateMessage) -> None:
         for spec, cdr, ns in self.topics.state(state):
@@ -158,9 +197,7 @@ class Bridge:
         description = self.topics.robot_description()
         self._publish(ROBOT_DESCRIPTION, description, time.time_ns())
         if self.foxglove is not None:
-            self.foxglove.latch(
-                self.publishers[ROBOT_DESCRIPTION].topic, description, time.time_ns()
-            )
+            self.foxglove.latch(self.topic_names[ROBOT_DESCRIPTION], description, time.time_ns())
         self.state_feed.start()
         if self.packet_feed is not None:
             self.packet_feed.start()

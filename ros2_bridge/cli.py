@@ -1,11 +1,13 @@
 """`teleop-bridge`: the LPC's state stream as ROS 2 topics, on zenoh and in Foxglove.
 
     teleop-bridge --client HOST:PORT [--server HOST:PORT] [--frames FILE] [--namespace /robot1]
+                  [--ros zenoh|rclpy|both|auto]
                   [--zenoh-connect ENDPOINT | --zenoh-listen ENDPOINT] [--zenoh-config FILE]
                   [--ros-domain-id N] [--foxglove-port N | --no-foxglove]
 
 Exit codes: 0 stopped (SIGINT, SIGTERM or ``--duration``); 2 it cannot start: a bad flag, a zenoh
-endpoint that cannot be reached, a port or address in use, a bad zenoh configuration. Errors are
+endpoint that cannot be reached, a port or address in use, a bad zenoh configuration, rclpy
+not importable (``--ros rclpy``), an unknown ``RMW_IMPLEMENTATION``. Errors are
 one line on stderr, never a traceback. A state stream that is not there, or goes away, is not an
 error: the bridge says so and waits for it.
 """
@@ -33,8 +35,8 @@ COMMAND_LINE = ModelCommandLine(
     description="Publish the emulated LPC's state stream as ROS 2 topics: on zenoh in "
     "rmw_zenoh's wire format (ROS 2 Lyrical, rmw_zenoh_cpp 0.10.5), so ROS 2 nodes see "
     "/joint_states, /tf, /robot_description, /c5g/target and /diagnostics without a ROS "
-    "installation here, and on Foxglove's WebSocket protocol. Every flag is a key of the "
-    "--config file.",
+    "installation here; or (--ros rclpy) as a real ROS 2 node on the default middleware; "
+    "and on Foxglove's WebSocket protocol. Every flag is a key of the --config file.",
 )
 
 _RUST_LOCATION = re.compile(r" at /\S+\.rs:\d+\.?")
@@ -77,12 +79,23 @@ def _run(config: BridgeConfig) -> int:
     bridge = Bridge(config, say=say)
     stop = threading.Event()
     try:
-        node = bridge.node
-        topics = ", ".join(p.topic for p in bridge.publishers.values())
-        say(
-            f"node {config.node.resolve(config.node_name)} in domain {config.ros_domain_id} "
-            f"on zenoh ({bridge.zenoh_settings.describe()}, zid {node.zid}): {topics}"
-        )
+        name = config.node.resolve(config.node_name)
+        if config.ros == "auto":
+            say(f"--ros auto: {config.transport}")
+        if bridge.node is not None:
+            topics = ", ".join(p.topic for p in bridge.publishers.values())
+            say(
+                f"node {name} in domain {config.ros_domain_id} on zenoh "
+                f"({bridge.zenoh_settings.describe()}, zid {bridge.node.zid}): {topics}"
+            )
+        if bridge.ros_node is not None:
+            topics = ", ".join(p.topic for p in bridge.rclpy_publishers.values())
+            say(
+                f"node {name} in domain {config.ros_domain_id} through rclpy "
+                f"({bridge.ros_node.middleware}): {topics}"
+            )
+        for note in bridge.notes:
+            say(note)
         if bridge.foxglove is not None:
             say(f"Foxglove: ws://{bridge.foxglove.host}:{bridge.foxglove.port}")
         try:

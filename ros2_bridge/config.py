@@ -3,6 +3,7 @@ of its ``--config`` TOML file (flags generated from the fields by `teleop_cli`).
 
 from __future__ import annotations
 
+import importlib.util
 import os
 from pathlib import Path
 from typing import Annotated, Literal
@@ -13,12 +14,15 @@ from kits import RobotName
 from ros2_wire.rmw_zenoh import NodeName
 from teleop_cli.flags import Flag
 
-__all__ = ["DEFAULT_FOXGLOVE_PORT", "BridgeConfig", "default_domain_id"]
+__all__ = ["DEFAULT_FOXGLOVE_PORT", "BridgeConfig", "default_domain_id", "resolve_transport"]
 
 DEFAULT_FOXGLOVE_PORT = 8765
 """Foxglove's own default WebSocket port."""
 DEFAULT_NODE_NAME = "teleop_bridge"
 ZENOH = "zenoh (rmw_zenoh's transport)"
+RosTransport = Literal["zenoh", "rclpy", "both", "auto"]
+"""zenoh in rmw_zenoh's format, a real rclpy node on the user's middleware, both at once, or
+`auto` (`resolve_transport`)."""
 FOXGLOVE = "Foxglove WebSocket"
 
 
@@ -26,6 +30,17 @@ def default_domain_id() -> int:
     """ROS_DOMAIN_ID when it is set to a number, else 0 (as ROS 2 does)."""
     text = os.environ.get("ROS_DOMAIN_ID", "").strip()
     return int(text) if text.isdigit() else 0
+
+
+def resolve_transport(*, zenoh_flags: bool) -> Literal["zenoh", "rclpy"]:
+    """What ``--ros auto`` runs: zenoh when a zenoh flag is given or ``RMW_IMPLEMENTATION`` is
+    rmw_zenoh_cpp (the user's ROS 2 speaks zenoh: the native path needs no rclpy), else rclpy
+    when it imports here (the ros2 extra, a sourced ROS 2: the user's own middleware), else
+    zenoh. Not the default: an import that happens to succeed does not change what a command
+    line already meant."""
+    if zenoh_flags or os.environ.get("RMW_IMPLEMENTATION", "").strip() == "rmw_zenoh_cpp":
+        return "zenoh"
+    return "rclpy" if importlib.util.find_spec("rclpy") is not None else "zenoh"
 
 
 def _address(text: str) -> str:
@@ -63,6 +78,13 @@ class BridgeConfig(BaseModel):
     )
     node_name: Annotated[str, Flag(metavar="NAME")] = Field(
         default=DEFAULT_NODE_NAME, description="ROS node name"
+    )
+    ros: RosTransport = Field(
+        default="zenoh",
+        description="how the topics reach ROS 2: zenoh (rmw_zenoh's wire format, no ROS "
+        "installation), rclpy (a real node on RMW_IMPLEMENTATION's middleware, Fast DDS by "
+        "default: the ros2 extra or a sourced ROS 2), both (the same messages on each), or "
+        "auto (rclpy when it imports and RMW_IMPLEMENTATION is not rmw_zenoh_cpp, else zenoh)",
     )
     ros_domain_id: Annotated[int, Flag(metavar="N")] = Field(
         default_factory=default_domain_id, ge=0, le=232, description="ROS domain (ROS_DOMAIN_ID)"
@@ -108,7 +130,30 @@ class BridgeConfig(BaseModel):
     @model_validator(mode="after")
     def _consistent(self) -> BridgeConfig:
         NodeName(domain_id=self.ros_domain_id, namespace=self.namespace, name=self.node_name)
+        if self.zenoh_flags_given and not self.uses_zenoh:
+            raise ValueError(
+                "--zenoh-connect, --zenoh-listen, --zenoh-config need --ros zenoh or --ros both"
+            )
         return self
+
+    @property
+    def zenoh_flags_given(self) -> bool:
+        return bool(self.zenoh_connect or self.zenoh_listen or self.zenoh_config is not None)
+
+    @property
+    def transport(self) -> Literal["zenoh", "rclpy", "both"]:
+        """`ros` with `auto` resolved (`resolve_transport`)."""
+        if self.ros != "auto":
+            return self.ros
+        return resolve_transport(zenoh_flags=self.zenoh_flags_given)
+
+    @property
+    def uses_zenoh(self) -> bool:
+        return self.transport in ("zenoh", "both")
+
+    @property
+    def uses_rclpy(self) -> bool:
+        return self.transport in ("rclpy", "both")
 
     @property
     def node(self) -> NodeName:
