@@ -11,8 +11,12 @@ SOAK_SECONDS ?= 600
 UV_VERSION := 0.13.15
 UV := .uv/bin/uv
 # uv installs exactly what uv.lock says (`--frozen`: never re-resolved on the way), with the
-# interpreter $(PYTHON) names, never one it downloads.
-UV_SYNC := UV_PYTHON_DOWNLOADS=never UV_PROJECT_ENVIRONMENT=$(VENV) $(UV) sync --frozen --python $(PYTHON)
+# interpreter $(PYTHON) names, never one it downloads. `--inexact`: the ROS 2 wheels (the ros2
+# extra) each carry a second, egg-info distribution of their own name (`ros-rclpy` holds `rclpy`),
+# which the lock does not list: an exact sync of an existing venv uninstalls those, and with them
+# the wheels' files (rclpy no longer imports). A package dropped from the lock then stays in the
+# venv until `make clean`.
+UV_SYNC := UV_PYTHON_DOWNLOADS=never UV_PROJECT_ENVIRONMENT=$(VENV) $(UV) sync --frozen --inexact --python $(PYTHON)
 # The full install (tests, camera, ROS 2 wheels); the demo's is the product alone.
 FULL_EXTRAS := --extra dev --extra camera --extra ros2
 
