@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import importlib
 import os
+import re
 import sys
 import threading
 from collections.abc import Callable, Iterator
@@ -43,6 +44,7 @@ __all__ = [
     "available_middlewares",
     "check_middleware",
     "import_rclpy",
+    "rcl_message",
 ]
 
 EXTRA = "comau-teleop[ros2]"
@@ -53,6 +55,7 @@ DISCOVERY_RANGES: tuple[DiscoveryRange, ...] = ("localhost", "subnet", "off", "s
 RANGE_VARIABLE = "ROS_AUTOMATIC_DISCOVERY_RANGE"
 SPIN_TIMEOUT_S = 0.1
 """How long the executor's thread waits for work before it looks whether it should stop."""
+_C_LOCATION = re.compile(r",? at /\S+:\d+")
 _ENV_LOCK = threading.Lock()
 """The discovery range is an environment variable rcl reads at init: one init at a time."""
 
@@ -84,6 +87,16 @@ def check_middleware() -> str | None:
             f"(installed: {', '.join(known)})"
         )
     return name
+
+
+def rcl_message(exc: BaseException) -> str:
+    """rcl's error text on one line, without the C source locations it appends (``, at
+    /path/node.c:249``); with SROS2 enforced, where the keystore is looked for."""
+    text = " ".join(_C_LOCATION.sub("", str(exc)).split())
+    if os.environ.get("ROS_SECURITY_ENABLE", "").lower() == "true":
+        keystore = os.environ.get("ROS_SECURITY_KEYSTORE") or "unset"
+        text += f" (ROS_SECURITY_ENABLE=true, ROS_SECURITY_KEYSTORE {keystore})"
+    return text
 
 
 def import_rclpy() -> Any:
@@ -180,7 +193,9 @@ class RclpyNode:
             with _discovery_range(discovery_range):
                 self._context.init(domain_id=name.domain_id, initialize_logging=False)
         except Exception as exc:  # rclpy raises RCLError and RuntimeError subclasses
-            raise RclpyError(f"cannot start ROS 2 (domain {name.domain_id}): {exc}") from exc
+            raise RclpyError(
+                f"cannot start ROS 2 (domain {name.domain_id}): {rcl_message(exc)}"
+            ) from exc
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         try:
@@ -191,7 +206,9 @@ class RclpyNode:
             self._executor.add_node(self.node)
         except Exception as exc:
             self._context.try_shutdown()
-            raise RclpyError(f"cannot create the ROS 2 node {name.name}: {exc}") from exc
+            raise RclpyError(
+                f"cannot create the ROS 2 node {name.name}: {rcl_message(exc)}"
+            ) from exc
         self._thread = threading.Thread(target=self._spin, name="rclpy-executor", daemon=True)
         self._thread.start()
 
