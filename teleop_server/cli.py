@@ -183,6 +183,10 @@ def _run_server(config: ServerConfig) -> int:
         source = Ros2Source(
             config.source,
             domain_id=config.ros2.ros_domain_id,
+            transport=config.ros2.ros,
+            discovery_range=None
+            if config.ros2.ros_discovery_range == "system_default"
+            else config.ros2.ros_discovery_range,
             connect=config.ros2.zenoh_connect,
             listen=config.ros2.zenoh_listen,
             config_file=config.ros2.zenoh_config,

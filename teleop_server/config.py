@@ -48,7 +48,7 @@ NAO = "--robot nao"
 """The help section of the NAO stream's flags."""
 CAMERA = "camera and video sources"
 """The help section of the flags of `--source camera`, a video file or a folder of images."""
-ROS2 = "ROS 2 (--source ros2:TOPIC, over zenoh)"
+ROS2 = "ROS 2 (--source ros2:TOPIC, over zenoh or through rclpy)"
 """The help section of the ROS 2 source's flags."""
 
 
@@ -80,6 +80,18 @@ class Ros2Settings(BaseModel):
         ge=0,
         le=232,
         description="ROS domain of the command topic (ROS_DOMAIN_ID, else 0)",
+    )
+    ros: Literal["zenoh", "rclpy"] = Field(
+        default="zenoh",
+        description="how the command topic is read: zenoh (rmw_zenoh's wire format, no ROS "
+        "installation) or rclpy (a real node on RMW_IMPLEMENTATION's middleware, Fast DDS by "
+        "default: the ros2 extra or a sourced ROS 2)",
+    )
+    ros_discovery_range: Literal["localhost", "subnet", "off", "system_default"] = Field(
+        default="localhost",
+        description="with --ros rclpy: whose nodes the server's node discovers "
+        "(ROS_AUTOMATIC_DISCOVERY_RANGE): localhost, only this machine's (the default: who may "
+        "move the robot); subnet; off; system_default, as the environment says",
     )
 
     @property
@@ -227,6 +239,8 @@ class ServerConfig(BaseModel):
         ros2 = self.source.startswith("ros2:")
         if self.ros2.zenoh_flags_given and not ros2:
             raise ValueError("--zenoh-connect, --zenoh-listen, --zenoh-config need --source ros2:")
+        if self.ros2.zenoh_flags_given and self.ros2.ros == "rclpy":
+            raise ValueError("--zenoh-connect, --zenoh-listen, --zenoh-config need --ros zenoh")
         if ros2 and self.source.rsplit("/", 1)[-1] != "skeleton":
             if self.robot != "comau" or self.mode != "joints":
                 raise ValueError(
