@@ -87,7 +87,11 @@ class BridgeConfig(BaseModel):
         "auto (rclpy when it imports and RMW_IMPLEMENTATION is not rmw_zenoh_cpp, else zenoh)",
     )
     ros_domain_id: Annotated[int, Flag(metavar="N")] = Field(
-        default_factory=default_domain_id, ge=0, le=232, description="ROS domain (ROS_DOMAIN_ID)"
+        default_factory=default_domain_id,
+        ge=0,
+        le=232,
+        validate_default=True,
+        description="ROS domain (ROS_DOMAIN_ID)",
     )
     zenoh_connect: Annotated[
         tuple[str, ...], Flag(metavar="ENDPOINT", repeatable=True, group=ZENOH)
