@@ -213,3 +213,55 @@ def test_an_unreachable_zenoh_router_is_an_error_at_start(
     assert code == 2
     assert f"Unable to connect to any of [{endpoint}]" in err
     assert ".rs:" not in err and err.count("\n") == 1
+
+
+@pytest.mark.slow
+def test_a_joint_trajectory_on_zenoh_is_played_point_by_point(
+    processes: ProcessGroup, tmp_path: Path
+) -> None:
+    """The same JointTrajectory command as through rclpy (`tests.test_ros2_rclpy`), on zenoh:
+    three points, each a j packet at its time_from_start."""
+    topic = "/joint_trajectory_controller/joint_trajectory"
+    mtype = types.message_type(types.JOINT_TRAJECTORY)
+    zenoh = f"tcp/127.0.0.1:{free_port()}"
+    port = free_port()
+    server = processes.start(
+        "teleop-server", "--source", f"ros2:{topic}", "--zenoh-listen", zenoh,
+        "--port", str(port),
+    )  # fmt: skip
+    read_until(server, b"ros2 source", START_TIMEOUT_S)
+    client = processes.start(
+        "c5g-client", "--port", str(port), "--duration", "4", "--no-realtime",
+        "--report", str(tmp_path / "client.json"), "--trajectory", str(tmp_path / "client.csv"),
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )  # fmt: skip
+    read_until(server, b"connected", START_TIMEOUT_S)
+    points = [(valid(1), 0.4), (valid(2), 0.8), (valid(3), 1.2)]
+    names = [f"joint_{j}" for j in range(1, 7)]
+    trajectory = {
+        "header": {"stamp": {"sec": 0, "nanosec": 0}, "frame_id": ""},
+        "joint_names": names,
+        "points": [
+            {
+                "positions": v, "velocities": [], "accelerations": [], "effort": [],
+                "time_from_start": {"sec": int(t), "nanosec": round((t - int(t)) * 1e9)},
+            }
+            for v, t in points
+        ],
+    }  # fmt: skip
+    node = commander(zenoh)
+    try:
+        publisher = node.publisher(topic, mtype, QosProfile())
+        time.sleep(0.5)
+        publisher.publish(mtype.encode(trajectory))
+        time.sleep(1.6)
+    finally:
+        node.close()
+    report, targets, log = finish(server, client, tmp_path)
+    rows = read_trajectory(tmp_path / "client.csv")
+    assert report["packets"]["received"] == 3
+    np.testing.assert_allclose(distinct(targets)[1:], [v for v, _ in points], rtol=0, atol=1e-9)
+    changed = np.nonzero(np.any(np.abs(np.diff(targets, axis=0)) > 1e-12, axis=1))[0] + 1
+    times = rows["t_s"][changed]
+    np.testing.assert_allclose(np.diff(times), [0.4, 0.4], rtol=0, atol=1.0 / 30.0)
+    assert "1 messages received (1 trajectories, 0 replaced in progress)" in log
