@@ -14,8 +14,9 @@ receive time (wall clock, ns). It says ``listening`` once every topic named by `
 a publisher matched.
 
 ``publish`` publishes each message of a JSON file (a list of ``{"message": {...}, "after_s": S}``,
-fields as rclpy's classes take them, ``after_s`` the wait before it) once a subscriber is
-matched, then says ``published``.
+fields as rclpy's classes take them, ``after_s`` the wait before it; ``"stamp_after_s": T`` sets
+the header's stamp to the wall clock T seconds after publishing, and prints it on stdout) once a
+subscriber is matched, then says ``published``.
 """
 
 from __future__ import annotations
@@ -141,7 +142,12 @@ def _publish(args: argparse.Namespace, node: Any) -> int:
         items = json.load(file)
     for item in items:
         time.sleep(float(item.get("after_s", 0.0)))
-        publisher.publish(_fill(cls(), item["message"]))
+        message = _fill(cls(), item["message"])
+        if "stamp_after_s" in item:  # header.stamp: the wall clock then, said on stdout
+            stamp_ns = time.time_ns() + round(float(item["stamp_after_s"]) * 1e9)
+            message.header.stamp.sec, message.header.stamp.nanosec = divmod(stamp_ns, 10**9)
+            print(json.dumps({"stamp_ns": stamp_ns}), flush=True)
+        publisher.publish(message)
     rclpy.spin_once(node, timeout_sec=0.2)
     print("published", file=sys.stderr, flush=True)
     time.sleep(args.linger_s)
