@@ -1,19 +1,28 @@
-"""`teleop-bridge`'s figures: latency and throughput to zenoh and Foxglove, its cost to the LPC's
-state step, and eight ROS 2 subscribers behind the bridge's own (router-less) zenoh peer.
+"""`teleop-bridge`'s figures: latency and throughput to zenoh, rclpy and Foxglove, its cost to
+the LPC's state step, eight ROS 2 subscribers behind the bridge's own (router-less) zenoh peer,
+and a JointTrajectory's points from ROS 2 to the server's packets.
 
 1. Latency: a state stream at 100 Hz (a sender thread here, each message stamped with its send
-   time on the monotonic clock) -> the bridge (a process) -> a zenoh subscriber of
-   ``/joint_states`` and a Foxglove WebSocket client (both here). Latency = arrival on the wall
-   clock - the message's stamp (the send time mapped to the wall clock exactly, same machine):
-   p50, p99, max, and the rates. Target: p99 <= 5 ms at 100 Hz.
+   time on the monotonic clock) -> the bridge (a process, ``--ros both``) -> a zenoh subscriber
+   of ``/joint_states`` and a Foxglove WebSocket client (both here) and an ordinary rclpy
+   subscriber (a process of its own, on the default middleware: `bridge_rclpy`), all in the same
+   run. Latency = arrival on the wall clock - the message's stamp (the send time mapped to the
+   wall clock exactly, same machine): p50, p99, max, and the rates. Target: p99 <= 5 ms at
+   100 Hz.
 2. The LPC's state step: the client's loop built here (as ``bench_state_stream.py`` does, real
    link, Ruckig, pybullet at 2 ms) with the state stream off, with one plain observer, and with
    the bridge as its observer; blocks interleaved. The state part's p99 and the tick's p99: the
    bridge must cost what one observer costs.
 3. Fan-out: eight zenoh sessions (a process of their own) connect to the bridge's
    ``--zenoh-listen`` peer, no router, and count every topic for a while: each at its rate.
+4. Trajectories: ``teleop-server --source ros2:.../joint_trajectory``, JointTrajectory messages
+   through rclpy (a rclpy publisher of its own process) and on zenoh; for each point, its
+   packet's arrival at a TCP client here minus the point's due time (header stamp +
+   time_from_start): an upper bound of "due -> sent". Target: p99 <= one server period.
 
-    python benchmarks/bench_bridge.py [--quick] [--seconds S] [--skip-step]
+Without rclpy (no ``ros2`` extra, no sourced ROS 2) the rclpy parts are left out, said so.
+
+    python benchmarks/bench_bridge.py [--quick] [--seconds S] [--skip-step] [--trajectories N]
 
 The load average is printed beside the figures. Figures are printed, never asserted.
 """
@@ -21,6 +30,7 @@ The load average is printed beside the figures. Figures are printed, never asser
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import os
 import socket
@@ -39,6 +49,8 @@ for path in (REPO_ROOT, REPO_ROOT / "benchmarks"):
     if str(path) not in sys.path:
         sys.path.insert(0, str(path))
 
+import bridge_rclpy  # noqa: E402
+
 from measurement.processes import free_port  # noqa: E402
 from protocol.state import StateMessage, encode_state  # noqa: E402
 
@@ -47,6 +59,16 @@ TARGET_P99_MS = 5.0
 SUBSCRIBERS = 8
 HOME = (0.0, 0.0, -1.57, 0.0, 0.5, 0.0)
 START_TIMEOUT_S = 30.0
+WARM_UP_S = 1.0
+"""Messages of the first second are not counted."""
+LISTENER_SLACK_S = 5.0
+"""The rclpy subscriber runs this much longer than the counted window (its start, the warm-up)."""
+TRAJECTORY_POINTS = 10
+
+
+def rclpy_available() -> bool:
+    """rclpy imports here: the ros2 extra or a sourced ROS 2."""
+    return importlib.util.find_spec("rclpy") is not None
 
 
 def _load() -> str:
@@ -54,22 +76,27 @@ def _load() -> str:
     return f"load average {one:.2f} (5 min {five:.2f}) on {os.cpu_count()} CPUs"
 
 
-def _bridge(state_port: int, zenoh: str, fox_port: int | None) -> subprocess.Popen[bytes]:
+def _bridge(
+    state_port: int, zenoh: str, fox_port: int | None, ros_domain: int | None = None
+) -> subprocess.Popen[bytes]:
+    """The bridge on zenoh, or (`ros_domain`) on zenoh and through rclpy in that domain."""
     fox = ["--foxglove-port", str(fox_port)] if fox_port is not None else ["--no-foxglove"]
+    ros = [] if ros_domain is None else ["--ros", "both", "--ros-domain-id", str(ros_domain)]
     return subprocess.Popen(
         [sys.executable, "-m", "ros2_bridge", "--client", f"127.0.0.1:{state_port}",
-         "--zenoh-listen", zenoh, *fox],
+         "--zenoh-listen", zenoh, *ros, *fox],
         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True,
     )  # fmt: skip
 
 
-def _wait_line(process: subprocess.Popen[bytes], text: bytes) -> None:
+def _wait_line(process: subprocess.Popen[bytes], text: bytes) -> str:
+    """The bridge's first line (stderr) holding `text`."""
     assert process.stderr is not None
     deadline = time.monotonic() + START_TIMEOUT_S
     while time.monotonic() < deadline:
         line = process.stderr.readline()
         if text in line:
-            return
+            return line.decode(errors="replace").strip()
         if not line:
             break
     raise RuntimeError(f"the bridge did not say {text!r}")
@@ -144,7 +171,17 @@ def _stats(name: str, latencies_ns: list[int], seconds: float) -> str:
     )
 
 
-def latency(seconds: float) -> None:
+def _verdicts(rows: list[tuple[str, list[int]]], target_ms: float) -> None:
+    for name, values in rows:
+        if values:
+            p99 = float(np.percentile(np.array(values) / 1e6, 99))
+            verdict = "reached" if p99 <= target_ms else "NOT reached"
+            print(f"target p99 <= {target_ms:.3g} ms to {name}: {verdict} ({p99:.2f} ms)")
+
+
+def latency(seconds: float, with_rclpy: bool) -> None:
+    import tempfile
+
     import zenoh
 
     from ros2_wire import types
@@ -154,10 +191,19 @@ def latency(seconds: float) -> None:
     sender = StateSender(RATE_HZ)
     zenoh_port, fox_port = free_port(), free_port()
     endpoint = f"tcp/127.0.0.1:{zenoh_port}"
-    bridge = _bridge(sender.port, endpoint, fox_port)
+    ros_domain = bridge_rclpy.domain(0) if with_rclpy else None
+    bridge = _bridge(sender.port, endpoint, fox_port, ros_domain)
     zenoh_ns: list[int] = []
     fox_ns: list[int] = []
+    rclpy_ns: list[int] = []
+    middleware = ""
+    listener = None
+    out_dir = tempfile.TemporaryDirectory()
+    rclpy_out = Path(out_dir.name) / "rclpy.jsonl"
     try:
+        if with_rclpy:
+            middleware = _wait_line(bridge, b"through rclpy").split(" through rclpy ")[1]
+            middleware = middleware.split(":")[0].strip("()")  # "(rmw_fastrtps_cpp): /joint..."
         _wait_line(bridge, b"Foxglove:")
         config = zenoh.Config()
         config.insert_json5("mode", '"peer"')
@@ -165,7 +211,7 @@ def latency(seconds: float) -> None:
         config.insert_json5("listen/endpoints", "[]")
         config.insert_json5("scouting/multicast/enabled", "false")
         session = zenoh.open(config)
-        key = topic_key(0, "/joint_states", types.message_type(types.JOINT_STATE))
+        key = topic_key(ros_domain or 0, "/joint_states", types.message_type(types.JOINT_STATE))
         subscriber = session.declare_subscriber(
             key, lambda s: zenoh_ns.append(time.time_ns() - _stamp_ns(s.payload.to_bytes()))
         )
@@ -189,28 +235,70 @@ def latency(seconds: float) -> None:
         reader = threading.Thread(target=read_fox, daemon=True)
         reader.start()
         _wait_line(bridge, b"connected")
-        time.sleep(1.0)  # warm-up, not counted
+        if ros_domain is not None:  # its own process, matched before the counted window
+            listener = bridge_rclpy.start_listener(
+                ros_domain, WARM_UP_S + seconds + LISTENER_SLACK_S, rclpy_out
+            )
+        time.sleep(WARM_UP_S)  # warm-up, not counted
         zenoh_ns.clear()
         fox_ns.clear()
+        from_ns = time.time_ns()
         time.sleep(seconds)
+        to_ns = time.time_ns()
         counted_z, counted_f = list(zenoh_ns), list(fox_ns)
         fox_stop.set()
         subscriber.undeclare()
         session.close()
         reader.join(timeout=2)
         fox.close()
+        if listener is not None:
+            bridge_rclpy.stop(listener)
+            listener = None
+            rclpy_ns = bridge_rclpy.listener_latencies(rclpy_out, from_ns, to_ns)
     finally:
+        if listener is not None:
+            bridge_rclpy.stop(listener)
         sender.close()
         _stop(bridge)
+        out_dir.cleanup()
     print(f"## 1. latency: state message -> ROS 2 subscriber, {RATE_HZ:g} Hz, {seconds:g} s")
+    if with_rclpy:
+        print(f"# rclpy: an rclpy subscriber in a process of its own, on {middleware}")
+    else:
+        print("# rclpy: not measured (rclpy does not import: the ros2 extra is not installed)")
     print(f"{'to':<22} {'msg/s':>7} {'p50 ms':>8} {'p99 ms':>8} {'max ms':>8}")
     print(_stats("zenoh /joint_states", counted_z, seconds))
+    if with_rclpy:
+        print(_stats("rclpy /joint_states", rclpy_ns, seconds))
     print(_stats("Foxglove /joint_states", counted_f, seconds))
-    for name, values in (("zenoh", counted_z), ("Foxglove", counted_f)):
-        if values:
-            p99 = float(np.percentile(np.array(values) / 1e6, 99))
-            verdict = "reached" if p99 <= TARGET_P99_MS else "NOT reached"
-            print(f"target p99 <= {TARGET_P99_MS:g} ms to {name}: {verdict} ({p99:.2f} ms)")
+    rows = [("zenoh", counted_z), ("rclpy", rclpy_ns), ("Foxglove", counted_f)]
+    _verdicts(rows, TARGET_P99_MS)
+    print(f"# {_load()}")
+
+
+def trajectories(count: int, with_rclpy: bool) -> None:
+    transports = ("rclpy", "zenoh") if with_rclpy else ("zenoh",)
+    results = {t: bridge_rclpy.trajectory_latency(count, TRAJECTORY_POINTS, t) for t in transports}
+    period_ms = 1e3 * next(iter(results.values()))[2]
+    print(
+        f"## 4. JointTrajectory point due -> its packet at a TCP client of teleop-server, "
+        f"{count} trajectories of {TRAJECTORY_POINTS} points "
+        f"{bridge_rclpy.POINT_GAP_S * 1e3:g} ms apart, server period {period_ms:.1f} ms"
+    )
+    if not with_rclpy:
+        print("# rclpy: not measured (rclpy does not import: the ros2 extra is not installed)")
+    print(f"{'through':<22} {'packets':>9} {'p50 ms':>8} {'p99 ms':>8} {'max ms':>8}")
+    rows = []
+    for transport, (latencies, expected, _) in results.items():
+        name = f"{transport} trajectory"
+        rows.append((name, latencies))
+        if not latencies:
+            print(f"{name:<22} no packets (of {expected})")
+            continue
+        p50, p99, most = bridge_rclpy.percentiles_ms(latencies)
+        packets = f"{len(latencies)}/{expected}"
+        print(f"{name:<22} {packets:>9} {p50:8.2f} {p99:8.2f} {most:8.2f}")
+    _verdicts(rows, period_ms)
     print(f"# {_load()}")
 
 
@@ -382,6 +470,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--rounds", type=int, default=None, help="state step rounds (3)")
     parser.add_argument("--block-s", type=float, default=None, help="state step block (4)")
     parser.add_argument("--skip-step", action="store_true", help="no state step measurement")
+    parser.add_argument("--trajectories", type=int, default=None,
+                        help="JointTrajectory messages per transport (20)")  # fmt: skip
     parser.add_argument("--no-realtime", dest="realtime", action="store_false",
                         help="no SCHED_FIFO for the loop")  # fmt: skip
     parser.add_argument("--fanout-counter", default=None, help=argparse.SUPPRESS)
@@ -389,13 +479,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     seconds = args.seconds or (5.0 if args.quick else 20.0)
     if args.fanout_counter:
         return fanout_counter(args.fanout_counter, seconds, SUBSCRIBERS)
+    with_rclpy = rclpy_available()
     print(f"# bench_bridge: {_load()}")
-    latency(seconds)
+    latency(seconds, with_rclpy)
     if not args.skip_step:
         step_cost(
             args.rounds or (1 if args.quick else 3), args.block_s or (2.0 if args.quick else 4.0)
         )
     fanout(seconds)
+    trajectories(args.trajectories or (5 if args.quick else 20), with_rclpy)
     return 0
 
 
