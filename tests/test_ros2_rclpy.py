@@ -434,3 +434,35 @@ def test_zenoh_flags_with_ros_rclpy_are_a_usage_error(capsys: pytest.CaptureFixt
     args = ["--source", f"ros2:{COMMANDS}", "--ros", "rclpy", "--zenoh-listen", "tcp/x:1"]
     assert server_main(args) == 2
     assert "need --ros zenoh" in _one_line_error(capsys)
+
+
+def test_with_sros2_enforced_no_node_starts_unsecured(
+    processes: ProcessGroup, tmp_path: Path
+) -> None:
+    """SROS2 passes through to rcl: with ``ROS_SECURITY_ENABLE=true`` and ``Enforce``, a
+    middleware that cannot secure the node refuses to create it, and the command exits 2 with
+    the reason rather than run in the open. The ``ros2`` extra's Fast DDS is built without the
+    security plugins (so any keystore is refused: docs/ros2.md); one that has them refuses this
+    keystore's enclave, which holds no certificates."""
+    (tmp_path / "keystore" / "enclaves" / "teleop").mkdir(parents=True)
+    env = {
+        **os.environ,
+        "ROS_SECURITY_ENABLE": "true",
+        "ROS_SECURITY_STRATEGY": "Enforce",
+        "ROS_SECURITY_KEYSTORE": str(tmp_path / "keystore"),
+        "ROS_SECURITY_ENCLAVE_OVERRIDE": "/teleop",
+    }
+    ros_domain = domain()
+    for command in (
+        ("teleop-bridge", "--client", "127.0.0.1:1", "--ros", "rclpy", "--no-foxglove",
+         "--ros-domain-id", str(ros_domain)),
+        ("teleop-server", "--source", f"ros2:{COMMANDS}", "--ros", "rclpy", "--port", "0",
+         "--ros-domain-id", str(ros_domain)),
+    ):  # fmt: skip
+        process = processes.start(*command, env=env)
+        _, err = process.communicate(timeout=60)
+        assert process.returncode == 2, err
+        error = [line for line in err.decode().splitlines() if ": error: " in line]
+        assert len(error) == 1, err
+        assert "cannot create the ROS 2 node" in error[0]
+        assert "ROS_SECURITY_ENABLE=true" in error[0] and "Traceback" not in err.decode()
