@@ -8,7 +8,8 @@ and a JointTrajectory's points from ROS 2 to the server's packets.
    subscriber (a process of its own, on the default middleware: `bridge_rclpy`), all in the same
    run. Latency = arrival on the wall clock - the message's stamp (the send time mapped to the
    wall clock exactly, same machine): p50, p99, max, and the rates. Target: p99 <= 5 ms at
-   100 Hz.
+   100 Hz. ``--rclpy-alone`` adds the same with the bridge through rclpy alone, the rclpy
+   subscriber its only reader (1b).
 2. The LPC's state step: the client's loop built here (as ``bench_state_stream.py`` does, real
    link, Ruckig, pybullet at 2 ms) with the state stream off, with one plain observer, and with
    the bridge as its observer; blocks interleaved. The state part's p99 and the tick's p99: the
@@ -20,9 +21,11 @@ and a JointTrajectory's points from ROS 2 to the server's packets.
    packet's arrival at a TCP client here minus the point's due time (header stamp +
    time_from_start): an upper bound of "due -> sent". Target: p99 <= one server period.
 
-Without rclpy (no ``ros2`` extra, no sourced ROS 2) the rclpy parts are left out, said so.
+Without rclpy (no ``ros2`` extra, no sourced ROS 2), or with ``--no-rclpy`` (the bridge on zenoh
+alone), the rclpy parts are left out, said so.
 
     python benchmarks/bench_bridge.py [--quick] [--seconds S] [--skip-step] [--trajectories N]
+                                      [--no-rclpy] [--rclpy-alone]
 
 The load average is printed beside the figures. Figures are printed, never asserted.
 """
@@ -264,8 +267,6 @@ def latency(seconds: float, with_rclpy: bool) -> None:
     print(f"## 1. latency: state message -> ROS 2 subscriber, {RATE_HZ:g} Hz, {seconds:g} s")
     if with_rclpy:
         print(f"# rclpy: an rclpy subscriber in a process of its own, on {middleware}")
-    else:
-        print("# rclpy: not measured (rclpy does not import: the ros2 extra is not installed)")
     print(f"{'to':<22} {'msg/s':>7} {'p50 ms':>8} {'p99 ms':>8} {'max ms':>8}")
     print(_stats("zenoh /joint_states", counted_z, seconds))
     if with_rclpy:
@@ -273,6 +274,47 @@ def latency(seconds: float, with_rclpy: bool) -> None:
     print(_stats("Foxglove /joint_states", counted_f, seconds))
     rows = [("zenoh", counted_z), ("rclpy", rclpy_ns), ("Foxglove", counted_f)]
     _verdicts(rows, TARGET_P99_MS)
+    print(f"# {_load()}")
+
+
+def rclpy_alone(seconds: float) -> None:
+    """Part 1 with the bridge through rclpy alone (``--ros rclpy --no-foxglove``) and the rclpy
+    subscriber its only reader: what a user on the default middleware alone sees."""
+    import tempfile
+
+    sender = StateSender(RATE_HZ)
+    ros_domain = bridge_rclpy.domain(2)
+    bridge = subprocess.Popen(
+        [sys.executable, "-m", "ros2_bridge", "--client", f"127.0.0.1:{sender.port}",
+         "--ros", "rclpy", "--ros-domain-id", str(ros_domain), "--no-foxglove"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True,
+    )  # fmt: skip
+    listener = None
+    rclpy_ns: list[int] = []
+    with tempfile.TemporaryDirectory() as out_dir:
+        rclpy_out = Path(out_dir) / "rclpy.jsonl"
+        try:
+            _wait_line(bridge, b"connected")
+            listener = bridge_rclpy.start_listener(
+                ros_domain, WARM_UP_S + seconds + LISTENER_SLACK_S, rclpy_out
+            )
+            time.sleep(WARM_UP_S)
+            from_ns = time.time_ns()
+            time.sleep(seconds)
+            to_ns = time.time_ns()
+            bridge_rclpy.stop(listener)
+            listener = None
+            rclpy_ns = bridge_rclpy.listener_latencies(rclpy_out, from_ns, to_ns)
+        finally:
+            if listener is not None:
+                bridge_rclpy.stop(listener)
+            sender.close()
+            _stop(bridge)
+    print(f"## 1b. latency, the bridge through rclpy alone (no zenoh, no Foxglove), "
+          f"{RATE_HZ:g} Hz, {seconds:g} s")  # fmt: skip
+    print(f"{'to':<22} {'msg/s':>7} {'p50 ms':>8} {'p99 ms':>8} {'max ms':>8}")
+    print(_stats("rclpy /joint_states", rclpy_ns, seconds))
+    _verdicts([("rclpy alone", rclpy_ns)], TARGET_P99_MS)
     print(f"# {_load()}")
 
 
@@ -285,8 +327,6 @@ def trajectories(count: int, with_rclpy: bool) -> None:
         f"{count} trajectories of {TRAJECTORY_POINTS} points "
         f"{bridge_rclpy.POINT_GAP_S * 1e3:g} ms apart, server period {period_ms:.1f} ms"
     )
-    if not with_rclpy:
-        print("# rclpy: not measured (rclpy does not import: the ros2 extra is not installed)")
     print(f"{'through':<22} {'packets':>9} {'p50 ms':>8} {'p99 ms':>8} {'max ms':>8}")
     rows = []
     for transport, (latencies, expected, _) in results.items():
@@ -470,6 +510,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--rounds", type=int, default=None, help="state step rounds (3)")
     parser.add_argument("--block-s", type=float, default=None, help="state step block (4)")
     parser.add_argument("--skip-step", action="store_true", help="no state step measurement")
+    parser.add_argument("--no-rclpy", dest="rclpy", action="store_false",
+                        help="leave rclpy out: the bridge on zenoh alone")  # fmt: skip
+    parser.add_argument("--rclpy-alone", action="store_true",
+                        help="also part 1 with the bridge through rclpy alone")  # fmt: skip
     parser.add_argument("--trajectories", type=int, default=None,
                         help="JointTrajectory messages per transport (20)")  # fmt: skip
     parser.add_argument("--no-realtime", dest="realtime", action="store_false",
@@ -479,9 +523,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     seconds = args.seconds or (5.0 if args.quick else 20.0)
     if args.fanout_counter:
         return fanout_counter(args.fanout_counter, seconds, SUBSCRIBERS)
-    with_rclpy = rclpy_available()
+    with_rclpy = args.rclpy and rclpy_available()
+    if not with_rclpy:
+        why = "--no-rclpy" if not args.rclpy else "rclpy does not import: no ros2 extra"
+        print(f"# rclpy: left out ({why})")
     print(f"# bench_bridge: {_load()}")
     latency(seconds, with_rclpy)
+    if with_rclpy and args.rclpy_alone:
+        rclpy_alone(seconds)
     if not args.skip_step:
         step_cost(
             args.rounds or (1 if args.quick else 3), args.block_s or (2.0 if args.quick else 4.0)
