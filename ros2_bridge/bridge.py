@@ -33,6 +33,7 @@ from ros2_bridge.topics import (
     TOPICS,
     StateTopics,
     TopicSpec,
+    heading_name,
 )
 from ros2_wire.errors import MessageUnavailable
 from ros2_wire.rclpy_node import RclpyNode, RclpyPublisher
@@ -208,6 +209,7 @@ class Bridge:
         next_diagnostics = time.monotonic() + period_s
         link = _LinkReporter(self.config.client, self._say)
         skeleton_seq: int | None = None
+        heading: str | None = None
         while not stop.is_set() and (deadline is None or time.monotonic() < deadline):
             stop.wait(POLL_S)
             link.report(self.state_feed.stats())
@@ -219,11 +221,15 @@ class Bridge:
             if now >= next_diagnostics:
                 next_diagnostics += period_s * max(1, int((now - next_diagnostics) / period_s) + 1)
                 if latest is not None:
-                    cdr = self.topics.diagnostics(latest)
+                    cdr = self.topics.diagnostics(latest, heading)
                     self._publish(DIAGNOSTICS, cdr, self.topics.clock.wall_ns(latest.release_ns))
                     self.stats.diagnostics += 1
             if self.frames is not None:
                 skeleton_seq = self._skeleton(skeleton_seq)
+                said = heading_name(self.frames.mirror)
+                if said is not None and said != heading:
+                    heading = said
+                    self._say(f"the robot follows the operator: {heading} (the frame log)")
 
     def _skeleton(self, published_seq: int | None) -> int | None:
         """Every frame the log has shown since the last one published, in order."""

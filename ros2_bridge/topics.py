@@ -93,10 +93,18 @@ def _stamp(ns: int) -> dict[str, int]:
     return {"sec": ns // 1_000_000_000, "nanosec": ns % 1_000_000_000}
 
 
+def heading_name(mirror: bool | None) -> str | None:
+    """How the robot follows the operator, as the frame log says (None: not known yet)."""
+    if mirror is None:
+        return None
+    return "mirror" if mirror else "same heading"
+
+
 def diagnostic_array(
-    ns: int, state: StateMessage, *, robot: RobotKit, client: str
+    ns: int, state: StateMessage, *, robot: RobotKit, client: str, heading: str | None = None
 ) -> dict[str, Any]:
-    """One DiagnosticStatus of the LPC: level from the link and the fault, the state as values."""
+    """One DiagnosticStatus of the LPC: level from the link and the fault, the state as values
+    (and `heading`, how the robot follows the operator, when the frame log has said it)."""
     if state.faulted:
         level, message = DIAGNOSTIC_ERROR, "faulted: stopped and holding, needs a reset"
     elif not state.link_up:
@@ -116,6 +124,8 @@ def diagnostic_array(
         "applied_seq": str(state.seq),
         "state_stream": client,
     }
+    if heading is not None:
+        values["heading"] = heading
     return {
         "header": {"stamp": _stamp(ns), "frame_id": ""},
         "status": [
@@ -168,9 +178,9 @@ class StateTopics:
         self._world.set_body(self._body.at(state))
         yield TF, self._types[types.TF_MESSAGE].encode(tf_message(ns, self._world)), ns
 
-    def diagnostics(self, state: StateMessage) -> bytes:
+    def diagnostics(self, state: StateMessage, heading: str | None = None) -> bytes:
         ns = self.clock.wall_ns(state.release_ns)
-        message = diagnostic_array(ns, state, robot=self.robot, client=self.client)
+        message = diagnostic_array(ns, state, robot=self.robot, client=self.client, heading=heading)
         return self._types[types.DIAGNOSTIC_ARRAY].encode(message)
 
     def skeleton(self, ns: int, points: Mapping[str, Sequence[float]], arm: str) -> bytes:

@@ -120,6 +120,25 @@ def test_the_nao_s_walk_and_its_missing_modality_are_bridged() -> None:
     assert root.transform.translation.z > 0.3  # standing: the posture commanded, reached
     values = {v.key: v.value for v in diagnostics.status[0].values}
     assert values["modality"] == "NONE"
+    assert "heading" not in values  # no frame log: not known
+
+
+@pytest.mark.parametrize(("mirror", "said"), [(False, "same heading"), (True, "mirror")])
+def test_the_diagnostics_say_how_the_robot_follows(mirror: bool, said: str) -> None:
+    """With a frame log, /diagnostics carries the heading the frames were retargeted with."""
+    from protocol.state import decode_state
+    from ros2_bridge.robots import robot_kit
+    from ros2_bridge.topics import StateTopics, heading_name
+    from ros2_wire import types
+
+    topics = StateTopics(robot_kit("comau"), client="127.0.0.1:1")
+    try:
+        cdr = topics.diagnostics(decode_state(state(0)), heading_name(mirror))
+    finally:
+        topics.close()
+    values = {v.key: v.value for v in types.decode(types.DIAGNOSTIC_ARRAY, cdr).status[0].values}
+    assert values["heading"] == said
+    assert heading_name(None) is None
 
 
 def test_an_unreachable_zenoh_endpoint_is_an_error_at_start_exit_2(

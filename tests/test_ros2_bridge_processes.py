@@ -171,6 +171,7 @@ def test_a_ros2_observer_and_foxglove_see_the_client_state_as_in_its_csv(
     assert values["modality"] == json.loads(report.read_text())["modality"]
     assert values["link"] in ("up", "down") and values["faulted"] == "false"
     assert int(values["deadline_misses"]) <= json.loads(report.read_text())["deadline_misses"]
+    assert values["heading"] == "same heading"  # from the frame log (--frames)
 
     # --- with --server and --frames: the server's packets, the operator's skeleton ----------
     packets = [r["message"] for r in by_topic["/teleop/packet"]]
