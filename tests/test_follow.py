@@ -140,29 +140,37 @@ def test_arm_forward_at_shoulder_height_points_the_forearm_forward(arm: str) -> 
     assert forearm_axis(q)[0] > 0.9
 
 
-def test_arm_raised_45_degrees_forwards_points_the_forearm_45_degrees_up() -> None:
-    q = q_of(pose(left_hand=(0.4, 0.0, 0.4)))
+@pytest.mark.parametrize("arm", ["left", "right"])
+def test_arm_raised_45_degrees_forwards_points_the_forearm_45_degrees_up(arm: str) -> None:
+    q = q_of(pose(**{f"{arm}_hand": (0.4, 0.0, 0.4)}), arm=arm)
     assert elevation_deg(forearm_axis(q)) == pytest.approx(45.0)
 
 
+@pytest.mark.parametrize("arm", ["left", "right"])
 @pytest.mark.parametrize(("mirror", "sign"), [(False, 1.0), (True, -1.0)])
 def test_arm_to_the_operators_left_points_the_forearm_left_or_mirrored_right(
-    mirror: bool, sign: float
+    arm: str, mirror: bool, sign: float
 ) -> None:
-    q = q_of(pose(left_hand=(0.0, 0.7, 0.0)), mirror=mirror)
+    """The right arm reaches across the body to the operator's left: the same forearm."""
+    q = q_of(pose(**{f"{arm}_hand": (0.0, 0.7, 0.0)}), arm=arm, mirror=mirror)
     assert forearm_axis(q) == pytest.approx((0.0, sign, 0.0), abs=1e-12)
 
 
-def test_arm_hanging_points_the_forearm_down_inside_joint_3s_limit() -> None:
+@pytest.mark.parametrize("arm", ["left", "right"])
+def test_arm_hanging_points_the_forearm_down_inside_joint_3s_limit(arm: str) -> None:
     """The hand 0.6 m under the shoulder (0.2 m beside the neck): the forearm 71.6° down, joint 3
     at -161.6°, inside its -170° limit."""
-    q = q_of(pose(left_hand=(0.0, 0.2, -0.6)))
+    side = 0.2 if arm == "left" else -0.2
+    q = q_of(pose(**{f"{arm}_hand": (0.0, side, -0.6)}), arm=arm)
     assert elevation_deg(forearm_axis(q)) == pytest.approx(-math.degrees(math.atan(3.0)))
     assert -170.0 < math.degrees(q[2]) < 0.0
 
 
-def test_a_hand_bent_up_at_the_wrist_points_the_flange_up() -> None:
-    q = q_of(arm_frame(np.array([0.6, 0.2, 0.0]), np.array([0.0, 0.0, 1.0])))
+@pytest.mark.parametrize("arm", ["left", "right"])
+def test_a_hand_bent_up_at_the_wrist_points_the_flange_up(arm: str) -> None:
+    side = 0.2 if arm == "left" else -0.2
+    v, h = np.array([0.6, side, 0.0]), np.array([0.0, 0.0, 1.0])
+    q = q_of(arm_frame(v, h, arm), arm=arm)
     assert flange_z(q) == pytest.approx((0.0, 0.0, 1.0), abs=1e-9)
 
 
