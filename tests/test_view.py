@@ -4,6 +4,8 @@ clearly on a busy port or a bad address."""
 
 from __future__ import annotations
 
+import os
+import select
 import socket
 import subprocess
 import time
@@ -86,7 +88,27 @@ def start_view(
         stderr=subprocess.DEVNULL,
     )
     _wait_listening(view_port)
+    _wait_ready(view)
     return view
+
+
+def _wait_ready(view: subprocess.Popen[bytes]) -> None:
+    """Until the view says its page is served, which it does once the scene is built (the port
+    listens before: a browser that loads the page then sees the scene arrive a moment later,
+    which a headless screenshot's virtual clock does not wait for)."""
+    assert view.stdout is not None
+    fd, seen = view.stdout.fileno(), b""
+    deadline = time.monotonic() + START_TIMEOUT_S
+    while time.monotonic() < deadline:
+        ready, _, _ = select.select([fd], [], [], 0.1)
+        if ready:
+            chunk = os.read(fd, 65536)  # unbuffered: what is not read stays in the pipe
+            if not chunk:
+                break
+            seen += chunk
+            if b"teleop-view: http" in seen:
+                return
+    raise AssertionError(f"teleop-view did not say it serves the page: {seen[-500:]!r}")
 
 
 @pytest.mark.slow
