@@ -22,13 +22,12 @@ knows no robot. The composition root (`lpc.assembly`) builds it for every robot.
 
 from __future__ import annotations
 
-import struct
-from collections.abc import Callable, Iterable
+from collections.abc import Iterable
 
 import numpy as np
 
 from lpc.components import FloatArray, Interpolator, TargetStage
-from protocol import Mode, Packet, PacketStream, pack
+from protocol import Mode, Packet, PacketStream, pack, write_seq
 
 __all__ = ["RAMP_SPAN_RAD", "RAMP_STEP_RAD", "DryTick"]
 
@@ -36,9 +35,9 @@ RAMP_STEP_RAD = 0.0005
 """How far the shadow target moves a pass (0.25 rad/s at 2 ms: a hand's pace)."""
 RAMP_SPAN_RAD = 0.01
 """The shadow target ramps between the home pose and this much beyond it, every joint."""
-# The seq of a shadow packet, written into its bytes (the packets are packed once, at start:
-# building and encoding a Packet each pass cost 24,000 instructions, 14 % of the pass).
-_PACK_SEQ: Callable[..., None] = struct.Struct("<Q").pack_into
+# The seq of a shadow packet is written into its bytes (`protocol.write_seq`: the packets are
+# packed once, at start; building and encoding a Packet each pass cost 24,000 instructions, 14 %
+# of the pass).
 
 
 class DryTick:
@@ -90,7 +89,7 @@ class DryTick:
         index = k % len(targets)
         target = targets[index]
         data = self._packets[index]
-        _PACK_SEQ(data, 0, k)
+        write_seq(data, k)
         stream = self._stream
         stream.feed(data)
         if stream.take() is not None:

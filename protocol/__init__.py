@@ -5,7 +5,7 @@ so both processes share it and it is tested byte by byte without a network.
 
 - ``packet``: the layout (``PACKET_STRUCT``, ``PACKET_SIZE``, ``VALUE_COUNT``), the ``Mode`` enum
   (every robot's mode bytes; ``COMAU_MODES``, ``NAO_MODES``), the ``Packet`` value, ``encode``,
-  ``decode`` and the unvalidated ``pack``.
+  ``decode``, the unvalidated ``pack`` and ``write_seq`` (a packed packet's seq rewritten).
 - ``layouts``: what each mode's six values mean (``j`` joints, ``i`` pose, ``a`` NAO's arms, ``w``
   NAO's walk: ``WalkCommand``), for the sender and the receiver alike.
 - ``stream``: ``PacketStream``, the receiving end: reassembly in a bounded buffer, validation
@@ -72,6 +72,7 @@ from protocol.packet import (
     encode,
     mode_names,
     pack,
+    write_seq,
 )
 from protocol.stream import SCALAR_BATCH_MAX, PacketStream
 
@@ -115,4 +116,5 @@ __all__ = [
     "mode_names",
     "pack",
     "valid_mask",
+    "write_seq",
 ]

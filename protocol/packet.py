@@ -190,6 +190,15 @@ def pack(seq: int, values: Sequence[float], mode: Mode | bytes) -> bytes:
     return _pack(seq, *values, _mode_byte_of(mode, mode))
 
 
+_SEQ_INTO = struct.Struct("<Q").pack_into  # the seq field: the first 8 bytes of a packet
+
+
+def write_seq(packet: bytearray | memoryview, seq: int) -> None:
+    """Overwrite the seq field of packed packet bytes in place (unvalidated, like `pack`): a
+    sender that packs its packets once and resends them with new sequence numbers."""
+    _SEQ_INTO(packet, 0, seq)
+
+
 class _WirePacket(Packet):
     """A Packet that ``decode`` fills with fields it has just validated: no second pass."""
 

@@ -23,6 +23,7 @@ from protocol import (
     ProtocolError,
     decode,
     encode,
+    write_seq,
 )
 from tests.test_protocol_codec import CPacket, needs_little_endian
 
@@ -78,6 +79,18 @@ def test_every_valid_packet_round_trips_bit_for_bit(packet: Packet) -> None:
     assert decoded == packet
     assert [bits(v) for v in decoded.values] == [bits(v) for v in packet.values]
     assert encode(decoded) == wire
+
+
+@relaxed
+@given(packets, st.integers(min_value=0, max_value=SEQ_MAX))
+def test_write_seq_rewrites_only_the_seq_of_packed_bytes(packet: Packet, seq: int) -> None:
+    wire = bytearray(encode(packet))
+    write_seq(wire, seq)
+    rewritten = decode(bytes(wire))
+    assert rewritten.seq == seq
+    assert [bits(v) for v in rewritten.values] == [bits(v) for v in packet.values]
+    assert rewritten.mode == packet.mode
+    assert bytes(wire[8:]) == encode(packet)[8:]
 
 
 @relaxed
