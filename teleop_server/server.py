@@ -293,8 +293,6 @@ class TeleopServer:
             return
         realtime = self.config.pace == "realtime"
         packets_of = self._pipeline.packets
-        send_log = self._send_log
-        frame_log = self._frame_log
         clock = time.monotonic_ns
         source = self._source
         start_ns = clock()
@@ -315,21 +313,7 @@ class TeleopServer:
                     else:
                         await asyncio.sleep(0)  # let the transports and the listener run
                     frame_ns = clock()
-                    packets = packets_of(frame)
-                    if not packets:
-                        self._without_values += 1
-                        continue
-                    for mode, values in packets:
-                        self._packets += 1
-                        data = pack(self._packets, values, mode)
-                        for client in self._fanout:
-                            client.offer(data)
-                        if send_log is not None or frame_log is not None:
-                            sent_ns = clock()
-                            if send_log is not None:
-                                send_log.record(self._packets, frame_ns, sent_ns)
-                            if frame_log is not None:
-                                frame_log.record(self._packets, frame, sent_ns)
+                    self._send(packets_of(frame), frame, frame_ns)
             if not self.config.loop_source or self._reopen is None or first_t is None:
                 return
             if not getattr(source, "replayable", True):  # a camera that ended
@@ -342,29 +326,43 @@ class TeleopServer:
         """A live source (ROS 2): each item as it arrives, a frame through the pipeline, a
         packet (a ROS 2 joint command) as it is."""
         queue = source.start(asyncio.get_running_loop())
-        send_log = self._send_log
         clock = time.monotonic_ns
         try:
             while True:
                 item = await queue.get()
                 frame_ns = clock()
-                frame = None if isinstance(item, tuple) else item
-                packets = (item,) if isinstance(item, tuple) else self._pipeline.packets(item)
-                if not packets:
-                    self._without_values += 1
-                    continue
-                for mode, values in packets:
-                    self._packets += 1
-                    data = pack(self._packets, values, mode)
-                    for client in self._fanout:
-                        client.offer(data)
-                    if send_log is not None:
-                        send_log.record(self._packets, frame_ns, clock())
-                    if self._frame_log is not None and frame is not None:
-                        self._frame_log.record(self._packets, frame)
+                if isinstance(item, tuple):  # a ROS 2 joint command: a packet as it is
+                    self._send((item,), None, frame_ns)
+                else:
+                    self._send(self._pipeline.packets(item), item, frame_ns)
         finally:
             logger.info("%s: %s", source.name, source.summary())
             source.close()
+
+    def _send(
+        self,
+        packets: Sequence[tuple[Mode, tuple[float, ...]]],
+        frame: SkeletonFrame | None,
+        frame_ns: int,
+    ) -> None:
+        """The one send step of every source: each packet numbered, packed, offered to every
+        client, and logged (the send log's frame and send times; the frame log's skeleton,
+        when there is one, with the same send time)."""
+        if not packets:
+            self._without_values += 1
+            return
+        send_log, frame_log = self._send_log, self._frame_log
+        for mode, values in packets:
+            self._packets += 1
+            data = pack(self._packets, values, mode)
+            for client in self._fanout:
+                client.offer(data)
+            if send_log is not None or frame_log is not None:
+                sent_ns = time.monotonic_ns()
+                if send_log is not None:
+                    send_log.record(self._packets, frame_ns, sent_ns)
+                if frame_log is not None and frame is not None:
+                    frame_log.record(self._packets, frame, sent_ns)
 
     async def _sleep_until(self, deadline_ns: int) -> None:
         """Wait for an absolute monotonic deadline; records how late the wake-up was."""
