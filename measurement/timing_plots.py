@@ -79,11 +79,9 @@ def plot_wake_histogram(
     """Wake-up latency histogram, log counts (like cyclictest ``-h``), with the period marked;
     given the ticks' times and execution times, beside it the latency over time with the
     deadline misses marked, so that one sees when the outliers came."""
-    timeline = t_s is not None and exec_us is not None
-    figure = Figure(figsize=(15 if timeline else 9, 5))
-    if timeline:
+    figure = Figure(figsize=(15 if t_s is not None and exec_us is not None else 9, 5))
+    if t_s is not None and exec_us is not None:
         over_time, ax = figure.subplots(1, 2, width_ratios=(3, 2))
-        assert t_s is not None and exec_us is not None
         missed = deadline_misses(wake_us, exec_us, period_us)
         over_time.plot(t_s, np.maximum(wake_us, 0.1), ".", ms=1.5, color="C0", label="tick")
         over_time.plot(
@@ -166,11 +164,9 @@ def plot_latency_histogram(
     period for the next one, so the latency falls with slope −1 across the period (a sawtooth),
     and the histogram's clusters are the phases the frames fell at (the frame rate against the
     client's tick rate)."""
-    explained = phase_us is not None and period_us is not None
-    figure = Figure(figsize=(15 if explained else 9, 5))
-    if explained:
+    figure = Figure(figsize=(15 if phase_us is not None and period_us is not None else 9, 5))
+    if phase_us is not None and period_us is not None:
         ax, phase_ax = figure.subplots(1, 2)
-        assert phase_us is not None and period_us is not None
         phase_ax.plot(phase_us, latency_us, ".", ms=3, color="C0", label="packet")
         if len(latency_us):
             # A tick starts at about phase c (release + wake-up); a packet sent at phase x is

@@ -225,22 +225,21 @@ class Bridge:
                     self._publish(DIAGNOSTICS, cdr, self.topics.clock.wall_ns(latest.release_ns))
                     self.stats.diagnostics += 1
             if self.frames is not None:
-                skeleton_seq = self._skeleton(skeleton_seq)
+                skeleton_seq = self._skeleton(self.frames, skeleton_seq)
                 said = heading_name(self.frames.mirror)
                 if said is not None and said != heading:
                     heading = said
                     self._say(f"the robot follows the operator: {heading} (the frame log)")
 
-    def _skeleton(self, published_seq: int | None) -> int | None:
+    def _skeleton(self, frames: FrameLogTail, published_seq: int | None) -> int | None:
         """Every frame the log has shown since the last one published, in order."""
-        assert self.frames is not None
-        newest = self.frames.skeleton()
-        seq = self.frames.newest_seq
+        newest = frames.skeleton()
+        seq = frames.newest_seq
         if newest is None or seq == published_seq:
             return published_seq
         first = seq if published_seq is None else published_seq + 1
         for s in range(max(first, seq - SKELETON_BURST + 1), seq + 1):
-            points = self.frames.skeleton(s)
+            points = frames.skeleton(s)
             if points is not None:
                 ns = time.time_ns()
                 self._publish(SKELETON, self.topics.skeleton(ns, points, self.config.arm), ns)

@@ -224,7 +224,8 @@ class Ros2Source:
 
     def _offer(self, item: Item) -> None:
         queue = self._queue
-        assert queue is not None
+        if queue is None:  # not started: nothing would take the item
+            return
         if queue.full():
             queue.get_nowait()
         queue.put_nowait(item)
