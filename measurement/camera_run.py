@@ -104,7 +104,8 @@ def operator_recording(frame_log: Path, path: Path) -> Path:
     """The frame log's frames as a JSON Lines recording at `path` (one frame per packet, in seq
     order; a looped video's times run on), for the demo's operator reference
     (`measurement.operator_reference`)."""
-    from teleop_server.skeleton import SkeletonError, SkeletonFrame
+    from teleop_server.errors import SkeletonError
+    from teleop_server.skeleton import SkeletonFrame
     from teleop_server.sources import write_jsonl
 
     frames: list[SkeletonFrame] = []

@@ -3,15 +3,21 @@
 Error tree::
 
     TeleopServerError         root
+    ├── SkeletonError         a skeleton frame that cannot be built (also a ValueError)
     ├── SourceError           a skeleton source cannot be read (names the file and line)
     │   └── MediaError        a camera, video or image folder cannot be opened or decoded
     ├── RetargetError         a retargeting configuration that cannot work
-    └── ServerError           the TCP server cannot start or run (port in use, bad host)
+    ├── ServerError           the TCP server cannot start or run (port in use, bad host)
+    └── LogFormatError        a send log or frame log line that is not one (also a ValueError)
 """
 
 
 class TeleopServerError(Exception):
     """Root of every error of teleop_server."""
+
+
+class SkeletonError(TeleopServerError, ValueError):
+    """A skeleton frame that cannot be built: unknown name, wrong shape, non-finite number."""
 
 
 class SourceError(TeleopServerError):
@@ -29,3 +35,8 @@ class RetargetError(TeleopServerError):
 
 class ServerError(TeleopServerError):
     """The TCP server cannot start or keep running."""
+
+
+class LogFormatError(TeleopServerError, ValueError):
+    """A send-log or frame-log line that is not one of the log's records: the message names the
+    file and the line."""

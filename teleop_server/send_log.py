@@ -34,7 +34,7 @@ from pathlib import Path
 from types import TracebackType
 from typing import Any, Generic, TypeVar
 
-from teleop_server.errors import ServerError
+from teleop_server.errors import LogFormatError, ServerError
 from teleop_server.skeleton import CapturedFrame, SkeletonFrame
 
 BATCH_LINES = 512
@@ -201,7 +201,8 @@ def is_mirrored(records: Sequence[dict[str, Any]]) -> bool:
 
 
 def read_frame_log(path: str | Path) -> Sequence[dict[str, Any]]:
-    """The frame log's objects in order; ValueError with the line number for a bad line."""
+    """The frame log's objects in order; LogFormatError (a ValueError) with the line number for
+    a bad line."""
     records = []
     with Path(path).open(encoding="ascii") as lines:
         for number, line in enumerate(lines, 1):
@@ -212,6 +213,6 @@ def read_frame_log(path: str | Path) -> Sequence[dict[str, Any]]:
                 if not isinstance(record.get("joints"), dict):
                     raise ValueError("no joints")
             except ValueError as exc:
-                raise ValueError(f"{path}:{number}: {exc}") from exc
+                raise LogFormatError(f"{path}:{number}: {exc}") from exc
             records.append(record)
     return records

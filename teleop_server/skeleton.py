@@ -14,6 +14,8 @@ from types import MappingProxyType
 import numpy as np
 import numpy.typing as npt
 
+from teleop_server.errors import SkeletonError
+
 Vector3 = npt.NDArray[np.float64]
 """A point or direction, shape (3,), float64."""
 
@@ -47,10 +49,6 @@ CUSTOM_JOINT_NAMES: tuple[str, ...] = (
 JOINT_NAMES: tuple[str, ...] = NITE_JOINT_NAMES + CUSTOM_JOINT_NAMES
 _JOINT_NAME_SET = frozenset(JOINT_NAMES)
 SIDES: tuple[str, ...] = ("left", "right")
-
-
-class SkeletonError(ValueError):
-    """A skeleton frame that cannot be built: unknown name, wrong shape, non-finite number."""
 
 
 def _as_cloud(side: str, value: object) -> npt.NDArray[np.float64]:

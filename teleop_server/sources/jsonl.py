@@ -16,8 +16,8 @@ from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
-from teleop_server.errors import SourceError
-from teleop_server.skeleton import JOINT_NAMES, SIDES, SkeletonError, SkeletonFrame
+from teleop_server.errors import SkeletonError, SourceError
+from teleop_server.skeleton import JOINT_NAMES, SIDES, SkeletonFrame
 
 DEFAULT_DECIMALS = 6
 """Written coordinates are rounded to 1 µm: far below any tracker's noise, and files stay small."""

@@ -281,7 +281,7 @@ class Ros2Source:
         from ros2_wire.errors import MessageTypeError
         from ros2_wire.markers import SKELETON_POINTS_MARKER, camera_point
         from ros2_wire.types import MARKER_ARRAY, decode
-        from teleop_server.skeleton import SkeletonError
+        from teleop_server.errors import SkeletonError
 
         try:
             markers = decode(MARKER_ARRAY, cdr).markers
