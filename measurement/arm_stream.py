@@ -56,23 +56,27 @@ def arm_stream(
 ) -> ArmStream:
     """Every frame of a source through `TargetPipeline` (joints mode, the wrist and filter named,
     the synthetic operator's `seed`), with the operator's reach and hand of each."""
+    from teleop_server.assembly import comau_pipeline, open_frames, synthetic_noise_mm
+    from teleop_server.config import ServerConfig
     from teleop_server.errors import TeleopServerError
     from teleop_server.filter import FilterSettings
-    from teleop_server.pipeline import TargetPipeline
-    from teleop_server.retarget import OperatorArm, RetargetConfig
-    from teleop_server.sources import open_source
+    from teleop_server.retarget import OperatorArm
+    from teleop_server.wrist import WristSettings
 
-    config = RetargetConfig(
+    config = ServerConfig(
+        source=spec,
         mode="joints",
         arm=arm,
         mirror=mirror,
-        wrist=wrist,  # type: ignore[arg-type]
-        wrist_singular_deg=band_deg,
+        wrist=WristSettings(kind=wrist, singular_deg=band_deg),  # type: ignore[arg-type]
+        duration_s=duration_s,
+        noise_mm=synthetic_noise_mm(spec, noise_mm),
+        seed=seed,
     )
     operator = OperatorArm(arm, config.hand_length_m)
     try:
-        source = open_source(spec, duration_s=duration_s, noise_mm=noise_mm, seed=seed)
-        pipeline = TargetPipeline(config, filter=FilterSettings(kind=filter_kind))  # type: ignore[arg-type]
+        source = open_frames(config)
+        pipeline = comau_pipeline(config, filter=FilterSettings(kind=filter_kind))  # type: ignore[arg-type]
         times: list[float] = []
         rows: list[tuple[float, ...]] = []
         reaches: list[tuple[float, float, float]] = []

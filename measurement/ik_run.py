@@ -42,19 +42,21 @@ def operator_targets_mm(
     spec: str, count: int, *, noise_mm: float, ik_offset_mm: tuple[float, float, float]
 ) -> FloatArray:
     """The unfiltered ik targets' x, y, z (mm) of the first `count` valid frames, looped."""
+    from teleop_server.assembly import comau_pipeline, open_frames, synthetic_noise_mm
+    from teleop_server.config import ServerConfig
     from teleop_server.errors import TeleopServerError
     from teleop_server.filter import FilterSettings
-    from teleop_server.pipeline import TargetPipeline
-    from teleop_server.retarget import RetargetConfig
-    from teleop_server.sources import open_source
 
     rows: list[tuple[float, ...]] = []
+    config = ServerConfig(
+        source=spec,
+        mode="ik",
+        ik_offset_mm=ik_offset_mm,
+        noise_mm=synthetic_noise_mm(spec, noise_mm),
+    )
     try:
-        source = open_source(spec, noise_mm=noise_mm)
-        pipeline = TargetPipeline(
-            RetargetConfig(mode="ik", ik_offset_mm=ik_offset_mm),
-            filter=FilterSettings(kind="none"),
-        )
+        source = open_frames(config)
+        pipeline = comau_pipeline(config, filter=FilterSettings(kind="none"))
         while len(rows) < count:
             before = len(rows)
             for frame in source.frames():

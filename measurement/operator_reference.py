@@ -57,21 +57,29 @@ def operator_arm(
 ) -> OperatorRows:
     """The unfiltered joints, reach and hand of the first `count` valid frames of the source,
     looped (the joints with the run's `arm`, `wrist` and `mirror`)."""
+    from teleop_server.assembly import comau_pipeline, open_frames, synthetic_noise_mm
+    from teleop_server.config import ServerConfig
     from teleop_server.errors import TeleopServerError
     from teleop_server.filter import FilterSettings
-    from teleop_server.pipeline import TargetPipeline
-    from teleop_server.retarget import OperatorArm, RetargetConfig
-    from teleop_server.sources import open_source
+    from teleop_server.retarget import OperatorArm
+    from teleop_server.wrist import WristSettings
 
     rows: list[tuple[float, ...]] = []
     reaches: list[tuple[float, float, float]] = []
     hands: list[tuple[float, float, float]] = []
     nan = (math.nan, math.nan, math.nan)
-    config = RetargetConfig(mode="joints", arm=arm, wrist=wrist, mirror=mirror)  # type: ignore[arg-type]
+    config = ServerConfig(
+        source=spec,
+        mode="joints",
+        arm=arm,
+        mirror=mirror,
+        wrist=WristSettings(kind=wrist),  # type: ignore[arg-type]
+        noise_mm=synthetic_noise_mm(spec, noise_mm),
+    )
     operator = OperatorArm(arm, config.hand_length_m)
     try:
-        source = open_source(spec, noise_mm=noise_mm)
-        pipeline = TargetPipeline(config, filter=FilterSettings(kind="none"))
+        source = open_frames(config)
+        pipeline = comau_pipeline(config, filter=FilterSettings(kind="none"))
         while len(rows) < count:
             before = len(rows)
             for frame in source.frames():

@@ -93,24 +93,28 @@ def build_target_stream(
     """The source's frames through the server's pipeline (joints mode, left arm, `filter`: the
     thesis's moving average by default, `wrist` the server's) and without a filter (the
     operator's joints and hand). `noise_mm` is the synthetic operator's sensor noise."""
+    from teleop_server.assembly import comau_pipeline, open_frames, synthetic_noise_mm
+    from teleop_server.config import ServerConfig
     from teleop_server.errors import TeleopServerError
-    from teleop_server.pipeline import TargetPipeline
-    from teleop_server.retarget import OperatorArm, RetargetConfig
-    from teleop_server.sources import SYNTHETIC_SPEC, open_source
+    from teleop_server.retarget import OperatorArm
+    from teleop_server.sources import SYNTHETIC_SPEC
+    from teleop_server.wrist import WristSettings
 
     if spec == SYNTHETIC_SPEC and duration_s is None:
         duration_s = SYNTHETIC_DEFAULT_S
     try:
-        source = open_source(spec, duration_s=duration_s, noise_mm=noise_mm)
-        config = RetargetConfig(
+        config = ServerConfig(
+            source=spec,
             mode="joints",
-            wrist=wrist,  # type: ignore[arg-type]
-            wrist_singular_deg=wrist_singular_deg,
             mirror=mirror,
+            wrist=WristSettings(kind=wrist, singular_deg=wrist_singular_deg),  # type: ignore[arg-type]
+            duration_s=duration_s,
+            noise_mm=synthetic_noise_mm(spec, noise_mm),
         )
+        source = open_frames(config)
         arm = OperatorArm(config.arm, config.hand_length_m)
-        pipeline = TargetPipeline(config, filter=filter or FilterSettings())
-        raw = TargetPipeline(config, filter=FilterSettings(kind="none"))
+        pipeline = comau_pipeline(config, filter=filter or FilterSettings())
+        raw = comau_pipeline(config, filter=FilterSettings(kind="none"))
         times: list[float] = []
         values: list[tuple[float, ...]] = []
         operator: list[tuple[float, ...]] = []

@@ -19,7 +19,6 @@ import logging
 import os
 import sys
 from collections.abc import Callable, Sequence
-from typing import cast
 
 from pydantic import ValidationError
 
@@ -30,8 +29,6 @@ from teleop_cli.parser import ArgumentParser
 from teleop_cli.signals import interrupt_on_signals, signal_name
 from teleop_server.config import ServerConfig
 from teleop_server.errors import MediaError, TeleopServerError
-from teleop_server.send_log import FrameLog, SendLog
-from teleop_server.server import FramePipeline, FrameSource, LiveSource, TeleopServer
 
 PROG = "teleop-server"
 EXIT_OK = 0
@@ -118,38 +115,12 @@ def _set_realtime_priority(priority: int) -> None:
         logger.info("running under SCHED_FIFO priority %d", priority)
 
 
-def _pipeline(config: ServerConfig) -> FramePipeline:
-    """The retargeting pipeline of the robot the stream is for."""
-    if config.robot == "nao":
-        from teleop_server.nao.setup import nao_pipeline
-
-        return nao_pipeline(config)
-    from teleop_server.pipeline import TargetPipeline
-    from teleop_server.retarget import RetargetConfig
-
-    return TargetPipeline(
-        RetargetConfig(
-            mode=config.mode,
-            arm=config.arm,
-            mirror=config.mirror,
-            shoulder_singular_deg=config.shoulder_singular_deg,
-            wrist=config.wrist.kind,
-            wrist_singular_deg=config.wrist.singular_deg,
-            hand_length_m=config.hand_length_m,
-            ik_scale_mm_per_m=config.ik_scale,
-            ik_offset_mm=config.ik_offset_mm,
-            ik_orientation_deg=config.ik_orientation_deg,
-        ),
-        filter=config.filter,
-    )
-
-
 def _run_server(config: ServerConfig) -> int:
     # Imported here so that `--help` and usage errors stay fast and independent of them.
+    from teleop_server.assembly import assemble, build_pipeline, open_source
     from teleop_server.errors import SourceError
     from teleop_server.nao.pipeline import NaoPipeline
-    from teleop_server.sources import open_source
-    from teleop_server.sources.ros2 import Ros2Source, is_ros2_spec
+    from teleop_server.sources.ros2 import is_ros2_spec
 
     factory, loop_name, note = _loop_factory(config.loop)
     _setup_logging(config.log_level)
@@ -158,67 +129,20 @@ def _run_server(config: ServerConfig) -> int:
     if config.rt_priority:
         _set_realtime_priority(config.rt_priority)
     try:
-        pipeline = _pipeline(config)
+        pipeline = build_pipeline(config)
     except (ValidationError, ValueError) as exc:
         raise UsageError(f"cannot retarget with these options: {exc}") from exc
-
-    from teleop_server.sources.pose_source import PoseSettings
-
-    pose = PoseSettings(
-        camera=config.camera, rate_hz=config.rate_hz, realtime=config.pace == "realtime"
-    )
-
-    def reopen() -> FrameSource:
-        return open_source(
-            config.source,
-            rate_hz=config.rate_hz,
-            duration_s=config.duration_s,
-            seed=config.seed,
-            bvh_mapping=config.bvh_mapping,
-            noise_mm=config.noise_mm,
-            pose=pose,
-            calibrate_s=config.camera.calibrate_s,
-        )
-
-    source: FrameSource | LiveSource
-    if is_ros2_spec(config.source):
-        source = Ros2Source(
-            config.source,
-            domain_id=config.ros2.ros_domain_id,
-            transport=config.ros2.ros,
-            discovery_range=None
-            if config.ros2.ros_discovery_range == "system_default"
-            else config.ros2.ros_discovery_range,
-            connect=config.ros2.zenoh_connect,
-            listen=config.ros2.zenoh_listen,
-            config_file=config.ros2.zenoh_config,
-        )
-        try:
-            source.open()  # an unreachable endpoint fails here, at start
-        except SourceError as exc:
+    try:
+        source = open_source(config)
+    except MediaError as exc:  # the flag names an input that cannot be used: a usage error
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except SourceError as exc:
+        if is_ros2_spec(config.source):  # an endpoint that does not answer, at start
             raise UsageError(str(exc)) from exc
-    else:
-        try:
-            source = reopen()
-        except MediaError as exc:  # the flag names an input that cannot be used: a usage error
-            print(f"{PROG}: error: {exc}", file=sys.stderr)
-            return EXIT_USAGE
-    send_log = SendLog(config.send_log) if config.send_log is not None else None
-    frame_log = (
-        FrameLog(config.frame_log, mirror=config.mirror) if config.frame_log is not None else None
-    )
-    server = TeleopServer(
-        config,
-        source=source,
-        pipeline=pipeline,
-        # A camera or video source starts again by itself: no second estimator to load.
-        reopen=(lambda: cast(FrameSource, source))
-        if getattr(source, "blocking", False)
-        else reopen,
-        send_log=send_log,
-        frame_log=frame_log,
-        loop_name=loop_name,
-    )
+        raise
+    parts = assemble(config, loop_name=loop_name, pipeline=pipeline, source=source)
+    server = parts.server
     # A loaded recording is hundreds of thousands of long-lived objects: freeze them out of the
     # collector so that a full collection cannot stall the stream for milliseconds.
     gc.collect()
@@ -235,10 +159,7 @@ def _run_server(config: ServerConfig) -> int:
         finally:
             asyncio.set_event_loop(None)
             loop.close()
-            if send_log is not None:
-                send_log.close()
-            if frame_log is not None:
-                frame_log.close()
+            parts.close()
     return EXIT_OK
 
 

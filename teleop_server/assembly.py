@@ -1,0 +1,202 @@
+"""The ROS-PC's composition root: a `ServerConfig` becomes the source, the robot's retargeting
+pipeline and the server, as `lpc.assemble` builds the LPC from its configuration.
+
+- `retarget_config`: the Comau's retargeting settings of a configuration;
+- `comau_pipeline`: the Comau's, for the measurement tools that read its values frame by frame;
+- `build_pipeline`: the retargeting pipeline of the configuration's robot, chosen from
+  `PIPELINES` by its name (a new robot adds its pipeline there and nothing else here);
+- `open_frames`: the skeleton source of a recording, the synthetic operator or a camera
+  (everything but ROS 2), opened;
+- `assemble`: all of it, with the logs, for `teleop-server`.
+
+The measurement tools build their pipelines and sources through the same functions, so what they
+measure is what the server runs.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, cast
+
+from teleop_server.config import ServerConfig
+from teleop_server.filter import FilterSettings
+from teleop_server.send_log import FrameLog, SendLog
+from teleop_server.server import FramePipeline, FrameSource, LiveSource, TeleopServer
+
+if TYPE_CHECKING:
+    from teleop_server.pipeline import TargetPipeline
+    from teleop_server.retarget import RetargetConfig
+
+__all__ = [
+    "PIPELINES",
+    "Assembly",
+    "assemble",
+    "build_pipeline",
+    "comau_pipeline",
+    "open_frames",
+    "open_source",
+    "retarget_config",
+    "synthetic_noise_mm",
+]
+
+
+def synthetic_noise_mm(spec: str, noise_mm: float) -> float:
+    """`noise_mm` for the synthetic operator, 0 for any other source: the sensor noise a
+    measurement asks for applies to the synthetic operator only, as `--noise-mm` does (the other
+    sources' points are what was recorded)."""
+    from teleop_server.sources import SYNTHETIC_SPEC
+
+    return noise_mm if spec == SYNTHETIC_SPEC else 0.0
+
+
+def retarget_config(config: ServerConfig) -> RetargetConfig:
+    """The Comau's retargeting settings (SPEC 4) of a server configuration."""
+    from teleop_server.retarget import RetargetConfig
+
+    return RetargetConfig(
+        mode=config.mode,
+        arm=config.arm,
+        mirror=config.mirror,
+        shoulder_singular_deg=config.shoulder_singular_deg,
+        wrist=config.wrist.kind,
+        wrist_singular_deg=config.wrist.singular_deg,
+        hand_length_m=config.hand_length_m,
+        ik_scale_mm_per_m=config.ik_scale,
+        ik_offset_mm=config.ik_offset_mm,
+        ik_orientation_deg=config.ik_orientation_deg,
+    )
+
+
+def comau_pipeline(config: ServerConfig, *, filter: FilterSettings | None = None) -> TargetPipeline:
+    """The Comau's pipeline (retargeting, continuous angles, the filter; `filter` replaces the
+    configuration's: a measurement's unfiltered reference)."""
+    from teleop_server.pipeline import TargetPipeline
+
+    return TargetPipeline(retarget_config(config), filter=filter or config.filter)
+
+
+def _nao_pipeline(config: ServerConfig) -> FramePipeline:
+    from teleop_server.nao.setup import nao_pipeline
+
+    return nao_pipeline(config)
+
+
+PIPELINES: Mapping[str, Callable[[ServerConfig], FramePipeline]] = {
+    "comau": comau_pipeline,
+    "nao": _nao_pipeline,
+}
+"""Each robot's retargeting pipeline, by the name `ServerConfig.robot` takes."""
+
+
+def build_pipeline(config: ServerConfig, *, filter: FilterSettings | None = None) -> FramePipeline:
+    """The retargeting pipeline of `config.robot`; `filter` replaces the configuration's filter
+    (a measurement's unfiltered reference). ValueError (pydantic's ValidationError among them)
+    for settings that cannot retarget."""
+    if filter is not None:
+        config = config.model_copy(update={"filter": filter})
+    return PIPELINES[config.robot](config)
+
+
+def open_frames(config: ServerConfig) -> FrameSource:
+    """The configuration's skeleton source (a recording, the synthetic operator, a camera, a
+    video or an image folder), opened. SourceError (MediaError for a camera or video) when it
+    cannot be."""
+    from teleop_server.sources import open_source as open_skeletons
+    from teleop_server.sources.pose_source import PoseSettings
+
+    pose = PoseSettings(
+        camera=config.camera, rate_hz=config.rate_hz, realtime=config.pace == "realtime"
+    )
+    return open_skeletons(
+        config.source,
+        rate_hz=config.rate_hz,
+        duration_s=config.duration_s,
+        seed=config.seed,
+        bvh_mapping=config.bvh_mapping,
+        noise_mm=config.noise_mm,
+        pose=pose,
+        calibrate_s=config.camera.calibrate_s,
+    )
+
+
+def open_source(config: ServerConfig) -> FrameSource | LiveSource:
+    """The configuration's source, opened: a ROS 2 topic (its node or session opened here, so
+    an endpoint that does not answer fails at start) or `open_frames`. SourceError when it
+    cannot be."""
+    from teleop_server.sources.ros2 import Ros2Source, is_ros2_spec
+
+    if not is_ros2_spec(config.source):
+        return open_frames(config)
+    ros2 = config.ros2
+    source = Ros2Source(
+        config.source,
+        domain_id=ros2.ros_domain_id,
+        transport=ros2.ros,
+        discovery_range=None
+        if ros2.ros_discovery_range == "system_default"
+        else ros2.ros_discovery_range,
+        connect=ros2.zenoh_connect,
+        listen=ros2.zenoh_listen,
+        config_file=ros2.zenoh_config,
+    )
+    source.open()
+    return source
+
+
+@dataclass(slots=True)
+class Assembly:
+    """What `teleop-server` runs: the server over its source and pipeline, and the logs it
+    writes (closed by `close`)."""
+
+    source: FrameSource | LiveSource
+    pipeline: FramePipeline
+    server: TeleopServer
+    send_log: SendLog | None
+    frame_log: FrameLog | None
+
+    def close(self) -> None:
+        if self.send_log is not None:
+            self.send_log.close()
+        if self.frame_log is not None:
+            self.frame_log.close()
+
+
+def _reopen(config: ServerConfig, source: FrameSource | LiveSource) -> Callable[[], FrameSource]:
+    """How the server opens its source again for `--loop-source`."""
+    if getattr(source, "blocking", False):
+        # A camera or video source starts again by itself: no second estimator to load.
+        return lambda: cast(FrameSource, source)
+    return lambda: open_frames(config)
+
+
+def assemble(
+    config: ServerConfig,
+    *,
+    loop_name: str = "asyncio",
+    pipeline: FramePipeline | None = None,
+    source: FrameSource | LiveSource | None = None,
+) -> Assembly:
+    """The pipeline (first: a bad retargeting setting fails before a camera opens), the source
+    and the server of `config`; a `pipeline` or `source` given is used as it is (the CLI builds
+    them first, to tell a usage error from a failure). ValueError for settings that cannot
+    retarget, SourceError for a source that cannot be opened. `loop_name` is the event loop the
+    server will run on, for its start line."""
+    if pipeline is None:
+        pipeline = build_pipeline(config)
+    if source is None:
+        source = open_source(config)
+    send_log = SendLog(config.send_log) if config.send_log is not None else None
+    frame_log = (
+        FrameLog(config.frame_log, mirror=config.mirror) if config.frame_log is not None else None
+    )
+    server = TeleopServer(
+        config,
+        source=source,
+        pipeline=pipeline,
+        reopen=_reopen(config, source),
+        send_log=send_log,
+        frame_log=frame_log,
+        loop_name=loop_name,
+    )
+    return Assembly(source, pipeline, server, send_log, frame_log)
