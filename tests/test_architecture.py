@@ -8,6 +8,8 @@
   that measure one part alone;
 - both command lines reach the loop through `lpc.assemble` and `lpc.run` (checked by running
   them);
+- the ROS-PC's server and the Comau's pipeline are built by its root (`teleop_server.assembly`)
+  and nowhere else outside the tests;
 - the tools that show, export, bridge or watch a robot (`visual`, `collision`, `ros2_bridge`,
   `ros2_wire`) import no robot package: they get the robot from its kit's description by name
   (`kits.describe`).
@@ -174,6 +176,28 @@ def test_only_the_composition_root_builds_a_loop_or_its_parts() -> None:
     assert not found, "only lpc/assembly.py builds loops and their parts:\n" + "\n".join(found)
     root_calls = {name for _, name in constructed(ast.parse((REPO_ROOT / ROOT).read_text()))}
     assert set(ROOT_ONLY) <= root_calls  # the root does build every one of them
+
+
+SERVER_ROOT = Path("teleop_server/assembly.py")
+SERVER_ROOT_ONLY = ("TeleopServer", "TargetPipeline")
+"""What only the ROS-PC's composition root constructs outside the tests (the NAO's pipeline is
+built by its own setup, which the root calls)."""
+
+
+def test_only_the_ros_pc_root_builds_the_server_and_the_comau_pipeline() -> None:
+    """`teleop-server`, the measurement tools and the benchmarks get the server and the
+    pipeline from `teleop_server.assembly`, so what is measured is what is served."""
+    found = []
+    for path in python_files(REPO_ROOT):
+        relative = path.relative_to(REPO_ROOT)
+        if relative == SERVER_ROOT or relative.parts[0] == "tests":
+            continue
+        for line, name in constructed(ast.parse(path.read_text(encoding="utf-8"))):
+            if name in SERVER_ROOT_ONLY:
+                found.append(f"{relative}:{line} constructs {name}")
+    assert not found, "only teleop_server/assembly.py builds them:\n" + "\n".join(found)
+    root = {name for _, name in constructed(ast.parse((REPO_ROOT / SERVER_ROOT).read_text()))}
+    assert set(SERVER_ROOT_ONLY) <= root
 
 
 @pytest.mark.parametrize(
