@@ -16,8 +16,10 @@ Every client is the same three steps (`c5g-client`, `nao-client`)::
 from __future__ import annotations
 
 import contextlib
+import errno
 import gc
 import json
+import os
 import signal
 import sys
 import traceback
@@ -133,6 +135,16 @@ def realtime_line(notes: Sequence[str], scheduling: dict[str, object], prog: str
     return f"{prog}: real-time set-up incomplete; not obtained: {missing}; running on {running}"
 
 
+def _last_drop(link: object) -> str:
+    """Why the link's last connection ended, as said to the user: a bare socket error with its
+    errno's name and text (`EHOSTUNREACH: No route to host`), the other reasons as they are."""
+    reason = str(getattr(link, "last_drop", "none"))
+    err = int(getattr(link, "last_errno", 0) or 0)
+    if reason == "socket error" and err:
+        return f"{reason} ({errno.errorcode.get(err, str(err))}: {os.strerror(err)})"
+    return reason
+
+
 def _ending(
     config: LoopClientConfig, loop: ControlLoop, *, run_s: float, crashed: bool
 ) -> RunEnding:
@@ -144,7 +156,7 @@ def _ending(
         connects=int(counters["connects"]),
         connect_failures=int(counters.get("connect_failures", 0)),
         link_up_at_end=bool(loop.link.connected),
-        last_drop=str(getattr(loop.link, "last_drop", "none")),
+        last_drop=_last_drop(loop.link),
         last_loss_t_s=(losses[-1] - t0_ns) / 1e9 if losses else None,
         run_s=run_s,
         faults=tuple(loop.faults),

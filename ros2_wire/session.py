@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import itertools
 import json
+import logging
 import threading
 import time
 from collections.abc import Callable
@@ -42,6 +43,8 @@ from ros2_wire.rmw_zenoh import (
 from ros2_wire.types import MessageType
 
 __all__ = ["RosNode", "RosPublisher", "RosSubscription", "ZenohSettings", "open_node"]
+
+logger = logging.getLogger(__name__)
 
 ROUTER_ENDPOINT = "tcp/localhost:7447"
 """Where rmw_zenoh nodes look for their router by default (rmw_zenohd listens there)."""
@@ -116,10 +119,6 @@ class RosPublisher:
         self.mtype = mtype
         self.gid = entity_gid(token)
 
-    @property
-    def published(self) -> int:
-        return self._sequence
-
     def publish(self, cdr: bytes) -> int:
         """Put one message; returns its sequence number (1 for the first)."""
         with self._lock:
@@ -151,7 +150,8 @@ class RosSubscription:
         self.mtype = mtype
         self.gid = entity_gid(token)
         self.rejected = 0
-        self.last_rejection = ""
+        """Samples not taken (another key, no attachment, a bad attachment): counted, the first
+        one logged with its reason."""
         self._on_message = on_message
         self._subscriber = session.declare_subscriber(key, self._sample)
 
@@ -172,7 +172,10 @@ class RosSubscription:
 
     def _reject(self, reason: str) -> None:
         self.rejected += 1
-        self.last_rejection = reason
+        if self.rejected == 1:
+            logger.warning(
+                "%s: %s: not taken (further ones counted, not logged)", self.topic, reason
+            )
 
     def undeclare(self) -> None:
         self._subscriber.undeclare()

@@ -232,3 +232,18 @@ def test_nao_client_never_connected_exits_3_with_the_same_line(
     report = _report(report_path)
     assert report["outcome"] == "never_connected"
     assert report["link"]["connect_failures"] >= 1
+
+
+def test_a_bare_socket_error_is_said_with_its_errno() -> None:
+    """The link keeps the errno of its last drop; the run's ending names it for a bare socket
+    error, and leaves the reasons that already say it as they are."""
+    import errno
+    from types import SimpleNamespace
+
+    from lpc.session import _last_drop
+
+    unreachable = SimpleNamespace(last_drop="socket error", last_errno=errno.EHOSTUNREACH)
+    assert _last_drop(unreachable).startswith("socket error (EHOSTUNREACH: ")
+    refused = SimpleNamespace(last_drop="connection refused", last_errno=errno.ECONNREFUSED)
+    assert _last_drop(refused) == "connection refused"
+    assert _last_drop(SimpleNamespace(last_drop="socket error", last_errno=0)) == "socket error"

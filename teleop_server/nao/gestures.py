@@ -104,10 +104,6 @@ class GestureReader:
         self._config = config or GestureConfig()
         self.reset()
 
-    @property
-    def calibrated(self) -> bool:
-        return self._neck0 is not None
-
     def reset(self) -> None:
         """A new run: the next valid frame is the calibration."""
         self._neck0: Vec3 | None = None
