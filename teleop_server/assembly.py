@@ -17,12 +17,13 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, cast
+from typing import TYPE_CHECKING
 
 from teleop_server.config import ServerConfig
 from teleop_server.filter import FilterSettings
 from teleop_server.send_log import FrameLog, SendLog
-from teleop_server.server import FramePipeline, FrameSource, LiveSource, TeleopServer
+from teleop_server.server import FramePipeline, LiveSource, TeleopServer
+from teleop_server.sources.contract import Source
 
 if TYPE_CHECKING:
     from teleop_server.pipeline import TargetPipeline
@@ -98,7 +99,7 @@ def build_pipeline(config: ServerConfig, *, filter: FilterSettings | None = None
     return PIPELINES[config.robot](config)
 
 
-def open_frames(config: ServerConfig) -> FrameSource:
+def open_frames(config: ServerConfig) -> Source:
     """The configuration's skeleton source (a recording, the synthetic operator, a camera, a
     video or an image folder), opened. SourceError (MediaError for a camera or video) when it
     cannot be."""
@@ -120,7 +121,7 @@ def open_frames(config: ServerConfig) -> FrameSource:
     )
 
 
-def open_source(config: ServerConfig) -> FrameSource | LiveSource:
+def open_source(config: ServerConfig) -> Source | LiveSource:
     """The configuration's source, opened: a ROS 2 topic (its node or session opened here, so
     an endpoint that does not answer fails at start) or `open_frames`. SourceError when it
     cannot be."""
@@ -149,7 +150,7 @@ class Assembly:
     """What `teleop-server` runs: the server over its source and pipeline, and the logs it
     writes (closed by `close`)."""
 
-    source: FrameSource | LiveSource
+    source: Source | LiveSource
     pipeline: FramePipeline
     server: TeleopServer
     send_log: SendLog | None
@@ -162,11 +163,12 @@ class Assembly:
             self.frame_log.close()
 
 
-def _reopen(config: ServerConfig, source: FrameSource | LiveSource) -> Callable[[], FrameSource]:
+def _reopen(config: ServerConfig, source: Source | LiveSource) -> Callable[[], Source]:
     """How the server opens its source again for `--loop-source`."""
-    if getattr(source, "blocking", False):
+    if not isinstance(source, LiveSource) and source.traits.blocking:
         # A camera or video source starts again by itself: no second estimator to load.
-        return lambda: cast(FrameSource, source)
+        blocking = source
+        return lambda: blocking
     return lambda: open_frames(config)
 
 
@@ -175,7 +177,7 @@ def assemble(
     *,
     loop_name: str = "asyncio",
     pipeline: FramePipeline | None = None,
-    source: FrameSource | LiveSource | None = None,
+    source: Source | LiveSource | None = None,
 ) -> Assembly:
     """The pipeline (first: a bad retargeting setting fails before a camera opens), the source
     and the server of `config`; a `pipeline` or `source` given is used as it is (the CLI builds

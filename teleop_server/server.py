@@ -25,7 +25,7 @@ import signal
 import socket
 import ssl
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from typing import Protocol, runtime_checkable
 
 from protocol import Mode, pack
@@ -36,6 +36,7 @@ from teleop_server.pacing import DeadlineTimer
 from teleop_server.run_summary import ServerSummary, log_summary
 from teleop_server.send_log import FrameLog, SendLog
 from teleop_server.skeleton import SkeletonFrame
+from teleop_server.sources.contract import Source
 from teleop_server.threaded_frames import source_frames
 
 logger = logging.getLogger(__name__)
@@ -47,15 +48,6 @@ CLOSE_TIMEOUT_S = 1.0
 _POLL_S = 0.005
 CLIENT_HISTORY = 64
 """Disconnected clients the shutdown summary lists: a connection storm keeps it bounded."""
-
-
-class FrameSource(Protocol):
-    """What the server needs of a skeleton source."""
-
-    @property
-    def name(self) -> str: ...
-
-    def frames(self) -> Iterator[SkeletonFrame]: ...
 
 
 @runtime_checkable
@@ -93,9 +85,9 @@ class TeleopServer:
         self,
         config: ServerConfig,
         *,
-        source: FrameSource | LiveSource,
+        source: Source | LiveSource,
         pipeline: FramePipeline,
-        reopen: Callable[[], FrameSource] | None = None,
+        reopen: Callable[[], Source] | None = None,
         send_log: SendLog | None = None,
         frame_log: FrameLog | None = None,
         loop_name: str = "asyncio",
@@ -301,7 +293,7 @@ class TeleopServer:
             first_t: float | None = None
             prev_t = last_t = 0.0
             # A live source (a camera) delivers its frames in real time: they are not paced.
-            paced = realtime and not getattr(source, "live", False)
+            paced = realtime and not source.traits.live
             async with contextlib.aclosing(source_frames(source)) as frames:
                 async for frame in frames:
                     t = frame.t_s
@@ -316,7 +308,7 @@ class TeleopServer:
                     self._send(packets_of(frame), frame, frame_ns)
             if not self.config.loop_source or self._reopen is None or first_t is None:
                 return
-            if not getattr(source, "replayable", True):  # a camera that ended
+            if not source.traits.replayable:  # a camera that ended
                 return
             period_s = last_t - prev_t if last_t > prev_t else 1.0 / self.config.rate_hz
             offset_ns += round((last_t - first_t + period_s) * 1e9)

@@ -1,14 +1,13 @@
 """A source's frames as an async iterator, computed in a worker thread when they take time.
 
-Most sources hand out frames in microseconds (a recording in memory, the synthetic operator);
-the server iterates them on its event loop. A source that sets ``blocking = True`` (a camera or a
-video: decoding and a pose estimate, tens of milliseconds a frame) is iterated in a worker
-thread instead, so that the event loop keeps serving its clients, its timers and its signals
-while an image is estimated. The worker runs at most `DEPTH` frames ahead of the loop: it then
-waits rather than queueing (a live source, the camera, drops its stale images itself, see
-`teleop_server.sources.latest`). An error of the source in the worker is raised to the loop at
-the frame where it happened.
-"""
+Most sources hand out frames in microseconds (a recording in memory, the synthetic operator); the
+server iterates them on its event loop. A source whose ``traits.blocking`` is set (a camera or a
+video: decoding and a pose estimate, tens of milliseconds a frame) is iterated in a worker thread
+instead, so that the event loop keeps serving its clients, its timers and its signals while an image
+is estimated. The worker runs at most `DEPTH` frames ahead of the loop: it then waits rather than
+queueing (a live source, the camera, drops its stale images itself, see
+`teleop_server.sources.latest`). An error of the source in the worker is raised to the loop at the
+frame where it happened. """
 
 from __future__ import annotations
 
@@ -16,9 +15,9 @@ import asyncio
 import contextlib
 import threading
 from collections.abc import AsyncGenerator, Iterator
-from typing import Protocol
 
 from teleop_server.skeleton import SkeletonFrame
+from teleop_server.sources.contract import Source
 
 __all__ = ["DEPTH", "ThreadedFrames", "source_frames"]
 
@@ -28,13 +27,6 @@ STOP_POLL_S = 0.1
 """How often a worker that waits for the loop looks whether it should stop."""
 JOIN_TIMEOUT_S = 5.0
 """How long closing waits for the worker's current frame (a camera read times out sooner)."""
-
-
-class _Source(Protocol):
-    @property
-    def name(self) -> str: ...
-
-    def frames(self) -> Iterator[SkeletonFrame]: ...
 
 
 class _End:
@@ -118,9 +110,9 @@ class ThreadedFrames:
             await asyncio.to_thread(thread.join, JOIN_TIMEOUT_S)
 
 
-async def source_frames(source: _Source) -> AsyncGenerator[SkeletonFrame, None]:
-    """The source's frames, from a worker thread for a ``blocking`` source."""
-    if getattr(source, "blocking", False):
+async def source_frames(source: Source) -> AsyncGenerator[SkeletonFrame, None]:
+    """The source's frames, from a worker thread for a source whose traits say it blocks."""
+    if source.traits.blocking:
         threaded = ThreadedFrames(source.frames(), name=source.name)
         try:
             async for frame in threaded:

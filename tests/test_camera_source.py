@@ -19,7 +19,7 @@ from pydantic import ValidationError
 
 from teleop_server.errors import MediaError
 from teleop_server.skeleton import CapturedFrame, SkeletonFrame
-from teleop_server.sources import open_source, pose_source
+from teleop_server.sources import RECORDED, open_source, pose_source
 from teleop_server.sources.camera_settings import DEFAULT_HFOV_DEG, CameraSettings
 from teleop_server.sources.landmarks import PinholeCamera
 from teleop_server.sources.latest import LatestImage
@@ -224,6 +224,7 @@ class _Still:
     """A source whose operator walks in (moving), then stands still."""
 
     name = "still"
+    traits = RECORDED
 
     def frames(self):  # type: ignore[no-untyped-def]
         for i in range(30):

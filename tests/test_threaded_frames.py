@@ -14,6 +14,7 @@ import pytest
 
 from teleop_server.errors import SourceError
 from teleop_server.skeleton import SkeletonFrame
+from teleop_server.sources.contract import SourceTraits
 from teleop_server.threaded_frames import DEPTH, source_frames
 
 
@@ -25,7 +26,7 @@ class _Slow:
     """A blocking source: each frame takes a little while; records which thread made it."""
 
     name = "slow"
-    blocking = True
+    traits = SourceTraits(blocking=True)
 
     def __init__(self, count: int, *, fail_at: int | None = None) -> None:
         self.count = count

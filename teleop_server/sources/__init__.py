@@ -15,12 +15,13 @@ import itertools
 from collections.abc import Iterator
 from importlib import resources
 from pathlib import Path
-from typing import TYPE_CHECKING, Protocol, runtime_checkable
+from typing import TYPE_CHECKING
 
 from teleop_server.errors import MediaError, SourceError
 from teleop_server.skeleton import SkeletonFrame
 from teleop_server.sources.bvh import BvhSource
 from teleop_server.sources.camera import CameraPlacement
+from teleop_server.sources.contract import RECORDED, Source, SourceTraits
 from teleop_server.sources.jsonl import JsonlSource, read_jsonl, write_jsonl
 from teleop_server.sources.media import VIDEO_SUFFIXES, parse_media
 from teleop_server.sources.stillness import StillnessGate
@@ -31,6 +32,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "DEFAULT_BVH_PATH",
+    "RECORDED",
     "SYNTHETIC_SPEC",
     "BvhSource",
     "CameraPlacement",
@@ -38,6 +40,7 @@ __all__ = [
     "MediaError",
     "Source",
     "SourceError",
+    "SourceTraits",
     "SyntheticConfig",
     "SyntheticSource",
     "open_source",
@@ -53,18 +56,6 @@ DEFAULT_BVH_PATH: Path = Path(
 """The bundled MocapBank sample (455 frames at 30 Hz, centimetres); see data/README.md."""
 
 
-@runtime_checkable
-class Source(Protocol):
-    """A stream of skeleton frames in order of `t_s`."""
-
-    @property
-    def name(self) -> str: ...
-
-    def frames(self) -> Iterator[SkeletonFrame]:
-        """The frames from the first one; every call starts again (for looping)."""
-        ...
-
-
 class _Truncated:
     """The frames of a file source whose `t_s` is within `duration_s` of its first frame."""
 
@@ -72,9 +63,7 @@ class _Truncated:
         self._inner = inner
         self._duration_s = duration_s
         self.name = inner.name
-        self.blocking = getattr(inner, "blocking", False)
-        self.live = getattr(inner, "live", False)
-        self.replayable = getattr(inner, "replayable", True)
+        self.traits = inner.traits
 
     def frames(self) -> Iterator[SkeletonFrame]:
         frames = self._inner.frames()

@@ -21,6 +21,7 @@ from teleop_server.skeleton import SkeletonFrame
 from teleop_server.sources.bvh_fk import BvhMotion, load_bvh_motion
 from teleop_server.sources.bvh_mappings import choose_mapping
 from teleop_server.sources.camera import CameraPlacement, VirtualCamera, place_camera
+from teleop_server.sources.contract import RECORDED
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -59,6 +60,8 @@ def _means(world: FloatArray, indices: tuple[int, ...]) -> FloatArray:
 
 class BvhSource:
     """A BVH file seen by a virtual camera; all frames are computed at open."""
+
+    traits = RECORDED
 
     def __init__(
         self,

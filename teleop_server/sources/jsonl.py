@@ -18,6 +18,7 @@ from typing import Any
 
 from teleop_server.errors import SkeletonError, SourceError
 from teleop_server.skeleton import JOINT_NAMES, SIDES, SkeletonFrame
+from teleop_server.sources.contract import RECORDED
 
 DEFAULT_DECIMALS = 6
 """Written coordinates are rounded to 1 µm: far below any tracker's noise, and files stay small."""
@@ -114,6 +115,8 @@ def read_jsonl(path: str | Path) -> tuple[SkeletonFrame, ...]:
 
 class JsonlSource:
     """A recording loaded and validated at open; `frames()` restarts from the first frame."""
+
+    traits = RECORDED
 
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 from teleop_server.errors import MediaError
 from teleop_server.skeleton import CapturedFrame, SkeletonFrame
 from teleop_server.sources.camera_settings import CameraSettings
+from teleop_server.sources.contract import SourceTraits
 from teleop_server.sources.estimator import PoseEstimator
 from teleop_server.sources.landmarks import PinholeCamera, skeleton_points
 from teleop_server.sources.latest import LatestImage
@@ -76,16 +77,17 @@ class PoseStats:
 class PoseSource:
     """The frames of a camera, video or image folder (`MediaSpec`) through the estimator."""
 
-    blocking = True
-    """Each frame takes an image read and a pose estimate: the server runs it in a thread."""
-
     def __init__(self, media: MediaSpec, settings: PoseSettings | None = None) -> None:
         self.media = media
         self.settings = settings or PoseSettings()
         self.name = media.name
-        self.live = media.live or self.settings.realtime
-        """Frames come in real time (a camera, or a video played at its rate): not paced."""
-        self.replayable = not media.live
+        self.traits = SourceTraits(
+            # Each frame takes an image read and a pose estimate: the server runs it in a thread.
+            blocking=True,
+            # Frames come in real time (a camera, or a video played at its rate): not paced.
+            live=media.live or self.settings.realtime,
+            replayable=not media.live,
+        )
         self.stats = PoseStats()
         self._reader: ImageReader | None = self._open()
         self._estimator = PoseEstimator()

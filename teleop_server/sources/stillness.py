@@ -13,12 +13,12 @@ from __future__ import annotations
 import collections
 import logging
 from collections.abc import Iterator
-from typing import Protocol
 
 import numpy as np
 import numpy.typing as npt
 
 from teleop_server.skeleton import SkeletonFrame
+from teleop_server.sources.contract import Source
 
 __all__ = ["STILL_TOLERANCE_M", "StillnessGate"]
 
@@ -31,23 +31,14 @@ _WATCHED = ("neck", "left_hand", "right_hand")
 _REQUIRED = ("neck", "left_shoulder", "right_shoulder")
 
 
-class _Source(Protocol):
-    @property
-    def name(self) -> str: ...
-
-    def frames(self) -> Iterator[SkeletonFrame]: ...
-
-
 class StillnessGate:
     """The frames of `inner` from the first one that ends `still_s` seconds of stillness."""
 
-    def __init__(self, inner: _Source, still_s: float) -> None:
+    def __init__(self, inner: Source, still_s: float) -> None:
         self._inner = inner
         self._still_s = still_s
         self.name = inner.name
-        self.blocking = getattr(inner, "blocking", False)
-        self.live = getattr(inner, "live", False)
-        self.replayable = getattr(inner, "replayable", True)
+        self.traits = inner.traits
 
     def frames(self) -> Iterator[SkeletonFrame]:
         frames = self._inner.frames()

@@ -32,6 +32,7 @@ import numpy.typing as npt
 from teleop_server.errors import SourceError
 from teleop_server.skeleton import SkeletonFrame
 from teleop_server.sources.camera import DEFAULT_CAMERA_DISTANCE_M
+from teleop_server.sources.contract import RECORDED
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -188,6 +189,8 @@ def _soft_limit(angle_rad: FloatArray, limit_rad: float) -> FloatArray:
 
 class SyntheticSource:
     """The synthetic operator; `frames()` restarts at t = 0 with the same motion."""
+
+    traits = RECORDED
 
     def __init__(self, config: SyntheticConfig | None = None) -> None:
         self.config = config or SyntheticConfig()
