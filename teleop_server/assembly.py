@@ -20,10 +20,10 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from teleop_server.config import ServerConfig
+from teleop_server.contracts import FramePipeline, LiveSource, Source
 from teleop_server.filter import FilterSettings
 from teleop_server.send_log import FrameLog, SendLog
-from teleop_server.server import FramePipeline, LiveSource, TeleopServer
-from teleop_server.sources.contract import Source
+from teleop_server.server import TeleopServer
 
 if TYPE_CHECKING:
     from teleop_server.pipeline import TargetPipeline

@@ -81,6 +81,16 @@ class TargetPipeline:
         """The filter as it runs, in the packet's units (ik mode: `beta` per mm/s)."""
         return self._running
 
+    def describe_retargeting(self) -> str:
+        """The start line's wrist, in joints mode (``, wrist continuous (band 10°)``); empty in
+        ik mode."""
+        config = self.config
+        if config.mode != "joints":
+            return ""
+        if config.wrist == "thesis":
+            return ", wrist thesis (eqs. 4.9-4.12)"
+        return f", wrist continuous (band {config.wrist_singular_deg:g}°)"
+
     def describe_filter(self) -> str:
         """The filter that runs, for the server's log (`FilterSettings.describe`)."""
         return self._running.describe(

@@ -26,17 +26,16 @@ import socket
 import ssl
 import time
 from collections.abc import Callable, Sequence
-from typing import Protocol, runtime_checkable
 
 from protocol import Mode, pack
 from teleop_server.config import ServerConfig
+from teleop_server.contracts import FramePipeline, LiveSource, Source
 from teleop_server.errors import ServerError
 from teleop_server.fanout import ClientConnection, ClientStats
 from teleop_server.pacing import DeadlineTimer
 from teleop_server.run_summary import ServerSummary, log_summary
 from teleop_server.send_log import FrameLog, SendLog
 from teleop_server.skeleton import SkeletonFrame
-from teleop_server.sources.contract import Source
 from teleop_server.threaded_frames import source_frames
 
 logger = logging.getLogger(__name__)
@@ -48,34 +47,6 @@ CLOSE_TIMEOUT_S = 1.0
 _POLL_S = 0.005
 CLIENT_HISTORY = 64
 """Disconnected clients the shutdown summary lists: a connection storm keeps it bounded."""
-
-
-@runtime_checkable
-class LiveSource(Protocol):
-    """A source whose items arrive when they arrive (ROS 2): `start` returns their queue, a
-    skeleton frame or a ready packet (mode, six values) each."""
-
-    @property
-    def name(self) -> str: ...
-
-    def start(
-        self, loop: asyncio.AbstractEventLoop
-    ) -> asyncio.Queue[SkeletonFrame | tuple[Mode, tuple[float, ...]]]: ...
-
-    def summary(self) -> str: ...
-
-    def close(self) -> None: ...
-
-
-class FramePipeline(Protocol):
-    """What the server needs of the retargeting pipeline: the packets (mode, six values) of one
-    frame, in the order they go out; none for a frame without values."""
-
-    def packets(self, frame: SkeletonFrame) -> Sequence[tuple[Mode, tuple[float, ...]]]: ...
-
-    def describe_filter(self) -> str:
-        """The filter as it runs, in the units of the values it filters (for the log)."""
-        ...
 
 
 class TeleopServer:
@@ -255,7 +226,7 @@ class TeleopServer:
             self.config.mode,
             self.config.arm,
             "mirror" if self.config.mirror else "same heading",
-            _wrist_phrase(self.config),
+            self._pipeline.describe_retargeting(),
             self._pipeline.describe_filter(),
             self.config.pace,
             f" ({self._timer.kind})"
@@ -407,15 +378,6 @@ class TeleopServer:
 def _closed_by_peer(exc: Exception) -> bool:
     """A client that closed its end while the server was writing: its normal way to leave."""
     return isinstance(exc, BrokenPipeError | ConnectionResetError)
-
-
-def _wrist_phrase(config: ServerConfig) -> str:
-    """The start line's wrist: the Comau's joints mode only (the NAO's arms have their own)."""
-    if config.robot != "comau" or config.mode != "joints":
-        return ""
-    if config.wrist.kind == "thesis":
-        return ", wrist thesis (eqs. 4.9-4.12)"
-    return f", wrist continuous (band {config.wrist.singular_deg:g}°)"
 
 
 def _format_address(address: object) -> str:

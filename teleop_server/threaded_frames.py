@@ -7,7 +7,7 @@ instead, so that the event loop keeps serving its clients, its timers and its si
 is estimated. The worker runs at most `DEPTH` frames ahead of the loop: it then waits rather than
 queueing (a live source, the camera, drops its stale images itself, see
 `teleop_server.sources.latest`). An error of the source in the worker is raised to the loop at the
-frame where it happened. """
+frame where it happened."""
 
 from __future__ import annotations
 
@@ -16,8 +16,8 @@ import contextlib
 import threading
 from collections.abc import AsyncGenerator, Iterator
 
+from teleop_server.contracts import Source
 from teleop_server.skeleton import SkeletonFrame
-from teleop_server.sources.contract import Source
 
 __all__ = ["DEPTH", "ThreadedFrames", "source_frames"]
 

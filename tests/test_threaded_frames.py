@@ -12,9 +12,9 @@ from collections.abc import Iterator
 import numpy as np
 import pytest
 
+from teleop_server.contracts import SourceTraits
 from teleop_server.errors import SourceError
 from teleop_server.skeleton import SkeletonFrame
-from teleop_server.sources.contract import SourceTraits
 from teleop_server.threaded_frames import DEPTH, source_frames
 
 

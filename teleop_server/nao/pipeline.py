@@ -124,6 +124,10 @@ class NaoPipeline:
         self._elapsed_s = 0.0
         self._step_s = 0.0
 
+    def describe_retargeting(self) -> str:
+        """Nothing to add to the start line: the NAO's arms have one retargeting."""
+        return ""
+
     def describe_filter(self) -> str:
         """The arms' filter, for the server's log (`FilterSettings.describe`)."""
         return self._filter_settings.describe("rad")

@@ -17,11 +17,11 @@ from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from teleop_server.contracts import RECORDED, Source, SourceTraits
 from teleop_server.errors import MediaError, SourceError
 from teleop_server.skeleton import SkeletonFrame
 from teleop_server.sources.bvh import BvhSource
 from teleop_server.sources.camera import CameraPlacement
-from teleop_server.sources.contract import RECORDED, Source, SourceTraits
 from teleop_server.sources.jsonl import JsonlSource, read_jsonl, write_jsonl
 from teleop_server.sources.media import VIDEO_SUFFIXES, parse_media
 from teleop_server.sources.stillness import StillnessGate

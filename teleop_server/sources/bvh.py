@@ -16,12 +16,12 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
+from teleop_server.contracts import RECORDED
 from teleop_server.errors import SourceError
 from teleop_server.skeleton import SkeletonFrame
 from teleop_server.sources.bvh_fk import BvhMotion, load_bvh_motion
 from teleop_server.sources.bvh_mappings import choose_mapping
 from teleop_server.sources.camera import CameraPlacement, VirtualCamera, place_camera
-from teleop_server.sources.contract import RECORDED
 
 FloatArray = npt.NDArray[np.float64]
 

@@ -16,9 +16,9 @@ from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
+from teleop_server.contracts import RECORDED
 from teleop_server.errors import SkeletonError, SourceError
 from teleop_server.skeleton import JOINT_NAMES, SIDES, SkeletonFrame
-from teleop_server.sources.contract import RECORDED
 
 DEFAULT_DECIMALS = 6
 """Written coordinates are rounded to 1 µm: far below any tracker's noise, and files stay small."""

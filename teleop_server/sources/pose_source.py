@@ -27,10 +27,10 @@ import weakref
 from collections.abc import Iterator
 from dataclasses import dataclass
 
+from teleop_server.contracts import SourceTraits
 from teleop_server.errors import MediaError
 from teleop_server.skeleton import CapturedFrame, SkeletonFrame
 from teleop_server.sources.camera_settings import CameraSettings
-from teleop_server.sources.contract import SourceTraits
 from teleop_server.sources.estimator import PoseEstimator
 from teleop_server.sources.landmarks import PinholeCamera, skeleton_points
 from teleop_server.sources.latest import LatestImage

@@ -17,8 +17,8 @@ from collections.abc import Iterator
 import numpy as np
 import numpy.typing as npt
 
+from teleop_server.contracts import Source
 from teleop_server.skeleton import SkeletonFrame
-from teleop_server.sources.contract import Source
 
 __all__ = ["STILL_TOLERANCE_M", "StillnessGate"]
 

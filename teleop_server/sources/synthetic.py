@@ -29,10 +29,10 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from teleop_server.contracts import RECORDED
 from teleop_server.errors import SourceError
 from teleop_server.skeleton import SkeletonFrame
 from teleop_server.sources.camera import DEFAULT_CAMERA_DISTANCE_M
-from teleop_server.sources.contract import RECORDED
 
 FloatArray = npt.NDArray[np.float64]
 
