@@ -39,22 +39,20 @@ is a failed connect attempt (counted, retried with backoff).
 
 from __future__ import annotations
 
-import enum
 import errno
 import select
 import socket
 import ssl
 from collections.abc import Iterable
-from dataclasses import dataclass
 from pathlib import Path
 
 from lpc.errors import ConfigError
+from lpc.link_state import DropReason, LinkCounters, LinkState, reason_of
 from protocol import (
     PACKET_SIZE,
     Mode,
     Packet,
     PacketStream,
-    StreamCounters,
     StreamUsageError,
 )
 
@@ -72,41 +70,12 @@ _IN_PROGRESS = frozenset({errno.EINPROGRESS, errno.EALREADY, errno.EWOULDBLOCK, 
 _NS_PER_S = 1_000_000_000
 
 
-class LinkState(enum.StrEnum):
-    DISCONNECTED = "disconnected"
-    CONNECTING = "connecting"
-    HANDSHAKING = "handshaking"
-    CONNECTED = "connected"
-
-
 # The members looked up once: an enum member's lookup through its class costs about 1,000
 # instructions in CPython 3.11, and the poll of every tick asks the state.
 _CONNECTED = LinkState.CONNECTED
 _CONNECTING = LinkState.CONNECTING
 _HANDSHAKING = LinkState.HANDSHAKING
 _DISCONNECTED = LinkState.DISCONNECTED
-
-
-class DropReason(enum.StrEnum):
-    """Why the last connection ended or the last connect attempt failed."""
-
-    NONE = "none"
-    PEER_CLOSED = "peer closed"
-    RESET = "connection reset"
-    FRAMING_LOST = "bad mode byte: framing lost"
-    REFUSED = "connection refused"
-    CONNECT_TIMEOUT = "connect timed out"
-    TLS_FAILED = "TLS handshake failed"
-    ERROR = "socket error"
-
-
-@dataclass(slots=True, kw_only=True)
-class LinkCounters(StreamCounters):
-    """The stream's packet counters and the connection's (mutable: the report reads them)."""
-
-    connects: int = 0
-    disconnects: int = 0
-    connect_failures: int = 0
 
 
 class Link:
@@ -261,7 +230,7 @@ class Link:
             self._state = LinkState.CONNECTING
             self._connect_deadline_ns = now_ns + self._connect_timeout_ns
         else:
-            self._connect_failed(now_ns, _reason_of(err), err)
+            self._connect_failed(now_ns, reason_of(err), err)
 
     def _check_connect(self, now_ns: int) -> None:
         sock, poller = self._sock, self._poller
@@ -276,7 +245,7 @@ class Link:
         if err == 0:
             self._on_tcp_connected(now_ns, sock)
         else:
-            self._connect_failed(now_ns, _reason_of(err), err)
+            self._connect_failed(now_ns, reason_of(err), err)
 
     def _on_tcp_connected(self, now_ns: int, sock: socket.socket) -> None:
         if self._tls is None:
@@ -411,13 +380,3 @@ class Link:
         self._stream.reset()  # a partial packet left is counted as dropped bytes
         self.counters.disconnects += 1
         self._schedule_retry(now_ns, reason, err)
-
-
-def _reason_of(err: int) -> DropReason:
-    if err == errno.ECONNREFUSED:
-        return DropReason.REFUSED
-    if err == errno.ETIMEDOUT:
-        return DropReason.CONNECT_TIMEOUT
-    if err == errno.ECONNRESET:
-        return DropReason.RESET
-    return DropReason.ERROR

@@ -14,7 +14,7 @@ import numpy as np
 import numpy.typing as npt
 
 from lpc.clock import FakeClock
-from lpc.link import LinkCounters
+from lpc.link_state import LinkCounters
 from protocol import Mode, Packet, PacketStream, encode, pack
 
 FloatArray = npt.NDArray[np.float64]

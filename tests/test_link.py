@@ -20,7 +20,8 @@ from pathlib import Path
 import pytest
 
 from lpc.errors import ConfigError
-from lpc.link import DEFAULT_MAX_BYTES_PER_TICK, DropReason, Link, LinkState
+from lpc.link import DEFAULT_MAX_BYTES_PER_TICK, Link
+from lpc.link_state import DropReason, LinkState
 from protocol import COMAU_MODES, NAO_MODES, PACKET_SIZE, Mode, Packet, pack
 from tests.conftest import free_port
 

@@ -339,7 +339,7 @@ def test_a_stream_needs_a_mode_to_accept() -> None:
 
 def test_the_counters_are_the_callers_when_given() -> None:
     """The link passes its own counters (with its connection counts) to its stream."""
-    from lpc.link import LinkCounters
+    from lpc.link_state import LinkCounters
 
     counters = LinkCounters()
     stream = PacketStream(counters=counters)

@@ -15,7 +15,8 @@ from c5g_client.kit import ComauKit
 from c5g_client.profile import load_profile
 from lpc.components import PrefetchingLink
 from lpc.kit import Period
-from lpc.link import DropReason, Link, LinkState
+from lpc.link import Link
+from lpc.link_state import DropReason, LinkState
 from lpc.warm import DryTick
 from protocol import COMAU_MODES, PACKET_SIZE, Mode, Packet
 from tests.test_link import YIELD_S, Driver, Peer, connect, good
