@@ -27,6 +27,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from collision.errors import CollisionError, MonitorError
 from collision.law import DEFAULT_RISE_PCT_PER_S
 from collision.scene import BUNDLED_SCENE
+from teleop_cli.errors import UsageError
 from teleop_cli.parser import ArgumentParser
 from teleop_cli.signals import interrupt_on_signals, interrupted_status, signal_name
 
@@ -66,13 +67,9 @@ class MonitorConfig(BaseModel):
         return self
 
 
-class _UsageError(Exception):
-    pass
-
-
 class _Parser(ArgumentParser):
     def error(self, message: str) -> NoReturn:
-        raise _UsageError(message)
+        raise UsageError(message)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -110,7 +107,7 @@ def parse_config(argv: Sequence[str] | None) -> MonitorConfig:
     args = build_parser().parse_args(argv)
     host, sep, port = str(args.client).rpartition(":")
     if not sep or not host or not port.isdigit():
-        raise _UsageError(f"--client must be HOST:PORT, got {args.client!r}")
+        raise UsageError(f"--client must be HOST:PORT, got {args.client!r}")
     try:
         config = MonitorConfig(
             scene_path=args.scene,
@@ -130,9 +127,9 @@ def parse_config(argv: Sequence[str] | None) -> MonitorConfig:
     except ValidationError as exc:
         first = exc.errors()[0]
         where = ".".join(str(x) for x in first["loc"]).replace("_", "-") or "configuration"
-        raise _UsageError(f"{where}: {first['msg']}") from exc
+        raise UsageError(f"{where}: {first['msg']}") from exc
     if config.report_path is not None and not config.report_path.parent.is_dir():
-        raise _UsageError(f"report: {config.report_path.parent} is not a directory")
+        raise UsageError(f"report: {config.report_path.parent} is not a directory")
     return config
 
 
@@ -166,7 +163,7 @@ def run(config: MonitorConfig) -> int:
     try:
         robot = describe(ROBOT, config.profile_path)
     except ProfileError as exc:
-        raise _UsageError(str(exc)) from exc
+        raise UsageError(str(exc)) from exc
     latency = latency_s(config.rate_hz, config.state_rate_hz)
     settings = LawSettings(
         d_min_m=config.d_min_m, d_max_m=config.d_max_m, rise_pct_per_s=config.rise_pct_per_s
@@ -194,7 +191,7 @@ def run(config: MonitorConfig) -> int:
     try:
         world = CollisionWorld(robot, scene, d_max_m=config.d_max_m)
     except ProfileError as exc:
-        raise _UsageError(str(exc)) from exc
+        raise UsageError(str(exc)) from exc
     with world:
         monitor = OverrideMonitor(world, LookAhead(robot, latency), settings)
         sock = connect(config.host, config.port, config.connect_timeout_s)
@@ -231,7 +228,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"c5g-collision: stopped by {signal_name(exc)} before the monitor ran",
               file=sys.stderr)  # fmt: skip
         return interrupted_status(exc)
-    except (_UsageError, SceneError) as exc:
+    except (UsageError, SceneError) as exc:
         print(f"c5g-collision: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     except MonitorError as exc:

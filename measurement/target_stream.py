@@ -19,7 +19,7 @@ import numpy as np
 import numpy.typing as npt
 
 from c5g_client.limits import JointLimits, clamp_to_limits
-from measurement.errors import InputError, MeasurementError
+from measurement.errors import InputError, StudyError
 from teleop_server.filter import FilterSettings
 
 __all__ = ["SYNTHETIC_DEFAULT_S", "StudyError", "TargetStream", "TickTargets",
@@ -28,10 +28,6 @@ __all__ = ["SYNTHETIC_DEFAULT_S", "StudyError", "TargetStream", "TickTargets",
 FloatArray = npt.NDArray[np.float64]
 SYNTHETIC_DEFAULT_S = 30.0
 """One cycle of the synthetic operator's motions (it would run forever otherwise)."""
-
-
-class StudyError(MeasurementError):
-    """A source that cannot be read or gives no targets."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
