@@ -167,7 +167,7 @@ class StateTopics:
     def state(self, state: StateMessage) -> Iterator[tuple[TopicSpec, bytes, int]]:
         """(topic, CDR, stamp ns) of joint_states, c5g/target and tf, each encoded when it is
         asked for: the caller sends joint_states before tf (the costly one) is computed."""
-        from visual.mcap_export import joint_state_message, tf_message
+        from ros2_wire.messages import joint_state_message, tf_message
 
         ns = self.clock.wall_ns(state.release_ns)
         names = self.robot.joint_names
@@ -184,7 +184,7 @@ class StateTopics:
         return self._types[types.DIAGNOSTIC_ARRAY].encode(message)
 
     def skeleton(self, ns: int, points: Mapping[str, Sequence[float]], arm: str) -> bytes:
-        from visual.mcap_export import skeleton_markers
+        from ros2_wire.messages import skeleton_markers
 
         frame = {k: (float(p[0]), float(p[1]), float(p[2])) for k, p in points.items()}
         return self._types[types.MARKER_ARRAY].encode(skeleton_markers(ns, frame, arm))

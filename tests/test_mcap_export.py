@@ -12,10 +12,10 @@ from mcap.reader import make_reader
 from rosbags.typesys import Stores, get_typestore
 
 from c5g_client.kit import describe
+from skeleton.axes import robot_aligned
 from tests.visual_runs import record_run
 from visual import export_cli, mcap_export
 from visual.run_files import load_run
-from visual.skeleton import robot_aligned
 
 
 @pytest.fixture(scope="module")

@@ -18,10 +18,10 @@ from protocol.state import StateMessage, encode_state
 from ros2_bridge.bridge import Bridge
 from ros2_bridge.cli import main
 from ros2_bridge.config import BridgeConfig
+from ros2_wire.messages import skeleton_markers
 from teleop_server.skeleton import SkeletonFrame
 from teleop_server.sources.ros2 import Ros2Source
 from tests.conftest import ProcessGroup, free_port, read_until
-from visual.mcap_export import skeleton_markers
 
 HOME = (0.0, 0.0, -1.57, 0.0, 0.5, 0.0)
 

@@ -30,21 +30,25 @@ report plus the CSV's ``t_s``, i.e. the tick's release; log time = header stamp)
 from __future__ import annotations
 
 import json
-import math
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from lpc.bullet import pybullet
 from lpc.kit import RobotDescription
 from ros2_wire.markers import OPERATOR_LIFT_M, SKELETON_POINTS_MARKER
+from ros2_wire.messages import (
+    FOOTPRINT_FRAME,
+    WORLD_FRAME,
+    joint_state_message,
+    skeleton_markers,
+    tf_message,
+)
 from visual.body import RunBody, describe_run
 from visual.errors import VisualError
-from visual.run_files import SUMMARY, Points, Run
-from visual.skeleton import bone_segments, robot_aligned
-from visual.world import LinkPose, RobotWorld
+from visual.run_files import SUMMARY, Run
+from visual.world import RobotWorld
 
 __all__ = [
     "COMMAND_TOPIC",
@@ -72,15 +76,10 @@ TF_TOPIC = "/tf"
 ROBOT_DESCRIPTION_TOPIC = "/robot_description"
 TF_PERIOD_S = 0.02
 """/tf at 50 Hz: smooth in a 3-D panel, a tenth of the ticks at 2 ms."""
-WORLD_FRAME = "world"
-FOOTPRINT_FRAME = "base_footprint"
-"""A floating base's floor point and heading on the floor (REP 120's name), the root's parent."""
 JOINT_STATE = "sensor_msgs/msg/JointState"
 MARKER_ARRAY = "visualization_msgs/msg/MarkerArray"
 TF_MESSAGE = "tf2_msgs/msg/TFMessage"
 STRING = "std_msgs/msg/String"
-LINE_LIST = 5
-SPHERE_LIST = 7
 NS_PER_S = 1_000_000_000
 
 
@@ -99,140 +98,6 @@ def stamps_ns(run: Run) -> np.ndarray[Any, np.dtype[np.int64]]:
     t0 = run.report.get("t0_ns")
     base = int(t0) if isinstance(t0, int) else 0
     return base + np.rint(run.t_s * NS_PER_S).astype(np.int64)
-
-
-def _stamp(ns: int) -> dict[str, int]:
-    return {"sec": ns // NS_PER_S, "nanosec": ns % NS_PER_S}
-
-
-def joint_state_message(
-    ns: int, positions: Sequence[float], velocities: Sequence[float], names: Sequence[str]
-) -> dict[str, Any]:
-    """A sensor_msgs/JointState stamped `ns`: the joints `names` at positions (rad), velocities
-    (rad/s) if given (``()``: none)."""
-    return {
-        "header": {"stamp": _stamp(ns), "frame_id": ""},
-        "name": list(names),
-        "position": [float(v) for v in positions],
-        "velocity": [float(v) for v in velocities],
-        "effort": [],
-    }
-
-
-def _point(p: Sequence[float]) -> dict[str, float]:
-    x, y, z = robot_aligned(p)
-    return {"x": x, "y": y, "z": z + OPERATOR_LIFT_M}
-
-
-def _marker(
-    ns: int,
-    marker_id: int,
-    kind: int,
-    points: list[dict[str, float]],
-    rgba: tuple[float, float, float, float],
-    width_m: float,
-    text: str = "",
-) -> dict[str, Any]:
-    return {
-        "header": {"stamp": _stamp(ns), "frame_id": WORLD_FRAME},
-        "ns": "operator",
-        "id": marker_id,
-        "type": kind,
-        "action": 0,
-        "pose": {
-            "position": {"x": 0.0, "y": 0.0, "z": 0.0},
-            "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0},
-        },
-        "scale": {"x": width_m, "y": width_m, "z": width_m},
-        "color": dict(zip("rgba", rgba, strict=True)),
-        "lifetime": {"sec": 0, "nanosec": 0},
-        "frame_locked": False,
-        "points": points,
-        "colors": [],
-        "texture_resource": "",
-        "texture": {"header": {"stamp": _stamp(0), "frame_id": ""}, "format": "", "data": []},
-        "uv_coordinates": [],
-        "text": text,
-        "mesh_resource": "",
-        "mesh_file": {"filename": "", "data": []},
-        "mesh_use_embedded_materials": False,
-    }
-
-
-def skeleton_markers(ns: int, points: Points, arm: str) -> dict[str, Any]:
-    """The MarkerArray of one skeleton frame: bones, the driving arm, the joints.
-
-    The joints marker (id 2, a SPHERE_LIST) names its points, in order, in its ``text`` field
-    (comma-separated SPEC 3 names), which a sphere list otherwise leaves unused: a reader gets the
-    SPEC 3 frame back (`ros2_wire.markers`; ``teleop-server --source ros2:...``).
-    """
-    body: list[dict[str, float]] = []
-    driving: list[dict[str, float]] = []
-    for a, b, on_arm in bone_segments(points, arm):
-        (driving if on_arm else body).extend((_point(a), _point(b)))
-    joints = [_point(p) for p in points.values()]
-    return {
-        "markers": [
-            _marker(ns, 0, LINE_LIST, body, (0.35, 0.35, 0.40, 1.0), 0.02),
-            _marker(ns, 1, LINE_LIST, driving, (0.85, 0.15, 0.15, 1.0), 0.035),
-            _marker(
-                ns,
-                SKELETON_POINTS_MARKER,
-                SPHERE_LIST,
-                joints,
-                (0.2, 0.2, 0.25, 1.0),
-                0.05,
-                text=",".join(points),
-            ),
-        ]
-    }
-
-
-def _relative(parent: LinkPose, child: LinkPose) -> tuple[Sequence[float], Sequence[float]]:
-    inv_pos, inv_orn = pybullet.invertTransform(parent.position_m, parent.quaternion_xyzw)
-    return pybullet.multiplyTransforms(inv_pos, inv_orn, child.position_m, child.quaternion_xyzw)  # type: ignore[no-any-return]
-
-
-def _transform(
-    ns: int, parent: str, child: str, position: Sequence[float], rotation: Sequence[float]
-) -> dict[str, Any]:
-    return {
-        "header": {"stamp": _stamp(ns), "frame_id": parent},
-        "child_frame_id": child,
-        "transform": {
-            "translation": dict(zip("xyz", (float(v) for v in position), strict=True)),
-            "rotation": dict(zip("xyzw", (float(v) for v in rotation), strict=True)),
-        },
-    }
-
-
-def tf_message(ns: int, world: RobotWorld) -> dict[str, Any]:
-    """Each link relative to its parent in the world's current body; a floating base's root
-    under ``base_footprint`` under ``world`` (the module docstring)."""
-    root, *links = world.link_poses()
-    by_name = {p.name: p for p in (root, *links)}
-    transforms = []
-    if world.floating:
-        x, y, yaw = world.floor_pose
-        footprint = LinkPose(
-            name=FOOTPRINT_FRAME,
-            parent=WORLD_FRAME,
-            position_m=(x, y, 0.0),
-            quaternion_xyzw=(0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)),
-        )
-        transforms.append(
-            _transform(ns, WORLD_FRAME, FOOTPRINT_FRAME, footprint.position_m,
-                       footprint.quaternion_xyzw)
-        )  # fmt: skip
-        transforms.append(_transform(ns, FOOTPRINT_FRAME, root.name, *_relative(footprint, root)))
-    for pose in links:
-        parent = by_name.get(pose.parent)
-        position: Sequence[float] = pose.position_m
-        rotation: Sequence[float] = pose.quaternion_xyzw
-        if parent is not None:
-            position, rotation = _relative(parent, pose)
-        transforms.append(_transform(ns, pose.parent, pose.name, position, rotation))
-    return {"transforms": transforms}
 
 
 def _first_ticks(run: Run) -> Iterator[tuple[int, int]]:

@@ -20,9 +20,9 @@ from PIL import Image, ImageDraw, ImageFont
 
 from collision.scene import Scene
 from lpc.kit import RobotDescription
+from skeleton.bones import bone_segments
 from visual.body import RunBody
 from visual.run_files import Points, Run
-from visual.skeleton import bone_segments
 from visual.world import BACKGROUND_RGB, Camera, RobotWorld
 
 __all__ = ["FrameLayout", "frame_times", "render_frames", "run_camera", "run_world"]

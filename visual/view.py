@@ -33,9 +33,10 @@ from lpc.kit import RobotDescription
 from protocol import Mode
 from protocol.layouts import POSITION_MM
 from protocol.state import StateModality
+from skeleton.axes import robot_aligned
+from skeleton.bones import bone_segments
 from visual.body import BodyPose, LiveBody
 from visual.feeds import FrameLogTail, StreamFeed
-from visual.skeleton import bone_segments, robot_aligned
 from visual.urdf_visuals import LinkVisual, read_visuals
 from visual.world import RobotWorld
 

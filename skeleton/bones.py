@@ -1,17 +1,12 @@
-"""The operator's stick figure: bones of the NiTE skeleton (SPEC 3), the driving arm marked.
-
-Points are in the camera optical frame (x right, y down, z away from the camera). The 2-D figure
-is the camera's own view (x right, y down), scaled to a panel; the 3-D segments are in the robot-
-aligned frame of thesis 4.2.3.3 (``X = -z, Y = x, Z = -y``), for the MCAP markers and the view.
+"""The operator's stick figure: the bones of the NiTE skeleton (SPEC 3) by point name, and the
+driving arm's. Drawn by the video, the live view, the MCAP export and the ROS 2 markers alike.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterator, Mapping, Sequence
 
-__all__ = ["BONES", "arm_bones", "bone_segments", "robot_aligned"]
-
-Point = tuple[float, float, float]
+__all__ = ["BONES", "arm_bones", "bone_segments"]
 
 _SIDE_BONES = (
     ("shoulder", "elbow"),
@@ -51,9 +46,3 @@ def bone_segments(
     for a, b in BONES:
         if a in points and b in points:
             yield points[a], points[b], (a, b) in driving
-
-
-def robot_aligned(point: Sequence[float]) -> Point:
-    """Camera optical frame to the robot-aligned frame of thesis 4.2.3.3 (a proper rotation)."""
-    x, y, z = point
-    return (-float(z), float(x), -float(y))
