@@ -119,7 +119,6 @@ def _run_server(config: ServerConfig) -> int:
     # Imported here so that `--help` and usage errors stay fast and independent of them.
     from teleop_server.assembly import assemble, build_pipeline, open_source
     from teleop_server.errors import SourceError
-    from teleop_server.nao.pipeline import NaoPipeline
     from teleop_server.sources.ros2 import is_ros2_spec
 
     factory, loop_name, note = _loop_factory(config.loop)
@@ -151,8 +150,9 @@ def _run_server(config: ServerConfig) -> int:
     try:
         asyncio.set_event_loop(loop)
         loop.run_until_complete(server.run())
-        if isinstance(pipeline, NaoPipeline):
-            logger.info("nao: %s", pipeline.summary())
+        said = pipeline.summary()
+        if said is not None:
+            logger.info("%s: %s", config.robot, said)
     finally:
         try:
             loop.run_until_complete(loop.shutdown_asyncgens())

@@ -88,3 +88,7 @@ class FramePipeline(Protocol):
     def describe_filter(self) -> str:
         """The filter as it runs, in the units of the values it filters (for the log)."""
         ...
+
+    def summary(self) -> str | None:
+        """One line for the shutdown log (the NAO's commands), or None: nothing to add."""
+        ...

@@ -91,6 +91,10 @@ class TargetPipeline:
             return ", wrist thesis (eqs. 4.9-4.12)"
         return f", wrist continuous (band {config.wrist_singular_deg:g}°)"
 
+    def summary(self) -> str | None:
+        """Nothing for the shutdown log: the server's summary says what was sent."""
+        return None
+
     def describe_filter(self) -> str:
         """The filter that runs, for the server's log (`FilterSettings.describe`)."""
         return self._running.describe(
