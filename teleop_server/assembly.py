@@ -157,6 +157,10 @@ class Assembly:
     frame_log: FrameLog | None
 
     def close(self) -> None:
+        """The frame source (a camera, the pose model: released while the interpreter still
+        runs, not at its exit), then the logs. A ROS 2 source is closed by the server's run."""
+        if not isinstance(self.source, LiveSource):
+            self.source.close()
         if self.send_log is not None:
             self.send_log.close()
         if self.frame_log is not None:

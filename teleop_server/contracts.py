@@ -57,6 +57,10 @@ class Source(Protocol):
         """The frames from the first one; every call starts again (for looping)."""
         ...
 
+    def close(self) -> None:
+        """Release what the source holds (a camera, the pose model's threads); idempotent."""
+        ...
+
 
 @runtime_checkable
 class LiveSource(Protocol):

@@ -426,7 +426,8 @@ def test_a_band_outside_0_to_45_degrees_is_refused(band_deg: float) -> None:
 def test_the_server_takes_the_wrist_from_its_flags_and_its_file(tmp_path: Path) -> None:
     """`--wrist`, `--wrist-singular-deg`, the `[wrist]` table and its shorthand; the pipeline
     the server builds uses them."""
-    from teleop_server.cli import COMMAND_LINE, _pipeline
+    from teleop_server.assembly import build_pipeline
+    from teleop_server.cli import COMMAND_LINE
 
     assert COMMAND_LINE.parse([]).config.wrist == WristSettings()
     config = COMMAND_LINE.parse(["--wrist", "thesis", "--wrist-singular-deg", "5"]).config
@@ -437,7 +438,7 @@ def test_the_server_takes_the_wrist_from_its_flags_and_its_file(tmp_path: Path) 
     path.write_text("[wrist]\nsingular_deg = 20\n")
     config = COMMAND_LINE.parse(["--config", str(path)]).config
     assert config.wrist == WristSettings(kind="continuous", singular_deg=20.0)
-    pipeline = _pipeline(config)
+    pipeline = build_pipeline(config)
     assert isinstance(pipeline, TargetPipeline)
     assert pipeline.config.wrist == "continuous" and pipeline.config.wrist_singular_deg == 20.0
 

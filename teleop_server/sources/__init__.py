@@ -65,6 +65,9 @@ class _Truncated:
         self.name = inner.name
         self.traits = inner.traits
 
+    def close(self) -> None:
+        self._inner.close()
+
     def frames(self) -> Iterator[SkeletonFrame]:
         frames = self._inner.frames()
         first = next(frames, None)

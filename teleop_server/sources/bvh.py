@@ -63,6 +63,9 @@ class BvhSource:
 
     traits = RECORDED
 
+    def close(self) -> None:
+        """Nothing to release: the frames are computed or were read at open."""
+
     def __init__(
         self,
         path: str | Path,

@@ -118,6 +118,9 @@ class JsonlSource:
 
     traits = RECORDED
 
+    def close(self) -> None:
+        """Nothing to release: the frames are computed or were read at open."""
+
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
         self.name = f"jsonl:{self.path.name}"

@@ -40,6 +40,9 @@ class StillnessGate:
         self.name = inner.name
         self.traits = inner.traits
 
+    def close(self) -> None:
+        self._inner.close()
+
     def frames(self) -> Iterator[SkeletonFrame]:
         frames = self._inner.frames()
         window: collections.deque[tuple[float, npt.NDArray[np.float64]]] = collections.deque()

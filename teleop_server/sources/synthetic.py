@@ -192,6 +192,9 @@ class SyntheticSource:
 
     traits = RECORDED
 
+    def close(self) -> None:
+        """Nothing to release: the frames are computed or were read at open."""
+
     def __init__(self, config: SyntheticConfig | None = None) -> None:
         self.config = config or SyntheticConfig()
         noise = f", noise {self.config.noise_mm:g} mm" if self.config.noise_mm > 0.0 else ""
