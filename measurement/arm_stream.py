@@ -4,8 +4,8 @@ against.
 
 `arm_stream` runs a source's frames through `TargetPipeline` (joints mode; the arm, mirror, wrist,
 bands and filter named) and keeps, per frame that yields values, its time, the values and the
-operator's `v` and `h` (`teleop_server.retarget.OperatorArm`, robot-aligned; NaN rows where the
-frame has no hand). `stream_figures` gives their `ArmFigures`.
+operator's `v` and `h` (`teleop_server.comau.retarget.OperatorArm`, robot-aligned; NaN rows
+where the frame has no hand). `stream_figures` gives their `ArmFigures`.
 """
 
 from __future__ import annotations
@@ -57,11 +57,11 @@ def arm_stream(
     """Every frame of a source through `TargetPipeline` (joints mode, the wrist and filter named,
     the synthetic operator's `seed`), with the operator's reach and hand of each."""
     from teleop_server.assembly import comau_pipeline, open_frames, synthetic_noise_mm
+    from teleop_server.comau.retarget import OperatorArm
+    from teleop_server.comau.wrist import WristSettings
     from teleop_server.config import ServerConfig
     from teleop_server.errors import TeleopServerError
     from teleop_server.filter import FilterSettings
-    from teleop_server.retarget import OperatorArm
-    from teleop_server.wrist import WristSettings
 
     config = ServerConfig(
         source=spec,

@@ -58,11 +58,11 @@ def operator_arm(
     """The unfiltered joints, reach and hand of the first `count` valid frames of the source,
     looped (the joints with the run's `arm`, `wrist` and `mirror`)."""
     from teleop_server.assembly import comau_pipeline, open_frames, synthetic_noise_mm
+    from teleop_server.comau.retarget import OperatorArm
+    from teleop_server.comau.wrist import WristSettings
     from teleop_server.config import ServerConfig
     from teleop_server.errors import TeleopServerError
     from teleop_server.filter import FilterSettings
-    from teleop_server.retarget import OperatorArm
-    from teleop_server.wrist import WristSettings
 
     rows: list[tuple[float, ...]] = []
     reaches: list[tuple[float, float, float]] = []

@@ -90,11 +90,11 @@ def build_target_stream(
     thesis's moving average by default, `wrist` the server's) and without a filter (the
     operator's joints and hand). `noise_mm` is the synthetic operator's sensor noise."""
     from teleop_server.assembly import comau_pipeline, open_frames, synthetic_noise_mm
+    from teleop_server.comau.retarget import OperatorArm
+    from teleop_server.comau.wrist import WristSettings
     from teleop_server.config import ServerConfig
     from teleop_server.errors import TeleopServerError
-    from teleop_server.retarget import OperatorArm
     from teleop_server.sources import SYNTHETIC_SPEC
-    from teleop_server.wrist import WristSettings
 
     if spec == SYNTHETIC_SPEC and duration_s is None:
         duration_s = SYNTHETIC_DEFAULT_S

@@ -5,9 +5,22 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["Vec3", "angle_between_rad", "clip_unit", "cross", "dot", "norm", "sub"]
+__all__ = [
+    "DEGENERATE_NORM_M",
+    "Vec3",
+    "angle_between_rad",
+    "clip_unit",
+    "cross",
+    "dot",
+    "norm",
+    "sub",
+]
 
 Vec3 = tuple[float, float, float]
+
+DEGENERATE_NORM_M = 1e-6
+"""A vector shorter than this (1 µm) carries no direction, only rounding: three orders of magnitude
+below the millimetre resolution of a depth-camera skeleton tracker."""
 
 
 def clip_unit(value: float) -> float:

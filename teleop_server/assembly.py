@@ -1,7 +1,7 @@
 """The ROS-PC's composition root: a `ServerConfig` becomes the source, the robot's retargeting
 pipeline and the server, as `lpc.assemble` builds the LPC from its configuration.
 
-- `retarget_config`: the Comau's retargeting settings of a configuration;
+- `retarget_config`: the Comau's retargeting settings of a configuration (`teleop_server.comau`);
 - `comau_pipeline`: the Comau's, for the measurement tools that read its values frame by frame;
 - `build_pipeline`: the retargeting pipeline of the configuration's robot, chosen from
   `PIPELINES` by its name (a new robot adds its pipeline there and nothing else here);
@@ -17,17 +17,13 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
+from teleop_server.comau.setup import comau_pipeline, retarget_config
 from teleop_server.config import ServerConfig
 from teleop_server.contracts import FramePipeline, LiveSource, Source
 from teleop_server.filter import FilterSettings
 from teleop_server.send_log import FrameLog, SendLog
 from teleop_server.server import TeleopServer
-
-if TYPE_CHECKING:
-    from teleop_server.pipeline import TargetPipeline
-    from teleop_server.retarget import RetargetConfig
 
 __all__ = [
     "PIPELINES",
@@ -49,32 +45,6 @@ def synthetic_noise_mm(spec: str, noise_mm: float) -> float:
     from teleop_server.sources import SYNTHETIC_SPEC
 
     return noise_mm if spec == SYNTHETIC_SPEC else 0.0
-
-
-def retarget_config(config: ServerConfig) -> RetargetConfig:
-    """The Comau's retargeting settings (SPEC 4) of a server configuration."""
-    from teleop_server.retarget import RetargetConfig
-
-    return RetargetConfig(
-        mode=config.mode,
-        arm=config.arm,
-        mirror=config.mirror,
-        shoulder_singular_deg=config.shoulder_singular_deg,
-        wrist=config.wrist.kind,
-        wrist_singular_deg=config.wrist.singular_deg,
-        hand_length_m=config.hand_length_m,
-        ik_scale_mm_per_m=config.ik_scale,
-        ik_offset_mm=config.ik_offset_mm,
-        ik_orientation_deg=config.ik_orientation_deg,
-    )
-
-
-def comau_pipeline(config: ServerConfig, *, filter: FilterSettings | None = None) -> TargetPipeline:
-    """The Comau's pipeline (retargeting, continuous angles, the filter; `filter` replaces the
-    configuration's: a measurement's unfiltered reference)."""
-    from teleop_server.pipeline import TargetPipeline
-
-    return TargetPipeline(retarget_config(config), filter=filter or config.filter)
 
 
 def _nao_pipeline(config: ServerConfig) -> FramePipeline:

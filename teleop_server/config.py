@@ -21,12 +21,12 @@ from typing import Annotated, Literal
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from teleop_cli.flags import Flag, Nested
+from teleop_server.comau.singular_bands import DEFAULT_SHOULDER_BAND_DEG, MAX_SHOULDER_BAND_DEG
+from teleop_server.comau.wrist import WristSettings
 from teleop_server.filter import FilterSettings
 from teleop_server.nao.gestures import GestureConfig
 from teleop_server.nao.walk import WalkSpeeds
-from teleop_server.singular_bands import DEFAULT_SHOULDER_BAND_DEG, MAX_SHOULDER_BAND_DEG
 from teleop_server.sources.camera_settings import CameraSettings
-from teleop_server.wrist import WristSettings
 
 DEFAULT_HOST = "127.0.0.1"
 """Loopback by default: the link is plain TCP, exposing it is the user's explicit choice."""

@@ -37,7 +37,7 @@ DEFAULT_MIN_CUTOFF_HZ = 1.0
 (README) on 10 mm of sensor noise."""
 DEFAULT_BETA = 3.0
 """Speed coefficient (Hz of cutoff per rad/s of a joint; per m/s of the hand in ik mode, see
-`teleop_server.pipeline`): chosen from the interpolator study (README): a joint moving at
+`teleop_server.comau.pipeline`): chosen from the interpolator study (README): a joint moving at
 1 rad/s gets a 4 Hz cutoff (40 ms of lag)."""
 DEFAULT_D_CUTOFF_HZ = 1.0
 """Cutoff of the speed estimate; the paper keeps it at 1 Hz."""

@@ -159,7 +159,9 @@ def test_the_ros_pc_reads_the_robot_from_its_description_not_from_the_lpcs_kit()
             if module.partition(".")[0] in ROBOT_PACKAGES:
                 found.append(f"{path.relative_to(REPO_ROOT)}:{line} imports {module}")
     assert not found, "the server imports a robot kit:\n" + "\n".join(found)
-    wrist = ast.parse((REPO_ROOT / "teleop_server" / "wrist.py").read_text(encoding="utf-8"))
+    wrist = ast.parse(
+        (REPO_ROOT / "teleop_server" / "comau" / "wrist.py").read_text(encoding="utf-8")
+    )
     assert any(m.startswith("comau_description") for _, m in imported_modules(wrist))
 
 
@@ -179,9 +181,10 @@ def test_only_the_composition_root_builds_a_loop_or_its_parts() -> None:
 
 
 SERVER_ROOT = Path("teleop_server/assembly.py")
-SERVER_ROOT_ONLY = ("TeleopServer", "TargetPipeline")
-"""What only the ROS-PC's composition root constructs outside the tests (the NAO's pipeline is
-built by its own setup, which the root calls)."""
+COMAU_SETUP = Path("teleop_server/comau/setup.py")
+SERVER_ROOT_ONLY = {"TeleopServer": SERVER_ROOT, "TargetPipeline": COMAU_SETUP}
+"""What only the ROS-PC's composition root constructs outside the tests, and where (a robot's
+pipeline is built by its kit's own setup, which the root calls)."""
 
 
 def test_only_the_ros_pc_root_builds_the_server_and_the_comau_pipeline() -> None:
@@ -190,14 +193,16 @@ def test_only_the_ros_pc_root_builds_the_server_and_the_comau_pipeline() -> None
     found = []
     for path in python_files(REPO_ROOT):
         relative = path.relative_to(REPO_ROOT)
-        if relative == SERVER_ROOT or relative.parts[0] == "tests":
+        if relative.parts[0] == "tests":
             continue
         for line, name in constructed(ast.parse(path.read_text(encoding="utf-8"))):
-            if name in SERVER_ROOT_ONLY:
+            if name in SERVER_ROOT_ONLY and relative != SERVER_ROOT_ONLY[name]:
                 found.append(f"{relative}:{line} constructs {name}")
-    assert not found, "only teleop_server/assembly.py builds them:\n" + "\n".join(found)
-    root = {name for _, name in constructed(ast.parse((REPO_ROOT / SERVER_ROOT).read_text()))}
-    assert set(SERVER_ROOT_ONLY) <= root
+    assert not found, "only the ROS-PC's root and its kits' setups build them:\n" + "\n".join(found)
+    for name, where in SERVER_ROOT_ONLY.items():
+        assert name in {
+            built for _, built in constructed(ast.parse((REPO_ROOT / where).read_text()))
+        }
 
 
 @pytest.mark.parametrize(

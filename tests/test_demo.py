@@ -275,8 +275,8 @@ def test_ik_mode_moves_the_offsets_for_the_virtual_camera_and_the_recording_is_r
     bundled recording has an inverse-kinematics solution within the limits."""
     from c5g_client.profile import load_profile
     from comau_description.kinematics import inverse_nearest_values
-    from teleop_server.pipeline import TargetPipeline
-    from teleop_server.retarget import RetargetConfig
+    from teleop_server.comau.pipeline import TargetPipeline
+    from teleop_server.comau.retarget import RetargetConfig
     from teleop_server.sources import DEFAULT_BVH_PATH, open_source
 
     args = demo.build_parser().parse_args(["--mode", "ik"])

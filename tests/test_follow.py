@@ -14,7 +14,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from skeleton.axes import to_camera_frame
-from teleop_server.retarget import RetargetConfig, Retargeter, mirrored
+from teleop_server.comau.retarget import RetargetConfig, Retargeter, mirrored
 from teleop_server.skeleton import SkeletonFrame
 from tests.arm_fk import angle_deg, elevation_deg, flange_z, forearm_axis
 from tests.test_retarget import NECK, pose

@@ -11,14 +11,14 @@ from hypothesis import assume, example, given
 from hypothesis import strategies as st
 
 from skeleton.axes import to_camera_frame
-from teleop_server.errors import RetargetError
-from teleop_server.hand import (
+from teleop_server.comau.hand import (
     HandSegment,
     hand_segment_from_cloud,
     principal_direction,
     wrist_quaternion,
 )
-from teleop_server.retarget import RetargetConfig, Retargeter
+from teleop_server.comau.retarget import RetargetConfig, Retargeter
+from teleop_server.errors import RetargetError
 from teleop_server.skeleton import SkeletonFrame
 from tests.arm_fk import angle_deg, flange_z
 from tests.test_retarget import NECK, pose

@@ -10,9 +10,9 @@ import pytest
 from pydantic import ValidationError
 
 from protocol import Mode
+from teleop_server.comau.pipeline import TargetPipeline
+from teleop_server.comau.retarget import RetargetConfig, Retargeter
 from teleop_server.filter import FilterSettings, MovingAverage
-from teleop_server.pipeline import TargetPipeline
-from teleop_server.retarget import RetargetConfig, Retargeter
 from teleop_server.skeleton import SkeletonFrame
 from tests.test_retarget import pose
 

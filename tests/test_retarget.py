@@ -16,7 +16,7 @@ import pydantic
 import pytest
 
 from skeleton.axes import CAMERA_TO_ROBOT, AxesError, to_camera_frame, to_robot_frame
-from teleop_server.retarget import RetargetConfig, Retargeter
+from teleop_server.comau.retarget import RetargetConfig, Retargeter
 from teleop_server.skeleton import SkeletonFrame
 from tests.arm_fk import angle_deg, elevation_deg, forearm_axis
 

@@ -10,7 +10,7 @@ import math
 
 import pytest
 
-from teleop_server.retarget import RetargetConfig, Retargeter, joint1_rad, joint2_rad
+from teleop_server.comau.retarget import RetargetConfig, Retargeter, joint1_rad, joint2_rad
 from tests.test_retarget import pose
 
 HALF_PI = math.pi / 2

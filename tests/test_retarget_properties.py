@@ -2,7 +2,7 @@
 
 Whatever the operator does, every output value is finite and inside the range its formula gives:
 q1 = atan2 in [-pi, pi]; q2 = pi/2 - acos in [-pi/2, pi/2]; q3 = q2 - pi/2 - phi' in
-[-3pi/2, pi/2] (phi' in [-pi/2, pi/2]; not wrapped, see `teleop_server.retarget`); the thesis
+[-3pi/2, pi/2] (phi' in [-pi/2, pi/2]; not wrapped, see `teleop_server.comau.retarget`); the thesis
 wrist's q4 = ±asin in [-pi/2, pi/2] and q5 = ±acos in [-pi, pi]; the continuous wrist's inside
 joints 4 and 5's limits (±210°, ±130°); q6 = 0. Coordinates are drawn partly from a small grid
 so that coincident points (degenerate vectors) come up often.
@@ -17,7 +17,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from teleop_server.retarget import RetargetConfig, Retargeter
+from teleop_server.comau.retarget import RetargetConfig, Retargeter
 from teleop_server.skeleton import JOINT_NAMES, SkeletonFrame
 
 coordinate = st.one_of(

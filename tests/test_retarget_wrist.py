@@ -20,9 +20,9 @@ import pytest
 from hypothesis import assume, given
 from hypothesis import strategies as st
 
-from teleop_server.hand import wrist_quaternion
-from teleop_server.retarget import RetargetConfig, Retargeter
-from teleop_server.thesis_wrist import joint4_rad, joint5_rad
+from teleop_server.comau.hand import wrist_quaternion
+from teleop_server.comau.retarget import RetargetConfig, Retargeter
+from teleop_server.comau.thesis_wrist import joint4_rad, joint5_rad
 from tests.test_retarget import pose
 
 HALF_PI = math.pi / 2

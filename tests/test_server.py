@@ -14,9 +14,9 @@ from pathlib import Path
 import pytest
 
 from protocol import PACKET_SIZE, PACKET_STRUCT, Mode, Packet, decode
+from teleop_server.comau.pipeline import TargetPipeline
+from teleop_server.comau.retarget import RetargetConfig
 from teleop_server.config import ServerConfig
-from teleop_server.pipeline import TargetPipeline
-from teleop_server.retarget import RetargetConfig
 from teleop_server.sources import open_source
 from tests.conftest import ProcessGroup
 

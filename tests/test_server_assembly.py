@@ -8,10 +8,10 @@ from collections.abc import Iterator
 import pytest
 
 from teleop_server.assembly import PIPELINES, assemble, build_pipeline
+from teleop_server.comau.pipeline import TargetPipeline
 from teleop_server.config import ServerConfig
 from teleop_server.contracts import RECORDED
 from teleop_server.nao.pipeline import NaoPipeline
-from teleop_server.pipeline import TargetPipeline
 from teleop_server.skeleton import SkeletonFrame
 
 

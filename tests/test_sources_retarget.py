@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from teleop_server.retarget import RetargetConfig, Retargeter
+from teleop_server.comau.retarget import RetargetConfig, Retargeter
 from teleop_server.sources import DEFAULT_BVH_PATH, open_source
 from teleop_server.sources.synthetic import CYCLE_S
 

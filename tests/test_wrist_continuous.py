@@ -1,5 +1,5 @@
-"""The continuous wrist (SPEC section 4, `teleop_server.wrist`): properties over arbitrary hand
-directions and paths (hypothesis), and the regression cases of the thesis wrist's jumps.
+"""The continuous wrist (SPEC section 4, `teleop_server.comau.wrist`): properties over arbitrary
+hand directions and paths (hypothesis), and the regression cases of the thesis wrist's jumps.
 
 Directions are written as the hand's bend `ψ'` from the forearm and its azimuth `φ` about it,
 `u = (sin ψ' cos φ, sin ψ' sin φ, cos ψ')` in the robot's forearm frame (`ForearmFrame`). The
@@ -19,18 +19,17 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from c5g_client.profile import load_profile
-from skeleton.vectors import Vec3, angle_between_rad
-from teleop_server.filter import FilterSettings
-from teleop_server.hand import DEGENERATE_NORM_M
-from teleop_server.pipeline import TargetPipeline
-from teleop_server.retarget import RetargetConfig, Retargeter
-from teleop_server.wrist import (
+from skeleton.vectors import DEGENERATE_NORM_M, Vec3, angle_between_rad
+from teleop_server.comau.pipeline import TargetPipeline
+from teleop_server.comau.retarget import RetargetConfig, Retargeter
+from teleop_server.comau.wrist import (
     ContinuousWrist,
     ForearmFrame,
     WristLimits,
     WristSettings,
     comau_wrist_limits,
 )
+from teleop_server.filter import FilterSettings
 from tests.arm_fk import angle_deg, flange_z, forearm_axis
 from tests.test_retarget import pose
 
@@ -45,7 +44,7 @@ WRIST_FORWARD = (0.52, 0.2, 0.0)
 
 def wrist_direction(q4_rad: float, q5_rad: float) -> Vec3:
     """`w(q4, q5) = (sin q5 cos q4, sin q5 sin q4, cos q5)`: where the wrist points the hand, in
-    the forearm frame of the module docstring of `teleop_server.wrist`."""
+    the forearm frame of the module docstring of `teleop_server.comau.wrist`."""
     s5 = math.sin(q5_rad)
     return (s5 * math.cos(q4_rad), s5 * math.sin(q4_rad), math.cos(q5_rad))
 

@@ -27,8 +27,7 @@ import math
 
 from protocol.layouts import ARM_VALUE_NAMES, LEFT_ARM, RIGHT_ARM
 from skeleton.axes import robot_aligned
-from skeleton.vectors import Vec3, clip_unit, sub
-from teleop_server.hand import DEGENERATE_NORM_M
+from skeleton.vectors import DEGENERATE_NORM_M, Vec3, clip_unit, sub
 from teleop_server.skeleton import SkeletonFrame
 
 HALF_PI = 0.5 * math.pi

@@ -22,15 +22,15 @@ Holding. `Retargeter.step` returns None for an invalid frame (no neck, a shoulde
 hand); such a frame changes no state. In a valid frame, a joint whose vectors are missing or
 degenerate (shorter than `DEGENERATE_NORM_M`) keeps its previous value, 0 before any; joint 1
 holds in the shoulder band (the reach near the vertical), joint 4 in the wrist band
-(`teleop_server.singular_bands`).
+(`teleop_server.comau.singular_bands`).
 
 Continuity. These are the raw values of one frame; `teleop_server.continuous` unwraps them along
 time before the filter (the pipeline does it).
 
-Wrist. Joints 4 and 5 are the continuous wrist of `teleop_server.wrist` by default (`wrist =
+Wrist. Joints 4 and 5 are the continuous wrist of `teleop_server.comau.wrist` by default (`wrist =
 "continuous"`: the flange's z along the hand, in the robot's forearm frame at this frame's
 `(q1, q2, q3)`, continuous along time and inside joints 4 and 5's limits); `wrist = "thesis"`
-keeps eqs. 4.9-4.12 exactly (`teleop_server.thesis_wrist`).
+keeps eqs. 4.9-4.12 exactly (`teleop_server.comau.thesis_wrist`).
 
 Ranges of the raw joint values: q1 in [-pi, pi], q2 in [-pi/2, pi/2], q3 in [-pi, pi/2] (not
 wrapped), q6 = 0; the thesis wrist's q4 in [-pi/2, pi/2], q5 in [-pi, pi]; the continuous
@@ -45,18 +45,18 @@ from typing import Literal
 from pydantic import BaseModel, ConfigDict, Field, FiniteFloat
 
 from skeleton.axes import robot_aligned
-from skeleton.vectors import Vec3, clip_unit, norm, sub
-from teleop_server.hand import DEGENERATE_NORM_M, hand_segment_from_cloud
-from teleop_server.singular_bands import DEFAULT_SHOULDER_BAND_DEG, MAX_SHOULDER_BAND_DEG
-from teleop_server.skeleton import SkeletonFrame
-from teleop_server.thesis_wrist import joint4_rad, joint5_rad, wrist_quaternion
-from teleop_server.wrist import (
+from skeleton.vectors import DEGENERATE_NORM_M, Vec3, clip_unit, norm, sub
+from teleop_server.comau.hand import hand_segment_from_cloud
+from teleop_server.comau.singular_bands import DEFAULT_SHOULDER_BAND_DEG, MAX_SHOULDER_BAND_DEG
+from teleop_server.comau.thesis_wrist import joint4_rad, joint5_rad, wrist_quaternion
+from teleop_server.comau.wrist import (
     DEFAULT_SINGULAR_BAND_DEG,
     MAX_SINGULAR_BAND_DEG,
     ContinuousWrist,
     ForearmFrame,
     comau_wrist_limits,
 )
+from teleop_server.skeleton import SkeletonFrame
 
 HALF_PI = 0.5 * math.pi
 
@@ -73,7 +73,8 @@ class RetargetConfig(BaseModel):
     mirror: bool = False
     """The robot as the operator's mirror image (SPEC 4); False: the same heading."""
     wrist: Literal["continuous", "thesis"] = "continuous"
-    """Joints 4 and 5: the continuous wrist of SPEC 4 (`teleop_server.wrist`) or eqs. 4.9-4.12."""
+    """Joints 4 and 5: the continuous wrist of SPEC 4 (`teleop_server.comau.wrist`) or eqs.
+    4.9-4.12."""
     wrist_singular_deg: FiniteFloat = Field(
         default=DEFAULT_SINGULAR_BAND_DEG, ge=0.0, le=MAX_SINGULAR_BAND_DEG
     )

@@ -5,7 +5,7 @@ the joint that would turn with it holds.
   |v| sin(band)`), joint 1 keeps its value: the reach's azimuth is undefined there, and a hand
   that passes over (or under) the neck would swing joint 1 through up to 180°.
 - **Wrist**: while the hand, in the robot's forearm frame, is within the band of the forearm axis,
-  joint 4 keeps its value (`teleop_server.wrist`).
+  joint 4 keeps its value (`teleop_server.comau.wrist`).
 
 Inside a band the arm error can reach twice the band; elsewhere the mapping's is 0 up to the
 limits.

@@ -11,9 +11,9 @@ frame (SPEC section 3) yields None and enters neither the unwrapping nor the fil
 from __future__ import annotations
 
 from protocol import Mode
+from teleop_server.comau.retarget import RetargetConfig, Retargeter
 from teleop_server.continuous import ContinuousAngles
 from teleop_server.filter import DEFAULT_WINDOW, WRIST_VALUES, FilterSettings, make_filter
-from teleop_server.retarget import RetargetConfig, Retargeter
 from teleop_server.skeleton import SkeletonFrame
 
 

@@ -1,18 +1,18 @@
 """The thesis's wrist (eqs. 4.9-4.12, `--wrist thesis`), kept exactly as the thesis writes it.
 
 Joint 4 from the orientation of the wrist frame, a quaternion in the camera frame
-(`teleop_server.hand.wrist_quaternion`); joint 5 from the hand's bend against the operator's
+(`teleop_server.comau.hand.wrist_quaternion`); joint 5 from the hand's bend against the operator's
 arm, robot-aligned. Their signs switch when the hand crosses a plane, so they jump by up to 150°
 in a frame, and they measure the hand against the operator's forearm, not the robot's: the
-continuous wrist (`teleop_server.wrist`) is the default.
+continuous wrist (`teleop_server.comau.wrist`) is the default.
 """
 
 from __future__ import annotations
 
 import math
 
-from skeleton.vectors import Vec3, clip_unit, norm
-from teleop_server.hand import DEGENERATE_NORM_M, wrist_quaternion
+from skeleton.vectors import DEGENERATE_NORM_M, Vec3, clip_unit, norm
+from teleop_server.comau.hand import wrist_quaternion
 
 __all__ = ["joint4_rad", "joint5_rad", "wrist_quaternion"]
 

@@ -18,14 +18,12 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from skeleton.vectors import DEGENERATE_NORM_M
 from teleop_server.errors import RetargetError
 
 Quaternion = tuple[float, float, float, float]
 """(qx, qy, qz, qw), unit norm, the order of thesis eq. 4.9."""
 
-DEGENERATE_NORM_M = 1e-6
-"""A vector shorter than this (1 µm) carries no direction, only rounding: three orders of magnitude
-below the millimetre resolution of a depth-camera skeleton tracker."""
 
 MIN_CLOUD_POINTS = 2
 """The sample covariance of thesis eq. 4.1 divides by n - 1: it needs at least two points."""

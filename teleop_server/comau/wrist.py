@@ -54,10 +54,10 @@ from comau_description.errors import DescriptionError
 from comau_description.kinematics.fk import forearm_rotation
 from comau_description.kinematics.geometry import OpwGeometry, opw_constants
 from comau_description.profile import load_profile
+from skeleton.vectors import DEGENERATE_NORM_M
 from teleop_cli.flags import Flag
+from teleop_server.comau.singular_bands import DEFAULT_WRIST_BAND_DEG, MAX_WRIST_BAND_DEG
 from teleop_server.errors import RetargetError
-from teleop_server.hand import DEGENERATE_NORM_M
-from teleop_server.singular_bands import DEFAULT_WRIST_BAND_DEG, MAX_WRIST_BAND_DEG
 
 Vec3 = tuple[float, float, float]
 
