@@ -23,7 +23,7 @@ from c5g_client.feedforward import VelocityFeedForward
 from c5g_client.interpolators import Interpolator, RuckigInterpolator
 from c5g_client.profile import load_profile
 from measurement.target_stream import build_target_stream, tick_targets
-from teleop_server.filter import FilterSettings
+from teleop_server.filters.value_filter import FilterSettings
 
 PERIOD_S = 0.002
 BLOCK_TICKS = 500

@@ -61,7 +61,7 @@ def arm_stream(
     from teleop_server.comau.wrist import WristSettings
     from teleop_server.config import ServerConfig
     from teleop_server.errors import TeleopServerError
-    from teleop_server.filter import FilterSettings
+    from teleop_server.filters.value_filter import FilterSettings
 
     config = ServerConfig(
         source=spec,

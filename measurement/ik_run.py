@@ -45,7 +45,7 @@ def operator_targets_mm(
     from teleop_server.assembly import comau_pipeline, open_frames, synthetic_noise_mm
     from teleop_server.config import ServerConfig
     from teleop_server.errors import TeleopServerError
-    from teleop_server.filter import FilterSettings
+    from teleop_server.filters.value_filter import FilterSettings
 
     rows: list[tuple[float, ...]] = []
     config = ServerConfig(

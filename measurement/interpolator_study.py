@@ -61,7 +61,7 @@ from teleop_cli.output import write_stdout
 from teleop_cli.parser import ArgumentParser, parse_arguments
 from teleop_cli.signals import interrupt_on_signals, interrupted_status, signal_name
 from teleop_cli.values import number
-from teleop_server.filter import FILTER_NAMES, FilterSettings
+from teleop_server.filters.value_filter import FILTER_NAMES, FilterSettings
 
 __all__ = [
     "COMBINATIONS",

@@ -62,7 +62,7 @@ def operator_arm(
     from teleop_server.comau.wrist import WristSettings
     from teleop_server.config import ServerConfig
     from teleop_server.errors import TeleopServerError
-    from teleop_server.filter import FilterSettings
+    from teleop_server.filters.value_filter import FilterSettings
 
     rows: list[tuple[float, ...]] = []
     reaches: list[tuple[float, float, float]] = []

@@ -20,7 +20,7 @@ import numpy.typing as npt
 
 from c5g_client.limits import JointLimits, clamp_to_limits
 from measurement.errors import InputError, StudyError
-from teleop_server.filter import FilterSettings
+from teleop_server.filters.value_filter import FilterSettings
 
 __all__ = ["SYNTHETIC_DEFAULT_S", "StudyError", "TargetStream", "TickTargets",
            "build_target_stream", "tick_targets"]  # fmt: skip

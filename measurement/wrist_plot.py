@@ -27,7 +27,7 @@ from measurement.arm_stream import arm_stream
 from measurement.plots import save_figure
 from measurement.study_rows import run_interpolator
 from measurement.target_stream import build_target_stream, tick_targets
-from teleop_server.filter import FilterSettings
+from teleop_server.filters.value_filter import FilterSettings
 
 DEFAULT_OUT = Path("docs/images/wrist_joints.png")
 PERIOD_S = 0.002

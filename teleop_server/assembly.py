@@ -21,9 +21,9 @@ from dataclasses import dataclass
 from teleop_server.comau.setup import comau_pipeline, retarget_config
 from teleop_server.config import ServerConfig
 from teleop_server.contracts import FramePipeline, LiveSource, Source
-from teleop_server.filter import FilterSettings
+from teleop_server.filters.value_filter import FilterSettings
 from teleop_server.send_log import FrameLog, SendLog
-from teleop_server.server import TeleopServer
+from teleop_server.serving.server import TeleopServer
 
 __all__ = [
     "PIPELINES",

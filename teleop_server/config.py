@@ -23,7 +23,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 from teleop_cli.flags import Flag, Nested
 from teleop_server.comau.singular_bands import DEFAULT_SHOULDER_BAND_DEG, MAX_SHOULDER_BAND_DEG
 from teleop_server.comau.wrist import WristSettings
-from teleop_server.filter import FilterSettings
+from teleop_server.filters.value_filter import FilterSettings
 from teleop_server.nao.gestures import GestureConfig
 from teleop_server.nao.walk import WalkSpeeds
 from teleop_server.sources.camera_settings import CameraSettings

@@ -5,7 +5,7 @@ Every frame source (the one contract the server, the worker thread and the wrapp
 `name`, its declared `traits`, and `frames()`.
 
 - `SourceTraits.blocking`: `frames()` blocks on I/O or computation (a camera, the pose model):
-  the server runs it in a worker thread (`teleop_server.threaded_frames`);
+  the server runs it in a worker thread (`teleop_server.serving.threaded_frames`);
 - `SourceTraits.live`: the frames come in real time (a camera, a video played at its rate): the
   server does not pace them;
 - `SourceTraits.replayable`: `frames()` starts again from the first frame (`--loop-source`); a

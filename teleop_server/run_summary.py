@@ -7,9 +7,9 @@ import logging
 from dataclasses import dataclass
 
 from teleop_server.config import ServerConfig
-from teleop_server.fanout import ClientStats
+from teleop_server.serving.fanout import ClientStats
 
-logger = logging.getLogger("teleop_server.server")
+logger = logging.getLogger("teleop_server.serving.server")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -4,7 +4,7 @@ Send log (``--send-log FILE``), one line ``seq frame_ns sent_ns`` per packet: th
 sequence number, the monotonic time in nanoseconds when its skeleton frame entered the pipeline,
 and the monotonic time when its bytes had been handed to the transport of every connected client
 that keeps up (a client that is behind gets them from its backlog later, or never: see
-`teleop_server.fanout`). ``sent_ns - frame_ns`` is the server's frame-to-socket latency:
+`teleop_server.serving.fanout`). ``sent_ns - frame_ns`` is the server's frame-to-socket latency:
 retargeting, filter, packing and fan-out.
 
 Frame log (``--frame-log FILE``), one JSON object per packet, so that a run can be replayed

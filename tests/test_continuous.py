@@ -9,8 +9,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from teleop_server.continuous import ContinuousAngles
 from teleop_server.errors import RetargetError
+from teleop_server.filters.continuous import ContinuousAngles
 
 angle = st.floats(min_value=-20.0, max_value=20.0, allow_nan=False)
 

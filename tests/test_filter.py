@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from teleop_server.errors import RetargetError
-from teleop_server.filter import DEFAULT_WINDOW, MovingAverage
+from teleop_server.filters.value_filter import DEFAULT_WINDOW, MovingAverage
 
 
 def ones(value: float) -> tuple[float, ...]:

@@ -15,7 +15,7 @@ import pytest
 from lpc.bullet import pybullet
 from nao_client.profile import load_nao_profile
 from protocol import Mode
-from teleop_server.filter import FilterSettings
+from teleop_server.filters.value_filter import FilterSettings
 from teleop_server.nao.arms import ArmRetargeter
 from teleop_server.nao.pipeline import NaoPipeline
 from teleop_server.skeleton import mirrored_frame

@@ -12,7 +12,7 @@ import pytest
 
 from protocol import Mode
 from skeleton.axes import to_camera_frame
-from teleop_server.filter import FilterSettings
+from teleop_server.filters.value_filter import FilterSettings
 from teleop_server.nao.commands import REPEAT_ANSWER, SpokenLine
 from teleop_server.nao.pipeline import KEEPALIVE_S, NaoPipeline
 from teleop_server.nao.spoken import SpokenFeed

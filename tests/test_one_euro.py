@@ -9,8 +9,8 @@ import pytest
 from pydantic import ValidationError
 
 from teleop_server.errors import RetargetError
-from teleop_server.filter import FilterSettings, MovingAverage, make_filter
-from teleop_server.one_euro import OneEuroFilter, OneEuroParameters, smoothing_factor
+from teleop_server.filters.one_euro import OneEuroFilter, OneEuroParameters, smoothing_factor
+from teleop_server.filters.value_filter import FilterSettings, MovingAverage, make_filter
 
 RATE_HZ = 30.0
 PERIOD_S = 1.0 / RATE_HZ

@@ -12,7 +12,7 @@ from pydantic import ValidationError
 from protocol import Mode
 from teleop_server.comau.pipeline import TargetPipeline
 from teleop_server.comau.retarget import RetargetConfig, Retargeter
-from teleop_server.filter import FilterSettings, MovingAverage
+from teleop_server.filters.value_filter import FilterSettings, MovingAverage
 from teleop_server.skeleton import SkeletonFrame
 from tests.test_retarget import pose
 
@@ -184,8 +184,8 @@ def test_joints_4_and_5_of_the_continuous_wrist_have_a_filter_group_of_their_own
     `one_euro_wrist` and joints 1-3 and 6 with `one_euro`, each exactly as a filter of its own
     on the unwrapped values would; the thesis wrist's joints take `one_euro` like the others
     (eqs. 4.9-4.12 and their filter as they were)."""
-    from teleop_server.continuous import ContinuousAngles
-    from teleop_server.one_euro import OneEuroFilter
+    from teleop_server.filters.continuous import ContinuousAngles
+    from teleop_server.filters.one_euro import OneEuroFilter
     from teleop_server.sources import SYNTHETIC_SPEC, open_source
 
     settings = FilterSettings(kind="one-euro")

@@ -14,8 +14,8 @@ import pytest
 
 from teleop_server.contracts import SourceTraits
 from teleop_server.errors import SourceError
+from teleop_server.serving.threaded_frames import DEPTH, source_frames
 from teleop_server.skeleton import SkeletonFrame
-from teleop_server.threaded_frames import DEPTH, source_frames
 
 
 def _frame(i: int) -> SkeletonFrame:

@@ -29,7 +29,7 @@ from teleop_server.comau.wrist import (
     WristSettings,
     comau_wrist_limits,
 )
-from teleop_server.filter import FilterSettings
+from teleop_server.filters.value_filter import FilterSettings
 from tests.arm_fk import angle_deg, flange_z, forearm_axis
 from tests.test_retarget import pose
 

@@ -12,8 +12,13 @@ from __future__ import annotations
 
 from protocol import Mode
 from teleop_server.comau.retarget import RetargetConfig, Retargeter
-from teleop_server.continuous import ContinuousAngles
-from teleop_server.filter import DEFAULT_WINDOW, WRIST_VALUES, FilterSettings, make_filter
+from teleop_server.filters.continuous import ContinuousAngles
+from teleop_server.filters.value_filter import (
+    DEFAULT_WINDOW,
+    WRIST_VALUES,
+    FilterSettings,
+    make_filter,
+)
 from teleop_server.skeleton import SkeletonFrame
 
 

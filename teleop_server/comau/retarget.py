@@ -24,8 +24,8 @@ degenerate (shorter than `DEGENERATE_NORM_M`) keeps its previous value, 0 before
 holds in the shoulder band (the reach near the vertical), joint 4 in the wrist band
 (`teleop_server.comau.singular_bands`).
 
-Continuity. These are the raw values of one frame; `teleop_server.continuous` unwraps them along
-time before the filter (the pipeline does it).
+Continuity. These are the raw values of one frame; `teleop_server.filters.continuous` unwraps them
+along time before the filter (the pipeline does it).
 
 Wrist. Joints 4 and 5 are the continuous wrist of `teleop_server.comau.wrist` by default (`wrist =
 "continuous"`: the flange's z along the hand, in the robot's forearm frame at this frame's

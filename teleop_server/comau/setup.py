@@ -10,7 +10,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Literal, Protocol
 
 from teleop_server.comau.wrist import WristSettings
-from teleop_server.filter import FilterSettings
+from teleop_server.filters.value_filter import FilterSettings
 
 if TYPE_CHECKING:
     from teleop_server.comau.pipeline import TargetPipeline

@@ -38,8 +38,8 @@ up to a multiple of 2π; joint 4's range (±210° on the Smart5 SiX) holds one t
   earlier, operator's-forearm frame; the rule itself does not depend on the frame).
 
 Every step of joint 4 is at most π (each branch's candidate is the multiple of 2π nearest the
-previous joint 4), so the server's unwrapping (`teleop_server.continuous`, numpy.unwrap) leaves
-the values as they are, and the filter then smooths them like every joint.
+previous joint 4), so the server's unwrapping (`teleop_server.filters.continuous`, numpy.unwrap)
+leaves the values as they are, and the filter then smooths them like every joint.
 """
 
 from __future__ import annotations

@@ -31,8 +31,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from protocol import Mode
-from teleop_server.continuous import ContinuousAngles
-from teleop_server.filter import FilterSettings, make_filter
+from teleop_server.filters.continuous import ContinuousAngles
+from teleop_server.filters.value_filter import FilterSettings, make_filter
 from teleop_server.nao.arms import ArmRetargeter
 from teleop_server.nao.commands import REPEAT_ANSWER, SpokenLine
 from teleop_server.nao.gestures import GestureConfig, GestureReader, GestureReading

@@ -11,7 +11,7 @@ import sys
 from pathlib import Path
 from typing import Protocol
 
-from teleop_server.filter import FilterSettings
+from teleop_server.filters.value_filter import FilterSettings
 from teleop_server.nao.commands import load_commands
 from teleop_server.nao.gestures import GestureConfig
 from teleop_server.nao.pipeline import NaoPipeline

@@ -23,7 +23,7 @@ from typing import Protocol, cast
 
 from protocol import PACKET_SIZE
 
-logger = logging.getLogger("teleop_server.server")
+logger = logging.getLogger("teleop_server.serving.server")
 
 WRITE_BUFFER_HIGH_BYTES = 8 * PACKET_SIZE
 """Transport buffer above which a client is 'behind' and its packets go to its own backlog,

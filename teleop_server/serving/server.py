@@ -5,13 +5,13 @@ recorded time (``--pace realtime``: absolute deadlines ``start + (t - t0)`` on t
 so no drift) or only yields to the loop (``--pace none``), runs the retargeting pipeline, packs the
 packet once and offers the same bytes, with the same ``seq``, to every connected client. A source
 whose frames take time to compute (``blocking``: a camera or a video through the pose estimator)
-is iterated in a worker thread (`teleop_server.threaded_frames`); a ``live`` one (a camera, or a
-video played at its own rate) delivers its frames in real time and is not paced again.
+is iterated in a worker thread (`teleop_server.serving.threaded_frames`); a ``live`` one (a camera,
+or a video played at its own rate) delivers its frames in real time and is not paced again.
 
-Back-pressure: the producer never awaits a client. Each connection (`teleop_server.fanout`) takes
-the bytes into a small transport buffer or its own bounded backlog (``--client-queue``, default
-256) where the oldest unsent packet is dropped for the newest, counted per client and logged at
-disconnect; only the newest target matters to the robot, and a stuck client holds up no one.
+Back-pressure: the producer never awaits a client. Each connection (`teleop_server.serving.fanout`)
+takes the bytes into a small transport buffer or its own bounded backlog (``--client-queue``,
+default 256) where the oldest unsent packet is dropped for the newest, counted per client and logged
+at disconnect; only the newest target matters to the robot, and a stuck client holds up no one.
 """
 
 from __future__ import annotations
@@ -31,12 +31,12 @@ from protocol import Mode, pack
 from teleop_server.config import ServerConfig
 from teleop_server.contracts import FramePipeline, LiveSource, Source
 from teleop_server.errors import ServerError
-from teleop_server.fanout import ClientConnection, ClientStats
-from teleop_server.pacing import DeadlineTimer
 from teleop_server.run_summary import ServerSummary, log_summary
 from teleop_server.send_log import FrameLog, SendLog
+from teleop_server.serving.fanout import ClientConnection, ClientStats
+from teleop_server.serving.pacing import DeadlineTimer
+from teleop_server.serving.threaded_frames import source_frames
 from teleop_server.skeleton import SkeletonFrame
-from teleop_server.threaded_frames import source_frames
 
 logger = logging.getLogger(__name__)
 

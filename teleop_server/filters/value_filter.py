@@ -1,5 +1,5 @@
 """The server's filters on the six output values: the moving average of thesis eq. 4.13 (SPEC
-section 4, the default), the One Euro filter (`teleop_server.one_euro`, low lag) and none.
+section 4, the default), the One Euro filter (`teleop_server.filters.one_euro`, low lag) and none.
 
 `make_filter(FilterSettings(...))` builds one by name; every filter has `push(values, t_s)` and
 `reset()`. "none" is the moving average of window 1 (the identity, values still validated).
@@ -30,7 +30,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from teleop_cli.flags import Flag, Nested
 from teleop_server.errors import RetargetError
-from teleop_server.one_euro import OneEuroFilter, OneEuroParameters, WristOneEuroParameters
+from teleop_server.filters.one_euro import OneEuroFilter, OneEuroParameters, WristOneEuroParameters
 
 FilterName = Literal["moving-average", "one-euro", "none"]
 FILTER_NAMES: tuple[FilterName, ...] = typing.get_args(FilterName)
