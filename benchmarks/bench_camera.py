@@ -36,10 +36,10 @@ if str(REPO_ROOT) not in sys.path:
     sys.path.insert(0, str(REPO_ROOT))
 
 from teleop_server.send_log import read_frame_log  # noqa: E402
-from teleop_server.sources.estimator import PoseEstimator  # noqa: E402
-from teleop_server.sources.landmarks import PinholeCamera, skeleton_points  # noqa: E402
-from teleop_server.sources.media import VideoReader, parse_media  # noqa: E402
-from teleop_server.sources.pose_source import PoseSource  # noqa: E402
+from teleop_server.sources.vision.estimator import PoseEstimator  # noqa: E402
+from teleop_server.sources.vision.landmarks import PinholeCamera, skeleton_points  # noqa: E402
+from teleop_server.sources.vision.media import VideoReader, parse_media  # noqa: E402
+from teleop_server.sources.vision.pose_source import PoseSource  # noqa: E402
 from tests import camera_media as media  # noqa: E402
 
 VENV_BIN = Path(sys.executable).parent

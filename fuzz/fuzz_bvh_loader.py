@@ -1,9 +1,9 @@
 """Coverage-guided fuzzing of the BVH motion-capture loader (atheris / libFuzzer).
 
 The input is the file's bytes. The contract checked on every input: `load_bvh_motion` (the parse
-and the forward kinematics, `teleop_server.sources.bvh_fk`) and `BvhSource` (joint mapping, unit
-detection, virtual camera, `teleop_server.sources.bvh`) either give frames or raise
-`SourceError`, nothing else; a loaded motion has as many frames as its header says, and the
+and the forward kinematics, `teleop_server.sources.recordings.bvh_fk`) and `BvhSource` (joint
+mapping, unit detection, virtual camera, `teleop_server.sources.recordings.bvh`) either give frames
+or raise `SourceError`, nothing else; a loaded motion has as many frames as its header says, and the
 frames that come out have finite times and coordinates.
 
 Run it through ``fuzz/run_all.py`` or directly with libFuzzer flags, e.g.
@@ -26,8 +26,8 @@ with atheris.instrument_imports(include=["teleop_server", "bvh"]):
     import numpy as np
 
     from teleop_server.errors import SourceError
-    from teleop_server.sources.bvh import BvhSource
-    from teleop_server.sources.bvh_fk import load_bvh_motion
+    from teleop_server.sources.recordings.bvh import BvhSource
+    from teleop_server.sources.recordings.bvh_fk import load_bvh_motion
 
 _TMP_DIR = "/dev/shm" if os.path.isdir("/dev/shm") else None
 _FD, _NAME = tempfile.mkstemp(prefix="fuzz-bvh-", suffix=".bvh", dir=_TMP_DIR)

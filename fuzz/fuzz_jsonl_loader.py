@@ -23,7 +23,7 @@ import atheris
 with atheris.instrument_imports(include=["teleop_server"]):
     from teleop_server.errors import SourceError
     from teleop_server.skeleton import JOINT_NAMES
-    from teleop_server.sources.jsonl import JsonlSource, read_jsonl, write_jsonl
+    from teleop_server.sources.recordings.jsonl import JsonlSource, read_jsonl, write_jsonl
 
 # One file rewritten for every input, in memory where the system has a RAM disk.
 _TMP_DIR = "/dev/shm" if os.path.isdir("/dev/shm") else None

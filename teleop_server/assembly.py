@@ -74,7 +74,7 @@ def open_frames(config: ServerConfig) -> Source:
     video or an image folder), opened. SourceError (MediaError for a camera or video) when it
     cannot be."""
     from teleop_server.sources import open_source as open_skeletons
-    from teleop_server.sources.pose_source import PoseSettings
+    from teleop_server.sources.vision.pose_source import PoseSettings
 
     pose = PoseSettings(
         camera=config.camera, rate_hz=config.rate_hz, realtime=config.pace == "realtime"
@@ -95,7 +95,7 @@ def open_source(config: ServerConfig) -> Source | LiveSource:
     """The configuration's source, opened: a ROS 2 topic (its node or session opened here, so
     an endpoint that does not answer fails at start) or `open_frames`. SourceError when it
     cannot be."""
-    from teleop_server.sources.ros2 import Ros2Source, is_ros2_spec
+    from teleop_server.sources.ros2.source import Ros2Source, is_ros2_spec
 
     if not is_ros2_spec(config.source):
         return open_frames(config)

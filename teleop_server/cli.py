@@ -119,7 +119,7 @@ def _run_server(config: ServerConfig) -> int:
     # Imported here so that `--help` and usage errors stay fast and independent of them.
     from teleop_server.assembly import assemble, build_pipeline, open_source
     from teleop_server.errors import SourceError
-    from teleop_server.sources.ros2 import is_ros2_spec
+    from teleop_server.sources.ros2.source import is_ros2_spec
 
     factory, loop_name, note = _loop_factory(config.loop)
     _setup_logging(config.log_level)
@@ -164,7 +164,7 @@ def _run_server(config: ServerConfig) -> int:
 
 
 def _run_convert(argv: Sequence[str]) -> int:
-    from teleop_server.convert import convert_bvh
+    from teleop_server.sources.recordings.convert import convert_bvh
 
     args = _convert_parser().parse_args(argv)
     frames = convert_bvh(args.input, args.output)

@@ -26,7 +26,7 @@ from teleop_server.comau.wrist import WristSettings
 from teleop_server.filters.value_filter import FilterSettings
 from teleop_server.nao.gestures import GestureConfig
 from teleop_server.nao.walk import WalkSpeeds
-from teleop_server.sources.camera_settings import CameraSettings
+from teleop_server.sources.vision.settings import CameraSettings
 
 DEFAULT_HOST = "127.0.0.1"
 """Loopback by default: the link is plain TCP, exposing it is the user's explicit choice."""
@@ -61,7 +61,7 @@ def _ros_domain_id() -> int:
 
 class Ros2Settings(BaseModel):
     """Where `--source ros2:TOPIC` meets ROS 2: the zenoh session and the domain (flags of
-    `teleop-server`, its `[ros2]` table; `teleop_server.sources.ros2`)."""
+    `teleop-server`, its `[ros2]` table; `teleop_server.sources.ros2.source`)."""
 
     model_config = ConfigDict(frozen=True, extra="forbid")
 
@@ -294,7 +294,7 @@ class ServerConfig(BaseModel):
 def _is_media(source: str) -> bool:
     """True when `--source` names a camera, a video file or a folder of images."""
     from teleop_server.errors import MediaError
-    from teleop_server.sources.media import parse_media
+    from teleop_server.sources.vision.media import parse_media
 
     try:
         return parse_media(source) is not None

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from teleop_server.errors import SourceError
-from teleop_server.sources.landmarks import (
+from teleop_server.sources.vision.landmarks import (
     ANKLE,
     ELBOW,
     HAND_FRACTION,

@@ -19,13 +19,14 @@ from pydantic import ValidationError
 
 from teleop_server.errors import MediaError
 from teleop_server.skeleton import CapturedFrame, SkeletonFrame
-from teleop_server.sources import RECORDED, open_source, pose_source
-from teleop_server.sources.camera_settings import DEFAULT_HFOV_DEG, CameraSettings
-from teleop_server.sources.landmarks import PinholeCamera
-from teleop_server.sources.latest import LatestImage
-from teleop_server.sources.media import CapturedImage, MediaSpec, VideoReader, parse_media
-from teleop_server.sources.pose_source import PoseSettings, PoseSource
-from teleop_server.sources.stillness import StillnessGate
+from teleop_server.sources import RECORDED, open_source
+from teleop_server.sources.vision import pose_source
+from teleop_server.sources.vision.landmarks import PinholeCamera
+from teleop_server.sources.vision.latest import LatestImage
+from teleop_server.sources.vision.media import CapturedImage, MediaSpec, VideoReader, parse_media
+from teleop_server.sources.vision.pose_source import PoseSettings, PoseSource
+from teleop_server.sources.vision.settings import DEFAULT_HFOV_DEG, CameraSettings
+from teleop_server.sources.vision.stillness import StillnessGate
 from tests import camera_media as media
 
 FOCAL_PX = PinholeCamera(

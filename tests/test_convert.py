@@ -8,10 +8,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from teleop_server.convert import convert_bvh
 from teleop_server.errors import SourceError
 from teleop_server.skeleton import JOINT_NAMES
 from teleop_server.sources import DEFAULT_BVH_PATH, open_source
+from teleop_server.sources.recordings.convert import convert_bvh
 
 
 def test_bundled_file_converts_and_replays_the_same_frames(tmp_path: Path) -> None:

@@ -13,9 +13,9 @@ from pathlib import Path
 import pytest
 
 from teleop_server.errors import SourceError
-from teleop_server.sources.bvh import BvhSource
-from teleop_server.sources.bvh_fk import load_bvh_motion
-from teleop_server.sources.jsonl import read_jsonl
+from teleop_server.sources.recordings.bvh import BvhSource
+from teleop_server.sources.recordings.bvh_fk import load_bvh_motion
+from teleop_server.sources.recordings.jsonl import read_jsonl
 
 SEEDS = Path(__file__).resolve().parent.parent / "fuzz" / "seeds"
 # Deeper than Python's default recursion limit (1000), far below any file size limit.

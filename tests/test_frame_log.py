@@ -9,7 +9,7 @@ import pytest
 from teleop_server.cli import EXIT_OK, main
 from teleop_server.errors import LogFormatError, ServerError
 from teleop_server.send_log import FrameLog, read_frame_log
-from teleop_server.sources.jsonl import read_jsonl
+from teleop_server.sources.recordings.jsonl import read_jsonl
 from tests.test_server import write_recording
 
 

@@ -20,7 +20,7 @@ from ros2_bridge.cli import main
 from ros2_bridge.config import BridgeConfig
 from ros2_wire.messages import skeleton_markers
 from teleop_server.skeleton import SkeletonFrame
-from teleop_server.sources.ros2 import Ros2Source
+from teleop_server.sources.ros2.source import Ros2Source
 from tests.conftest import ProcessGroup, free_port, read_until
 
 HOME = (0.0, 0.0, -1.57, 0.0, 0.5, 0.0)

@@ -1,4 +1,4 @@
-"""A JointTrajectory as the robot's targets in time (`teleop_server.sources.trajectory`): the
+"""A JointTrajectory as the robot's targets in time (`teleop_server.sources.ros2.trajectory`): the
 joint names matched to the robot's, the points' due times, every rule that rejects one."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ from typing import Any
 import pytest
 
 from ros2_wire import types
-from teleop_server.sources.trajectory import NS_PER_S, TrajectoryRejected, plan
+from teleop_server.sources.ros2.trajectory import NS_PER_S, TrajectoryRejected, plan
 
 JOINTS = tuple(f"joint_{j}" for j in range(1, 7))
 MONO_NS = 5 * NS_PER_S

@@ -10,7 +10,7 @@ import pytest
 from teleop_server.errors import SourceError
 from teleop_server.skeleton import JOINT_NAMES
 from teleop_server.sources import DEFAULT_BVH_PATH, BvhSource, CameraPlacement, open_source
-from teleop_server.sources.bvh import detect_scale_m
+from teleop_server.sources.recordings.bvh import detect_scale_m
 
 Node = tuple[str, tuple[float, float, float], list["Node"]]
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from teleop_server.errors import SourceError
-from teleop_server.sources.bvh_fk import load_bvh_motion
+from teleop_server.sources.recordings.bvh_fk import load_bvh_motion
 
 TWO_JOINTS = """HIERARCHY
 ROOT Hips

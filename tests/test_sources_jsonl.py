@@ -11,7 +11,7 @@ import pytest
 from teleop_server.errors import SourceError
 from teleop_server.skeleton import JOINT_NAMES, SkeletonFrame
 from teleop_server.sources import open_source
-from teleop_server.sources.jsonl import JsonlSource, read_jsonl, write_jsonl
+from teleop_server.sources.recordings.jsonl import JsonlSource, read_jsonl, write_jsonl
 
 
 def _frames() -> list[SkeletonFrame]:

@@ -10,7 +10,7 @@ import pytest
 
 from teleop_server.comau.retarget import RetargetConfig, Retargeter
 from teleop_server.sources import DEFAULT_BVH_PATH, open_source
-from teleop_server.sources.synthetic import CYCLE_S
+from teleop_server.sources.recordings.synthetic import CYCLE_S
 
 SENSIBLE_RANGES_DEG = {
     # q1: the hand around the neck, from across the body (-45) to behind the shoulder (+135)

@@ -10,7 +10,12 @@ import pytest
 from teleop_server.errors import SourceError
 from teleop_server.skeleton import JOINT_NAMES, SkeletonFrame
 from teleop_server.sources import SyntheticConfig, SyntheticSource, open_source
-from teleop_server.sources.synthetic import CYCLE_S, FOREARM_M, HAND_LENGTH_M, UPPER_ARM_M
+from teleop_server.sources.recordings.synthetic import (
+    CYCLE_S,
+    FOREARM_M,
+    HAND_LENGTH_M,
+    UPPER_ARM_M,
+)
 
 
 def _stack(frames: list[SkeletonFrame]) -> np.ndarray:

@@ -3,7 +3,7 @@ them, with the pose estimator's landmarks) in the page's side panel, next to the
 
 How the image gets here: ``teleop-server --preview FILE.jpg`` (a camera or video source) keeps
 FILE the newest estimated image with its landmarks drawn, replaced atomically up to 15 times a
-second (`teleop_server.sources.preview`); ``teleop-view --preview FILE.jpg`` polls the file's
+second (`teleop_server.sources.vision.preview`); ``teleop-view --preview FILE.jpg`` polls the file's
 modification time and shows each new image. A file, like the frame log the view already
 follows, needs no second connection to the server and costs the server nothing when no view
 looks; the view and the server share a machine (or a folder). Until the file exists the panel

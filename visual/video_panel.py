@@ -8,8 +8,8 @@ time. The frame's skeleton is drawn on it, projected back through the same pinho
 source placed it with (``--camera-hfov-deg``, the server's default unless told), the driving arm
 in red: what the estimator saw against what the robot did.
 
-The file is read forwards with the sources' own reader (`teleop_server.sources.media`), started
-again when the times go back (a video the server looped).
+The file is read forwards with the sources' own reader (`teleop_server.sources.vision.media`),
+started again when the times go back (a video the server looped).
 """
 
 from __future__ import annotations
@@ -23,8 +23,8 @@ from PIL import Image, ImageDraw
 from skeleton.bones import bone_segments
 from teleop_server.errors import MediaError
 from teleop_server.send_log import read_frame_log
-from teleop_server.sources.landmarks import PinholeCamera
-from teleop_server.sources.media import CapturedImage, ImageReader, MediaSpec, open_reader
+from teleop_server.sources.vision.landmarks import PinholeCamera
+from teleop_server.sources.vision.media import CapturedImage, ImageReader, MediaSpec, open_reader
 from visual.errors import VisualError
 from visual.run_files import Points
 

@@ -6,8 +6,8 @@ video: decoding and a pose estimate, tens of milliseconds a frame) is iterated i
 instead, so that the event loop keeps serving its clients, its timers and its signals while an image
 is estimated. The worker runs at most `DEPTH` frames ahead of the loop: it then waits rather than
 queueing (a live source, the camera, drops its stale images itself, see
-`teleop_server.sources.latest`). An error of the source in the worker is raised to the loop at the
-frame where it happened."""
+`teleop_server.sources.vision.latest`). An error of the source in the worker is raised to the loop
+at the frame where it happened."""
 
 from __future__ import annotations
 

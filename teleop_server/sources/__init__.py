@@ -1,11 +1,13 @@
-"""Skeleton sources: recordings (JSON Lines), motion capture (BVH), a synthetic operator, and a
-camera, a video file or a folder of images through a pose estimator.
+"""Skeleton sources: recordings (JSON Lines), motion capture (BVH) and a synthetic operator
+(`recordings/`), a camera, a video file or a folder of images through a pose estimator
+(`vision/`), and ROS 2 topics (`ros2/`). What the server needs of a source is in
+`teleop_server.contracts`; this module opens the one a spec names.
 
 Every source yields `SkeletonFrame`s in order of `t_s`; `frames()` starts again from the first
 frame each time it is called (a camera excepted), so a server can loop a recording.
 `open_source(spec)` picks the source from the spec: `synthetic`, a `*.jsonl` path, a `*.bvh`
 path, `camera` or `camera:N`, a video file (`*.mp4`, `*.avi`, `*.mkv`, `*.mov`, `*.webm`) or a
-folder of images (`teleop_server.sources.pose_source`).
+folder of images (`teleop_server.sources.vision.pose_source`).
 """
 
 from __future__ import annotations
@@ -20,15 +22,15 @@ from typing import TYPE_CHECKING
 from teleop_server.contracts import RECORDED, Source, SourceTraits
 from teleop_server.errors import MediaError, SourceError
 from teleop_server.skeleton import SkeletonFrame
-from teleop_server.sources.bvh import BvhSource
-from teleop_server.sources.camera import CameraPlacement
-from teleop_server.sources.jsonl import JsonlSource, read_jsonl, write_jsonl
-from teleop_server.sources.media import VIDEO_SUFFIXES, parse_media
-from teleop_server.sources.stillness import StillnessGate
-from teleop_server.sources.synthetic import SyntheticConfig, SyntheticSource
+from teleop_server.sources.recordings.bvh import BvhSource
+from teleop_server.sources.recordings.jsonl import JsonlSource, read_jsonl, write_jsonl
+from teleop_server.sources.recordings.synthetic import SyntheticConfig, SyntheticSource
+from teleop_server.sources.recordings.virtual_camera import CameraPlacement
+from teleop_server.sources.vision.media import VIDEO_SUFFIXES, parse_media
+from teleop_server.sources.vision.stillness import StillnessGate
 
 if TYPE_CHECKING:
-    from teleop_server.sources.pose_source import PoseSettings
+    from teleop_server.sources.vision.pose_source import PoseSettings
 
 __all__ = [
     "DEFAULT_BVH_PATH",
@@ -137,7 +139,7 @@ def _open(
         return SyntheticSource(config)
     media = parse_media(spec)
     if media is not None:
-        from teleop_server.sources.pose_source import PoseSettings, PoseSource
+        from teleop_server.sources.vision.pose_source import PoseSettings, PoseSource
 
         settings = pose if pose is not None else PoseSettings()
         if media.kind == "images":

@@ -32,7 +32,7 @@ import numpy.typing as npt
 from teleop_server.contracts import RECORDED
 from teleop_server.errors import SourceError
 from teleop_server.skeleton import SkeletonFrame
-from teleop_server.sources.camera import DEFAULT_CAMERA_DISTANCE_M
+from teleop_server.sources.recordings.virtual_camera import DEFAULT_CAMERA_DISTANCE_M
 
 FloatArray = npt.NDArray[np.float64]
 

@@ -1,6 +1,6 @@
 """A pose estimator's 33 landmarks -> the named points of a skeleton frame (SPEC section 3).
 
-The estimator (BlazePose, `teleop_server.sources.estimator`) gives per landmark its image
+The estimator (BlazePose, `teleop_server.sources.vision.estimator`) gives per landmark its image
 position (normalised to the image's width and height), a visibility (0..1) and a metric 3-D
 "world" position: metres, origin between the hips, axes aligned with the camera (x right,
 y down, z away from the camera). The world landmarks give the body's shape but not where it

@@ -1,15 +1,15 @@
 """A camera, a video file or a folder of images as a skeleton source, through a pose estimator.
 
-Each image goes through the pose estimator (`teleop_server.sources.estimator`) and its landmarks
-become a `CapturedFrame` (`teleop_server.sources.landmarks`): camera optical frame, metres, SPEC
-3's names, the image's time as ``t_s`` and its capture and estimate times for the frame log. An
-image without a person, or without both shoulders visible, gives a frame without points: it is
-invalid (SPEC 3), yields no packet, and is counted.
+Each image goes through the pose estimator (`teleop_server.sources.vision.estimator`) and its
+landmarks become a `CapturedFrame` (`teleop_server.sources.vision.landmarks`): camera optical frame,
+metres, SPEC 3's names, the image's time as ``t_s`` and its capture and estimate times for the frame
+log. An image without a person, or without both shoulders visible, gives a frame without points: it
+is invalid (SPEC 3), yields no packet, and is counted.
 
 A video or a folder is read in order, every image estimated (a run is repeatable); the server
 paces the frames by their times in the file. A camera is read by a grabber thread at its own
-rate (`teleop_server.sources.latest`): the estimator always takes the newest image and the ones
-it had no time for are dropped and counted as stale, never queued. The source opens its medium
+rate (`teleop_server.sources.vision.latest`): the estimator always takes the newest image and the
+ones it had no time for are dropped and counted as stale, never queued. The source opens its medium
 and its estimator when it is made, so that a camera that cannot be opened, a file that is not a
 video or a missing estimator is a `MediaError` at start, naming the source and the reason.
 
@@ -30,12 +30,12 @@ from dataclasses import dataclass
 from teleop_server.contracts import SourceTraits
 from teleop_server.errors import MediaError
 from teleop_server.skeleton import CapturedFrame, SkeletonFrame
-from teleop_server.sources.camera_settings import CameraSettings
-from teleop_server.sources.estimator import PoseEstimator
-from teleop_server.sources.landmarks import PinholeCamera, skeleton_points
-from teleop_server.sources.latest import LatestImage
-from teleop_server.sources.media import CapturedImage, ImageReader, MediaSpec, open_reader
-from teleop_server.sources.preview import PreviewWriter
+from teleop_server.sources.vision.estimator import PoseEstimator
+from teleop_server.sources.vision.landmarks import PinholeCamera, skeleton_points
+from teleop_server.sources.vision.latest import LatestImage
+from teleop_server.sources.vision.media import CapturedImage, ImageReader, MediaSpec, open_reader
+from teleop_server.sources.vision.preview import PreviewWriter
+from teleop_server.sources.vision.settings import CameraSettings
 
 __all__ = [
     "PoseSettings",

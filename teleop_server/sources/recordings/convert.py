@@ -9,9 +9,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from teleop_server.sources.bvh import BvhSource
-from teleop_server.sources.camera import CameraPlacement
-from teleop_server.sources.jsonl import write_jsonl
+from teleop_server.sources.recordings.bvh import BvhSource
+from teleop_server.sources.recordings.jsonl import write_jsonl
+from teleop_server.sources.recordings.virtual_camera import CameraPlacement
 
 
 def convert_bvh(

@@ -19,9 +19,13 @@ import numpy.typing as npt
 from teleop_server.contracts import RECORDED
 from teleop_server.errors import SourceError
 from teleop_server.skeleton import SkeletonFrame
-from teleop_server.sources.bvh_fk import BvhMotion, load_bvh_motion
-from teleop_server.sources.bvh_mappings import choose_mapping
-from teleop_server.sources.camera import CameraPlacement, VirtualCamera, place_camera
+from teleop_server.sources.recordings.bvh_fk import BvhMotion, load_bvh_motion
+from teleop_server.sources.recordings.bvh_mappings import choose_mapping
+from teleop_server.sources.recordings.virtual_camera import (
+    CameraPlacement,
+    VirtualCamera,
+    place_camera,
+)
 
 FloatArray = npt.NDArray[np.float64]
 

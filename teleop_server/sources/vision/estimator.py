@@ -34,7 +34,7 @@ import numpy as np
 import numpy.typing as npt
 
 from teleop_server.errors import MediaError
-from teleop_server.sources.landmarks import LANDMARKS, Landmarks
+from teleop_server.sources.vision.landmarks import LANDMARKS, Landmarks
 
 __all__ = ["PoseEstimator", "model_path", "native_stderr_to_debug"]
 

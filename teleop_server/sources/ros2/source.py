@@ -10,7 +10,7 @@ Three kinds of topic, told apart by the topic's last name:
   counted by kind, logged once per kind, and never sent;
 - ``.../joint_trajectory`` (e.g. ``/joint_trajectory_controller/joint_trajectory``, the topic
   ``joint_trajectory_controller`` listens on): trajectory_msgs/JointTrajectory, each point a
-  ``j`` packet at its ``time_from_start`` (`teleop_server.sources.trajectory`: the joint names
+  ``j`` packet at its ``time_from_start`` (`teleop_server.sources.ros2.trajectory`: the joint names
   matched to the robot's, a trajectory with unknown or missing joints rejected with one line);
   a new trajectory replaces the one in progress, as the controller does;
 - ``.../skeleton`` (e.g. ``/operator/skeleton``): visualization_msgs/MarkerArray as
@@ -42,7 +42,7 @@ import numpy as np
 from protocol import Mode
 from teleop_server.errors import SourceError
 from teleop_server.skeleton import SkeletonFrame
-from teleop_server.sources.trajectory import Trajectory, TrajectoryRejected, plan
+from teleop_server.sources.ros2.trajectory import Trajectory, TrajectoryRejected, plan
 
 __all__ = ["ROS2_PREFIX", "Item", "Ros2Source", "Transport", "command_kind", "is_ros2_spec"]
 

@@ -5,7 +5,7 @@ reached at ``time_from_start`` after the header's stamp. `plan` checks one decod
 against the robot's joint names and turns it into a `Trajectory`: each point's six positions in
 the robot's joint order, with the monotonic time it is due. Playing it (a ``j`` packet per point
 at its time, a new trajectory replacing the one in progress) is the source's business
-(`teleop_server.sources.ros2`); this module reads no clock and does no I/O.
+(`teleop_server.sources.ros2.source`); this module reads no clock and does no I/O.
 
 The rules, as the controller has them:
 
