@@ -4,7 +4,8 @@ pipeline and the server, as `lpc.assemble` builds the LPC from its configuration
 - `retarget_config`: the Comau's retargeting settings of a configuration (`teleop_server.comau`);
 - `comau_pipeline`: the Comau's, for the measurement tools that read its values frame by frame;
 - `build_pipeline`: the retargeting pipeline of the configuration's robot, chosen from
-  `PIPELINES` by its name (a new robot adds its pipeline there and nothing else here);
+  `PIPELINES` by its name (each robot's kit's, `teleop_server.robot_kit`: a new robot is its
+  kit folder, nothing here);
 - `open_frames`: the skeleton source of a recording, the synthetic operator or a camera
   (everything but ROS 2), opened;
 - `assemble`: all of it, with the logs, for `teleop-server`.
@@ -22,6 +23,7 @@ from teleop_server.comau.setup import comau_pipeline, retarget_config
 from teleop_server.config import ServerConfig
 from teleop_server.contracts import FramePipeline, LiveSource, Source
 from teleop_server.filters.value_filter import FilterSettings
+from teleop_server.robot_kit import all_kits
 from teleop_server.send_log import FrameLog, SendLog
 from teleop_server.serving.server import TeleopServer
 
@@ -47,17 +49,11 @@ def synthetic_noise_mm(spec: str, noise_mm: float) -> float:
     return noise_mm if spec == SYNTHETIC_SPEC else 0.0
 
 
-def _nao_pipeline(config: ServerConfig) -> FramePipeline:
-    from teleop_server.nao.setup import nao_pipeline
-
-    return nao_pipeline(config)
-
-
 PIPELINES: Mapping[str, Callable[[ServerConfig], FramePipeline]] = {
-    "comau": comau_pipeline,
-    "nao": _nao_pipeline,
+    kit.name: kit.pipeline for kit in all_kits()
 }
-"""Each robot's retargeting pipeline, by the name `ServerConfig.robot` takes."""
+"""Each robot's retargeting pipeline, by the name `ServerConfig.robot` takes: its kit's
+(`teleop_server.robot_kit`)."""
 
 
 def build_pipeline(config: ServerConfig, *, filter: FilterSettings | None = None) -> FramePipeline:

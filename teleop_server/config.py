@@ -20,12 +20,15 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from kits import DEFAULT_ROBOT, RobotName
 from teleop_cli.flags import Flag, Nested
 from teleop_server.comau.singular_bands import DEFAULT_SHOULDER_BAND_DEG, MAX_SHOULDER_BAND_DEG
 from teleop_server.comau.wrist import WristSettings
 from teleop_server.filters.value_filter import FilterSettings
 from teleop_server.nao.gestures import GestureConfig
+from teleop_server.nao.kit import KIT as NAO_KIT
 from teleop_server.nao.walk import WalkSpeeds
+from teleop_server.robot_kit import all_kits, retargeting_kit
 from teleop_server.sources.vision.settings import CameraSettings
 
 DEFAULT_HOST = "127.0.0.1"
@@ -45,7 +48,7 @@ MAX_RATE_HZ = 100_000.0
 """Far above any tracker; guards against a typo that would spin the loop."""
 
 IpNetwork = ipaddress.IPv4Network | ipaddress.IPv6Network
-NAO = "--robot nao"
+NAO = NAO_KIT.flag_group
 """The help section of the NAO stream's flags."""
 CAMERA = "camera and video sources"
 """The help section of the flags of `--source camera`, a video file or a folder of images."""
@@ -123,9 +126,9 @@ class ServerConfig(BaseModel):
         "commands, std_msgs/Float64MultiArray, e.g. ros2:/position_controller/commands; or a "
         "skeleton, visualization_msgs/MarkerArray, ros2:/operator/skeleton)",
     )
-    robot: Literal["comau", "nao"] = Field(
-        default="comau",
-        description="comau: j/i packets; nao: a (arm angles) and w (walk, posture) packets",
+    robot: RobotName = Field(
+        default=DEFAULT_ROBOT,
+        description="; ".join(f"{kit.name}: {kit.packets}" for kit in all_kits()),
     )
     mode: Literal["joints", "ik"] = Field(default="joints", description="packet mode")
     arm: Literal["left", "right"] = Field(default="left", description="driving arm")
@@ -255,10 +258,8 @@ class ServerConfig(BaseModel):
         if self.ros2.zenoh_flags_given and self.ros2.ros == "rclpy":
             raise ValueError("--zenoh-connect, --zenoh-listen, --zenoh-config need --ros zenoh")
         if ros2 and self.source.rsplit("/", 1)[-1] != "skeleton":
-            if self.robot != "comau" or self.mode != "joints":
-                raise ValueError(
-                    "--source ros2: joint commands are j packets: --robot comau --mode joints"
-                )
+            if self.mode not in retargeting_kit(self.robot).joint_command_modes:
+                raise ValueError(f"--source ros2: joint commands are j packets: {_joint_robots()}")
             if self.loop_source or self.once:
                 raise ValueError("--source ros2: is live: no --loop-source, no --once")
         if self.once and self.loop_source:
@@ -270,8 +271,12 @@ class ServerConfig(BaseModel):
             )
         if self.noise_mm > 0.0 and self.source != "synthetic":
             raise ValueError("--noise-mm applies to --source synthetic only")
-        if self.commands is not None and self.robot != "nao":
-            raise ValueError("--commands applies to --robot nao only")
+        for kit in all_kits():
+            for field in kit.own_flags if kit.name != self.robot else ():
+                if getattr(self, field) != _default(field):
+                    raise ValueError(
+                        f"--{field.replace('_', '-')} applies to {kit.flag_group} only"
+                    )
         if self.camera.preview is not None and not _is_media(self.source):
             raise ValueError("--preview applies to a camera, video or image folder source only")
         if self.tls_key is not None and self.tls_cert is None:
@@ -289,6 +294,20 @@ class ServerConfig(BaseModel):
         if isinstance(peer, ipaddress.IPv6Address) and peer.ipv4_mapped is not None:
             peer = peer.ipv4_mapped
         return any(peer in network for network in self.allow)
+
+
+def _default(field: str) -> object:
+    """The default of a `ServerConfig` field."""
+    return ServerConfig.model_fields[field].get_default(call_default_factory=True)
+
+
+def _joint_robots() -> str:
+    """The robots and modes a ROS 2 joint command drives, as flags."""
+    return " or ".join(
+        f"{kit.flag_group} --mode {mode}"
+        for kit in all_kits()
+        for mode in sorted(kit.joint_command_modes)
+    )
 
 
 def _is_media(source: str) -> bool:

@@ -8,7 +8,8 @@ six values of a `j` (joints) or `i` (ik) packet.
 - `hand`: the hand's geometry (the wrist quaternion, the PCA hand direction);
 - `singular_bands`: the shoulder's and the wrist's singular bands, their defaults and bounds;
 - `pipeline`: `TargetPipeline`, retargeting, continuous angles and the filter, frame by frame;
-- `setup`: the pipeline from the server's configuration (`comau_pipeline`).
+- `setup`: the pipeline from the server's configuration (`comau_pipeline`);
+- `kit`: what applies to the Comau (its packets, modes, flags), for the server's checks.
 
 The robot's kinematics (the forearm frame of the continuous wrist) are read from
 `comau_description`, never from the LPC's kit.
