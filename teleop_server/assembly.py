@@ -1,10 +1,11 @@
 """The ROS-PC's composition root: a `ServerConfig` becomes the source, the robot's retargeting
 pipeline and the server, as `lpc.assemble` builds the LPC from its configuration.
 
-- `retarget_config`: the Comau's retargeting settings of a configuration;
+- `retarget_config`: the Comau's retargeting settings of a configuration (`teleop_server.comau`);
 - `comau_pipeline`: the Comau's, for the measurement tools that read its values frame by frame;
 - `build_pipeline`: the retargeting pipeline of the configuration's robot, chosen from
-  `PIPELINES` by its name (a new robot adds its pipeline there and nothing else here);
+  `PIPELINES` by its name (each robot's kit's, `teleop_server.robot_kit`: a new robot is its
+  kit folder, nothing here);
 - `open_frames`: the skeleton source of a recording, the synthetic operator or a camera
   (everything but ROS 2), opened;
 - `assemble`: all of it, with the logs, for `teleop-server`.
@@ -17,17 +18,14 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
+from teleop_server.comau.setup import comau_pipeline, retarget_config
 from teleop_server.config import ServerConfig
 from teleop_server.contracts import FramePipeline, LiveSource, Source
-from teleop_server.filter import FilterSettings
+from teleop_server.filters.value_filter import FilterSettings
+from teleop_server.robot_kit import all_kits
 from teleop_server.send_log import FrameLog, SendLog
-from teleop_server.server import TeleopServer
-
-if TYPE_CHECKING:
-    from teleop_server.pipeline import TargetPipeline
-    from teleop_server.retarget import RetargetConfig
+from teleop_server.serving.server import TeleopServer
 
 __all__ = [
     "PIPELINES",
@@ -51,43 +49,11 @@ def synthetic_noise_mm(spec: str, noise_mm: float) -> float:
     return noise_mm if spec == SYNTHETIC_SPEC else 0.0
 
 
-def retarget_config(config: ServerConfig) -> RetargetConfig:
-    """The Comau's retargeting settings (SPEC 4) of a server configuration."""
-    from teleop_server.retarget import RetargetConfig
-
-    return RetargetConfig(
-        mode=config.mode,
-        arm=config.arm,
-        mirror=config.mirror,
-        shoulder_singular_deg=config.shoulder_singular_deg,
-        wrist=config.wrist.kind,
-        wrist_singular_deg=config.wrist.singular_deg,
-        hand_length_m=config.hand_length_m,
-        ik_scale_mm_per_m=config.ik_scale,
-        ik_offset_mm=config.ik_offset_mm,
-        ik_orientation_deg=config.ik_orientation_deg,
-    )
-
-
-def comau_pipeline(config: ServerConfig, *, filter: FilterSettings | None = None) -> TargetPipeline:
-    """The Comau's pipeline (retargeting, continuous angles, the filter; `filter` replaces the
-    configuration's: a measurement's unfiltered reference)."""
-    from teleop_server.pipeline import TargetPipeline
-
-    return TargetPipeline(retarget_config(config), filter=filter or config.filter)
-
-
-def _nao_pipeline(config: ServerConfig) -> FramePipeline:
-    from teleop_server.nao.setup import nao_pipeline
-
-    return nao_pipeline(config)
-
-
 PIPELINES: Mapping[str, Callable[[ServerConfig], FramePipeline]] = {
-    "comau": comau_pipeline,
-    "nao": _nao_pipeline,
+    kit.name: kit.pipeline for kit in all_kits()
 }
-"""Each robot's retargeting pipeline, by the name `ServerConfig.robot` takes."""
+"""Each robot's retargeting pipeline, by the name `ServerConfig.robot` takes: its kit's
+(`teleop_server.robot_kit`)."""
 
 
 def build_pipeline(config: ServerConfig, *, filter: FilterSettings | None = None) -> FramePipeline:
@@ -104,7 +70,7 @@ def open_frames(config: ServerConfig) -> Source:
     video or an image folder), opened. SourceError (MediaError for a camera or video) when it
     cannot be."""
     from teleop_server.sources import open_source as open_skeletons
-    from teleop_server.sources.pose_source import PoseSettings
+    from teleop_server.sources.vision.pose_source import PoseSettings
 
     pose = PoseSettings(
         camera=config.camera, rate_hz=config.rate_hz, realtime=config.pace == "realtime"
@@ -125,7 +91,7 @@ def open_source(config: ServerConfig) -> Source | LiveSource:
     """The configuration's source, opened: a ROS 2 topic (its node or session opened here, so
     an endpoint that does not answer fails at start) or `open_frames`. SourceError when it
     cannot be."""
-    from teleop_server.sources.ros2 import Ros2Source, is_ros2_spec
+    from teleop_server.sources.ros2.source import Ros2Source, is_ros2_spec
 
     if not is_ros2_spec(config.source):
         return open_frames(config)

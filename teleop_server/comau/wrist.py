@@ -38,8 +38,8 @@ up to a multiple of 2π; joint 4's range (±210° on the Smart5 SiX) holds one t
   earlier, operator's-forearm frame; the rule itself does not depend on the frame).
 
 Every step of joint 4 is at most π (each branch's candidate is the multiple of 2π nearest the
-previous joint 4), so the server's unwrapping (`teleop_server.continuous`, numpy.unwrap) leaves
-the values as they are, and the filter then smooths them like every joint.
+previous joint 4), so the server's unwrapping (`teleop_server.filters.continuous`, numpy.unwrap)
+leaves the values as they are, and the filter then smooths them like every joint.
 """
 
 from __future__ import annotations
@@ -54,10 +54,10 @@ from comau_description.errors import DescriptionError
 from comau_description.kinematics.fk import forearm_rotation
 from comau_description.kinematics.geometry import OpwGeometry, opw_constants
 from comau_description.profile import load_profile
+from skeleton.vectors import DEGENERATE_NORM_M
 from teleop_cli.flags import Flag
+from teleop_server.comau.singular_bands import DEFAULT_WRIST_BAND_DEG, MAX_WRIST_BAND_DEG
 from teleop_server.errors import RetargetError
-from teleop_server.hand import DEGENERATE_NORM_M
-from teleop_server.singular_bands import DEFAULT_WRIST_BAND_DEG, MAX_WRIST_BAND_DEG
 
 Vec3 = tuple[float, float, float]
 
