@@ -7,10 +7,10 @@ function. The floors are:
 0. the ground floor, what both ends read: the wire format, the skeleton's frames, the robot's
    description, the run folder's files, the command lines' helpers;
 1. the robot-neutral runtimes: the LPC's loop (`lpc`) and ROS 2 without ROS (`ros2_wire`);
-2. the two ends' robot-specific code: the robot kits and the ROS-PC;
-3. the kits by name (`kits`), which imports every kit;
-4. the tools that show, watch, bridge or attack a run;
-5. the measurement tools, which drive both ends and the tools.
+2. the two ends' robot-specific code: the robot kits, the kits by name (`kits`, which the ROS-PC
+   reads for the robots' names) and the ROS-PC;
+3. the tools that show, watch, bridge or attack a run;
+4. the measurement tools, which drive both ends and the tools.
 """
 
 from __future__ import annotations
@@ -29,12 +29,12 @@ FLOORS: dict[str, int] = {
     "c5g_client": 2,
     "nao_client": 2,
     "teleop_server": 2,
-    "kits": 3,
-    "collision": 4,
-    "visual": 4,
-    "ros2_bridge": 4,
-    "teleop_faults": 4,
-    "measurement": 5,
+    "kits": 2,
+    "collision": 3,
+    "visual": 3,
+    "ros2_bridge": 3,
+    "teleop_faults": 3,
+    "measurement": 4,
 }
 
 
@@ -65,8 +65,8 @@ def test_no_package_imports_a_floor_above_its_own() -> None:
             ["protocol.packet (floor 0) imports lpc.loop (floor 1)"],
         ),
         (
-            {"kits": {"c5g_client.kit"}, "c5g_client.kit": {"kits"}},
-            ["c5g_client.kit (floor 2) imports kits (floor 3)"],
+            {"visual.render": {"measurement.plots"}, "measurement.plots": {"lpc.loop"}},
+            ["visual.render (floor 3) imports measurement.plots (floor 4)"],
         ),
     ],
 )
