@@ -132,6 +132,20 @@ class InterpolatorBase:
         self._target_list = values
         PACK_JOINTS(self._s.target, 0, *values)
 
+    def reset(
+        self,
+        position: FloatArray,
+        velocity: FloatArray | None = None,
+        acceleration: FloatArray | None = None,
+    ) -> None:
+        """Seed the command from a (measured) state, at rest when velocity and acceleration are
+        not given, the target where it stands (clamped); then the subclass's `_on_reset`."""
+        self._seed(position, velocity, acceleration)
+        self._on_reset()
+
+    def _on_reset(self) -> None:
+        """What the motion resets once the state is seeded (nothing here)."""
+
     def _seed(
         self, position: FloatArray, velocity: FloatArray | None, acceleration: FloatArray | None
     ) -> None:

@@ -70,13 +70,7 @@ class PidInterpolator(InterpolatorBase):
         self._at_rest = False
         self.reset(np.clip(np.zeros(JOINT_COUNT), limits.position_min_rad, limits.position_max_rad))
 
-    def reset(
-        self,
-        position: FloatArray,
-        velocity: FloatArray | None = None,
-        acceleration: FloatArray | None = None,
-    ) -> None:
-        self._seed(position, velocity, acceleration)
+    def _on_reset(self) -> None:
         self._p = [float(x) for x in self._s.pos]
         self._v = [float(x) for x in self._s.vel]
         self._integral = [0.0] * JOINT_COUNT

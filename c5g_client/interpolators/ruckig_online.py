@@ -89,14 +89,8 @@ class RuckigCore(InterpolatorBase):
         """Trajectories that would have left the joint limits and were replaced."""
         self.reset(np.clip(np.zeros(JOINT_COUNT), limits.position_min_rad, limits.position_max_rad))
 
-    def reset(
-        self,
-        position: FloatArray,
-        velocity: FloatArray | None = None,
-        acceleration: FloatArray | None = None,
-    ) -> None:
-        """Seed from a (measured) state; then brake to a standstill until a target comes."""
-        self._seed(position, velocity, acceleration)
+    def _on_reset(self) -> None:
+        """Brake to a standstill from the seeded state until a target comes."""
         self._target_waiting = False
         s, inp = self._s, self._inp
         inp.current_position = s.pos

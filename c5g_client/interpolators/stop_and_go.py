@@ -50,14 +50,9 @@ class StopAndGoInterpolator(RuckigCore):
             abs(a) > _STANDSTILL for a in self._s.acc.tolist()
         )
 
-    def reset(
-        self,
-        position: FloatArray,
-        velocity: FloatArray | None = None,
-        acceleration: FloatArray | None = None,
-    ) -> None:
+    def _on_reset(self) -> None:
         self._pending = False
-        super().reset(position, velocity, acceleration)
+        super()._on_reset()
 
     def hold(self) -> None:
         """Brake to zero velocity and stay; a waiting target is dropped."""
