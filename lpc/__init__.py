@@ -10,8 +10,9 @@ The runtime imports no robot: the Comau's kit is `c5g_client`, the NAO's `nao_cl
 (docs/architecture.md).
 """
 
-from lpc.assembly import Assembled, LoopParts, assemble
+from lpc.assembly import Assembled, assemble
 from lpc.kit import LinkPolicy, Period, RobotDescription, RobotKit, RunExtras, ShadowParts
+from lpc.parts import LoopParts
 from lpc.session import run
 
 __all__ = [

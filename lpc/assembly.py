@@ -28,7 +28,7 @@ robot stand-in that takes a scripted time); what the root opened, it closes
 from __future__ import annotations
 
 import contextlib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Generic
 
 from lpc.clock import Clock
@@ -38,55 +38,30 @@ from lpc.kit import Period, RobotDescription, RobotKit, RunExtras, SimT, StageT
 from lpc.link import Link
 from lpc.loop import ControlLoop, LoopSettings
 from lpc.override import OverrideInForce
+from lpc.parts import LoopParts
 from lpc.realtime import RealtimeSettings
 from lpc.state_server import StateServer
 from lpc.timer import PeriodicTimer
 from lpc.warm import DryTick
 
-__all__ = ["Assembled", "LoopParts", "assemble"]
+__all__ = ["Assembled", "assemble"]
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
-class LoopParts(Generic[SimT, StageT]):
-    """What a `ControlLoop` is made of (the timer's clock is the loop's clock)."""
-
-    timer: PeriodicTimer
-    link: LinkLike
-    stage: StageT
-    interpolator: Interpolator
-    sim: SimT
-    state: StateServer | None = None
-    """The state stream (``--state-port``), opened; None when off."""
-    dry_tick: DryTick | None = None
-    """Shadow parts run before each release to keep the caches warm (`lpc.warm`)."""
-
-
 class Assembled(Generic[SimT, StageT]):
     """A ready loop, the parts it was built from, the robot kit and the configuration; closes
     what the root opened for it (the state stream, the link, the robot stand-in)."""
 
-    __slots__ = ("_resources", "config", "loop", "parts", "period", "realtime", "robot")
-
-    def __init__(
-        self,
-        *,
-        config: LoopClientConfig,
-        robot: RobotKit[SimT, StageT],
-        period: Period,
-        parts: LoopParts[SimT, StageT],
-        loop: ControlLoop,
-        realtime: RealtimeSettings,
-        resources: contextlib.ExitStack,
-    ) -> None:
-        self.config = config
-        self.robot = robot
-        self.period = period
-        """The one period every part was built from."""
-        self.parts = parts
-        self.loop = loop
-        self.realtime = realtime
-        """The run's real-time set-up (`lpc.realtime.realtime_session`)."""
-        self._resources = resources
+    config: LoopClientConfig
+    robot: RobotKit[SimT, StageT]
+    period: Period
+    """The one period every part was built from."""
+    parts: LoopParts[SimT, StageT]
+    loop: ControlLoop
+    realtime: RealtimeSettings
+    """The run's real-time set-up (`lpc.realtime.realtime_session`)."""
+    resources: contextlib.ExitStack = field(repr=False)
+    """What the root opened, closed by `close`."""
 
     @property
     def description(self) -> RobotDescription:
@@ -98,7 +73,7 @@ class Assembled(Generic[SimT, StageT]):
 
     def close(self) -> None:
         """Close what the root opened, in reverse order (calling it again does nothing)."""
-        self._resources.close()
+        self.resources.close()
 
     def __enter__(self) -> Assembled[SimT, StageT]:
         return self
@@ -182,14 +157,7 @@ def assemble(
                 fault_after_misses=config.fault_after_misses,
                 capacity_ticks=capacity_ticks,
             ),
-            clock=timer.clock,
-            timer=timer,
-            link=link,
-            stage=stage,
-            interpolator=interpolator,
-            sim=sim,
-            state=state,
-            dry_tick=dry,
+            parts=parts,
         )
         realtime = RealtimeSettings(
             realtime=config.realtime,

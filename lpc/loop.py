@@ -50,25 +50,17 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from lpc.components import (
-    ClockLike,
-    Interpolator,
-    LinkLike,
-    PrefetchingLink,
-    SimLike,
-    TargetStage,
-    TimerLike,
-)
+from lpc.components import PrefetchingLink
 from lpc.deadlines import END, Deadlines
 from lpc.errors import ConfigError
 from lpc.override import OverrideInForce
+from lpc.parts import LoopParts
 from lpc.report import JOINTS, Fault
-from lpc.state_server import StateServer
 from lpc.stats import GROWTH_CHUNK_TICKS, TickRecorder
-from lpc.warm import DryTick
 from protocol import Packet
 from protocol.state import FLAG_FAULTED, FLAG_HOLDING, FLAG_LINK_UP
 
@@ -113,34 +105,24 @@ class LoopSettings:
 
 
 class ControlLoop:
-    """The tick and the run. Components are injected: the real ones from `cli`, fakes in tests.
+    """The tick and the run, of the `LoopParts` the composition root builds (`lpc.assembly`:
+    the real ones, or fakes given to it in tests).
 
     Live counters (`ticks`, `deadline_misses`, `applied`, `holding`, ...) are plain attributes a
     status thread may read; `request_stop()` may be called from a signal handler.
     """
 
-    def __init__(
-        self,
-        *,
-        settings: LoopSettings,
-        clock: ClockLike,
-        timer: TimerLike,
-        link: LinkLike,
-        stage: TargetStage,
-        interpolator: Interpolator,
-        sim: SimLike,
-        dry_tick: DryTick | None = None,
-        state: StateServer | None = None,
-    ) -> None:
+    def __init__(self, *, settings: LoopSettings, parts: LoopParts[Any, Any]) -> None:
         self.settings = settings
+        timer = parts.timer
         self.deadlines = Deadlines(
             timer, duration_ns=settings.duration_ns, fault_after_misses=settings.fault_after_misses
         )
-        self.link = link
-        self.stage = stage
-        self._clock = clock
-        self._interp = interpolator
-        self._sim = sim
+        self.link = link = parts.link
+        self.stage = parts.stage
+        self._clock = timer.clock
+        self._interp = parts.interpolator
+        self._sim = parts.sim
         capacity = settings.capacity_ticks
         if capacity is None:
             run_ticks = self.deadlines.duration_ticks
@@ -165,13 +147,13 @@ class ControlLoop:
         """(kind, tick, release_ns) of each link loss, watchdog hold and fault, in order."""
         self._stop = False
         self._newest_packet: Packet | None = None
-        self._dry = dry_tick
+        self._dry = parts.dry_tick
         self._prefetch = link.prefetch if isinstance(link, PrefetchingLink) else None
-        if dry_tick is not None:
+        if parts.dry_tick is not None:
             timer.before_spin = self._warm
         self._last_valid_ns = 0
         self._disconnects_seen = 0
-        self.state = state
+        self.state = state = parts.state
         self.override = state.override if state else OverrideInForce(_NO_OBSERVER_TIMEOUT_MS)
         """The speed override in force (the state stream's observers'; else always 100 %)."""
         self._override_applied = 1.0
