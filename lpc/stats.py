@@ -18,6 +18,7 @@ period). The live deadline accounting of the run is `lpc.deadlines.Deadlines`'.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any, Final
 
 import numpy as np
@@ -95,50 +96,22 @@ def max_consecutive_misses(miss_mask: ArrayLike) -> int:
     return int((ends - starts).max())
 
 
+@dataclass(frozen=True, slots=True, kw_only=True)
 class TickLog:
     """The contiguous arrays of a finished run (``TickRecorder.log()``) and their statistics."""
 
-    __slots__ = (
-        "cmd",
-        "end_ns",
-        "meas",
-        "override_pct",
-        "part_ns",
-        "period_ns",
-        "release_ns",
-        "seq",
-        "start_ns",
-        "target",
-    )
-
-    def __init__(
-        self,
-        *,
-        period_ns: int,
-        release_ns: NDArray[np.int64],
-        start_ns: NDArray[np.int64],
-        end_ns: NDArray[np.int64],
-        part_ns: NDArray[np.int64],
-        seq: NDArray[np.uint64],
-        target: NDArray[np.float64],
-        cmd: NDArray[np.float64],
-        meas: NDArray[np.float64],
-        override_pct: NDArray[np.float64] | None = None,
-    ) -> None:
-        self.period_ns = period_ns
-        self.release_ns = release_ns
-        self.start_ns = start_ns
-        self.end_ns = end_ns
-        self.part_ns = part_ns
-        """(ticks, len(PARTS)) int64: the time of each part of each tick."""
-        self.seq = seq
-        self.target = target
-        self.cmd = cmd
-        self.meas = meas
-        self.override_pct = (
-            np.full(release_ns.shape[0], 100.0) if override_pct is None else override_pct
-        )
-        """The speed override in force in each tick, percent (100 without an override)."""
+    period_ns: int
+    release_ns: NDArray[np.int64]
+    start_ns: NDArray[np.int64]
+    end_ns: NDArray[np.int64]
+    part_ns: NDArray[np.int64]
+    """(ticks, len(PARTS)) int64: the time of each part of each tick."""
+    seq: NDArray[np.uint64]
+    target: NDArray[np.float64]
+    cmd: NDArray[np.float64]
+    meas: NDArray[np.float64]
+    override_pct: NDArray[np.float64]
+    """The speed override in force in each tick, percent (100 without an override)."""
 
     def __len__(self) -> int:
         return int(self.release_ns.shape[0])
