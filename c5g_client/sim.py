@@ -141,11 +141,6 @@ class RobotSim(PhysicsClientOwner):
         return forces
 
     @property
-    def client_id(self) -> int:
-        """The pybullet physics client of this sim (-1 once closed)."""
-        return self._client
-
-    @property
     def body_id(self) -> int:
         return self._body
 

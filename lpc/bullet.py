@@ -17,6 +17,11 @@ class PhysicsClientOwner:
 
     _client: int = -1
 
+    @property
+    def client_id(self) -> int:
+        """The pybullet physics client (-1 once closed)."""
+        return self._client
+
     def close(self) -> None:
         """Disconnect the physics client; calling it again does nothing."""
         if self._client >= 0:

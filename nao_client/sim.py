@@ -253,9 +253,5 @@ class NaoSim(PhysicsClientOwner):
         return float(pos[2])
 
     @property
-    def client_id(self) -> int:
-        return self._client
-
-    @property
     def body_id(self) -> int:
         return self._body
