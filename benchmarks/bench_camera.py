@@ -35,7 +35,7 @@ REPO_ROOT = Path(__file__).resolve().parent.parent
 if str(REPO_ROOT) not in sys.path:
     sys.path.insert(0, str(REPO_ROOT))
 
-from teleop_server.send_log import read_frame_log  # noqa: E402
+from run_files.frame_log import read_frame_log  # noqa: E402
 from teleop_server.sources.estimator import PoseEstimator  # noqa: E402
 from teleop_server.sources.landmarks import PinholeCamera, skeleton_points  # noqa: E402
 from teleop_server.sources.media import VideoReader, parse_media  # noqa: E402

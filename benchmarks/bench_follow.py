@@ -191,7 +191,7 @@ def glass_to_robot(live_s: float) -> None:
     print("## Glass to robot: a video of a person stepping towards the camera, 30 frames/s\n")
     from measurement.demo_pair import FRAME_LOG, SEND_LOG
     from measurement.latency import read_send_log
-    from teleop_server.send_log import read_frame_log
+    from run_files.frame_log import read_frame_log
 
     with tempfile.TemporaryDirectory() as folder:
         video = _stepping_video(Path(folder) / "stepping.avi", max(live_s, 12.0))

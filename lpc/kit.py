@@ -37,6 +37,13 @@ from lpc.errors import ConfigError, ProfileError
 from lpc.link import DEFAULT_MAX_BYTES_PER_TICK
 from lpc.report import JOINTS
 from protocol import PACKET_SIZE, Mode
+from run_files.trajectory import (
+    BASE_COLUMNS,
+    BASE_X_COLUMN,
+    BASE_Y_COLUMN,
+    BASE_YAW_COLUMN,
+    POSTURE_COLUMN,
+)
 
 __all__ = [
     "BASE_COLUMNS",
@@ -77,17 +84,6 @@ class Period:
     @property
     def hz(self) -> float:
         return NS_PER_S / self.ns
-
-
-BASE_X_COLUMN = "base_x"
-BASE_Y_COLUMN = "base_y"
-BASE_YAW_COLUMN = "base_yaw"
-BASE_COLUMNS = (BASE_X_COLUMN, BASE_Y_COLUMN, BASE_YAW_COLUMN)
-"""The trajectory CSV's columns of a floating base, one value per tick: the floor point under
-the robot (m, in the world's floor plane, where it started at 0, 0) and its heading (rad)."""
-POSTURE_COLUMN = "posture"
-"""The trajectory CSV's column of the posture commanded in a tick: an index into
-`Postures.names`."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

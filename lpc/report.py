@@ -1,5 +1,6 @@
 """The client's outputs (SPEC section 7): the JSON report, the per-tick trajectory CSV and the
-post-mortems. Written after the run, never from inside a tick.
+post-mortems. Written after the run, never from inside a tick. The CSV's columns and the readers
+of both files are `run_files.trajectory` and `run_files.report`.
 
 The report's keys are a contract (`REPORT_KEYS`, `PACKET_KEYS`, `LINK_KEYS`); extra keys are
 added beside them: ``packets.ik_unreachable`` and ``packets.clamped`` (sub-counts, see below),
@@ -33,8 +34,8 @@ import numpy.typing as npt
 
 from lpc.errors import ConfigError, ReportError
 from lpc.stats import PARTS, TickLog, percentiles_us
+from run_files.trajectory import CSV_COLUMNS, CSV_HEADER, JOINTS
 
-JOINTS = 6
 # SPEC section 7, in its order.
 REPORT_KEYS = (
     "period_s",
@@ -55,17 +56,6 @@ PERCENTILE_KEYS = ("p50", "p90", "p99", "p999", "max")
 PACKET_KEYS = ("received", "applied", "superseded", "stale", "ignored", "rejected", "seq_gaps")
 LINK_KEYS = ("connects", "disconnects", "watchdog_holds")
 SCHEDULING_KEYS = ("policy", "priority", "mlockall", "cpu_affinity")
-CSV_COLUMNS = (
-    "t_s",
-    "seq",
-    *(f"target_{i}" for i in range(1, JOINTS + 1)),
-    *(f"cmd_{i}" for i in range(1, JOINTS + 1)),
-    *(f"meas_{i}" for i in range(1, JOINTS + 1)),
-    "wake_us",
-    "exec_us",
-    "override_pct",
-)
-CSV_HEADER = ",".join(CSV_COLUMNS)
 # The number of ticks before an event that a post-mortem keeps (issue: "the last 50 ticks").
 POST_MORTEM_TICKS = 50
 POST_MORTEM_KINDS = frozenset({"fault", "link_loss", "watchdog_hold"})
@@ -255,14 +245,6 @@ def write_trajectory(
     header = ",".join((CSV_HEADER, *extra)) if extra else CSV_HEADER
     with path.open("w", encoding="ascii", newline="") as out:
         np.savetxt(out, table, delimiter=",", fmt=formats, header=header, comments="")
-
-
-def read_trajectory(path: Path) -> dict[str, FloatArray]:
-    """The CSV back as one float array per column (for tests and analysis scripts)."""
-    with path.open(encoding="ascii") as src:
-        header = src.readline().strip().split(",")
-    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-    return {name: data[:, i] for i, name in enumerate(header)}
 
 
 def _rows(tr: TickLog, t0_ns: int) -> list[tuple[float | int, ...]]:

@@ -50,7 +50,7 @@ def is_camera(spec: str) -> bool:
 
 
 def _records(frame_log: Path) -> list[dict[str, Any]]:
-    from teleop_server.send_log import read_frame_log
+    from run_files.frame_log import read_frame_log
 
     try:
         return list(read_frame_log(frame_log))

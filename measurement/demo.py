@@ -63,6 +63,7 @@ from measurement.run_folder import (
     CLIENT_STDERR,
     CLIENT_STDOUT,
     FRAME_LOG,
+    MCAP,
     MONITOR_REPORT,
     MONITOR_STDERR,
     MONITOR_STDOUT,
@@ -74,6 +75,7 @@ from measurement.run_folder import (
     SERVER_STDOUT,
     SUMMARY,
     TRAJECTORY,
+    VIDEO,
 )
 from measurement.run_plots import (  # the plots' file names, as the demo's
     PLOT_CARTESIAN as PLOT_CARTESIAN,
@@ -93,8 +95,6 @@ EXIT_FAILURE = 1
 DEFAULT_DURATION_S = 20.0
 
 
-VIDEO = "run.mp4"
-MCAP = "run.mcap"
 VIDEO_S = 10.0
 """The demo's video: the run's first seconds (the whole run when shorter), at teleop-render's
 defaults; `teleop-render` makes any other."""
@@ -164,7 +164,7 @@ def _write_plots(out: Path, analysis: dict[str, Any], scene: Path | None, mode: 
 
     extra = []
     if scene is not None:
-        from lpc.report import read_trajectory
+        from run_files.trajectory import read_trajectory
 
         columns = read_trajectory(out / TRAJECTORY)
         monitor = json.loads((out / MONITOR_REPORT).read_text(encoding="utf-8"))

@@ -26,6 +26,9 @@ import numpy.typing as npt
 
 from lpc.stats import percentiles_us
 from measurement.errors import LogError
+from run_files import send_log
+from run_files.errors import RunFileError
+from run_files.send_log import SendRecords
 
 __all__ = [
     "EndToEnd",
@@ -41,25 +44,6 @@ IntArray = npt.NDArray[np.int64]
 FloatArray = npt.NDArray[np.float64]
 NS_PER_S = 1_000_000_000
 NS_PER_US = 1_000
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class SendRecords:
-    """The server's send log as arrays, one row per packet, in the order written."""
-
-    seq: IntArray
-    frame_ns: IntArray
-    sent_ns: IntArray
-
-    def __post_init__(self) -> None:
-        n = self.seq.shape[0]
-        if self.seq.ndim != 1 or self.frame_ns.shape != (n,) or self.sent_ns.shape != (n,):
-            raise LogError("send log columns must be 1-D arrays of one length")
-        if n and np.any(np.diff(self.seq) <= 0):
-            raise LogError("send log seq must be strictly increasing")
-
-    def __len__(self) -> int:
-        return int(self.seq.shape[0])
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -106,24 +90,11 @@ class EndToEnd:
 
 
 def read_send_log(path: str | Path) -> SendRecords:
-    """The send log's ``seq frame_ns sent_ns`` lines; LogError naming the file if malformed."""
+    """The send log (`run_files.send_log`); LogError naming the file if missing or malformed."""
     try:
-        text = Path(path).read_text(encoding="ascii")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise LogError(f"cannot read the send log {path}: {exc}") from exc
-    lines = text.splitlines()
-    for number, line in enumerate(lines, start=1):
-        if len(line.split()) != 3:
-            raise LogError(f"{path}:{number}: expected 'seq frame_ns sent_ns', got {line!r}")
-    try:
-        data = np.array(text.split(), dtype=np.int64).reshape(-1, 3)
-    except ValueError as exc:
-        raise LogError(f"{path}: not integers: {exc}") from exc
-    return SendRecords(
-        seq=np.ascontiguousarray(data[:, 0]),
-        frame_ns=np.ascontiguousarray(data[:, 1]),
-        sent_ns=np.ascontiguousarray(data[:, 2]),
-    )
+        return send_log.read_send_log(path)
+    except RunFileError as exc:
+        raise LogError(str(exc)) from exc
 
 
 def tick_start_ns(t_s: FloatArray, wake_us: FloatArray, t0_ns: int) -> IntArray:

@@ -43,8 +43,8 @@ def server_args(commands: Path = NAO_DEMO_COMMANDS) -> list[str]:
 
 def read_walk(path: Path) -> dict[str, FloatArray]:
     """The walk and base columns of a NAO trajectory CSV."""
-    from lpc.report import read_trajectory
     from nao_client.sim import WALK_COLUMNS
+    from run_files.trajectory import read_trajectory
 
     columns = read_trajectory(path)
     return {name: columns[name] for name in WALK_COLUMNS}
@@ -52,7 +52,7 @@ def read_walk(path: Path) -> dict[str, FloatArray]:
 
 def _logged_frames(frame_log: Path) -> Iterator[Any]:
     """The frames of a run's frame log, once each (a frame's packets share its record)."""
-    from teleop_server.send_log import read_frame_log
+    from run_files.frame_log import read_frame_log
     from teleop_server.skeleton import SkeletonFrame
 
     previous = None

@@ -39,14 +39,15 @@ ACCOUNTED = ("applied", "superseded", "stale", "ignored", "rejected")
 def _read_run_files(
     report_path: Path, trajectory_path: Path
 ) -> tuple[dict[str, Any], dict[str, Any]]:
-    """The client's report and its trajectory arrays (`visual.run_files` reads both, as the
-    renderer and the exporter do); LogError (one line) when either cannot be read."""
-    from visual.errors import RunFilesError
-    from visual.run_files import read_report, read_trajectory_arrays
+    """The client's report and its trajectory arrays (`run_files` reads both, as the renderer
+    and the exporter do); LogError (one line) when either cannot be read."""
+    from run_files.errors import RunFileError
+    from run_files.report import read_report
+    from run_files.trajectory import read_trajectory_arrays
 
     try:
         return read_report(report_path), read_trajectory_arrays(trajectory_path)
-    except RunFilesError as exc:
+    except RunFileError as exc:
         raise LogError(str(exc)) from exc
 
 

@@ -40,7 +40,8 @@ from ros2_wire.rclpy_node import RclpyNode, RclpyPublisher
 from ros2_wire.rmw_zenoh import QosProfile
 from ros2_wire.session import RosNode, RosPublisher, ZenohSettings, open_node
 from ros2_wire.types import FLOAT64_MULTI_ARRAY, message_type
-from visual.feeds import FrameLogTail, StreamFeed, parse_address
+from run_files.frame_tail import FrameLogTail
+from visual.feeds import StreamFeed, parse_address
 
 __all__ = ["PACKET", "Bridge", "BridgeStats"]
 

@@ -19,10 +19,11 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+from run_files.frame_log import FrameLog
+from run_files.send_log import SendLog
 from teleop_server.config import ServerConfig
 from teleop_server.contracts import FramePipeline, LiveSource, Source
 from teleop_server.filter import FilterSettings
-from teleop_server.send_log import FrameLog, SendLog
 from teleop_server.server import TeleopServer
 
 if TYPE_CHECKING:

@@ -22,6 +22,7 @@ from collections.abc import Callable, Sequence
 
 from pydantic import ValidationError
 
+from run_files.errors import RunFileError
 from teleop_cli.errors import EXIT_USAGE, UsageError
 from teleop_cli.model_cli import ModelCommandLine
 from teleop_cli.output import write_stdout
@@ -189,7 +190,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except UsageError as exc:
         print(f"{PROG}: error: {exc} (see --help)", file=sys.stderr)
         return EXIT_USAGE
-    except TeleopServerError as exc:
+    except (TeleopServerError, RunFileError) as exc:  # RunFileError: a log cannot be written
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return EXIT_FAILURE
     except KeyboardInterrupt as exc:

@@ -7,8 +7,9 @@ Error tree::
     ├── SourceError           a skeleton source cannot be read (names the file and line)
     │   └── MediaError        a camera, video or image folder cannot be opened or decoded
     ├── RetargetError         a retargeting configuration that cannot work
-    ├── ServerError           the TCP server cannot start or run (port in use, bad host)
-    └── LogFormatError        a send log or frame log line that is not one (also a ValueError)
+    └── ServerError           the TCP server cannot start or run (port in use, bad host)
+
+The send log and the frame log are `run_files`' (their errors in its tree).
 """
 
 
@@ -35,8 +36,3 @@ class RetargetError(TeleopServerError):
 
 class ServerError(TeleopServerError):
     """The TCP server cannot start or keep running."""
-
-
-class LogFormatError(TeleopServerError, ValueError):
-    """A send-log or frame-log line that is not one of the log's records: the message names the
-    file and the line."""

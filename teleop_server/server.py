@@ -28,13 +28,14 @@ import time
 from collections.abc import Callable, Sequence
 
 from protocol import Mode, pack
+from run_files.frame_log import FrameLog
+from run_files.send_log import SendLog
 from teleop_server.config import ServerConfig
 from teleop_server.contracts import FramePipeline, LiveSource, Source
 from teleop_server.errors import ServerError
 from teleop_server.fanout import ClientConnection, ClientStats
 from teleop_server.pacing import DeadlineTimer
 from teleop_server.run_summary import ServerSummary, log_summary
-from teleop_server.send_log import FrameLog, SendLog
 from teleop_server.skeleton import SkeletonFrame
 from teleop_server.threaded_frames import source_frames
 

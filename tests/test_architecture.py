@@ -29,8 +29,11 @@ import lpc
 from tests.conftest import REPO_ROOT, free_port
 
 RUNTIME = REPO_ROOT / "lpc"
-RUNTIME_MAY_IMPORT = frozenset({"lpc", "protocol", "teleop_cli", "numpy", "pydantic", "pybullet"})
-"""Besides the standard library: the runtime's own modules, the wire format, the CLI helpers."""
+RUNTIME_MAY_IMPORT = frozenset(
+    {"lpc", "protocol", "run_files", "teleop_cli", "numpy", "pydantic", "pybullet"}
+)
+"""Besides the standard library: the runtime's own modules, the wire format, the run files' formats
+(the CSV's columns), the CLI helpers."""
 ROOT = Path("lpc/assembly.py")
 ROOT_ONLY = ("ControlLoop", "PeriodicTimer", "Link", "StateServer", "DryTick")
 """What only the composition root constructs."""
@@ -129,9 +132,14 @@ def test_the_tools_that_show_a_robot_get_it_from_its_kit_by_name() -> None:
     assert {"c5g_client.kit", "nao_client.kit"} <= imported  # the one place that maps them
 
 
-GROUND_FLOOR = {"skeleton": frozenset(), "comau_description": frozenset({"protocol"})}
-"""The packages both ends read: the skeleton's frames and vectors, and the Comau's description
-(its profile, URDF and kinematics, as a ROS ``*_description`` package). They import nothing of
+GROUND_FLOOR = {
+    "skeleton": frozenset(),
+    "comau_description": frozenset({"protocol"}),
+    "run_files": frozenset(),
+}
+"""The packages both ends read: the skeleton's frames and vectors, the Comau's description
+(its profile, URDF and kinematics, as a ROS ``*_description`` package) and the run folder's files
+(their names, formats, writers and readers). They import nothing of
 the project above them."""
 THIRD_PARTY = frozenset({"numpy", "pydantic"})
 

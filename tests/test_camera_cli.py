@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from protocol import PACKET_SIZE, decode
-from teleop_server.send_log import read_frame_log
+from run_files.frame_log import read_frame_log
 from tests import camera_media as media
 from tests.conftest import ProcessGroup
 from tests.test_two_processes import wait_for_listener

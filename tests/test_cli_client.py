@@ -26,9 +26,9 @@ from c5g_client.cli import (
 )
 from c5g_client.profile import load_profile
 from lpc.outcome import EXIT_NEVER_CONNECTED
-from lpc.report import read_trajectory
 from lpc.session import run_loop
 from lpc.status import StatusLine, format_status
+from run_files.trajectory import read_trajectory
 from tests.conftest import ProcessGroup, free_port
 from tests.test_loop import joints, make_assembled, make_loop
 

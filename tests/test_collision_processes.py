@@ -21,7 +21,7 @@ from c5g_client.kit import describe
 from c5g_client.profile import load_profile
 from collision.distance import CollisionWorld
 from collision.scene import Scene
-from lpc.report import read_trajectory
+from run_files.trajectory import read_trajectory
 from tests.conftest import ProcessGroup, free_port
 
 PERIOD_S = 0.002

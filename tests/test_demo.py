@@ -205,7 +205,7 @@ def _read(path: Path) -> str:
 
 
 def _made_up_run(tmp_path: Path, *, t0_ns: int | None) -> tuple[Path, Path, Path]:
-    from lpc.report import CSV_HEADER
+    from run_files.trajectory import CSV_HEADER
 
     report = {"period_s": 0.002, "ticks": 5, "packets": {"received": 3, "applied": 2,
               "superseded": 1, "stale": 0, "ignored": 0, "rejected": 0, "seq_gaps": 0}}  # fmt: skip

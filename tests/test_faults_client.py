@@ -27,8 +27,9 @@ import pytest
 from c5g_client.limits import check_limits
 from c5g_client.profile import load_profile
 from lpc.link import DEFAULT_MAX_BYTES_PER_TICK
-from lpc.report import CSV_COLUMNS, POST_MORTEM_TICKS, read_trajectory
+from lpc.report import POST_MORTEM_TICKS
 from protocol import PACKET_SIZE
+from run_files.trajectory import CSV_COLUMNS, read_trajectory
 from teleop_faults.check import reported_value
 from tests.conftest import ProcessGroup, free_port
 

@@ -6,9 +6,9 @@ from pathlib import Path
 
 import pytest
 
+from run_files.errors import FileFormatError, LogWriteError
+from run_files.frame_log import FrameLog, read_frame_log
 from teleop_server.cli import EXIT_OK, main
-from teleop_server.errors import LogFormatError, ServerError
-from teleop_server.send_log import FrameLog, read_frame_log
 from teleop_server.sources.jsonl import read_jsonl
 from tests.test_server import write_recording
 
@@ -36,11 +36,11 @@ def test_once_writes_one_frame_per_packet_with_the_send_logs_seq(tmp_path: Path,
 def test_a_bad_line_names_the_file_and_line(tmp_path: Path) -> None:
     path = tmp_path / "frames.jsonl"
     path.write_text('{"seq": 1, "t": 0, "joints": {}}\n{"seq": "x"}\n')
-    with pytest.raises(LogFormatError, match=r"frames.jsonl:2") as info:
+    with pytest.raises(FileFormatError, match=r"frames.jsonl:2") as info:
         read_frame_log(path)
     assert isinstance(info.value, ValueError)  # as the readers of other formats raise
 
 
 def test_an_unwritable_frame_log_is_a_one_line_error(tmp_path: Path) -> None:
-    with pytest.raises(ServerError, match="cannot write the frame log"):
+    with pytest.raises(LogWriteError, match="cannot write the frame log"):
         FrameLog(tmp_path / "missing" / "frames.jsonl")

@@ -136,6 +136,68 @@ def test_no_client_imports_the_server(client: str) -> None:
     assert offenders == []
 
 
+GROUND_FLOOR = frozenset({"protocol", "skeleton", "comau_description", "run_files"})
+"""The packages that import no product package but one another."""
+
+
+def _imports_of(where: str) -> list[tuple[str, str]]:
+    """(module, imported module) of every import of the package or module `where`."""
+    return [
+        (module, name)
+        for module, imports in GRAPH.items()
+        if module == where or module.startswith(f"{where}.")
+        for name in sorted(imports)
+    ]
+
+
+def test_the_run_files_are_on_the_ground_floor() -> None:
+    """The run folder's files (names, formats, writers, readers) import no product package but
+    the ground floor's, so the server, the LPC and every tool can read them."""
+    offenders = [
+        f"{module} imports {name}"
+        for module, name in _imports_of("run_files")
+        if _top(name) not in GROUND_FLOOR
+    ]
+    assert offenders == []
+    assert any(_top(module) == "run_files" for module in GRAPH)
+
+
+@pytest.mark.parametrize(
+    ("where", "forbidden"),
+    [
+        pytest.param(
+            "ros2_bridge",
+            "visual",
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason="the bridge still takes the state stream's feed (visual.feeds) and the "
+                "robot's world poses and body (visual.world, visual.body) from the visualisers",
+            ),
+        ),
+        pytest.param(
+            "visual",
+            "teleop_server",
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason="the video panel still reads the run's video with the server's media "
+                "readers and camera model (teleop_server.sources.media, .landmarks)",
+            ),
+        ),
+        ("measurement.run_folder", "visual"),
+    ],
+)
+def test_a_reader_of_run_files_does_not_reach_into_their_writer_or_a_tool(
+    where: str, forbidden: str
+) -> None:
+    """The bridge takes nothing of the visualisers, the visualisers nothing of the server, the
+    demo's file names nothing of the visualisers: what they share is on the ground floor."""
+    offenders = [
+        f"{module} imports {name}" for module, name in _imports_of(where) if _top(name) == forbidden
+    ]
+    assert any(module == where or module.startswith(f"{where}.") for module in GRAPH), where
+    assert offenders == []
+
+
 def test_a_cycle_is_found_where_there_is_one() -> None:
     """The check itself: a made-up loop of three is reported as that loop."""
     cycle = _cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}})

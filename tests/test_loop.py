@@ -27,10 +27,11 @@ from lpc.assembly import Assembled, assemble
 from lpc.clock import FakeClock
 from lpc.kit import Period
 from lpc.loop import ControlLoop, RunEnd
-from lpc.report import RunSummary, read_trajectory, write_trajectory
+from lpc.report import RunSummary, write_trajectory
 from lpc.summary import summarize
 from lpc.warm import DryTick
 from protocol import COMAU_MODES, Mode, Packet
+from run_files.trajectory import read_trajectory
 from tests.loop_doubles import ScriptedLink, TimedSim
 
 PERIOD_NS = 2_000_000

@@ -14,7 +14,6 @@ import numpy as np
 import pytest
 
 from lpc.outcome import EXIT_LINK_LOST, EXIT_OK
-from lpc.report import read_trajectory
 from nao_client.profile import ARM_JOINTS, load_nao_profile
 from protocol.state import (
     OverrideMessage,
@@ -23,6 +22,7 @@ from protocol.state import (
     encode_override,
     state_reader,
 )
+from run_files.trajectory import read_trajectory
 from tests.conftest import ProcessGroup, free_port
 from tests.test_two_processes import SERVER_START_TIMEOUT_S, wait_for_listener
 

@@ -195,8 +195,8 @@ def test_the_replayed_posture_and_base_are_where_the_stand_in_put_them() -> None
 
 def _folder(path: Path, report: dict[str, Any], *, base: bool = True) -> Path:
     """A run folder of three ticks: SPEC's columns and, with `base`, the NAO's walk columns."""
-    from lpc.report import CSV_COLUMNS
     from nao_client.sim import WALK_COLUMNS
+    from run_files.trajectory import CSV_COLUMNS
 
     path.mkdir()
     columns = [*CSV_COLUMNS, *(WALK_COLUMNS if base else ())]

@@ -13,10 +13,10 @@ from lpc.errors import ConfigError, ReportError
 from lpc.report import (
     build_report,
     check_writable,
-    read_trajectory,
     write_report,
     write_trajectory,
 )
+from run_files.trajectory import read_trajectory
 from tests.test_loop import PERIOD_S, joints, make_loop, run
 
 # Written out, not imported: the contract is the SPEC's text, not the module's constants.

@@ -16,10 +16,10 @@ import numpy as np
 import pytest
 
 from c5g_client.kit import describe
-from lpc.report import read_trajectory
 from ros2_wire import types
 from ros2_wire.messages import tf_message
 from ros2_wire.rmw_zenoh import entity_gid
+from run_files.trajectory import read_trajectory
 from tests.conftest import ProcessGroup, free_port, read_until
 from tests.foxglove_client import open_session
 from visual.world import RobotWorld

@@ -12,11 +12,11 @@ from typing import Any
 import numpy as np
 import pytest
 
-from lpc.report import read_trajectory
 from ros2_wire import types
 from ros2_wire.errors import ZenohSessionError
 from ros2_wire.rmw_zenoh import NodeName, QosProfile, encode_attachment
 from ros2_wire.session import RosNode, ZenohSettings, open_node
+from run_files.trajectory import read_trajectory
 from teleop_server.cli import main as server_main
 from tests.conftest import ProcessGroup, free_port, read_until
 

@@ -21,8 +21,8 @@ from typing import Any
 import numpy as np
 import pytest
 
-from lpc.report import read_trajectory
 from ros2_bridge.cli import main as bridge_main
+from run_files.trajectory import read_trajectory
 from teleop_server.cli import main as server_main
 from tests.conftest import ProcessGroup, free_port, read_until
 

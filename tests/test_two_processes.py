@@ -16,8 +16,8 @@ import pytest
 
 from c5g_client.limits import check_limits
 from c5g_client.profile import load_profile
-from lpc.report import read_trajectory
 from protocol import Mode, Packet, encode
+from run_files.trajectory import read_trajectory
 from tests.conftest import ProcessGroup
 
 DURATION_S = 3.0

@@ -134,7 +134,7 @@ def test_the_scene_poses_the_robot_the_target_and_the_operator(
 ) -> None:
     import viser
 
-    from visual.feeds import FrameLogTail
+    from run_files.frame_tail import FrameLogTail
     from visual.view import LiveView
 
     frame_log = tmp_path / "frames.jsonl"

@@ -1,36 +1,32 @@
-"""The live view's inputs, each read by its own thread, keeping only the newest value.
+"""The live view's stream input, read by its own thread, keeping only the newest value.
 
 - `StreamFeed`: a TCP client of a fixed-size message stream (the client's state stream, or the
   server's packet stream as an ordinary client), decoding with a sans-IO reader from `protocol`;
   it reconnects with a backoff when the peer goes away and counts messages and bytes.
-- `FrameLogTail`: follows the server's frame log (``teleop-server --frame-log``) as it grows,
-  keeping the newest skeleton by packet seq.
+
+The view's other input, the server's frame log followed as it grows, is
+`run_files.frame_tail.FrameLogTail`.
 
 Nothing here blocks the caller: `latest` is a snapshot of the newest message.
 """
 
 from __future__ import annotations
 
-import contextlib
-import json
 import socket
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Generic, Protocol, TypeVar
 
 from protocol.errors import ProtocolError
 
-__all__ = ["FeedStats", "FrameLogTail", "StreamFeed", "parse_address"]
+__all__ = ["FeedStats", "StreamFeed", "parse_address"]
 
 M = TypeVar("M")
 CONNECT_TIMEOUT_S = 1.0
 RECV_TIMEOUT_S = 0.5
 BACKOFF_S = (0.1, 0.2, 0.5, 1.0)
 RECV_BYTES = 1 << 16
-TAIL_POLL_S = 0.02
-SKELETONS_KEPT = 256
 
 
 class _Reader(Protocol):
@@ -169,68 +165,3 @@ class StreamFeed(Generic[R, M]):
         self._stop.set()
         if self._thread.is_alive():
             self._thread.join(timeout=2 * RECV_TIMEOUT_S + CONNECT_TIMEOUT_S)
-
-
-Points = dict[str, tuple[float, float, float]]
-
-
-class FrameLogTail:
-    """Follows a growing frame log; `skeleton(seq)` is the frame of that packet, if read."""
-
-    def __init__(self, path: Path) -> None:
-        self.path = path
-        self._frames: dict[int, Points] = {}
-        self._newest_seq = 0
-        self.mirror: bool | None = None
-        """The run's heading as the log says it (None before a record is read; True: the
-        robot is the operator's mirror image)."""
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, name="frame-log", daemon=True)
-
-    def start(self) -> FrameLogTail:
-        self._thread.start()
-        return self
-
-    @property
-    def newest_seq(self) -> int:
-        """The newest packet seq read from the log (0 before any)."""
-        return self._newest_seq
-
-    def skeleton(self, seq: int | None = None) -> Points | None:
-        """The frame of packet `seq` (None: the newest one read)."""
-        return self._frames.get(self._newest_seq if seq is None else seq)
-
-    def _run(self) -> None:
-        while not self._stop.is_set():
-            try:
-                with self.path.open("r", encoding="ascii") as log:
-                    self._follow(log)
-            except OSError:
-                self._stop.wait(BACKOFF_S[-1])
-
-    def _follow(self, log: object) -> None:
-        partial = ""
-        while not self._stop.is_set():
-            chunk = log.read()  # type: ignore[attr-defined]
-            if not chunk:
-                self._stop.wait(TAIL_POLL_S)
-                continue
-            lines = (partial + chunk).split("\n")
-            partial = lines.pop()
-            for line in lines:
-                with contextlib.suppress(ValueError, KeyError, TypeError):
-                    record = json.loads(line)
-                    seq = int(record["seq"])
-                    self._frames[seq] = {
-                        str(k): (float(p[0]), float(p[1]), float(p[2]))
-                        for k, p in record["joints"].items()
-                    }
-                    self._newest_seq = max(self._newest_seq, seq)
-                    self.mirror = record.get("mirror") is True
-            while len(self._frames) > SKELETONS_KEPT:
-                del self._frames[min(self._frames)]
-
-    def close(self) -> None:
-        self._stop.set()
-        if self._thread.is_alive():
-            self._thread.join(timeout=1.0)

@@ -45,9 +45,10 @@ from ros2_wire.messages import (
     skeleton_markers,
     tf_message,
 )
+from run_files.names import REPORT, SUMMARY
 from visual.body import RunBody, describe_run
 from visual.errors import VisualError
-from visual.run_files import SUMMARY, Run
+from visual.run_files import Run
 from visual.world import RobotWorld
 
 __all__ = [
@@ -189,7 +190,7 @@ def export_mcap(
         writer.add_attachment(
             first,
             first,
-            "client_report.json",
+            REPORT,
             "application/json",
             json.dumps(run.report, indent=2).encode(),
         )

@@ -146,10 +146,10 @@ def write_video(path: Path, frames: Iterable[npt.NDArray[np.uint8]], fps: float)
 
 def _video_panel(run_dir: Path, video: Path | None, hfov_deg: float | None, arm: str) -> Any:
     """The video panel of a run from a video (`--video`, or the run's source), else None."""
+    from run_files.names import FRAME_LOG, SUMMARY
     from teleop_server.errors import MediaError
     from teleop_server.sources.camera_settings import DEFAULT_HFOV_DEG, HFOV_RANGE_DEG
     from teleop_server.sources.media import parse_media
-    from visual.run_files import FRAMES, SUMMARY
     from visual.video_panel import VideoPanel
 
     if video is None:
@@ -168,13 +168,13 @@ def _video_panel(run_dir: Path, video: Path | None, hfov_deg: float | None, arm:
         raise VisualError(str(exc)) from exc
     if media is None or media.live:
         raise ValueError(f"--video {video}: not a video file or a folder of images")
-    if not (run_dir / FRAMES).exists():
-        raise VisualError(f"{run_dir}: no {FRAMES} to find each tick's video frame")
+    if not (run_dir / FRAME_LOG).exists():
+        raise VisualError(f"{run_dir}: no {FRAME_LOG} to find each tick's video frame")
     hfov = DEFAULT_HFOV_DEG if hfov_deg is None else hfov_deg
     if not HFOV_RANGE_DEG[0] <= hfov <= HFOV_RANGE_DEG[1]:
         low, high = HFOV_RANGE_DEG
         raise ValueError(f"--camera-hfov-deg must be in [{low:g}, {high:g}]")
-    return VideoPanel(media, run_dir / FRAMES, hfov_deg=hfov, arm=arm)
+    return VideoPanel(media, run_dir / FRAME_LOG, hfov_deg=hfov, arm=arm)
 
 
 def render_run(

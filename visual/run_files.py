@@ -3,7 +3,8 @@
 A run folder (what `teleop-demo` writes) holds the client's ``trajectory.csv`` and
 ``client_report.json`` and, when the server was started with ``--frame-log``, ``frames.jsonl``:
 the skeleton frame of each packet, joined here to the ticks by ``seq`` (the newest applied
-packet of a tick). Ticks before the first applied packet have no frame.
+packet of a tick). Ticks before the first applied packet have no frame. The files' names,
+formats and readers are `run_files`'; their errors become `RunFilesError` here.
 
 The robot that made the run is the report's ``robot`` (the kit's name; `kits.describe` gives
 its description), else the demo summary's, else ``comau`` (a run from before the report named
@@ -13,7 +14,6 @@ it). The CSV of a robot with a floating base adds its floor pose and the posture
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,32 +23,17 @@ import numpy as np
 import numpy.typing as npt
 
 from kits import DEFAULT_ROBOT
-from lpc.kit import BASE_COLUMNS, POSTURE_COLUMN
-from lpc.report import read_trajectory
-from teleop_server.send_log import is_mirrored, read_frame_log
+from run_files.errors import RunFileError
+from run_files.frame_log import Points, is_mirrored, read_frame_log, record_points
+from run_files.names import FRAME_LOG, REPORT, SUMMARY, TRAJECTORY
+from run_files.report import read_report
+from run_files.trajectory import JOINTS, read_trajectory_arrays
 from visual.errors import RunFilesError
 
-__all__ = [
-    "FRAMES",
-    "REPORT",
-    "SUMMARY",
-    "TRAJECTORY",
-    "Run",
-    "load_run",
-    "read_report",
-    "read_trajectory_arrays",
-]
-
-TRAJECTORY = "trajectory.csv"
-REPORT = "client_report.json"
-FRAMES = "frames.jsonl"
-SUMMARY = "summary.json"
-JOINTS = 6
+__all__ = ["Points", "Run", "load_run"]
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
-Points = Mapping[str, tuple[float, float, float]]
-"""A skeleton frame's points by name, metres, camera optical frame."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -113,50 +98,6 @@ class Run:
         return max(0, int(np.searchsorted(self.t_s, t_s, side="right")) - 1)
 
 
-def read_report(path: Path) -> dict[str, Any]:
-    """A JSON object file of the run (the client's report, the summary); RunFilesError (one
-    line) when it is missing or not an object."""
-    try:
-        report = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError) as exc:
-        raise RunFilesError(f"cannot read {path}: {exc}") from exc
-    if not isinstance(report, dict):
-        raise RunFilesError(f"{path}: not a JSON object")
-    return report
-
-
-def read_trajectory_arrays(path: Path) -> dict[str, Any]:
-    """The trajectory CSV as arrays: t_s, seq, target/cmd/meas (ticks x 6), wake_us, exec_us, and
-    floor (ticks x 3) and posture when the CSV has them (else None); RunFilesError (one line)
-    when it cannot be read or misses a column."""
-    try:
-        columns = read_trajectory(path)
-    except (OSError, ValueError) as exc:
-        raise RunFilesError(f"cannot read the trajectory {path}: {exc}") from exc
-    try:
-        return {
-            "t_s": columns["t_s"],
-            "seq": columns["seq"].astype(np.int64),
-            "target": np.column_stack([columns[f"target_{j}"] for j in range(1, JOINTS + 1)]),
-            "cmd": np.column_stack([columns[f"cmd_{j}"] for j in range(1, JOINTS + 1)]),
-            "meas": np.column_stack([columns[f"meas_{j}"] for j in range(1, JOINTS + 1)]),
-            "wake_us": columns["wake_us"],
-            "exec_us": columns["exec_us"],
-            "floor": (
-                np.column_stack([columns[name] for name in BASE_COLUMNS])
-                if all(name in columns for name in BASE_COLUMNS)
-                else None
-            ),
-            "posture": (
-                np.rint(columns[POSTURE_COLUMN]).astype(np.int64)
-                if POSTURE_COLUMN in columns
-                else None
-            ),
-        }
-    except KeyError as exc:
-        raise RunFilesError(f"{path}: missing column {exc}") from exc
-
-
 def _frames(path: Path) -> tuple[dict[int, Points], bool]:
     """The frame log's points by seq, and whether the run was mirrored."""
     if not path.exists():
@@ -168,10 +109,7 @@ def _frames(path: Path) -> tuple[dict[int, Points], bool]:
     frames: dict[int, Points] = {}
     for record in records:
         try:
-            frames[int(record["seq"])] = {
-                str(name): (float(p[0]), float(p[1]), float(p[2]))
-                for name, p in record["joints"].items()
-            }
+            frames[int(record["seq"])] = record_points(record)
         except (TypeError, ValueError, IndexError) as exc:
             raise RunFilesError(f"{path}: seq {record['seq']}: bad point ({exc})") from exc
     return frames, is_mirrored(records)
@@ -185,13 +123,16 @@ def load_run(folder: str | Path) -> Run:
     trajectory = folder / TRAJECTORY
     if not trajectory.exists():
         raise RunFilesError(f"{folder}: no {TRAJECTORY} (was the client run with --trajectory?)")
-    columns = read_trajectory_arrays(trajectory)
-    report = read_report(folder / REPORT) if (folder / REPORT).exists() else {}
-    summary = read_report(folder / SUMMARY) if (folder / SUMMARY).exists() else {}
+    try:
+        columns = read_trajectory_arrays(trajectory)
+        report = read_report(folder / REPORT) if (folder / REPORT).exists() else {}
+        summary = read_report(folder / SUMMARY) if (folder / SUMMARY).exists() else {}
+    except RunFileError as exc:
+        raise RunFilesError(str(exc)) from exc
     if columns["t_s"].shape[0] == 0:
         raise RunFilesError(f"{trajectory}: no ticks")
     robot = report.get("robot") or summary.get("robot") or DEFAULT_ROBOT
-    frames, mirrored = _frames(folder / FRAMES)
+    frames, mirrored = _frames(folder / FRAME_LOG)
     return Run(
         folder=folder,
         report=report,

@@ -20,9 +20,9 @@ from pathlib import Path
 import numpy as np
 from PIL import Image, ImageDraw
 
+from run_files.frame_log import read_frame_log
 from skeleton.bones import bone_segments
 from teleop_server.errors import MediaError
-from teleop_server.send_log import read_frame_log
 from teleop_server.sources.landmarks import PinholeCamera
 from teleop_server.sources.media import CapturedImage, ImageReader, MediaSpec, open_reader
 from visual.errors import VisualError

@@ -33,10 +33,11 @@ from lpc.kit import RobotDescription
 from protocol import Mode
 from protocol.layouts import POSITION_MM
 from protocol.state import StateModality
+from run_files.frame_tail import FrameLogTail
 from skeleton.axes import robot_aligned
 from skeleton.bones import bone_segments
 from visual.body import BodyPose, LiveBody
-from visual.feeds import FrameLogTail, StreamFeed
+from visual.feeds import StreamFeed
 from visual.urdf_visuals import LinkVisual, read_visuals
 from visual.world import RobotWorld
 

@@ -168,7 +168,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _serve(args: argparse.Namespace, state: Any, packets: Any) -> int:
     import viser
 
-    from visual.feeds import FrameLogTail
+    from run_files.frame_tail import FrameLogTail
     from visual.view import LiveView
 
     description = _describe(args.robot)
