@@ -35,13 +35,13 @@ from typing import Any, Protocol, TypeVar
 from lpc.components import FloatArray, Interpolator, LinkLike, SimLike, TargetStage
 from lpc.errors import ConfigError, ProfileError
 from lpc.link import DEFAULT_MAX_BYTES_PER_TICK
-from lpc.report import JOINTS
 from protocol import PACKET_SIZE, Mode
 from run_files.trajectory import (
     BASE_COLUMNS,
     BASE_X_COLUMN,
     BASE_Y_COLUMN,
     BASE_YAW_COLUMN,
+    JOINTS,
     POSTURE_COLUMN,
 )
 

@@ -65,12 +65,13 @@ from lpc.components import (
 from lpc.deadlines import END, Deadlines
 from lpc.errors import ConfigError
 from lpc.override import OverrideInForce
-from lpc.report import JOINTS, Fault
+from lpc.report import Fault
 from lpc.state_server import StateServer
 from lpc.stats import GROWTH_CHUNK_TICKS, TickRecorder
 from lpc.warm import DryTick
 from protocol import Packet
 from protocol.state import FLAG_FAULTED, FLAG_HOLDING, FLAG_LINK_UP
+from run_files.trajectory import JOINTS
 
 # Without a state stream nobody sends overrides: the override in force stays 100 %.
 _NO_OBSERVER_TIMEOUT_MS = 1000.0
