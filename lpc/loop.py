@@ -59,8 +59,8 @@ from lpc.deadlines import END, Deadlines
 from lpc.errors import ConfigError
 from lpc.override import OverrideInForce
 from lpc.parts import LoopParts
-from lpc.report import JOINTS, Fault
-from lpc.stats import GROWTH_CHUNK_TICKS, TickRecorder
+from lpc.report import Fault
+from lpc.stats import GROWTH_CHUNK_TICKS, JOINTS, TickRecorder
 from protocol import Packet
 from protocol.state import FLAG_FAULTED, FLAG_HOLDING, FLAG_LINK_UP
 

@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from lpc.errors import ConfigError
+from protocol.packet import VALUE_COUNT
 
 __all__ = [
     "GROWTH_CHUNK_TICKS",
@@ -50,7 +51,7 @@ PERCENTILE_METHOD: Final = "linear"
 # 0.4 ms period; one chunk of 10 minutes at 2 ms (300,000 ticks, 60 MB) took 52 ms: 25 periods
 # without a command.
 GROWTH_CHUNK_TICKS = 1024
-JOINTS = 6
+JOINTS = VALUE_COUNT  # a packet's six values are the six joints the loop drives
 NS_PER_US = 1_000.0
 
 

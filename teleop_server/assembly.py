@@ -19,12 +19,13 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
+from run_files.frame_log import FrameLog
+from run_files.send_log import SendLog
 from teleop_server.comau.setup import comau_pipeline, retarget_config
 from teleop_server.config import ServerConfig
 from teleop_server.contracts import FramePipeline, LiveSource, Source
 from teleop_server.filters.value_filter import FilterSettings
 from teleop_server.robot_kit import all_kits
-from teleop_server.send_log import FrameLog, SendLog
 from teleop_server.serving.server import TeleopServer
 
 __all__ = [

@@ -5,7 +5,7 @@ acyclic) and the floors below it, never one above. Every import counts, also a l
 function. The floors are:
 
 0. the ground floor, what both ends read: the wire format, the skeleton's frames, the robot's
-   description, the run folder's files, the command lines' helpers;
+   description, the run folder's files (`run_files`), the command lines' helpers;
 1. the robot-neutral runtimes: the LPC's loop (`lpc`) and ROS 2 without ROS (`ros2_wire`);
 2. the two ends' robot-specific code: the robot kits, the kits by name (`kits`, which the ROS-PC
    reads for the robots' names) and the ROS-PC;
@@ -24,6 +24,7 @@ FLOORS: dict[str, int] = {
     "skeleton": 0,
     "comau_description": 0,
     "teleop_cli": 0,
+    "run_files": 0,
     "lpc": 1,
     "ros2_wire": 1,
     "c5g_client": 2,
