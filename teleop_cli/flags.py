@@ -13,8 +13,9 @@ How each type becomes a flag: ``bool`` is a switch (``--x`` when the default is 
 when the flag's name says so, both with ``negatable``); an ``Enum`` or ``Literal`` gives choices; a
 fixed-length tuple takes that many values; a ``tuple[X, ...]`` with ``repeatable`` is given once
 per item; ``int``, ``float``, ``Path`` and ``str`` parse as themselves; anything else is passed to
-pydantic as text. Flags have no argparse default: what is not given is not in the namespace, so a
-configuration file's value or the model's default stands.
+pydantic as text. A ``Flag(positional=True)`` field is a positional argument named by its
+metavar (``RUN_DIR``) instead of a flag. Flags have no argparse default: what is not given is
+not in the namespace, so a configuration file's value or the model's default stands.
 
 A field whose type is a configuration model of its own is nested (``teleop_cli.tree``): each of
 its fields is a flag as above, named ``--`` and a prefix (``Nested(prefix=...)``, by default the
@@ -57,6 +58,9 @@ class Flag:
     """Text to value before the choices are checked (default: from the type)."""
     group: str | None = None
     """The help section (default: the enclosing nested field's, else the options)."""
+    positional: bool = False
+    """A top-level field given as a positional argument (``RUN_DIR``, its metavar) rather than
+    a flag; optional on the command line, so that a configuration file can give it instead."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

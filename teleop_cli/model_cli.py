@@ -4,7 +4,8 @@ The model is the single source: the parser's flags are generated from its fields
 ``--config FILE`` holds the same fields by name, and the effective configuration is the model's
 defaults, overridden by the file, overridden by the flags given. A nested model (a field whose
 type is a model: ``tree``) is a table of the file and its fields are flags like the others.
-``--print-config`` asks for the effective configuration as TOML. Every error is one line that
+``--print-config`` asks for the effective configuration as TOML; a tool's other requests that
+are not settings (``--list``) are ``switches``. Every error is one line that
 names what the user wrote: the flag (``--duration: must be a finite number > 0, got inf``) or the
 file and its key (``run.toml: duration_s: ...``, ``server.toml: filter.window: ...``).
 """
@@ -13,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import difflib
+import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,8 +22,9 @@ from typing import Any, Generic, TypeVar
 
 from pydantic import BaseModel, ValidationError
 
-from teleop_cli.errors import UsageError
+from teleop_cli.errors import EXIT_USAGE, UsageError
 from teleop_cli.flags import argument_options, is_number_error, range_phrase, shown_input
+from teleop_cli.output import write_stdout
 from teleop_cli.parser import ArgumentParser
 from teleop_cli.toml_file import model_as_toml, read_table
 from teleop_cli.tree import ConfigTree, config_tree, lookup, merged, nest, normalised_file
@@ -31,6 +34,11 @@ ModelT = TypeVar("ModelT", bound=BaseModel)
 # Namespace attributes of the two flags that are not fields (never a field's name: a leading _).
 _CONFIG_DEST = "_config_path"
 _PRINT_DEST = "_print_config"
+_SWITCH_DEST = "_switch_"
+_ABSENT: Any = object()
+"""A positional's default when not given (not SUPPRESS: argparse would parse that text)."""
+EXIT_PRINTED = 0
+"""The exit status after ``--print-config`` (or ``--help``) has printed what was asked."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -39,6 +47,8 @@ class Parsed(Generic[ModelT]):
 
     config: ModelT
     print_config: bool
+    switches: frozenset[str] = frozenset()
+    """The ``switches`` given (``{"--list"}``)."""
 
 
 class ModelCommandLine(Generic[ModelT]):
@@ -51,8 +61,12 @@ class ModelCommandLine(Generic[ModelT]):
         prog: str,
         description: str,
         epilog: str | None = None,
+        switches: Mapping[str, str] | None = None,
     ) -> None:
+        """``switches``: flags that ask the tool for something other than a run and are no
+        setting (not in the file, not printed), by flag with their help (``{"--list": ...}``)."""
         self.model = model
+        self.switches = dict(switches or {})
         self.tree: ConfigTree = config_tree(model)
         self.prog = prog
         self._description = description
@@ -77,10 +91,23 @@ class ModelCommandLine(Generic[ModelT]):
             default=argparse.SUPPRESS,
             help="print the effective configuration as TOML and exit",
         )
+        for flag, text in self.switches.items():
+            parser.add_argument(
+                flag,
+                dest=_SWITCH_DEST + flag,
+                action="store_true",
+                default=argparse.SUPPRESS,
+                help=text,
+            )
         groups: dict[str, argparse._ArgumentGroup] = {}
         for leaf in self.tree.fields:
             options = argument_options(leaf.key, leaf.info, name=leaf.name, default=leaf.default)
-            if leaf.group is None:
+            if leaf.flag.positional:  # its destination is its name: the field's
+                del options["dest"]
+                options["default"] = _ABSENT
+                options.setdefault("metavar", leaf.name)
+                parser.add_argument(leaf.key, nargs="?", **options)
+            elif leaf.group is None:
                 parser.add_argument(leaf.name, **options)
             else:
                 if leaf.group not in groups:
@@ -90,11 +117,42 @@ class ModelCommandLine(Generic[ModelT]):
 
     def parse(self, argv: Sequence[str] | None) -> Parsed[ModelT]:
         """The validated configuration of a command line; `UsageError` (one line) if bad."""
-        given = dict(vars(self.build_parser().parse_args(argv)))
+        return self.from_namespace(self.build_parser().parse_args(argv))
+
+    def from_namespace(self, namespace: argparse.Namespace) -> Parsed[ModelT]:
+        """The validated configuration of what `build_parser`'s parser returned."""
+        given = {key: value for key, value in vars(namespace).items() if value is not _ABSENT}
         path: Path | None = given.pop(_CONFIG_DEST, None)
         print_config = bool(given.pop(_PRINT_DEST, False))
+        switches = frozenset(
+            flag for flag in self.switches if given.pop(_SWITCH_DEST + flag, False)
+        )
         from_file = read_table(path) if path is not None else {}
-        return Parsed(config=self.validate(given, from_file, path), print_config=print_config)
+        return Parsed(
+            config=self.validate(given, from_file, path),
+            print_config=print_config,
+            switches=switches,
+        )
+
+    def parse_or_status(
+        self, argv: Sequence[str] | None, *, see_help: bool = True
+    ) -> Parsed[ModelT] | int:
+        """A tool's start: the parsed command line to act on, or the exit status to return now:
+        `EXIT_USAGE` after the one-line error on stderr (with `` (see --help)`` when
+        ``see_help``), `EXIT_PRINTED` after ``--print-config`` printed the configuration or
+        ``--help`` its text."""
+        try:
+            parsed = self.parse(argv)
+        except UsageError as exc:
+            hint = " (see --help)" if see_help else ""
+            print(f"{self.prog}: error: {exc}{hint}", file=sys.stderr)
+            return EXIT_USAGE
+        except SystemExit as exc:  # --help prints and "exits": a return here, as every tool's
+            return exc.code if isinstance(exc.code, int) else EXIT_PRINTED
+        if parsed.print_config:
+            write_stdout(self.as_toml(parsed.config))
+            return EXIT_PRINTED
+        return parsed
 
     def validate(
         self,

@@ -36,7 +36,7 @@ class ConfigField:
     info: FieldInfo
     flag: Flag
     name: str
-    """The flag as typed (``--one-euro-beta``)."""
+    """The flag as typed (``--one-euro-beta``), or a positional's metavar (``RUN_DIR``)."""
     group: str | None
     """The help section (None: the options)."""
     default: Any
@@ -149,11 +149,20 @@ def _walk(
                 path=own,
                 info=info,
                 flag=flag,
-                name=flag.name or "--" + prefix + name.replace("_", "-"),
+                name=_name(flag, own, prefix),
                 group=flag.group or group,
                 default=default,
             )
         )
+
+
+def _name(flag: Flag, path: tuple[str, ...], prefix: str) -> str:
+    """What the command line calls a leaf: its flag, or a positional's metavar (``RUN_DIR``)."""
+    if flag.positional:
+        if len(path) != 1:  # a programming error of the model, caught by its tests
+            raise TypeError(f"{'.'.join(path)}: only a top-level field can be positional")
+        return str(flag.metavar or path[0].upper())
+    return flag.name or "--" + prefix + path[-1].replace("_", "-")
 
 
 def nest(flat: Mapping[str, Any]) -> dict[str, Any]:

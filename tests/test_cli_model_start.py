@@ -1,0 +1,95 @@
+"""teleop_cli.model_cli beyond flags: a positional field, switches that are no setting, a parsed
+namespace, and `parse_or_status`, the start every model-configured tool shares."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import pytest
+from pydantic import BaseModel, ConfigDict, Field
+
+from teleop_cli.errors import EXIT_USAGE, UsageError
+from teleop_cli.flags import Flag
+from teleop_cli.model_cli import EXIT_PRINTED, ModelCommandLine, Parsed
+
+
+class Job(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
+
+    run_dir: Annotated[Path, Flag(positional=True, metavar="RUN_DIR")] = Field(
+        description="the run folder"
+    )
+    rate_hz: Annotated[float, Flag(name="--rate")] = Field(
+        default=2.0, gt=0.0, description="how often"
+    )
+
+
+CLI = ModelCommandLine(Job, prog="job", description="A job.", switches={"--list": "list, exit"})
+
+
+def test_a_positional_field_is_given_by_position() -> None:
+    parsed = CLI.parse(["here", "--rate", "3"])
+    assert parsed.config == Job(run_dir=Path("here"), rate_hz=3.0)
+    assert parsed.switches == frozenset()
+
+
+def test_a_positional_field_can_come_from_the_file_and_the_command_line_wins(
+    tmp_path: Path,
+) -> None:
+    path = tmp_path / "job.toml"
+    path.write_text('run_dir = "from-file"\n')
+    assert CLI.parse(["--config", str(path)]).config.run_dir == Path("from-file")
+    assert CLI.parse(["--config", str(path), "given"]).config.run_dir == Path("given")
+
+
+def test_a_missing_positional_is_one_line_naming_its_metavar() -> None:
+    with pytest.raises(UsageError) as caught:
+        CLI.parse([])
+    assert str(caught.value) == "RUN_DIR: Field required"
+
+
+def test_a_positional_shows_in_the_usage_by_its_metavar() -> None:
+    text = CLI.build_parser().format_help()
+    assert "[RUN_DIR]" in text and "the run folder" in text and "--list" in text
+
+
+def test_a_switch_is_reported_and_is_not_a_setting(tmp_path: Path) -> None:
+    parsed = CLI.parse(["x", "--list"])
+    assert parsed.switches == frozenset({"--list"})
+    assert "list" not in CLI.as_toml(parsed.config)
+
+
+def test_a_nested_field_cannot_be_positional() -> None:
+    class Inner(BaseModel):
+        path: Annotated[Path, Flag(positional=True)] = Path()
+
+    class Outer(BaseModel):
+        inner: Inner = Field(default_factory=Inner)
+
+    with pytest.raises(TypeError, match="only a top-level field"):
+        ModelCommandLine(Outer, prog="o", description="O.")
+
+
+def test_a_namespace_of_the_parser_is_validated_as_parse_does() -> None:
+    namespace = CLI.build_parser().parse_args(["there"])
+    assert CLI.from_namespace(namespace).config == Job(run_dir=Path("there"))
+
+
+def test_parse_or_status_returns_what_to_run_or_the_status(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    parsed = CLI.parse_or_status(["x"])
+    assert isinstance(parsed, Parsed) and parsed.config.run_dir == Path("x")
+    assert CLI.parse_or_status(["x", "--rate", "inf"]) == EXIT_USAGE
+    assert capsys.readouterr().err == (
+        "job: error: --rate: must be a finite number > 0, got inf (see --help)\n"
+    )
+    assert CLI.parse_or_status(["x", "--rate", "0"], see_help=False) == EXIT_USAGE
+    assert capsys.readouterr().err == "job: error: --rate: must be a finite number > 0, got 0\n"
+    assert CLI.parse_or_status(["--help"]) == 0
+    assert "RUN_DIR" in capsys.readouterr().out
+    assert CLI.parse_or_status(["x", "--print-config"]) == EXIT_PRINTED
+    printed = tmp_path / "printed.toml"
+    printed.write_text(capsys.readouterr().out)
+    assert CLI.parse(["--config", str(printed)]).config == Job(run_dir=Path("x"))
