@@ -50,6 +50,16 @@ TOOLS = (
         typo="armm",
         bad_value='"middle"',
     ),
+    Tool(
+        name="teleop-render",
+        argv=("runs/one", "--out", "one.gif", "--fps", "12.5", "--duration", "3", "--no-progress"),
+        key="fps",
+        flag="--fps",
+        file_value="25.0",
+        flag_value="12.5",
+        typo="fpss",
+        bad_value="241",
+    ),
 )
 
 

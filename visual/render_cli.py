@@ -3,6 +3,7 @@
     teleop-render RUN_DIR --out FILE.{mp4,gif} [--fps 30] [--width 960] [--height 540]
                   [--start S] [--duration S] [--arm {left,right}] [--scene FILE] [--progress]
                   [--video FILE] [--camera-hfov-deg DEG]
+    teleop-render --config FILE.toml [flags that override it] [--print-config]
 
 Reads the client's ``trajectory.csv`` and the server's ``frames.jsonl`` (``teleop-server
 --frame-log``; without it the skeleton panel says so), takes the robot from the client's report
@@ -20,7 +21,6 @@ Exit codes: 0 written; 1 a run file is missing or bad, or the video cannot be wr
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 import time
@@ -31,74 +31,23 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from teleop_cli.errors import EXIT_USAGE, UsageError
-from teleop_cli.parser import ArgumentParser
+from teleop_cli.errors import EXIT_USAGE
+from teleop_cli.model_cli import ModelCommandLine
 from visual.errors import VisualError
+from visual.render_config import FORMATS, SCENE_FILE, RenderConfig
 
 EXIT_OK = 0
 EXIT_FAILURE = 1
-SCENE_FILE = "scene.json"
 MP4_QUALITY = 7
 """imageio's libx264 quality (0-10): small files, the robot's edges stay sharp."""
 GIF_COLOURS = 64
-FORMATS = (".mp4", ".gif")
-MAX_FPS = 240.0
 
-
-def build_parser() -> argparse.ArgumentParser:
-    p = ArgumentParser(
-        prog="teleop-render", description="Render a run folder to an MP4 or GIF video."
-    )
-    p.add_argument("run_dir", type=Path, metavar="RUN_DIR")
-    p.add_argument("--out", type=Path, required=True, metavar="FILE", help="FILE.mp4 or FILE.gif")
-    p.add_argument("--fps", type=float, default=30.0, help="frames per second (30)")
-    p.add_argument("--width", type=int, default=960, help="pixels, even (960)")
-    p.add_argument("--height", type=int, default=540, help="pixels, even (540)")
-    p.add_argument(
-        "--start", type=float, default=0.0, metavar="S", help="skip the run's first S seconds (0)"
-    )
-    p.add_argument(
-        "--duration",
-        type=float,
-        default=None,
-        metavar="S",
-        help="render at most S seconds (the whole run)",
-    )
-    p.add_argument(
-        "--arm",
-        choices=("left", "right"),
-        default="left",
-        help="the operator's driving arm, marked in red (left)",
-    )
-    p.add_argument(
-        "--scene",
-        type=Path,
-        default=None,
-        metavar="FILE",
-        help=f"collision scene JSON (RUN_DIR/{SCENE_FILE} when present)",
-    )
-    p.add_argument(
-        "--video",
-        type=Path,
-        default=None,
-        metavar="FILE",
-        help="the video or image folder the run's skeleton came from (the run's source when it "
-        "is one)",
-    )
-    p.add_argument(
-        "--camera-hfov-deg",
-        type=float,
-        default=None,
-        metavar="DEG",
-        help="the field of view the server placed the skeleton with (the server's default)",
-    )
-    p.add_argument(
-        "--progress",
-        action=argparse.BooleanOptionalAction,
-        default=None,
-        help="progress bar on stderr (default: when stderr is a terminal)",
-    )
-    return p
+COMMAND_LINE = ModelCommandLine(
+    RenderConfig,
+    prog="teleop-render",
+    description="Render a run folder to an MP4 or GIF video. Every flag and RUN_DIR is a key of "
+    "the --config file.",
+)
 
 
 def write_video(path: Path, frames: Iterable[npt.NDArray[np.uint8]], fps: float) -> int:
@@ -231,34 +180,25 @@ def render_run(
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run `teleop-render`; returns the exit code."""
-    try:
-        args = build_parser().parse_args(argv)
-        if args.duration is not None and not args.duration > 0:
-            raise UsageError("--duration must be positive")
-        if not args.start >= 0:
-            raise UsageError("--start must not be negative")
-        if not 0 < args.fps <= MAX_FPS:
-            raise UsageError(f"--fps must be in (0, {MAX_FPS:g}]")
-    except UsageError as exc:
-        print(f"teleop-render: error: {exc} (see --help)", file=sys.stderr)
-        return EXIT_USAGE
-    except SystemExit as exc:  # --help
-        return exc.code if isinstance(exc.code, int) else EXIT_OK
-    progress = sys.stderr.isatty() if args.progress is None else bool(args.progress)
+    parsed = COMMAND_LINE.parse_or_status(argv)
+    if isinstance(parsed, int):
+        return parsed
+    config = parsed.config
+    progress = sys.stderr.isatty() if config.progress is None else config.progress
     try:
         count, spent_s = render_run(
-            args.run_dir,
-            args.out,
-            fps=args.fps,
-            width=args.width,
-            height=args.height,
-            start_s=args.start,
-            duration_s=args.duration,
-            arm=args.arm,
-            scene=args.scene,
+            config.run_dir,
+            config.out_path,
+            fps=config.fps,
+            width=config.width_px,
+            height=config.height_px,
+            start_s=config.start_s,
+            duration_s=config.duration_s,
+            arm=config.arm,
+            scene=config.scene_path,
             progress=progress,
-            video=args.video,
-            camera_hfov_deg=args.camera_hfov_deg,
+            video=config.video_path,
+            camera_hfov_deg=config.camera_hfov_deg,
         )
     except ValueError as exc:
         print(f"teleop-render: error: {exc} (see --help)", file=sys.stderr)
@@ -267,7 +207,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"teleop-render: error: {exc}", file=sys.stderr)
         return EXIT_FAILURE
     print(
-        f"teleop-render: {args.out}: {count} frames, {args.width}x{args.height}, "
+        f"teleop-render: {config.out_path}: {count} frames, {config.width_px}x{config.height_px}, "
         f"rendered at {count / spent_s:.1f} frames/s"
     )
     return EXIT_OK
