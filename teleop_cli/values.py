@@ -1,7 +1,8 @@
 """Flag values checked by the parser itself, for the tools whose flags are not a configuration
 model: ``type=number(gt=0)`` takes the text as a finite number within its bounds and refuses
 anything else (``inf``, ``nan``, a negative value) in the words a model's flags use
-(``--duration: must be a finite number > 0, got inf``)."""
+(``--duration: must be a finite number > 0, got inf``); and `host_and_port`, a ``HOST:PORT``
+value any configuration validates the same way."""
 
 from __future__ import annotations
 
@@ -58,3 +59,14 @@ def number(
 
     parse.__name__ = "integer" if integer else "number"
     return parse
+
+
+def host_and_port(text: str) -> tuple[str, int]:
+    """``HOST:PORT`` (``[v6]:PORT`` for IPv6, a port from 1 to 65535) as its two parts; a
+    ValueError in a model's words (``must be HOST:PORT, got 'x'``) otherwise: a configuration
+    field's validator names the flag or key."""
+    host, sep, port = text.rpartition(":")
+    host = host.strip("[]")
+    if not sep or not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise ValueError(f"must be HOST:PORT, got {text!r}")
+    return host, int(port)

@@ -12,6 +12,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from teleop_cli.errors import EXIT_USAGE, UsageError
 from teleop_cli.flags import Flag
 from teleop_cli.model_cli import EXIT_PRINTED, ModelCommandLine, Parsed
+from teleop_cli.values import host_and_port
 
 
 class Job(BaseModel):
@@ -93,3 +94,17 @@ def test_parse_or_status_returns_what_to_run_or_the_status(
     printed = tmp_path / "printed.toml"
     printed.write_text(capsys.readouterr().out)
     assert CLI.parse(["--config", str(printed)]).config == Job(run_dir=Path("x"))
+
+
+@pytest.mark.parametrize(
+    ("text", "parts"),
+    [("h:1", ("h", 1)), ("127.0.0.1:5100", ("127.0.0.1", 5100)), ("[::1]:65535", ("::1", 65535))],
+)
+def test_host_and_port_splits_an_address(text: str, parts: tuple[str, int]) -> None:
+    assert host_and_port(text) == parts
+
+
+@pytest.mark.parametrize("text", ["localhost", "h:0", "h:65536", ":5", "h:x", "[]:5"])
+def test_host_and_port_refuses_what_is_not_an_address(text: str) -> None:
+    with pytest.raises(ValueError, match=r"^must be HOST:PORT, got "):
+        host_and_port(text)

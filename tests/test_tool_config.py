@@ -60,6 +60,16 @@ TOOLS = (
         typo="fpss",
         bad_value="241",
     ),
+    Tool(
+        name="teleop-view",
+        argv=("--client", "127.0.0.1:5100", "--robot", "nao", "--rate-hz", "20", "--port", "0"),
+        key="rate_hz",
+        flag="--rate-hz",
+        file_value="30.0",
+        flag_value="20",
+        typo="rate",
+        bad_value="500",
+    ),
 )
 
 

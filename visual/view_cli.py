@@ -3,6 +3,7 @@
     teleop-view --client HOST:PORT [--robot {comau,nao}] [--server HOST:PORT] [--frames FILE]
                 [--preview FILE.jpg] [--port 8080] [--host 127.0.0.1] [--rate-hz 30]
                 [--arm {left,right}] [--duration S]
+    teleop-view --config FILE.toml [flags that override it] [--print-config]
 
 Reads the client's state stream (``c5g-client --state-port``, ``nao-client --state-port`` with
 ``--robot nao``: the NAO's URDF and arm joints, and its walk from the stream's floor pose) and,
@@ -25,60 +26,28 @@ import socket
 import sys
 import time
 from collections.abc import Sequence
-from pathlib import Path
 from typing import Any
 
-from kits import DEFAULT_ROBOT, ROBOTS
-from teleop_cli.errors import EXIT_USAGE, UsageError
-from teleop_cli.parser import ArgumentParser
+from teleop_cli.errors import EXIT_USAGE
+from teleop_cli.model_cli import ModelCommandLine
 from visual.errors import ViewError
+from visual.view_config import ViewConfig
 
 EXIT_OK = 0
 EXIT_FAILURE = 1
-MIN_RATE_HZ = 1.0
-MAX_RATE_HZ = 60.0
-"""The browser draws at most ~60 frames/s: updating faster only costs."""
+__all__ = ["EXIT_FAILURE", "EXIT_OK", "EXIT_USAGE", "build_parser", "main"]
+
+COMMAND_LINE = ModelCommandLine(
+    ViewConfig,
+    prog="teleop-view",
+    description="Show the robot live, in 3-D, in a browser. Every flag is a key of the --config "
+    "file.",
+)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = ArgumentParser(prog="teleop-view", description="Show the robot live, in 3-D, in a browser.")
-    p.add_argument(
-        "--client",
-        required=True,
-        metavar="HOST:PORT",
-        help="the client's state stream (c5g-client or nao-client --state-port)",
-    )
-    p.add_argument(
-        "--robot",
-        choices=ROBOTS,
-        default=DEFAULT_ROBOT,
-        help=f"the robot of the state stream (its URDF and joints; {DEFAULT_ROBOT})",
-    )
-    p.add_argument(
-        "--server",
-        metavar="HOST:PORT",
-        help="the server's packet stream: show the operator's target",
-    )
-    p.add_argument(
-        "--frames",
-        type=Path,
-        metavar="FILE",
-        help="the server's frame log (--frame-log): show the operator's skeleton",
-    )
-    p.add_argument(
-        "--preview",
-        type=Path,
-        metavar="FILE.jpg",
-        help="the server's preview image (--preview): show the camera's view with its landmarks",
-    )
-    p.add_argument("--host", default="127.0.0.1", help="address of the page (127.0.0.1)")
-    p.add_argument("--port", type=int, default=8080, help="port of the page, 0 = any (8080)")
-    p.add_argument("--rate-hz", type=float, default=30.0, help="scene updates per second (30)")
-    p.add_argument(
-        "--arm", choices=("left", "right"), default="left", help="the operator's driving arm (left)"
-    )
-    p.add_argument("--duration", type=float, metavar="S", help="stop after S seconds (never)")
-    return p
+    """The view's argument parser (its flags are `ViewConfig`'s fields)."""
+    return COMMAND_LINE.build_parser()
 
 
 def _check_port_free(host: str, port: int) -> None:
@@ -100,22 +69,29 @@ def _newest_packet(stream: Any) -> Any:
     return packet
 
 
-def _feeds(args: argparse.Namespace) -> tuple[Any, Any]:
+def _feeds(settings: ViewConfig | argparse.Namespace) -> tuple[Any, Any]:
+    """The state feed and, with ``--server``, the packet feed, not started (of a configuration,
+    or of what `build_parser`'s parser returned)."""
     from protocol import PacketStream
     from protocol.state import state_reader
     from visual.feeds import StreamFeed, parse_address
 
+    config = (
+        settings
+        if isinstance(settings, ViewConfig)
+        else COMMAND_LINE.from_namespace(settings).config
+    )
     state = StreamFeed(
-        parse_address(args.client, "--client"),
+        parse_address(config.client, "--client"),
         state_reader,
         lambda r: r.next_message(),
         lambda r: r.broken,
         name="state-feed",
     )
     packets = None
-    if args.server is not None:
+    if config.server is not None:
         packets = StreamFeed(
-            parse_address(args.server, "--server"),
+            parse_address(config.server, "--server"),
             PacketStream,
             _newest_packet,
             lambda s: s.framing_lost,
@@ -141,23 +117,14 @@ def _interrupt(signum: int, frame: object) -> None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run `teleop-view`; returns the exit code."""
-    try:
-        args = build_parser().parse_args(argv)
-        if not MIN_RATE_HZ <= args.rate_hz <= MAX_RATE_HZ:
-            raise UsageError(f"--rate-hz must be in {MIN_RATE_HZ:g} … {MAX_RATE_HZ:g}")
-        if not 0 <= args.port < 65536:
-            raise UsageError("--port must be in 0 … 65535")
-        if args.duration is not None and not args.duration > 0:
-            raise UsageError("--duration must be positive")
-        state, packets = _feeds(args)
-    except (UsageError, ValueError) as exc:
-        print(f"teleop-view: error: {exc} (see --help)", file=sys.stderr)
-        return EXIT_USAGE
-    except SystemExit as exc:  # --help
-        return exc.code if isinstance(exc.code, int) else EXIT_OK
+    parsed = COMMAND_LINE.parse_or_status(argv)
+    if isinstance(parsed, int):
+        return parsed
+    config = parsed.config
+    state, packets = _feeds(config)
     previous = signal.signal(signal.SIGTERM, _interrupt)
     try:
-        return _serve(args, state, packets)
+        return _serve(config, state, packets)
     except ViewError as exc:
         print(f"teleop-view: error: {exc}", file=sys.stderr)
         return EXIT_FAILURE
@@ -165,42 +132,42 @@ def main(argv: Sequence[str] | None = None) -> int:
         signal.signal(signal.SIGTERM, previous)
 
 
-def _serve(args: argparse.Namespace, state: Any, packets: Any) -> int:
+def _serve(config: ViewConfig, state: Any, packets: Any) -> int:
     import viser
 
     from visual.feeds import FrameLogTail
     from visual.view import LiveView
 
-    description = _describe(args.robot)
-    _check_port_free(args.host, args.port)
-    server = viser.ViserServer(host=args.host, port=args.port, verbose=False)
-    frames = FrameLogTail(args.frames).start() if args.frames is not None else None
+    description = _describe(config.robot)
+    _check_port_free(config.host, config.port)
+    server = viser.ViserServer(host=config.host, port=config.port, verbose=False)
+    frames = FrameLogTail(config.frames).start() if config.frames is not None else None
     view = camera = None
     try:
-        if args.port and server.get_port() != args.port:
-            raise ViewError(f"cannot serve the page on {args.host}:{args.port}: in use")
+        if config.port and server.get_port() != config.port:
+            raise ViewError(f"cannot serve the page on {config.host}:{config.port}: in use")
         state.start()
         if packets is not None:
             packets.start()
         view = LiveView(
             server,
             state,
-            rate_hz=args.rate_hz,
+            rate_hz=config.rate_hz,
             description=description,
             packets=packets,
             frames=frames,
-            arm=args.arm,
+            arm=config.arm,
         ).start()
-        if args.preview is not None:
+        if config.preview is not None:
             from visual.camera_panel import CameraPanel
 
-            camera = CameraPanel(server, args.preview).start()
+            camera = CameraPanel(server, config.preview).start()
         print(
-            f"teleop-view: http://{args.host}:{server.get_port()}/ "
-            f"(client state stream {args.client})",
+            f"teleop-view: http://{config.host}:{server.get_port()}/ "
+            f"(client state stream {config.client})",
             flush=True,
         )
-        deadline = None if args.duration is None else time.monotonic() + args.duration
+        deadline = None if config.duration_s is None else time.monotonic() + config.duration_s
         try:
             while deadline is None or time.monotonic() < deadline:
                 time.sleep(0.1)
