@@ -70,6 +70,16 @@ TOOLS = (
         typo="rate",
         bad_value="500",
     ),
+    Tool(
+        name="c5g-collision",
+        argv=("--client", "127.0.0.1:5100", "--d-min-m", "0.1", "--duration", "5", "--no-status"),
+        key="d_min_m",
+        flag="--d-min-m",
+        file_value="0.05",
+        flag_value="0.1",
+        typo="d_min",
+        bad_value="-1",
+    ),
 )
 
 
