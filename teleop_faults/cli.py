@@ -20,7 +20,6 @@ summary of what was sent so far is still printed (exit 1).
 
 from __future__ import annotations
 
-import argparse
 import json
 import logging
 import sys
@@ -29,48 +28,29 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from teleop_cli.errors import EXIT_USAGE, UsageError
+from teleop_cli.model_cli import ModelCommandLine
 from teleop_cli.output import write_stdout
-from teleop_cli.parser import ArgumentParser
 from teleop_cli.signals import interrupt_on_signals, signal_name
-from teleop_cli.values import number
 from teleop_faults.check import compare, expected_of, load_json, wait_for_report
+from teleop_faults.config import DEFAULT_PORT, FaultsConfig
 from teleop_faults.errors import CheckError, FaultsError, PeerError, ScenarioError
-from teleop_faults.peer import DEFAULT_ACCEPT_TIMEOUT_S, DEFAULT_HOLD_S, FaultPeer
+from teleop_faults.peer import FaultPeer
 from teleop_faults.scenario import bundled_names, load_scenario, resolve_scenario
 
 EXIT_OK = 0
 EXIT_INCOMPLETE = 1
 EXIT_MISMATCH = 3
-# The port `teleop-server` and `c5g-client` use by default (SPEC section 2).
-DEFAULT_PORT = 5000
+LIST = "--list"
+__all__ = ["DEFAULT_PORT", "EXIT_INCOMPLETE", "EXIT_MISMATCH", "EXIT_OK", "EXIT_USAGE", "main"]
 
-
-def build_parser() -> argparse.ArgumentParser:
-    p = ArgumentParser(
-        prog="teleop-faults",
-        description="A scripted ROS-PC: runs a fault scenario against the c5g-client that "
-        "connects, and prints what it sent.",
-    )
-    names = ", ".join(bundled_names())
-    p.add_argument("--scenario", default=None, metavar="SCENARIO",
-                   help=f"a scenario file or a bundled name: {names}")  # fmt: skip
-    p.add_argument("--list", action="store_true", help="list the bundled scenarios and exit")
-    p.add_argument("--host", default="127.0.0.1", help="listen address (default 127.0.0.1)")
-    p.add_argument("--port", type=int, default=DEFAULT_PORT,
-                   help=f"listen port (default {DEFAULT_PORT}; 0: any free port)")  # fmt: skip
-    p.add_argument("--summary", type=Path, default=None, metavar="FILE",
-                   help="also write the JSON summary here (without --scenario: the summary "
-                   "--check reads)")  # fmt: skip
-    p.add_argument("--check", type=Path, default=None, metavar="REPORT",
-                   help="compare this c5g-client report with what was sent; exit 3 on a "
-                   "mismatch")  # fmt: skip
-    p.add_argument("--accept-timeout-s", type=number(gt=0), default=DEFAULT_ACCEPT_TIMEOUT_S,
-                   help="give up if no client connects within this time")  # fmt: skip
-    p.add_argument("--hold-s", type=number(gt=0), default=DEFAULT_HOLD_S,
-                   help="after the last step, wait at most this long for the client")  # fmt: skip
-    p.add_argument("--log-level", default="INFO",
-                   choices=["DEBUG", "INFO", "WARNING", "ERROR"], help="default INFO")  # fmt: skip
-    return p
+COMMAND_LINE = ModelCommandLine(
+    FaultsConfig,
+    prog="teleop-faults",
+    description="A scripted ROS-PC: runs a fault scenario against the c5g-client that "
+    "connects, and prints what it sent. Every flag is a key of the --config file.",
+    epilog=f"Bundled scenarios: {', '.join(bundled_names())}.",
+    switches={LIST: "list the bundled scenarios and exit"},
+)
 
 
 def _check(report_path: Path, expected: dict[str, int]) -> int:
@@ -97,40 +77,39 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt as exc:  # while starting, before the run's own handling
         print(f"teleop-faults: stopped by {signal_name(exc)} before the run", file=sys.stderr)
         return EXIT_INCOMPLETE
-    except SystemExit as exc:  # --help prints and "exits": return instead
-        return exc.code if isinstance(exc.code, int) else EXIT_OK
 
 
 def _main(argv: Sequence[str] | None) -> int:
+    parsed = COMMAND_LINE.parse_or_status(argv, see_help=False)
+    if isinstance(parsed, int):
+        return parsed
+    config = parsed.config
     try:
-        args = build_parser().parse_args(argv)
-        if args.list:
+        if LIST in parsed.switches:
             names = bundled_names()
             lines = [f"{n}: {load_scenario(resolve_scenario(n)).description}\n" for n in names]
             write_stdout("".join(lines))
             return EXIT_OK
-        if args.scenario is None and args.check is not None:
-            return _check_only(args.check, args.summary)
-        if args.scenario is None:
+        if config.scenario is None and config.check_path is not None:
+            return _check_only(config.check_path, config.summary_path)
+        if config.scenario is None:
             raise UsageError("--scenario is required")
-        if not 0 <= args.port <= 65535:
-            raise UsageError(f"--port {args.port} is not a TCP port")
-        path = resolve_scenario(args.scenario)
+        path = resolve_scenario(config.scenario)
         scenario = load_scenario(path)
     except (UsageError, ScenarioError, CheckError) as exc:
         print(f"teleop-faults: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     logging.basicConfig(
-        level=args.log_level, format="teleop-faults: %(message)s", stream=sys.stderr
+        level=config.log_level, format="teleop-faults: %(message)s", stream=sys.stderr
     )
     try:
         peer = FaultPeer(
             scenario,
-            args.host,
-            args.port,
+            config.host,
+            config.port,
             name=path.stem,
-            accept_timeout_s=args.accept_timeout_s,
-            hold_s=args.hold_s,
+            accept_timeout_s=config.accept_timeout_s,
+            hold_s=config.hold_s,
         )
     except PeerError as exc:
         print(f"teleop-faults: error: {exc}", file=sys.stderr)
@@ -141,7 +120,7 @@ def _main(argv: Sequence[str] | None) -> int:
     started_s = time.time()
     with interrupt_on_signals():
         try:
-            print(f"teleop-faults: listening on {args.host}:{peer.port}", file=sys.stderr,
+            print(f"teleop-faults: listening on {config.host}:{peer.port}", file=sys.stderr,
                   flush=True)  # fmt: skip
             summary = peer.run()
         except FaultsError as exc:
@@ -162,22 +141,24 @@ def _main(argv: Sequence[str] | None) -> int:
         summary["connections"],
     )
     text = json.dumps(summary, indent=2) + "\n"
-    if args.summary is not None:
+    if config.summary_path is not None:
         try:
-            args.summary.write_text(text, encoding="utf-8")
+            config.summary_path.write_text(text, encoding="utf-8")
         except OSError as exc:
-            print(f"teleop-faults: error: cannot write {args.summary}: {exc}", file=sys.stderr)
+            print(
+                f"teleop-faults: error: cannot write {config.summary_path}: {exc}", file=sys.stderr
+            )
             return EXIT_INCOMPLETE
-    if args.check is None:
+    if config.check_path is None:
         write_stdout(text)
     if not summary["completed"] or error is not None:
         return EXIT_INCOMPLETE
-    if args.check is None:
+    if config.check_path is None:
         return EXIT_OK
     try:
         with interrupt_on_signals():
-            wait_for_report(args.check, newer_than_s=started_s, timeout_s=args.hold_s)
-        return _check(args.check, summary["expected"])
+            wait_for_report(config.check_path, newer_than_s=started_s, timeout_s=config.hold_s)
+        return _check(config.check_path, summary["expected"])
     except CheckError as exc:
         print(f"teleop-faults: error: {exc}", file=sys.stderr)
         return EXIT_INCOMPLETE

@@ -80,6 +80,16 @@ TOOLS = (
         typo="d_min",
         bad_value="-1",
     ),
+    Tool(
+        name="teleop-faults",
+        argv=("--scenario", "silence", "--port", "0", "--hold-s", "2"),
+        key="hold_s",
+        flag="--hold-s",
+        file_value="5.0",
+        flag_value="2",
+        typo="hold",
+        bad_value="-1",
+    ),
 )
 
 
