@@ -10,98 +10,49 @@ from pathlib import Path
 
 import pytest
 
-from measurement.processes import console_script
+from tests.test_tool_endings import run_tool
 
-TOOL_TIMEOUT_S = 60.0
 EXIT_USAGE = 2
 
 
-@dataclass(frozen=True, slots=True, kw_only=True)
+@dataclass(frozen=True, slots=True)
 class Tool:
     """One tool and what its cases need of it."""
 
     name: str
-    argv: tuple[str, ...]
-    """A command line that is valid (not all defaults: the round trip carries them)."""
-    key: str
-    """A key of the file, set to `file_value` there and to `flag_value` by `flag` (as `argv`
-    sets it)."""
+    command: str
+    """A valid command line, split at spaces, that gives `flag` (and is not all defaults: the
+    round trip carries them)."""
     flag: str
+    """A flag of `command`; its key in the file is its name with underscores."""
     file_value: str
-    """As TOML."""
-    flag_value: str
-    typo: str
-    """A key misspelt: the did-you-mean names `key`."""
+    """Another value of `flag`'s key, as TOML."""
     bad_value: str
-    """As TOML and as the flag's text: refused by the model."""
+    """A value the model refuses, as TOML and, unquoted, as the flag's text."""
+
+    @property
+    def argv(self) -> list[str]:
+        return self.command.split()
+
+    @property
+    def key(self) -> str:
+        return self.flag.removeprefix("--").replace("-", "_")
+
+    @property
+    def flag_value(self) -> str:
+        return self.argv[self.argv.index(self.flag) + 1]
 
     def __str__(self) -> str:
         return self.name
 
 
 TOOLS = (
-    Tool(
-        name="teleop-export",
-        argv=("runs/one", "--mcap", "one.mcap", "--arm", "right"),
-        key="arm",
-        flag="--arm",
-        file_value='"left"',
-        flag_value="right",
-        typo="armm",
-        bad_value='"middle"',
-    ),
-    Tool(
-        name="teleop-render",
-        argv=("runs/one", "--out", "one.gif", "--fps", "12.5", "--duration", "3", "--no-progress"),
-        key="fps",
-        flag="--fps",
-        file_value="25.0",
-        flag_value="12.5",
-        typo="fpss",
-        bad_value="241",
-    ),
-    Tool(
-        name="teleop-view",
-        argv=("--client", "127.0.0.1:5100", "--robot", "nao", "--rate-hz", "20", "--port", "0"),
-        key="rate_hz",
-        flag="--rate-hz",
-        file_value="30.0",
-        flag_value="20",
-        typo="rate",
-        bad_value="500",
-    ),
-    Tool(
-        name="c5g-collision",
-        argv=("--client", "127.0.0.1:5100", "--d-min-m", "0.1", "--duration", "5", "--no-status"),
-        key="d_min_m",
-        flag="--d-min-m",
-        file_value="0.05",
-        flag_value="0.1",
-        typo="d_min",
-        bad_value="-1",
-    ),
-    Tool(
-        name="teleop-faults",
-        argv=("--scenario", "silence", "--port", "0", "--hold-s", "2"),
-        key="hold_s",
-        flag="--hold-s",
-        file_value="5.0",
-        flag_value="2",
-        typo="hold",
-        bad_value="-1",
-    ),
-)
-
-
-def run_tool(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [*console_script(args[0]), *args[1:]],
-        capture_output=True,
-        text=True,
-        timeout=TOOL_TIMEOUT_S,
-        cwd=cwd,
-        check=False,
-    )
+    Tool("teleop-export", "runs/one --mcap one.mcap --arm right", "--arm", '"left"', '"middle"'),
+    Tool("teleop-render", "runs/one --out a.gif --fps 12.5 --no-progress", "--fps", "25.0", "241"),
+    Tool("teleop-view", "--client h:5100 --robot nao --rate-hz 20", "--rate-hz", "30.0", "500"),
+    Tool("c5g-collision", "--client h:5100 --d-min-m 0.1 --no-status", "--d-min-m", "0.05", "-1"),
+    Tool("teleop-faults", "--scenario silence --port 0 --hold-s 2", "--hold-s", "5.0", "-1"),
+)  # fmt: skip
 
 
 def _one_error_line(done: subprocess.CompletedProcess[str], tool: Tool) -> str:
@@ -148,11 +99,11 @@ def test_a_flag_overrides_the_file(tool: Tool, tmp_path: Path) -> None:
 @pytest.mark.parametrize("tool", TOOLS, ids=str)
 def test_a_misspelt_key_is_one_line_with_a_did_you_mean(tool: Tool, tmp_path: Path) -> None:
     path = tmp_path / "typo.toml"
-    path.write_text(f"{tool.typo} = {tool.file_value}\n", encoding="utf-8")
+    path.write_text(f"{tool.key}x = {tool.file_value}\n", encoding="utf-8")
     err = _one_error_line(
         run_tool(tool.name, *tool.argv, "--config", str(path), cwd=tmp_path), tool
     )
-    assert f"{path}: {tool.typo}: not a configuration key (did you mean {tool.key}?)" in err
+    assert f"{path}: {tool.key}x: not a configuration key (did you mean {tool.key}?)" in err
 
 
 @pytest.mark.parametrize("tool", TOOLS, ids=str)

@@ -6,20 +6,15 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
 
 from teleop_cli.flags import Flag
+from visual.run_config import RunFolderConfig
 
 
-class ExportConfig(BaseModel):
+class ExportConfig(RunFolderConfig):
     """Everything one export needs."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
-
-    run_dir: Annotated[Path, Flag(positional=True, metavar="RUN_DIR")] = Field(
-        description="the run folder (the client's trajectory.csv and report, the server's "
-        "frames.jsonl)"
-    )
     mcap_path: Annotated[Path, Flag(name="--mcap", metavar="FILE")] = Field(
         description="the .mcap to write"
     )

@@ -6,9 +6,10 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import Field, field_validator
 
 from teleop_cli.flags import Flag
+from visual.run_config import RunFolderConfig
 
 SCENE_FILE = "scene.json"
 """The collision scene a run folder may hold (drawn when there is no ``--scene``)."""
@@ -18,15 +19,9 @@ MIN_SIDE_PX = 64
 """The smallest frame side that still shows the robot and its text."""
 
 
-class RenderConfig(BaseModel):
+class RenderConfig(RunFolderConfig):
     """Everything one render needs."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
-
-    run_dir: Annotated[Path, Flag(positional=True, metavar="RUN_DIR")] = Field(
-        description="the run folder (the client's trajectory.csv and report, the server's "
-        "frames.jsonl)"
-    )
     out_path: Annotated[Path, Flag(name="--out", metavar="FILE")] = Field(
         description="FILE.mp4 or FILE.gif"
     )
