@@ -61,7 +61,7 @@ from lpc.link import Link  # noqa: E402
 from lpc.realtime import RealtimeSettings, realtime_session  # noqa: E402
 from lpc.stats import percentiles_us  # noqa: E402
 from lpc.timer import DEFAULT_SPIN_NS  # noqa: E402
-from measurement.steal import cpu_times, steal_percent  # noqa: E402
+from measurement.analysis.steal import cpu_times, steal_percent  # noqa: E402
 
 VARIANTS = ("before", "after", "warm", "bare")
 STALE_TIMEOUT_NS = 200_000_000

@@ -22,7 +22,7 @@ import numpy as np
 from c5g_client.feedforward import VelocityFeedForward
 from c5g_client.interpolators import Interpolator, RuckigInterpolator
 from c5g_client.profile import load_profile
-from measurement.target_stream import build_target_stream, tick_targets
+from measurement.study.target_stream import build_target_stream, tick_targets
 from teleop_server.filter import FilterSettings
 
 PERIOD_S = 0.002

@@ -7,7 +7,7 @@
   with the hand > 20° from the robot's forearm), the values outside the joint limits, and the
   continuous wrist's branch changes forced by joint 4's limit.
 - **Bound** (offline): the arm error of the nearest path within the joints' speed and
-  acceleration limits (`measurement.arm_bound`) on the same operator, RMS from 3 s on.
+  acceleration limits (`measurement.analysis.arm_bound`) on the same operator, RMS from 3 s on.
 - **Live** (two real processes, `teleop-demo` with its defaults): the delay that best aligns
   the measured robot with the operator, its reach and hand RMS there, and the ratio to the
   bound.
@@ -43,9 +43,9 @@ REPO_ROOT = Path(__file__).resolve().parent.parent
 if str(REPO_ROOT) not in sys.path:
     sys.path.insert(0, str(REPO_ROOT))
 
-from measurement.arm_bound import arm_bound  # noqa: E402
-from measurement.arm_stream import arm_stream, stream_figures  # noqa: E402
-from measurement.tracking import LAG_START_S  # noqa: E402
+from measurement.analysis.arm_bound import arm_bound  # noqa: E402
+from measurement.analysis.arm_stream import arm_stream, stream_figures  # noqa: E402
+from measurement.analysis.tracking import LAG_START_S  # noqa: E402
 from teleop_server.sources import DEFAULT_BVH_PATH, SYNTHETIC_SPEC  # noqa: E402
 
 NOISE_MM = 10.0
@@ -189,8 +189,8 @@ def _stepping_video(path: Path, seconds: float) -> Path:
 
 def glass_to_robot(live_s: float) -> None:
     print("## Glass to robot: a video of a person stepping towards the camera, 30 frames/s\n")
-    from measurement.demo_pair import FRAME_LOG, SEND_LOG
-    from measurement.latency import read_send_log
+    from measurement.analysis.latency import read_send_log
+    from measurement.demo.pair import FRAME_LOG, SEND_LOG
     from teleop_server.send_log import read_frame_log
 
     with tempfile.TemporaryDirectory() as folder:

@@ -39,8 +39,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from lpc.realtime import RealtimeSettings, SchedulingReport, realtime_session
 from lpc.stats import percentiles_us
 from lpc.timer import Method, PeriodicTimer
-from measurement.percentiles import cyclictest_command, run_cyclictest
-from measurement.steal import cpu_times, steal_and_total
+from measurement.analysis.percentiles import cyclictest_command, run_cyclictest
+from measurement.analysis.steal import cpu_times, steal_and_total
 from protocol import PACKET_SIZE
 
 PERIOD_NS = 2_000_000

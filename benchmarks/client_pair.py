@@ -30,8 +30,8 @@ from typing import Any
 
 import numpy as np
 
+from measurement.analysis.steal import cpu_times, steal_percent
 from measurement.processes import console_script, free_port, wait_for_listener
-from measurement.steal import cpu_times, steal_percent
 
 SERVER_START_TIMEOUT_S = 20.0
 CLIENT_SLACK_S = 60.0

@@ -36,7 +36,7 @@ ROOT_ONLY = ("ControlLoop", "PeriodicTimer", "Link", "StateServer", "DryTick")
 """What only the composition root constructs."""
 MEASURES_ONE_PART = {
     # Each measures or tests one part alone, not a loop (the reason is the file's docstring).
-    Path("measurement/jitter_rows.py"): {"PeriodicTimer"},  # c5g-jitter: the timer's wake-ups
+    Path("measurement/jitter/rows.py"): {"PeriodicTimer"},  # c5g-jitter: the timer's wake-ups
     Path("benchmarks/bench_timer.py"): {"PeriodicTimer"},  # the timer's methods compared
     Path("benchmarks/bench_control.py"): {"Link"},  # the link's read bound
     Path("tests/test_timer.py"): {"PeriodicTimer"},

@@ -1,7 +1,7 @@
-"""The arm error (`measurement.arm_error`, SPEC 4), the robot's following at its best delay
-(`measurement.arm_follow`) and the ik run's figures (`measurement.ik_run`): on arrays worked out
-by hand, checked against the robot's full forward kinematics, and on the bundled motion capture
-and the synthetic operator (deterministic, no clock)."""
+"""The arm error (`measurement.analysis.arm_error`, SPEC 4), the robot's following at its best delay
+(`measurement.analysis.arm_follow`) and the ik run's figures (`measurement.demo.ik_run`): on arrays
+worked out by hand, checked against the robot's full forward kinematics, and on the bundled motion
+capture and the synthetic operator (deterministic, no clock)."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from c5g_client.profile import load_profile
-from measurement.arm_error import (
+from measurement.analysis.arm_error import (
     arm_axes,
     arm_figures,
     hand_error_deg,
@@ -21,10 +21,10 @@ from measurement.arm_error import (
     reach_error_deg,
     wrist_jumps,
 )
-from measurement.arm_follow import robot_following
-from measurement.arm_stream import arm_stream, stream_figures
-from measurement.ik_run import flange_following, flange_mm
-from measurement.latency import SendRecords
+from measurement.analysis.arm_follow import robot_following
+from measurement.analysis.arm_stream import arm_stream, stream_figures
+from measurement.analysis.latency import SendRecords
+from measurement.demo.ik_run import flange_following, flange_mm
 from teleop_server.sources import DEFAULT_BVH_PATH
 from tests.arm_fk import flange_z, forearm_axis
 

@@ -15,7 +15,8 @@ import numpy as np
 import pytest
 
 from lpc.report import PERCENTILE_KEYS
-from measurement import demo, demo_pair
+from measurement.demo import cli as demo
+from measurement.demo import pair as demo_pair
 from measurement.processes import console_script
 
 DEMO = console_script("teleop-demo")
@@ -228,7 +229,7 @@ def _made_up_run(tmp_path: Path, *, t0_ns: int | None) -> tuple[Path, Path, Path
 
 
 def test_analysis_uses_the_reported_t0(tmp_path: Path) -> None:
-    from measurement.run_summary import analyse
+    from measurement.demo.run_summary import analyse
 
     analysis = analyse(*_made_up_run(tmp_path, t0_ns=10**12))
     assert analysis["t0_source"] == "report"
@@ -240,7 +241,7 @@ def test_analysis_uses_the_reported_t0(tmp_path: Path) -> None:
 
 
 def test_analysis_without_t0_estimates_it_and_says_so(tmp_path: Path) -> None:
-    from measurement.run_summary import analyse
+    from measurement.demo.run_summary import analyse
 
     analysis = analyse(*_made_up_run(tmp_path, t0_ns=None))
     assert analysis["t0_source"] == "estimated"
@@ -248,7 +249,7 @@ def test_analysis_without_t0_estimates_it_and_says_so(tmp_path: Path) -> None:
 
 
 def test_steal_time_from_proc_stat(tmp_path: Path) -> None:
-    from measurement.steal import cpu_times, steal_percent
+    from measurement.analysis.steal import cpu_times, steal_percent
 
     stat = tmp_path / "stat"
     stat.write_text("cpu  9 0 9 9 0 0 0 9 0 0\ncpu0 100 0 0 800 0 0 0 100 0 0\nintr 5\n")
@@ -260,7 +261,7 @@ def test_steal_time_from_proc_stat(tmp_path: Path) -> None:
 
 
 def test_steal_and_total_add_up_every_cpu(tmp_path: Path) -> None:
-    from measurement.steal import cpu_times, steal_and_total
+    from measurement.analysis.steal import cpu_times, steal_and_total
 
     stat = tmp_path / "stat"
     stat.write_text("cpu0 100 0 0 800 0 0 0 100 0 0\ncpu1 10 0 0 80 0 0 0 10 0 0\n\n")
@@ -305,9 +306,9 @@ def test_operator_reference_holds_the_newest_frame_at_each_tick_clamped() -> Non
     """Packets 1..3 entered at 10, 20, 30 ns: a tick at 25 ns sees packet 2's frame, one before
     10 ns the first; a value beyond a limit is clamped; more packets than frames is an error."""
     from c5g_client.profile import load_profile
+    from measurement.analysis.latency import SendRecords
+    from measurement.demo.operator_reference import operator_at_ticks
     from measurement.errors import LogError
-    from measurement.latency import SendRecords
-    from measurement.operator_reference import operator_at_ticks
 
     profile = load_profile()
     send = SendRecords(
@@ -323,7 +324,7 @@ def test_operator_reference_holds_the_newest_frame_at_each_tick_clamped() -> Non
 
 
 def test_operator_joints_loop_the_recording_as_the_server_does(tmp_path: Path) -> None:
-    from measurement.operator_reference import operator_joints
+    from measurement.demo.operator_reference import operator_joints
     from tests.test_server import write_recording
 
     recording = write_recording(tmp_path / "rec.jsonl", 4, invalid=(2,))

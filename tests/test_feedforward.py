@@ -19,7 +19,7 @@ from c5g_client.feedforward import (
 from c5g_client.interpolators import PidInterpolator, RuckigInterpolator
 from c5g_client.profile import load_profile
 from lpc.errors import ConfigError
-from measurement.target_stream import TargetStream, tick_targets
+from measurement.study.target_stream import TargetStream, tick_targets
 
 PERIOD_S = 0.002
 FRAME_S = 1.0 / 30.0

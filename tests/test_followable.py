@@ -1,5 +1,5 @@
 """The least RMS error of a path within an acceleration (and speed) limit
-(`measurement.followable`): on
+(`measurement.analysis.followable`): on
 targets whose answer is known, and on the bundled motion capture's wrist (deterministic)."""
 
 from __future__ import annotations
@@ -9,8 +9,8 @@ import math
 import numpy as np
 import pytest
 
+from measurement.analysis.followable import followable_path_deg, followable_rms_deg
 from measurement.errors import InputError
-from measurement.followable import followable_path_deg, followable_rms_deg
 
 RATE_HZ = 30.0
 A_MAX = 700.0

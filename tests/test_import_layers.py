@@ -140,3 +140,67 @@ def test_a_cycle_is_found_where_there_is_one() -> None:
     """The check itself: a made-up loop of three is reported as that loop."""
     cycle = _cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}})
     assert cycle is not None and set(cycle) == {"a", "b", "c"}
+
+
+MEASUREMENT_COMMANDS = ("demo", "jitter", "study")
+"""The subpackages of `measurement` that are a command each (`teleop-demo`, `c5g-jitter`,
+`c5g-compare-interpolators`)."""
+MEASUREMENT_SHARED = ("analysis", "plots")
+"""The subpackages below the commands: what more than one of them uses."""
+
+
+def _measurement_part(module: str) -> str | None:
+    """`demo` of `measurement.demo.cli` (a folder of `measurement`); None for a module at
+    measurement's top (`measurement.errors`) and for the other packages'."""
+    parts = module.split(".")
+    if (
+        parts[0] != "measurement"
+        or len(parts) < 2
+        or not (ROOT / "measurement" / parts[1]).is_dir()
+    ):
+        return None
+    return parts[1]
+
+
+def test_measurement_s_parts_are_found() -> None:
+    parts = {_measurement_part(module) for module in MODULES} - {None}
+    assert parts == {*MEASUREMENT_COMMANDS, *MEASUREMENT_SHARED}
+
+
+@pytest.mark.parametrize("shared", MEASUREMENT_SHARED)
+def test_measurement_s_shared_layer_imports_no_command(shared: str) -> None:
+    """`measurement.analysis` and `measurement.plots` sit below the three commands: they never
+    import one (a command's code that two of them need moves down, not sideways)."""
+    offenders = sorted(
+        f"{module} imports {name}"
+        for module, imports in GRAPH.items()
+        if _measurement_part(module) == shared
+        for name in imports
+        if _measurement_part(name) in MEASUREMENT_COMMANDS
+    )
+    assert offenders == []
+
+
+@pytest.mark.parametrize("command", MEASUREMENT_COMMANDS)
+def test_measurement_s_commands_import_no_other_command(command: str) -> None:
+    """Each command's folder is its own: what two commands share is in `analysis` or `plots`."""
+    offenders = sorted(
+        f"{module} imports {name}"
+        for module, imports in GRAPH.items()
+        if _measurement_part(module) == command
+        for name in imports
+        if _measurement_part(name) in MEASUREMENT_COMMANDS and _measurement_part(name) != command
+    )
+    assert offenders == []
+
+
+def test_measurement_s_top_modules_import_no_part() -> None:
+    """`measurement`'s own modules (errors, run folder, processes) are the bottom layer."""
+    offenders = sorted(
+        f"{module} imports {name}"
+        for module, imports in GRAPH.items()
+        if module.startswith("measurement") and _measurement_part(module) is None
+        for name in imports
+        if _measurement_part(name) is not None
+    )
+    assert offenders == []

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from c5g_client.profile import load_profile
-from measurement import interpolator_study as study_mod
-from measurement.interpolator_study import (
+from measurement.study import cli as study_mod
+from measurement.study.cli import (
     COMBINATIONS,
     THESIS,
     Combination,

@@ -9,10 +9,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from measurement.analysis.percentiles import cyclictest_command, parse_cyclictest, run_cyclictest
 from measurement.errors import LogError, MeasurementError
-from measurement.jitter import ROW_NAMES, JitterRow, main, merge_rows, rows_to_json
-from measurement.load import background_load
-from measurement.percentiles import cyclictest_command, parse_cyclictest, run_cyclictest
+from measurement.jitter.cli import ROW_NAMES, JitterRow, main, merge_rows, rows_to_json
+from measurement.jitter.load import background_load
 
 CYCLICTEST_OUTPUT = """\
 # /dev/cpu_dma_latency set to 0us

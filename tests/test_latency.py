@@ -7,8 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from measurement.errors import LogError
-from measurement.latency import (
+from measurement.analysis.latency import (
     SendRecords,
     estimate_t0_ns,
     first_applied,
@@ -16,6 +15,7 @@ from measurement.latency import (
     read_send_log,
     tick_start_ns,
 )
+from measurement.errors import LogError
 
 PERIOD_NS = 2_000_000
 

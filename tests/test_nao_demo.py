@@ -6,8 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from measurement import demo, demo_pair
-from measurement.nao_run import (
+from measurement.demo import cli as demo
+from measurement.demo import pair as demo_pair
+from measurement.demo.nao_run import (
     NAO_DEMO_COMMANDS,
     imitation_lag,
     reference_angles,

@@ -15,7 +15,7 @@ import pytest
 from mcap.reader import make_reader
 from rosbags.typesys import Stores, get_typestore
 
-from measurement import demo
+from measurement.demo import cli as demo
 from nao_client.kit import describe
 from nao_client.profile import ARM_JOINTS, load_nao_profile
 from nao_client.sim import NaoSim

@@ -7,8 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from measurement import plots, timing_plots
 from measurement.errors import InputError
+from measurement.plots import figures as plots
+from measurement.plots import timing as timing_plots
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
+from measurement.analysis.tracking import best_lag_ticks, tracking_error
 from measurement.errors import InputError
-from measurement.tracking import best_lag_ticks, tracking_error
 
 
 def _signal(n: int) -> np.ndarray:
@@ -72,7 +72,7 @@ def _six(n: int) -> np.ndarray:
 
 
 def test_operator_lag_of_a_delayed_copy_per_joint_and_over_joints_1_to_3() -> None:
-    from measurement.tracking import operator_lag
+    from measurement.analysis.tracking import operator_lag
 
     reference = _six(5000)
     lag = operator_lag(_delayed(reference, 45), reference, 0.002, 1500)
@@ -86,7 +86,7 @@ def test_operator_lag_of_a_delayed_copy_per_joint_and_over_joints_1_to_3() -> No
 
 
 def test_a_follower_ahead_of_the_operator_has_a_negative_lag() -> None:
-    from measurement.tracking import operator_lag
+    from measurement.analysis.tracking import operator_lag
 
     reference = _six(5000)
     ahead = np.vstack([reference[30:], np.repeat(reference[-1:], 30, axis=0)])

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from c5g_client.kit import describe
-from measurement.nao_run import server_args
+from measurement.demo.nao_run import server_args
 from tests.conftest import ProcessGroup, free_port
 from visual import view_cli
 

@@ -6,8 +6,8 @@
 
 With ``--robot nao`` the pair is `teleop-server --robot nao` (with the bundled spoken script) and
 `nao-client`; the summary adds the imitation's lag and the walk, the plots the walk commands and
-the base's path (`measurement.nao_run`); the video and the MCAP file show the NAO (its URDF, its
-arm joints, its posture and its walk: `visual`, which reads the robot from the client's report).
+the base's path (`measurement.demo.nao_run`); the video and the MCAP file show the NAO (its URDF,
+its arm joints, its posture and its walk: `visual`, which reads the robot from the client's report).
 
 Starts `teleop-server` on a free port (the synthetic operator by default, whose arms move
 deliberately; the bundled motion capture, a squat with little arm motion, with `--source
@@ -20,12 +20,12 @@ logs, ``summary.json``, the PNG plots, ``run.mcap`` (ROS 2 messages, `visual.mca
 ``run.mp4`` (`teleop-render` of the first seconds; ``--no-video`` skips it); it ends by listing
 the files it wrote, the video first. In joints mode it also measures the operator-to-robot lag:
 the operator's unfiltered joints of each packet's frame are recomputed from the same source
-(`measurement.operator_reference`) and aligned with the measured joints, and the arm error
-(`measurement.arm_error`: how far the robot's forearm is from the operator's reach, its flange
-from the operator's hand) of the targets and of the measured robot at the delay that best aligns
-it, with the wrist's jumps (`run_summary.arm_figures_of_run`); in ik mode the flange's lag behind
-the operator's unfiltered targets, in mm, and the longest stretch without a new target
-(`measurement.ik_run`). Both processes run with
+(`measurement.demo.operator_reference`) and aligned with the measured joints, and the arm error
+(`measurement.analysis.arm_error`: how far the robot's forearm is from the operator's reach, its
+flange from the operator's hand) of the targets and of the measured robot at the delay that best
+aligns it, with the wrist's jumps (`run_summary.arm_figures_of_run`); in ik mode the flange's lag
+behind the operator's unfiltered targets, in mm, and the longest stretch without a new target
+(`measurement.demo.ik_run`). Both processes run with
 their defaults (the One Euro filter and velocity feed-forward); `--thesis` runs the thesis's
 settings instead (the moving average of eq. 4.13 on the server, no feed-forward on the client).
 
@@ -55,8 +55,15 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from measurement.camera_run import is_camera, is_media_source
-from measurement.demo_pair import CLIENT_OF_ROBOT, run_pair, source_spec
+from measurement.demo.camera_run import is_camera, is_media_source
+from measurement.demo.pair import CLIENT_OF_ROBOT, run_pair, source_spec
+from measurement.demo.run_plots import (  # the plots' file names, as the demo's
+    PLOT_CARTESIAN as PLOT_CARTESIAN,
+)
+from measurement.demo.run_plots import PLOT_EXEC as PLOT_EXEC
+from measurement.demo.run_plots import PLOT_JOINTS as PLOT_JOINTS
+from measurement.demo.run_plots import PLOT_LATENCY as PLOT_LATENCY
+from measurement.demo.run_plots import PLOT_WAKE as PLOT_WAKE
 from measurement.errors import DemoError, MeasurementError
 from measurement.processes import free_port
 from measurement.run_folder import (
@@ -75,13 +82,6 @@ from measurement.run_folder import (
     SUMMARY,
     TRAJECTORY,
 )
-from measurement.run_plots import (  # the plots' file names, as the demo's
-    PLOT_CARTESIAN as PLOT_CARTESIAN,
-)
-from measurement.run_plots import PLOT_EXEC as PLOT_EXEC
-from measurement.run_plots import PLOT_JOINTS as PLOT_JOINTS
-from measurement.run_plots import PLOT_LATENCY as PLOT_LATENCY
-from measurement.run_plots import PLOT_WAKE as PLOT_WAKE
 from teleop_cli.errors import UsageError
 from teleop_cli.output import write_stdout
 from teleop_cli.parser import ArgumentParser, parse_arguments
@@ -160,7 +160,8 @@ def _out_dir(requested: Path | None) -> Path:
 
 
 def _write_plots(out: Path, analysis: dict[str, Any], scene: Path | None, mode: str) -> list[str]:
-    from measurement import plots, run_plots
+    from measurement.demo import run_plots
+    from measurement.plots import figures as plots
 
     extra = []
     if scene is not None:
@@ -225,19 +226,19 @@ def _discard_logs_only(out: Path, created: bool) -> None:
 
 def _operator(args: argparse.Namespace, out: Path) -> dict[str, Any]:
     """The operator's side of the lag (the Comau's; a NAO run has its own reference:
-    `measurement.nao_run`), as `run_summary.analyse`'s keywords: in joints mode the operator's
+    `measurement.demo.nao_run`), as `run_summary.analyse`'s keywords: in joints mode the operator's
     joints and hand of every packet sent and the robot's limits; in ik mode the operator's
     unfiltered targets and the robot's geometry."""
     if args.robot != "comau":
         return {}
-    from measurement.latency import read_send_log
+    from measurement.analysis.latency import read_send_log
 
     send = read_send_log(out / SEND_LOG)
     if not len(send):
         return {}
     count = int(send.seq[-1])
     if is_media_source(args.source):  # a camera cannot be read twice: the frames it gave
-        from measurement.camera_run import operator_recording
+        from measurement.demo.camera_run import operator_recording
 
         with tempfile.TemporaryDirectory() as folder:
             recording = operator_recording(out / FRAME_LOG, Path(folder) / "operator.jsonl")
@@ -251,13 +252,13 @@ def _operator_of(args: argparse.Namespace, spec: str, count: int) -> dict[str, A
 
     profile = load_profile()
     if args.mode == "ik":
-        from measurement.demo_pair import DEMO_IK_OFFSET_MM
-        from measurement.ik_run import operator_targets_mm
+        from measurement.demo.ik_run import operator_targets_mm
+        from measurement.demo.pair import DEMO_IK_OFFSET_MM
 
         x, y, z = (float(v) for v in DEMO_IK_OFFSET_MM)
         targets = operator_targets_mm(spec, count, noise_mm=args.noise_mm, ik_offset_mm=(x, y, z))
         return {"ik_targets": targets, "geometry": profile.geometry}
-    from measurement.operator_reference import operator_arm
+    from measurement.demo.operator_reference import operator_arm
 
     rows = operator_arm(
         spec, count, noise_mm=args.noise_mm, wrist=args.wrist or "continuous", mirror=args.mirror
@@ -292,7 +293,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parse_arguments("teleop-demo", build_parser(), argv, _check_arguments)
     if isinstance(args, int):
         return args
-    from measurement.run_summary import analyse, format_table, summary_json
+    from measurement.demo.run_summary import analyse, format_table, summary_json
 
     progress = sys.stderr.isatty() if args.progress is None else bool(args.progress)
     out = args.out
@@ -309,7 +310,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 out / REPORT, out / TRAJECTORY, out / SEND_LOG, **_operator(args, out)
             )
             if args.robot == "nao":
-                from measurement.nao_run import nao_analysis
+                from measurement.demo.nao_run import nao_analysis
 
                 analysis["walk"], nao = nao_analysis(
                     source_spec(args.source), out, analysis, noise_mm=args.noise_mm
@@ -322,7 +323,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             summary = summary_json(args, analysis, pair.codes, files=listed, steal_pct=pair.steal)
             summary["robot"] = args.robot
             if is_media_source(args.source):
-                from measurement.camera_run import capture_latency
+                from measurement.demo.camera_run import capture_latency
 
                 summary["capture"] = capture_latency(out / FRAME_LOG)
             if args.robot == "nao":
@@ -348,11 +349,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             return interrupted_status(exc)
     write_stdout(format_table(summary) + "\n")
     if summary.get("capture") is not None:
-        from measurement.camera_run import format_capture
+        from measurement.demo.camera_run import format_capture
 
         write_stdout("\n".join(format_capture(summary["capture"])) + "\n")
     if args.robot == "nao":
-        from measurement.nao_run import format_nao
+        from measurement.demo.nao_run import format_nao
 
         write_stdout(format_nao(summary["nao"]) + "\n")
     write_stdout(f"teleop-demo: wrote {len(listed)} files in {out}:\n")
@@ -367,7 +368,3 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("teleop-demo: the client raised a fault (see faults above)", file=sys.stderr)
         return EXIT_FAILURE
     return EXIT_OK
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -3,9 +3,9 @@ feed-forward), tick by tick as the client's loop runs it, and the figures of its
 
 Figures, per row:
 
-- against the operator (`measurement.tracking.operator_lag`): the operator-to-robot lag (the delay
-  that best aligns the command with the operator's unfiltered, continuous joints, clamped to the
-  limits, over joints 1-3 that move, and per joint, from `LAG_START_S` on), the RMS error at
+- against the operator (`measurement.analysis.tracking.operator_lag`): the operator-to-robot lag
+  (the delay that best aligns the command with the operator's unfiltered, continuous joints, clamped
+  to the limits, over joints 1-3 that move, and per joint, from `LAG_START_S` on), the RMS error at
   zero delay and at the lag; it includes the filter's delay, the tick and the interpolator
   (offline there is no link);
 - against the target in force: RMS and max error (worst joint), the lag (as above, all joints),
@@ -13,10 +13,10 @@ Figures, per row:
 - the command itself (finite differences): the peak velocity, acceleration and jerk as a fraction
   of the profile's limits, the samples beyond them (`violations`), and the RMS jerk over the
   joints that move (its roughness: a filter that lets the noise through shows here);
-- the arm error (SPEC 4, `measurement.arm_error`): of the targets sent (the reach and hand
+- the arm error (SPEC 4, `measurement.analysis.arm_error`): of the targets sent (the reach and hand
   error, the wrist jumps), and of the command against the operator's reach and hand tick by tick
-  from `LAG_START_S`, at the delay that best aligns them (`measurement.arm_follow`); and the lag
-  and RMS error of joints 4 and 5 (from the per-joint figures against the operator).
+  from `LAG_START_S`, at the delay that best aligns them (`measurement.analysis.arm_follow`); and
+  the lag and RMS error of joints 4 and 5 (from the per-joint figures against the operator).
 """
 
 from __future__ import annotations
@@ -32,10 +32,9 @@ from c5g_client.feedforward import with_feedforward
 from c5g_client.interpolators import make_interpolator
 from c5g_client.limits import DEFAULT_RELATIVE_TOLERANCE, JointLimits
 from c5g_client.profile import RobotProfile
-from measurement.arm_error import ArmFigures
-from measurement.arm_follow import RobotFollowing, robot_following
-from measurement.target_stream import TickTargets
-from measurement.tracking import (
+from measurement.analysis.arm_error import ArmFigures
+from measurement.analysis.arm_follow import RobotFollowing, robot_following
+from measurement.analysis.tracking import (
     LAG_START_S,
     MAX_LAG_S,
     OperatorLag,
@@ -43,6 +42,7 @@ from measurement.tracking import (
     operator_lag,
     tracking_error,
 )
+from measurement.study.target_stream import TickTargets
 
 FloatArray = npt.NDArray[np.float64]
 

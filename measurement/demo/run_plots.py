@@ -1,4 +1,4 @@
-"""The PNG plots of one demo run, from `measurement.run_summary.analyse`'s result."""
+"""The PNG plots of one demo run, from `measurement.demo.run_summary.analyse`'s result."""
 
 from __future__ import annotations
 
@@ -34,7 +34,8 @@ def write(
     """Write the run's plots into `out`; returns their file names. `names` (another robot's
     joints) titles the joint plot, without the Comau's limits and Cartesian plot."""
     from c5g_client.profile import load_profile
-    from measurement import plots, timing_plots
+    from measurement.plots import figures as plots
+    from measurement.plots import timing as timing_plots
 
     traj = analysis["trajectory"]
     report = analysis["report"]

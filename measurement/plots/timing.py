@@ -13,7 +13,7 @@ import numpy as np
 import numpy.typing as npt
 from matplotlib.figure import Figure
 
-from measurement.plots import FloatArray, save_figure
+from measurement.plots.figures import FloatArray, save_figure
 
 __all__ = [
     "deadline_misses",

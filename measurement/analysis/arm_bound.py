@@ -1,11 +1,12 @@
 """What the robot's limits cost: the arm error of the nearest path within them.
 
 The mapping's values (unfiltered) follow the operator exactly outside the singular bands
-(`measurement.arm_error`); a robot cannot, where they move faster or accelerate harder than
+(`measurement.analysis.arm_error`); a robot cannot, where they move faster or accelerate harder than
 its joints. Here each of joints 1-5 of the values, clamped to the joint's position limits, is
 replaced by the path within the joint's speed and acceleration limits (ROBOT.md) with the least
 RMS distance to it from `start_s` on, the whole target known in advance and no delay
-(`measurement.followable`); the arm error of those paths against the operator is the figure.
+(`measurement.analysis.followable`); the arm error of those paths against the operator is the
+figure.
 
 It is the arm error of one followable path: the nearest in joint space, joint by joint. A path
 chosen for the arm error itself (trading one joint against another) could do a little better, so
@@ -21,8 +22,8 @@ import numpy as np
 import numpy.typing as npt
 
 from comau_description.profile import RobotProfile, load_profile
-from measurement.arm_error import ErrorFigures, hand_error_deg, reach_error_deg
-from measurement.followable import followable_path_deg
+from measurement.analysis.arm_error import ErrorFigures, hand_error_deg, reach_error_deg
+from measurement.analysis.followable import followable_path_deg
 
 __all__ = ["ArmBound", "arm_bound"]
 

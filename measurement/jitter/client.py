@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from c5g_client.config import ALLOWED_PERIODS_MS
-from measurement.jitter_rows import JitterRow, unavailable
+from measurement.jitter.rows import JitterRow, unavailable
 from measurement.processes import (
     find_console_script,
     free_port,

@@ -74,7 +74,7 @@ def _server_command(args: argparse.Namespace, out: Path) -> list[str]:
     if getattr(args, "mirror", False):
         command += ["--mirror"]
     if args.robot == "nao":
-        from measurement.nao_run import server_args
+        from measurement.demo.nao_run import server_args
 
         command += server_args()
     if args.mode == "ik":
@@ -155,7 +155,7 @@ def run_pair(args: argparse.Namespace, out: Path, progress: bool) -> PairRun:
     SIGTERM, by a SIGINT of its own: it writes what it ran) and the server by SIGINT. Returns
     both exit codes and the CPUs' steal time during the client's run (%); both processes are gone
     when it returns or raises."""
-    from measurement.steal import cpu_times, steal_percent
+    from measurement.analysis.steal import cpu_times, steal_percent
 
     interrupted: KeyboardInterrupt | None = None
     with ManagedProcess(

@@ -8,7 +8,7 @@ read a second time and re-estimating a video would be slow:
   to every client), all `time.monotonic_ns()`: `capture_latency` gives capture -> estimated,
   estimated -> sent and capture -> sent, p50 / p99 / max in milliseconds;
 - the operator's unfiltered joints of each packet come from its frame: `operator_recording`
-  writes the frames as a JSON Lines recording, which `measurement.operator_reference` reads as
+  writes the frames as a JSON Lines recording, which `measurement.demo.operator_reference` reads as
   it reads any recording, so the demo's operator -> robot lag is measured the same way.
 """
 
@@ -103,7 +103,7 @@ def format_capture(capture: dict[str, Any] | None) -> list[str]:
 def operator_recording(frame_log: Path, path: Path) -> Path:
     """The frame log's frames as a JSON Lines recording at `path` (one frame per packet, in seq
     order; a looped video's times run on), for the demo's operator reference
-    (`measurement.operator_reference`)."""
+    (`measurement.demo.operator_reference`)."""
     from teleop_server.errors import SkeletonError
     from teleop_server.skeleton import SkeletonFrame
     from teleop_server.sources import write_jsonl

@@ -1,5 +1,5 @@
 """PNG plots of a run's motion and of the interpolator study (matplotlib, no display needed);
-the timing plots are in `measurement.timing_plots`.
+the timing plots are in `measurement.plots.timing`.
 
 Figures are built with `matplotlib.figure.Figure` and written by the Agg renderer: no pyplot, no
 global figure state, nothing that needs a display. Inputs are numpy arrays (radians, µs).

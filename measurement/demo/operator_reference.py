@@ -21,8 +21,8 @@ import numpy as np
 import numpy.typing as npt
 
 from c5g_client.limits import JointLimits
+from measurement.analysis.latency import SendRecords
 from measurement.errors import LogError
-from measurement.latency import SendRecords
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]

@@ -8,7 +8,7 @@ with its default filter (the One Euro filter), the client's Ruckig interpolator 
 feed-forward (the client's default) at 2 ms. The thesis's wrist is shown unfiltered (its raw
 eqs. 4.10 and 4.12), the continuous wrist as it is sent (filtered) and as the robot is commanded.
 
-    .venv/bin/python -m measurement.wrist_plot [OUT.png] [--source SPEC] [--duration S]
+    .venv/bin/python -m measurement.study.wrist_plot [OUT.png] [--source SPEC] [--duration S]
 """
 
 from __future__ import annotations
@@ -22,11 +22,11 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from c5g_client.profile import load_profile
-from measurement.arm_error import hand_error_deg, wrist_bend_deg
-from measurement.arm_stream import arm_stream
-from measurement.plots import save_figure
-from measurement.study_rows import run_interpolator
-from measurement.target_stream import build_target_stream, tick_targets
+from measurement.analysis.arm_error import hand_error_deg, wrist_bend_deg
+from measurement.analysis.arm_stream import arm_stream
+from measurement.plots.figures import save_figure
+from measurement.study.rows import run_interpolator
+from measurement.study.target_stream import build_target_stream, tick_targets
 from teleop_server.filter import FilterSettings
 
 DEFAULT_OUT = Path("docs/images/wrist_joints.png")
@@ -96,7 +96,7 @@ def wrist_figure(spec: str, duration_s: float) -> Figure:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
-        prog="python -m measurement.wrist_plot",
+        prog="python -m measurement.study.wrist_plot",
         description="Draw the wrist's joints plot of docs/wrist.md (offline, deterministic).",
     )
     parser.add_argument("out", nargs="?", type=Path, default=DEFAULT_OUT)

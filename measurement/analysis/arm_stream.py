@@ -1,5 +1,5 @@
 """A source through the server's pipeline, with the operator's reach and hand of every frame: the
-values the server would send and what the arm error (`measurement.arm_error`) measures them
+values the server would send and what the arm error (`measurement.analysis.arm_error`) measures them
 against.
 
 `arm_stream` runs a source's frames through `TargetPipeline` (joints mode; the arm, mirror, wrist,
@@ -17,7 +17,7 @@ from typing import Literal
 import numpy as np
 import numpy.typing as npt
 
-from measurement.arm_error import ArmFigures, arm_figures
+from measurement.analysis.arm_error import ArmFigures, arm_figures
 from measurement.errors import MeasurementError
 
 __all__ = ["ArmStream", "arm_stream", "stream_figures"]

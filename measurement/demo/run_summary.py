@@ -13,18 +13,18 @@ import numpy.typing as npt
 
 from c5g_client.limits import JointLimits
 from lpc.report import PACKET_KEYS
-from measurement.arm_error import arm_figures
-from measurement.arm_follow import robot_following
-from measurement.errors import LogError
-from measurement.latency import (
+from measurement.analysis.arm_error import arm_figures
+from measurement.analysis.arm_follow import robot_following
+from measurement.analysis.latency import (
     estimate_t0_ns,
     first_applied,
     join_end_to_end,
     read_send_log,
     tick_start_ns,
 )
-from measurement.operator_reference import OperatorRows, newest_rows, operator_at_ticks
-from measurement.tracking import LAG_START_S, MAX_LAG_S, operator_lag, tracking_error
+from measurement.analysis.tracking import LAG_START_S, MAX_LAG_S, operator_lag, tracking_error
+from measurement.demo.operator_reference import OperatorRows, newest_rows, operator_at_ticks
+from measurement.errors import LogError
 
 FloatArray = npt.NDArray[np.float64]
 # The report keys copied into the summary as they are.
@@ -69,7 +69,7 @@ def analyse(
     and hand by ``seq``) the arm error of the targets and the robot (`arm_figures_of_run`); in ik
     mode with `ik_targets` (the
     operator's unfiltered x, y, z by ``seq``) and the robot's `geometry` the flange's
-    (`measurement.ik_run`)."""
+    (`measurement.demo.ik_run`)."""
     report, traj = _read_run_files(report_path, trajectory_path)
     send = read_send_log(send_log_path)
     # Tick start times relative to the client's t0 (the release of tick 0).
@@ -107,7 +107,7 @@ def analyse(
         )  # fmt: skip
     flange = None
     if ik_targets is not None and geometry is not None and joined_ok:
-        from measurement.ik_run import flange_following
+        from measurement.demo.ik_run import flange_following
 
         flange = flange_following(
             t_s=traj["t_s"], seq=traj["seq"], target_rad=traj["target"], meas_rad=traj["meas"],
@@ -145,7 +145,7 @@ def arm_figures_of_run(
     """The arm error of a joints-mode run: of the targets applied (one row per applied packet,
     against its frame's reach and hand: the mapping and the filter), with their wrist jumps; and
     of the measured robot at each tick from `from_tick` against the reach and hand of the newest
-    frame by then, at the delay that best aligns them (`measurement.arm_follow`)."""
+    frame by then, at the delay that best aligns them (`measurement.analysis.arm_follow`)."""
     seq = traj["seq"]
     changed = np.flatnonzero(np.diff(seq) != 0) + 1
     changed = changed[seq[changed] > 0]
@@ -289,7 +289,7 @@ def format_table(summary: Mapping[str, Any]) -> str:
     lag = summary.get("operator_lag")
     position = next(i for i, line in enumerate(lines) if line.startswith("  tracking deg"))
     if summary["mode"] == "ik":
-        from measurement.ik_run import format_flange
+        from measurement.demo.ik_run import format_flange
 
         lines[position:position] = format_flange(summary.get("flange"))
     else:

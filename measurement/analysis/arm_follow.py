@@ -19,7 +19,7 @@ import numpy as np
 import numpy.typing as npt
 
 from comau_description.profile import RobotProfile
-from measurement.arm_error import MIRROR, ErrorFigures, angle_deg, arm_axes
+from measurement.analysis.arm_error import MIRROR, ErrorFigures, angle_deg, arm_axes
 from measurement.errors import InputError
 
 __all__ = ["STEP_S", "RobotFollowing", "robot_following"]

@@ -26,10 +26,10 @@ import numpy.typing as npt
 
 from comau_description.kinematics.fk import flange_position_m
 from comau_description.kinematics.geometry import OpwGeometry, opw_constants
+from measurement.analysis.latency import SendRecords
+from measurement.analysis.tracking import operator_lag
+from measurement.demo.operator_reference import newest_rows
 from measurement.errors import LogError
-from measurement.latency import SendRecords
-from measurement.operator_reference import newest_rows
-from measurement.tracking import operator_lag
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]

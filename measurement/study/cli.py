@@ -19,7 +19,7 @@ by default: the thesis's settings, the two other interpolators, and the new part
 ``--filter``, ``--interpolator`` or ``--feedforward`` ask for every combination of the values
 given instead (feed-forward applies to Ruckig only). The synthetic operator runs once per
 ``--noise-mm`` (default 0 and 10 mm). ``--wrist`` is the server's (the continuous wrist by
-default, ``thesis`` for eqs. 4.9-4.12). The figures of a row: `measurement.study_rows`, the
+default, ``thesis`` for eqs. 4.9-4.12). The figures of a row: `measurement.study.rows`, the
 arm error among them (of the targets sent and of the command at its best delay, the wrist jumps,
 joints 4 and 5's lag).
 """
@@ -40,16 +40,16 @@ import numpy.typing as npt
 
 from c5g_client.interpolators import INTERPOLATOR_NAMES
 from c5g_client.profile import RobotProfile, load_profile
-from measurement.arm_error import ArmFigures, arm_figures
+from measurement.analysis.arm_error import ArmFigures, arm_figures
 from measurement.errors import MeasurementError
-from measurement.study_rows import (
+from measurement.study.rows import (
     SETTLE_TOLERANCE_DEG,
     InterpolatorResult,
     evaluate,
     run_interpolator,
 )
-from measurement.study_table import markdown_table
-from measurement.target_stream import (
+from measurement.study.table import markdown_table
+from measurement.study.target_stream import (
     SYNTHETIC_DEFAULT_S,
     TargetStream,
     TickTargets,
@@ -351,7 +351,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         document = _document(studies, period_s)
         args.json.write_text(json.dumps(document, indent=2) + "\n", encoding="utf-8")
     if args.plot is not None:
-        from measurement.plots import JointSeries, plot_interpolators
+        from measurement.plots.figures import JointSeries, plot_interpolators
 
         series = [
             JointSeries(

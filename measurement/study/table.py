@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from measurement.study_rows import InterpolatorResult
+from measurement.study.rows import InterpolatorResult
 
 __all__ = ["markdown_table"]
 

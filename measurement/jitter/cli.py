@@ -38,8 +38,11 @@ import numpy as np
 
 from lpc.realtime import RealtimeSettings, SchedulingReport
 from lpc.stats import percentiles_us
-from measurement.jitter_client import client_row
-from measurement.jitter_rows import (
+from measurement.analysis.percentiles import cyclictest_command, run_cyclictest
+from measurement.analysis.steal import cpu_times, steal_and_total
+from measurement.jitter.client import client_row
+from measurement.jitter.load import maybe_load
+from measurement.jitter.rows import (
     NS_PER_MS,
     ROW_NAMES,
     JitterRow,
@@ -50,9 +53,6 @@ from measurement.jitter_rows import (
     project_loop_row,
     unavailable,
 )
-from measurement.load import maybe_load
-from measurement.percentiles import cyclictest_command, run_cyclictest
-from measurement.steal import cpu_times, steal_and_total
 from teleop_cli.errors import UsageError
 from teleop_cli.output import write_stdout
 from teleop_cli.parser import ArgumentParser, parse_arguments
@@ -248,7 +248,3 @@ def main(argv: Sequence[str] | None = None) -> int:
               f"{rounds} rounds: the table is of those", file=sys.stderr)  # fmt: skip
         return interrupted_status(interrupted)
     return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -130,7 +130,7 @@ ARM_JOINTS = (0, 1, 2)
 """Joints 1-3 (0-based): the ones that follow the hand's position (its bearing, the operator's
 step, its elevation) and make the one lag figure. Joints 4 and 5 follow the hand's orientation
 (the continuous wrist, or the thesis's eqs. 4.10 and 4.12 whose sign switches are jumps no delay
-describes); they have their own figures (per joint, and `measurement.arm_error`)."""
+describes); they have their own figures (per joint, and `measurement.analysis.arm_error`)."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

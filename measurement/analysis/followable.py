@@ -22,7 +22,7 @@ of Multipliers", 2011, section 6.1: the x-update a linear solve with `W + rho A^
 (`A = [D1; D2]`), whose
 inverse is computed once; the z-update a clip), run until the constraint holds to `TOLERANCE`
 of its bound: the figure is the programme's least RMS to about 0.1°. numpy only. The RMS is over
-the samples from `start_s` on, as the lag figures are (`measurement.tracking.LAG_START_S`).
+the samples from `start_s` on, as the lag figures are (`measurement.analysis.tracking.LAG_START_S`).
 """
 
 from __future__ import annotations

@@ -5,9 +5,9 @@ the gestures) and `nao-client`. On top of the common summary (ticks, deadlines, 
 end-to-end latency, tracking) a NAO run gives:
 
 - **the imitation's lag**: the delay that best aligns the measured arm joints with the
-  *unfiltered* retargeted angles (`measurement.tracking.operator_lag`, the Comau's operator-to-
-  robot lag; every arm joint that moves counts), so it counts the filter, the link and the arms'
-  constant speed. The reference is
+  *unfiltered* retargeted angles (`measurement.analysis.tracking.operator_lag`, the Comau's
+  operator-to-robot lag; every arm joint that moves counts), so it counts the filter, the link and
+  the arms' constant speed. The reference is
   rebuilt offline: the run's frames are the source's, in order (a looped source starts again),
   each entered the pipeline at its ``frame_ns`` of the server's send log (the frame's `a` and `w`
   share it); their raw angles (`ArmRetargeter`, clamped into NAO's limits as the client clamps its
@@ -25,12 +25,12 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from measurement.tracking import OperatorLag, operator_lag
+from measurement.analysis.tracking import OperatorLag, operator_lag
 
 FloatArray = npt.NDArray[np.float64]
 
 NAO_DEMO_COMMANDS = (
-    Path(__file__).resolve().parent.parent / "teleop_server" / "data" / "nao_demo_commands.txt"
+    Path(__file__).resolve().parents[2] / "teleop_server" / "data" / "nao_demo_commands.txt"
 )
 MAX_LAG_S = 2.0
 """The longest delay searched: far beyond a 20-frame mean (0.32 s) and the arms' speed limit."""
@@ -168,8 +168,8 @@ def nao_analysis(
     source: str, out: Path, analysis: Mapping[str, Any], *, noise_mm: float = 0.0
 ) -> tuple[dict[str, FloatArray], dict[str, Any]]:
     """The walk columns and the ``nao`` part of ``summary.json`` of a run written to `out`."""
-    from measurement.camera_run import is_media_source
-    from measurement.latency import read_send_log
+    from measurement.analysis.latency import read_send_log
+    from measurement.demo.camera_run import is_media_source
     from measurement.run_folder import FRAME_LOG, SEND_LOG, SERVER_STDERR, TRAJECTORY
 
     traj = analysis["trajectory"]

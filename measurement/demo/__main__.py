@@ -1,0 +1,5 @@
+"""`python -m measurement.demo`: the command of `measurement.demo.cli`."""
+
+from measurement.demo.cli import main
+
+raise SystemExit(main())
