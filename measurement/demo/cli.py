@@ -1,8 +1,12 @@
 """`teleop-demo`: the server and the client as two real processes, then the run's numbers and plots.
 
+    teleop-demo [--config FILE.toml] [flags that override it] [--print-config]
     teleop-demo [--robot {comau,nao}] [--source SPEC] [--noise-mm SIGMA] [--mode {joints,ik}]
                 [--thesis] [--filter NAME] [--wrist NAME] [--mirror] [--duration S] [--out DIR]
                 [--no-realtime] [--scene FILE] [--no-plots] [--no-video]
+
+The flags are `DemoConfig`'s fields (`measurement.demo.config`); what differs by robot is its
+entry in `measurement.demo.robots`.
 
 With ``--robot nao`` the pair is `teleop-server --robot nao` (with the bundled spoken script) and
 `nao-client`; the summary adds the imitation's lag and the walk, the plots the walk commands and
@@ -55,8 +59,11 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from measurement.demo.camera_run import is_camera, is_media_source
-from measurement.demo.pair import CLIENT_OF_ROBOT, run_pair, source_spec
+from measurement.demo.camera_run import is_media_source
+from measurement.demo.config import VIDEO as VIDEO
+from measurement.demo.config import VIDEO_S, DemoConfig, source_spec
+from measurement.demo.pair import run_pair
+from measurement.demo.robots import DEMO_ROBOTS
 from measurement.demo.run_plots import (  # the plots' file names, as the demo's
     PLOT_CARTESIAN as PLOT_CARTESIAN,
 )
@@ -82,66 +89,29 @@ from measurement.run_folder import (
     SUMMARY,
     TRAJECTORY,
 )
-from teleop_cli.errors import UsageError
+from teleop_cli.errors import EXIT_USAGE, UsageError
+from teleop_cli.model_cli import ModelCommandLine
 from teleop_cli.output import write_stdout
-from teleop_cli.parser import ArgumentParser, parse_arguments
 from teleop_cli.signals import interrupt_on_signals, interrupted_status, signal_name
-from teleop_cli.values import number
 
 EXIT_OK = 0
 EXIT_FAILURE = 1
-DEFAULT_DURATION_S = 20.0
 
-
-VIDEO = "run.mp4"
 MCAP = "run.mcap"
-VIDEO_S = 10.0
-"""The demo's video: the run's first seconds (the whole run when shorter), at teleop-render's
-defaults; `teleop-render` makes any other."""
+
+
+PROG = "teleop-demo"
+COMMAND_LINE = ModelCommandLine(
+    DemoConfig,
+    prog=PROG,
+    description="Run teleop-server and a robot's client as two processes and summarise the run. "
+    "Every flag is a key of the --config file.",
+)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = ArgumentParser(
-        prog="teleop-demo",
-        description="Run teleop-server and c5g-client as two processes and summarise the run.",
-    )
-    p.add_argument("--robot", choices=tuple(CLIENT_OF_ROBOT), default="comau",
-                   help="comau: teleop-server and c5g-client; nao: teleop-server --robot nao "
-                   "and nao-client (comau)")  # fmt: skip
-    p.add_argument("--source", default="synthetic",
-                   help="skeleton source: synthetic, FILE.jsonl, FILE.bvh, bundled-mocap "
-                   "(the bundled motion capture), camera, camera:N, a video file or a folder "
-                   "of images (default: synthetic)")  # fmt: skip
-    p.add_argument("--noise-mm", type=float, default=0.0, metavar="SIGMA",
-                   help="the synthetic operator's sensor noise (0)")  # fmt: skip
-    p.add_argument("--thesis", action="store_true",
-                   help="the thesis's settings: --filter moving-average on the server, "
-                   "--feedforward none on the client")  # fmt: skip
-    p.add_argument("--mode", choices=("joints", "ik"), default="joints",
-                   help="packet mode (joints)")  # fmt: skip
-    p.add_argument("--filter", choices=("moving-average", "one-euro", "none"), default=None,
-                   help="the server's filter (default: the server's own)")  # fmt: skip
-    p.add_argument("--wrist", choices=("continuous", "thesis"), default=None,
-                   help="the server's wrist, joints mode (default: the server's own)")  # fmt: skip
-    p.add_argument("--mirror", action="store_true",
-                   help="the robot as the operator's mirror image")  # fmt: skip
-    p.add_argument("--duration", type=number(gt=0), default=DEFAULT_DURATION_S, metavar="S",
-                   help=f"client run time in seconds ({DEFAULT_DURATION_S:g})")  # fmt: skip
-    p.add_argument("--out", type=Path, default=None, metavar="DIR",
-                   help="output folder (default: runs/<timestamp>)")  # fmt: skip
-    p.add_argument("--interpolator", choices=("ruckig", "pid", "stop-and-go"), default="ruckig",
-                   help="client interpolator (ruckig)")  # fmt: skip
-    p.add_argument("--realtime", action=argparse.BooleanOptionalAction, default=True,
-                   help="the client's real-time set-up (default on; degrades without "
-                   "privileges)")  # fmt: skip
-    p.add_argument("--scene", type=Path, default=None, metavar="FILE",
-                   help="run c5g-collision with this scene against the client (off)")  # fmt: skip
-    p.add_argument("--no-plots", dest="plots", action="store_false", help="skip the PNG plots")
-    p.add_argument("--no-video", dest="video", action="store_false",
-                   help=f"skip the video ({VIDEO}, the first {VIDEO_S:g} s)")  # fmt: skip
-    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
-                   help="progress bar on stderr (default: when stderr is a terminal)")  # fmt: skip
-    return p
+    """The demo's argument parser (its flags are `DemoConfig`'s fields)."""
+    return COMMAND_LINE.build_parser()
 
 
 def _out_dir(requested: Path | None) -> Path:
@@ -159,10 +129,11 @@ def _out_dir(requested: Path | None) -> Path:
     return requested
 
 
-def _write_plots(out: Path, analysis: dict[str, Any], scene: Path | None, mode: str) -> list[str]:
+def _write_plots(out: Path, analysis: dict[str, Any], config: DemoConfig) -> list[str]:
     from measurement.demo import run_plots
     from measurement.plots import figures as plots
 
+    scene, mode = config.scene, config.mode
     extra = []
     if scene is not None:
         from lpc.report import read_trajectory
@@ -177,13 +148,11 @@ def _write_plots(out: Path, analysis: dict[str, Any], scene: Path | None, mode: 
             )
         )  # fmt: skip
     if "walk" in analysis:
-        from nao_client.profile import ARM_JOINTS
-
         extra.append(plots.plot_walk(out / PLOT_WALK, analysis["trajectory"]["t_s"],
                                      analysis["walk"]))  # fmt: skip
-        written = run_plots.write(out, analysis, mode=mode, names=ARM_JOINTS)
-    else:
-        written = run_plots.write(out, analysis, mode=mode)
+    joint_names = DEMO_ROBOTS[config.robot].joint_names
+    names = joint_names() if joint_names is not None else None
+    written = run_plots.write(out, analysis, mode=mode, names=names)
     return [*written, *(p.name for p in extra)]
 
 
@@ -224,12 +193,12 @@ def _discard_logs_only(out: Path, created: bool) -> None:
         out.rmdir()
 
 
-def _operator(args: argparse.Namespace, out: Path) -> dict[str, Any]:
-    """The operator's side of the lag (the Comau's; a NAO run has its own reference:
-    `measurement.demo.nao_run`), as `run_summary.analyse`'s keywords: in joints mode the operator's
-    joints and hand of every packet sent and the robot's limits; in ik mode the operator's
-    unfiltered targets and the robot's geometry."""
-    if args.robot != "comau":
+def _operator(args: DemoConfig, out: Path) -> dict[str, Any]:
+    """The operator's side of the lag (for a robot whose entry says `operator_reference`; another
+    has its own reference in its figures), as `run_summary.analyse`'s keywords: in joints mode the
+    operator's joints and hand of every packet sent and the robot's limits; in ik mode the
+    operator's unfiltered targets and the robot's geometry."""
+    if not DEMO_ROBOTS[args.robot].operator_reference:
         return {}
     from measurement.analysis.latency import read_send_log
 
@@ -246,7 +215,7 @@ def _operator(args: argparse.Namespace, out: Path) -> dict[str, Any]:
     return _operator_of(args, source_spec(args.source), count)
 
 
-def _operator_of(args: argparse.Namespace, spec: str, count: int) -> dict[str, Any]:
+def _operator_of(args: DemoConfig, spec: str, count: int) -> dict[str, Any]:
     """`_operator` of the frames of the source `spec` (the run's own, or a camera's recorded)."""
     from c5g_client.profile import load_profile
 
@@ -266,34 +235,26 @@ def _operator_of(args: argparse.Namespace, spec: str, count: int) -> dict[str, A
     return {"operator": rows.joints, "limits": profile, "arm": rows, "mirror": args.mirror}
 
 
-def _check_arguments(args: argparse.Namespace) -> None:
-    from teleop_server.sources import SYNTHETIC_SPEC
-
-    if is_media_source(args.source):
-        if not is_camera(args.source) and not Path(args.source).exists():
-            raise UsageError(f"--source {args.source}: no such file or folder")
-    elif args.source != SYNTHETIC_SPEC and not Path(source_spec(args.source)).is_file():
-        raise UsageError(f"--source {args.source}: no such file")
-    if not args.noise_mm >= 0 or args.noise_mm == float("inf"):
-        raise UsageError(f"--noise-mm: must be a finite number >= 0, got {args.noise_mm:g}")
-    if args.scene is not None and not args.scene.is_file():
-        raise UsageError(f"--scene {args.scene}: no such file")
-    if args.robot == "nao" and args.mode != "joints":
-        raise UsageError("--robot nao streams arm angles: --mode does not apply")
-    if args.robot == "nao" and args.scene is not None:
-        raise UsageError("--scene watches the Comau: it does not apply to --robot nao")
-    if args.thesis and args.filter is not None:
-        raise UsageError("--thesis sets the filter (the moving average): drop --filter")
-    if args.wrist is not None and (args.mode != "joints" or args.robot != "comau"):
-        raise UsageError("--wrist is the Comau's joints mode's: it does not apply here")
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     """Run `teleop-demo`; returns the exit code."""
-    args = parse_arguments("teleop-demo", build_parser(), argv, _check_arguments)
-    if isinstance(args, int):
-        return args
+    try:
+        parsed = COMMAND_LINE.parse(argv)
+    except UsageError as exc:
+        print(f"{PROG}: error: {exc} (see --help)", file=sys.stderr)
+        return EXIT_USAGE
+    except SystemExit as exc:  # --help prints and "exits": return instead
+        return exc.code if isinstance(exc.code, int) else EXIT_OK
+    if parsed.print_config:
+        write_stdout(COMMAND_LINE.as_toml(parsed.config))
+        return EXIT_OK
+    return _run(parsed.config)
+
+
+def _run(args: DemoConfig) -> int:
+    """One demo run with `args`; returns the exit code."""
     from measurement.demo.run_summary import analyse, format_table, summary_json
+
+    robot = DEMO_ROBOTS[args.robot]
 
     progress = sys.stderr.isatty() if args.progress is None else bool(args.progress)
     out = args.out
@@ -303,21 +264,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     with interrupt_on_signals():
         try:
             out = _out_dir(args.out)
-            args.state_port = free_port() if args.scene is not None else None
+            state_port = free_port() if args.scene is not None else None
             print(f"teleop-demo: writing to {out}", file=sys.stderr)
-            pair = run_pair(args, out, progress)
+            pair = run_pair(args, out, progress, state_port)
             analysis = analyse(
                 out / REPORT, out / TRAJECTORY, out / SEND_LOG, **_operator(args, out)
             )
-            if args.robot == "nao":
-                from measurement.demo.nao_run import nao_analysis
-
-                analysis["walk"], nao = nao_analysis(
-                    source_spec(args.source), out, analysis, noise_mm=args.noise_mm
+            figures = None
+            if robot.figures is not None:
+                figures = robot.figures.analyse(
+                    source_spec(args.source), out, analysis, args.noise_mm
                 )
             files = {p.name for p in out.iterdir()}
             if args.plots:
-                files.update(_write_plots(out, analysis, args.scene, args.mode))
+                files.update(_write_plots(out, analysis, args))
             files |= {MCAP, *([VIDEO] if args.video else [])}
             listed = _listing(files | {SUMMARY})
             summary = summary_json(args, analysis, pair.codes, files=listed, steal_pct=pair.steal)
@@ -326,8 +286,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 from measurement.demo.camera_run import capture_latency
 
                 summary["capture"] = capture_latency(out / FRAME_LOG)
-            if args.robot == "nao":
-                summary["nao"] = nao
+            if robot.figures is not None:
+                summary[robot.figures.key] = figures
             if pair.interrupted is not None:
                 summary["interrupted_by"] = signal_name(pair.interrupted)
             if args.scene is not None:
@@ -352,10 +312,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         from measurement.demo.camera_run import format_capture
 
         write_stdout("\n".join(format_capture(summary["capture"])) + "\n")
-    if args.robot == "nao":
-        from measurement.demo.nao_run import format_nao
-
-        write_stdout(format_nao(summary["nao"]) + "\n")
+    if robot.figures is not None:
+        write_stdout(robot.figures.format(summary[robot.figures.key]) + "\n")
     write_stdout(f"teleop-demo: wrote {len(listed)} files in {out}:\n")
     write_stdout("".join(f"  {out / name}\n" for name in listed))
     if pair.interrupted is not None:
@@ -364,7 +322,7 @@ def main(argv: Sequence[str] | None = None) -> int:
               f"({ran_s:g} s of the client's) is analysed above and kept in {out}",
               file=sys.stderr)  # fmt: skip
         return interrupted_status(pair.interrupted)
-    if pair.codes[CLIENT_OF_ROBOT[args.robot]] != 0:
+    if pair.codes[robot.client] != 0:
         print("teleop-demo: the client raised a fault (see faults above)", file=sys.stderr)
         return EXIT_FAILURE
     return EXIT_OK

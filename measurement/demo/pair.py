@@ -1,5 +1,7 @@
 """The demo's run: `teleop-server`, then `c5g-client` (and with a scene `c5g-collision`) as real
-processes with their logs in the run folder, ended by the client's duration or a signal."""
+processes with their logs in the run folder, ended by the client's duration or a signal. What
+differs by robot (its client, the server's flags for it) is its entry in
+`measurement.demo.robots`."""
 
 from __future__ import annotations
 
@@ -11,6 +13,11 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from measurement.demo.config import BUNDLED_MOCAP as BUNDLED_MOCAP
+from measurement.demo.config import DemoConfig, demo_config
+from measurement.demo.config import source_spec as source_spec
+from measurement.demo.robots import CLIENT_OF_ROBOT as CLIENT_OF_ROBOT
+from measurement.demo.robots import DEMO_ROBOTS
 from measurement.processes import ManagedProcess, console_script
 from measurement.run_folder import (
     CLIENT_STDERR,
@@ -45,71 +52,56 @@ MONITOR_STOP_TIMEOUT_S = 15.0
 DEMO_IK_OFFSET_MM = ("3000", "0", "1000")
 
 
-CLIENT_OF_ROBOT = {"comau": "c5g-client", "nao": "nao-client"}
-"""The client each `--robot` runs against the server."""
-
-BUNDLED_MOCAP = "bundled-mocap"
-"""`--source` name of the bundled motion capture."""
-
-
-def source_spec(source: str) -> str:
-    """The server's `--source` for the demo's (`bundled-mocap` is the bundled recording)."""
-    from teleop_server.sources import DEFAULT_BVH_PATH
-
-    return str(DEFAULT_BVH_PATH) if source == BUNDLED_MOCAP else source
-
-
-def _server_command(args: argparse.Namespace, out: Path) -> list[str]:
+def _server_command(given: DemoConfig | argparse.Namespace, out: Path) -> list[str]:
+    config = demo_config(given)
     command = [
         *console_script("teleop-server"),
-        "--source", source_spec(args.source), "--mode", args.mode,
+        "--source", source_spec(config.source), "--mode", config.mode,
         "--host", "127.0.0.1", "--port", "0",
         "--wait-clients", "1", "--loop-source",
         "--send-log", str(out / SEND_LOG), "--frame-log", str(out / FRAME_LOG),
     ]  # fmt: skip
-    if args.filter is not None:
-        command += ["--filter", args.filter]
-    if getattr(args, "wrist", None) is not None:
-        command += ["--wrist", args.wrist]
-    if getattr(args, "mirror", False):
+    if config.filter is not None:
+        command += ["--filter", config.filter]
+    if config.wrist is not None:
+        command += ["--wrist", config.wrist]
+    if config.mirror:
         command += ["--mirror"]
-    if args.robot == "nao":
-        from measurement.demo.nao_run import server_args
-
-        command += server_args()
-    if args.mode == "ik":
+    command += DEMO_ROBOTS[config.robot].server_args()
+    if config.mode == "ik":
         command += ["--ik-offset-mm", *DEMO_IK_OFFSET_MM]
-    if args.noise_mm:
-        command += ["--noise-mm", f"{args.noise_mm:g}"]
-    if args.thesis:
+    if config.noise_mm:
+        command += ["--noise-mm", f"{config.noise_mm:g}"]
+    if config.thesis:
         command += ["--filter", "moving-average"]
     return command
 
 
-def _monitor_command(args: argparse.Namespace, out: Path, state_port: int) -> list[str]:
+def _monitor_command(config: DemoConfig, out: Path, state_port: int) -> list[str]:
     return [
         *console_script("c5g-collision"),
-        "--scene", str(args.scene), "--client", f"127.0.0.1:{state_port}",
+        "--scene", str(config.scene), "--client", f"127.0.0.1:{state_port}",
         "--report", str(out / MONITOR_REPORT), "--no-status",
     ]  # fmt: skip
 
 
-def _client_command(args: argparse.Namespace, out: Path, port: int) -> list[str]:
+def _client_command(config: DemoConfig, out: Path, port: int, state_port: int | None) -> list[str]:
+    robot = DEMO_ROBOTS[config.robot]
     command = [
-        *console_script(CLIENT_OF_ROBOT[args.robot]),
+        *console_script(robot.client),
         "--host", "127.0.0.1", "--port", str(port),
-        "--duration", f"{args.duration:g}",
+        "--duration", f"{config.duration_s:g}",
         "--report", str(out / REPORT), "--trajectory", str(out / TRAJECTORY),
         "--no-status",
     ]  # fmt: skip
-    if args.robot == "comau":
-        command += ["--interpolator", args.interpolator]
-    if not args.realtime:
+    if robot.interpolator:
+        command += ["--interpolator", config.interpolator]
+    if not config.realtime:
         command.append("--no-realtime")
-    if args.thesis and args.robot == "comau":
+    if config.thesis and robot.interpolator:
         command += ["--feedforward", "none"]
-    if args.state_port is not None:
-        command += ["--state-port", str(args.state_port)]
+    if state_port is not None:
+        command += ["--state-port", str(state_port)]
     return command
 
 
@@ -150,41 +142,42 @@ class PairRun:
     interrupted: KeyboardInterrupt | None = None
 
 
-def run_pair(args: argparse.Namespace, out: Path, progress: bool) -> PairRun:
+def run_pair(config: DemoConfig, out: Path, progress: bool, state_port: int | None) -> PairRun:
     """Start the server, then the client; end the client by its duration (or, on SIGINT or
     SIGTERM, by a SIGINT of its own: it writes what it ran) and the server by SIGINT. Returns
     both exit codes and the CPUs' steal time during the client's run (%); both processes are gone
-    when it returns or raises."""
+    when it returns or raises. `state_port`: the client's state stream for the collision monitor
+    (with a scene)."""
     from measurement.analysis.steal import cpu_times, steal_percent
 
     interrupted: KeyboardInterrupt | None = None
     with ManagedProcess(
         "teleop-server",
-        _server_command(args, out),
+        _server_command(config, out),
         stdout_path=out / SERVER_STDOUT,
         stderr_path=out / SERVER_STDERR,
     ) as server:
         port = server.wait_for_port(STARTUP_TIMEOUT_S)
         with contextlib.ExitStack() as monitored:
             monitor = None
-            if args.scene is not None:
+            if config.scene is not None and state_port is not None:
                 # Started first: it keeps trying until the client's state port opens, and the
                 # server streams only once the client is connected.
                 monitor = monitored.enter_context(ManagedProcess(
                     "c5g-collision",
-                    _monitor_command(args, out, args.state_port),
+                    _monitor_command(config, out, state_port),
                     stdout_path=out / MONITOR_STDOUT,
                     stderr_path=out / MONITOR_STDERR,
                 ))  # fmt: skip
             with ManagedProcess(
-                CLIENT_OF_ROBOT[args.robot],
-                _client_command(args, out, port),
+                CLIENT_OF_ROBOT[config.robot],
+                _client_command(config, out, port, state_port),
                 stdout_path=out / CLIENT_STDOUT,
                 stderr_path=out / CLIENT_STDERR,
             ) as client:
                 before = cpu_times()
                 try:
-                    client_code = _wait_with_progress(client, server, args.duration, progress)
+                    client_code = _wait_with_progress(client, server, config.duration_s, progress)
                 except KeyboardInterrupt as exc:
                     interrupted = exc
                     code = client.stop(signal.SIGINT, CLIENT_STOP_TIMEOUT_S)
@@ -201,5 +194,5 @@ def run_pair(args: argparse.Namespace, out: Path, progress: bool) -> PairRun:
             raise client.failure("failed")
         if server_code != 0:
             raise server.failure("failed")
-    codes = {"teleop-server": server_code, CLIENT_OF_ROBOT[args.robot]: client_code}
+    codes = {"teleop-server": server_code, CLIENT_OF_ROBOT[config.robot]: client_code}
     return PairRun(codes=codes, steal=steal, interrupted=interrupted)

@@ -3,7 +3,6 @@ log, join them, and lay the result out as ``summary.json`` and a printed table."
 
 from __future__ import annotations
 
-import argparse
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -23,6 +22,7 @@ from measurement.analysis.latency import (
     tick_start_ns,
 )
 from measurement.analysis.tracking import LAG_START_S, MAX_LAG_S, operator_lag, tracking_error
+from measurement.demo.config import DemoConfig
 from measurement.demo.operator_reference import OperatorRows, newest_rows, operator_at_ticks
 from measurement.errors import LogError
 
@@ -170,7 +170,7 @@ def arm_figures_of_run(
 
 
 def summary_json(
-    args: argparse.Namespace,
+    args: DemoConfig,
     analysis: Mapping[str, Any],
     exit_codes: Mapping[str, int],
     *,
@@ -186,8 +186,8 @@ def summary_json(
     return {
         "source": args.source,
         "mode": args.mode,
-        "mirror": bool(getattr(args, "mirror", False)),
-        "requested_duration_s": args.duration,
+        "mirror": args.mirror,
+        "requested_duration_s": args.duration_s,
         "exit_codes": dict(exit_codes),
         "client": {key: report.get(key) for key in CLIENT_KEYS},
         "packet_accounting": {
