@@ -1,6 +1,10 @@
 """``c5g-jitter``: the deadline jitter of the ways to run a periodic loop, one after the other on
 this machine, for the same period and duration, and against cyclictest.
 
+    c5g-jitter [--config FILE.toml] [flags that override it] [--print-config]
+
+The flags are `JitterConfig`'s fields (`measurement.jitter.config`).
+
 Rows (the names are a contract other tools read):
 
 - ``cyclictest``: ``cyclictest -p PRIO -i PERIOD -m -l N -q -h ... -a CPU`` (Debian ``rt-tests``);
@@ -41,6 +45,7 @@ from lpc.stats import percentiles_us
 from measurement.analysis.percentiles import cyclictest_command, run_cyclictest
 from measurement.analysis.steal import cpu_times, steal_and_total
 from measurement.jitter.client import client_row
+from measurement.jitter.config import JitterConfig
 from measurement.jitter.load import maybe_load
 from measurement.jitter.rows import (
     NS_PER_MS,
@@ -53,11 +58,10 @@ from measurement.jitter.rows import (
     project_loop_row,
     unavailable,
 )
-from teleop_cli.errors import UsageError
+from teleop_cli.errors import EXIT_USAGE, UsageError
+from teleop_cli.model_cli import ModelCommandLine
 from teleop_cli.output import write_stdout
-from teleop_cli.parser import ArgumentParser, parse_arguments
 from teleop_cli.signals import interrupt_on_signals, interrupted_status, signal_name
-from teleop_cli.values import number
 
 __all__ = ["ROW_NAMES", "JitterRow", "main", "merge_rows", "rows_to_json"]
 
@@ -65,10 +69,6 @@ DESCRIPTION = (
     "Measure the deadline jitter of the ways to run a periodic loop on this machine, one after "
     "the other for the same period and duration, against cyclictest."
 )
-
-DEFAULT_PERIOD_MS = 2.0
-DEFAULT_DURATION_S = 10.0
-DEFAULT_PRIORITY = 80  # as cyclictest -p 80 and the client's default
 
 
 def rows_to_json(rows: Sequence[JitterRow], *, period_s: float, duration_s: float,
@@ -135,7 +135,7 @@ def plot_rows(rows: Sequence[JitterRow], path: Path, *, period_ms: float, load: 
     plt.close(fig)
 
 
-def cyclictest_row(args: argparse.Namespace, period_ns: int, ticks: int, cpu: int) -> JitterRow:
+def cyclictest_row(args: JitterConfig, period_ns: int, ticks: int, cpu: int) -> JitterRow:
     command = cyclictest_command(
         interval_us=max(1, period_ns // 1000),
         loops=ticks,
@@ -153,40 +153,38 @@ def cyclictest_row(args: argparse.Namespace, period_ns: int, ticks: int, cpu: in
                      policy=policy)  # fmt: skip
 
 
+PROG = "c5g-jitter"
+COMMAND_LINE = ModelCommandLine(
+    JitterConfig,
+    prog=PROG,
+    description=DESCRIPTION + " Every flag is a key of the --config file.",
+)
+
+
 def build_parser() -> argparse.ArgumentParser:
-    p = ArgumentParser(prog="c5g-jitter", description=DESCRIPTION)
-    p.add_argument("--period-ms", type=number(gt=0), default=DEFAULT_PERIOD_MS,
-                   help=f"loop period (default {DEFAULT_PERIOD_MS:g})")  # fmt: skip
-    p.add_argument("--duration", type=number(gt=0), default=DEFAULT_DURATION_S, metavar="S",
-                   help=f"seconds per row (default {DEFAULT_DURATION_S:g})")  # fmt: skip
-    p.add_argument("--json", type=Path, metavar="FILE", help="write the rows as JSON")
-    p.add_argument("--plot", type=Path, metavar="FILE.png", help="histograms overlaid")
-    p.add_argument("--load", action="store_true", help="CPU hog on the other core + UDP flood")
-    p.add_argument("--realtime", action=argparse.BooleanOptionalAction, default=True,
-                   help="SCHED_FIFO, mlockall, affinity, cpu_dma_latency (default on)")  # fmt: skip
-    p.add_argument("--priority", type=number(integer=True, ge=1, le=99), default=DEFAULT_PRIORITY,
-                   help="SCHED_FIFO priority")  # fmt: skip
-    p.add_argument("--cpu", type=number(integer=True, ge=0), default=None,
-                   help="pin to this CPU (default: the last)")  # fmt: skip
-    p.add_argument("--rounds", type=number(integer=True, ge=1), default=1, metavar="N",
-                   help="split each row into N parts run in turn (default 1: one after the "
-                        "other); on a shared VM, whose load changes over seconds, N > 1 "
-                        "lets every row see the same machine")  # fmt: skip
-    p.add_argument("--cyclictest", default="cyclictest", help="the cyclictest executable")
-    return p
-
-
-def _check_arguments(args: argparse.Namespace) -> None:
-    if args.cpu is not None and args.cpu not in os.sched_getaffinity(0):
-        raise UsageError(f"--cpu: {args.cpu} is not one of this process's CPUs")
+    """The command's argument parser (its flags are `JitterConfig`'s fields)."""
+    return COMMAND_LINE.build_parser()
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    args = parse_arguments("c5g-jitter", build_parser(), argv, _check_arguments)
-    if isinstance(args, int):
-        return args
+    """Run `c5g-jitter`; returns the exit code."""
+    try:
+        parsed = COMMAND_LINE.parse(argv)
+    except UsageError as exc:
+        print(f"{PROG}: error: {exc} (see --help)", file=sys.stderr)
+        return EXIT_USAGE
+    except SystemExit as exc:  # --help prints and "exits": return instead
+        return exc.code if isinstance(exc.code, int) else 0
+    if parsed.print_config:
+        write_stdout(COMMAND_LINE.as_toml(parsed.config))
+        return 0
+    return _run(parsed.config)
+
+
+def _run(args: JitterConfig) -> int:
+    """One comparison with `args`; returns the exit code."""
     period_ns = round(args.period_ms * NS_PER_MS)
-    ticks = max(1, round(args.duration * 1e9 / period_ns))
+    ticks = max(1, round(args.duration_s * 1e9 / period_ns))
     cpu = args.cpu if args.cpu is not None else max(os.sched_getaffinity(0))
     settings = RealtimeSettings(realtime=args.realtime, priority=args.priority, cpu=cpu)
 
@@ -236,13 +234,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         lines.append("# real-time set-up, not obtained: " + "; ".join(scheduling.notes))
     lines.append(format_table(rows))
     write_stdout("\n".join(lines) + "\n")
-    if args.json is not None:
+    if args.json_path is not None:
         document = rows_to_json(rows, period_s=period_ns / 1e9, duration_s=duration_s,
                                 load=args.load, scheduling=scheduling)  # fmt: skip
         document["steal_fraction"] = steal
-        args.json.write_text(json.dumps(document, indent=2) + "\n")
-    if args.plot is not None:
-        plot_rows(rows, args.plot, period_ms=args.period_ms, load=args.load)
+        args.json_path.write_text(json.dumps(document, indent=2) + "\n")
+    if args.plot_path is not None:
+        plot_rows(rows, args.plot_path, period_ms=args.period_ms, load=args.load)
     if interrupted is not None:
         print(f"c5g-jitter: stopped by {signal_name(interrupted)} after {done_rounds} of "
               f"{rounds} rounds: the table is of those", file=sys.stderr)  # fmt: skip

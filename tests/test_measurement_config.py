@@ -1,0 +1,108 @@
+"""`teleop-demo` and `c5g-jitter` configured by one pydantic model each: ``--print-config`` reads
+back through ``--config``, a flag overrides the file, and a bad key or value is one line naming
+it, exit 2, before anything runs; the demo's robots are the kits'."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import pytest
+
+import kits
+from measurement.demo import cli as demo
+from measurement.demo.robots import DEMO_ROBOTS
+from measurement.jitter import cli as jitter
+from teleop_cli.errors import EXIT_USAGE
+
+Main = Callable[[Sequence[str] | None], int]
+COMMANDS: dict[str, tuple[Main, list[str]]] = {
+    # each command's main, and flags that change a few fields from their defaults
+    "teleop-demo": (demo.main, ["--robot", "nao", "--duration", "3", "--no-video", "--mirror"]),
+    "c5g-jitter": (jitter.main, ["--period-ms", "4", "--duration", "3", "--no-realtime"]),
+}
+
+
+def _printed(main: Main, argv: list[str], capsys: pytest.CaptureFixture[str]) -> str:
+    assert main([*argv, "--print-config"]) == 0
+    return capsys.readouterr().out
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_print_config_reads_back_through_config(
+    command: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    main, flags = COMMANDS[command]
+    printed = _printed(main, flags, capsys)
+    assert "duration_s = 3.0" in printed
+    path = tmp_path / "run.toml"
+    path.write_text(printed, encoding="utf-8")
+    assert _printed(main, ["--config", str(path)], capsys) == printed
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_a_flag_overrides_the_file(
+    command: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    main, _ = COMMANDS[command]
+    path = tmp_path / "run.toml"
+    path.write_text("duration_s = 3.0\n", encoding="utf-8")
+    assert "duration_s = 3.0" in _printed(main, ["--config", str(path)], capsys)
+    printed = _printed(main, ["--config", str(path), "--duration", "5"], capsys)
+    assert "duration_s = 5.0" in printed and "duration_s = 3.0" not in printed
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_a_bad_key_in_the_file_is_one_line_with_the_closest_key(
+    command: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    main, _ = COMMANDS[command]
+    path = tmp_path / "run.toml"
+    path.write_text("duraton_s = 3.0\n", encoding="utf-8")
+    assert main(["--config", str(path)]) == EXIT_USAGE
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert f"{path}: duraton_s: not a configuration key (did you mean duration_s?)" in err
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_a_bad_value_is_one_line_naming_its_key_or_flag(
+    command: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    main, _ = COMMANDS[command]
+    path = tmp_path / "run.toml"
+    path.write_text("duration_s = -1.0\n", encoding="utf-8")
+    assert main(["--config", str(path)]) == EXIT_USAGE
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert f"{path}: duration_s: must be a finite number > 0, got -1" in err
+    assert main(["--duration", "0"]) == EXIT_USAGE
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--duration: must be a finite number > 0, got 0" in err
+
+
+def test_a_file_s_robot_is_checked_as_the_flag_s(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """What does not apply to the robot is refused whether the file or a flag says it."""
+    path = tmp_path / "run.toml"
+    path.write_text('robot = "nao"\nmode = "ik"\n', encoding="utf-8")
+    assert demo.main(["--config", str(path)]) == EXIT_USAGE
+    assert "--mode does not apply" in capsys.readouterr().err
+    assert demo.main(["--config", str(path), "--mode", "joints", "--print-config"]) == 0
+
+
+def test_the_demo_has_an_entry_for_every_kit() -> None:
+    assert set(DEMO_ROBOTS) == set(kits.ROBOTS)
+    assert demo.DemoConfig().robot == kits.DEFAULT_ROBOT
+
+
+def test_a_scene_applies_to_a_robot_whose_entry_says_so(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    scene = tmp_path / "scene.json"
+    scene.write_text("{}", encoding="utf-8")
+    for name, robot in DEMO_ROBOTS.items():
+        status = demo.main(["--robot", name, "--scene", str(scene), "--print-config"])
+        assert status == (0 if robot.scene else EXIT_USAGE)
+        assert ("--scene watches" in capsys.readouterr().err) is not robot.scene
