@@ -190,7 +190,7 @@ def _stepping_video(path: Path, seconds: float) -> Path:
 def glass_to_robot(live_s: float) -> None:
     print("## Glass to robot: a video of a person stepping towards the camera, 30 frames/s\n")
     from measurement.analysis.latency import read_send_log
-    from measurement.demo.pair import FRAME_LOG, SEND_LOG
+    from measurement.run_folder import FRAME_LOG, SEND_LOG
     from teleop_server.send_log import read_frame_log
 
     with tempfile.TemporaryDirectory() as folder:

@@ -13,6 +13,7 @@ The map, a folder a part::
     ├── plots/      the PNG figures (matplotlib): motion, interpolators, timing
     ├── run_folder.py   the file names of a demo run's folder
     ├── processes.py    child processes: start, wait for a port, stop
+    ├── command_line.py a command's configuration model parsed (--config, --print-config)
     └── errors.py       the error root, `MeasurementError`
 
 The layers: `demo`, `jitter` and `study` import `analysis`, `plots` and the three modules at the

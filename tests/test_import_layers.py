@@ -11,7 +11,7 @@ import ast
 import graphlib
 import itertools
 import tomllib
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
@@ -97,6 +97,17 @@ def _witness(source: str, target: str) -> str:
     return "?"  # pragma: no cover - only called for an edge that exists
 
 
+def _offenders(importer: Callable[[str], bool], imported: Callable[[str], bool]) -> list[str]:
+    """ "a imports b" for every import of a module `importer` accepts of one `imported` accepts."""
+    return sorted(
+        f"{module} imports {name}"
+        for module, imports in GRAPH.items()
+        if importer(module)
+        for name in imports
+        if imported(name)
+    )
+
+
 def test_the_project_s_packages_are_found() -> None:
     assert {"protocol", "teleop_server", "c5g_client", "visual", "measurement"} <= set(PACKAGES)
     assert len(MODULES) > 100
@@ -126,14 +137,7 @@ def test_no_import_cycle_between_the_modules_of_a_package(package: str) -> None:
 @pytest.mark.parametrize("client", ["c5g_client", "nao_client", "lpc"])
 def test_no_client_imports_the_server(client: str) -> None:
     """A client knows the wire (`protocol`), never the server's code."""
-    offenders = sorted(
-        f"{module} imports {name}"
-        for module, imports in GRAPH.items()
-        if _top(module) == client
-        for name in imports
-        if _top(name) == "teleop_server"
-    )
-    assert offenders == []
+    assert _offenders(lambda m: _top(m) == client, lambda n: _top(n) == "teleop_server") == []
 
 
 def test_a_cycle_is_found_where_there_is_one() -> None:
@@ -147,60 +151,38 @@ MEASUREMENT_COMMANDS = ("demo", "jitter", "study")
 `c5g-compare-interpolators`)."""
 MEASUREMENT_SHARED = ("analysis", "plots")
 """The subpackages below the commands: what more than one of them uses."""
+MEASUREMENT_TOP = "top"
+"""`measurement`'s own modules (errors, run folder, processes): the bottom layer."""
+MEASUREMENT_BELOW = {
+    **{shared: set(MEASUREMENT_COMMANDS) for shared in MEASUREMENT_SHARED},
+    **{command: set(MEASUREMENT_COMMANDS) - {command} for command in MEASUREMENT_COMMANDS},
+    MEASUREMENT_TOP: {*MEASUREMENT_COMMANDS, *MEASUREMENT_SHARED},
+}
+"""What each part of `measurement` must not import: the shared layer no command (a command's code
+that two of them need moves down, not sideways), a command no other command, the top modules no
+part."""
 
 
 def _measurement_part(module: str) -> str | None:
-    """`demo` of `measurement.demo.cli` (a folder of `measurement`); None for a module at
-    measurement's top (`measurement.errors`) and for the other packages'."""
+    """`demo` of `measurement.demo.cli` (a folder of `measurement`), `MEASUREMENT_TOP` of a module
+    at measurement's top (`measurement.errors`), None for the other packages' modules."""
     parts = module.split(".")
-    if (
-        parts[0] != "measurement"
-        or len(parts) < 2
-        or not (ROOT / "measurement" / parts[1]).is_dir()
-    ):
+    if parts[0] != "measurement":
         return None
+    if len(parts) < 2 or not (ROOT / "measurement" / parts[1]).is_dir():
+        return MEASUREMENT_TOP
     return parts[1]
 
 
 def test_measurement_s_parts_are_found() -> None:
     parts = {_measurement_part(module) for module in MODULES} - {None}
-    assert parts == {*MEASUREMENT_COMMANDS, *MEASUREMENT_SHARED}
+    assert parts == set(MEASUREMENT_BELOW)
 
 
-@pytest.mark.parametrize("shared", MEASUREMENT_SHARED)
-def test_measurement_s_shared_layer_imports_no_command(shared: str) -> None:
-    """`measurement.analysis` and `measurement.plots` sit below the three commands: they never
-    import one (a command's code that two of them need moves down, not sideways)."""
-    offenders = sorted(
-        f"{module} imports {name}"
-        for module, imports in GRAPH.items()
-        if _measurement_part(module) == shared
-        for name in imports
-        if _measurement_part(name) in MEASUREMENT_COMMANDS
+@pytest.mark.parametrize("part", sorted(MEASUREMENT_BELOW))
+def test_a_part_of_measurement_imports_none_above_or_beside_it(part: str) -> None:
+    below = MEASUREMENT_BELOW[part]
+    assert (
+        _offenders(lambda m: _measurement_part(m) == part, lambda n: _measurement_part(n) in below)
+        == []
     )
-    assert offenders == []
-
-
-@pytest.mark.parametrize("command", MEASUREMENT_COMMANDS)
-def test_measurement_s_commands_import_no_other_command(command: str) -> None:
-    """Each command's folder is its own: what two commands share is in `analysis` or `plots`."""
-    offenders = sorted(
-        f"{module} imports {name}"
-        for module, imports in GRAPH.items()
-        if _measurement_part(module) == command
-        for name in imports
-        if _measurement_part(name) in MEASUREMENT_COMMANDS and _measurement_part(name) != command
-    )
-    assert offenders == []
-
-
-def test_measurement_s_top_modules_import_no_part() -> None:
-    """`measurement`'s own modules (errors, run folder, processes) are the bottom layer."""
-    offenders = sorted(
-        f"{module} imports {name}"
-        for module, imports in GRAPH.items()
-        if module.startswith("measurement") and _measurement_part(module) is None
-        for name in imports
-        if _measurement_part(name) is not None
-    )
-    assert offenders == []

@@ -52,16 +52,21 @@ def test_a_flag_overrides_the_file(
     assert "duration_s = 5.0" in printed and "duration_s = 3.0" not in printed
 
 
+def _refused(main: Main, argv: list[str], capsys: pytest.CaptureFixture[str]) -> str:
+    """The one line on stderr of a command line refused as a usage error."""
+    assert main(argv) == EXIT_USAGE
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    return err
+
+
 @pytest.mark.parametrize("command", COMMANDS)
 def test_a_bad_key_in_the_file_is_one_line_with_the_closest_key(
     command: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    main, _ = COMMANDS[command]
     path = tmp_path / "run.toml"
     path.write_text("duraton_s = 3.0\n", encoding="utf-8")
-    assert main(["--config", str(path)]) == EXIT_USAGE
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1
+    err = _refused(COMMANDS[command][0], ["--config", str(path)], capsys)
     assert f"{path}: duraton_s: not a configuration key (did you mean duration_s?)" in err
 
 
@@ -69,16 +74,13 @@ def test_a_bad_key_in_the_file_is_one_line_with_the_closest_key(
 def test_a_bad_value_is_one_line_naming_its_key_or_flag(
     command: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    main, _ = COMMANDS[command]
+    main = COMMANDS[command][0]
     path = tmp_path / "run.toml"
     path.write_text("duration_s = -1.0\n", encoding="utf-8")
-    assert main(["--config", str(path)]) == EXIT_USAGE
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1
+    err = _refused(main, ["--config", str(path)], capsys)
     assert f"{path}: duration_s: must be a finite number > 0, got -1" in err
-    assert main(["--duration", "0"]) == EXIT_USAGE
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "--duration: must be a finite number > 0, got 0" in err
+    err = _refused(main, ["--duration", "0"], capsys)
+    assert "--duration: must be a finite number > 0, got 0" in err
 
 
 def test_a_file_s_robot_is_checked_as_the_flag_s(

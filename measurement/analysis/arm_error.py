@@ -108,6 +108,27 @@ def angle_deg(a: npt.ArrayLike, b: npt.ArrayLike) -> FloatArray:
     return angle
 
 
+FOREARM, FLANGE = 0, 1
+"""The robot's axes in `arm_axes`'s pair."""
+
+
+def _against_axis(
+    values: npt.ArrayLike,
+    operator: npt.ArrayLike,
+    name: str,
+    axis: int,
+    *,
+    mirror: bool,
+    profile: RobotProfile | None,
+) -> FloatArray:
+    """The angle per row between one of the robot's axes (`FOREARM`, `FLANGE`) and the
+    operator's vector `name` of the same row (degrees; NaN where the row has none)."""
+    q = _rows(values)
+    vectors = _vectors(operator, q.shape[0], name)
+    robot_axis = arm_axes(q, profile)[axis]
+    return angle_deg(robot_axis, vectors * MIRROR if mirror else vectors)
+
+
 def reach_error_deg(
     values: npt.ArrayLike,
     reach: npt.ArrayLike,
@@ -116,10 +137,7 @@ def reach_error_deg(
     profile: RobotProfile | None = None,
 ) -> FloatArray:
     """The reach error per row (degrees; NaN where the row has no reach)."""
-    q = _rows(values)
-    v = _vectors(reach, q.shape[0], "reach")
-    forearm, _ = arm_axes(q, profile)
-    return angle_deg(forearm, v * MIRROR if mirror else v)
+    return _against_axis(values, reach, "reach", FOREARM, mirror=mirror, profile=profile)
 
 
 def hand_error_deg(
@@ -130,10 +148,7 @@ def hand_error_deg(
     profile: RobotProfile | None = None,
 ) -> FloatArray:
     """The hand error per row (degrees; NaN where the row has no hand)."""
-    q = _rows(values)
-    h = _vectors(hand, q.shape[0], "hand")
-    _, flange = arm_axes(q, profile)
-    return angle_deg(flange, h * MIRROR if mirror else h)
+    return _against_axis(values, hand, "hand", FLANGE, mirror=mirror, profile=profile)
 
 
 def wrist_bend_deg(
@@ -145,10 +160,7 @@ def wrist_bend_deg(
 ) -> FloatArray:
     """The angle between the operator's hand and the robot's forearm axis per row (degrees; NaN
     where the row has no hand): the bend the wrist must make, singular near 0."""
-    q = _rows(values)
-    h = _vectors(hand, q.shape[0], "hand")
-    forearm, _ = arm_axes(q, profile)
-    return angle_deg(forearm, h * MIRROR if mirror else h)
+    return _against_axis(values, hand, "hand", FOREARM, mirror=mirror, profile=profile)
 
 
 def wrist_jumps(

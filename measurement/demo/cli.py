@@ -59,6 +59,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from measurement.command_line import parsed_config
 from measurement.demo.camera_run import is_media_source
 from measurement.demo.config import VIDEO as VIDEO
 from measurement.demo.config import VIDEO_S, DemoConfig, source_spec
@@ -89,7 +90,6 @@ from measurement.run_folder import (
     SUMMARY,
     TRAJECTORY,
 )
-from teleop_cli.errors import EXIT_USAGE, UsageError
 from teleop_cli.model_cli import ModelCommandLine
 from teleop_cli.output import write_stdout
 from teleop_cli.signals import interrupt_on_signals, interrupted_status, signal_name
@@ -237,17 +237,10 @@ def _operator_of(args: DemoConfig, spec: str, count: int) -> dict[str, Any]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run `teleop-demo`; returns the exit code."""
-    try:
-        parsed = COMMAND_LINE.parse(argv)
-    except UsageError as exc:
-        print(f"{PROG}: error: {exc} (see --help)", file=sys.stderr)
-        return EXIT_USAGE
-    except SystemExit as exc:  # --help prints and "exits": return instead
-        return exc.code if isinstance(exc.code, int) else EXIT_OK
-    if parsed.print_config:
-        write_stdout(COMMAND_LINE.as_toml(parsed.config))
-        return EXIT_OK
-    return _run(parsed.config)
+    config = parsed_config(COMMAND_LINE, argv)
+    if isinstance(config, int):
+        return config
+    return _run(config)
 
 
 def _run(args: DemoConfig) -> int:

@@ -28,7 +28,7 @@ from comau_description.kinematics.fk import flange_position_m
 from comau_description.kinematics.geometry import OpwGeometry, opw_constants
 from measurement.analysis.latency import SendRecords
 from measurement.analysis.tracking import operator_lag
-from measurement.demo.operator_reference import newest_rows
+from measurement.demo.operator_reference import newest_rows, unfiltered_values
 from measurement.errors import LogError
 
 FloatArray = npt.NDArray[np.float64]
@@ -42,33 +42,16 @@ def operator_targets_mm(
     spec: str, count: int, *, noise_mm: float, ik_offset_mm: tuple[float, float, float]
 ) -> FloatArray:
     """The unfiltered ik targets' x, y, z (mm) of the first `count` valid frames, looped."""
-    from teleop_server.assembly import comau_pipeline, open_frames, synthetic_noise_mm
+    from teleop_server.assembly import synthetic_noise_mm
     from teleop_server.config import ServerConfig
-    from teleop_server.errors import TeleopServerError
-    from teleop_server.filter import FilterSettings
 
-    rows: list[tuple[float, ...]] = []
     config = ServerConfig(
         source=spec,
         mode="ik",
         ik_offset_mm=ik_offset_mm,
         noise_mm=synthetic_noise_mm(spec, noise_mm),
     )
-    try:
-        source = open_frames(config)
-        pipeline = comau_pipeline(config, filter=FilterSettings(kind="none"))
-        while len(rows) < count:
-            before = len(rows)
-            for frame in source.frames():
-                result = pipeline.process(frame)
-                if result is not None:
-                    rows.append(result[1][:3])
-                    if len(rows) == count:
-                        break
-            if len(rows) == before:
-                raise LogError(f"{spec}: no valid frames")
-    except TeleopServerError as exc:
-        raise LogError(f"cannot read the source {spec}: {exc}") from exc
+    rows = [values[:3] for _, values in unfiltered_values(config, count)]
     return np.asarray(rows, dtype=np.float64).reshape(-1, 3)
 
 

@@ -14,8 +14,9 @@ joints.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -23,6 +24,10 @@ import numpy.typing as npt
 from c5g_client.limits import JointLimits
 from measurement.analysis.latency import SendRecords
 from measurement.errors import LogError
+
+if TYPE_CHECKING:
+    from teleop_server.config import ServerConfig
+    from teleop_server.skeleton import SkeletonFrame
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
@@ -46,6 +51,35 @@ class OperatorRows:
     hand: FloatArray
 
 
+def unfiltered_values(
+    config: ServerConfig, count: int
+) -> Iterator[tuple[SkeletonFrame, tuple[float, ...]]]:
+    """The first `count` valid frames of `config`'s source (looped: a recording starts again)
+    and the values of each through the server's pipeline without a filter; `LogError` when the
+    source cannot be read or has no valid frame."""
+    from teleop_server.assembly import comau_pipeline, open_frames
+    from teleop_server.errors import TeleopServerError
+    from teleop_server.filter import FilterSettings
+
+    given = 0
+    try:
+        source = open_frames(config)
+        pipeline = comau_pipeline(config, filter=FilterSettings(kind="none"))
+        while given < count:
+            before = given
+            for frame in source.frames():
+                result = pipeline.process(frame)
+                if result is not None:
+                    yield frame, result[1]
+                    given += 1
+                    if given == count:
+                        return
+            if given == before:
+                raise LogError(f"{config.source}: no valid frames")
+    except TeleopServerError as exc:
+        raise LogError(f"cannot read the source {config.source}: {exc}") from exc
+
+
 def operator_arm(
     spec: str,
     count: int,
@@ -57,10 +91,8 @@ def operator_arm(
 ) -> OperatorRows:
     """The unfiltered joints, reach and hand of the first `count` valid frames of the source,
     looped (the joints with the run's `arm`, `wrist` and `mirror`)."""
-    from teleop_server.assembly import comau_pipeline, open_frames, synthetic_noise_mm
+    from teleop_server.assembly import synthetic_noise_mm
     from teleop_server.config import ServerConfig
-    from teleop_server.errors import TeleopServerError
-    from teleop_server.filter import FilterSettings
     from teleop_server.retarget import OperatorArm
     from teleop_server.wrist import WristSettings
 
@@ -77,23 +109,10 @@ def operator_arm(
         noise_mm=synthetic_noise_mm(spec, noise_mm),
     )
     operator = OperatorArm(arm, config.hand_length_m)
-    try:
-        source = open_frames(config)
-        pipeline = comau_pipeline(config, filter=FilterSettings(kind="none"))
-        while len(rows) < count:
-            before = len(rows)
-            for frame in source.frames():
-                result = pipeline.process(frame)
-                if result is not None:
-                    rows.append(result[1])
-                    reaches.append(operator.reach(frame) or nan)
-                    hands.append(operator.hand(frame) or nan)
-                    if len(rows) == count:
-                        break
-            if len(rows) == before:
-                raise LogError(f"{spec}: no valid frames")
-    except TeleopServerError as exc:
-        raise LogError(f"cannot read the source {spec}: {exc}") from exc
+    for frame, values in unfiltered_values(config, count):
+        rows.append(values)
+        reaches.append(operator.reach(frame) or nan)
+        hands.append(operator.hand(frame) or nan)
     return OperatorRows(
         joints=np.asarray(rows, dtype=np.float64).reshape(-1, 6),
         reach=np.asarray(reaches, dtype=np.float64).reshape(-1, 3),

@@ -44,6 +44,7 @@ from lpc.realtime import RealtimeSettings, SchedulingReport
 from lpc.stats import percentiles_us
 from measurement.analysis.percentiles import cyclictest_command, run_cyclictest
 from measurement.analysis.steal import cpu_times, steal_and_total
+from measurement.command_line import parsed_config
 from measurement.jitter.client import client_row
 from measurement.jitter.config import JitterConfig
 from measurement.jitter.load import maybe_load
@@ -58,7 +59,6 @@ from measurement.jitter.rows import (
     project_loop_row,
     unavailable,
 )
-from teleop_cli.errors import EXIT_USAGE, UsageError
 from teleop_cli.model_cli import ModelCommandLine
 from teleop_cli.output import write_stdout
 from teleop_cli.signals import interrupt_on_signals, interrupted_status, signal_name
@@ -168,17 +168,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run `c5g-jitter`; returns the exit code."""
-    try:
-        parsed = COMMAND_LINE.parse(argv)
-    except UsageError as exc:
-        print(f"{PROG}: error: {exc} (see --help)", file=sys.stderr)
-        return EXIT_USAGE
-    except SystemExit as exc:  # --help prints and "exits": return instead
-        return exc.code if isinstance(exc.code, int) else 0
-    if parsed.print_config:
-        write_stdout(COMMAND_LINE.as_toml(parsed.config))
-        return 0
-    return _run(parsed.config)
+    config = parsed_config(COMMAND_LINE, argv)
+    if isinstance(config, int):
+        return config
+    return _run(config)
 
 
 def _run(args: JitterConfig) -> int:
