@@ -14,7 +14,7 @@ import argparse
 from pathlib import Path
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from kits import DEFAULT_ROBOT, RobotName
 from measurement.demo.camera_run import is_camera, is_media_source
@@ -95,24 +95,19 @@ class DemoConfig(BaseModel):
         default=None, description="progress bar on stderr (default: when stderr is a terminal)"
     )
 
-    @field_validator("source")
-    @classmethod
-    def _source_exists(cls, source: str) -> str:
+    @model_validator(mode="after")
+    def _files_exist(self) -> DemoConfig:
         from teleop_server.sources import SYNTHETIC_SPEC
 
+        source = self.source
         if is_media_source(source):
             if not is_camera(source) and not Path(source).exists():
-                raise ValueError(f"{source}: no such file or folder")
+                raise ValueError(f"--source {source}: no such file or folder")
         elif source != SYNTHETIC_SPEC and not Path(source_spec(source)).is_file():
-            raise ValueError(f"{source}: no such file")
-        return source
-
-    @field_validator("scene")
-    @classmethod
-    def _scene_exists(cls, scene: Path | None) -> Path | None:
-        if scene is not None and not scene.is_file():
-            raise ValueError(f"{scene}: no such file")
-        return scene
+            raise ValueError(f"--source {source}: no such file")
+        if self.scene is not None and not self.scene.is_file():
+            raise ValueError(f"--scene {self.scene}: no such file")
+        return self
 
     @model_validator(mode="after")
     def _applies_to_the_robot(self) -> DemoConfig:
