@@ -113,7 +113,7 @@ class DemoConfig(BaseModel):
     def _applies_to_the_robot(self) -> DemoConfig:
         robot = DEMO_ROBOTS[self.robot]
         if self.mode not in robot.modes:
-            raise ValueError(f"--robot {self.robot} streams arm angles: --mode does not apply")
+            raise ValueError(f"--robot {self.robot} streams {robot.streams}: --mode does not apply")
         if self.scene is not None and not robot.scene:
             raise ValueError(
                 f"--scene watches the Comau: it does not apply to --robot {self.robot}"

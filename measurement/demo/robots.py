@@ -42,6 +42,8 @@ class DemoRobot:
     """The console script of the robot's client."""
     modes: tuple[str, ...]
     """The packet modes (``--mode``) its stream has."""
+    streams: str
+    """What its packets carry, in words (for the message that refuses another mode)."""
     wrist: bool
     """``--wrist`` (the server's wrist, in joints mode) applies."""
     scene: bool
@@ -94,6 +96,7 @@ DEMO_ROBOTS: dict[RobotName, DemoRobot] = {
     "comau": DemoRobot(
         client="c5g-client",
         modes=("joints", "ik"),
+        streams="joint values or flange poses",
         wrist=True,
         scene=True,
         interpolator=True,
@@ -103,6 +106,7 @@ DEMO_ROBOTS: dict[RobotName, DemoRobot] = {
     "nao": DemoRobot(
         client="nao-client",
         modes=("joints",),
+        streams="arm angles",
         wrist=False,
         scene=False,
         interpolator=False,
