@@ -1,14 +1,14 @@
 """A measurement command's line: its configuration model's flags and file, parsed once.
 
-`parsed_config` is what a command's `main` does first, the way `teleop-server` does it: the
-validated configuration, or the status to return at once (the one-line usage error on stderr,
-``--help`` or ``--print-config`` printed).
+`command_main` is a command's `main`, the way `teleop-server` does it: the validated
+configuration run, or the status to return at once (`parsed_config`: the one-line usage error on
+stderr, ``--help`` or ``--print-config`` printed).
 """
 
 from __future__ import annotations
 
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import TypeVar
 
 from pydantic import BaseModel
@@ -38,3 +38,15 @@ def parsed_config(
         write_stdout(command_line.as_toml(parsed.config))
         return EXIT_OK
     return parsed.config
+
+
+def command_main(
+    command_line: ModelCommandLine[ConfigT],
+    run: Callable[[ConfigT], int],
+    argv: Sequence[str] | None,
+) -> int:
+    """`run`'s status with the configuration of `argv`, or `parsed_config`'s status."""
+    config = parsed_config(command_line, argv)
+    if isinstance(config, int):
+        return config
+    return run(config)

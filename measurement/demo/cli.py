@@ -59,7 +59,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from measurement.command_line import parsed_config
+from measurement.command_line import command_main
 from measurement.demo.camera_run import is_media_source
 from measurement.demo.config import VIDEO as VIDEO
 from measurement.demo.config import VIDEO_S, DemoConfig, source_spec
@@ -237,10 +237,7 @@ def _operator_of(args: DemoConfig, spec: str, count: int) -> dict[str, Any]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run `teleop-demo`; returns the exit code."""
-    config = parsed_config(COMMAND_LINE, argv)
-    if isinstance(config, int):
-        return config
-    return _run(config)
+    return command_main(COMMAND_LINE, _run, argv)
 
 
 def _run(args: DemoConfig) -> int:

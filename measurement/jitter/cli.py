@@ -44,7 +44,7 @@ from lpc.realtime import RealtimeSettings, SchedulingReport
 from lpc.stats import percentiles_us
 from measurement.analysis.percentiles import cyclictest_command, run_cyclictest
 from measurement.analysis.steal import cpu_times, steal_and_total
-from measurement.command_line import parsed_config
+from measurement.command_line import command_main
 from measurement.jitter.client import client_row
 from measurement.jitter.config import JitterConfig
 from measurement.jitter.load import maybe_load
@@ -168,10 +168,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run `c5g-jitter`; returns the exit code."""
-    config = parsed_config(COMMAND_LINE, argv)
-    if isinstance(config, int):
-        return config
-    return _run(config)
+    return command_main(COMMAND_LINE, _run, argv)
 
 
 def _run(args: JitterConfig) -> int:
