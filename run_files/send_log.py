@@ -3,7 +3,7 @@
 One line ``seq frame_ns sent_ns`` per packet: the packet's sequence number, the monotonic time in
 nanoseconds when its skeleton frame entered the pipeline, and the monotonic time when its bytes
 had been handed to the transport of every connected client that keeps up (a client that is
-behind gets them from its backlog later, or never: see `teleop_server.fanout`).
+behind gets them from its backlog later, or never: see `teleop_server.serving.fanout`).
 ``sent_ns - frame_ns`` is the server's frame-to-socket latency: retargeting, filter, packing and
 fan-out. Joined to the frame log and the client's CSV by ``seq``.
 
