@@ -44,9 +44,9 @@ def synthetic_noise_mm(spec: str, noise_mm: float) -> float:
     """`noise_mm` for the synthetic operator, 0 for any other source: the sensor noise a
     measurement asks for applies to the synthetic operator only, as `--noise-mm` does (the other
     sources' points are what was recorded)."""
-    from teleop_server.sources import SYNTHETIC_SPEC
+    from teleop_server.sources.spec import SYNTHETIC
 
-    return noise_mm if spec == SYNTHETIC_SPEC else 0.0
+    return noise_mm if spec == SYNTHETIC else 0.0
 
 
 PIPELINES: Mapping[str, Callable[[ServerConfig], FramePipeline]] = {
@@ -76,7 +76,7 @@ def open_frames(config: ServerConfig) -> Source:
         camera=config.camera, rate_hz=config.rate_hz, realtime=config.pace == "realtime"
     )
     return open_skeletons(
-        config.source,
+        config.source_spec,
         rate_hz=config.rate_hz,
         duration_s=config.duration_s,
         seed=config.seed,
@@ -89,15 +89,16 @@ def open_frames(config: ServerConfig) -> Source:
 
 def open_source(config: ServerConfig) -> Source | LiveSource:
     """The configuration's source, opened: a ROS 2 topic (its node or session opened here, so
-    an endpoint that does not answer fails at start) or `open_frames`. SourceError when it
-    cannot be."""
-    from teleop_server.sources.ros2.source import Ros2Source, is_ros2_spec
+    an endpoint that does not answer fails at start: `Ros2Error`) or `open_frames`. SourceError
+    when it cannot be."""
+    from teleop_server.sources.ros2.source import Ros2Source
 
-    if not is_ros2_spec(config.source):
+    spec = config.source_spec
+    if spec.kind != "ros2":
         return open_frames(config)
     ros2 = config.ros2
     source = Ros2Source(
-        config.source,
+        spec,
         domain_id=ros2.ros_domain_id,
         transport=ros2.ros,
         discovery_range=None

@@ -118,8 +118,7 @@ def _set_realtime_priority(priority: int) -> None:
 def _run_server(config: ServerConfig) -> int:
     # Imported here so that `--help` and usage errors stay fast and independent of them.
     from teleop_server.assembly import assemble, build_pipeline, open_source
-    from teleop_server.errors import SourceError
-    from teleop_server.sources.ros2.source import is_ros2_spec
+    from teleop_server.errors import Ros2Error
 
     factory, loop_name, note = _loop_factory(config.loop)
     _setup_logging(config.log_level)
@@ -136,10 +135,8 @@ def _run_server(config: ServerConfig) -> int:
     except MediaError as exc:  # the flag names an input that cannot be used: a usage error
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
-    except SourceError as exc:
-        if is_ros2_spec(config.source):  # an endpoint that does not answer, at start
-            raise UsageError(str(exc)) from exc
-        raise
+    except Ros2Error as exc:  # a topic that is none, an endpoint that does not answer, at start
+        raise UsageError(str(exc)) from exc
     parts = assemble(config, loop_name=loop_name, pipeline=pipeline, source=source)
     server = parts.server
     # A loaded recording is hundreds of thousands of long-lived objects: freeze them out of the

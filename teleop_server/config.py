@@ -18,17 +18,19 @@ import os
 from pathlib import Path
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, model_validator
 
 from kits import DEFAULT_ROBOT, RobotName
 from teleop_cli.flags import Flag, Nested
 from teleop_server.comau.singular_bands import DEFAULT_SHOULDER_BAND_DEG, MAX_SHOULDER_BAND_DEG
 from teleop_server.comau.wrist import WristSettings
+from teleop_server.errors import MediaError, Ros2Error, SourceError
 from teleop_server.filters.value_filter import FilterSettings
 from teleop_server.nao.gestures import GestureConfig
 from teleop_server.nao.kit import KIT as NAO_KIT
 from teleop_server.nao.walk import WalkSpeeds
 from teleop_server.robot_kit import all_kits, retargeting_kit
+from teleop_server.sources.spec import SYNTHETIC, SourceSpec, parse_source
 from teleop_server.sources.vision.settings import CameraSettings
 
 DEFAULT_HOST = "127.0.0.1"
@@ -119,7 +121,7 @@ class ServerConfig(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
     source: str = Field(
-        default="synthetic",
+        default=SYNTHETIC,
         min_length=1,
         description="synthetic, FILE.jsonl, FILE.bvh, camera, camera:N, a video "
         "(FILE.mp4 .avi .mkv .mov .webm), a folder of images, or ros2:TOPIC (ROS 2 joint "
@@ -250,14 +252,33 @@ class ServerConfig(BaseModel):
         default_factory=Ros2Settings
     )
 
+    _source_spec: tuple[str, SourceSpec] | None = PrivateAttr(default=None)
+
+    @property
+    def source_spec(self) -> SourceSpec:
+        """`source` parsed (once, when the configuration was validated; again only after a
+        `model_copy` that changed it); the parser's `SourceError` when it names no source (the
+        error is raised where the source opens, so that a bad spec fails as the source would)."""
+        parsed = self._source_spec
+        if parsed is None or parsed[0] != self.source:
+            return parse_source(self.source)
+        return parsed[1]
+
     @model_validator(mode="after")
     def _consistent(self) -> ServerConfig:
-        ros2 = self.source.startswith("ros2:")
+        spec: SourceSpec | None = None
+        try:
+            spec = parse_source(self.source)
+        except SourceError as exc:  # opening the source says what is wrong; its kind is known
+            ros2, media = isinstance(exc, Ros2Error), isinstance(exc, MediaError)
+        else:
+            ros2, media = spec.kind == "ros2", spec.is_media
+        self._source_spec = None if spec is None else (self.source, spec)
         if self.ros2.zenoh_flags_given and not ros2:
             raise ValueError("--zenoh-connect, --zenoh-listen, --zenoh-config need --source ros2:")
         if self.ros2.zenoh_flags_given and self.ros2.ros == "rclpy":
             raise ValueError("--zenoh-connect, --zenoh-listen, --zenoh-config need --ros zenoh")
-        if ros2 and self.source.rsplit("/", 1)[-1] != "skeleton":
+        if spec is not None and spec.command_kind not in (None, "skeleton"):
             if self.mode not in retargeting_kit(self.robot).joint_command_modes:
                 raise ValueError(f"--source ros2: joint commands are j packets: {_joint_robots()}")
             if self.loop_source or self.once:
@@ -269,7 +290,7 @@ class ServerConfig(BaseModel):
                 f"--wait-clients {self.wait_clients} can never be met with "
                 f"--max-clients {self.max_clients}"
             )
-        if self.noise_mm > 0.0 and self.source != "synthetic":
+        if self.noise_mm > 0.0 and (spec is None or spec.kind != "synthetic"):
             raise ValueError("--noise-mm applies to --source synthetic only")
         for kit in all_kits():
             for field in kit.own_flags if kit.name != self.robot else ():
@@ -277,7 +298,7 @@ class ServerConfig(BaseModel):
                     raise ValueError(
                         f"--{field.replace('_', '-')} applies to {kit.flag_group} only"
                     )
-        if self.camera.preview is not None and not _is_media(self.source):
+        if self.camera.preview is not None and not media:
             raise ValueError("--preview applies to a camera, video or image folder source only")
         if self.tls_key is not None and self.tls_cert is None:
             raise ValueError("--tls-key needs --tls-cert")
@@ -308,14 +329,3 @@ def _joint_robots() -> str:
         for kit in all_kits()
         for mode in sorted(kit.joint_command_modes)
     )
-
-
-def _is_media(source: str) -> bool:
-    """True when `--source` names a camera, a video file or a folder of images."""
-    from teleop_server.errors import MediaError
-    from teleop_server.sources.vision.media import parse_media
-
-    try:
-        return parse_media(source) is not None
-    except MediaError:
-        return True  # a malformed camera: opening it says what is wrong

@@ -13,14 +13,14 @@ Every frame source (the one contract the server, the worker thread and the wrapp
 
 A recording or the synthetic operator is `RECORDED` (none of the first two, replayable). A
 wrapper (`--duration` on a file, the stillness gate) declares its inner source's traits.
-ROS 2 is the other kind of source, a `LiveSource`: items pushed as they arrive (a skeleton frame
-or a ready joint command), not frames pulled.
+ROS 2 is the other kind of source, a `LiveSource`: an async iterator of items as they arrive (a
+skeleton frame or a ready joint command), not frames pulled. The server iterates every source the
+same way, as an async iterator (`teleop_server.serving.server`).
 """
 
 from __future__ import annotations
 
-import asyncio
-from collections.abc import Iterator, Sequence
+from collections.abc import AsyncGenerator, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
@@ -64,15 +64,16 @@ class Source(Protocol):
 
 @runtime_checkable
 class LiveSource(Protocol):
-    """A source whose items arrive when they arrive (ROS 2): `start` returns their queue, a
-    skeleton frame or a ready packet (mode, six values) each."""
+    """A source whose items arrive when they arrive (ROS 2): ``async for item in source``, a
+    skeleton frame or a ready packet (mode, six values) each, until the source is stopped; the
+    iteration's end logs the `summary` and closes the source."""
 
     @property
     def name(self) -> str: ...
 
-    def start(
-        self, loop: asyncio.AbstractEventLoop
-    ) -> asyncio.Queue[SkeletonFrame | tuple[Mode, tuple[float, ...]]]: ...
+    def __aiter__(self) -> AsyncGenerator[SkeletonFrame | tuple[Mode, tuple[float, ...]], None]:
+        """The items (an async generator: the server closes it when it stops)."""
+        ...
 
     def summary(self) -> str: ...
 

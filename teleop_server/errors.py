@@ -5,7 +5,8 @@ Error tree::
     TeleopServerError         root
     ├── SkeletonError         a skeleton frame that cannot be built (also a ValueError)
     ├── SourceError           a skeleton source cannot be read (names the file and line)
-    │   └── MediaError        a camera, video or image folder cannot be opened or decoded
+    │   ├── MediaError        a camera, video or image folder cannot be opened or decoded
+    │   └── Ros2Error         a ROS 2 topic that is none, a node or session that cannot be opened
     ├── RetargetError         a retargeting configuration that cannot work
     ├── ServerError           the TCP server cannot start or run (port in use, bad host)
     └── LogFormatError        a send log or frame log line that is not one (also a ValueError)
@@ -27,6 +28,12 @@ class SourceError(TeleopServerError):
 class MediaError(SourceError):
     """A camera that cannot be opened, a video or an image that cannot be decoded: the message
     names the source and the reason. At start it is a usage error (the flag names a bad input)."""
+
+
+class Ros2Error(SourceError):
+    """A ``ros2:`` source that cannot be used: a topic that is no absolute topic name, a zenoh
+    endpoint that does not answer, a node rcl refuses. At start it is a usage error (the flags
+    name a source that cannot be reached)."""
 
 
 class RetargetError(TeleopServerError):

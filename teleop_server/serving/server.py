@@ -1,6 +1,7 @@
 """The ROS-PC fan-out server: skeleton frames in, one 57-byte packet per frame out to every client.
 
-One asyncio task produces: it takes the next frame from the source, waits for the frame's
+One asyncio task produces, in one loop over the source as an async iterator: it takes the next
+frame from the source (a ROS 2 source's joint commands are packets already), waits for the frame's
 recorded time (``--pace realtime``: absolute deadlines ``start + (t - t0)`` on the monotonic clock,
 so no drift) or only yields to the loop (``--pace none``), runs the retargeting pipeline, packs the
 packet once and offers the same bytes, with the same ``seq``, to every connected client. A source
@@ -25,7 +26,7 @@ import signal
 import socket
 import ssl
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import AsyncGenerator, Callable, Sequence
 
 from protocol import Mode, pack
 from teleop_server.config import ServerConfig
@@ -250,14 +251,27 @@ class TeleopServer:
         return context
 
     async def _produce(self) -> None:
+        """The one producer loop: every source is an async iterator of items, a frame through
+        the pipeline, a packet (a ROS 2 joint command) as it is."""
         await self._enough_clients.wait()
-        if isinstance(self._source, LiveSource):
-            await self._produce_live(self._source)
-            return
-        realtime = self.config.pace == "realtime"
+        source = self._source
         packets_of = self._pipeline.packets
         clock = time.monotonic_ns
-        source = self._source
+        items = aiter(source) if isinstance(source, LiveSource) else self._replay(source)
+        async with contextlib.aclosing(items):
+            async for item in items:
+                frame_ns = clock()
+                if isinstance(item, SkeletonFrame):
+                    self._send(packets_of(item), item, frame_ns)
+                else:  # a ROS 2 joint command: a packet as it is
+                    self._send((item,), None, frame_ns)
+
+    async def _replay(self, source: Source) -> AsyncGenerator[SkeletonFrame, None]:
+        """The frames of a recording, the synthetic operator or a camera, each when it is due
+        (``--pace realtime``: at its recorded time, unless the source is live) and looped
+        (``--loop-source``: the next pass starts a period after the last frame)."""
+        realtime = self.config.pace == "realtime"
+        clock = time.monotonic_ns
         start_ns = clock()
         offset_ns = 0
         while True:
@@ -275,8 +289,7 @@ class TeleopServer:
                         await self._sleep_until(start_ns + offset_ns + round((t - first_t) * 1e9))
                     else:
                         await asyncio.sleep(0)  # let the transports and the listener run
-                    frame_ns = clock()
-                    self._send(packets_of(frame), frame, frame_ns)
+                    yield frame
             if not self.config.loop_source or self._reopen is None or first_t is None:
                 return
             if not source.traits.replayable:  # a camera that ended
@@ -284,23 +297,6 @@ class TeleopServer:
             period_s = last_t - prev_t if last_t > prev_t else 1.0 / self.config.rate_hz
             offset_ns += round((last_t - first_t + period_s) * 1e9)
             source = self._reopen()
-
-    async def _produce_live(self, source: LiveSource) -> None:
-        """A live source (ROS 2): each item as it arrives, a frame through the pipeline, a
-        packet (a ROS 2 joint command) as it is."""
-        queue = source.start(asyncio.get_running_loop())
-        clock = time.monotonic_ns
-        try:
-            while True:
-                item = await queue.get()
-                frame_ns = clock()
-                if isinstance(item, tuple):  # a ROS 2 joint command: a packet as it is
-                    self._send((item,), None, frame_ns)
-                else:
-                    self._send(self._pipeline.packets(item), item, frame_ns)
-        finally:
-            logger.info("%s: %s", source.name, source.summary())
-            source.close()
 
     def _send(
         self,

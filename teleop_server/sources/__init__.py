@@ -5,9 +5,10 @@
 
 Every source yields `SkeletonFrame`s in order of `t_s`; `frames()` starts again from the first
 frame each time it is called (a camera excepted), so a server can loop a recording.
-`open_source(spec)` picks the source from the spec: `synthetic`, a `*.jsonl` path, a `*.bvh`
-path, `camera` or `camera:N`, a video file (`*.mp4`, `*.avi`, `*.mkv`, `*.mov`, `*.webm`) or a
-folder of images (`teleop_server.sources.vision.pose_source`).
+`open_source(spec)` opens the source a `SourceSpec` names (`teleop_server.sources.spec`, the
+``--source`` grammar, parsed once): `synthetic`, a `*.jsonl` path, a `*.bvh` path, `camera` or
+`camera:N`, a video file (`*.mp4`, `*.avi`, `*.mkv`, `*.mov`, `*.webm`) or a folder of images
+(`teleop_server.sources.vision.pose_source`).
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ from teleop_server.sources.recordings.bvh import BvhSource
 from teleop_server.sources.recordings.jsonl import JsonlSource, read_jsonl, write_jsonl
 from teleop_server.sources.recordings.synthetic import SyntheticConfig, SyntheticSource
 from teleop_server.sources.recordings.virtual_camera import CameraPlacement
-from teleop_server.sources.vision.media import VIDEO_SUFFIXES, parse_media
+from teleop_server.sources.spec import SYNTHETIC, SourceSpec, parse_source
 from teleop_server.sources.vision.stillness import StillnessGate
 
 if TYPE_CHECKING:
@@ -42,15 +43,17 @@ __all__ = [
     "MediaError",
     "Source",
     "SourceError",
+    "SourceSpec",
     "SourceTraits",
     "SyntheticConfig",
     "SyntheticSource",
     "open_source",
+    "parse_source",
     "read_jsonl",
     "write_jsonl",
 ]
 
-SYNTHETIC_SPEC = "synthetic"
+SYNTHETIC_SPEC = SYNTHETIC
 
 DEFAULT_BVH_PATH: Path = Path(
     str(resources.files("teleop_server") / "data" / "mocapbank_sample.bvh")
@@ -82,7 +85,7 @@ class _Truncated:
 
 
 def open_source(
-    spec: str,
+    spec: str | SourceSpec,
     *,
     rate_hz: float = 30.0,
     duration_s: float | None = None,
@@ -94,8 +97,9 @@ def open_source(
     pose: PoseSettings | None = None,
     calibrate_s: float = 0.0,
 ) -> Source:
-    """The source a spec names; `SourceError` with a one-line message if it cannot be opened
-    (`MediaError` for a camera, video or image folder).
+    """The frame source a spec names (a `SourceSpec`, or its text, parsed here); `SourceError`
+    with a one-line message if it cannot be opened (`MediaError` for a camera, video or image
+    folder). A ROS 2 topic is no frame source (`teleop_server.assembly.open_source` opens it).
 
     `rate_hz`, `seed` and `noise_mm` (sensor noise, mm) apply to `synthetic`, `rate_hz` also to
     a folder of images; file sources keep their recorded times. `duration_s`
@@ -109,16 +113,17 @@ def open_source(
         raise SourceError(f"duration must be >= 0 s, got {duration_s}")
     if not calibrate_s >= 0.0:
         raise SourceError(f"calibration wait must be >= 0 s, got {calibrate_s}")
-    source = _open(spec, rate_hz=rate_hz, duration_s=duration_s, seed=seed, noise_mm=noise_mm,
+    parsed = parse_source(spec) if isinstance(spec, str) else spec
+    source = _open(parsed, rate_hz=rate_hz, duration_s=duration_s, seed=seed, noise_mm=noise_mm,
                    bvh_mapping=bvh_mapping, bvh_scale_m_per_unit=bvh_scale_m_per_unit,
                    camera=camera, pose=pose)  # fmt: skip
-    if duration_s is not None and spec != SYNTHETIC_SPEC:  # synthetic: its exact frame count
+    if duration_s is not None and parsed.kind != "synthetic":  # synthetic: its exact frame count
         source = _Truncated(source, duration_s)
     return StillnessGate(source, calibrate_s) if calibrate_s > 0.0 else source
 
 
 def _open(
-    spec: str,
+    spec: SourceSpec,
     *,
     rate_hz: float,
     duration_s: float | None,
@@ -129,7 +134,7 @@ def _open(
     camera: CameraPlacement | None,
     pose: PoseSettings | None,
 ) -> Source:
-    if spec == SYNTHETIC_SPEC:
+    if spec.kind == "synthetic":
         try:
             config = SyntheticConfig(
                 rate_hz=rate_hz, duration_s=duration_s, seed=seed, noise_mm=noise_mm
@@ -137,7 +142,7 @@ def _open(
         except SourceError as exc:
             raise SourceError(f"synthetic source: {exc}") from exc
         return SyntheticSource(config)
-    media = parse_media(spec)
+    media = spec.media
     if media is not None:
         from teleop_server.sources.vision.pose_source import PoseSettings, PoseSource
 
@@ -145,18 +150,10 @@ def _open(
         if media.kind == "images":
             settings = dataclasses.replace(settings, rate_hz=rate_hz)
         return PoseSource(media, settings)
-    path = Path(spec)
-    suffix = path.suffix.lower()
-    if suffix == ".jsonl":
-        return JsonlSource(path)
-    if suffix == ".bvh":
+    if spec.kind == "jsonl" and spec.path is not None:
+        return JsonlSource(spec.path)
+    if spec.kind == "bvh" and spec.path is not None:
         return BvhSource(
-            path, mapping=bvh_mapping, scale_m_per_unit=bvh_scale_m_per_unit, camera=camera
+            spec.path, mapping=bvh_mapping, scale_m_per_unit=bvh_scale_m_per_unit, camera=camera
         )
-    expected = (
-        f"expected 'synthetic', FILE.jsonl, FILE.bvh, camera, camera:N, a video "
-        f"({' '.join(VIDEO_SUFFIXES)}) or a folder of images"
-    )
-    if not path.exists():
-        raise SourceError(f"unknown source {spec!r}: {expected}")
-    raise SourceError(f"{spec}: unknown source file type ({expected})")
+    raise SourceError(f"{spec}: a live ROS 2 topic, not a source of frames")

@@ -35,26 +35,25 @@ import logging
 import math
 import time
 from collections import Counter
+from collections.abc import AsyncGenerator
 from typing import Any, Literal
 
 import numpy as np
 
-from protocol import Mode
-from teleop_server.errors import SourceError
+from protocol import VALUE_COUNT, Mode
+from teleop_server.errors import Ros2Error
 from teleop_server.skeleton import SkeletonFrame
 from teleop_server.sources.ros2.trajectory import Trajectory, TrajectoryRejected, plan
+from teleop_server.sources.spec import ROS2_PREFIX, CommandKind, SourceSpec, command_kind
 
-__all__ = ["ROS2_PREFIX", "Item", "Ros2Source", "Transport", "command_kind", "is_ros2_spec"]
+__all__ = ["ROS2_PREFIX", "Item", "Ros2Source", "Transport", "command_kind"]
 
 logger = logging.getLogger(__name__)
 
-ROS2_PREFIX = "ros2:"
-JOINT_COUNT = 6
 QUEUE_ITEMS = 1024
 """Items waiting for the producer; beyond, the oldest is dropped (only the newest matters)."""
 Item = SkeletonFrame | tuple[Mode, tuple[float, ...]]
 Transport = Literal["zenoh", "rclpy"]
-CommandKind = Literal["commands", "trajectory", "skeleton"]
 TYPES: dict[CommandKind, str] = {
     "commands": "std_msgs/msg/Float64MultiArray",
     "trajectory": "trajectory_msgs/msg/JointTrajectory",
@@ -63,35 +62,22 @@ TYPES: dict[CommandKind, str] = {
 NODE_NAME = "teleop_server"
 
 
-def is_ros2_spec(spec: str) -> bool:
-    return spec.startswith(ROS2_PREFIX)
+class _End:
+    """The queue's last item: the source was stopped."""
 
 
-def command_kind(topic: str) -> CommandKind:
-    """What a topic carries, by its last name: a skeleton, a joint trajectory or commands."""
-    last = topic.rsplit("/", 1)[-1]
-    if last == "skeleton":
-        return "skeleton"
-    return "trajectory" if last == "joint_trajectory" else "commands"
-
-
-def _topic(spec: str) -> str:
-    topic = spec[len(ROS2_PREFIX) :]
-    if not topic.startswith("/") or topic.endswith("/") or "//" in topic or " " in topic:
-        raise SourceError(
-            f"{spec!r}: expected ros2:/absolute/topic, e.g. ros2:/position_controller/commands"
-        )
-    return topic
+_END = _End()
 
 
 class Ros2Source:
-    """A live source: `start(loop)` opens the node and returns the queue of items (a packet for a
-    joint command or a trajectory's point when due, a frame for a skeleton) that the transport's
-    callbacks fill."""
+    """A live source: ``async for item in source`` subscribes (opening the node if `open` was not
+    called) and yields the items the transport's callbacks queue (a packet for a joint command or
+    a trajectory's point when due, a frame for a skeleton) until `stop` or `close`; the iteration
+    ends with the summary logged and the source closed."""
 
     def __init__(
         self,
-        spec: str,
+        spec: SourceSpec,
         *,
         domain_id: int,
         transport: Transport = "zenoh",
@@ -103,9 +89,11 @@ class Ros2Source:
         from ros2_wire.rmw_zenoh import NodeName
         from ros2_wire.session import ZenohSettings
 
-        self.topic = _topic(spec)
-        self.name = spec
-        self.kind = command_kind(self.topic)
+        if spec.command_kind is None:
+            raise Ros2Error(f"{spec}: not a ROS 2 topic (expected {ROS2_PREFIX}/absolute/topic)")
+        self.topic = spec.topic
+        self.name = str(spec)
+        self.kind: CommandKind = spec.command_kind
         self.skeleton = self.kind == "skeleton"
         self.type_name = TYPES[self.kind]
         self.transport = transport
@@ -114,7 +102,7 @@ class Ros2Source:
         try:
             self._node_name = NodeName(domain_id=domain_id, namespace="/", name=NODE_NAME)
         except ValueError as exc:
-            raise SourceError(str(exc)) from exc
+            raise Ros2Error(str(exc)) from exc
         self.received = 0
         self.trajectories = 0
         self.replaced = 0
@@ -123,12 +111,12 @@ class Ros2Source:
         self._node: Any = None
         self._subscription: Any = None
         self._loop: asyncio.AbstractEventLoop | None = None
-        self._queue: asyncio.Queue[Item] | None = None
+        self._queue: asyncio.Queue[Item | _End] | None = None
         self._player: asyncio.Task[None] | None = None
 
     def open(self) -> None:
         """Open the zenoh session or the rclpy node (at start, before the server listens);
-        SourceError when it cannot (an endpoint that does not answer, an address in use, a bad
+        Ros2Error when it cannot (an endpoint that does not answer, an address in use, a bad
         file; rclpy not importable, an unknown RMW_IMPLEMENTATION, rcl refusing the node)."""
         from ros2_wire.errors import RclpyError, ZenohSessionError
 
@@ -144,17 +132,33 @@ class Ros2Source:
 
                 self._node = open_node(self._settings, self._node_name)
         except (ZenohSessionError, RclpyError) as exc:
-            raise SourceError(_one_line(str(exc))) from exc
+            raise Ros2Error(_one_line(str(exc))) from exc
 
     def _range(self) -> Any:
         from ros2_wire.rclpy_node import DISCOVERY_RANGES
 
         value = self.discovery_range
         if value is not None and value not in DISCOVERY_RANGES:
-            raise SourceError(f"discovery range {value!r}: one of {', '.join(DISCOVERY_RANGES)}")
+            raise Ros2Error(f"discovery range {value!r}: one of {', '.join(DISCOVERY_RANGES)}")
         return value
 
-    def start(self, loop: asyncio.AbstractEventLoop) -> asyncio.Queue[Item]:
+    async def __aiter__(self) -> AsyncGenerator[Item, None]:
+        """The items as they arrive, until `stop` or `close`; then the summary is logged and the
+        source closed (also when the consumer stops iterating)."""
+        queue = self._start(asyncio.get_running_loop())
+        try:
+            while not isinstance(item := await queue.get(), _End):
+                yield item
+        finally:
+            logger.info("%s: %s", self.name, self.summary())
+            self.close()
+
+    def stop(self) -> None:
+        """End the iteration after the items already queued (from the event loop's thread)."""
+        if self._queue is not None:
+            self._offer(_END)
+
+    def _start(self, loop: asyncio.AbstractEventLoop) -> asyncio.Queue[Item | _End]:
         """Subscribe (opening the node if `open` was not called); items go to the queue."""
         from ros2_wire.rmw_zenoh import QosProfile
         from ros2_wire.types import message_type
@@ -174,7 +178,7 @@ class Ros2Source:
                     self.topic, self.type_name, QosProfile(), self._on_cdr
                 )
             except RclpyError as exc:
-                raise SourceError(_one_line(str(exc))) from exc
+                raise Ros2Error(_one_line(str(exc))) from exc
             where = (
                 f"through rclpy ({self._node.middleware}, domain {self._node_name.domain_id}, "
                 f"discovery range {self.discovery_range or 'as the environment says'})"
@@ -222,7 +226,7 @@ class Ros2Source:
                 await asyncio.sleep(remaining_ns / 1e9)
             self._offer((Mode.JOINTS, point.positions_rad))
 
-    def _offer(self, item: Item) -> None:
+    def _offer(self, item: Item | _End) -> None:
         queue = self._queue
         if queue is None:  # not started: nothing would take the item
             return
@@ -248,8 +252,8 @@ class Ros2Source:
         except MessageTypeError as exc:
             self._reject("undecodable", f"a message that is no Float64MultiArray ({exc})")
             return None
-        if len(values) != JOINT_COUNT:
-            self._reject("wrong_length", f"a message of {len(values)} values, not {JOINT_COUNT}")
+        if len(values) != VALUE_COUNT:
+            self._reject("wrong_length", f"a message of {len(values)} values, not {VALUE_COUNT}")
             return None
         if not all(math.isfinite(v) for v in values):
             self._reject("non_finite", f"a non-finite joint position {values}")
@@ -312,6 +316,8 @@ class Ros2Source:
         return f"{self.received} messages received{played}, rejected: {rejected}"
 
     def close(self) -> None:
+        """Release the node or session; an iteration in progress ends (idempotent)."""
+        self.stop()
         if self._player is not None:
             self._player.cancel()
             self._player = None
