@@ -44,6 +44,7 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, FiniteFloat
 
+from protocol import VALUE_COUNT
 from skeleton.axes import robot_aligned
 from skeleton.vectors import DEGENERATE_NORM_M, Vec3, clip_unit, norm, sub
 from teleop_server.comau.hand import hand_segment_from_cloud
@@ -235,7 +236,7 @@ class Retargeter:
         self._ik = config.mode == "ik"
         self._mirror = config.mirror
         self._shoulder_band_rad = math.radians(config.shoulder_singular_deg)
-        self._held = [0.0] * 6
+        self._held = [0.0] * VALUE_COUNT
         self._neck_0: Vec3 | None = None
         self._wrist_model: ContinuousWrist | None = None
         self._forearm: ForearmFrame | None = None
@@ -257,7 +258,7 @@ class Retargeter:
 
     def reset(self) -> None:
         """Forget the calibration neck and the held values (a new run)."""
-        self._held = [0.0] * 6
+        self._held = [0.0] * VALUE_COUNT
         self._neck_0 = None
         if self._wrist_model is not None:
             self._wrist_model.reset()

@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
+from protocol import VALUE_COUNT
 from teleop_server.errors import RetargetError
 
 TWO_PI = 2.0 * math.pi
@@ -28,7 +29,7 @@ class ContinuousAngles:
 
     __slots__ = ("_correction", "_previous", "_started", "_width")
 
-    def __init__(self, width: int = 6) -> None:
+    def __init__(self, width: int = VALUE_COUNT) -> None:
         if isinstance(width, bool) or not isinstance(width, int) or width < 1:
             raise RetargetError(f"width must be an integer >= 1, got {width!r}")
         self._width = width

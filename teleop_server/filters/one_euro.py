@@ -29,6 +29,7 @@ from typing import Annotated
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from protocol import VALUE_COUNT
 from teleop_cli.flags import Flag
 from teleop_server.errors import RetargetError
 
@@ -127,7 +128,7 @@ class OneEuroFilter:
         self,
         parameters: OneEuroParameters | None = None,
         *,
-        width: int = 6,
+        width: int = VALUE_COUNT,
         rate_hz: float = DEFAULT_RATE_HZ,
         per_value: Sequence[OneEuroParameters] | None = None,
     ) -> None:

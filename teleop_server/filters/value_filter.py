@@ -28,6 +28,7 @@ from typing import Annotated, Literal, Protocol
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from protocol import VALUE_COUNT
 from teleop_cli.flags import Flag, Nested
 from teleop_server.errors import RetargetError
 from teleop_server.filters.one_euro import OneEuroFilter, OneEuroParameters, WristOneEuroParameters
@@ -38,7 +39,7 @@ FILTER_NAMES: tuple[FilterName, ...] = typing.get_args(FilterName)
 DEFAULT_WINDOW = 20
 """Thesis 4.2.3.2: n = 20, found experimentally as the compromise between smoothing and lag."""
 
-DEFAULT_WIDTH = 6
+DEFAULT_WIDTH = VALUE_COUNT
 """Six values per packet (SPEC section 2)."""
 
 

@@ -30,7 +30,7 @@ import logging
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from protocol import Mode
+from protocol import VALUE_COUNT, Mode
 from teleop_server.filters.continuous import ContinuousAngles
 from teleop_server.filters.value_filter import FilterSettings, make_filter
 from teleop_server.nao.arms import ArmRetargeter
@@ -100,7 +100,7 @@ class NaoPipeline:
     ) -> None:
         self._arms = ArmRetargeter()
         self._mirror = mirror
-        self._unwrap = ContinuousAngles(6)
+        self._unwrap = ContinuousAngles(VALUE_COUNT)
         self._filter_settings = filter
         self._filter = make_filter(filter)
         self._gestures = GestureReader(gestures)
