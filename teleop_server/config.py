@@ -27,9 +27,8 @@ from teleop_server.comau.wrist import WristSettings
 from teleop_server.errors import MediaError, Ros2Error, SourceError
 from teleop_server.filters.value_filter import FilterSettings
 from teleop_server.nao.gestures import GestureConfig
-from teleop_server.nao.kit import KIT as NAO_KIT
 from teleop_server.nao.walk import WalkSpeeds
-from teleop_server.robot_kit import all_kits, retargeting_kit
+from teleop_server.robot_kit import all_kits, flag_group, retargeting_kit
 from teleop_server.sources.spec import SYNTHETIC, SourceSpec, parse_source
 from teleop_server.sources.vision.settings import CameraSettings
 
@@ -50,7 +49,7 @@ MAX_RATE_HZ = 100_000.0
 """Far above any tracker; guards against a typo that would spin the loop."""
 
 IpNetwork = ipaddress.IPv4Network | ipaddress.IPv6Network
-NAO = NAO_KIT.flag_group
+NAO = flag_group("nao")
 """The help section of the NAO stream's flags."""
 CAMERA = "camera and video sources"
 """The help section of the flags of `--source camera`, a video file or a folder of images."""

@@ -18,7 +18,7 @@ from kits import ROBOTS
 from teleop_server.contracts import FramePipeline
 from teleop_server.errors import TeleopServerError
 
-__all__ = ["RetargetingKit", "all_kits", "retargeting_kit"]
+__all__ = ["RetargetingKit", "all_kits", "flag_group", "retargeting_kit"]
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -40,7 +40,13 @@ class RetargetingKit:
     @property
     def flag_group(self) -> str:
         """The help section of the flags only this robot reads."""
-        return f"--robot {self.name}"
+        return flag_group(self.name)
+
+
+def flag_group(name: str) -> str:
+    """The help section of the flags only robot `name` reads (the configuration names it without
+    importing the kit, whose setup reads the configuration)."""
+    return f"--robot {name}"
 
 
 def retargeting_kit(name: str) -> RetargetingKit:
