@@ -190,8 +190,8 @@ def _stepping_video(path: Path, seconds: float) -> Path:
 def glass_to_robot(live_s: float) -> None:
     print("## Glass to robot: a video of a person stepping towards the camera, 30 frames/s\n")
     from measurement.analysis.latency import read_send_log
-    from measurement.run_folder import FRAME_LOG, SEND_LOG
     from run_files.frame_log import read_frame_log
+    from run_files.names import FRAME_LOG, SEND_LOG
 
     with tempfile.TemporaryDirectory() as folder:
         video = _stepping_video(Path(folder) / "stepping.avi", max(live_s, 12.0))

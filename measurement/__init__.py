@@ -11,7 +11,6 @@ The map, a folder a part::
     ├── analysis/   the figures every command computes: percentiles, latency, tracking and lag,
     │               the arm error, what a robot could follow, steal time
     ├── plots/      the PNG figures (matplotlib): motion, interpolators, timing
-    ├── run_folder.py   the file names of a demo run's folder
     ├── processes.py    child processes: start, wait for a port, stop
     ├── command_line.py a command's configuration model parsed (--config, --print-config)
     └── errors.py       the error root, `MeasurementError`

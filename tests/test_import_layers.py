@@ -187,7 +187,7 @@ def test_the_run_files_are_on_the_ground_floor() -> None:
                 "readers and camera model (teleop_server.sources.vision.media, .landmarks)",
             ),
         ),
-        ("measurement.run_folder", "visual"),
+        ("run_files.names", "visual"),
     ],
 )
 def test_a_reader_of_run_files_does_not_reach_into_their_writer_or_a_tool(

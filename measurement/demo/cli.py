@@ -73,7 +73,7 @@ from measurement.demo.run_plots import PLOT_LATENCY as PLOT_LATENCY
 from measurement.demo.run_plots import PLOT_WAKE as PLOT_WAKE
 from measurement.errors import DemoError, MeasurementError
 from measurement.processes import free_port
-from measurement.run_folder import (
+from run_files.names import (
     CLIENT_STDERR,
     CLIENT_STDOUT,
     FRAME_LOG,

@@ -170,7 +170,7 @@ def nao_analysis(
     """The walk columns and the ``nao`` part of ``summary.json`` of a run written to `out`."""
     from measurement.analysis.latency import read_send_log
     from measurement.demo.camera_run import is_media_source
-    from measurement.run_folder import FRAME_LOG, SEND_LOG, SERVER_STDERR, TRAJECTORY
+    from run_files.names import FRAME_LOG, SEND_LOG, SERVER_STDERR, TRAJECTORY
 
     traj = analysis["trajectory"]
     report = analysis["report"]

@@ -13,13 +13,13 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from measurement import run_folder
 from measurement.demo.config import BUNDLED_MOCAP as BUNDLED_MOCAP
 from measurement.demo.config import DemoConfig, demo_config
 from measurement.demo.config import source_spec as source_spec
 from measurement.demo.robots import CLIENT_OF_ROBOT as CLIENT_OF_ROBOT
 from measurement.demo.robots import DEMO_ROBOTS
 from measurement.processes import ManagedProcess, console_script
+from run_files import names
 
 STARTUP_TIMEOUT_S = 60.0
 """Allowance for either process to start (imports, loading a recording, pybullet) on a busy
@@ -47,8 +47,8 @@ def _server_command(given: DemoConfig | argparse.Namespace, out: Path) -> list[s
         "--source", source_spec(config.source), "--mode", config.mode,
         "--host", "127.0.0.1", "--port", "0",
         "--wait-clients", "1", "--loop-source",
-        "--send-log", str(out / run_folder.SEND_LOG),
-        "--frame-log", str(out / run_folder.FRAME_LOG),
+        "--send-log", str(out / names.SEND_LOG),
+        "--frame-log", str(out / names.FRAME_LOG),
     ]  # fmt: skip
     if config.filter is not None:
         command += ["--filter", config.filter]
@@ -70,7 +70,7 @@ def _monitor_command(config: DemoConfig, out: Path, state_port: int) -> list[str
     return [
         *console_script("c5g-collision"),
         "--scene", str(config.scene), "--client", f"127.0.0.1:{state_port}",
-        "--report", str(out / run_folder.MONITOR_REPORT), "--no-status",
+        "--report", str(out / names.MONITOR_REPORT), "--no-status",
     ]  # fmt: skip
 
 
@@ -80,7 +80,7 @@ def _client_command(config: DemoConfig, out: Path, port: int, state_port: int | 
         *console_script(robot.client),
         "--host", "127.0.0.1", "--port", str(port),
         "--duration", f"{config.duration_s:g}",
-        "--report", str(out / run_folder.REPORT), "--trajectory", str(out / run_folder.TRAJECTORY),
+        "--report", str(out / names.REPORT), "--trajectory", str(out / names.TRAJECTORY),
         "--no-status",
     ]  # fmt: skip
     if robot.interpolator:
@@ -143,8 +143,8 @@ def run_pair(config: DemoConfig, out: Path, progress: bool, state_port: int | No
     with ManagedProcess(
         "teleop-server",
         _server_command(config, out),
-        stdout_path=out / run_folder.SERVER_STDOUT,
-        stderr_path=out / run_folder.SERVER_STDERR,
+        stdout_path=out / names.SERVER_STDOUT,
+        stderr_path=out / names.SERVER_STDERR,
     ) as server:
         port = server.wait_for_port(STARTUP_TIMEOUT_S)
         with contextlib.ExitStack() as monitored:
@@ -155,14 +155,14 @@ def run_pair(config: DemoConfig, out: Path, progress: bool, state_port: int | No
                 monitor = monitored.enter_context(ManagedProcess(
                     "c5g-collision",
                     _monitor_command(config, out, state_port),
-                    stdout_path=out / run_folder.MONITOR_STDOUT,
-                    stderr_path=out / run_folder.MONITOR_STDERR,
+                    stdout_path=out / names.MONITOR_STDOUT,
+                    stderr_path=out / names.MONITOR_STDERR,
                 ))  # fmt: skip
             with ManagedProcess(
                 CLIENT_OF_ROBOT[config.robot],
                 _client_command(config, out, port, state_port),
-                stdout_path=out / run_folder.CLIENT_STDOUT,
-                stderr_path=out / run_folder.CLIENT_STDERR,
+                stdout_path=out / names.CLIENT_STDOUT,
+                stderr_path=out / names.CLIENT_STDERR,
             ) as client:
                 before = cpu_times()
                 try:
@@ -179,7 +179,7 @@ def run_pair(config: DemoConfig, out: Path, progress: bool, state_port: int | No
         server_code = server.stop(signal.SIGINT, SERVER_STOP_TIMEOUT_S)
         if server_code is None:
             raise server.failure(f"did not stop within {SERVER_STOP_TIMEOUT_S:g} s of SIGINT")
-        if client_code not in (0, 1) or not (out / run_folder.REPORT).exists():
+        if client_code not in (0, 1) or not (out / names.REPORT).exists():
             raise client.failure("failed")
         if server_code != 0:
             raise server.failure("failed")

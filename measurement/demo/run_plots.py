@@ -10,7 +10,7 @@ import numpy as np
 
 __all__ = ["PLOT_CARTESIAN", "PLOT_EXEC", "PLOT_JOINTS", "PLOT_LATENCY", "PLOT_WAKE", "write"]
 
-from measurement.run_folder import PLOT_EXEC, PLOT_JOINTS, PLOT_LATENCY, PLOT_WAKE
+from run_files.names import PLOT_EXEC, PLOT_JOINTS, PLOT_LATENCY, PLOT_WAKE
 
 PLOT_CARTESIAN = "cartesian.png"
 """ik mode only: the flange's target vs reached position."""
