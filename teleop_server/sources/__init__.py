@@ -29,6 +29,7 @@ from teleop_server.sources.recordings.synthetic import SyntheticConfig, Syntheti
 from teleop_server.sources.recordings.virtual_camera import CameraPlacement
 from teleop_server.sources.spec import SYNTHETIC, SourceSpec, parse_source
 from teleop_server.sources.vision.stillness import StillnessGate
+from teleop_server.sources.wrapped import WrappedSource
 
 if TYPE_CHECKING:
     from teleop_server.sources.vision.pose_source import PoseSettings
@@ -61,17 +62,12 @@ DEFAULT_BVH_PATH: Path = Path(
 """The bundled MocapBank sample (455 frames at 30 Hz, centimetres); see data/README.md."""
 
 
-class _Truncated:
+class _Truncated(WrappedSource):
     """The frames of a file source whose `t_s` is within `duration_s` of its first frame."""
 
     def __init__(self, inner: Source, duration_s: float) -> None:
-        self._inner = inner
+        super().__init__(inner)
         self._duration_s = duration_s
-        self.name = inner.name
-        self.traits = inner.traits
-
-    def close(self) -> None:
-        self._inner.close()
 
     def frames(self) -> Iterator[SkeletonFrame]:
         frames = self._inner.frames()

@@ -19,6 +19,7 @@ import numpy.typing as npt
 
 from teleop_server.contracts import Source
 from teleop_server.skeleton import SkeletonFrame
+from teleop_server.sources.wrapped import WrappedSource
 
 __all__ = ["STILL_TOLERANCE_M", "StillnessGate"]
 
@@ -31,17 +32,12 @@ _WATCHED = ("neck", "left_hand", "right_hand")
 _REQUIRED = ("neck", "left_shoulder", "right_shoulder")
 
 
-class StillnessGate:
+class StillnessGate(WrappedSource):
     """The frames of `inner` from the first one that ends `still_s` seconds of stillness."""
 
     def __init__(self, inner: Source, still_s: float) -> None:
-        self._inner = inner
+        super().__init__(inner)
         self._still_s = still_s
-        self.name = inner.name
-        self.traits = inner.traits
-
-    def close(self) -> None:
-        self._inner.close()
 
     def frames(self) -> Iterator[SkeletonFrame]:
         frames = self._inner.frames()
