@@ -6,5 +6,6 @@
 - `virtual_camera`: the virtual depth camera a BVH performer or the synthetic operator is seen
   from (world points to the camera optical frame);
 - `synthetic`: the synthetic operator;
-- `convert`: BVH to JSON Lines (`teleop-server convert-bvh`).
+- `convert`: BVH to JSON Lines (`teleop-server convert-bvh`);
+- `text_file`: a recording's text read whole, the error naming the file.
 """

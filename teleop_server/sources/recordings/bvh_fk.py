@@ -25,6 +25,7 @@ import numpy as np
 import numpy.typing as npt
 
 from teleop_server.errors import SourceError
+from teleop_server.sources.recordings.text_file import read_recording_text
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -229,12 +230,7 @@ def _motion_line_numbers(text: str) -> list[int]:
 def load_bvh_motion(path: str | Path) -> BvhMotion:
     """Parse a BVH file; raise `SourceError` naming the file (and line) if it is malformed."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError as exc:
-        raise SourceError(f"{path}: no such file") from exc
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SourceError(f"{path}: cannot read: {exc}") from exc
+    text = read_recording_text(path)
     if not text.endswith("\n"):
         text += "\n"  # the library drops a last line without a line break
     try:

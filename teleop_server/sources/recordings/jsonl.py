@@ -19,6 +19,7 @@ from typing import Any
 from teleop_server.contracts import RECORDED
 from teleop_server.errors import SkeletonError, SourceError
 from teleop_server.skeleton import JOINT_NAMES, SIDES, SkeletonFrame
+from teleop_server.sources.recordings.text_file import read_recording_text
 
 DEFAULT_DECIMALS = 6
 """Written coordinates are rounded to 1 µm: far below any tracker's noise, and files stay small."""
@@ -83,12 +84,7 @@ def _parse_frame(record: object) -> SkeletonFrame:
 def read_jsonl(path: str | Path) -> tuple[SkeletonFrame, ...]:
     """Every frame of a recording; `SourceError("FILE:LINE: what is wrong")` if a line is bad."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError as exc:
-        raise SourceError(f"{path}: no such file") from exc
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SourceError(f"{path}: cannot read: {exc}") from exc
+    text = read_recording_text(path)
     frames: list[SkeletonFrame] = []
     for number, line in enumerate(text.splitlines(), start=1):
         if not line.strip():
