@@ -24,6 +24,7 @@ from run_files.send_log import SendLog
 from teleop_server.comau.setup import comau_pipeline, retarget_config
 from teleop_server.config import ServerConfig
 from teleop_server.contracts import FramePipeline, LiveSource, Source
+from teleop_server.errors import SourceError
 from teleop_server.filters.value_filter import FilterSettings
 from teleop_server.robot_kit import all_kits
 from teleop_server.serving.server import TeleopServer
@@ -45,9 +46,13 @@ def synthetic_noise_mm(spec: str, noise_mm: float) -> float:
     """`noise_mm` for the synthetic operator, 0 for any other source: the sensor noise a
     measurement asks for applies to the synthetic operator only, as `--noise-mm` does (the other
     sources' points are what was recorded)."""
-    from teleop_server.sources.spec import SYNTHETIC
+    from teleop_server.sources.spec import parse_source
 
-    return noise_mm if spec == SYNTHETIC else 0.0
+    try:
+        synthetic = parse_source(spec).kind == "synthetic"
+    except SourceError:  # names no source: opening it says what is wrong
+        synthetic = False
+    return noise_mm if synthetic else 0.0
 
 
 PIPELINES: Mapping[str, Callable[[ServerConfig], FramePipeline]] = {

@@ -35,18 +35,28 @@ FloatArray = npt.NDArray[np.float64]
 
 def is_media_source(spec: str) -> bool:
     """True for `camera`, `camera:N`, a video file or a folder of images."""
-    from teleop_server.errors import MediaError
-    from teleop_server.sources.vision.media import parse_media
-
-    try:
-        return parse_media(spec) is not None
-    except MediaError:
-        return True
+    return _media_kind(spec) is not None
 
 
 def is_camera(spec: str) -> bool:
     """True for `camera` and `camera:N` (well formed or not: opening it says what is wrong)."""
-    return spec == "camera" or spec.startswith("camera:")
+    return _media_kind(spec) == "camera"
+
+
+def _media_kind(spec: str) -> str | None:
+    """The medium the server's `--source` `spec` names (its `SourceSpec`'s kind: camera, video,
+    images), None for another source or none; a camera for ``camera:`` with a bad device number,
+    the one `MediaError` of the parse."""
+    from teleop_server.errors import MediaError, SourceError
+    from teleop_server.sources.spec import parse_source
+
+    try:
+        parsed = parse_source(spec)
+    except MediaError:
+        return "camera"
+    except SourceError:
+        return None
+    return parsed.kind if parsed.is_media else None
 
 
 def _records(frame_log: Path) -> list[dict[str, Any]]:
