@@ -21,6 +21,7 @@ from ros2_bridge.config import BridgeConfig
 from ros2_wire.messages import skeleton_markers
 from teleop_server.skeleton import SkeletonFrame
 from teleop_server.sources.ros2.source import Ros2Source
+from teleop_server.sources.spec import parse_source
 from tests.conftest import ProcessGroup, free_port, read_until
 
 HOME = (0.0, 0.0, -1.57, 0.0, 0.5, 0.0)
@@ -241,7 +242,7 @@ def test_a_skeleton_as_the_bridge_publishes_it_is_the_same_frame_to_the_server()
     from ros2_wire import types
 
     cdr = types.message_type(types.MARKER_ARRAY).encode(skeleton_markers(0, frame, "left"))
-    source = Ros2Source("ros2:/operator/skeleton", domain_id=0)
+    source = Ros2Source(parse_source("ros2:/operator/skeleton"), domain_id=0)
     item = source._skeleton(cdr)
     assert isinstance(item, SkeletonFrame)
     assert set(item.joints) == set(frame)
