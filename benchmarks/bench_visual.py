@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from kits import describe
-from visual.body import BodyPose
+from robot_body.body import BodyPose
 from visual.render import FrameLayout, render_frames, run_camera, run_world
 from visual.render_cli import write_video
 from visual.run_files import Run
@@ -146,7 +146,7 @@ def _free_port() -> int:
 
 def _client_run(tmp: Path, name: str, seconds: float, observe: bool) -> dict[str, object]:
     from protocol.state import state_reader
-    from visual.feeds import StreamFeed
+    from stream_feed.feed import StreamFeed
 
     state_port = _free_port()
     report = tmp / f"{name}.json"

@@ -1,7 +1,7 @@
 """A walking robot put on the floor: its base placed so that its foot stands flat on the floor.
 
 The robot stand-in does it every period (`nao_client.sim`), and the tools that replay a run or
-follow a live one do it again from the recorded floor pose (`visual.world`): one function, so
+follow a live one do it again from the recorded floor pose (`robot_body.links`): one function, so
 that both put the robot at the same place.
 
 The floor point ``(x, y)`` is under the middle of the feet and ``yaw`` is the robot's heading.

@@ -1,6 +1,6 @@
 """The running bridge: the state stream in, ROS 2 topics out on zenoh, through rclpy and Foxglove.
 
-A separate process, an ordinary observer of ``c5g-client --state-port`` (``visual.feeds``'s
+A separate process, an ordinary observer of ``c5g-client --state-port`` (``stream_feed``'s
 `StreamFeed`, the live view's reader): it never touches the client's 2 ms loop, and a client that
 is not there or goes away is waited for and reconnected to, with one line each time.
 
@@ -41,7 +41,8 @@ from ros2_wire.rmw_zenoh import QosProfile
 from ros2_wire.session import RosNode, RosPublisher, ZenohSettings, open_node
 from ros2_wire.types import FLOAT64_MULTI_ARRAY, message_type
 from run_files.frame_tail import FrameLogTail
-from visual.feeds import StreamFeed, parse_address
+from stream_feed.address import parse_address
+from stream_feed.feed import StreamFeed
 
 __all__ = ["PACKET", "Bridge", "BridgeStats"]
 

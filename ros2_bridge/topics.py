@@ -1,7 +1,7 @@
 """The LPC's state stream as ROS 2 messages, each encoded once into CDR for every transport.
 
 One `StateTopics` per bridge. Message content comes from the MCAP exporter's builders
-(`visual.mcap_export`: ``joint_state_message``, ``tf_message``, ``skeleton_markers``), so a live
+(`ros2_wire.messages`: ``joint_state_message``, ``tf_message``, ``skeleton_markers``), so a live
 ``/joint_states`` and an exported one are the same message:
 
 - ``joint_states``: sensor_msgs/JointState, measured positions and the commanded velocities (the
@@ -9,7 +9,7 @@ One `StateTopics` per bridge. Message content comes from the MCAP exporter's bui
 - ``c5g/target``: sensor_msgs/JointState, the applied target;
 - ``tf``: tf2_msgs/TFMessage, every URDF link relative to its parent at the measured joints (a
   robot with a floating base, the NAO: its other joints in their posture and its base on the
-  floor where the stream's floor pose puts it, `visual.body.LiveBody`);
+  floor where the stream's floor pose puts it, `robot_body.body.LiveBody`);
 - ``robot_description``: std_msgs/String, the URDF (transient local: latched);
 - ``diagnostics``: diagnostic_msgs/DiagnosticArray, the link, modality (``NONE`` for a robot
   without the C5G's), override, misses;
@@ -144,15 +144,15 @@ class StateTopics:
     """Encodes each state message's topics (CDR bytes, by topic spec)."""
 
     def __init__(self, robot: RobotKit, *, client: str) -> None:
-        from visual.body import LiveBody
-        from visual.world import RobotWorld
+        from robot_body.body import LiveBody
+        from robot_body.links import RobotLinks
 
         self.robot = robot
         self.client = client
         self.clock = ClockMap()
         self._types = {spec.type_name: types.message_type(spec.type_name) for spec in TOPICS}
         self._types[SKELETON.type_name] = types.message_type(SKELETON.type_name)
-        self._world = RobotWorld(robot.description)
+        self._world = RobotLinks(robot.description)
         self._body = LiveBody(robot.description)
 
     def close(self) -> None:

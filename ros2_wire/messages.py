@@ -59,7 +59,7 @@ class LinkFrame(Protocol):
 
 
 class PosedBody(Protocol):
-    """A robot in a pose (`visual.world.RobotWorld`): its link frames, root first, and for a
+    """A robot in a pose (`robot_body.links.RobotLinks`): its link frames, root first, and for a
     floating base its floor point and heading."""
 
     @property

@@ -169,15 +169,7 @@ def test_the_run_files_are_on_the_ground_floor() -> None:
 @pytest.mark.parametrize(
     ("where", "forbidden"),
     [
-        pytest.param(
-            "ros2_bridge",
-            "visual",
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="the bridge still takes the state stream's feed (visual.feeds) and the "
-                "robot's world poses and body (visual.world, visual.body) from the visualisers",
-            ),
-        ),
+        ("ros2_bridge", "visual"),
         pytest.param(
             "visual",
             "teleop_server",

@@ -5,8 +5,10 @@ acyclic) and the floors below it, never one above. Every import counts, also a l
 function. The floors are:
 
 0. the ground floor, what both ends read: the wire format, the skeleton's frames, the robot's
-   description, the run folder's files (`run_files`), the command lines' helpers;
-1. the robot-neutral runtimes: the LPC's loop (`lpc`) and ROS 2 without ROS (`ros2_wire`);
+   description, the run folder's files (`run_files`), the command lines' helpers, the streams'
+   threaded reader (`stream_feed`);
+1. the robot-neutral runtimes: the LPC's loop (`lpc`) and ROS 2 without ROS (`ros2_wire`), and
+   a robot's body and link poses from its description (`robot_body`);
 2. the two ends' robot-specific code: the robot kits, the kits by name (`kits`, which the ROS-PC
    reads for the robots' names) and the ROS-PC;
 3. the tools that show, watch, bridge or attack a run;
@@ -25,8 +27,10 @@ FLOORS: dict[str, int] = {
     "comau_description": 0,
     "teleop_cli": 0,
     "run_files": 0,
+    "stream_feed": 0,
     "lpc": 1,
     "ros2_wire": 1,
+    "robot_body": 1,
     "c5g_client": 2,
     "nao_client": 2,
     "teleop_server": 2,

@@ -19,10 +19,10 @@ from measurement.demo import cli as demo
 from nao_client.kit import describe
 from nao_client.profile import ARM_JOINTS, load_nao_profile
 from nao_client.sim import NaoSim
+from robot_body.body import BodyPose, PostureTrack
 from tests.test_demo import _run
 from tests.test_render import _decode
 from visual import render_cli
-from visual.body import BodyPose, PostureTrack
 from visual.mcap_export import FOOTPRINT_FRAME, WORLD_FRAME
 from visual.render import FrameLayout, frame_times, render_frames
 from visual.run_files import load_run

@@ -4,13 +4,13 @@
 own process: never the client's loop). The robot is the one its description names (``--robot``:
 the URDF, the six driven joints). Each update takes the newest state message (the client's
 state stream, `protocol.state`), puts the robot's links at its measured joints (forward
-kinematics by pybullet, `visual.world`) and sends the changed link poses; a text panel shows
+kinematics by pybullet, `robot_body.links`) and sends the changed link poses; a text panel shows
 the tick, deadline misses, link state, modality, holding/faulted and the override.
 
 A robot with a floating base (the NAO) sends version 2 messages with its floor pose and the
 posture commanded: the view stands the robot where the message puts it (the walk, live) and
 moves its undriven joints (legs, head, hands) towards the posture at their speeds
-(`visual.body.LiveBody`; a view that joins while the legs move shows the posture reached). A
+(`robot_body.body.LiveBody`; a view that joins while the legs move shows the posture reached). A
 stream that does not match the robot (a floor pose for a fixed robot, or none for a walking one)
 is said in the text panel.
 
@@ -33,11 +33,11 @@ from lpc.kit import RobotDescription
 from protocol import Mode
 from protocol.layouts import POSITION_MM
 from protocol.state import StateModality
+from robot_body.body import BodyPose, LiveBody
 from run_files.frame_tail import FrameLogTail
 from skeleton.axes import robot_aligned
 from skeleton.bones import bone_segments
-from visual.body import BodyPose, LiveBody
-from visual.feeds import StreamFeed
+from stream_feed.feed import StreamFeed
 from visual.urdf_visuals import LinkVisual, read_visuals
 from visual.world import RobotWorld
 

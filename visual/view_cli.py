@@ -74,7 +74,8 @@ def _feeds(settings: ViewConfig | argparse.Namespace) -> tuple[Any, Any]:
     or of what `build_parser`'s parser returned)."""
     from protocol import PacketStream
     from protocol.state import state_reader
-    from visual.feeds import StreamFeed, parse_address
+    from stream_feed.address import parse_address
+    from stream_feed.feed import StreamFeed
 
     config = (
         settings

@@ -1,12 +1,10 @@
 """A display-only pybullet world: the robot of a kit's description in a given body pose, the
 floor and the scene's obstacles.
 
-One DIRECT physics client per `RobotWorld` (no display, no stepping: joints are set with
-``resetJointState``). The robot is the description's URDF (`lpc.kit.RobotDescription`): its six
-driven joints, the undriven ones in their first posture until `set_body` moves them, and a
-floating base stood on the floor (`lpc.floor.stand_on_floor`) at the floor pose it is given. It
-gives the renderer an offscreen image (TinyRenderer, software, so no GPU or X server) and the
-exporter, the bridge and the live view the world pose of every link.
+`RobotWorld` is the robot's links in their world poses (`robot_body.links.RobotLinks`: one DIRECT
+physics client, no display, no stepping) with the floor and the collision scene's obstacles
+added to the same client. It gives the renderer an offscreen image (TinyRenderer, software, so
+no GPU or X server) and the exporter and the live view the world pose of every link.
 """
 
 from __future__ import annotations
@@ -22,13 +20,13 @@ import numpy.typing as npt
 from collision.errors import SceneError
 from collision.scene import Box, Capsule, Scene, Sphere
 from collision.scene import load_scene as _load_scene
-from lpc.bullet import PhysicsClientOwner, pybullet
-from lpc.floor import stand_on_floor
+from lpc.bullet import pybullet
 from lpc.kit import RobotDescription
-from visual.body import BodyPose
+from robot_body.errors import RobotBodyError
+from robot_body.links import RobotLinks
 from visual.errors import RunFilesError, VisualError
 
-__all__ = ["Camera", "LinkPose", "RobotWorld", "load_scene"]
+__all__ = ["Camera", "RobotWorld", "load_scene"]
 
 Uint8Array = npt.NDArray[np.uint8]
 OBSTACLE_RGBA = (0.85, 0.45, 0.10, 0.55)
@@ -76,17 +74,6 @@ class Camera:
         )
 
 
-@dataclass(frozen=True, slots=True, kw_only=True)
-class LinkPose:
-    """A link frame in the world: position (m) and quaternion (x, y, z, w); the root link's
-    parent is ``""``."""
-
-    name: str
-    parent: str
-    position_m: tuple[float, float, float]
-    quaternion_xyzw: tuple[float, float, float, float]
-
-
 def _z_onto(a: Sequence[float], b: Sequence[float]) -> tuple[float, float, float, float]:
     """The quaternion (x, y, z, w) turning +z onto the direction a → b (a capsule's axis)."""
     import trimesh
@@ -96,7 +83,7 @@ def _z_onto(a: Sequence[float], b: Sequence[float]) -> tuple[float, float, float
     return (float(x), float(y), float(z), float(w))
 
 
-class RobotWorld(PhysicsClientOwner):
+class RobotWorld(RobotLinks):
     """The robot of `description` (its URDF), the floor and the obstacles, in one DIRECT
     client. `floor_center_m` and `floor_half_m`: where the floor is and how far it goes (it
     covers a walking robot's path); `grid_m`: its grid's spacing (0: no grid)."""
@@ -110,46 +97,10 @@ class RobotWorld(PhysicsClientOwner):
         floor_half_m: float = FLOOR_HALF_EXTENTS_M[0],
         grid_m: float = 0.0,
     ) -> None:
-        self.description = description
-        self._client = int(pybullet.connect(pybullet.DIRECT))
-        if self._client < 0:
-            raise VisualError("pybullet could not open a DIRECT physics client")
-        c = self._client
-        urdf = description.urdf_path
         try:
-            self._body = int(pybullet.loadURDF(str(urdf), useFixedBase=True, physicsClientId=c))
-        except pybullet.error as exc:
-            self.close()
-            raise VisualError(f"{urdf}: pybullet cannot load the URDF") from exc
-        by_name: dict[str, int] = {}
-        links: dict[str, int] = {}
-        self._links: list[tuple[int, str, str]] = []
-        self.root_link: str = pybullet.getBodyInfo(self._body, physicsClientId=c)[0].decode()
-        names = {-1: self.root_link}
-        for index in range(pybullet.getNumJoints(self._body, physicsClientId=c)):
-            info = pybullet.getJointInfo(self._body, index, physicsClientId=c)
-            by_name[info[1].decode()] = index
-            names[index] = info[12].decode()
-            links[names[index]] = index
-            self._links.append((index, info[12].decode(), names[int(info[16])]))
-        # The root's URDF frame from its inertial frame (what pybullet places and reports).
-        dynamics = pybullet.getDynamicsInfo(self._body, -1, physicsClientId=c)
-        self._root_from_inertial = pybullet.invertTransform(dynamics[3], dynamics[4])
-        try:
-            self._indices = [by_name[name] for name in description.joint_names]
-            postures = description.postures
-            self._undriven = [by_name[name] for name in postures.speed_rad_s] if postures else []
-            base = description.floating_base
-            self._foot = links[base.foot_link] if base is not None else -1
-        except KeyError as exc:
-            self.close()
-            raise VisualError(f"{urdf}: no joint or link named {exc}") from exc
-        self._floor_pose = (0.0, 0.0, 0.0)
-        if postures is not None:
-            first = postures.joints_rad[0]
-            self._set(self._undriven, [first[name] for name in postures.speed_rad_s])
-        self._set(self._indices, description.home_rad)
-        self._stand()
+            super().__init__(description)
+        except RobotBodyError as exc:
+            raise VisualError(str(exc)) from exc
         self._add_floor(floor_center_m, floor_half_m, grid_m)
         for obstacle in scene.obstacles if scene is not None else ():
             self._add_obstacle(obstacle)
@@ -225,87 +176,6 @@ class RobotWorld(PhysicsClientOwner):
             baseOrientation=orientation,
             physicsClientId=c,
         )
-
-    def _set(self, indices: Sequence[int], values: Sequence[float]) -> None:
-        for index, value in zip(indices, values, strict=True):
-            pybullet.resetJointState(
-                self._body, index, float(value), 0.0, physicsClientId=self._client
-            )
-
-    def _stand(self) -> None:
-        if self._foot >= 0:
-            x, y, yaw = self._floor_pose
-            stand_on_floor(self._client, self._body, self._foot, x, y, yaw)
-
-    @property
-    def floating(self) -> bool:
-        """True for a robot with a floating base (`set_body` places it on the floor)."""
-        return self._foot >= 0
-
-    @property
-    def floor_pose(self) -> tuple[float, float, float]:
-        """Where a floating base stands now: x (m), y (m), yaw (rad)."""
-        return self._floor_pose
-
-    def set_joints(self, position_rad: Sequence[float]) -> None:
-        """Put the six driven joints at these values (radians); a floating base stays on its
-        floor point, its foot flat."""
-        self._set(self._indices, position_rad)
-        self._stand()
-
-    def set_body(self, body: BodyPose) -> None:
-        """Put the whole robot in `body`: the driven joints, the undriven ones (when given) and a
-        floating base at its floor pose (when given)."""
-        self._set(self._indices, body.driven_rad)
-        if body.undriven_rad is not None:
-            self._set(self._undriven, body.undriven_rad.tolist())
-        if body.floor is not None:
-            self._floor_pose = body.floor
-        self._stand()
-
-    def height_m(self) -> float:
-        """The top of the robot's bounding box now, above the floor (m)."""
-        c = self._client
-        tops = [
-            pybullet.getAABB(self._body, index, physicsClientId=c)[1][2]
-            for index in range(-1, pybullet.getNumJoints(self._body, physicsClientId=c))
-        ]
-        return float(max(tops))
-
-    def root_pose(self) -> LinkPose:
-        """The root link's URDF frame in the world (its parent ``""``)."""
-        c = self._client
-        position, orientation = pybullet.getBasePositionAndOrientation(
-            self._body, physicsClientId=c
-        )
-        (px, py, pz), (qx, qy, qz, qw) = pybullet.multiplyTransforms(
-            position, orientation, *self._root_from_inertial
-        )
-        return LinkPose(
-            name=self.root_link,
-            parent="",
-            position_m=(float(px), float(py), float(pz)),
-            quaternion_xyzw=(float(qx), float(qy), float(qz), float(qw)),
-        )
-
-    def link_poses(self) -> list[LinkPose]:
-        """Every link frame of the robot in the world, the root first, then parents before
-        their children (URDF order)."""
-        poses = [self.root_pose()]
-        for index, name, parent in self._links:
-            state = pybullet.getLinkState(
-                self._body, index, computeForwardKinematics=True, physicsClientId=self._client
-            )
-            (px, py, pz), (qx, qy, qz, qw) = state[4], state[5]
-            poses.append(
-                LinkPose(
-                    name=name,
-                    parent=parent,
-                    position_m=(float(px), float(py), float(pz)),
-                    quaternion_xyzw=(float(qx), float(qy), float(qz), float(qw)),
-                )
-            )
-        return poses
 
     def render(self, width: int, height: int, camera: Camera = Camera()) -> Uint8Array:
         """An RGB image (height x width x 3, uint8) of the world, by the software renderer."""

@@ -1,10 +1,10 @@
-"""The live view's stream input, read by its own thread, keeping only the newest value.
+"""A stream's input, read by its own thread, keeping only the newest value.
 
 - `StreamFeed`: a TCP client of a fixed-size message stream (the client's state stream, or the
   server's packet stream as an ordinary client), decoding with a sans-IO reader from `protocol`;
   it reconnects with a backoff when the peer goes away and counts messages and bytes.
 
-The view's other input, the server's frame log followed as it grows, is
+The observers' other input, the server's frame log followed as it grows, is
 `run_files.frame_tail.FrameLogTail`.
 
 Nothing here blocks the caller: `latest` is a snapshot of the newest message.
@@ -20,7 +20,7 @@ from typing import Generic, Protocol, TypeVar
 
 from protocol.errors import ProtocolError
 
-__all__ = ["FeedStats", "StreamFeed", "parse_address"]
+__all__ = ["FeedStats", "StreamFeed"]
 
 M = TypeVar("M")
 CONNECT_TIMEOUT_S = 1.0
@@ -34,15 +34,6 @@ class _Reader(Protocol):
 
 
 R = TypeVar("R", bound=_Reader)
-
-
-def parse_address(text: str, flag: str) -> tuple[str, int]:
-    """``HOST:PORT`` (``[v6]:PORT`` for IPv6); ValueError naming `flag` otherwise."""
-    host, sep, port = text.rpartition(":")
-    host = host.strip("[]")
-    if not sep or not host or not port.isdigit() or not 0 < int(port) < 65536:
-        raise ValueError(f"{flag} must be HOST:PORT, got {text!r}")
-    return host, int(port)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
