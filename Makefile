@@ -2,7 +2,7 @@
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
-PACKAGES := protocol skeleton comau_description run_files stream_feed lpc teleop_server c5g_client nao_client measurement teleop_faults teleop_cli collision visual ros2_wire robot_body ros2_bridge kits
+PACKAGES := protocol skeleton comau_description run_files stream_feed media lpc teleop_server c5g_client nao_client measurement teleop_faults teleop_cli collision visual ros2_wire robot_body ros2_bridge kits
 FUZZ_SECONDS ?= 60
 SOAK_SECONDS ?= 600
 

@@ -35,10 +35,12 @@ REPO_ROOT = Path(__file__).resolve().parent.parent
 if str(REPO_ROOT) not in sys.path:
     sys.path.insert(0, str(REPO_ROOT))
 
+from media.pinhole import PinholeCamera  # noqa: E402
+from media.readers import VideoReader  # noqa: E402
+from media.spec import parse_media  # noqa: E402
 from run_files.frame_log import read_frame_log  # noqa: E402
 from teleop_server.sources.vision.estimator import PoseEstimator  # noqa: E402
-from teleop_server.sources.vision.landmarks import PinholeCamera, skeleton_points  # noqa: E402
-from teleop_server.sources.vision.media import VideoReader, parse_media  # noqa: E402
+from teleop_server.sources.vision.landmarks import skeleton_points  # noqa: E402
 from teleop_server.sources.vision.pose_source import PoseSource  # noqa: E402
 from tests import camera_media as media  # noqa: E402
 

@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 
+from media.pinhole import PinholeCamera
 from teleop_server.errors import SourceError
 from teleop_server.sources.vision.landmarks import (
     ANKLE,
@@ -22,7 +21,6 @@ from teleop_server.sources.vision.landmarks import (
     SHOULDER,
     WRIST,
     Landmarks,
-    PinholeCamera,
     skeleton_points,
 )
 
@@ -114,8 +112,7 @@ def test_without_both_shoulders_there_is_no_frame() -> None:
     assert skeleton_points(body(), CAMERA, 1.01) == {}
 
 
-def test_a_bad_camera_or_landmark_table_is_refused() -> None:
-    with pytest.raises(SourceError, match="field of view"):
-        PinholeCamera(width_px=640, height_px=480, hfov_deg=math.nan)
+def test_a_bad_landmark_table_is_refused() -> None:
+    """A bad camera is refused by the camera model itself (`tests/test_media.py`)."""
     with pytest.raises(SourceError, match="33"):
         Landmarks(image_xy=np.zeros((17, 2)), visibility=np.zeros(17), world_m=np.zeros((17, 3)))

@@ -17,15 +17,16 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
+from media.pinhole import DEFAULT_HFOV_DEG, PinholeCamera
+from media.readers import CapturedImage, VideoReader
+from media.spec import MediaSpec, parse_media
 from teleop_server.errors import MediaError
 from teleop_server.skeleton import CapturedFrame, SkeletonFrame
 from teleop_server.sources import RECORDED, open_source
 from teleop_server.sources.vision import pose_source
-from teleop_server.sources.vision.landmarks import PinholeCamera
 from teleop_server.sources.vision.latest import LatestImage
-from teleop_server.sources.vision.media import CapturedImage, MediaSpec, VideoReader, parse_media
 from teleop_server.sources.vision.pose_source import PoseSettings, PoseSource
-from teleop_server.sources.vision.settings import DEFAULT_HFOV_DEG, CameraSettings
+from teleop_server.sources.vision.settings import CameraSettings
 from teleop_server.sources.vision.stillness import StillnessGate
 from tests import camera_media as media
 

@@ -170,15 +170,7 @@ def test_the_run_files_are_on_the_ground_floor() -> None:
     ("where", "forbidden"),
     [
         ("ros2_bridge", "visual"),
-        pytest.param(
-            "visual",
-            "teleop_server",
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="the video panel still reads the run's video with the server's media "
-                "readers and camera model (teleop_server.sources.vision.media, .landmarks)",
-            ),
-        ),
+        ("visual", "teleop_server"),
         ("measurement.run_folder", "visual"),
     ],
 )

@@ -6,7 +6,7 @@ function. The floors are:
 
 0. the ground floor, what both ends read: the wire format, the skeleton's frames, the robot's
    description, the run folder's files (`run_files`), the command lines' helpers, the streams'
-   threaded reader (`stream_feed`);
+   threaded reader (`stream_feed`), the media readers and the pinhole camera (`media`);
 1. the robot-neutral runtimes: the LPC's loop (`lpc`) and ROS 2 without ROS (`ros2_wire`), and
    a robot's body and link poses from its description (`robot_body`);
 2. the two ends' robot-specific code: the robot kits, the kits by name (`kits`, which the ROS-PC
@@ -28,6 +28,7 @@ FLOORS: dict[str, int] = {
     "teleop_cli": 0,
     "run_files": 0,
     "stream_feed": 0,
+    "media": 0,
     "lpc": 1,
     "ros2_wire": 1,
     "robot_body": 1,

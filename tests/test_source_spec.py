@@ -7,10 +7,10 @@ from pathlib import Path
 
 import pytest
 
+from media.spec import MediaSpec
 from teleop_server.config import ServerConfig
 from teleop_server.errors import MediaError, Ros2Error, SourceError
 from teleop_server.sources.spec import SourceSpec, command_kind, parse_source
-from teleop_server.sources.vision.media import MediaSpec
 
 
 def test_synthetic() -> None:

@@ -95,10 +95,10 @@ def write_video(path: Path, frames: Iterable[npt.NDArray[np.uint8]], fps: float)
 
 def _video_panel(run_dir: Path, video: Path | None, hfov_deg: float | None, arm: str) -> Any:
     """The video panel of a run from a video (`--video`, or the run's source), else None."""
+    from media.errors import MediaError
+    from media.pinhole import DEFAULT_HFOV_DEG, HFOV_RANGE_DEG
+    from media.spec import parse_media
     from run_files.names import FRAME_LOG, SUMMARY
-    from teleop_server.errors import MediaError
-    from teleop_server.sources.vision.media import parse_media
-    from teleop_server.sources.vision.settings import DEFAULT_HFOV_DEG, HFOV_RANGE_DEG
     from visual.video_panel import VideoPanel
 
     if video is None:

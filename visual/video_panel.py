@@ -8,7 +8,7 @@ time. The frame's skeleton is drawn on it, projected back through the same pinho
 source placed it with (``--camera-hfov-deg``, the server's default unless told), the driving arm
 in red: what the estimator saw against what the robot did.
 
-The file is read forwards with the sources' own reader (`teleop_server.sources.vision.media`),
+The file is read forwards with the sources' own reader (`media.readers`),
 started again when the times go back (a video the server looped).
 """
 
@@ -20,11 +20,12 @@ from pathlib import Path
 import numpy as np
 from PIL import Image, ImageDraw
 
+from media.errors import MediaError
+from media.pinhole import PinholeCamera
+from media.readers import CapturedImage, ImageReader, open_reader
+from media.spec import MediaSpec
 from run_files.frame_log import read_frame_log
 from skeleton.bones import bone_segments
-from teleop_server.errors import MediaError
-from teleop_server.sources.vision.landmarks import PinholeCamera
-from teleop_server.sources.vision.media import CapturedImage, ImageReader, MediaSpec, open_reader
 from visual.errors import VisualError
 from visual.run_files import Points
 

@@ -35,8 +35,8 @@ FloatArray = npt.NDArray[np.float64]
 
 def is_media_source(spec: str) -> bool:
     """True for `camera`, `camera:N`, a video file or a folder of images."""
-    from teleop_server.errors import MediaError
-    from teleop_server.sources.vision.media import parse_media
+    from media.errors import MediaError
+    from media.spec import parse_media
 
     try:
         return parse_media(spec) is not None

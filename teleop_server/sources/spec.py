@@ -6,7 +6,7 @@ The grammar, tried in this order:
 - ``ros2:TOPIC``: a ROS 2 topic, ``TOPIC`` absolute (``ros2:/position_controller/commands``);
   what it carries is told by its last name (`command_kind`);
 - ``camera`` or ``camera:N``, a video file (``.mp4``, ``.avi``, ``.mkv``, ``.mov``, ``.webm``) or
-  a folder of images: a medium (`teleop_server.sources.vision.media.parse_media`);
+  a folder of images: a medium (`media.spec.parse_media`);
 - ``FILE.jsonl``, ``FILE.bvh`` (any case): a recording.
 
 `parse_source` raises `MediaError` for a camera with a bad device number, `Ros2Error` for a topic
@@ -22,8 +22,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
-from teleop_server.errors import Ros2Error, SourceError
-from teleop_server.sources.vision.media import VIDEO_SUFFIXES, MediaSpec, parse_media
+from media.spec import VIDEO_SUFFIXES, MediaSpec, parse_media
+from teleop_server.errors import Ros2Error, SourceError, media_errors
 
 __all__ = [
     "ROS2_PREFIX",
@@ -105,7 +105,8 @@ def parse_source(text: str) -> SourceSpec:
         return SourceSpec(kind="synthetic")
     if text.startswith(ROS2_PREFIX):
         return SourceSpec(kind="ros2", topic=_topic(text))
-    media = parse_media(text)
+    with media_errors():
+        media = parse_media(text)
     if media is not None:
         if media.kind == "camera":
             return SourceSpec(kind="camera", device=media.device)

@@ -31,15 +31,15 @@ every point made from it.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
 
+from media.pinhole import PinholeCamera
 from teleop_server.errors import SourceError
 
-__all__ = ["HAND_FRACTION", "LANDMARKS", "Landmarks", "PinholeCamera", "skeleton_points"]
+__all__ = ["HAND_FRACTION", "LANDMARKS", "Landmarks", "skeleton_points"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -79,33 +79,6 @@ class Landmarks:
         shapes = (self.image_xy.shape, self.visibility.shape, self.world_m.shape)
         if shapes != ((LANDMARKS, 2), (LANDMARKS,), (LANDMARKS, 3)):
             raise SourceError(f"landmarks must be 33 x 2, 33 and 33 x 3, got {shapes}")
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class PinholeCamera:
-    """A centred pinhole camera with square pixels and a horizontal field of view."""
-
-    width_px: int
-    height_px: int
-    hfov_deg: float
-
-    def __post_init__(self) -> None:
-        if self.width_px < 1 or self.height_px < 1:
-            raise SourceError(f"image size must be positive, got {self.width_px}x{self.height_px}")
-        if not (math.isfinite(self.hfov_deg) and 1.0 <= self.hfov_deg <= 179.0):
-            raise SourceError(f"field of view must be in [1, 179] degrees, got {self.hfov_deg}")
-
-    @property
-    def focal_px(self) -> float:
-        return (self.width_px / 2.0) / math.tan(math.radians(self.hfov_deg) / 2.0)
-
-    def project(self, point_m: FloatArray) -> tuple[float, float]:
-        """The pixel (u, v) where a point of the camera optical frame is seen."""
-        f = self.focal_px
-        return (
-            self.width_px / 2.0 + f * float(point_m[0]) / float(point_m[2]),
-            self.height_px / 2.0 + f * float(point_m[1]) / float(point_m[2]),
-        )
 
 
 def skeleton_points(

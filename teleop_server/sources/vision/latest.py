@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import threading
 
-from teleop_server.sources.vision.media import CapturedImage, ImageReader
+from media.readers import CapturedImage, ImageReader
 
 __all__ = ["LatestImage"]
 

@@ -27,13 +27,15 @@ import weakref
 from collections.abc import Iterator
 from dataclasses import dataclass
 
+from media.pinhole import PinholeCamera
+from media.readers import CapturedImage, ImageReader, open_reader
+from media.spec import MediaSpec
 from teleop_server.contracts import SourceTraits
-from teleop_server.errors import MediaError
+from teleop_server.errors import MediaError, media_errors
 from teleop_server.skeleton import CapturedFrame, SkeletonFrame
 from teleop_server.sources.vision.estimator import PoseEstimator
-from teleop_server.sources.vision.landmarks import PinholeCamera, skeleton_points
+from teleop_server.sources.vision.landmarks import skeleton_points
 from teleop_server.sources.vision.latest import LatestImage
-from teleop_server.sources.vision.media import CapturedImage, ImageReader, MediaSpec, open_reader
 from teleop_server.sources.vision.preview import PreviewWriter
 from teleop_server.sources.vision.settings import CameraSettings
 
@@ -89,7 +91,8 @@ class PoseSource:
             replayable=not media.live,
         )
         self.stats = PoseStats()
-        self._reader: ImageReader | None = self._open()
+        with media_errors():
+            self._reader: ImageReader | None = self._open()
         self._estimator = PoseEstimator()
         self._closer = weakref.finalize(self, self._estimator.close)
         preview = self.settings.camera.preview
@@ -121,6 +124,10 @@ class PoseSource:
 
     def frames(self) -> Iterator[SkeletonFrame]:
         """The frames of the medium from its first image (a file starts again each call)."""
+        with media_errors():
+            yield from self._frames()
+
+    def _frames(self) -> Iterator[SkeletonFrame]:
         if self.media.live:
             # The image read at start only showed that the camera delivers: it is old now.
             if self._reader is None:

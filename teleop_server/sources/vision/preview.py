@@ -20,9 +20,9 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
+from media.readers import CapturedImage
 from teleop_server.errors import MediaError
 from teleop_server.sources.vision.landmarks import Landmarks
-from teleop_server.sources.vision.media import CapturedImage
 
 __all__ = ["BONES", "PREVIEW_RATE_HZ", "PreviewWriter", "draw_landmarks"]
 

@@ -8,16 +8,11 @@ from typing import Annotated
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from media.pinhole import DEFAULT_HFOV_DEG, HFOV_RANGE_DEG
 from teleop_cli.flags import Flag
 
-__all__ = ["DEFAULT_HFOV_DEG", "DEFAULT_MIN_VISIBILITY", "HFOV_RANGE_DEG", "CameraSettings"]
+__all__ = ["DEFAULT_MIN_VISIBILITY", "CameraSettings"]
 
-DEFAULT_HFOV_DEG = 60.0
-"""A typical built-in laptop camera sees 55-70 degrees across (the Kinect's colour camera 62).
-It scales only the operator's distance from the camera (steps towards and away), never sideways
-steps or the body's shape (`teleop_server.sources.vision.landmarks`)."""
-HFOV_RANGE_DEG = (1.0, 179.0)
-"""A pinhole camera's field of view is between 0 and 180 degrees, both excluded."""
 DEFAULT_MIN_VISIBILITY = 0.5
 """The pose model's visibility is its probability that a landmark is in view and not hidden: 0.5
 is its decision boundary, the threshold MediaPipe's own drawing uses."""

@@ -1,10 +1,8 @@
 """Images with their times, from a camera, a video file or a folder of images (OpenCV).
 
-A spec names the medium: ``camera`` (the first camera), ``camera:N`` (device N), a video file
-(``.mp4``, ``.avi``, ``.mkv``, ``.mov``, ``.webm``) or a folder of images (``.png``, ``.jpg``,
-``.jpeg``, ``.bmp``, ``.tif``, ``.tiff``, ``.webp``, in name order). Every reader gives
-`CapturedImage`s (RGB, the frame's time and the monotonic time it was captured or decoded) until
-it ends; a camera that stops delivering images ends like a file.
+Every reader gives `CapturedImage`s (RGB, the frame's time and the monotonic time it was captured
+or decoded) until it ends; a camera that stops delivering images ends like a file. `open_reader`
+opens the reader of a medium (`media.spec.MediaSpec`).
 
 Times: a video frame's ``t_s`` is its time in the file (the container's timestamp, or
 index / frame rate where the container has none); a folder's images are ``index / rate_hz``
@@ -25,69 +23,29 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal, Protocol
+from typing import Any, Protocol
 
 import numpy as np
 import numpy.typing as npt
 
-from teleop_server.errors import MediaError
+from media.errors import MediaError
+from media.spec import CAMERA, IMAGE_SUFFIXES, MediaSpec
 
 __all__ = [
-    "IMAGE_SUFFIXES",
-    "VIDEO_SUFFIXES",
+    "CameraReader",
     "CapturedImage",
+    "FolderReader",
     "ImageReader",
-    "MediaSpec",
+    "VideoReader",
     "open_reader",
-    "parse_media",
 ]
 
-VIDEO_SUFFIXES = (".mp4", ".avi", ".mkv", ".mov", ".webm")
-IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp")
-CAMERA = "camera"
 CAMERA_READ_TIMEOUT_S = 2.0
 """A camera that delivers no image for this long has gone (unplugged, or never started): at
 start an error, during a run the end of the source. Any camera delivers several images a second."""
 
 RgbImage = npt.NDArray[np.uint8]
 """An image, height x width x 3, RGB, uint8."""
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class MediaSpec:
-    """What a ``--source`` names: a camera device, a video file or a folder of images."""
-
-    kind: Literal["camera", "video", "images"]
-    device: int = 0
-    path: Path | None = None
-
-    @property
-    def name(self) -> str:
-        """How messages name the source: ``camera:N`` or the path."""
-        return f"{CAMERA}:{self.device}" if self.kind == "camera" else str(self.path)
-
-    @property
-    def live(self) -> bool:
-        """True for a camera: images come in real time and are not paced."""
-        return self.kind == "camera"
-
-
-def parse_media(spec: str) -> MediaSpec | None:
-    """The medium a spec names, or None when it names none (a recording, `synthetic`);
-    `MediaError` for ``camera:`` with a bad device number."""
-    if spec == CAMERA:
-        return MediaSpec(kind="camera", device=0)
-    if spec.startswith(f"{CAMERA}:"):
-        number = spec.partition(":")[2]
-        if not number.isdigit():
-            raise MediaError(f"{spec}: the camera must be camera or camera:N, N a device number")
-        return MediaSpec(kind="camera", device=int(number))
-    path = Path(spec)
-    if path.suffix.lower() in VIDEO_SUFFIXES:
-        return MediaSpec(kind="video", path=path)
-    if path.is_dir():
-        return MediaSpec(kind="images", path=path)
-    return None
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
