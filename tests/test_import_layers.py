@@ -169,24 +169,8 @@ def test_the_run_files_are_on_the_ground_floor() -> None:
 @pytest.mark.parametrize(
     ("where", "forbidden"),
     [
-        pytest.param(
-            "ros2_bridge",
-            "visual",
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="the bridge still takes the state stream's feed (visual.feeds) and the "
-                "robot's world poses and body (visual.world, visual.body) from the visualisers",
-            ),
-        ),
-        pytest.param(
-            "visual",
-            "teleop_server",
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="the video panel still reads the run's video with the server's media "
-                "readers and camera model (teleop_server.sources.vision.media, .landmarks)",
-            ),
-        ),
+        ("ros2_bridge", "visual"),
+        ("visual", "teleop_server"),
         ("run_files.names", "visual"),
     ],
 )
