@@ -11,11 +11,14 @@ what cannot be derived::
 
 How each type becomes a flag: ``bool`` is a switch (``--x`` when the default is False, ``--no-x``
 when the flag's name says so, both with ``negatable``); an ``Enum`` or ``Literal`` gives choices; a
-fixed-length tuple takes that many values; a ``tuple[X, ...]`` with ``repeatable`` is given once
-per item; ``int``, ``float``, ``Path`` and ``str`` parse as themselves; anything else is passed to
-pydantic as text. A ``Flag(positional=True)`` field is a positional argument named by its
-metavar (``RUN_DIR``) instead of a flag. Flags have no argparse default: what is not given is
-not in the namespace, so a configuration file's value or the model's default stands.
+fixed-length tuple takes that many values; a ``tuple[X, ...]`` takes one or more values after the
+flag (``--noise-mm 0 10``), or with ``repeatable`` is given once per item (``--allow A --allow
+B``), its items' ``Enum`` or ``Literal`` the choices and their bounds (``tuple[Annotated[float,
+Field(ge=0)], ...]``) those of every value; ``int``, ``float``, ``Path`` and ``str`` parse as
+themselves; anything else is passed to pydantic as text. A ``Flag(positional=True)`` field is a
+positional argument named by its metavar (``RUN_DIR``) instead of a flag. Flags have no argparse
+default: what is not given is not in the namespace, so a configuration file's value or the model's
+default stands.
 
 A field whose type is a configuration model of its own is nested (``teleop_cli.tree``): each of
 its fields is a flag as above, named ``--`` and a prefix (``Nested(prefix=...)``, by default the
@@ -110,6 +113,27 @@ def unwrapped(annotation: Any) -> Any:
     return annotation
 
 
+def item_type(annotation: Any) -> tuple[Any, tuple[Any, ...]]:
+    """The type of a tuple's items and their constraints: ``(float, (Ge(ge=0),))`` of
+    ``Annotated[float, Field(ge=0)]``, ``(X, ())`` of a plain ``X`` or ``X | None``."""
+    if typing.get_origin(annotation) is not typing.Annotated:
+        return unwrapped(annotation), ()
+    base, *extras = typing.get_args(annotation)
+    metadata: list[Any] = []
+    for extra in extras:
+        metadata += extra.metadata if isinstance(extra, FieldInfo) else [extra]
+    return unwrapped(base), tuple(metadata)
+
+
+def _choices_of(annotation: Any) -> tuple[Any, ...] | None:
+    """An ``Enum``'s values or a ``Literal``'s; None for other types."""
+    if isinstance(annotation, type) and issubclass(annotation, enum.Enum):
+        return tuple(member.value for member in annotation)
+    if typing.get_origin(annotation) is typing.Literal:
+        return typing.get_args(annotation)
+    return None
+
+
 def _scalar_parser(annotation: Any) -> Callable[[str], Any]:
     if annotation in (int, float, Path):
         parse: Callable[[str], Any] = annotation
@@ -149,16 +173,19 @@ def argument_options(dest: str, info: FieldInfo, *, name: str, default: Any) -> 
         origin, args = typing.get_origin(annotation), typing.get_args(annotation)
         parse = flag.parse
         choices = flag.choices
-        if isinstance(annotation, type) and issubclass(annotation, enum.Enum):
-            choices = choices or tuple(member.value for member in annotation)
-        elif origin is typing.Literal:
-            choices = choices or args
-        elif origin is tuple and args and args[-1] is not Ellipsis:
+        if origin is tuple and args and args[-1] is not Ellipsis:
             options["nargs"] = len(args)
             parse = parse or _scalar_parser(unwrapped(args[0]))
-        elif origin is tuple and flag.repeatable:
-            options["action"] = "append"
-            parse = parse or _scalar_parser(unwrapped(args[0]))
+        elif origin is tuple and args:  # tuple[X, ...]
+            if flag.repeatable:
+                options["action"] = "append"
+            else:
+                options["nargs"] = "+"
+            item, _ = item_type(args[0])
+            parse = parse or _scalar_parser(item)
+            choices = choices or _choices_of(item)
+        else:
+            choices = choices or _choices_of(annotation)
         options["type"] = parse or _scalar_parser(annotation)
         if choices is not None:
             options["choices"] = choices
@@ -176,12 +203,14 @@ def range_phrase(info: FieldInfo) -> str | None:
     """What a numeric field (or a tuple of numbers) accepts, in words: ``a finite number > 0``,
     ``an integer from 1 to 65535``; None for other fields."""
     annotation = unwrapped(info.annotation)
+    metadata = tuple(info.metadata)
     if typing.get_origin(annotation) is tuple:
-        annotation = unwrapped(typing.get_args(annotation)[0])
+        annotation, of_items = item_type(typing.get_args(annotation)[0])
+        metadata += of_items
     if annotation not in (int, float):
         return None
     bounds: dict[str, float] = {}
-    for item in info.metadata:
+    for item in metadata:
         for kind, cls in (
             ("gt", annotated_types.Gt),
             ("ge", annotated_types.Ge),

@@ -1,10 +1,13 @@
 """teleop_cli.model_cli beyond flags: a positional field, switches that are no setting, a parsed
-namespace, and `parse_or_status`, the start every model-configured tool shares."""
+namespace, `parse_or_status`, the start every model-configured tool shares, and the tuples of
+any length (one or more values after the flag, or a repeated flag, with their items' choices and
+bounds)."""
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Literal
 
 import pytest
 from pydantic import BaseModel, ConfigDict, Field
@@ -94,6 +97,55 @@ def test_parse_or_status_returns_what_to_run_or_the_status(
     printed = tmp_path / "printed.toml"
     printed.write_text(capsys.readouterr().out)
     assert CLI.parse(["--config", str(printed)]).config == Job(run_dir=Path("x"))
+
+
+class Sweep(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
+
+    sigma_mm: Annotated[tuple[Annotated[float, Field(ge=0.0)], ...], Flag(metavar="SIGMA")] = Field(
+        default=(0.0, 10.0), description="one run each"
+    )
+    shape: Annotated[tuple[Literal["round", "square"], ...], Flag(repeatable=True)] = Field(
+        default=(), description="shapes"
+    )
+
+
+SWEEP = ModelCommandLine(Sweep, prog="sweep", description="A sweep.")
+
+
+def test_a_tuple_of_any_length_takes_one_or_more_values_after_its_flag(tmp_path: Path) -> None:
+    assert SWEEP.parse([]).config.sigma_mm == (0.0, 10.0)
+    assert SWEEP.parse(["--sigma-mm", "5"]).config.sigma_mm == (5.0,)
+    assert SWEEP.parse(["--sigma-mm", "1", "2", "3"]).config.sigma_mm == (1.0, 2.0, 3.0)
+    assert "--sigma-mm SIGMA [SIGMA ...]" in SWEEP.build_parser().format_usage()
+    with pytest.raises(UsageError, match=r"^--sigma-mm: expected at least one argument$"):
+        SWEEP.parse(["--sigma-mm"])
+    config = SWEEP.parse(["--sigma-mm", "4", "8", "--shape", "square"]).config
+    path = tmp_path / "sweep.toml"
+    path.write_text(SWEEP.as_toml(config))
+    assert SWEEP.parse(["--config", str(path)]).config == config
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--sigma-mm", "1", "-2"], "--sigma-mm: must be a finite number >= 0, got -2"),
+        (["--sigma-mm", "nan"], "--sigma-mm: must be a finite number >= 0, got nan"),
+        (["--shape", "round", "--shape", "oval"], "--shape: invalid choice: 'oval'"),
+    ],
+)
+def test_a_tuple_s_items_have_the_choices_and_bounds_of_their_type(
+    argv: list[str], message: str
+) -> None:
+    with pytest.raises(UsageError, match=f"^{re.escape(message)}"):
+        SWEEP.parse(argv)
+
+
+def test_a_bad_item_in_the_file_names_the_file_and_key(tmp_path: Path) -> None:
+    path = tmp_path / "sweep.toml"
+    path.write_text("sigma_mm = [1.0, -3.0]\n")
+    with pytest.raises(UsageError, match=r"sigma_mm: must be a finite number >= 0, got -3$"):
+        SWEEP.parse(["--config", str(path)])
 
 
 @pytest.mark.parametrize(
