@@ -1,6 +1,7 @@
-"""`teleop-demo` and `c5g-jitter` configured by one pydantic model each: ``--print-config`` reads
-back through ``--config``, a flag overrides the file, and a bad key or value is one line naming
-it, exit 2, before anything runs; the demo's robots are the kits'."""
+"""`teleop-demo`, `c5g-jitter` and `c5g-compare-interpolators` configured by one pydantic model
+each: ``--print-config`` reads back through ``--config``, a flag overrides the file, and a bad key
+or value is one line naming it, exit 2, before anything runs; the demo's robots are the kits';
+the study's filter parameters are the server's."""
 
 from __future__ import annotations
 
@@ -13,13 +14,19 @@ import kits
 from measurement.demo import cli as demo
 from measurement.demo.robots import DEMO_ROBOTS
 from measurement.jitter import cli as jitter
+from measurement.study import cli as study
 from teleop_cli.errors import EXIT_USAGE
+from teleop_server.filters.value_filter import FilterSettings
 
 Main = Callable[[Sequence[str] | None], int]
+STUDY_FLAGS = ["--source", "synthetic", "--source", "x.bvh", "--noise-mm", "5", "10",
+               "--duration", "3", "--filter", "one-euro", "--interpolator", "pid",
+               "--one-euro-wrist-beta", "4"]  # fmt: skip
 COMMANDS: dict[str, tuple[Main, list[str]]] = {
     # each command's main, and flags that change a few fields from their defaults
     "teleop-demo": (demo.main, ["--robot", "nao", "--duration", "3", "--no-video", "--mirror"]),
     "c5g-jitter": (jitter.main, ["--period-ms", "4", "--duration", "3", "--no-realtime"]),
+    "c5g-compare-interpolators": (study.main, STUDY_FLAGS),
 }
 
 
@@ -108,3 +115,31 @@ def test_a_scene_applies_to_a_robot_whose_entry_says_so(
         status = demo.main(["--robot", name, "--scene", str(scene), "--print-config"])
         assert status == (0 if robot.scene else EXIT_USAGE)
         assert ("--scene watches" in capsys.readouterr().err) is not robot.scene
+
+
+def test_the_study_s_filter_parameters_are_checked_as_the_server_s(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A bad filter parameter names its key in the file or its flag, in the server's bounds."""
+    path = tmp_path / "run.toml"
+    path.write_text("filter_window = 0\n[one_euro]\nbeta = -1.0\n", encoding="utf-8")
+    err = _refused(study.main, ["--config", str(path)], capsys)
+    assert f"{path}: filter_window: must be an integer from 1 to 10000, got 0" in err
+    assert f"{path}: one_euro.beta: must be a finite number from 0 to 1e+06, got -1" in err
+    err = _refused(study.main, ["--noise-mm", "1", "-2"], capsys)
+    assert "--noise-mm: must be a finite number >= 0, got -2" in err
+    path.write_text("one_euro_beta = 1.0\n", encoding="utf-8")
+    err = _refused(study.main, ["--config", str(path)], capsys)
+    assert "one_euro_beta: not a configuration key (did you mean one_euro.beta?)" in err
+
+
+def test_the_study_s_config_gives_the_server_s_filter_of_each_kind(tmp_path: Path) -> None:
+    path = tmp_path / "run.toml"
+    path.write_text("filter_window = 7\n[one_euro_wrist]\nbeta = 4.0\n", encoding="utf-8")
+    config = study.COMMAND_LINE.parse(["--config", str(path), "--one-euro-beta", "2"]).config
+    moving = config.filter_settings("moving-average")
+    assert moving == FilterSettings(kind="moving-average", window=7, one_euro=config.one_euro,
+                                    one_euro_wrist=config.one_euro_wrist)  # fmt: skip
+    one_euro = config.filter_settings("one-euro")
+    assert (one_euro.one_euro.beta, one_euro.one_euro_wrist.beta) == (2.0, 4.0)
+    assert study.StudyConfig().filter_settings("one-euro") == FilterSettings(kind="one-euro")

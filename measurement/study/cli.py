@@ -1,9 +1,11 @@
 """`c5g-compare-interpolators`: recorded target streams through the server's filters and the
 client's interpolators, with and without feed-forward (thesis 4.2.4), offline and deterministic.
 
-    c5g-compare-interpolators [--source SPEC ...] [--noise-mm SIGMA ...] [--filter NAME ...]
-        [--interpolator NAME ...] [--feedforward NAME ...] [--duration S] [--json FILE]
-        [--plot FILE.png]
+    c5g-compare-interpolators [--config FILE.toml] [flags that override it] [--print-config]
+
+The flags are `StudyConfig`'s fields (`measurement.study.config`): ``[--source SPEC ...]
+[--noise-mm SIGMA ...] [--filter NAME ...] [--interpolator NAME ...] [--feedforward NAME ...]
+[--duration S] [--json FILE] [--plot FILE.png]`` and the server's filter parameters.
 
 The target stream is what the server would send: each frame of the source through the server's
 `TargetPipeline` (joints mode: retargeting, continuous angles and the filter of the row), at the
@@ -26,13 +28,11 @@ joints 4 and 5's lag).
 
 from __future__ import annotations
 
-import argparse
 import itertools
 import json
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -41,7 +41,14 @@ import numpy.typing as npt
 from c5g_client.interpolators import INTERPOLATOR_NAMES
 from c5g_client.profile import RobotProfile, load_profile
 from measurement.analysis.arm_error import ArmFigures, arm_figures
+from measurement.command_line import command_main
 from measurement.errors import MeasurementError
+from measurement.study.config import (
+    DEFAULT_NOISE_MM,
+    DEFAULT_PERIOD_S,
+    STUDY_FEEDFORWARD,
+    StudyConfig,
+)
 from measurement.study.rows import (
     SETTLE_TOLERANCE_DEG,
     InterpolatorResult,
@@ -50,7 +57,6 @@ from measurement.study.rows import (
 )
 from measurement.study.table import markdown_table
 from measurement.study.target_stream import (
-    SYNTHETIC_DEFAULT_S,
     TargetStream,
     TickTargets,
     build_target_stream,
@@ -58,16 +64,16 @@ from measurement.study.target_stream import (
 )
 from teleop_cli.model_cli import ModelCommandLine
 from teleop_cli.output import write_stdout
-from teleop_cli.parser import ArgumentParser, parse_arguments
 from teleop_cli.signals import interrupt_on_signals, interrupted_status, signal_name
-from teleop_cli.values import number
-from teleop_server.filters.value_filter import FILTER_NAMES, FilterSettings
+from teleop_server.filters.value_filter import FilterSettings
 
 __all__ = [
     "COMBINATIONS",
+    "DEFAULT_NOISE_MM",
     "Combination",
     "InterpolatorResult",
     "SourceStudy",
+    "StudyConfig",
     "TargetStream",
     "TickTargets",
     "build_target_stream",
@@ -80,13 +86,8 @@ __all__ = [
 ]
 
 FloatArray = npt.NDArray[np.float64]
-DEFAULT_PERIOD_S = 0.002
 SETTLE_RUN_S = 10.0
 """Ticks run after the last target arrived, to measure the settling (all of them settle sooner)."""
-DEFAULT_NOISE_MM = (0.0, 10.0)
-STUDY_FEEDFORWARD = ("none", "velocity")
-"""The client's feed-forward choices that say what they do (its default "auto" is "velocity"
-with Ruckig)."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -196,59 +197,12 @@ def _arm_sent(stream: TargetStream, band_deg: float) -> ArmFigures | None:
     )  # fmt: skip
 
 
-def build_parser() -> argparse.ArgumentParser:
-    p = ArgumentParser(
-        prog="c5g-compare-interpolators",
-        description="Run recorded target streams through the server's filters and the client's "
-        "interpolators, offline at the client's period, and compare them: operator-to-robot "
-        "lag, tracking error, roughness, peaks, violations.",
-    )
-    p.add_argument("--source", action="append", default=None, metavar="SPEC",
-                   help="synthetic, FILE.jsonl, FILE.bvh, a video, a folder of images or "
-                   "camera[:N] (with --duration); repeatable "
-                   "(default: the bundled motion capture and the synthetic operator)")  # fmt: skip
-    p.add_argument("--noise-mm", type=number(ge=0), nargs="+", default=None, metavar="SIGMA",
-                   help="the synthetic operator's sensor noise, one run each "
-                   "(default: 0 10)")  # fmt: skip
-    p.add_argument("--filter", action="append", choices=FILTER_NAMES, default=None,
-                   help="filters to combine (repeatable)")  # fmt: skip
-    p.add_argument("--interpolator", action="append", choices=INTERPOLATOR_NAMES, default=None,
-                   help="interpolators to combine (repeatable)")  # fmt: skip
-    p.add_argument("--feedforward", action="append", choices=STUDY_FEEDFORWARD, default=None,
-                   help="feed-forward to combine (repeatable; Ruckig only)")  # fmt: skip
-    p.add_argument("--wrist", choices=("continuous", "thesis"), default="continuous",
-                   help="the server's wrist (continuous)")  # fmt: skip
-    p.add_argument("--wrist-singular-deg", type=number(ge=0, le=45), default=10.0, metavar="DEG",
-                   help="the continuous wrist's singular band, and the band of the wrist "
-                   "figures (10)")  # fmt: skip
-    p.add_argument("--filter-window", type=int, default=None, metavar="N",
-                   help="the moving average's n (20)")  # fmt: skip
-    p.add_argument("--one-euro-min-cutoff", type=float, default=None, metavar="HZ")
-    p.add_argument("--one-euro-beta", type=float, default=None, metavar="PER_RAD")
-    p.add_argument("--one-euro-d-cutoff", type=float, default=None, metavar="HZ")
-    p.add_argument("--one-euro-wrist-min-cutoff", type=float, default=None, metavar="HZ",
-                   help="joints 4-5 of the continuous wrist")  # fmt: skip
-    p.add_argument("--one-euro-wrist-beta", type=float, default=None, metavar="PER_RAD",
-                   help="joints 4-5 of the continuous wrist")  # fmt: skip
-    p.add_argument("--one-euro-wrist-d-cutoff", type=float, default=None, metavar="HZ",
-                   help="joints 4-5 of the continuous wrist")  # fmt: skip
-    p.add_argument("--duration", type=number(gt=0), default=None, metavar="S",
-                   help="seconds of each source (default: the whole recording; "
-                   f"{SYNTHETIC_DEFAULT_S:g} s of the synthetic operator)")  # fmt: skip
-    p.add_argument("--period-ms", type=number(gt=0), default=DEFAULT_PERIOD_S * 1e3, metavar="MS",
-                   help=f"client period ({DEFAULT_PERIOD_S * 1e3:g})")  # fmt: skip
-    p.add_argument("--json", type=Path, default=None, metavar="FILE", help="write the rows here")
-    p.add_argument("--plot", type=Path, default=None, metavar="FILE.png",
-                   help="joint 1: the operator and every row's command over time")  # fmt: skip
-    return p
-
-
-def _combinations(args: argparse.Namespace) -> tuple[Combination, ...]:
-    if args.filter is None and args.interpolator is None and args.feedforward is None:
+def _combinations(args: StudyConfig) -> tuple[Combination, ...]:
+    if not (args.filter or args.interpolator or args.feedforward):
         return COMBINATIONS
     product = itertools.product(
         args.filter or ["moving-average", "one-euro"],
-        args.interpolator or list(INTERPOLATOR_NAMES),
+        [str(name) for name in args.interpolator] or list(INTERPOLATOR_NAMES),
         args.feedforward or list(STUDY_FEEDFORWARD),
     )
     return tuple(
@@ -258,25 +212,8 @@ def _combinations(args: argparse.Namespace) -> tuple[Combination, ...]:
     )
 
 
-_FILTER_FLAGS = ModelCommandLine(FilterSettings, prog="c5g-compare-interpolators", description="")
-"""The filter flags as the server's model checks them: a bad value names its flag."""
-
-
-def _filter_settings(args: argparse.Namespace) -> dict[str, FilterSettings]:
-    given = {
-        "window": args.filter_window,
-        "one_euro.min_cutoff_hz": args.one_euro_min_cutoff,
-        "one_euro.beta": args.one_euro_beta,
-        "one_euro.d_cutoff_hz": args.one_euro_d_cutoff,
-        "one_euro_wrist.min_cutoff_hz": args.one_euro_wrist_min_cutoff,
-        "one_euro_wrist.beta": args.one_euro_wrist_beta,
-        "one_euro_wrist.d_cutoff_hz": args.one_euro_wrist_d_cutoff,
-    }
-    flags = {key: value for key, value in given.items() if value is not None}
-    return {
-        kind: _FILTER_FLAGS.validate({**flags, "kind": kind})
-        for kind in ("moving-average", "one-euro")
-    }
+def _filter_settings(args: StudyConfig) -> dict[str, FilterSettings]:
+    return {kind: args.filter_settings(kind) for kind in ("moving-average", "one-euro")}
 
 
 def _runs(specs: Sequence[str], noise: Sequence[float]) -> list[tuple[str, float]]:
@@ -308,19 +245,28 @@ def _document(studies: Sequence[SourceStudy], period_s: float) -> dict[str, Any]
     }
 
 
+PROG = "c5g-compare-interpolators"
+COMMAND_LINE = ModelCommandLine(
+    StudyConfig,
+    prog=PROG,
+    description="Run recorded target streams through the server's filters and the client's "
+    "interpolators, offline at the client's period, and compare them: operator-to-robot lag, "
+    "tracking error, roughness, peaks, violations. Every flag is a key of the --config file.",
+)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run `c5g-compare-interpolators`; returns the exit code."""
+    return command_main(COMMAND_LINE, _run, argv)
+
+
+def _run(args: StudyConfig) -> int:
+    """The study of `args`; returns the exit code."""
     from teleop_server.sources import DEFAULT_BVH_PATH, SYNTHETIC_SPEC
 
-    def check(args: argparse.Namespace) -> None:
-        _filter_settings(args)  # a UsageError naming the flag
-
-    args = parse_arguments("c5g-compare-interpolators", build_parser(), argv, check)
-    if isinstance(args, int):
-        return args
     settings = _filter_settings(args)
     specs = args.source or [str(DEFAULT_BVH_PATH), SYNTHETIC_SPEC]
-    noise = DEFAULT_NOISE_MM if args.noise_mm is None else tuple(args.noise_mm)
+    noise = args.noise_mm
     period_s = args.period_ms / 1e3
     combinations = _combinations(args)
     runs = list(_runs(specs, noise))
@@ -332,7 +278,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             profile = load_profile()
             for spec, sigma in runs:
                 studies.append(
-                    study(spec, duration_s=args.duration, noise_mm=sigma, profile=profile,
+                    study(spec, duration_s=args.duration_s, noise_mm=sigma, profile=profile,
                           period_s=period_s, combinations=combinations, filter_settings=settings,
                           wrist=args.wrist, wrist_singular_deg=args.wrist_singular_deg)
                 )  # fmt: skip
@@ -347,20 +293,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         if not studies:
             return interrupted_status(interrupted)
     write_stdout(markdown_table([r for s in studies for r in s.results]) + "\n")
-    if args.json is not None:
+    if args.json_path is not None:
         document = _document(studies, period_s)
-        args.json.write_text(json.dumps(document, indent=2) + "\n", encoding="utf-8")
-    if args.plot is not None:
+        args.json_path.write_text(json.dumps(document, indent=2) + "\n", encoding="utf-8")
+    if args.plot_path is not None:
         from measurement.plots.figures import JointSeries, plot_interpolators
 
         series = [
             JointSeries(
                 title=f"{s.name} (grey: the operator)",
-                t_s=np.arange(s.operator.shape[0]) * period_s,
+                t_s=np.arange(s.operator.shape[0], dtype=np.float64) * period_s,
                 target=s.operator[:, 0],
                 commands={name: cmd[:, 0] for name, cmd in s.commands.items()},
             )
             for s in studies
         ]
-        plot_interpolators(args.plot, series, joint=1)
+        plot_interpolators(args.plot_path, series, joint=1)
     return 0 if interrupted is None else interrupted_status(interrupted)
