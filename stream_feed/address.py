@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+from teleop_cli.values import host_and_port
+
 __all__ = ["parse_address"]
 
 
 def parse_address(text: str, flag: str) -> tuple[str, int]:
-    """``HOST:PORT`` (``[v6]:PORT`` for IPv6); ValueError naming `flag` otherwise."""
-    host, sep, port = text.rpartition(":")
-    host = host.strip("[]")
-    if not sep or not host or not port.isdigit() or not 0 < int(port) < 65536:
-        raise ValueError(f"{flag} must be HOST:PORT, got {text!r}")
-    return host, int(port)
+    """``HOST:PORT`` (``[v6]:PORT`` for IPv6) as `teleop_cli.values.host_and_port` reads it; a
+    ValueError naming `flag` otherwise (``--client must be HOST:PORT, got 'x'``)."""
+    try:
+        return host_and_port(text)
+    except ValueError as exc:
+        raise ValueError(f"{flag} {exc}") from None
