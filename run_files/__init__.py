@@ -1,6 +1,7 @@
 """The files of a run folder, each with one owner: their names, their formats, each writer with
-its reader. A ground-floor package: it imports nothing of the project but `protocol`, so the ROS-PC that writes
-the logs, the LPC that writes the report and the CSV, and the tools that read them all import it.
+its reader. A ground-floor package: it imports nothing of the project but `protocol`, so the
+ROS-PC that writes the logs, the LPC that writes the report and the CSV, and the tools that read
+them all import it.
 
 - `run_files.names`: the run folder's file names, one constant each;
 - `run_files.send_log`: the server's send log (``seq frame_ns sent_ns``), `SendLog` and
