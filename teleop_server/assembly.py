@@ -28,6 +28,7 @@ from teleop_server.errors import SourceError
 from teleop_server.filters.value_filter import FilterSettings
 from teleop_server.robot_kit import all_kits
 from teleop_server.serving.server import TeleopServer
+from teleop_server.serving.settings import ServingSettings
 
 __all__ = [
     "PIPELINES",
@@ -38,6 +39,7 @@ __all__ = [
     "open_frames",
     "open_source",
     "retarget_config",
+    "serving_settings",
     "synthetic_noise_mm",
 ]
 
@@ -149,6 +151,25 @@ def _reopen(config: ServerConfig, source: Source | LiveSource) -> Callable[[], S
     return lambda: open_frames(config)
 
 
+def serving_settings(config: ServerConfig) -> ServingSettings:
+    """The server's part of `config`: where it listens, whom it admits, how it paces."""
+    return ServingSettings(
+        host=config.host,
+        port=config.port,
+        allow=config.allow,
+        max_clients=config.max_clients,
+        wait_clients=config.wait_clients,
+        once=config.once,
+        pace=config.pace,
+        rate_hz=config.rate_hz,
+        loop_source=config.loop_source,
+        client_queue=config.client_queue,
+        sndbuf_bytes=config.sndbuf_bytes,
+        tls_cert=config.tls_cert,
+        tls_key=config.tls_key,
+    )
+
+
 def assemble(
     config: ServerConfig,
     *,
@@ -170,7 +191,7 @@ def assemble(
         FrameLog(config.frame_log, mirror=config.mirror) if config.frame_log is not None else None
     )
     server = TeleopServer(
-        config,
+        serving_settings(config),
         source=source,
         pipeline=pipeline,
         reopen=_reopen(config, source),

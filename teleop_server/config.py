@@ -13,7 +13,6 @@ the NAO's gestures and its walk are models of their own, nested here (`FilterSet
 
 from __future__ import annotations
 
-import ipaddress
 import os
 from pathlib import Path
 from typing import Annotated, Literal
@@ -29,6 +28,7 @@ from teleop_server.filters.value_filter import FilterSettings
 from teleop_server.nao.gestures import GestureConfig
 from teleop_server.nao.walk import WalkSpeeds
 from teleop_server.robot_kit import all_kits, flag_group, retargeting_kit
+from teleop_server.serving.settings import IpNetwork
 from teleop_server.sources.spec import SYNTHETIC, SourceSpec, parse_source
 from teleop_server.sources.vision.settings import CameraSettings
 
@@ -48,7 +48,6 @@ should get the newest targets, not minutes of stale ones queued in the kernel. 0
 MAX_RATE_HZ = 100_000.0
 """Far above any tracker; guards against a typo that would spin the loop."""
 
-IpNetwork = ipaddress.IPv4Network | ipaddress.IPv6Network
 NAO = flag_group("nao")
 """The help section of the NAO stream's flags."""
 CAMERA = "camera and video sources"
@@ -302,18 +301,6 @@ class ServerConfig(BaseModel):
         if self.tls_key is not None and self.tls_cert is None:
             raise ValueError("--tls-key needs --tls-cert")
         return self
-
-    def admits(self, address: str) -> bool:
-        """True when a peer at `address` may connect (`--allow`); unparsable addresses may not."""
-        if not self.allow:
-            return True
-        try:
-            peer = ipaddress.ip_address(address.split("%", 1)[0])
-        except ValueError:
-            return False
-        if isinstance(peer, ipaddress.IPv6Address) and peer.ipv4_mapped is not None:
-            peer = peer.ipv4_mapped
-        return any(peer in network for network in self.allow)
 
 
 def _default(field: str) -> object:

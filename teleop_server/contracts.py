@@ -87,7 +87,13 @@ class FramePipeline(Protocol):
     def packets(self, frame: SkeletonFrame) -> Sequence[tuple[Mode, tuple[float, ...]]]: ...
 
     def describe_retargeting(self) -> str:
-        """What the start line says of the retargeting beyond the configuration (the wrist)."""
+        """What the start line says of the retargeting: the robot, what it sends, the heading
+        (``robot comau, mode joints, arm left, same heading, wrist continuous (band 10°)``)."""
+        ...
+
+    def describe_needs(self) -> str:
+        """What a frame must hold to give values (``the neck, both shoulders and the left
+        hand``): the reason the shutdown gives for a run without packets."""
         ...
 
     def describe_filter(self) -> str:

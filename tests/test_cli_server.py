@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pytest
 
+from teleop_server.assembly import serving_settings
 from teleop_server.cli import EXIT_FAILURE, EXIT_OK, EXIT_USAGE, main
 from teleop_server.config import ServerConfig
 from teleop_server.sources import DEFAULT_BVH_PATH
@@ -197,13 +198,14 @@ def test_the_wrist_group_has_flags_and_a_table_of_its_own(tmp_path: Path) -> Non
 
 
 def test_allow_admits_only_peers_in_the_networks() -> None:
-    config = ServerConfig(allow=("10.0.0.0/8", "::1/128"))  # type: ignore[arg-type]
-    assert config.admits("10.1.2.3")
-    assert config.admits("::1")
-    assert config.admits("::ffff:10.0.0.7")
-    assert not config.admits("127.0.0.1")
-    assert not config.admits("garbage")
-    assert ServerConfig().admits("192.0.2.1")
+    """`--allow` as the server gets it from the root (its serving settings)."""
+    settings = serving_settings(ServerConfig(allow=("10.0.0.0/8", "::1/128")))  # type: ignore[arg-type]
+    assert settings.admits("10.1.2.3")
+    assert settings.admits("::1")
+    assert settings.admits("::ffff:10.0.0.7")
+    assert not settings.admits("127.0.0.1")
+    assert not settings.admits("garbage")
+    assert serving_settings(ServerConfig()).admits("192.0.2.1")
 
 
 def test_an_unknown_source_is_one_line_and_exit_1(

@@ -87,14 +87,20 @@ class TargetPipeline:
         return self._running
 
     def describe_retargeting(self) -> str:
-        """The start line's wrist, in joints mode (``, wrist continuous (band 10°)``); empty in
-        ik mode."""
+        """The start line's retargeting: ``robot comau, mode joints, arm left, same heading``,
+        and the wrist in joints mode (``, wrist continuous (band 10°)``)."""
         config = self.config
+        heading = "mirror" if config.mirror else "same heading"
+        line = f"robot comau, mode {config.mode}, arm {config.arm}, {heading}"
         if config.mode != "joints":
-            return ""
+            return line
         if config.wrist == "thesis":
-            return ", wrist thesis (eqs. 4.9-4.12)"
-        return f", wrist continuous (band {config.wrist_singular_deg:g}°)"
+            return f"{line}, wrist thesis (eqs. 4.9-4.12)"
+        return f"{line}, wrist continuous (band {config.wrist_singular_deg:g}°)"
+
+    def describe_needs(self) -> str:
+        """A frame gives values when it has the neck, both shoulders and the driving hand."""
+        return f"the neck, both shoulders and the {self.config.arm} hand"
 
     def summary(self) -> str | None:
         """Nothing for the shutdown log: the server's summary says what was sent."""

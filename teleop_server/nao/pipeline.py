@@ -125,8 +125,12 @@ class NaoPipeline:
         self._step_s = 0.0
 
     def describe_retargeting(self) -> str:
-        """Nothing to add to the start line: the NAO's arms have one retargeting."""
-        return ""
+        """The start line's retargeting: ``robot nao, arms and walk, same heading``."""
+        return f"robot nao, arms and walk, {'mirror' if self._mirror else 'same heading'}"
+
+    def describe_needs(self) -> str:
+        """The arms' packets need both shoulders (the walk's are sent without a frame)."""
+        return "both shoulders"
 
     def describe_filter(self) -> str:
         """The arms' filter, for the server's log (`FilterSettings.describe`)."""

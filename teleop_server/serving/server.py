@@ -31,12 +31,12 @@ from collections.abc import AsyncGenerator, Callable, Sequence
 from protocol import Mode, pack
 from run_files.frame_log import FrameLog
 from run_files.send_log import SendLog
-from teleop_server.config import ServerConfig
 from teleop_server.contracts import FramePipeline, LiveSource, Source
 from teleop_server.errors import ServerError
-from teleop_server.run_summary import ServerSummary, log_summary
 from teleop_server.serving.fanout import ClientConnection, ClientStats
 from teleop_server.serving.pacing import DeadlineTimer
+from teleop_server.serving.settings import ServingSettings
+from teleop_server.serving.summary import ServerSummary, log_summary
 from teleop_server.serving.threaded_frames import source_frames
 from teleop_server.skeleton import SkeletonFrame
 
@@ -56,7 +56,7 @@ class TeleopServer:
 
     def __init__(
         self,
-        config: ServerConfig,
+        settings: ServingSettings,
         *,
         source: Source | LiveSource,
         pipeline: FramePipeline,
@@ -65,7 +65,7 @@ class TeleopServer:
         frame_log: FrameLog | None = None,
         loop_name: str = "asyncio",
     ) -> None:
-        self.config = config
+        self.settings = settings
         self._source = source
         self._pipeline = pipeline
         self._reopen = reopen
@@ -85,18 +85,18 @@ class TeleopServer:
         self._timer: DeadlineTimer | None = None
         self._enough_clients = asyncio.Event()
         self._stop = asyncio.Event()
-        if config.wait_clients == 0:
+        if settings.wait_clients == 0:
             self._enough_clients.set()
 
     # --- connections -------------------------------------------------------------------------
 
     def admit(self, client: ClientConnection, host: str) -> bool:
         """Called by a new connection: True to keep it, False to close it at once (logged)."""
-        if not self.config.admits(host):
+        if not self.settings.admits(host):
             self._refused += 1
             logger.warning("refused %s: not in --allow", client.peer)
             return False
-        limit = self.config.max_clients
+        limit = self.settings.max_clients
         if limit is not None and len(self._clients) >= limit:
             self._refused += 1
             logger.warning("refused %s: --max-clients %d reached", client.peer, limit)
@@ -105,7 +105,7 @@ class TeleopServer:
         self._fanout = tuple(self._clients)
         self._served += 1
         logger.info("client %s connected (%d connected)", client.peer, len(self._clients))
-        if len(self._clients) >= self.config.wait_clients:
+        if len(self._clients) >= self.settings.wait_clients:
             self._enough_clients.set()
         return True
 
@@ -159,7 +159,7 @@ class TeleopServer:
             await asyncio.wait({producer, stopper}, return_when=asyncio.FIRST_COMPLETED)
             if producer.done():
                 producer.result()  # a SourceError mid-stream ends the run here
-                if self.config.once:
+                if self.settings.once:
                     if self._served == 0:
                         logger.warning(
                             "--once: no client connected, the %d packets went to nobody "
@@ -184,18 +184,24 @@ class TeleopServer:
                 loop.remove_signal_handler(signum)
         summary = self.summary()
         waiting = None if self._enough_clients.is_set() else len(self._clients)
-        log_summary(summary, source=self._source.name, config=self.config, waiting=waiting)
+        log_summary(
+            summary,
+            source=self._source.name,
+            wait_clients=self.settings.wait_clients,
+            needs=self._pipeline.describe_needs(),
+            waiting=waiting,
+        )
         return summary
 
     async def _listen(self, loop: asyncio.AbstractEventLoop) -> asyncio.Server:
-        host, port = self.config.host, self.config.port
+        host, port = self.settings.host, self.settings.port
         tls = self._tls_context()
         try:
             server = await loop.create_server(
                 lambda: ClientConnection(
                     self,
-                    queue_packets=self.config.client_queue,
-                    sndbuf_bytes=self.config.sndbuf_bytes,
+                    queue_packets=self.settings.client_queue,
+                    sndbuf_bytes=self.settings.sndbuf_bytes,
                 ),
                 host,
                 port,
@@ -218,28 +224,25 @@ class TeleopServer:
         addresses = ", ".join(_format_address(s.getsockname()) for s in server.sockets)
         source = self._source.name
         logger.info(
-            "listening on %s%s (loop %s); robot %s, source %s, mode %s, arm %s, %s%s, filter %s, "
-            "pace %s%s%s",
+            "listening on %s%s (loop %s); source %s, %s, filter %s, pace %s%s%s",
             addresses,
             " over TLS" if tls is not None else "",
             self._loop_name,
-            self.config.robot,
             source,
-            self.config.mode,
-            self.config.arm,
-            "mirror" if self.config.mirror else "same heading",
             self._pipeline.describe_retargeting(),
             self._pipeline.describe_filter(),
-            self.config.pace,
+            self.settings.pace,
             f" ({self._timer.kind})"
-            if self._timer is not None and self.config.pace == "realtime"
+            if self._timer is not None and self.settings.pace == "realtime"
             else "",
-            f", waiting for {self.config.wait_clients} clients" if self.config.wait_clients else "",
+            f", waiting for {self.settings.wait_clients} clients"
+            if self.settings.wait_clients
+            else "",
         )
         return server
 
     def _tls_context(self) -> ssl.SSLContext | None:
-        cert, key = self.config.tls_cert, self.config.tls_key
+        cert, key = self.settings.tls_cert, self.settings.tls_key
         if cert is None:
             return None
         context = ssl.SSLContext(ssl.PROTOCOL_TLS_SERVER)
@@ -271,7 +274,7 @@ class TeleopServer:
         """The frames of a recording, the synthetic operator or a camera, each when it is due
         (``--pace realtime``: at its recorded time, unless the source is live) and looped
         (``--loop-source``: the next pass starts a period after the last frame)."""
-        realtime = self.config.pace == "realtime"
+        realtime = self.settings.pace == "realtime"
         clock = time.monotonic_ns
         start_ns = clock()
         offset_ns = 0
@@ -291,11 +294,11 @@ class TeleopServer:
                     else:
                         await asyncio.sleep(0)  # let the transports and the listener run
                     yield frame
-            if not self.config.loop_source or self._reopen is None or first_t is None:
+            if not self.settings.loop_source or self._reopen is None or first_t is None:
                 return
             if not source.traits.replayable:  # a camera that ended
                 return
-            period_s = last_t - prev_t if last_t > prev_t else 1.0 / self.config.rate_hz
+            period_s = last_t - prev_t if last_t > prev_t else 1.0 / self.settings.rate_hz
             offset_ns += round((last_t - first_t + period_s) * 1e9)
             source = self._reopen()
 

@@ -6,7 +6,6 @@ from __future__ import annotations
 import logging
 from dataclasses import dataclass
 
-from teleop_server.config import ServerConfig
 from teleop_server.serving.fanout import ClientStats
 
 logger = logging.getLogger("teleop_server.serving.server")
@@ -27,10 +26,12 @@ class ServerSummary:
 
 
 def log_summary(
-    summary: ServerSummary, *, source: str, config: ServerConfig, waiting: int | None
+    summary: ServerSummary, *, source: str, wait_clients: int, needs: str, waiting: int | None
 ) -> None:
     """The shutdown line; `waiting`: the clients connected if the source never started
-    (still waiting for ``--wait-clients``), else None."""
+    (still waiting for ``--wait-clients`` `wait_clients`), else None; `needs`: what a frame must
+    hold to give values (`FramePipeline.describe_needs`), for the reason of a run without
+    packets."""
     clients = "; ".join(
         f"{c.peer} sent {c.sent} dropped {c.dropped} unsent {c.unsent}" for c in summary.clients
     )
@@ -50,19 +51,20 @@ def log_summary(
         clients or "none",
     )
     if summary.packets == 0:
-        logger.warning("0 packets produced: %s", _why_no_packets(summary, source, config, waiting))
+        logger.warning(
+            "0 packets produced: %s",
+            _why_no_packets(summary, source, wait_clients, needs, waiting),
+        )
 
 
 def _why_no_packets(
-    summary: ServerSummary, source: str, config: ServerConfig, waiting: int | None
+    summary: ServerSummary, source: str, wait_clients: int, needs: str, waiting: int | None
 ) -> str:
     if waiting is not None:
-        return (
-            f"stopped while waiting for --wait-clients {config.wait_clients} ({waiting} connected)"
-        )
+        return f"stopped while waiting for --wait-clients {wait_clients} ({waiting} connected)"
     if summary.frames_without_values:
         return (
-            f"none of the source's {summary.frames_without_values} frames had the neck, both "
-            f"shoulders and the {config.arm} hand (an invalid frame yields no packet)"
+            f"none of the source's {summary.frames_without_values} frames had {needs} "
+            "(an invalid frame yields no packet)"
         )
     return f"the source {source} gave no frames"
